@@ -411,7 +411,7 @@ fn output_folder_below_a_file() {
 
 #[test]
 fn output_folder_in_the_way_of_a_file_writes_nothing() {
-    // two.rs is written last; a folder in its place must fail before two.h and two.c appear.
+    // A folder where one output file should go: the write must fail before any file appears.
     let dir = scratch();
     let robot = good_robot(dir.path());
     let out = dir.path().join("out");
