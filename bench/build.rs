@@ -58,6 +58,9 @@ fn main() {
         .filter(|p| p.extension().is_some_and(|x| x == "c" || x == "h"))
         .collect();
     c_files.sort();
+    // The folders themselves, so that a robot added to the bundle is wired in.
+    println!("cargo:rerun-if-changed={}", cdir.display());
+    println!("cargo:rerun-if-changed={}", src.display());
     for p in &c_files {
         println!("cargo:rerun-if-changed={}", p.display());
         if p.extension().is_some_and(|x| x == "c") {

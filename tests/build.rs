@@ -24,6 +24,8 @@ fn main() {
         .filter(|p| p.extension().is_some_and(|e| e == "c") || p.extension().is_some_and(|e| e == "h"))
         .collect();
     sources.sort();
+    // The folder itself, so that a robot added to the bundle is compiled in.
+    println!("cargo:rerun-if-changed={}", dir.display());
     for p in &sources {
         println!("cargo:rerun-if-changed={}", p.display());
         if p.extension().is_some_and(|e| e == "c") {

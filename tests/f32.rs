@@ -199,6 +199,17 @@ fn implementations32(name: &str) -> (Dyn32, Dyn32) {
                 features_demo_f32_forward_dynamics
             ),
         ),
+        "ur5" => (
+            rust32!(ur5_f32),
+            c32!(
+                6,
+                ur5_f32_mass_matrix,
+                ur5_f32_coriolis_matrix,
+                ur5_f32_gravity,
+                ur5_f32_inverse_dynamics,
+                ur5_f32_forward_dynamics
+            ),
+        ),
         other => panic!("no f32 implementations registered for bundled robot {other}; add it to tests/f32.rs"),
     }
 }

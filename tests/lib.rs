@@ -188,6 +188,7 @@ pub fn implementations(name: &str) -> (Dyn, Dyn) {
         "panda" => (rust::<g::panda::Panda, { g::panda::DOF }>(), c_for(name)),
         "a1" => (rust::<g::a1::A1, { g::a1::DOF }>(), c_for(name)),
         "features_demo" => (rust::<g::features_demo::FeaturesDemo, { g::features_demo::DOF }>(), c_for(name)),
+        "ur5" => (rust::<g::ur5::Ur5, { g::ur5::DOF }>(), c_for(name)),
         other => panic!("no implementations registered for bundled robot {other}; add it to tests/lib.rs"),
     }
 }
@@ -247,6 +248,15 @@ fn c_for(name: &str) -> Dyn {
             features_demo_gravity,
             features_demo_inverse_dynamics,
             features_demo_forward_dynamics
+        ),
+        "ur5" => c_robot!(
+            6,
+            ur5_joint_names,
+            ur5_mass_matrix,
+            ur5_coriolis_matrix,
+            ur5_gravity,
+            ur5_inverse_dynamics,
+            ur5_forward_dynamics
         ),
         other => panic!("no C registered for {other}"),
     })

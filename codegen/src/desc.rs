@@ -91,11 +91,31 @@ pub struct Description {
     pub warnings: Vec<String>,
 }
 
-/// URDF's rotation from roll, pitch, yaw: R = Rz(yaw) Ry(pitch) Rx(roll).
+/// Angles (rad) and axis directions this close to a multiple of π/2 or to a coordinate axis are
+/// taken as exact: 1e-5 rad is 2 arc seconds, far below any robot's build tolerance, and
+/// catches the rounded π/2 of real files (`1.5708` is 3.7e-6 rad off, `1.570796327` 3e-10),
+/// which would otherwise leave 1e-6-sized entries in every joint transform and cost up to 90%
+/// more operations. Both the generated code and the numeric reference are built from the
+/// snapped description, so validation is unaffected; the physical change is below 1e-5
+/// relative.
+pub const ANGLE_SNAP: f64 = 1e-5;
+
+/// `(sin a, cos a)`, exact when `a` is within [`ANGLE_SNAP`] of a multiple of π/2.
+pub fn sin_cos_snapped(a: f64) -> (f64, f64) {
+    let k = (a / std::f64::consts::FRAC_PI_2).round();
+    if (a - k * std::f64::consts::FRAC_PI_2).abs() <= ANGLE_SNAP && k.abs() < 1e9 {
+        [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0)][(k as i64).rem_euclid(4) as usize]
+    } else {
+        a.sin_cos()
+    }
+}
+
+/// URDF's rotation from roll, pitch, yaw: R = Rz(yaw) Ry(pitch) Rx(roll). Angles within
+/// [`ANGLE_SNAP`] of a multiple of π/2 are exact.
 pub fn rpy_to_matrix(rpy: [f64; 3]) -> Matrix3<f64> {
-    let (sr, cr) = rpy[0].sin_cos();
-    let (sp, cp) = rpy[1].sin_cos();
-    let (sy, cy) = rpy[2].sin_cos();
+    let (sr, cr) = sin_cos_snapped(rpy[0]);
+    let (sp, cp) = sin_cos_snapped(rpy[1]);
+    let (sy, cy) = sin_cos_snapped(rpy[2]);
     Matrix3::new(
         cy * cp,
         cy * sp * sr - sy * cr,
@@ -342,7 +362,9 @@ pub fn unit_axis(path: &std::path::Path, joint: &str, xyz: [f64; 3]) -> Result<V
             "give a nonzero axis, e.g. xyz=\"0 0 1\" (armgen normalises it)",
         ));
     }
-    Ok(a / n)
+    // Components below ANGLE_SNAP of the length are noise of a coordinate axis (e.g. 1e-9 from CAD).
+    let a = a.map(|x| if x.abs() <= ANGLE_SNAP * n { 0.0 } else { x });
+    Ok(a / a.norm())
 }
 
 fn check_inertia(path: &std::path::Path, el: &str, mass: f64, i: &Matrix3<f64>) -> Result<()> {

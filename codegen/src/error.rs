@@ -87,6 +87,7 @@ impl Location {
             end -= 1;
         }
         let before = &text[..end];
+        count_scanned(before.len());
         let line = before.bytes().filter(|&b| b == b'\n').count() + 1;
         let start = before.rfind('\n').map_or(0, |i| i + 1);
         let column = before[start..].chars().count() + 1;
@@ -117,9 +118,26 @@ impl<'a> LineIndex<'a> {
         }
         let line = self.starts.partition_point(|&s| s <= offset).max(1);
         let start = self.starts[line - 1];
+        count_scanned(offset - start);
         let column = self.text[start..offset].chars().count() + 1;
         Location { line: saturate(line), column: saturate(column) }
     }
+}
+
+thread_local! {
+    static SCANNED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+fn count_scanned(bytes: usize) {
+    SCANNED.with(|c| c.set(c.get().saturating_add(bytes)));
+}
+
+/// Bytes of source text this thread has scanned to turn offsets into line:column, so far.
+/// A work counter for the regression test of a quadratic-time bug (locations must be computed
+/// for errors only, not for every element); not part of the stable API.
+#[doc(hidden)]
+pub fn location_bytes_scanned() -> usize {
+    SCANNED.with(|c| c.get())
 }
 
 fn saturate(n: usize) -> u32 {

@@ -181,6 +181,8 @@ impl Generator {
 
     /// Runs the pipeline and returns the files in memory. Writes nothing.
     pub fn generate(&self) -> Result<Output> {
+        // A description built in code (`from_description`) gets the checks a loaded file got.
+        self.desc.validate()?;
         let model = Model::from_description(&self.desc)?;
         let name = names::snake(self.name.as_deref().unwrap_or(&self.desc.name));
         let unit = Unit {
@@ -249,6 +251,16 @@ impl Output {
     }
 }
 
+#[cfg(unix)]
+fn default_permissions(_: &std::fs::File) -> std::io::Result<std::fs::Permissions> {
+    use std::os::unix::fs::PermissionsExt;
+    Ok(std::fs::Permissions::from_mode(0o644))
+}
+#[cfg(not(unix))]
+fn default_permissions(f: &std::fs::File) -> std::io::Result<std::fs::Permissions> {
+    Ok(f.metadata()?.permissions())
+}
+
 /// Writes `files` into `dir` (created if missing). Each file is written to a temporary file in
 /// the same folder and renamed into place, so a reader never sees half a file; a file whose
 /// content is unchanged is not touched (its modification time stays). Callers generate every
@@ -272,6 +284,13 @@ pub fn write_files(files: &[File], dir: &Path) -> Result<Vec<Written>> {
         }
         let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(werr)?;
         std::io::Write::write_all(&mut tmp, f.contents.as_bytes()).map_err(werr)?;
+        // A temporary file is private (0600); the output keeps the permissions of the file it
+        // replaces, or gets the usual 0644 (rw-r--r--).
+        let permissions = match std::fs::metadata(&path) {
+            Ok(old) => old.permissions(),
+            Err(_) => default_permissions(tmp.as_file()).map_err(werr)?,
+        };
+        tmp.as_file().set_permissions(permissions).map_err(werr)?;
         staged.push((tmp, path.clone()));
         done.push(Written { path, changed: true });
     }

@@ -152,21 +152,26 @@ fn from_arr3(m: &[[f64; 3]; 3]) -> Matrix3<f64> {
 }
 
 /// The frame pass: re-chooses every body frame, keeping its z axis on the joint axis, so that
-/// the constant joint transforms are as sparse as Denavit–Hartenberg frames, for any URDF.
+/// the constant joint transforms are as sparse as (modified) Denavit–Hartenberg frames, for any
+/// URDF.
 ///
 /// Body i's frame may rotate about and slide along its own z axis (angle β_i, shift δ_i) without
 /// changing the physics. Going from the root outwards:
 /// 1. the constant rotation of body i's joint is split as `rot = Rz(γ) Rx(α) Rz(φ)` (z-x-z
 ///    Euler angles) and `Rz(φ)` is folded into the joint angle (`offset += φ`), leaving
 ///    `rot = Rz(γ) Rx(α)` — third row `(0, sin α, cos α)`;
-/// 2. β_i and δ_i put body i's x axis on the common normal between its joint axis and its first
-///    child's joint axis (for a leaf: the origin where it leaves the child transforms untouched),
-///    which makes γ = 0 for that child: its `rot` becomes `Rx(α)` exactly, and its `pos` lies in
-///    the plane spanned by x and the child axis. For parallel axes the shift also zeroes the
-///    along-axis component, leaving `pos = (a, 0, 0)`.
+/// 2. β_i puts body i's x axis on the common normal between its joint axis and its first child's
+///    joint axis, which makes γ = 0 for that child: its `rot` becomes `Rx(α)` exactly;
+/// 3. a leaf (no child) turns its x axis towards its centre of mass, so `h_y = 0`;
+/// 4. the first child slides along its own axis to the foot of that common normal, so its `pos`
+///    is `(a, 0, d)` — the normal's length and the distance along body i's axis from body i's
+///    origin to the normal (for parallel axes the child slides level with body i's origin:
+///    `(a, 0, 0)`). A body whose parent is the fixed root also slides itself to the normal
+///    (its own offset from the root costs nothing), giving its child `(a, 0, 0)`.
 ///
-/// Sines and cosines of the folded angles are computed once per joint (`q + offset`); the
-/// inertias are re-expressed in the new frames.
+/// The origin acceleration `a_p + W_p pos` and the wrench transfer `pos × f` then cost two
+/// products per component pair instead of three. Sines and cosines of the folded angles are
+/// computed once per joint (`q + offset`); the inertias are re-expressed in the new frames.
 fn optimise_frames(bodies: &mut [Body], inertias: &mut [Inertia]) {
     let n = bodies.len();
     for i in 0..n {
@@ -187,18 +192,26 @@ fn optimise_frames(bodies: &mut [Body], inertias: &mut [Inertia]) {
             bodies[i].rot = to_arr3(&folded);
             bodies[i].offset += phi;
         }
-        // 2. Choose β_i, δ_i from the first child.
+        // 2. Choose β_i (and δ_i for children of the root), and the first child's slide t.
         let Some(c) = (i + 1..n).find(|&k| bodies[k].parent == Some(i)) else {
+            // A leaf: no child transform to make sparse, so turn x towards the centre of mass
+            // instead (h = (h_x, 0, h_z): the force W h needs one column of W, not two).
+            let h = inertias[i].h;
+            if bodies[i].motion == Motion::Revolute && h.x.hypot(h.y) > 1e-12 * h.norm() {
+                move_frame(bodies, inertias, i, f64::atan2(h.y, h.x), 0.0);
+            }
             continue;
         };
+        let self_slide = bodies[i].parent.is_none();
         let p = Vector3::from(bodies[c].pos);
         let u = from_arr3(&bodies[c].rot) * Vector3::z();
         let zxu = Vector3::z().cross(&u);
-        let (beta, delta) = if zxu.norm() < 1e-9 {
-            // Parallel axes: x towards the child axis, origin level with the child origin.
+        let (beta, delta, t) = if zxu.norm() < 1e-9 {
+            // Parallel axes: x towards the child axis; the child slides level with this origin.
             let w = Vector3::new(p.x, p.y, 0.0);
             let beta = if w.norm() > 1e-12 { f64::atan2(w.y, w.x) } else { 0.0 };
-            (beta, p.z)
+            let delta = if self_slide { p.z } else { 0.0 };
+            (beta, delta, (delta - p.z) / u.z)
         } else {
             // Closest points s e_z and p + t u of the two lines.
             let b = u.z;
@@ -210,51 +223,59 @@ fn optimise_frames(bodies: &mut [Body], inertias: &mut [Inertia]) {
             let foot = p + t * u;
             let normal = foot - Vector3::new(0.0, 0.0, s);
             let x = if normal.norm() > 1e-12 { normal } else { zxu };
-            (f64::atan2(x.y, x.x), s)
+            (f64::atan2(x.y, x.x), if self_slide { s } else { 0.0 }, t)
         };
-        if beta == 0.0 && delta == 0.0 {
-            continue;
+        if beta != 0.0 || delta != 0.0 {
+            move_frame(bodies, inertias, i, beta, delta);
         }
-        // New body frame B' = B · Tz(δ) · Rz(β).
-        let r = rz(beta);
-        let shift = Vector3::new(0.0, 0.0, delta);
-        {
-            let b = &mut bodies[i];
-            let rot = from_arr3(&b.rot);
-            let ez = rot * Vector3::z();
-            let mut pos = Vector3::from(b.pos) + delta * ez;
-            snap(pos.as_mut_slice(), SNAP);
-            b.pos = [pos.x, pos.y, pos.z];
-            match b.motion {
-                Motion::Revolute => b.offset += beta,
-                Motion::Prismatic => {
-                    let mut nr = rot * r;
-                    snap(nr.as_mut_slice(), SNAP);
-                    b.rot = to_arr3(&nr);
-                }
+        if t.abs() > 1e-13 * (1.0 + p.norm()) {
+            move_frame(bodies, inertias, c, 0.0, t);
+        }
+    }
+}
+
+/// Re-expresses body `i` in the frame `B · Tz(δ) · Rz(β)`: its joint origin (and, for prismatic
+/// joints, its joint rotation; for revolute joints, its angle offset), its inertia, and its
+/// children's joint transforms.
+fn move_frame(bodies: &mut [Body], inertias: &mut [Inertia], i: usize, beta: f64, delta: f64) {
+    let r = rz(beta);
+    let shift = Vector3::new(0.0, 0.0, delta);
+    {
+        let b = &mut bodies[i];
+        let rot = from_arr3(&b.rot);
+        let ez = rot * Vector3::z();
+        let mut pos = Vector3::from(b.pos) + delta * ez;
+        snap(pos.as_mut_slice(), SNAP);
+        b.pos = [pos.x, pos.y, pos.z];
+        match b.motion {
+            Motion::Revolute => b.offset += beta,
+            Motion::Prismatic => {
+                let mut nr = rot * r;
+                snap(nr.as_mut_slice(), SNAP);
+                b.rot = to_arr3(&nr);
             }
         }
-        // Inertia of body i in B': via the CoM.
-        let inertia = inertias[i];
-        if inertia.m > 0.0 {
-            let com = inertia.h / inertia.m;
-            let skew = com.cross_matrix();
-            let ic = inertia.i + inertia.m * skew * skew;
-            let com2 = r.transpose() * (com - shift);
-            inertias[i] =
-                Inertia::of_link(inertia.m, com2, &(r.transpose() * ic * r), &Matrix3::identity(), &Vector3::zeros());
-        } else {
-            inertias[i].i = r.transpose() * inertia.i * r;
-        }
-        // Children of i are expressed in B'.
-        for child in bodies.iter_mut().skip(i + 1).filter(|b| b.parent == Some(i)) {
-            let mut rot = r.transpose() * from_arr3(&child.rot);
-            let mut pos = r.transpose() * (Vector3::from(child.pos) - shift);
-            snap(rot.as_mut_slice(), SNAP);
-            snap(pos.as_mut_slice(), SNAP);
-            child.rot = to_arr3(&rot);
-            child.pos = [pos.x, pos.y, pos.z];
-        }
+    }
+    // Inertia of body i in B': via the CoM.
+    let inertia = inertias[i];
+    if inertia.m > 0.0 {
+        let com = inertia.h / inertia.m;
+        let skew = com.cross_matrix();
+        let ic = inertia.i + inertia.m * skew * skew;
+        let com2 = r.transpose() * (com - shift);
+        inertias[i] =
+            Inertia::of_link(inertia.m, com2, &(r.transpose() * ic * r), &Matrix3::identity(), &Vector3::zeros());
+    } else {
+        inertias[i].i = r.transpose() * inertia.i * r;
+    }
+    // Children of i are expressed in B'.
+    for child in bodies.iter_mut().skip(i + 1).filter(|b| b.parent == Some(i)) {
+        let mut rot = r.transpose() * from_arr3(&child.rot);
+        let mut pos = r.transpose() * (Vector3::from(child.pos) - shift);
+        snap(rot.as_mut_slice(), SNAP);
+        snap(pos.as_mut_slice(), SNAP);
+        child.rot = to_arr3(&rot);
+        child.pos = [pos.x, pos.y, pos.z];
     }
 }
 
@@ -274,6 +295,64 @@ fn normalise_offsets(bodies: &mut [Body]) {
         snap(rot.as_mut_slice(), SNAP);
         b.rot = to_arr3(&rot);
         b.offset = if rest.abs() < 1e-13 { 0.0 } else { rest };
+    }
+}
+
+/// Inertia regrouping (Khalil–Gautier base parameters, done numerically): moves every part of a
+/// body's inertia that its own joint cannot observe into its parent, leaving the Lagrangian — and
+/// so M, C, G and τ — exactly unchanged while the traced algorithms see fewer nonzero constants.
+///
+/// * Revolute joint: the part `P = (m, h = (0, 0, h_z), I = diag(I_yy, I_yy, 0))` is invariant
+///   under the joint rotation Rz(q), so it moves with the body exactly as if it were welded to the
+///   parent. It is added to the parent (at the joint frame, `rot`, `pos`) — or dropped when the
+///   parent is the fixed root — and the body keeps `m = 0`, `h = (h_x, h_y, 0)`, `I − P`.
+/// * Prismatic joint: the body does not rotate relative to its parent, so its rotational inertia
+///   about its centre of mass moves to the parent; the body keeps its mass as a point mass.
+///
+/// Bodies are visited leaves first, so what a parent receives is regrouped again with it.
+/// Run after the mass-matrix singularity check, which needs the physical inertias.
+fn regroup_inertia(bodies: &mut [Body]) {
+    for i in (0..bodies.len()).rev() {
+        let b = &bodies[i];
+        let h = Vector3::from(b.h);
+        let inertia = from_arr3(&b.inertia);
+        let (moved_m, moved_h, moved_i) = match b.motion {
+            Motion::Revolute => {
+                let iyy = inertia[(1, 1)];
+                (b.mass, Vector3::new(0.0, 0.0, h.z), Matrix3::from_diagonal(&Vector3::new(iyy, iyy, 0.0)))
+            }
+            Motion::Prismatic => {
+                let point =
+                    if b.mass > 0.0 { -(h.cross_matrix() * h.cross_matrix()) / b.mass } else { Matrix3::zeros() };
+                (0.0, Vector3::zeros(), inertia - point)
+            }
+        };
+        let (parent, rot, pos) = (b.parent, from_arr3(&b.rot), Vector3::from(b.pos));
+        {
+            let b = &mut bodies[i];
+            let mut rest_h = h - moved_h;
+            let mut rest_i = inertia - moved_i;
+            snap(rest_h.as_mut_slice(), SNAP);
+            snap(rest_i.as_mut_slice(), SNAP);
+            b.mass -= moved_m;
+            b.h = [rest_h.x, rest_h.y, rest_h.z];
+            b.inertia = to_arr3(&(0.5 * (rest_i + rest_i.transpose())));
+        }
+        let Some(p) = parent else { continue };
+        // The moved part in parent coordinates, about the parent origin:
+        // I' = R I Rᵀ − m [p]×² − [p]×[h']× − [h']×[p]×, h' = R h.
+        let hr = rot * moved_h;
+        let (px, hx) = (pos.cross_matrix(), hr.cross_matrix());
+        let di = rot * moved_i * rot.transpose() - moved_m * px * px - px * hx - hx * px;
+        let dh = hr + moved_m * pos;
+        let pb = &mut bodies[p];
+        pb.mass += moved_m;
+        let mut ph = Vector3::from(pb.h) + dh;
+        let mut pi = from_arr3(&pb.inertia) + di;
+        snap(ph.as_mut_slice(), SNAP);
+        snap(pi.as_mut_slice(), SNAP);
+        pb.h = [ph.x, ph.y, ph.z];
+        pb.inertia = to_arr3(&(0.5 * (pi + pi.transpose())));
     }
 }
 
@@ -445,6 +524,7 @@ impl Model {
                 "add an <inertial> to the link(s) it moves, or make the joint fixed",
             ));
         }
+        regroup_inertia(&mut bodies);
         Ok(Model { name: desc.name.clone(), gravity: [desc.gravity.x, desc.gravity.y, desc.gravity.z], bodies })
     }
 }

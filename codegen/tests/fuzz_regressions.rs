@@ -97,6 +97,26 @@ fn time_is_linear_in_the_number_of_links() {
     assert!(large < 24.0 * small, "8x the links took {:.1}x the time ({small:.3} s vs {large:.3} s)", large / small);
 }
 
+/// The same finding as a work count instead of a timing: turning byte offsets into line:column
+/// scans the text, so doing it for every element of a one-line file scans O(n²) bytes. Parsing
+/// and rejecting a 4,000-link one-line file may scan the text a few times (for its one error),
+/// not once per element.
+#[test]
+fn locations_are_computed_for_errors_only() {
+    for n in [500, 4_000] {
+        let text = one_line_chain(n);
+        let before = armgen::error::location_bytes_scanned();
+        assert!(!urdf(text.as_bytes()));
+        let scanned = armgen::error::location_bytes_scanned() - before;
+        assert!(
+            scanned <= 4 * text.len(),
+            "{n} links: {scanned} bytes scanned for locations in a {}-byte file ({:.0} passes)",
+            text.len(),
+            scanned as f64 / text.len() as f64
+        );
+    }
+}
+
 /// Deep nesting is rejected before urdf-rs (which recurses once per level) sees it.
 #[test]
 fn deep_nesting_is_rejected_without_recursion() {

@@ -44,51 +44,45 @@ const char *const planar2_joint_names[PLANAR2_DOF] = {
     "joint2",
 };
 
-/* mass_matrix: 3 add/sub, 2 mul, 0 div, 0 neg, 1 sin/cos, 0 sqrt */
+/* mass_matrix: 2 add/sub, 2 mul, 0 div, 0 neg, 1 sin/cos, 0 sqrt */
 void planar2_mass_matrix(const double q[PLANAR2_DOF], double m[PLANAR2_DOF * PLANAR2_DOF])
 {
     m[3] = 0.3400000000000001;
     const double c1 = cos(q[1]);
     const double t0 = 0.6000000000000001 * c1;
     const double t1 = 1.2000000000000002 * c1;
-    const double t2 = t1 + 1.84;
-    const double t3 = 0.7 + t2;
-    m[0] = t3;
-    const double t4 = 0.3400000000000001 + t0;
-    m[1] = t4;
-    m[2] = t4;
+    const double t2 = t1 + 2.54;
+    m[0] = t2;
+    const double t3 = 0.3400000000000001 + t0;
+    m[1] = t3;
+    m[2] = t3;
 }
 
-/* coriolis_matrix: 7 add/sub, 10 mul, 0 div, 1 neg, 2 sin/cos, 0 sqrt */
+/* coriolis_matrix: 4 add/sub, 8 mul, 0 div, 2 neg, 1 sin/cos, 0 sqrt */
 void planar2_coriolis_matrix(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], double c[PLANAR2_DOF * PLANAR2_DOF])
 {
     c[3] = 0.0;
-    double s1, c1;
-    planar2_sincos(q[1], &s1, &c1);
+    const double s1 = sin(q[1]);
     const double t0 = qd[0] + qd[1];
     const double t1 = qd[1] * s1;
     const double t2 = 0.6000000000000001 * t1;
     const double t3 = -t2;
     c[0] = t3;
     const double t4 = qd[0] * s1;
-    const double t5 = qd[0] * c1;
-    const double t6 = 1.5 * t5;
-    const double t7 = 0.6000000000000001 * t0;
+    const double t5 = 0.6000000000000001 * t0;
+    const double t6 = s1 * t5;
+    const double t7 = 0.6000000000000001 * t4;
     const double t8 = t6 + t7;
-    const double t9 = 0.6000000000000001 * t4;
-    const double t10 = t6 - t8;
-    const double t11 = s1 * t10;
-    const double t12 = t11 - t9;
-    const double t13 = t12 - t2;
-    const double t14 = 0.5 * t13;
-    c[1] = t14;
-    const double t15 = t9 - t11;
-    const double t16 = t15 - t2;
-    const double t17 = 0.5 * t16;
-    c[2] = t17;
+    const double t9 = t2 + t8;
+    const double t10 = 0.5 * t9;
+    const double t11 = -t10;
+    c[1] = t11;
+    const double t12 = t8 - t2;
+    const double t13 = 0.5 * t12;
+    c[2] = t13;
 }
 
-/* gravity: 5 add/sub, 11 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
+/* gravity: 2 add/sub, 6 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
 void planar2_gravity(const double q[PLANAR2_DOF], double g[PLANAR2_DOF])
 {
     double s0, c0;
@@ -97,25 +91,17 @@ void planar2_gravity(const double q[PLANAR2_DOF], double g[PLANAR2_DOF])
     planar2_sincos(q[1], &s1, &c1);
     const double t0 = 9.81 * s0;
     const double t1 = 9.81 * c0;
-    const double t2 = c1 * t0;
-    const double t3 = s1 * t1;
-    const double t4 = t2 + t3;
-    const double t5 = c1 * t1;
-    const double t6 = s1 * t0;
-    const double t7 = t5 - t6;
-    const double t8 = 1.5 * t4;
-    const double t9 = 1.5 * t7;
-    const double t10 = 0.6000000000000001 * t7;
-    g[1] = t10;
-    const double t11 = s1 * t8;
-    const double t12 = c1 * t9;
-    const double t13 = t11 + t12;
-    const double t14 = t10 + t13;
-    const double t15 = t1 + t14;
-    g[0] = t15;
+    const double t2 = 24.525000000000002 * c0;
+    const double t3 = c1 * t1;
+    const double t4 = s1 * t0;
+    const double t5 = t3 - t4;
+    const double t6 = 0.6000000000000001 * t5;
+    g[1] = t6;
+    const double t7 = t2 + t6;
+    g[0] = t7;
 }
 
-/* inverse_dynamics: 13 add/sub, 17 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
+/* inverse_dynamics: 10 add/sub, 14 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
 void planar2_inverse_dynamics(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double qdd[PLANAR2_DOF], double tau[PLANAR2_DOF])
 {
     double s0, c0;
@@ -124,39 +110,33 @@ void planar2_inverse_dynamics(const double q[PLANAR2_DOF], const double qd[PLANA
     planar2_sincos(q[1], &s1, &c1);
     const double t0 = 9.81 * s0;
     const double t1 = 9.81 * c0;
-    const double t2 = qd[0] * qd[0];
-    const double t3 = 0.7 * qdd[0];
-    const double t4 = t1 + t3;
-    const double t5 = t0 - t2;
-    const double t6 = qdd[0] + t1;
-    const double t7 = qd[0] + qd[1];
-    const double t8 = qdd[0] + qdd[1];
-    const double t9 = c1 * t5;
-    const double t10 = s1 * t6;
-    const double t11 = t9 + t10;
-    const double t12 = c1 * t6;
-    const double t13 = s1 * t5;
-    const double t14 = t12 - t13;
-    const double t15 = t7 * t7;
-    const double t16 = 1.5 * t11;
-    const double t17 = 1.5 * t14;
-    const double t18 = 0.6000000000000001 * t15;
-    const double t19 = 0.6000000000000001 * t8;
-    const double t20 = t16 - t18;
-    const double t21 = t17 + t19;
-    const double t22 = 0.3400000000000001 * t8;
-    const double t23 = 0.6000000000000001 * t14;
-    const double t24 = t22 + t23;
-    tau[1] = t24;
-    const double t25 = s1 * t20;
-    const double t26 = c1 * t21;
-    const double t27 = t25 + t26;
-    const double t28 = t24 + t27;
-    const double t29 = t4 + t28;
-    tau[0] = t29;
+    const double t2 = 24.525000000000002 * c0;
+    const double t3 = qd[0] * qd[0];
+    const double t4 = 2.2 * qdd[0];
+    const double t5 = t2 + t4;
+    const double t6 = t0 - t3;
+    const double t7 = qdd[0] + t1;
+    const double t8 = qd[0] + qd[1];
+    const double t9 = qdd[0] + qdd[1];
+    const double t10 = c1 * t7;
+    const double t11 = s1 * t6;
+    const double t12 = t10 - t11;
+    const double t13 = t8 * t8;
+    const double t14 = 0.6000000000000001 * t13;
+    const double t15 = 0.6000000000000001 * t9;
+    const double t16 = 0.3400000000000001 * t9;
+    const double t17 = 0.6000000000000001 * t12;
+    const double t18 = t16 + t17;
+    tau[1] = t18;
+    const double t19 = s1 * t14;
+    const double t20 = c1 * t15;
+    const double t21 = t20 - t19;
+    const double t22 = t18 + t21;
+    const double t23 = t5 + t22;
+    tau[0] = t23;
 }
 
-/* forward_dynamics: 16 add/sub, 22 mul, 1 div, 0 neg, 4 sin/cos, 0 sqrt */
+/* forward_dynamics: 12 add/sub, 18 mul, 1 div, 0 neg, 4 sin/cos, 0 sqrt */
 void planar2_forward_dynamics(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double tau[PLANAR2_DOF], double qdd[PLANAR2_DOF])
 {
     double s0, c0;
@@ -165,43 +145,35 @@ void planar2_forward_dynamics(const double q[PLANAR2_DOF], const double qd[PLANA
     planar2_sincos(q[1], &s1, &c1);
     const double t0 = 0.6000000000000001 * c1;
     const double t1 = 1.2000000000000002 * c1;
-    const double t2 = t1 + 1.84;
-    const double t3 = 0.7 + t2;
-    const double t4 = 0.3400000000000001 + t0;
-    const double t5 = 9.81 * s0;
-    const double t6 = 9.81 * c0;
-    const double t7 = s1 * t6;
-    const double t8 = c1 * t6;
-    const double t9 = qd[0] * qd[0];
-    const double t10 = t5 - t9;
-    const double t11 = qd[0] + qd[1];
-    const double t12 = c1 * t10;
-    const double t13 = s1 * t10;
-    const double t14 = t11 * t11;
-    const double t15 = 0.6000000000000001 * t14;
-    const double t16 = t7 + t12;
-    const double t17 = t8 - t13;
-    const double t18 = 1.5 * t16;
-    const double t19 = 1.5 * t17;
-    const double t20 = t18 - t15;
-    const double t21 = 0.6000000000000001 * t17;
-    const double t22 = s1 * t20;
-    const double t23 = c1 * t19;
-    const double t24 = t22 + t23;
-    const double t25 = t21 + t24;
-    const double t26 = t6 + t25;
-    const double t27 = tau[0] - t26;
-    const double t28 = tau[1] - t21;
-    const double t29 = 2.9411764705882346 * t4;
-    const double t30 = t4 * t29;
-    const double t31 = t3 - t30;
-    const double t32 = 1.0 / t31;
-    const double t33 = t28 * t29;
-    const double t34 = t27 - t33;
-    const double t35 = t32 * t34;
-    qdd[0] = t35;
-    const double t36 = 2.9411764705882346 * t28;
-    const double t37 = t29 * t35;
-    const double t38 = t36 - t37;
-    qdd[1] = t38;
+    const double t2 = t1 + 2.54;
+    const double t3 = 0.3400000000000001 + t0;
+    const double t4 = 9.81 * s0;
+    const double t5 = 9.81 * c0;
+    const double t6 = 24.525000000000002 * c0;
+    const double t7 = c1 * t5;
+    const double t8 = qd[0] * qd[0];
+    const double t9 = t4 - t8;
+    const double t10 = qd[0] + qd[1];
+    const double t11 = s1 * t9;
+    const double t12 = t10 * t10;
+    const double t13 = 0.6000000000000001 * t12;
+    const double t14 = s1 * t13;
+    const double t15 = t7 - t11;
+    const double t16 = 0.6000000000000001 * t15;
+    const double t17 = t16 - t14;
+    const double t18 = t6 + t17;
+    const double t19 = tau[0] - t18;
+    const double t20 = tau[1] - t16;
+    const double t21 = 2.9411764705882346 * t3;
+    const double t22 = t3 * t21;
+    const double t23 = t2 - t22;
+    const double t24 = 1.0 / t23;
+    const double t25 = t20 * t21;
+    const double t26 = t19 - t25;
+    const double t27 = t24 * t26;
+    qdd[0] = t27;
+    const double t28 = 2.9411764705882346 * t20;
+    const double t29 = t21 * t27;
+    const double t30 = t28 - t29;
+    qdd[1] = t30;
 }

@@ -42,51 +42,45 @@ const char *const planar2_f32_joint_names[PLANAR2_F32_DOF] = {
     "joint2",
 };
 
-/* mass_matrix: 3 add/sub, 2 mul, 0 div, 0 neg, 1 sin/cos, 0 sqrt */
+/* mass_matrix: 2 add/sub, 2 mul, 0 div, 0 neg, 1 sin/cos, 0 sqrt */
 void planar2_f32_mass_matrix(const float q[PLANAR2_F32_DOF], float m[PLANAR2_F32_DOF * PLANAR2_F32_DOF])
 {
     m[3] = 0.34f;
     const float c1 = cosf(q[1]);
     const float t0 = 0.6f * c1;
     const float t1 = 1.2f * c1;
-    const float t2 = t1 + 1.84f;
-    const float t3 = 0.7f + t2;
-    m[0] = t3;
-    const float t4 = 0.34f + t0;
-    m[1] = t4;
-    m[2] = t4;
+    const float t2 = t1 + 2.54f;
+    m[0] = t2;
+    const float t3 = 0.34f + t0;
+    m[1] = t3;
+    m[2] = t3;
 }
 
-/* coriolis_matrix: 7 add/sub, 10 mul, 0 div, 1 neg, 2 sin/cos, 0 sqrt */
+/* coriolis_matrix: 4 add/sub, 8 mul, 0 div, 2 neg, 1 sin/cos, 0 sqrt */
 void planar2_f32_coriolis_matrix(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], float c[PLANAR2_F32_DOF * PLANAR2_F32_DOF])
 {
     c[3] = 0.0f;
-    float s1, c1;
-    planar2_f32_sincosf(q[1], &s1, &c1);
+    const float s1 = sinf(q[1]);
     const float t0 = qd[0] + qd[1];
     const float t1 = qd[1] * s1;
     const float t2 = 0.6f * t1;
     const float t3 = -t2;
     c[0] = t3;
     const float t4 = qd[0] * s1;
-    const float t5 = qd[0] * c1;
-    const float t6 = 1.5f * t5;
-    const float t7 = 0.6f * t0;
+    const float t5 = 0.6f * t0;
+    const float t6 = s1 * t5;
+    const float t7 = 0.6f * t4;
     const float t8 = t6 + t7;
-    const float t9 = 0.6f * t4;
-    const float t10 = t6 - t8;
-    const float t11 = s1 * t10;
-    const float t12 = t11 - t9;
-    const float t13 = t12 - t2;
-    const float t14 = 0.5f * t13;
-    c[1] = t14;
-    const float t15 = t9 - t11;
-    const float t16 = t15 - t2;
-    const float t17 = 0.5f * t16;
-    c[2] = t17;
+    const float t9 = t2 + t8;
+    const float t10 = 0.5f * t9;
+    const float t11 = -t10;
+    c[1] = t11;
+    const float t12 = t8 - t2;
+    const float t13 = 0.5f * t12;
+    c[2] = t13;
 }
 
-/* gravity: 5 add/sub, 11 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
+/* gravity: 2 add/sub, 6 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
 void planar2_f32_gravity(const float q[PLANAR2_F32_DOF], float g[PLANAR2_F32_DOF])
 {
     float s0, c0;
@@ -95,25 +89,17 @@ void planar2_f32_gravity(const float q[PLANAR2_F32_DOF], float g[PLANAR2_F32_DOF
     planar2_f32_sincosf(q[1], &s1, &c1);
     const float t0 = 9.81f * s0;
     const float t1 = 9.81f * c0;
-    const float t2 = c1 * t0;
-    const float t3 = s1 * t1;
-    const float t4 = t2 + t3;
-    const float t5 = c1 * t1;
-    const float t6 = s1 * t0;
-    const float t7 = t5 - t6;
-    const float t8 = 1.5f * t4;
-    const float t9 = 1.5f * t7;
-    const float t10 = 0.6f * t7;
-    g[1] = t10;
-    const float t11 = s1 * t8;
-    const float t12 = c1 * t9;
-    const float t13 = t11 + t12;
-    const float t14 = t10 + t13;
-    const float t15 = t1 + t14;
-    g[0] = t15;
+    const float t2 = 24.525f * c0;
+    const float t3 = c1 * t1;
+    const float t4 = s1 * t0;
+    const float t5 = t3 - t4;
+    const float t6 = 0.6f * t5;
+    g[1] = t6;
+    const float t7 = t2 + t6;
+    g[0] = t7;
 }
 
-/* inverse_dynamics: 13 add/sub, 17 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
+/* inverse_dynamics: 10 add/sub, 14 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
 void planar2_f32_inverse_dynamics(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], const float qdd[PLANAR2_F32_DOF], float tau[PLANAR2_F32_DOF])
 {
     float s0, c0;
@@ -122,39 +108,33 @@ void planar2_f32_inverse_dynamics(const float q[PLANAR2_F32_DOF], const float qd
     planar2_f32_sincosf(q[1], &s1, &c1);
     const float t0 = 9.81f * s0;
     const float t1 = 9.81f * c0;
-    const float t2 = qd[0] * qd[0];
-    const float t3 = 0.7f * qdd[0];
-    const float t4 = t1 + t3;
-    const float t5 = t0 - t2;
-    const float t6 = qdd[0] + t1;
-    const float t7 = qd[0] + qd[1];
-    const float t8 = qdd[0] + qdd[1];
-    const float t9 = c1 * t5;
-    const float t10 = s1 * t6;
-    const float t11 = t9 + t10;
-    const float t12 = c1 * t6;
-    const float t13 = s1 * t5;
-    const float t14 = t12 - t13;
-    const float t15 = t7 * t7;
-    const float t16 = 1.5f * t11;
-    const float t17 = 1.5f * t14;
-    const float t18 = 0.6f * t15;
-    const float t19 = 0.6f * t8;
-    const float t20 = t16 - t18;
-    const float t21 = t17 + t19;
-    const float t22 = 0.34f * t8;
-    const float t23 = 0.6f * t14;
-    const float t24 = t22 + t23;
-    tau[1] = t24;
-    const float t25 = s1 * t20;
-    const float t26 = c1 * t21;
-    const float t27 = t25 + t26;
-    const float t28 = t24 + t27;
-    const float t29 = t4 + t28;
-    tau[0] = t29;
+    const float t2 = 24.525f * c0;
+    const float t3 = qd[0] * qd[0];
+    const float t4 = 2.2f * qdd[0];
+    const float t5 = t2 + t4;
+    const float t6 = t0 - t3;
+    const float t7 = qdd[0] + t1;
+    const float t8 = qd[0] + qd[1];
+    const float t9 = qdd[0] + qdd[1];
+    const float t10 = c1 * t7;
+    const float t11 = s1 * t6;
+    const float t12 = t10 - t11;
+    const float t13 = t8 * t8;
+    const float t14 = 0.6f * t13;
+    const float t15 = 0.6f * t9;
+    const float t16 = 0.34f * t9;
+    const float t17 = 0.6f * t12;
+    const float t18 = t16 + t17;
+    tau[1] = t18;
+    const float t19 = s1 * t14;
+    const float t20 = c1 * t15;
+    const float t21 = t20 - t19;
+    const float t22 = t18 + t21;
+    const float t23 = t5 + t22;
+    tau[0] = t23;
 }
 
-/* forward_dynamics: 16 add/sub, 22 mul, 1 div, 0 neg, 4 sin/cos, 0 sqrt */
+/* forward_dynamics: 12 add/sub, 18 mul, 1 div, 0 neg, 4 sin/cos, 0 sqrt */
 void planar2_f32_forward_dynamics(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], const float tau[PLANAR2_F32_DOF], float qdd[PLANAR2_F32_DOF])
 {
     float s0, c0;
@@ -163,43 +143,35 @@ void planar2_f32_forward_dynamics(const float q[PLANAR2_F32_DOF], const float qd
     planar2_f32_sincosf(q[1], &s1, &c1);
     const float t0 = 0.6f * c1;
     const float t1 = 1.2f * c1;
-    const float t2 = t1 + 1.84f;
-    const float t3 = 0.7f + t2;
-    const float t4 = 0.34f + t0;
-    const float t5 = 9.81f * s0;
-    const float t6 = 9.81f * c0;
-    const float t7 = s1 * t6;
-    const float t8 = c1 * t6;
-    const float t9 = qd[0] * qd[0];
-    const float t10 = t5 - t9;
-    const float t11 = qd[0] + qd[1];
-    const float t12 = c1 * t10;
-    const float t13 = s1 * t10;
-    const float t14 = t11 * t11;
-    const float t15 = 0.6f * t14;
-    const float t16 = t7 + t12;
-    const float t17 = t8 - t13;
-    const float t18 = 1.5f * t16;
-    const float t19 = 1.5f * t17;
-    const float t20 = t18 - t15;
-    const float t21 = 0.6f * t17;
-    const float t22 = s1 * t20;
-    const float t23 = c1 * t19;
-    const float t24 = t22 + t23;
-    const float t25 = t21 + t24;
-    const float t26 = t6 + t25;
-    const float t27 = tau[0] - t26;
-    const float t28 = tau[1] - t21;
-    const float t29 = 2.9411764f * t4;
-    const float t30 = t4 * t29;
-    const float t31 = t3 - t30;
-    const float t32 = 1.0f / t31;
-    const float t33 = t28 * t29;
-    const float t34 = t27 - t33;
-    const float t35 = t32 * t34;
-    qdd[0] = t35;
-    const float t36 = 2.9411764f * t28;
-    const float t37 = t29 * t35;
-    const float t38 = t36 - t37;
-    qdd[1] = t38;
+    const float t2 = t1 + 2.54f;
+    const float t3 = 0.34f + t0;
+    const float t4 = 9.81f * s0;
+    const float t5 = 9.81f * c0;
+    const float t6 = 24.525f * c0;
+    const float t7 = c1 * t5;
+    const float t8 = qd[0] * qd[0];
+    const float t9 = t4 - t8;
+    const float t10 = qd[0] + qd[1];
+    const float t11 = s1 * t9;
+    const float t12 = t10 * t10;
+    const float t13 = 0.6f * t12;
+    const float t14 = s1 * t13;
+    const float t15 = t7 - t11;
+    const float t16 = 0.6f * t15;
+    const float t17 = t16 - t14;
+    const float t18 = t6 + t17;
+    const float t19 = tau[0] - t18;
+    const float t20 = tau[1] - t16;
+    const float t21 = 2.9411764f * t3;
+    const float t22 = t3 * t21;
+    const float t23 = t2 - t22;
+    const float t24 = 1.0f / t23;
+    const float t25 = t20 * t21;
+    const float t26 = t19 - t25;
+    const float t27 = t24 * t26;
+    qdd[0] = t27;
+    const float t28 = 2.9411764f * t20;
+    const float t29 = t21 * t27;
+    const float t30 = t28 - t29;
+    qdd[1] = t30;
 }

@@ -29,6 +29,10 @@ include!("a1_f32.rs");
 include!("features_demo.rs");
 // features_demo_f32: 7 DOF, from urdf/features.urdf, f32
 include!("features_demo_f32.rs");
+// ur5: 6 DOF, from urdf/ur5.urdf
+include!("ur5.rs");
+// ur5_f32: 6 DOF, from urdf/ur5.urdf, f32
+include!("ur5_f32.rs");
 // sagittarius_control: controllers (armgen_runtime::control::Controller) from urdf/sagittarius.control.toml
 include!("sagittarius_control.rs");
 // planar2_control: controllers (armgen_runtime::control::Controller) from urdf/planar2.control.toml

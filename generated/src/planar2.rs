@@ -46,15 +46,14 @@ pub mod planar2 {
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `m` (out): mass matrix M(q) (kg m², kg m or kg), symmetric
     ///
-    /// Operations: 3 add/sub, 2 mul, 0 div, 0 neg, 1 sin/cos, 0 sqrt.
+    /// Operations: 2 add/sub, 2 mul, 0 div, 0 neg, 1 sin/cos, 0 sqrt.
     #[allow(clippy::approx_constant, clippy::excessive_precision)]
     pub fn mass_matrix(q: &[f64; DOF], m: &mut [[f64; DOF]; DOF]) {
         m[1][1] = 0.3400000000000001;
         let c1 = ::armgen_runtime::math::cos(q[1]);
         let mut t0 = 0.6000000000000001 * c1;
         let mut t1 = 1.2000000000000002 * c1;
-        t1 += 1.84;
-        t1 += 0.7;
+        t1 += 2.54;
         m[0][0] = t1;
         t0 += 0.3400000000000001;
         m[0][1] = t0;
@@ -66,29 +65,25 @@ pub mod planar2 {
     /// * `qd`: joint velocities (rad/s or m/s)
     /// * `c` (out): Coriolis matrix C(q, q̇), Christoffel-consistent
     ///
-    /// Operations: 7 add/sub, 10 mul, 0 div, 1 neg, 2 sin/cos, 0 sqrt.
+    /// Operations: 4 add/sub, 8 mul, 0 div, 2 neg, 1 sin/cos, 0 sqrt.
     #[allow(clippy::approx_constant, clippy::excessive_precision)]
     pub fn coriolis_matrix(q: &[f64; DOF], qd: &[f64; DOF], c: &mut [[f64; DOF]; DOF]) {
         c[1][1] = 0.0;
-        let (s1, c1) = ::armgen_runtime::math::sincos(q[1]);
+        let s1 = ::armgen_runtime::math::sin(q[1]);
         let mut t0 = qd[0] + qd[1];
         let mut t1 = qd[1] * s1;
         t1 *= 0.6000000000000001;
         let mut t2 = -t1;
         c[0][0] = t2;
         t2 = qd[0] * s1;
-        let mut t3 = qd[0] * c1;
-        t3 *= 1.5;
         t0 *= 0.6000000000000001;
-        t0 += t3;
-        t2 *= 0.6000000000000001;
-        t0 = t3 - t0;
         t0 *= s1;
-        t3 = t0 - t2;
-        t3 -= t1;
-        t3 *= 0.5;
-        c[0][1] = t3;
-        t0 = t2 - t0;
+        t2 *= 0.6000000000000001;
+        t0 += t2;
+        t2 = t1 + t0;
+        t2 *= 0.5;
+        t2 = -t2;
+        c[0][1] = t2;
         t0 -= t1;
         t0 *= 0.5;
         c[1][0] = t0;
@@ -98,28 +93,20 @@ pub mod planar2 {
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `g` (out): gravity torques G(q) (N m or N)
     ///
-    /// Operations: 5 add/sub, 11 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt.
+    /// Operations: 2 add/sub, 6 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt.
     #[allow(clippy::approx_constant, clippy::excessive_precision)]
     pub fn gravity(q: &[f64; DOF], g: &mut [f64; DOF]) {
         let (s0, c0) = ::armgen_runtime::math::sincos(q[0]);
         let (s1, c1) = ::armgen_runtime::math::sincos(q[1]);
         let mut t0 = 9.81 * s0;
-        let t1 = 9.81 * c0;
-        let mut t2 = c1 * t0;
-        let mut t3 = s1 * t1;
-        t2 += t3;
-        t3 = c1 * t1;
+        let mut t1 = 9.81 * c0;
+        let t2 = 24.525000000000002 * c0;
+        t1 *= c1;
         t0 *= s1;
-        t0 = t3 - t0;
-        t2 *= 1.5;
-        t3 = 1.5 * t0;
+        t0 = t1 - t0;
         t0 *= 0.6000000000000001;
         g[1] = t0;
-        t2 *= s1;
-        t3 *= c1;
-        t2 += t3;
         t0 += t2;
-        t0 += t1;
         g[0] = t0;
     }
     /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (recursive Newton–Euler).
@@ -129,7 +116,7 @@ pub mod planar2 {
     /// * `qdd`: joint accelerations (rad/s² or m/s²)
     /// * `tau` (out): joint torques/forces (N m or N)
     ///
-    /// Operations: 13 add/sub, 17 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt.
+    /// Operations: 10 add/sub, 14 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt.
     #[allow(clippy::approx_constant, clippy::excessive_precision)]
     pub fn inverse_dynamics(
         q: &[f64; DOF],
@@ -141,35 +128,29 @@ pub mod planar2 {
         let (s1, c1) = ::armgen_runtime::math::sincos(q[1]);
         let mut t0 = 9.81 * s0;
         let mut t1 = 9.81 * c0;
-        let mut t2 = qd[0] * qd[0];
-        let mut t3 = 0.7 * qdd[0];
-        t3 += t1;
-        t0 -= t2;
+        let mut t2 = 24.525000000000002 * c0;
+        let mut t3 = qd[0] * qd[0];
+        let mut t4 = 2.2 * qdd[0];
+        t2 += t4;
+        t0 -= t3;
         t1 += qdd[0];
-        t2 = qd[0] + qd[1];
-        let mut t4 = qdd[0] + qdd[1];
-        let mut t5 = c1 * t0;
-        let mut t6 = s1 * t1;
-        t5 += t6;
+        t3 = qd[0] + qd[1];
+        t4 = qdd[0] + qdd[1];
         t1 *= c1;
         t0 *= s1;
         t0 = t1 - t0;
-        t1 = t2 * t2;
-        t2 = 1.5 * t5;
-        t5 = 1.5 * t0;
+        t1 = t3 * t3;
         t1 *= 0.6000000000000001;
-        t6 = 0.6000000000000001 * t4;
-        t1 = t2 - t1;
-        t2 = t5 + t6;
+        t3 = 0.6000000000000001 * t4;
         t4 *= 0.3400000000000001;
         t0 *= 0.6000000000000001;
         t0 += t4;
         tau[1] = t0;
         t1 *= s1;
-        t2 *= c1;
-        t1 += t2;
+        t3 *= c1;
+        t1 = t3 - t1;
         t0 += t1;
-        t0 += t3;
+        t0 += t2;
         tau[0] = t0;
     }
     /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)), by a sparse LᵀDL solve (no inverse).
@@ -179,7 +160,7 @@ pub mod planar2 {
     /// * `tau`: joint torques/forces (N m or N)
     /// * `qdd` (out): joint accelerations (rad/s² or m/s²)
     ///
-    /// Operations: 16 add/sub, 22 mul, 1 div, 0 neg, 4 sin/cos, 0 sqrt.
+    /// Operations: 12 add/sub, 18 mul, 1 div, 0 neg, 4 sin/cos, 0 sqrt.
     #[allow(clippy::approx_constant, clippy::excessive_precision)]
     pub fn forward_dynamics(
         q: &[f64; DOF],
@@ -191,30 +172,22 @@ pub mod planar2 {
         let (s1, c1) = ::armgen_runtime::math::sincos(q[1]);
         let mut t0 = 0.6000000000000001 * c1;
         let mut t1 = 1.2000000000000002 * c1;
-        t1 += 1.84;
-        t1 += 0.7;
+        t1 += 2.54;
         t0 += 0.3400000000000001;
         let mut t2 = 9.81 * s0;
         let mut t3 = 9.81 * c0;
-        let mut t4 = s1 * t3;
-        let mut t5 = c1 * t3;
-        let mut t6 = qd[0] * qd[0];
-        t2 -= t6;
-        t6 = qd[0] + qd[1];
-        let t7 = c1 * t2;
+        let mut t4 = 24.525000000000002 * c0;
+        t3 *= c1;
+        let mut t5 = qd[0] * qd[0];
+        t2 -= t5;
+        t5 = qd[0] + qd[1];
         t2 *= s1;
-        t6 *= t6;
-        t6 *= 0.6000000000000001;
-        t4 += t7;
-        t2 = t5 - t2;
-        t4 *= 1.5;
-        t5 = 1.5 * t2;
-        t4 -= t6;
+        t5 *= t5;
+        t5 *= 0.6000000000000001;
+        t5 *= s1;
+        t2 = t3 - t2;
         t2 *= 0.6000000000000001;
-        t4 *= s1;
-        t5 *= c1;
-        t4 += t5;
-        t4 += t2;
+        t3 = t2 - t5;
         t3 += t4;
         t3 = tau[0] - t3;
         t2 = tau[1] - t2;

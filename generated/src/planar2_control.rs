@@ -223,7 +223,7 @@ pub mod planar2_control {
         /// * `z_next` (out): observer state after this step
         /// * `u_applied` (out): joint torque B u of the clipped command (the observer's next input)
         ///
-        /// Operations: 55 add/sub, 52 mul, 1 div, 0 neg, 4 sin/cos, 0 sqrt.
+        /// Operations: 51 add/sub, 48 mul, 1 div, 0 neg, 4 sin/cos, 0 sqrt.
         #[allow(clippy::approx_constant, clippy::excessive_precision)]
         pub fn kernel(
             q: &[f64; DOF],
@@ -249,79 +249,71 @@ pub mod planar2_control {
             let mut t3 = qd[1] - qd_ref[1];
             let mut t4 = 0.6000000000000001 * c1;
             let mut t5 = 1.2000000000000002 * c1;
-            t5 += 1.84;
-            let t6 = 0.7 + t5;
-            let t7 = 0.3400000000000001 + t4;
-            let mut t8 = 9.81 * s0;
-            let mut t9 = 9.81 * c0;
-            let mut t10 = qd[0] * qd[0];
-            t8 -= t10;
-            t10 = qd[0] + qd[1];
-            let mut t11 = c1 * t8;
-            let mut t12 = s1 * t9;
-            t11 += t12;
-            t12 = c1 * t9;
-            t8 *= s1;
-            t8 = t12 - t8;
-            t10 *= t10;
-            t11 *= 1.5;
-            t12 = 1.5 * t8;
-            t10 *= 0.6000000000000001;
-            t10 = t11 - t10;
+            t5 += 2.54;
+            let t6 = 0.3400000000000001 + t4;
+            let mut t7 = 9.81 * s0;
+            let mut t8 = 9.81 * c0;
+            let mut t9 = qd[0] * qd[0];
+            let mut t10 = 24.525000000000002 * c0;
+            t7 -= t9;
+            t9 = qd[0] + qd[1];
+            t8 *= c1;
+            t7 *= s1;
+            t7 = t8 - t7;
+            t8 = t9 * t9;
             t8 *= 0.6000000000000001;
-            t10 *= s1;
-            t11 = c1 * t12;
-            t10 += t11;
-            t10 += t8;
+            t7 *= 0.6000000000000001;
+            t8 *= s1;
+            t8 = t7 - t8;
+            t8 += t10;
+            t9 = 20.0 * qd[0];
+            t10 = 4.0 * qd[1];
             t9 += t10;
-            t10 = 20.0 * qd[0];
-            t11 = 4.0 * qd[1];
+            t10 = 4.0 * qd[0];
+            let mut t11 = 10.0 * qd[1];
             t10 += t11;
-            t11 = 4.0 * qd[0];
-            t12 = 10.0 * qd[1];
-            t11 += t12;
-            t12 = z[0] * primed[0];
-            let mut t13 = 1.0 - primed[0];
-            let mut t14 = d_hold[0] - t10;
-            t14 *= t13;
-            t12 += t14;
-            t14 = z[1] * primed[0];
-            let mut t15 = d_hold[1] - t11;
-            t13 *= t15;
-            t13 += t14;
-            t14 = t9 - u_prev[0];
+            t11 = z[0] * primed[0];
+            let mut t12 = 1.0 - primed[0];
+            let mut t13 = d_hold[0] - t9;
+            t13 *= t12;
+            t11 += t13;
+            t13 = z[1] * primed[0];
+            let mut t14 = d_hold[1] - t10;
+            t12 *= t14;
+            t12 += t13;
+            t13 = t8 - u_prev[0];
+            t13 -= t9;
+            t13 -= t11;
+            t14 = t7 - u_prev[1];
             t14 -= t10;
             t14 -= t12;
-            t15 = t8 - u_prev[1];
-            t15 -= t11;
-            t15 -= t13;
-            t5 += 0.74;
+            let mut t15 = t5 + 0.04;
             t4 += 0.3480000000000001;
             let t16 = 2.7777777777777772 * t4;
             t4 *= t16;
-            t4 = t5 - t4;
+            t4 = t15 - t4;
             t4 = 1.0 / t4;
-            t5 = t15 * t16;
-            t5 = t14 - t5;
-            t4 *= t5;
-            t5 = 2.7777777777777772 * t15;
+            t15 = t14 * t16;
+            t13 -= t15;
+            t4 *= t13;
+            t13 = 2.7777777777777772 * t14;
             t14 = t16 * t4;
-            t5 -= t14;
+            t13 -= t14;
             t14 = 0.04 * t4;
-            t15 = 0.008 * t5;
+            t15 = 0.008 * t13;
             t14 += t15;
             t4 *= 0.008;
-            t5 *= 0.02;
-            t4 += t5;
-            t5 = primed[0] * t14;
-            t5 += t12;
-            z_next[0] = t5;
-            t4 *= primed[0];
+            t13 *= 0.02;
             t4 += t13;
+            t13 = primed[0] * t14;
+            t11 += t13;
+            z_next[0] = t11;
+            t4 *= primed[0];
+            t4 += t12;
             z_next[1] = t4;
-            t5 += t10;
-            d_hat[0] = t5;
-            t4 += t11;
+            t9 += t11;
+            d_hat[0] = t9;
+            t4 += t10;
             d_hat[1] = t4;
             t10 = 82.6086956521739 * t0;
             t11 = 57.60869565217392 * t1;
@@ -339,15 +331,15 @@ pub mod planar2_control {
             t0 += t1;
             t1 = qdd_ref[0] + t10;
             t0 = qdd_ref[1] - t0;
-            t2 = t6 * t1;
-            t2 += t9;
-            t3 = t7 * t0;
+            t2 = t5 * t1;
+            t2 += t8;
+            t3 = t6 * t0;
             t2 += t3;
-            t1 *= t7;
-            t1 += t8;
+            t1 *= t6;
+            t1 += t7;
             t0 *= 0.3400000000000001;
             t0 += t1;
-            t1 = t2 - t5;
+            t1 = t2 - t9;
             t0 -= t4;
             t2 = 0.5 * t1;
             tau_raw[0] = t2;
@@ -378,7 +370,7 @@ pub mod planar2_control {
         /// * `u_c` (out): u_c = M q̈_ref + C(q, q̇) q̇_ref + G − d̂ (feed-forward and compensation, N m)
         /// * `u_f` (out): u_f = M Ā [e; ė] + C(q, q̇) ė (state feedback, N m)
         ///
-        /// Operations: 49 add/sub, 57 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt.
+        /// Operations: 40 add/sub, 42 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt.
         #[allow(clippy::approx_constant, clippy::excessive_precision)]
         pub fn split(
             q: &[f64; DOF],
@@ -402,32 +394,20 @@ pub mod planar2_control {
             let mut t7 = qd[1] - t3;
             let mut t8 = t4 * t4;
             t4 += t5;
-            t5 = c1 * t8;
-            t8 *= s1;
+            t5 = s1 * t8;
             t4 *= t4;
-            t5 *= 1.5;
-            let mut t9 = 1.5 * t8;
             t4 *= 0.6000000000000001;
-            t4 += t5;
-            t5 = 0.6000000000000001 * t8;
+            t5 *= 0.6000000000000001;
             t4 *= s1;
-            t8 = c1 * t9;
-            t4 = t8 - t4;
-            t4 += t5;
+            t4 = t5 - t4;
             t8 = t6 * t6;
             t6 += t7;
-            t7 = c1 * t8;
-            t8 *= s1;
+            t7 = s1 * t8;
             t6 *= t6;
-            t7 *= 1.5;
-            t9 = 1.5 * t8;
             t6 *= 0.6000000000000001;
-            t6 += t7;
-            t7 = 0.6000000000000001 * t8;
+            t7 *= 0.6000000000000001;
             t6 *= s1;
-            t8 = c1 * t9;
-            t6 = t8 - t6;
-            t6 += t7;
+            t6 = t7 - t6;
             t4 -= t6;
             t4 *= 0.25;
             t5 -= t7;
@@ -446,20 +426,14 @@ pub mod planar2_control {
             t0 += t1;
             t1 = 28.869565217391305 * t3;
             t0 += t1;
-            t1 = 0.7 * t6;
+            t1 = 2.2 * t6;
             t0 = t6 - t0;
-            t2 = s1 * t6;
-            t3 = c1 * t6;
-            t2 *= 1.5;
-            t6 = 1.5 * t3;
-            t7 = 0.6000000000000001 * t0;
-            t6 += t7;
+            t2 = c1 * t6;
+            t3 = 0.6000000000000001 * t0;
             t0 *= 0.3400000000000001;
-            t3 *= 0.6000000000000001;
-            t0 += t3;
-            t2 *= s1;
-            t3 = c1 * t6;
-            t2 += t3;
+            t2 *= 0.6000000000000001;
+            t0 += t2;
+            t2 = c1 * t3;
             t2 += t0;
             t1 += t2;
             t1 += t4;
@@ -469,31 +443,25 @@ pub mod planar2_control {
             t0 = 9.81 * s0;
             t1 = 9.81 * c0;
             t2 = qd[0] * qd[0];
-            t3 = 0.7 * qdd_ref[0];
-            t3 += t1;
+            t3 = 2.2 * qdd_ref[0];
+            t6 = 24.525000000000002 * c0;
+            t3 += t6;
             t0 -= t2;
             t1 += qdd_ref[0];
             t2 = qd[0] + qd[1];
             t6 = qdd_ref[0] + qdd_ref[1];
-            t7 = c1 * t0;
-            t8 = s1 * t1;
-            t7 += t8;
             t1 *= c1;
             t0 *= s1;
             t0 = t1 - t0;
             t1 = t2 * t2;
-            t2 = 1.5 * t7;
-            t7 = 1.5 * t0;
             t1 *= 0.6000000000000001;
-            t8 = 0.6000000000000001 * t6;
-            t1 = t2 - t1;
-            t2 = t7 + t8;
+            t2 = 0.6000000000000001 * t6;
             t6 *= 0.3400000000000001;
             t0 *= 0.6000000000000001;
             t0 += t6;
             t1 *= s1;
             t2 *= c1;
-            t1 += t2;
+            t1 = t2 - t1;
             t1 += t0;
             t1 += t3;
             t1 -= t4;
@@ -645,7 +613,7 @@ pub mod planar2_control {
         /// * `tau` (out): command u, clipped to the torque limits
         /// * `tau_raw` (out): command before clipping
         ///
-        /// Operations: 22 add/sub, 23 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt.
+        /// Operations: 19 add/sub, 20 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt.
         #[allow(clippy::approx_constant, clippy::excessive_precision)]
         pub fn kernel(
             q: &[f64; DOF],
@@ -673,31 +641,25 @@ pub mod planar2_control {
             t2 = 9.81 * s0;
             t3 = 9.81 * c0;
             let mut t4 = qd[0] * qd[0];
-            let mut t5 = 0.7 * t0;
-            t5 += t3;
+            let mut t5 = 2.2 * t0;
+            let t6 = 24.525000000000002 * c0;
+            t5 += t6;
             t2 -= t4;
             t3 += t0;
             t4 = qd[0] + qd[1];
             t0 += t1;
-            t1 = c1 * t2;
-            let mut t6 = s1 * t3;
-            t1 += t6;
-            t3 *= c1;
+            t1 = c1 * t3;
             t2 *= s1;
-            t2 = t3 - t2;
-            t3 = t4 * t4;
-            t1 *= 1.5;
-            t4 = 1.5 * t2;
-            t3 *= 0.6000000000000001;
-            t6 = 0.6000000000000001 * t0;
-            t1 -= t3;
-            t3 = t4 + t6;
-            t0 *= 0.3400000000000001;
+            t1 -= t2;
+            t2 = t4 * t4;
             t2 *= 0.6000000000000001;
-            t0 += t2;
-            t1 *= s1;
+            t3 = 0.6000000000000001 * t0;
+            t0 *= 0.3400000000000001;
+            t1 *= 0.6000000000000001;
+            t0 += t1;
+            t1 = s1 * t2;
             t2 = c1 * t3;
-            t1 += t2;
+            t1 = t2 - t1;
             t1 += t0;
             t1 += t5;
             t2 = 0.5 * t1;
@@ -871,7 +833,7 @@ pub mod planar2_control {
         /// * `tau` (out): command u, clipped to the torque limits
         /// * `tau_raw` (out): command before clipping
         ///
-        /// Operations: 16 add/sub, 20 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt.
+        /// Operations: 13 add/sub, 15 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt.
         #[allow(clippy::approx_constant, clippy::excessive_precision)]
         pub fn kernel(
             q: &[f64; DOF],
@@ -894,20 +856,12 @@ pub mod planar2_control {
             t4 += 0.5;
             let mut t5 = 9.81 * s0;
             let mut t6 = 9.81 * c0;
-            let mut t7 = c1 * t5;
-            let mut t8 = s1 * t6;
-            t7 += t8;
-            t8 = c1 * t6;
+            let t7 = 24.525000000000002 * c0;
+            t6 *= c1;
             t5 *= s1;
-            t5 = t8 - t5;
-            t7 *= 1.5;
-            t8 = 1.5 * t5;
+            t5 = t6 - t5;
             t5 *= 0.6000000000000001;
-            t7 *= s1;
-            t8 *= c1;
-            t7 += t8;
-            t7 += t5;
-            t6 += t7;
+            t6 = t7 + t5;
             t0 *= 50.0;
             t0 *= t4;
             t2 *= 5.0;
@@ -1090,7 +1044,7 @@ pub mod planar2_control {
         /// * `tau` (out): command u, clipped to the torque limits
         /// * `tau_raw` (out): command before clipping
         ///
-        /// Operations: 45 add/sub, 48 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt.
+        /// Operations: 38 add/sub, 36 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt.
         #[allow(clippy::approx_constant, clippy::excessive_precision)]
         pub fn kernel(
             q: &[f64; DOF],
@@ -1124,26 +1078,19 @@ pub mod planar2_control {
             t8 = qdd_ref[1] - t8;
             let mut t9 = 9.81 * s0;
             let mut t10 = 9.81 * c0;
-            let mut t11 = 0.7 * t7;
-            t11 += t10;
+            let mut t11 = 2.2 * t7;
+            let t12 = 24.525000000000002 * c0;
+            t11 += t12;
             t10 += t7;
             t7 += t8;
-            t8 = c1 * t9;
-            let mut t12 = s1 * t10;
-            t8 += t12;
-            t10 *= c1;
+            t8 = c1 * t10;
             t9 *= s1;
-            t9 = t10 - t9;
-            t8 *= 1.5;
-            t10 = 1.5 * t9;
-            t12 = 0.6000000000000001 * t7;
-            t10 += t12;
+            t8 -= t9;
+            t9 = 0.6000000000000001 * t7;
             t7 *= 0.3400000000000001;
-            t9 *= 0.6000000000000001;
-            t7 += t9;
-            t8 *= s1;
-            t9 = c1 * t10;
-            t8 += t9;
+            t8 *= 0.6000000000000001;
+            t7 += t8;
+            t8 = c1 * t9;
             t8 += t7;
             t8 += t11;
             t5 = qd_ref[0] - t5;
@@ -1154,32 +1101,20 @@ pub mod planar2_control {
             t6 = qd[1] - t6;
             t11 = t9 * t9;
             t9 += t10;
-            t10 = c1 * t11;
-            t11 *= s1;
+            t10 = s1 * t11;
             t9 *= t9;
-            t10 *= 1.5;
-            t12 = 1.5 * t11;
             t9 *= 0.6000000000000001;
-            t9 += t10;
-            t10 = 0.6000000000000001 * t11;
+            t10 *= 0.6000000000000001;
             t9 *= s1;
-            t11 = c1 * t12;
-            t9 = t11 - t9;
-            t9 += t10;
+            t9 = t10 - t9;
             t11 = t5 * t5;
             t5 += t6;
-            t6 = c1 * t11;
-            t11 *= s1;
+            t6 = s1 * t11;
             t5 *= t5;
-            t6 *= 1.5;
-            t12 = 1.5 * t11;
             t5 *= 0.6000000000000001;
-            t5 += t6;
-            t6 = 0.6000000000000001 * t11;
+            t6 *= 0.6000000000000001;
             t5 *= s1;
-            t11 = c1 * t12;
-            t5 = t11 - t5;
-            t5 += t6;
+            t5 = t6 - t5;
             t5 = t9 - t5;
             t5 *= 0.25;
             t6 = t10 - t6;

@@ -34,8 +34,53 @@ pub fn snake(name: &str) -> String {
     if C_KEYWORDS.contains(&out.as_str()) || RUST_KEYWORDS.contains(&out.as_str()) {
         out.push('_');
     }
+    // `<name>.h` must not shadow a system header: with `-I` on the output folder, the C library's
+    // own `#include <features.h>` (from <stdint.h>) would pick up a robot called "features".
+    if SYSTEM_HEADERS.contains(&out.as_str()) {
+        out.push_str("_robot");
+    }
     out
 }
+
+/// Basenames of C standard and common POSIX/glibc headers.
+const SYSTEM_HEADERS: &[&str] = &[
+    "alloca",
+    "assert",
+    "complex",
+    "ctype",
+    "endian",
+    "errno",
+    "features",
+    "fenv",
+    "float",
+    "inttypes",
+    "iso646",
+    "limits",
+    "locale",
+    "malloc",
+    "math",
+    "memory",
+    "setjmp",
+    "signal",
+    "stdalign",
+    "stdarg",
+    "stdatomic",
+    "stdbool",
+    "stddef",
+    "stdint",
+    "stdio",
+    "stdlib",
+    "stdnoreturn",
+    "string",
+    "strings",
+    "tgmath",
+    "threads",
+    "time",
+    "uchar",
+    "unistd",
+    "wchar",
+    "wctype",
+];
 
 /// Upper camel case of [`snake`], for Rust type names.
 pub fn camel(name: &str) -> String {
@@ -63,5 +108,7 @@ mod tests {
         assert_eq!(snake("Panda Arm"), "panda_arm");
         assert_eq!(camel("panda_arm"), "PandaArm");
         assert_eq!(snake("--"), "robot");
+        assert_eq!(snake("features"), "features_robot");
+        assert_eq!(snake("Math"), "math_robot");
     }
 }

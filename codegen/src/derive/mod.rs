@@ -107,6 +107,49 @@ fn to_parent<S: Scalar>(b: &Body, j: &JointTrig<S>, v: &V3<S>) -> V3<S> {
     cmul(&b.rot, &j.rz(v))
 }
 
+/// Body `b`'s joint origin split along its joint axis: `pos = slide · rot e_z + normal`, with
+/// `slide = (rotᵀ pos)_z`. For DH-like frames `normal = (a, 0, 0)`. `None` when the split would
+/// not make the constant offset sparser (then the plain cross product with `pos` is cheaper).
+fn split_origin(b: &Body) -> Option<(f64, [f64; 3])> {
+    let axis = [b.rot[0][2], b.rot[1][2], b.rot[2][2]];
+    let slide = axis[0] * b.pos[0] + axis[1] * b.pos[1] + axis[2] * b.pos[2];
+    let scale = b.pos.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut normal = [0.0; 3];
+    for k in 0..3 {
+        let v = b.pos[k] - slide * axis[k];
+        normal[k] = if v.abs() <= 1e-13 * scale { 0.0 } else { v };
+    }
+    let nnz = |v: &[f64; 3]| v.iter().filter(|x| **x != 0.0).count();
+    let prismatic = b.motion == Motion::Prismatic;
+    (prismatic || (slide != 0.0 && nnz(&normal) < nnz(&b.pos))).then_some((slide, normal))
+}
+
+/// Moves a wrench (moment about the body origin, force), body coordinates, into the parent's
+/// coordinates about the parent origin: `f_p = rot Rz f`, `n_p = rot Rz n + origin × f_p`.
+///
+/// The translation is applied in two parts where that is cheaper: the slide along the joint axis
+/// in the joint frame (`(d + q) e_z × f`, 2 products) and the common normal in the parent frame
+/// (1 nonzero for DH-like frames) — 14 instead of 18 operations for the moment of a DH link.
+fn wrench_to_parent<S: Scalar>(b: &Body, j: &JointTrig<S>, n: &V3<S>, f: &V3<S>) -> (V3<S>, V3<S>) {
+    match split_origin(b) {
+        Some((slide, normal)) => {
+            let (fj, nj) = (j.rz(f), j.rz(n));
+            let d = match b.motion {
+                Motion::Revolute => j.q.lit(slide),
+                Motion::Prismatic => j.q + j.q.lit(slide),
+            };
+            let nj = [nj[0] - d * fj[1], nj[1] + d * fj[0], nj[2]];
+            let fp = cmul(&b.rot, &fj);
+            let np = add(&cmul(&b.rot, &nj), &cross(&lit3(&j.q, &normal), &fp));
+            (np, fp)
+        }
+        None => {
+            let fp = to_parent(b, j, f);
+            (add(&to_parent(b, j, n), &cross(&origin(b, j), &fp)), fp)
+        }
+    }
+}
+
 fn inertia_times<S: Scalar>(i: &[[f64; 3]; 3], w: &V3<S>) -> V3<S> {
     cmul(i, w)
 }
@@ -178,8 +221,7 @@ pub fn rnea<S: Scalar>(model: &Model, jt: &[JointTrig<S>], qd: &[S], qdd: &[S], 
         };
         if let Some(p) = b.parent {
             let j = &jt[i];
-            let fp = to_parent(b, j, &f[i]);
-            let mp = add(&to_parent(b, j, &m[i]), &cross(&origin(b, j), &fp));
+            let (mp, fp) = wrench_to_parent(b, j, &m[i], &f[i]);
             f[p] = add(&f[p], &fp);
             m[p] = add(&m[p], &mp);
         }
@@ -246,8 +288,7 @@ pub fn momentum_parts<S: Scalar>(model: &Model, jt: &[JointTrig<S>], qd: &[S]) -
         };
         if let Some(par) = b.parent {
             let j = &jt[i];
-            let lp = to_parent(b, j, &lin[i]);
-            let ap = add(&to_parent(b, j, &ang[i]), &cross(&origin(b, j), &lp));
+            let (ap, lp) = wrench_to_parent(b, j, &ang[i], &lin[i]);
             lin[par] = add(&lin[par], &lp);
             ang[par] = add(&ang[par], &ap);
         }
@@ -377,9 +418,7 @@ pub struct CrbaParts<S> {
 
 /// Moves a force from body `k`'s coordinates to its parent's.
 fn force_to_parent<S: Scalar>(b: &Body, j: &JointTrig<S>, f: &Force<S>) -> Force<S> {
-    let fp = to_parent(b, j, &f.1);
-    let np = add(&to_parent(b, j, &f.0), &cross(&origin(b, j), &fp));
-    (np, fp)
+    wrench_to_parent(b, j, &f.0, &f.1)
 }
 
 /// The component of a force along body `b`'s joint axis S (S · f).

@@ -16,7 +16,7 @@
 
 use crate::desc::{Description, JointDesc, JointKind, Limits, LinkDesc};
 use crate::error::{Error, Location, Result};
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
@@ -66,11 +66,14 @@ struct Inertia {
     iyz: f64,
 }
 
+/// Rotations about x and z, exact for angles within [`crate::desc::ANGLE_SNAP`] of a multiple of π/2.
 fn rx(a: f64) -> Matrix3<f64> {
-    Rotation3::from_axis_angle(&Vector3::x_axis(), a).into_inner()
+    let (s, c) = crate::desc::sin_cos_snapped(a);
+    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
 }
 fn rz(a: f64) -> Matrix3<f64> {
-    Rotation3::from_axis_angle(&Vector3::z_axis(), a).into_inner()
+    let (s, c) = crate::desc::sin_cos_snapped(a);
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
 /// Parses a DH table. The returned description has passed [`Description::validate`].
