@@ -333,6 +333,13 @@ fn print_controller(cu: &armgen::control::ControlUnit, design: &armgen::control:
 }
 
 fn main() -> ExitCode {
+    // Like other Unix filters, end quietly when the reader goes away (`armgen stats | head`)
+    // instead of panicking on the failed write: Rust ignores SIGPIPE by default.
+    #[cfg(unix)]
+    // SAFETY: called first thing in main, before any thread exists; SIG_DFL is a valid handler.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

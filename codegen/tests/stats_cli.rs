@@ -51,3 +51,29 @@ fn stats_table_has_a_row_per_function() {
     }
     assert!(md.contains("| inverse_dynamics / RNEA |") && md.contains("n = 2: RNEA 78 mul + 62 add = 140"), "{md}");
 }
+
+/// A reader that goes away (`armgen stats ... | head -c 10`) ends armgen quietly, like other Unix
+/// filters, instead of a "failed printing to stdout" panic.
+#[cfg(unix)]
+#[test]
+fn closed_stdout_is_not_a_panic() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_armgen"))
+        .args(["stats", "urdf/quadruped_a1.urdf", "--json"])
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take()); // close the read end before armgen writes
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(out.status.signal(), Some(libc_sigpipe()), "status {:?}, stderr {stderr}", out.status);
+}
+
+#[cfg(unix)]
+fn libc_sigpipe() -> i32 {
+    13 // SIGPIPE on Linux and the BSDs
+}
