@@ -11,7 +11,7 @@
 # machine) calls one function N times and then 2N times, cycling over 16 fixed states; the
 # instruction count of the whole program (`Collected`) differs by exactly N calls plus N loop
 # iterations (about 10 instructions each for loading the state and the loop), so
-# (I(2N) - I(N)) / N is the instructions per call. The full HOFA controller step
+# (I(2N) - I(N)) / N is the instructions per call. The fused M, C, G entry point is measured for every robot; the full HOFA controller step
 # (<name>_hofa_step: input checks, observer, law, saturation, state update) is measured for
 # robots whose controller is generated. Without -std=..., gcc compiles in its GNU mode, which
 # contracts a*b + c into FMA instructions at x86-64-v3.
@@ -43,8 +43,8 @@ instructions() {
 
 echo "Instructions per call (callgrind, $CC $FLAGS, (I(2N) - I(N)) / N with N = $N):"
 echo
-echo "| robot | DOF | ID | M | C | G | FD | HOFA step |"
-echo "|---|---:|---:|---:|---:|---:|---:|---:|"
+echo "| robot | DOF | ID | M | C | G | FD | M, C, G fused | HOFA step |"
+echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|"
 for r in $robots; do
   up=$(echo "$r" | tr '[:lower:]' '[:upper:]')
   [ -f "$GEN/c/$r.c" ] || { echo "error: $GEN/c/$r.c is missing" >&2; exit 1; }
@@ -66,7 +66,7 @@ for r in $robots; do
 #define DOF ${up}_DOF
 #define K 16
 static double q[K][DOF], qd[K][DOF], x[K][DOF];
-static double out[DOF * DOF];
+static double out[DOF * DOF], out_c[DOF * DOF], out_g[DOF];
 static double next(unsigned long long *s) {
   *s = *s * 6364136223846793005ULL + 1442695040888963407ULL;
   return (double)(*s >> 11) / 9007199254740992.0 * 2.0 - 1.0; /* [-1, 1) */
@@ -91,14 +91,16 @@ int main(int argc, char **argv) {
     case 2: ${r}_coriolis_matrix(q[k], qd[k], out); break;
     case 3: ${r}_gravity(q[k], out); break;
     case 4: ${r}_forward_dynamics(q[k], qd[k], x[k], out); break;
+    case 5: ${r}_mass_coriolis_gravity(q[k], qd[k], out, out_c, out_g); break;
 #if $control
-    case 5: status |= ${r}_hofa_step(&st, q[k], qd[k], x[k], qd[k], x[k], out${dhat}); break;
+    case 6: status |= ${r}_hofa_step(&st, q[k], qd[k], x[k], qd[k], x[k], out${dhat}); break;
 #endif
     default: return 2;
     }
   }
   double sum = 0.0;
-  for (int i = 0; i < DOF * DOF; i++) sum += out[i];
+  for (int i = 0; i < DOF * DOF; i++) sum += out[i] + out_c[i];
+  for (int i = 0; i < DOF; i++) sum += out_g[i];
 #if $control
   printf("%g %u %g\n", sum, status, d_hat[0]);
 #else
@@ -112,9 +114,9 @@ EOF
   # shellcheck disable=SC2086
   "$CC" $FLAGS -I"$GEN/c" "$work/harness.c" "${srcs[@]}" -o "$work/harness" -lm
   row="| $r | $dof |"
-  last=4
-  [ $control = 1 ] && last=5
-  for f in 0 1 2 3 4 5; do
+  last=5
+  [ $control = 1 ] && last=6
+  for f in 0 1 2 3 4 5 6; do
     if [ $f -gt $last ]; then row="$row – |"; continue; fi
     echo "  $r: function $f" >&2
     a=$(instructions "$work/harness" $f "$N")

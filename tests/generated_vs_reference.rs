@@ -19,7 +19,7 @@ fn check_robot(e: &Entry) {
         assert_eq!(imp.joint_names, reference.joint_names(), "{}: joint order", e.name);
     }
     let mut states = States::new(e, 42);
-    let mut worst = [[0.0f64; 5]; 2];
+    let mut worst = [[0.0f64; 6]; 2];
     for _ in 0..STATES {
         let (q, qd, qdd) = states.sample();
         let (vq, vqd, vqdd) =
@@ -30,19 +30,24 @@ fn check_robot(e: &Entry) {
         let want_tau = reference.inverse_dynamics(&vq, &vqd, &vqdd);
         let want_fd = reference.forward_dynamics(&vq, &vqd, &want_tau).as_slice().to_vec();
         for (k, imp) in [&rust, &c].into_iter().enumerate() {
+            let (fm, fc, fg) = (imp.mass_coriolis_gravity)(&q, &qd);
+            let fused =
+                rel_err(&fm, &want_m, 1e-12).max(rel_err(&fc, &want_c, 1e-12)).max(rel_err(&fg, &want_g, 1e-12));
             let errs = [
                 rel_err(&(imp.mass_matrix)(&q), &want_m, 1e-12),
                 rel_err(&(imp.coriolis_matrix)(&q, &qd), &want_c, 1e-12),
                 rel_err(&(imp.gravity)(&q), &want_g, 1e-12),
                 rel_err(&(imp.inverse_dynamics)(&q, &qd, &qdd), want_tau.as_slice(), 1e-12),
                 rel_err(&(imp.forward_dynamics)(&q, &qd, want_tau.as_slice()), &want_fd, 1e-12),
+                fused,
             ];
             for (w, e) in worst[k].iter_mut().zip(errs) {
                 *w = w.max(e);
             }
         }
     }
-    let names = ["mass_matrix", "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics"];
+    let names =
+        ["mass_matrix", "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics", "mass_coriolis_gravity"];
     for (k, lang) in ["Rust", "C"].iter().enumerate() {
         for (f, w) in names.iter().zip(worst[k]) {
             println!("{:18} {lang:4} {f:18} max rel err {w:.2e}", e.name);

@@ -50,6 +50,8 @@ pub type Fn1 = Box<dyn Fn(&[f64]) -> Vec<f64>>;
 pub type Fn2 = Box<dyn Fn(&[f64], &[f64]) -> Vec<f64>>;
 /// f(q, q̇, x) → flat output.
 pub type Fn3 = Box<dyn Fn(&[f64], &[f64], &[f64]) -> Vec<f64>>;
+/// `(q, qd) -> (M, C, G)`, matrices row-major.
+pub type FnMcg = Box<dyn Fn(&[f64], &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>)>;
 
 /// Dynamics of one robot behind flat slices (row-major matrices), whatever implements them.
 pub struct Dyn {
@@ -60,6 +62,7 @@ pub struct Dyn {
     pub gravity: Fn1,
     pub inverse_dynamics: Fn3,
     pub forward_dynamics: Fn3,
+    pub mass_coriolis_gravity: FnMcg,
 }
 
 fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
@@ -96,6 +99,11 @@ pub fn rust<R: Dynamics<N> + 'static, const N: usize>() -> Dyn {
             R::forward_dynamics(&arr(q), &arr(qd), &arr(tau), &mut a);
             a.to_vec()
         }),
+        mass_coriolis_gravity: Box::new(|q, qd| {
+            let (mut m, mut c, mut g) = ([[0.0; N]; N], [[0.0; N]; N], [0.0; N]);
+            R::mass_coriolis_gravity(&arr(q), &arr(qd), &mut m, &mut c, &mut g);
+            (m.iter().flatten().copied().collect(), c.iter().flatten().copied().collect(), g.to_vec())
+        }),
     }
 }
 
@@ -108,12 +116,13 @@ pub struct CFns {
     pub gravity: unsafe extern "C" fn(*const f64, *mut f64),
     pub inverse_dynamics: unsafe extern "C" fn(*const f64, *const f64, *const f64, *mut f64),
     pub forward_dynamics: unsafe extern "C" fn(*const f64, *const f64, *const f64, *mut f64),
+    pub mass_coriolis_gravity: unsafe extern "C" fn(*const f64, *const f64, *mut f64, *mut f64, *mut f64),
 }
 
 /// Declares the C API of a generated robot and returns its [`CFns`].
 #[macro_export]
 macro_rules! c_robot {
-    ($dof:expr, $names:ident, $mm:ident, $cm:ident, $g:ident, $id:ident, $fd:ident) => {{
+    ($dof:expr, $names:ident, $mm:ident, $cm:ident, $g:ident, $id:ident, $fd:ident, $mcg:ident) => {{
         unsafe extern "C" {
             static $names: [*const std::ffi::c_char; $dof];
             fn $mm(q: *const f64, m: *mut f64);
@@ -121,6 +130,7 @@ macro_rules! c_robot {
             fn $g(q: *const f64, g: *mut f64);
             fn $id(q: *const f64, qd: *const f64, qdd: *const f64, tau: *mut f64);
             fn $fd(q: *const f64, qd: *const f64, tau: *const f64, qdd: *mut f64);
+            fn $mcg(q: *const f64, qd: *const f64, m: *mut f64, c: *mut f64, g: *mut f64);
         }
         $crate::CFns {
             dof: $dof,
@@ -130,6 +140,7 @@ macro_rules! c_robot {
             gravity: $g,
             inverse_dynamics: $id,
             forward_dynamics: $fd,
+            mass_coriolis_gravity: $mcg,
         }
     }};
 }
@@ -140,6 +151,7 @@ pub fn c(f: CFns) -> Dyn {
     let joint_names =
         (0..n).map(|i| unsafe { std::ffi::CStr::from_ptr(*f.names.add(i)) }.to_str().unwrap().to_string()).collect();
     let (mm, cm, g, id, fd) = (f.mass_matrix, f.coriolis_matrix, f.gravity, f.inverse_dynamics, f.forward_dynamics);
+    let mcg = f.mass_coriolis_gravity;
     Dyn {
         dof: n,
         joint_names,
@@ -173,6 +185,12 @@ pub fn c(f: CFns) -> Dyn {
             unsafe { fd(q.as_ptr(), qd.as_ptr(), tau.as_ptr(), out.as_mut_ptr()) };
             out
         }),
+        mass_coriolis_gravity: Box::new(move |q, qd| {
+            assert!(q.len() == n && qd.len() == n);
+            let (mut m, mut c, mut gv) = (vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n]);
+            unsafe { mcg(q.as_ptr(), qd.as_ptr(), m.as_mut_ptr(), c.as_mut_ptr(), gv.as_mut_ptr()) };
+            (m, c, gv)
+        }),
     }
 }
 
@@ -202,7 +220,8 @@ fn c_for(name: &str) -> Dyn {
             sagittarius_coriolis_matrix,
             sagittarius_gravity,
             sagittarius_inverse_dynamics,
-            sagittarius_forward_dynamics
+            sagittarius_forward_dynamics,
+            sagittarius_mass_coriolis_gravity
         ),
         "sagittarius_urdf" => c_robot!(
             6,
@@ -211,7 +230,8 @@ fn c_for(name: &str) -> Dyn {
             sagittarius_urdf_coriolis_matrix,
             sagittarius_urdf_gravity,
             sagittarius_urdf_inverse_dynamics,
-            sagittarius_urdf_forward_dynamics
+            sagittarius_urdf_forward_dynamics,
+            sagittarius_urdf_mass_coriolis_gravity
         ),
         "planar2" => c_robot!(
             2,
@@ -220,7 +240,8 @@ fn c_for(name: &str) -> Dyn {
             planar2_coriolis_matrix,
             planar2_gravity,
             planar2_inverse_dynamics,
-            planar2_forward_dynamics
+            planar2_forward_dynamics,
+            planar2_mass_coriolis_gravity
         ),
         "panda" => c_robot!(
             7,
@@ -229,7 +250,8 @@ fn c_for(name: &str) -> Dyn {
             panda_coriolis_matrix,
             panda_gravity,
             panda_inverse_dynamics,
-            panda_forward_dynamics
+            panda_forward_dynamics,
+            panda_mass_coriolis_gravity
         ),
         "a1" => c_robot!(
             12,
@@ -238,7 +260,8 @@ fn c_for(name: &str) -> Dyn {
             a1_coriolis_matrix,
             a1_gravity,
             a1_inverse_dynamics,
-            a1_forward_dynamics
+            a1_forward_dynamics,
+            a1_mass_coriolis_gravity
         ),
         "features_demo" => c_robot!(
             7,
@@ -247,7 +270,8 @@ fn c_for(name: &str) -> Dyn {
             features_demo_coriolis_matrix,
             features_demo_gravity,
             features_demo_inverse_dynamics,
-            features_demo_forward_dynamics
+            features_demo_forward_dynamics,
+            features_demo_mass_coriolis_gravity
         ),
         "ur5" => c_robot!(
             6,
@@ -256,7 +280,8 @@ fn c_for(name: &str) -> Dyn {
             ur5_coriolis_matrix,
             ur5_gravity,
             ur5_inverse_dynamics,
-            ur5_forward_dynamics
+            ur5_forward_dynamics,
+            ur5_mass_coriolis_gravity
         ),
         other => panic!("no C registered for {other}"),
     })

@@ -186,7 +186,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             );
             for f in &output.unit.functions {
                 println!(
-                    "  {:18} {:6} ops ({})",
+                    "  {:21} {:6} ops ({})",
                     f.name,
                     f.op_count().total(),
                     armgen::back::ops_comment(&f.op_count())
@@ -321,7 +321,7 @@ fn print_controller(cu: &armgen::control::ControlUnit, design: &armgen::control:
     for law in &cu.laws {
         let f = &law.kernel;
         println!(
-            "  {:18} {:6} ops ({})",
+            "  {:21} {:6} ops ({})",
             format!("{}_step", law.kind.id()),
             f.op_count().total(),
             armgen::back::ops_comment(&f.op_count())

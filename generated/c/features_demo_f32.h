@@ -42,6 +42,16 @@ void features_demo_f32_coriolis_matrix(const float q[FEATURES_DEMO_F32_DOF], con
 void features_demo_f32_gravity(const float q[FEATURES_DEMO_F32_DOF], float g[FEATURES_DEMO_F32_DOF]);
 
 /**
+ * M(q), C(q, q̇) and G(q) in one pass, for model-based controllers: the three share sines, cosines, rotations and composite inertias, so this costs much less than the three functions called in turn.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param m [out] mass matrix M(q) (kg m², kg m or kg), symmetric
+ * @param c [out] Coriolis matrix C(q, q̇), Christoffel-consistent
+ * @param g [out] gravity torques G(q) (N m or N)
+ */
+void features_demo_f32_mass_coriolis_gravity(const float q[FEATURES_DEMO_F32_DOF], const float qd[FEATURES_DEMO_F32_DOF], float m[FEATURES_DEMO_F32_DOF * FEATURES_DEMO_F32_DOF], float c[FEATURES_DEMO_F32_DOF * FEATURES_DEMO_F32_DOF], float g[FEATURES_DEMO_F32_DOF]);
+
+/**
  * Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (recursive Newton–Euler).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)

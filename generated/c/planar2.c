@@ -101,6 +101,51 @@ void planar2_gravity(const double q[PLANAR2_DOF], double g[PLANAR2_DOF])
     g[0] = t7;
 }
 
+/* mass_coriolis_gravity: 8 add/sub, 16 mul, 0 div, 2 neg, 4 sin/cos, 0 sqrt */
+void planar2_mass_coriolis_gravity(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], double m[PLANAR2_DOF * PLANAR2_DOF], double c[PLANAR2_DOF * PLANAR2_DOF], double g[PLANAR2_DOF])
+{
+    m[3] = 0.3400000000000001;
+    c[3] = 0.0;
+    double s0, c0;
+    planar2_sincos(q[0], &s0, &c0);
+    double s1, c1;
+    planar2_sincos(q[1], &s1, &c1);
+    const double t0 = 0.6000000000000001 * c1;
+    const double t1 = 1.2000000000000002 * c1;
+    const double t2 = t1 + 2.54;
+    m[0] = t2;
+    const double t3 = 0.3400000000000001 + t0;
+    m[1] = t3;
+    m[2] = t3;
+    const double t4 = 9.81 * s0;
+    const double t5 = 9.81 * c0;
+    const double t6 = 24.525000000000002 * c0;
+    const double t7 = c1 * t5;
+    const double t8 = s1 * t4;
+    const double t9 = t7 - t8;
+    const double t10 = 0.6000000000000001 * t9;
+    g[1] = t10;
+    const double t11 = t6 + t10;
+    g[0] = t11;
+    const double t12 = qd[0] + qd[1];
+    const double t13 = qd[1] * s1;
+    const double t14 = 0.6000000000000001 * t13;
+    const double t15 = -t14;
+    c[0] = t15;
+    const double t16 = qd[0] * s1;
+    const double t17 = 0.6000000000000001 * t12;
+    const double t18 = s1 * t17;
+    const double t19 = 0.6000000000000001 * t16;
+    const double t20 = t18 + t19;
+    const double t21 = t14 + t20;
+    const double t22 = 0.5 * t21;
+    const double t23 = -t22;
+    c[1] = t23;
+    const double t24 = t20 - t14;
+    const double t25 = 0.5 * t24;
+    c[2] = t25;
+}
+
 /* inverse_dynamics: 10 add/sub, 14 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
 void planar2_inverse_dynamics(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double qdd[PLANAR2_DOF], double tau[PLANAR2_DOF])
 {

@@ -42,6 +42,16 @@ void planar2_coriolis_matrix(const double q[PLANAR2_DOF], const double qd[PLANAR
 void planar2_gravity(const double q[PLANAR2_DOF], double g[PLANAR2_DOF]);
 
 /**
+ * M(q), C(q, q̇) and G(q) in one pass, for model-based controllers: the three share sines, cosines, rotations and composite inertias, so this costs much less than the three functions called in turn.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param m [out] mass matrix M(q) (kg m², kg m or kg), symmetric
+ * @param c [out] Coriolis matrix C(q, q̇), Christoffel-consistent
+ * @param g [out] gravity torques G(q) (N m or N)
+ */
+void planar2_mass_coriolis_gravity(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], double m[PLANAR2_DOF * PLANAR2_DOF], double c[PLANAR2_DOF * PLANAR2_DOF], double g[PLANAR2_DOF]);
+
+/**
  * Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (recursive Newton–Euler).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)

@@ -99,6 +99,51 @@ void planar2_f32_gravity(const float q[PLANAR2_F32_DOF], float g[PLANAR2_F32_DOF
     g[0] = t7;
 }
 
+/* mass_coriolis_gravity: 8 add/sub, 16 mul, 0 div, 2 neg, 4 sin/cos, 0 sqrt */
+void planar2_f32_mass_coriolis_gravity(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], float m[PLANAR2_F32_DOF * PLANAR2_F32_DOF], float c[PLANAR2_F32_DOF * PLANAR2_F32_DOF], float g[PLANAR2_F32_DOF])
+{
+    m[3] = 0.34f;
+    c[3] = 0.0f;
+    float s0, c0;
+    planar2_f32_sincosf(q[0], &s0, &c0);
+    float s1, c1;
+    planar2_f32_sincosf(q[1], &s1, &c1);
+    const float t0 = 0.6f * c1;
+    const float t1 = 1.2f * c1;
+    const float t2 = t1 + 2.54f;
+    m[0] = t2;
+    const float t3 = 0.34f + t0;
+    m[1] = t3;
+    m[2] = t3;
+    const float t4 = 9.81f * s0;
+    const float t5 = 9.81f * c0;
+    const float t6 = 24.525f * c0;
+    const float t7 = c1 * t5;
+    const float t8 = s1 * t4;
+    const float t9 = t7 - t8;
+    const float t10 = 0.6f * t9;
+    g[1] = t10;
+    const float t11 = t6 + t10;
+    g[0] = t11;
+    const float t12 = qd[0] + qd[1];
+    const float t13 = qd[1] * s1;
+    const float t14 = 0.6f * t13;
+    const float t15 = -t14;
+    c[0] = t15;
+    const float t16 = qd[0] * s1;
+    const float t17 = 0.6f * t12;
+    const float t18 = s1 * t17;
+    const float t19 = 0.6f * t16;
+    const float t20 = t18 + t19;
+    const float t21 = t14 + t20;
+    const float t22 = 0.5f * t21;
+    const float t23 = -t22;
+    c[1] = t23;
+    const float t24 = t20 - t14;
+    const float t25 = 0.5f * t24;
+    c[2] = t25;
+}
+
 /* inverse_dynamics: 10 add/sub, 14 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
 void planar2_f32_inverse_dynamics(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], const float qdd[PLANAR2_F32_DOF], float tau[PLANAR2_F32_DOF])
 {

@@ -40,6 +40,15 @@ pub mod planar2 {
         ) {
             forward_dynamics(q, qd, tau, qdd)
         }
+        fn mass_coriolis_gravity(
+            q: &[f64; DOF],
+            qd: &[f64; DOF],
+            m: &mut [[f64; DOF]; DOF],
+            c: &mut [[f64; DOF]; DOF],
+            g: &mut [f64; DOF],
+        ) {
+            mass_coriolis_gravity(q, qd, m, c, g)
+        }
     }
     /// Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm).
     ///
@@ -108,6 +117,62 @@ pub mod planar2 {
         g[1] = t0;
         t0 += t2;
         g[0] = t0;
+    }
+    /// M(q), C(q, q̇) and G(q) in one pass, for model-based controllers: the three share sines, cosines, rotations and composite inertias, so this costs much less than the three functions called in turn.
+    ///
+    /// * `q`: joint positions (rad for revolute, m for prismatic joints)
+    /// * `qd`: joint velocities (rad/s or m/s)
+    /// * `m` (out): mass matrix M(q) (kg m², kg m or kg), symmetric
+    /// * `c` (out): Coriolis matrix C(q, q̇), Christoffel-consistent
+    /// * `g` (out): gravity torques G(q) (N m or N)
+    ///
+    /// Operations: 8 add/sub, 16 mul, 0 div, 2 neg, 4 sin/cos, 0 sqrt.
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub fn mass_coriolis_gravity(
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        m: &mut [[f64; DOF]; DOF],
+        c: &mut [[f64; DOF]; DOF],
+        g: &mut [f64; DOF],
+    ) {
+        m[1][1] = 0.3400000000000001;
+        c[1][1] = 0.0;
+        let (s0, c0) = ::armgen_runtime::math::sincos(q[0]);
+        let (s1, c1) = ::armgen_runtime::math::sincos(q[1]);
+        let mut t0 = 0.6000000000000001 * c1;
+        let mut t1 = 1.2000000000000002 * c1;
+        t1 += 2.54;
+        m[0][0] = t1;
+        t0 += 0.3400000000000001;
+        m[0][1] = t0;
+        m[1][0] = t0;
+        t0 = 9.81 * s0;
+        t1 = 9.81 * c0;
+        let mut t2 = 24.525000000000002 * c0;
+        t1 *= c1;
+        t0 *= s1;
+        t0 = t1 - t0;
+        t0 *= 0.6000000000000001;
+        g[1] = t0;
+        t0 += t2;
+        g[0] = t0;
+        t0 = qd[0] + qd[1];
+        t1 = qd[1] * s1;
+        t1 *= 0.6000000000000001;
+        t2 = -t1;
+        c[0][0] = t2;
+        t2 = qd[0] * s1;
+        t0 *= 0.6000000000000001;
+        t0 *= s1;
+        t2 *= 0.6000000000000001;
+        t0 += t2;
+        t2 = t1 + t0;
+        t2 *= 0.5;
+        t2 = -t2;
+        c[0][1] = t2;
+        t0 -= t1;
+        t0 *= 0.5;
+        c[1][0] = t0;
     }
     /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (recursive Newton–Euler).
     ///

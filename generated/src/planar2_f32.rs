@@ -81,6 +81,62 @@ pub mod planar2_f32 {
         t0 += t2;
         g[0] = t0;
     }
+    /// M(q), C(q, q̇) and G(q) in one pass, for model-based controllers: the three share sines, cosines, rotations and composite inertias, so this costs much less than the three functions called in turn.
+    ///
+    /// * `q`: joint positions (rad for revolute, m for prismatic joints)
+    /// * `qd`: joint velocities (rad/s or m/s)
+    /// * `m` (out): mass matrix M(q) (kg m², kg m or kg), symmetric
+    /// * `c` (out): Coriolis matrix C(q, q̇), Christoffel-consistent
+    /// * `g` (out): gravity torques G(q) (N m or N)
+    ///
+    /// Operations: 8 add/sub, 16 mul, 0 div, 2 neg, 4 sin/cos, 0 sqrt.
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub fn mass_coriolis_gravity(
+        q: &[f32; DOF],
+        qd: &[f32; DOF],
+        m: &mut [[f32; DOF]; DOF],
+        c: &mut [[f32; DOF]; DOF],
+        g: &mut [f32; DOF],
+    ) {
+        m[1][1] = 0.34;
+        c[1][1] = 0.0;
+        let (s0, c0) = ::armgen_runtime::math::sincosf(q[0]);
+        let (s1, c1) = ::armgen_runtime::math::sincosf(q[1]);
+        let mut t0 = 0.6 * c1;
+        let mut t1 = 1.2 * c1;
+        t1 += 2.54;
+        m[0][0] = t1;
+        t0 += 0.34;
+        m[0][1] = t0;
+        m[1][0] = t0;
+        t0 = 9.81 * s0;
+        t1 = 9.81 * c0;
+        let mut t2 = 24.525 * c0;
+        t1 *= c1;
+        t0 *= s1;
+        t0 = t1 - t0;
+        t0 *= 0.6;
+        g[1] = t0;
+        t0 += t2;
+        g[0] = t0;
+        t0 = qd[0] + qd[1];
+        t1 = qd[1] * s1;
+        t1 *= 0.6;
+        t2 = -t1;
+        c[0][0] = t2;
+        t2 = qd[0] * s1;
+        t0 *= 0.6;
+        t0 *= s1;
+        t2 *= 0.6;
+        t0 += t2;
+        t2 = t1 + t0;
+        t2 *= 0.5;
+        t2 = -t2;
+        c[0][1] = t2;
+        t0 -= t1;
+        t0 *= 0.5;
+        c[1][0] = t0;
+    }
     /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (recursive Newton–Euler).
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)

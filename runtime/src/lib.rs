@@ -37,4 +37,17 @@ pub trait Dynamics<const N: usize> {
     fn inverse_dynamics(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], tau: &mut [f64; N]);
     /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)), without forming an inverse.
     fn forward_dynamics(q: &[f64; N], qd: &[f64; N], tau: &[f64; N], qdd: &mut [f64; N]);
+    /// M(q), C(q, q̇) and G(q) together. Generated code overrides this with one fused pass that
+    /// shares the work of the three; the default calls them in turn.
+    fn mass_coriolis_gravity(
+        q: &[f64; N],
+        qd: &[f64; N],
+        m: &mut [[f64; N]; N],
+        c: &mut [[f64; N]; N],
+        g: &mut [f64; N],
+    ) {
+        Self::mass_matrix(q, m);
+        Self::coriolis_matrix(q, qd, c);
+        Self::gravity(q, g);
+    }
 }

@@ -318,6 +318,15 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
         .map(|(k, f)| function_parts(f, options.precision, runtime_text, unit.joints.len(), k))
         .unzip();
     let has = |n: &str| unit.functions.iter().any(|f| f.name == n);
+    let fused = if has("mass_coriolis_gravity") {
+        quote! {
+            fn mass_coriolis_gravity(
+                q: &[f64; DOF], qd: &[f64; DOF], m: &mut [[f64; DOF]; DOF], c: &mut [[f64; DOF]; DOF], g: &mut [f64; DOF],
+            ) { mass_coriolis_gravity(q, qd, m, c, g) }
+        }
+    } else {
+        quote!()
+    };
     let dynamics_impl = if options.precision == Precision::F64
         && ["mass_matrix", "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics"].iter().all(|n| has(n))
     {
@@ -329,6 +338,7 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
                 fn gravity(q: &[f64; DOF], g: &mut [f64; DOF]) { gravity(q, g) }
                 fn inverse_dynamics(q: &[f64; DOF], qd: &[f64; DOF], qdd: &[f64; DOF], tau: &mut [f64; DOF]) { inverse_dynamics(q, qd, qdd, tau) }
                 fn forward_dynamics(q: &[f64; DOF], qd: &[f64; DOF], tau: &[f64; DOF], qdd: &mut [f64; DOF]) { forward_dynamics(q, qd, tau, qdd) }
+                #fused
             }
         }
     } else {

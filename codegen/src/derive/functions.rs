@@ -1,5 +1,5 @@
-//! Traces the algorithms of [`crate::derive`] into the five dynamics functions of the generated
-//! API, and schedules them.
+//! Traces the algorithms of [`crate::derive`] into the dynamics functions of the generated API
+//! (M, C, G, inverse and forward dynamics, and M, C, G fused), and schedules them.
 //!
 //! The Coriolis matrix is the Christoffel one,
 //! `C_ij = Σ_k ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k`, computed without Christoffel
@@ -48,7 +48,8 @@ fn ids(v: &[Sym<'_>]) -> Vec<Id> {
     v.iter().map(|s| s.id()).collect()
 }
 
-/// Traces and schedules mass matrix, Coriolis matrix, gravity, inverse and forward dynamics.
+/// Traces and schedules mass matrix, Coriolis matrix, gravity, their fused form, inverse and
+/// forward dynamics.
 pub fn dynamics_functions(model: &Model) -> Vec<Function> {
     let n = model.dof();
     let g = Graph::new();
@@ -89,14 +90,14 @@ pub fn dynamics_functions(model: &Model) -> Vec<Function> {
             "mass_matrix",
             "Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm).",
             vec![pq()],
-            vec![(param("m", n), m_flat)],
+            vec![(param("m", n), m_flat.clone())],
         ),
         Function::build(
             &g,
             "coriolis_matrix",
             "Christoffel-consistent Coriolis matrix C(q, q̇): C q̇ is the Coriolis and centrifugal torque and Ṁ − 2C is skew-symmetric.",
             vec![pq(), pqd()],
-            vec![(param("c", n), c_flat)],
+            vec![(param("c", n), c_flat.clone())],
         ),
         Function::build(
             &g,
@@ -104,6 +105,13 @@ pub fn dynamics_functions(model: &Model) -> Vec<Function> {
             "Gravity torque G(q) = ∂V/∂q (Newton–Euler with zero velocity and acceleration).",
             vec![pq()],
             vec![(param("g", n), ids(&grav))],
+        ),
+        Function::build(
+            &g,
+            "mass_coriolis_gravity",
+            "M(q), C(q, q̇) and G(q) in one pass, for model-based controllers: the three share sines, cosines, rotations and composite inertias, so this costs much less than the three functions called in turn.",
+            vec![pq(), pqd()],
+            vec![(param("m", n), m_flat.clone()), (param("c", n), c_flat.clone()), (param("g", n), ids(&grav))],
         ),
         Function::build(
             &g,
