@@ -227,3 +227,27 @@ fn steady_error_is_set_by_observer_bandwidth() {
     eprintln!("RMS ‖e‖ t ≥ 2 s, reference c=10 and 2 F: {stiff:.3e}");
     assert!(stiff < fast / 2.0, "2 F, c = 10: {stiff:.3e} vs F, c = 10: {fast:.3e}");
 }
+
+/// `armgen simulate --dt` other than the controllers' design period says, in the table and on
+/// stderr, that it is a sample-period mismatch (the generated observer and ramps assume 1 ms).
+#[test]
+fn other_dt_is_reported_as_a_sample_period_mismatch() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |dt: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_armgen"))
+            .args(["simulate", "--controller", "hofa", "--duration", "0.05", "--dt", dt, "--out"])
+            .arg(dir.path())
+            .output()
+            .unwrap()
+    };
+    let other = run("0.0005");
+    assert!(other.status.success(), "{}", String::from_utf8_lossy(&other.stderr));
+    assert!(String::from_utf8_lossy(&other.stderr).contains("Sample-period mismatch"));
+    let md = std::fs::read_to_string(dir.path().join("simulate.md")).unwrap();
+    assert!(md.contains("Sample-period mismatch") && md.contains("every 0.0005 s"), "{md}");
+    let same = run("0.001");
+    assert!(same.status.success());
+    assert!(!String::from_utf8_lossy(&same.stderr).contains("mismatch"));
+    let md = std::fs::read_to_string(dir.path().join("simulate.md")).unwrap();
+    assert!(!md.contains("Sample-period mismatch"), "{md}");
+}

@@ -134,6 +134,20 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
     if let Some(dt) = o.dt {
         scenario.dt = dt;
     }
+    let design_dt = armgen_generated::sagittarius_control::DT;
+    // The generated controllers' observer discretisation and gain ramps assume their design
+    // period: another --dt is a sample-period mismatch experiment, and says so up front (a law
+    // that diverges because of it then fails with this explanation already printed).
+    let mismatch_note = ((scenario.dt - design_dt).abs() > 1e-12 * design_dt).then(|| {
+        let note = format!(
+            "Sample-period mismatch: the generated controllers were designed for dt = {design_dt} s \
+             (urdf/sagittarius.control.toml; their observer step and gain ramps assume it) and run here every {} s. \
+             To study another rate, set dt in the spec and regenerate.\n\n",
+            scenario.dt
+        );
+        eprintln!("note: {}", note.trim_end());
+        note
+    });
     scenario.mismatch = o.mismatch;
     scenario.noise = o.noise;
     scenario.disturbance = o.disturbance;
@@ -195,6 +209,9 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
         if scenario.torque_limits.is_some() { "on (robot file efforts, at the actuator)" } else { "off" },
         if scenario.disturbance { "seed disturbance on" } else { "no disturbance" },
     );
+    if let Some(note) = &mismatch_note {
+        table.push_str(note);
+    }
     table.push_str(&output::table(&metrics, scenario.duration));
     for t in &traces {
         if t.bad_steps > 0 {
