@@ -57,6 +57,18 @@ pub struct Body {
     pub offset: f64,
 }
 
+impl Body {
+    /// Stores mass, first moment and inertia about the origin, with noise snapped to exact zero
+    /// (relative 1e-13) and the inertia symmetrised.
+    fn set_inertia(&mut self, mass: f64, mut h: Vector3<f64>, mut i: Matrix3<f64>) {
+        snap(h.as_mut_slice(), SNAP);
+        snap(i.as_mut_slice(), SNAP);
+        self.mass = mass;
+        self.h = [h.x, h.y, h.z];
+        self.inertia = to_arr3(&(0.5 * (i + i.transpose())));
+    }
+}
+
 /// The model the algorithms are traced on.
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -328,16 +340,7 @@ fn regroup_inertia(bodies: &mut [Body]) {
             }
         };
         let (parent, rot, pos) = (b.parent, from_arr3(&b.rot), Vector3::from(b.pos));
-        {
-            let b = &mut bodies[i];
-            let mut rest_h = h - moved_h;
-            let mut rest_i = inertia - moved_i;
-            snap(rest_h.as_mut_slice(), SNAP);
-            snap(rest_i.as_mut_slice(), SNAP);
-            b.mass -= moved_m;
-            b.h = [rest_h.x, rest_h.y, rest_h.z];
-            b.inertia = to_arr3(&(0.5 * (rest_i + rest_i.transpose())));
-        }
+        bodies[i].set_inertia(b.mass - moved_m, h - moved_h, inertia - moved_i);
         let Some(p) = parent else { continue };
         // The moved part in parent coordinates, about the parent origin:
         // I' = R I Rᵀ − m [p]×² − [p]×[h']× − [h']×[p]×, h' = R h.
@@ -345,14 +348,9 @@ fn regroup_inertia(bodies: &mut [Body]) {
         let (px, hx) = (pos.cross_matrix(), hr.cross_matrix());
         let di = rot * moved_i * rot.transpose() - moved_m * px * px - px * hx - hx * px;
         let dh = hr + moved_m * pos;
-        let pb = &mut bodies[p];
-        pb.mass += moved_m;
-        let mut ph = Vector3::from(pb.h) + dh;
-        let mut pi = from_arr3(&pb.inertia) + di;
-        snap(ph.as_mut_slice(), SNAP);
-        snap(pi.as_mut_slice(), SNAP);
-        pb.h = [ph.x, ph.y, ph.z];
-        pb.inertia = to_arr3(&(0.5 * (pi + pi.transpose())));
+        let pb = &bodies[p];
+        let (pm, ph, pi) = (pb.mass + moved_m, Vector3::from(pb.h) + dh, from_arr3(&pb.inertia) + di);
+        bodies[p].set_inertia(pm, ph, pi);
     }
 }
 
@@ -499,13 +497,7 @@ impl Model {
         optimise_frames(&mut bodies, &mut inertias);
         normalise_offsets(&mut bodies);
         for (b, inertia) in bodies.iter_mut().zip(&inertias) {
-            let mut h = inertia.h;
-            let mut i = inertia.i;
-            snap(h.as_mut_slice(), SNAP);
-            snap(i.as_mut_slice(), SNAP);
-            b.mass = inertia.m;
-            b.h = [h.x, h.y, h.z];
-            b.inertia = to_arr3(&(0.5 * (i + i.transpose())));
+            b.set_inertia(inertia.m, inertia.h, inertia.i);
         }
         // A subtree without mass and inertia makes M singular.
         let n = bodies.len();

@@ -70,10 +70,6 @@ fn closed_stdout_is_not_a_panic() {
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("panicked"), "{stderr}");
-    assert_eq!(out.status.signal(), Some(libc_sigpipe()), "status {:?}, stderr {stderr}", out.status);
-}
-
-#[cfg(unix)]
-fn libc_sigpipe() -> i32 {
-    13 // SIGPIPE on Linux and the BSDs
+    const SIGPIPE: i32 = 13; // on Linux and the BSDs
+    assert_eq!(out.status.signal(), Some(SIGPIPE), "status {:?}, stderr {stderr}", out.status);
 }

@@ -416,11 +416,6 @@ pub struct CrbaParts<S> {
     composite: Vec<SymInertia<S>>,
 }
 
-/// Moves a force from body `k`'s coordinates to its parent's.
-fn force_to_parent<S: Scalar>(b: &Body, j: &JointTrig<S>, f: &Force<S>) -> Force<S> {
-    wrench_to_parent(b, j, &f.0, &f.1)
-}
-
 /// The component of a force along body `b`'s joint axis S (S · f).
 fn along_axis<S: Scalar>(b: &Body, f: &Force<S>) -> S {
     match b.motion {
@@ -457,7 +452,7 @@ pub fn crba_parts<S: Scalar>(model: &Model, jt: &[JointTrig<S>]) -> CrbaParts<S>
         let mut col = vec![(i, force)];
         let mut k = i;
         while let Some(p) = model.bodies[k].parent {
-            force = force_to_parent(&model.bodies[k], &jt[k], &force);
+            force = wrench_to_parent(&model.bodies[k], &jt[k], &force.0, &force.1);
             let v = along_axis(&model.bodies[p], &force);
             mm[i][p] = v;
             mm[p][i] = v;
@@ -532,7 +527,7 @@ pub fn momentum_jacobian<S: Scalar>(model: &Model, jt: &[JointTrig<S>], qd: &[S]
         let mut force = (hn, hf);
         let mut k = i;
         while let Some(p) = model.bodies[k].parent {
-            force = force_to_parent(&model.bodies[k], &jt[k], &force);
+            force = wrench_to_parent(&model.bodies[k], &jt[k], &force.0, &force.1);
             nm[p][i] = along_axis(&model.bodies[p], &force);
             k = p;
         }
