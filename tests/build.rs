@@ -5,17 +5,11 @@ fn main() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../generated/c");
     let mut build = cc::Build::new();
     build.opt_level(2).warnings_into_errors(true);
-    for flag in [
-        "-std=c99",
-        "-Wall",
-        "-Wextra",
-        "-Wpedantic",
-        "-Wconversion",
-        "-Wdouble-promotion",
-        "-Wshadow",
-        "-Wcast-qual",
-        "-Werror",
-    ] {
+    // The one list of strict flags (also used by `armgen check` and the CI scripts).
+    let flags_file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cli/strict-c-flags.txt");
+    println!("cargo:rerun-if-changed={}", flags_file.display());
+    let flags = std::fs::read_to_string(&flags_file).expect("cli/strict-c-flags.txt exists");
+    for flag in flags.split_whitespace() {
         build.flag(flag);
     }
     let mut sources: Vec<_> = std::fs::read_dir(&dir)

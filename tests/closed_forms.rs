@@ -84,7 +84,7 @@ fn sagittarius_dh_and_urdf_agree() {
 #[test]
 fn planar_arm_standard_dh_equals_urdf() {
     // planar2.toml is the same arm as a standard-DH table; compare through the IR evaluator.
-    let dh = armgen::Generator::from_file(root().join("urdf/planar2.toml")).unwrap().generate().unwrap();
+    let dh = armgen::Config::new(root().join("urdf/planar2.toml")).generate().unwrap();
     let (urdf, _) = implementations("planar2");
     let e = entry("planar2");
     let mut states = States::new(&e, 4);

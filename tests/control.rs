@@ -23,17 +23,18 @@ fn spec_path(name: &str) -> std::path::PathBuf {
 }
 
 fn design_for(e: &Entry, spec_text: Option<&str>) -> armgen::Result<Design> {
-    let mut gen = armgen::Generator::from_description(description(e));
+    let mut gen = armgen::Config::from_description(description(e));
+    gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
     match spec_text {
-        None => gen.controller(spec_path(&e.name))?,
+        None => gen.controller(spec_path(&e.name)),
         Some(t) => {
             let dir = tempdir();
             let p = dir.join("spec.control.toml");
             std::fs::write(&p, t).unwrap();
-            gen.controller(&p)?
+            gen.controller(&p)
         }
     };
-    Ok(gen.controller_design().unwrap().clone())
+    Ok(gen.controller_design()?.expect("a controller was configured"))
 }
 
 fn tempdir() -> std::path::PathBuf {
@@ -244,9 +245,10 @@ fn hofa_split_matches_reference() {
 #[test]
 fn traced_laws_of_every_robot_match_the_reference() {
     for e in bundled() {
-        let mut gen = armgen::Generator::from_description(description(&e));
-        gen.default_controller().unwrap();
-        let report = armgen::control::verify::check(&gen, 100).unwrap();
+        let mut gen = armgen::Config::from_description(description(&e));
+        gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
+        gen.default_controller();
+        let report = armgen::control::verify::check(&gen.generate().unwrap(), 100).unwrap();
         for row in &report.rows {
             println!("{:18} default spec  {:44} max rel {:.2e}", e.name, row.name, row.max_rel);
         }
@@ -264,10 +266,11 @@ fn traced_laws_of_every_robot_match_the_reference() {
     let dir = tempdir();
     let p = dir.join("full_mp.control.toml");
     std::fs::write(&p, spec).unwrap();
-    let mut gen = armgen::Generator::from_description(description(&e));
-    gen.controller(&p).unwrap();
-    assert!(!gen.controller_design().unwrap().observer.tree_sparse, "the full m_p must need the dense solve");
-    let report = armgen::control::verify::check(&gen, 200).unwrap();
+    let mut gen = armgen::Config::from_description(description(&e));
+    gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
+    gen.controller(&p);
+    assert!(!gen.controller_design().unwrap().unwrap().observer.tree_sparse, "the full m_p must need the dense solve");
+    let report = armgen::control::verify::check(&gen.generate().unwrap(), 200).unwrap();
     for row in &report.rows {
         println!("{:18} full m_p      {:44} max rel {:.2e}", e.name, row.name, row.max_rel);
     }
@@ -711,9 +714,10 @@ fn observer_tracks_a_constant_disturbance_at_the_predicted_rates() {
     desc.gravity = nalgebra::Vector3::zeros();
     let model0 = armgen::model::Model::from_description(&desc).unwrap();
     let ref0 = armgen_runtime::reference::Model::new(&desc.to_reference()).unwrap();
-    let mut gen0 = armgen::Generator::from_description(desc);
-    gen0.controller(spec_path("sagittarius")).unwrap();
-    let design0 = gen0.controller_design().unwrap().clone();
+    let mut gen0 = armgen::Config::from_description(desc);
+    gen0.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
+    gen0.controller(spec_path("sagittarius"));
+    let design0 = gen0.controller_design().unwrap().unwrap().clone();
     let mut step0 = kernel_hofa(&model0, &design0, &q_star);
     let dh0 = run_observer(&mut step0, &ref0, dt, &q_star, &|_| dd.clone(), 400);
     let (mu, v) = observer_modes(&ref0.mass_matrix(&q_star), &design0.observer.y);
@@ -868,8 +872,9 @@ fn spec_error_for(robot_file: &std::path::Path, text: &str) -> String {
     let dir = tempdir();
     let p = dir.join("bad.control.toml");
     std::fs::write(&p, text).unwrap();
-    let mut gen = armgen::Generator::from_file(robot_file).unwrap();
-    match gen.controller(&p) {
+    let mut gen = armgen::Config::new(robot_file);
+    gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
+    match gen.controller(&p).controller_design() {
         Ok(_) => panic!("the spec was accepted:\n{text}"),
         Err(e) => e.to_string(),
     }
@@ -986,7 +991,7 @@ fn check_observer_stability_condition() {
     let dir = tempdir();
     let p = dir.join("slow.control.toml");
     std::fs::write(&p, t).unwrap();
-    armgen::Generator::from_file(root().join("urdf/sagittarius.toml")).unwrap().controller(&p).unwrap();
+    armgen::Config::new(root().join("urdf/sagittarius.toml")).controller(&p).controller_design().unwrap();
 }
 
 /// Constraint 3, |M| ≠ 0: a robot with a joint that moves no inertia about its axis (here
@@ -1006,14 +1011,13 @@ fn check_mass_matrix_nonsingular() {
     let dir = tempdir();
     let robot = dir.join("point_mass.urdf");
     std::fs::write(&robot, urdf.replace(old, new)).unwrap();
-    let msg = match armgen::Generator::from_file(&robot) {
-        Err(e) => e.to_string(),
-        Ok(mut gen) => {
-            let spec = dir.join("ok.control.toml");
-            std::fs::write(&spec, "dt = 0.001\ntorque_limits = false\n").unwrap();
-            gen.controller(&spec).expect_err("a singular M must be refused").to_string()
-        }
-    };
+    let spec = dir.join("ok.control.toml");
+    std::fs::write(&spec, "dt = 0.001\ntorque_limits = false\n").unwrap();
+    let msg = armgen::Config::new(&robot)
+        .controller(&spec)
+        .controller_design()
+        .expect_err("a singular M must be refused")
+        .to_string();
     expect(&msg, &["point_mass.urdf", "joint2", "singular"]);
 }
 
@@ -1079,9 +1083,10 @@ fn check_limits_gains_ramps_and_syntax() {
 #[test]
 fn default_controller_for_every_robot() {
     for e in bundled() {
-        let mut gen = armgen::Generator::from_description(description(&e));
-        gen.default_controller().unwrap();
-        let d = gen.controller_design().unwrap();
+        let mut gen = armgen::Config::from_description(description(&e));
+        gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
+        gen.default_controller();
+        let d = gen.controller_design().unwrap().unwrap();
         assert!(d.notes[0].contains("no controller spec: using the default"), "{:?}", d.notes);
         assert_eq!(d.dt, 1e-3);
         assert!(d.hofa.eigenvalues.iter().all(|l| l.re == -10.0 || l.re == -20.0));

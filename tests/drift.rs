@@ -5,7 +5,7 @@ use armgen_tests::root;
 
 #[test]
 fn committed_generated_code_is_up_to_date() {
-    let bundle = armgen::bundle::generate(&root().join("generated/bundled.toml")).unwrap();
+    let bundle = armgen_cli::bundle::generate(&root().join("generated/bundled.toml")).unwrap();
     let mut stale = Vec::new();
     for (rel, f) in &bundle.files {
         let path = bundle.dir.join(rel);
@@ -19,15 +19,15 @@ fn committed_generated_code_is_up_to_date() {
     }
     assert!(
         stale.is_empty(),
-        "generated/ is stale; run `cargo run -p armgen -- bundle generated/bundled.toml` and commit.\n{}",
+        "generated/ is stale; run `cargo run -p armgen-cli -- bundle generated/bundled.toml` and commit.\n{}",
         stale.join("\n\n")
     );
 }
 
 #[test]
 fn generation_is_deterministic() {
-    let a = armgen::bundle::generate(&root().join("generated/bundled.toml")).unwrap();
-    let b = armgen::bundle::generate(&root().join("generated/bundled.toml")).unwrap();
+    let a = armgen_cli::bundle::generate(&root().join("generated/bundled.toml")).unwrap();
+    let b = armgen_cli::bundle::generate(&root().join("generated/bundled.toml")).unwrap();
     assert_eq!(a.files.len(), b.files.len());
     for ((_, x), (_, y)) in a.files.iter().zip(&b.files) {
         assert_eq!(x.contents, y.contents, "{} differs between two runs", x.name);

@@ -232,7 +232,8 @@ const NAMES: [&str; 5] = ["mass_matrix", "coriolis_matrix", "gravity", "inverse_
 
 fn study(e: &Entry) -> Stats {
     let reference = reference(e);
-    let mut gen = armgen::Generator::from_description(description(e));
+    let mut gen = armgen::Config::from_description(description(e));
+    gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
     gen.name(&format!("{}_f32", e.name)).precision(Precision::F32);
     let out = gen.generate().unwrap();
     let fun = |n: &str| out.unit.functions.iter().find(|f| f.name == n).unwrap();
@@ -339,7 +340,7 @@ fn running_error_bound_is_exact_on_a_known_case() {
     // 0.1 is not representable: the bound of a literal is its exact rounding error, and the sum
     // 0.1 + q (q = 1, exact) carries it plus one rounding.
     let e = bundled().into_iter().find(|e| e.name == "planar2").unwrap();
-    let out = armgen::Generator::from_description(description(&e)).generate().unwrap();
+    let out = armgen::Config::from_description(description(&e)).generate().unwrap();
     let m = out.unit.functions.iter().find(|f| f.name == "mass_matrix").unwrap();
     let (v, b) = running_error(m, &[&[0.0, 0.0]]);
     // planar2: M = [[3.74, 0.94], [0.94, 0.34]] at q2 = 0 (closed form in urdf/planar2.urdf).

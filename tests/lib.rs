@@ -316,11 +316,10 @@ impl States {
     }
 }
 
-/// max |a − b| / max(max |b|, floor).
+/// max |a − b| / max(max |b|, floor), infinite on any NaN ([`armgen_runtime::compare`]).
 pub fn rel_err(a: &[f64], b: &[f64], floor: f64) -> f64 {
     assert_eq!(a.len(), b.len());
-    let scale = b.iter().fold(floor, |m, v| m.max(v.abs()));
-    a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale
+    armgen_runtime::compare::rel_err(a, b, floor)
 }
 
 /// The generated controllers (`generated/<name>_control.*`) in C (over FFI) and Rust, and the

@@ -29,6 +29,7 @@ mod f32_bound;
 
 use armgen::back::Precision;
 use armgen::ir::schedule::Function;
+use armgen_runtime::compare::nan_max;
 use armgen_runtime::control::Controller;
 use armgen_tests::*;
 use f32_bound::running_error;
@@ -202,9 +203,10 @@ fn controller_spec(name: &str) -> Option<PathBuf> {
 fn input_matrix(e: &Entry, n: usize) -> Vec<f64> {
     let identity = (0..n * n).map(|k| if k / n == k % n { 1.0 } else { 0.0 }).collect();
     let Some(spec) = controller_spec(&e.name) else { return identity };
-    let mut gen = armgen::Generator::from_description(description(e));
-    gen.controller(&spec).unwrap();
-    match &gen.controller_design().unwrap().input_matrix {
+    let mut gen = armgen::Config::from_description(description(e));
+    gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
+    gen.controller(&spec);
+    match &gen.controller_design().unwrap().unwrap().input_matrix {
         Some(b) => b.transpose().as_slice().to_vec(),
         None => identity,
     }
@@ -451,7 +453,7 @@ fn check_loop<C: Controller<N>, const N: usize>(e: &Entry, fd: &Function, inp: &
         let nq: Vec<f32> = (0..N).map(|i| q[i] + dt32 * nqd[i]).collect();
         next = Some((nq, nqd));
         // The all-f64 loop: same controller, reference forward dynamics, f64 state.
-        worst_dev = worst_dev.max((0..N).map(|i| (sq[i] - q[i] as f64).abs()).fold(0.0, f64::max));
+        worst_dev = nan_max(worst_dev, (0..N).map(|i| (sq[i] - q[i] as f64).abs()).fold(0.0, nan_max));
         let mut stau = [0.0; N];
         let _ =
             C::step(&mut sim, &arr(&sq), &arr(&sqd), &arr(&r[..N]), &arr(&r[N..2 * N]), &arr(&r[2 * N..]), &mut stau);
@@ -467,8 +469,8 @@ fn check_loop<C: Controller<N>, const N: usize>(e: &Entry, fd: &Function, inp: &
         }
         last = (f64s(&q), r[..N].to_vec(), d_hat);
     }
-    let track = (0..N).map(|i| (last.0[i] - last.1[i]).abs()).fold(0.0, f64::max);
-    let obs = (0..N).map(|i| (last.2[i] - inp.loop_dist[i] as f64).abs()).fold(0.0, f64::max);
+    let track = (0..N).map(|i| (last.0[i] - last.1[i]).abs()).fold(0.0, nan_max);
+    let obs = (0..N).map(|i| (last.2[i] - inp.loop_dist[i] as f64).abs()).fold(0.0, nan_max);
     // The f32 plant's rounding (u |q| per sample on the state, the q̈ bound) enters the loop as a
     // disturbance the observer cancels: measured ≤ 5e-7 rad, asserted below 1e-5 rad.
     assert!(worst_dev < 1e-5, "{}: the MCU loop left the f64 loop by {worst_dev:.2e} rad", e.name);
@@ -580,7 +582,8 @@ fn run_robot(e: &Entry, work: &Path) -> Report {
     assert!(!text.contains("FAULT"), "{}: the core faulted", e.name);
 
     // Compare with the reference, within the f32 bound.
-    let mut gen = armgen::Generator::from_description(description(e));
+    let mut gen = armgen::Config::from_description(description(e));
+    gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
     gen.name(&f32_name).precision(Precision::F32);
     let unit = gen.generate().unwrap().unit;
     let fun = |name: &str| unit.functions.iter().find(|f| f.name == name).unwrap().clone();

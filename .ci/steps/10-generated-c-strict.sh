@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The committed generated C compiles with no warning under gcc and clang in strict C99 mode.
 set -euo pipefail
-flags=(-std=c99 -O2 -Wall -Wextra -Wpedantic -Wconversion -Wdouble-promotion -Wshadow -Wcast-qual -Werror -c)
+cd "$(dirname "$0")/../.."
+read -ra strict < cli/strict-c-flags.txt   # the one list of strict flags
+flags=(-O2 "${strict[@]}" -c)
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 for cc in gcc clang; do
   command -v "$cc" >/dev/null || { echo "$cc missing"; exit 1; }

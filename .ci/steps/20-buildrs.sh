@@ -8,7 +8,7 @@
 #     generated file, editing it rewrites the file, a broken URDF fails the build with a clean
 #     message (file, element, fix; no panic), and the controller variant builds;
 #  3. `armgen check` on every bundled robot file, with the emitted C compiled under the strict
-#     flags and run: gcc -O2, and clang with AddressSanitizer + UndefinedBehaviorSanitizer.
+#     flags and run with gcc -O2 (31-sanitizers.sh runs the same under ASan + UBSan).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 root=$PWD
@@ -78,9 +78,10 @@ grep -qx "cargo:rerun-if-changed=urdf/panda.control.toml" "$out/../output"
 lap "the controller variant of the snippet builds (panda_control.rs included, spec tracked)"
 
 echo "-- 3. armgen check with the emitted C compiled and run"
-cargo build --release -p armgen --quiet
+cargo build --release -p armgen-cli --quiet
 robots=$( (ls urdf/*.urdf; grep -l '^\[\[link\]\]' urdf/*.toml) | sort -u)
-for cc in "gcc -O2" "clang -fsanitize=address,undefined -fno-sanitize-recover=all -g -O1"; do
+# (the ASan + UBSan sweep under clang and gcc is .ci/steps/31-sanitizers.sh)
+for cc in "gcc -O2"; do
   for r in $robots; do
     if ! report=$(target/release/armgen check "$r" --states 300 --cc "$cc" 2>&1); then
       echo "$report"; echo "armgen check $r --cc \"$cc\" failed"; exit 1

@@ -7,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 states=${SANITIZER_STATES:-300}
-cargo build --release --quiet -p armgen
+cargo build --release --quiet -p armgen-cli
 armgen=target/release/armgen
 compilers=(
   "clang -fsanitize=address,undefined,float-divide-by-zero -fno-sanitize-recover=all -fno-omit-frame-pointer -g -O1"

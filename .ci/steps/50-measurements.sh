@@ -10,9 +10,9 @@ export CARGO_TERM_COLOR=never
 cargo bench -q -p armgen-bench --bench dynamics -- --test 2>&1 | tail -n 3
 
 for f in $(sed -n 's/^file = "\(.*\)"$/\1/p' generated/bundled.toml); do
-  cargo run -q --release -p armgen -- stats "$f" --json >/dev/null
+  cargo run -q --release -p armgen-cli -- stats "$f" --json >/dev/null
 done
-cargo run -q --release -p armgen -- stats urdf/sagittarius.toml --controller urdf/sagittarius.control.toml
+cargo run -q --release -p armgen-cli -- stats urdf/sagittarius.toml --controller urdf/sagittarius.control.toml
 
 a=$(N=200 bash scripts/callgrind.sh 2>/dev/null)
 b=$(N=200 bash scripts/callgrind.sh 2>/dev/null)

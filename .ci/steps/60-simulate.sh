@@ -5,7 +5,7 @@ set -euo pipefail
 out=target/ci-simulate
 rm -rf "$out"
 # Release: the test step already built the release armgen, so nothing is recompiled here.
-cargo run -q --release -p armgen -- simulate --out "$out" > /dev/null
+cargo run -q --release -p armgen-cli -- simulate --out "$out" > /dev/null
 for f in simulate.csv simulate.md; do test -s "$out/$f"; done
 for p in tracking error error-norm disturbance observer-error torques; do
   test -s "$out/$p.svg"

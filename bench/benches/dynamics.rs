@@ -180,12 +180,13 @@ impl Visitor for Bench<'_> {
 fn reference_controller(
     name: &str,
 ) -> Option<(armgen_runtime::reference::control::Common, armgen_runtime::reference::control::Law)> {
-    let mut gen = armgen::Generator::from_description(armgen_bench::description(name));
+    let mut gen = armgen::Config::from_description(armgen_bench::description(name));
+    gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
     match armgen_bench::controller_spec(name) {
-        Some(spec) => gen.controller(spec).ok()?,
-        None => gen.default_controller().ok()?,
+        Some(spec) => gen.controller(spec),
+        None => gen.default_controller(),
     };
-    let design = gen.controller_design()?;
+    let design = gen.controller_design().ok()??;
     Some((design.reference_common(), design.reference_law(armgen::control::Kind::Hofa)?))
 }
 

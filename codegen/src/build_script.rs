@@ -15,8 +15,8 @@
 //! include!(concat!(env!("OUT_DIR"), "/panda.rs"));
 //! ```
 //!
-//! For more control, [`Config`] is a builder over the robot file, an optional controller spec,
-//! languages, precision, names and the output folder:
+//! For more control, [`Config`] (the crate's one builder, re-exported here) sets the robot file,
+//! an optional controller spec, languages, precision, names and the output folder:
 //!
 //! ```no_run
 //! use armgen::build_script::Config;
@@ -35,7 +35,7 @@
 //! }
 //! ```
 //!
-//! The layers follow the rest of the crate: [`Config::generate`] is pure (files in memory, no
+//! The layers follow the rest of the crate: [`Config::generate`](crate::Config::generate) is pure (files in memory, no
 //! printing, no writing); [`Config::compile`] is the build-script driver: it prints
 //! `cargo:rerun-if-changed=` for every input file (before reading them, so a fixed file re-runs
 //! the script), generates everything in memory, writes into the output folder only the files
@@ -51,52 +51,18 @@
 //! **Errors.** [`Error`] prints as `armgen: <file>: <element>: <problem>` with a `fix:` line,
 //! and its `Debug` is the same text, so returning it from `fn main() -> Result<(), Error>` gives
 //! a clean build failure. [`compile_robot`] goes one step further: it reports the error as
-//! cargo diagnostics (`cargo::error=` lines, which cargo shows as the build's only error; cargo ≥
-//! 1.84, older than this crate's MSRV) and ends the script, with no panic message, no backtrace
+//! cargo diagnostics (`cargo::error=` lines, which cargo ≥ 1.84 shows as the build's only error)
+//! and ends the script, with no panic message, no backtrace
 //! and no dump of the script's output.
 
 // The examples are build scripts, whose `fn main` is the point.
 #![allow(clippy::needless_doctest_main)]
 
-use crate::back::Precision;
-use crate::generate::{Generator, Lang, Output, Written};
+pub use crate::generate::Config;
+use crate::generate::{Output, Written};
 use std::fmt;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-
-/// Configures code generation for one robot from a build script.
-///
-/// Every setter records a value and returns `&mut Self`; nothing is read until
-/// [`generate`](Config::generate) or [`compile`](Config::compile), which report every problem as
-/// an [`Error`].
-///
-/// ```
-/// use armgen::build_script::Config;
-///
-/// let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
-/// let out = Config::new(format!("{root}/urdf/planar2.urdf")).generate().unwrap();
-/// assert_eq!(out.files.len(), 1); // planar2.rs: Rust only by default
-/// assert!(out.files[0].contents.contains("pub mod planar2"));
-/// ```
-#[derive(Clone, Debug)]
-pub struct Config {
-    robot: PathBuf,
-    controller: Controller,
-    name: Option<String>,
-    gravity: Option<[f64; 3]>,
-    langs: Vec<Lang>,
-    precision: Precision,
-    runtime_path: Option<String>,
-    out_dir: Option<PathBuf>,
-}
-
-/// Which controllers to generate.
-#[derive(Clone, Debug, PartialEq)]
-enum Controller {
-    None,
-    Spec(PathBuf),
-    Default,
-}
 
 /// What [`Config::compile`] produced.
 #[derive(Clone, Debug)]
@@ -201,142 +167,10 @@ fn option_error(option: &str, problem: impl Into<String>, fix: impl Into<String>
 }
 
 impl Config {
-    /// Starts a configuration for the robot description at `robot` (a `.urdf` file or a DH
-    /// table `.toml`). Defaults: Rust only, `f64`, the robot's own name, its own gravity, the
-    /// runtime at `::armgen_runtime`, output into `OUT_DIR`.
-    pub fn new(robot: impl AsRef<Path>) -> Self {
-        Config {
-            robot: robot.as_ref().to_path_buf(),
-            controller: Controller::None,
-            name: None,
-            gravity: None,
-            langs: vec![Lang::Rust],
-            precision: Precision::F64,
-            runtime_path: None,
-            out_dir: None,
-        }
-    }
-
-    /// Also generates the controllers described by the TOML controller spec at `spec` (format:
-    /// [`crate::control::spec`]), into `<name>_control.rs` (and `.h`/`.c` with [`Lang::C`]).
-    /// The spec's design checks run in [`generate`](Config::generate) and
-    /// [`compile`](Config::compile); a failed check is an [`Error`] naming the spec file and key.
-    pub fn controller(&mut self, spec: impl AsRef<Path>) -> &mut Self {
-        self.controller = Controller::Spec(spec.as_ref().to_path_buf());
-        self
-    }
-
-    /// Also generates controllers, with the default spec armgen derives from the robot (the
-    /// generated module's documentation lists what was chosen). Replaces [`Config::controller`].
-    pub fn default_controller(&mut self) -> &mut Self {
-        self.controller = Controller::Default;
-        self
-    }
-
-    /// Module name and C identifier prefix, also the stem of the output files (default: the
-    /// robot's name, made a legal identifier).
-    pub fn name(&mut self, name: &str) -> &mut Self {
-        self.name = Some(name.to_string());
-        self
-    }
-
-    /// Overrides gravity (m/s², root-link coordinates).
-    pub fn gravity(&mut self, g: [f64; 3]) -> &mut Self {
-        self.gravity = Some(g);
-        self
-    }
-
-    /// Output languages (default: Rust only; add [`Lang::C`] to compile the C with `cc`).
-    pub fn langs(&mut self, langs: &[Lang]) -> &mut Self {
-        self.langs = langs.to_vec();
-        self
-    }
-
-    /// Floating-point precision of the emitted code (default `f64`).
-    pub fn precision(&mut self, p: Precision) -> &mut Self {
-        self.precision = p;
-        self
-    }
-
-    /// Path of the runtime crate as the generated Rust names it (default `::armgen_runtime`),
-    /// e.g. `crate::rt` when the runtime is re-exported.
-    pub fn runtime_path(&mut self, path: &str) -> &mut Self {
-        self.runtime_path = Some(path.to_string());
-        self
-    }
-
-    /// Output folder (default: the `OUT_DIR` cargo sets for build scripts).
-    pub fn out_dir(&mut self, dir: impl Into<PathBuf>) -> &mut Self {
-        self.out_dir = Some(dir.into());
-        self
-    }
-
-    /// Every input file, as given: the robot description and, if set, the controller spec.
-    /// [`compile`](Config::compile) prints a `cargo:rerun-if-changed` line for each.
-    pub fn inputs(&self) -> Vec<PathBuf> {
-        let mut v = vec![self.robot.clone()];
-        if let Controller::Spec(spec) = &self.controller {
-            v.push(spec.clone());
-        }
-        v
-    }
-
-    /// Runs the whole pipeline in memory and returns the files. Reads the input files; prints
-    /// nothing, writes nothing.
-    pub fn generate(&self) -> Result<Output, Error> {
-        self.generator()?.generate().map_err(Error::new)
-    }
-
-    /// [`generate`](Config::generate), also returning the generator's own list of input files.
-    fn generate_with_inputs(&self) -> Result<(Output, Vec<PathBuf>), Error> {
-        let gen = self.generator()?;
-        Ok((gen.generate()?, gen.inputs()))
-    }
-
-    fn generator(&self) -> Result<Generator, Error> {
-        if self.langs.is_empty() {
-            return Err(option_error(
-                "Config::langs",
-                "no output language is selected",
-                "pass at least one of Lang::Rust and Lang::C",
-            ));
-        }
-        if let Some(g) = self.gravity {
-            if !g.iter().all(|x| x.is_finite()) {
-                return Err(option_error(
-                    "Config::gravity",
-                    format!("{g:?} is not three finite numbers"),
-                    "pass gravity in m/s^2, e.g. [0.0, 0.0, -9.81]",
-                ));
-            }
-        }
-        let mut gen = Generator::from_file(&self.robot)?;
-        gen.langs(&self.langs).precision(self.precision);
-        if let Some(n) = &self.name {
-            gen.name(n);
-        }
-        if let Some(g) = self.gravity {
-            gen.gravity(g);
-        }
-        if let Some(r) = &self.runtime_path {
-            gen.runtime_path(r);
-        }
-        // Loads the spec and runs every design check now (after gravity is set).
-        match &self.controller {
-            Controller::None => {}
-            Controller::Spec(spec) => {
-                gen.controller(spec)?;
-            }
-            Controller::Default => {
-                gen.default_controller()?;
-            }
-        }
-        Ok(gen)
-    }
-
     /// The build-script driver: prints `cargo:rerun-if-changed=` for every input file, generates
-    /// in memory, writes the files whose content changed into the output folder, and prints
-    /// front-end warnings as `cargo:warning=`. Nothing is written if generation fails.
+    /// in memory, writes the files whose content changed into the output folder
+    /// ([`Config::out_dir`], default `OUT_DIR`), and prints front-end warnings as
+    /// `cargo:warning=`. Nothing is written if generation fails.
     pub fn compile(&self) -> Result<Generated, Error> {
         self.compile_to(&mut std::io::stdout().lock())
     }
@@ -359,12 +193,12 @@ impl Config {
                 )
             })?,
         };
-        let (output, loaded) = self.generate_with_inputs()?;
+        let output = self.generate()?;
         // Anything else the generator read (none today; e.g. included files later).
-        for p in loaded {
-            if !inputs.contains(&p) {
+        for p in &output.inputs {
+            if !inputs.contains(p) {
                 directive(cargo, &format!("cargo:rerun-if-changed={}", p.display()))?;
-                inputs.push(p);
+                inputs.push(p.clone());
             }
         }
         let files = output.write(&out_dir)?;
@@ -399,8 +233,7 @@ fn directive(cargo: &mut dyn Write, line: &str) -> Result<(), Error> {
 ///
 /// The script then exits with status 0 on purpose: cargo fails the build on a `cargo::error`
 /// line whatever the exit status (cargo ≥ 1.84; older cargos that know the `cargo::` syntax
-/// reject the unknown key, which fails the build too, and this crate's MSRV is newer than
-/// both), while a non-zero status makes cargo add a "failed to run custom build command" block,
+/// reject the unknown key, which fails the build too), while a non-zero status makes cargo add a "failed to run custom build command" block,
 /// a dump of everything the script printed and a hint about backtraces, which bury the message.
 ///
 /// ```no_run

@@ -1,84 +1,28 @@
-//! `armgen check`: the generated (scheduled) expressions against the independent numeric
-//! reference and against physical identities, on random states.
+//! Validation of what was emitted: the scheduled functions of an [`Output`] (interpreted exactly
+//! as printed, [`Function::run`]) against the independent numeric reference and against physical
+//! identities, on random states.
 //!
 //! [`Function::run`] interprets the straight-line program the back ends print, operation for
 //! operation (only `sin`/`cos` come from another library), so this validates derivation, passes
-//! and scheduling. With a C compiler ([`CCompiler`]), the emitted C
-//! is also compiled (strict C99, warnings are errors, e.g. under sanitizers) together with a
-//! generated harness that reads the same states from a file, calls every function and prints
-//! every output with `%.17g` (exact round trip); its results get their own rows: each function
-//! against the reference, and the whole C against the interpreter. Everything is built in a
-//! temporary folder that is removed afterwards.
+//! and scheduling of the very unit that was printed (no second generation). Every comparison
+//! goes through [`armgen_runtime::compare::MaxError`], where a NaN fails. The `armgen` command
+//! line (crate `armgen-cli`) adds rows for the emitted C, compiled and run on the same
+//! [`Sample`]s.
 
-use crate::back::{self, c::COptions, Precision, Unit};
 use crate::error::{Error, Result};
-use crate::generate::Generator;
+use crate::generate::Output;
 use crate::ir::schedule::Function;
+use armgen_runtime::compare::{nan_max, MaxError};
 use armgen_runtime::reference::Model as Reference;
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use std::fmt;
-use std::fmt::Write as _;
-use std::path::Path;
-use std::process::Command;
-use std::time::Instant;
 
 /// Tolerance for direct comparisons with the reference (relative to the quantity's scale).
 pub const TOL_DIRECT: f64 = 1e-10;
-/// Tolerance for identities that need finite differences.
+/// Tolerance for identities checked by finite differences, beyond the finite differences' own
+/// error (estimated on every state from two step sizes, see [`check`]).
 pub const TOL_FINITE_DIFF: f64 = 1e-6;
-/// Tolerance of the compiled C against the interpreter of the same program (relative to each
-/// output's scale). Both evaluate the same operations in the same order in IEEE double (every
-/// statement of a generated function is one operation, so C's contraction rules have nothing to
-/// fuse), but not the same `sin`/`cos`: the interpreter calls Rust's, the C its C library's and
-/// the generated `sincos` polynomial, about 1 ulp apart; the conditioning of each function (for
-/// forward dynamics, that of M) amplifies those ulps. Measured on the bundled robots: at most
-/// 6e-14. A printing bug (wrong operand, index or sign) gives errors of order 1.
-pub const TOL_C_VS_INTERPRETER: f64 = 1e-12;
-
-/// The strict flags the emitted C must compile under (warnings are errors), added after the
-/// compiler command's own words.
-pub const STRICT_C_FLAGS: [&str; 9] = [
-    "-std=c99",
-    "-Wall",
-    "-Wextra",
-    "-Wpedantic",
-    "-Wconversion",
-    "-Wdouble-promotion",
-    "-Wshadow",
-    "-Wcast-qual",
-    "-Werror",
-];
-
-/// Whether and how [`check_with`] compiles and runs the emitted C.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub enum CCompiler {
-    /// Interpreter rows only.
-    Skip,
-    /// `cc` if it is installed; otherwise the C rows are skipped and the report says so.
-    #[default]
-    Auto,
-    /// This compiler command: the program and its flags, separated by spaces, e.g.
-    /// `gcc -O2` or `clang -fsanitize=address,undefined -fno-sanitize-recover=all -g -O1`.
-    /// [`STRICT_C_FLAGS`], the sources, `-o` and `-lm` are appended. A missing program is an
-    /// error (it was asked for).
-    Command(String),
-}
-
-/// Options of [`check_with`].
-#[derive(Clone, Debug)]
-pub struct Options {
-    /// Number of random states (deterministic seed).
-    pub states: usize,
-    /// Compile and run the emitted C.
-    pub cc: CCompiler,
-}
-
-impl Default for Options {
-    fn default() -> Self {
-        Options { states: 1000, cc: CCompiler::Auto }
-    }
-}
 
 /// One line of the report.
 #[derive(Clone, Debug)]
@@ -91,6 +35,23 @@ pub struct Row {
     pub max_rel: f64,
     /// The tolerance on `max_rel`.
     pub tol: f64,
+}
+
+impl Row {
+    /// The row of an accumulated error.
+    pub fn new(name: &str, error: &MaxError, tol: f64) -> Row {
+        Row { name: name.into(), max_abs: error.abs, max_rel: error.rel, tol }
+    }
+
+    /// A row that records a failure that has no numbers (compile error, crash).
+    pub fn failed(name: &str) -> Row {
+        Row { name: name.into(), max_abs: f64::INFINITY, max_rel: f64::INFINITY, tol: 0.0 }
+    }
+
+    /// True when the error is within the tolerance (false on NaN).
+    pub fn passed(&self) -> bool {
+        self.max_rel <= self.tol
+    }
 }
 
 /// The result of [`check`].
@@ -109,19 +70,19 @@ pub struct Report {
 }
 
 impl Report {
-    /// True when every row is within its tolerance.
+    /// True when there is at least one row and every row is within its tolerance.
     pub fn passed(&self) -> bool {
-        self.rows.iter().all(|r| r.max_rel <= r.tol)
+        !self.rows.is_empty() && self.rows.iter().all(Row::passed)
     }
 }
 
 impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "{} ({} DOF), {} random states", self.robot, self.dof, self.states)?;
-        writeln!(f, "  {:44} {:>10} {:>10} {:>8}  result", "check", "max abs", "max rel", "tol")?;
+        writeln!(f, "  {:52} {:>10} {:>10} {:>8}  result", "check", "max abs", "max rel", "tol")?;
         for r in &self.rows {
-            let ok = if r.max_rel <= r.tol { "ok" } else { "FAIL" };
-            writeln!(f, "  {:44} {:>10.2e} {:>10.2e} {:>8.0e}  {ok}", r.name, r.max_abs, r.max_rel, r.tol)?;
+            let ok = if r.passed() { "ok" } else { "FAIL" };
+            writeln!(f, "  {:52} {:>10.2e} {:>10.2e} {:>8.0e}  {ok}", r.name, r.max_abs, r.max_rel, r.tol)?;
         }
         for n in &self.notes {
             for (k, line) in n.lines().enumerate() {
@@ -132,68 +93,117 @@ impl fmt::Display for Report {
     }
 }
 
-struct Acc {
-    abs: f64,
-    rel: f64,
+/// One random state with the reference's values on it (also what the C harness is run on).
+#[derive(Clone, Debug)]
+pub struct Sample {
+    /// q.
+    pub q: Vec<f64>,
+    /// q̇.
+    pub qd: Vec<f64>,
+    /// q̈.
+    pub qdd: Vec<f64>,
+    /// Reference inverse dynamics, also the torque the forward dynamics are evaluated at.
+    pub tau: Vec<f64>,
+    /// Reference M (row-major).
+    pub m: Vec<f64>,
+    /// Reference C (row-major).
+    pub c: Vec<f64>,
+    /// Reference G.
+    pub g: Vec<f64>,
+    /// Reference forward dynamics at `tau`.
+    pub fd: Vec<f64>,
 }
 
-impl Acc {
-    fn new() -> Self {
-        Acc { abs: 0.0, rel: 0.0 }
+impl Sample {
+    /// The input arrays of `f` on this sample, matched by parameter name (`q`, `qd`, `qdd`,
+    /// `tau`: the reference torque, as in the forward-dynamics rows); `None` if a parameter has
+    /// another name or size.
+    pub fn inputs_for<'a>(&'a self, f: &Function) -> Option<Vec<&'a [f64]>> {
+        f.inputs
+            .iter()
+            .map(|p| {
+                let a: &[f64] = match p.name.as_str() {
+                    "q" => &self.q,
+                    "qd" => &self.qd,
+                    "qdd" => &self.qdd,
+                    "tau" => &self.tau,
+                    _ => return None,
+                };
+                (a.len() == p.shape.len()).then_some(a)
+            })
+            .collect()
     }
-    fn add(&mut self, got: &[f64], want: &[f64]) {
-        let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        self.add_scaled(got, want, scale);
-    }
-    fn add_scaled(&mut self, got: &[f64], want: &[f64], scale: f64) {
-        let scale = scale.max(1e-12);
-        for (g, w) in got.iter().zip(want) {
-            // A NaN error must fail the row (f64::max would drop it).
-            let e = match (g - w).abs() {
-                e if e.is_nan() => f64::INFINITY,
-                e => e,
-            };
-            self.abs = self.abs.max(e);
-            self.rel = self.rel.max(e / scale);
+
+    /// The reference value of the standard function `name`, if it is one.
+    pub fn reference_of(&self, name: &str) -> Option<&[f64]> {
+        match name {
+            "mass_matrix" => Some(&self.m),
+            "coriolis_matrix" => Some(&self.c),
+            "gravity" => Some(&self.g),
+            "inverse_dynamics" => Some(&self.tau),
+            "forward_dynamics" => Some(&self.fd),
+            _ => None,
         }
     }
-    fn row(&self, name: &str, tol: f64) -> Row {
-        Row { name: name.into(), max_abs: self.abs, max_rel: self.rel, tol }
+}
+
+/// The standard functions and the row label of each against the reference.
+pub const REFERENCE_ROWS: [(&str, &str); 5] = [
+    ("mass_matrix", "mass_matrix vs reference CRBA"),
+    ("coriolis_matrix", "coriolis_matrix vs reference Christoffel"),
+    ("gravity", "gravity vs reference"),
+    ("inverse_dynamics", "inverse_dynamics vs reference RNEA"),
+    ("forward_dynamics", "forward_dynamics vs reference ABA"),
+];
+
+fn find<'a>(out: &'a Output, name: &str) -> Result<&'a Function> {
+    out.unit.functions.iter().find(|f| f.name == name).ok_or_else(|| Error::Backend {
+        backend: "check",
+        message: format!("the generated unit has no function `{name}`"),
+    })
+}
+
+/// The options error for a state count of zero (a check on no state proves nothing).
+fn no_states() -> Error {
+    Error::Option {
+        option: "--states".into(),
+        problem: "0 random states: a check on no state proves nothing".into(),
+        fix: "give at least 1 state (the default is 1000)".into(),
     }
 }
 
-fn find<'a>(fs: &'a [Function], name: &str) -> &'a Function {
-    fs.iter().find(|f| f.name == name).expect("standard function present")
+/// Central difference of `f` at `x` along `dir` with step `h`, and its error estimate: the
+/// difference to the same derivative with step 2h (|D(h) − D(2h)| bounds the truncation error
+/// of D(h) by about a third of itself, and shows the rounding error of both, which grows as 1/h
+/// and with the size of the summed terms, e.g. over many fixed links).
+fn central(f: &dyn Fn(f64) -> Vec<f64>, h: f64) -> (Vec<f64>, Vec<f64>) {
+    let d = |s: f64| -> Vec<f64> { f(s).iter().zip(f(-s)).map(|(p, n)| (p - n) / (2.0 * s)).collect() };
+    let (d1, d2) = (d(h), d(2.0 * h));
+    let err = d1.iter().zip(&d2).map(|(a, b)| (a - b).abs()).collect();
+    (d1, err)
 }
 
-/// Runs every check on `states` random states (deterministic seed), without the C.
-pub fn check(gen: &Generator, states: usize) -> Result<Report> {
-    check_with(gen, &Options { states, cc: CCompiler::Skip })
+/// Adds the error of `got` against a finite-difference `fd` with error estimate `fd_err` to
+/// `acc`: what exceeds four times the estimate (NaN stays NaN and fails).
+fn add_beyond(acc: &mut MaxError, got: &[f64], fd: &[f64], fd_err: &[f64], scale: f64) {
+    for ((g, w), e) in got.iter().zip(fd).zip(fd_err) {
+        let excess = (g - w).abs() - 4.0 * e;
+        acc.add_error(if excess.is_nan() { f64::NAN } else { excess.max(0.0) }, scale);
+    }
 }
 
-/// The reference's values on one state, kept for the C rows.
-struct Sample {
-    q: Vec<f64>,
-    qd: Vec<f64>,
-    qdd: Vec<f64>,
-    /// Reference inverse dynamics, also the torque the forward dynamics are evaluated at.
-    tau: Vec<f64>,
-    m: Vec<f64>,
-    c: Vec<f64>,
-    g: Vec<f64>,
-    fd: Vec<f64>,
-}
-
-/// Runs every check on `options.states` random states (deterministic seed): the interpreter
-/// rows, then the compiled C rows as `options.cc` says.
-pub fn check_with(gen: &Generator, options: &Options) -> Result<Report> {
-    let states = options.states;
-    let out = gen.generate()?;
-    let desc = gen.description();
-    let reference = Reference::new(&desc.to_reference())
-        .map_err(|e| Error::robot(&desc.source, "kinematic tree", e.to_string(), "see the reference's message"))?;
-    let n = out.model.dof();
-    let names = out.model.joint_names();
+/// Runs every check of the emitted unit of `out` on `states` random states (deterministic
+/// seed) and returns the report with the states it used (with the reference's values, for the C
+/// harness).
+pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
+    if states == 0 {
+        return Err(no_states());
+    }
+    let desc = &out.robot.desc;
+    let model = &out.robot.model;
+    let reference: Reference = out.robot.reference()?;
+    let n = model.dof();
+    let names = model.joint_names();
     if reference.joint_names() != names {
         return Err(Error::robot(
             &desc.source,
@@ -202,21 +212,19 @@ pub fn check_with(gen: &Generator, options: &Options) -> Result<Report> {
             "this is a bug in armgen; please report it",
         ));
     }
-    let fs = &out.unit.functions;
     let (fm, fc, fg, fid, ffd) = (
-        find(fs, "mass_matrix"),
-        find(fs, "coriolis_matrix"),
-        find(fs, "gravity"),
-        find(fs, "inverse_dynamics"),
-        find(fs, "forward_dynamics"),
+        find(out, "mass_matrix")?,
+        find(out, "coriolis_matrix")?,
+        find(out, "gravity")?,
+        find(out, "inverse_dynamics")?,
+        find(out, "forward_dynamics")?,
     );
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed);
-    let mut acc: Vec<Acc> = (0..11).map(|_| Acc::new()).collect();
+    let mut acc: Vec<MaxError> = vec![MaxError::new(); 11];
     let mut min_eig_ratio = f64::INFINITY;
     let mut samples = Vec::with_capacity(states);
     for _ in 0..states {
-        let q: Vec<f64> = out
-            .model
+        let q: Vec<f64> = model
             .bodies
             .iter()
             .map(|b| match (b.limits.lower, b.limits.upper) {
@@ -248,34 +256,42 @@ pub fn check_with(gen: &Generator, options: &Options) -> Result<Report> {
         let mm = DMatrix::from_row_slice(n, n, m);
         acc[5].add(m, &row_major(&mm.transpose()));
         let eig = mm.clone().symmetric_eigenvalues();
-        let (lo, hi) = eig.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &e| (lo.min(e), hi.max(e.abs())));
-        min_eig_ratio = min_eig_ratio.min(lo / hi);
+        let (lo, hi) = eig.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &e| (lo.min(e), nan_max(hi, e.abs())));
+        // NaN-safe: a NaN ratio makes the row fail below.
+        min_eig_ratio = if (lo / hi).is_nan() { f64::NAN } else { min_eig_ratio.min(lo / hi) };
         let cc = DMatrix::from_row_slice(n, n, c);
         let mut sum = &mm * &vqdd + &cc * &vqd;
         for i in 0..n {
             sum[i] += g[i];
         }
         acc[6].add(sum.as_slice(), tau);
-        acc[7].add(fd, &qdd_from(&reference, &vq, &vqd, tau));
-        // Ṁ − 2C skew-symmetric, Ṁ by central differences along q̇.
+        let fd_on_generated = reference.forward_dynamics(&vq, &vqd, &DVector::from_vec(tau.clone()));
+        acc[7].add(fd, fd_on_generated.as_slice());
+        // Ṁ − 2C skew-symmetric, Ṁ by central differences along q̇: (Ṁ − 2C) + (Ṁ − 2C)ᵀ = 0,
+        // i.e. Ṁ = C + Cᵀ, compared with the finite-difference Ṁ beyond its own error.
         let h = 1e-6;
-        let shift = |s: f64| -> Vec<f64> { q.iter().zip(&qd).map(|(a, b)| a + s * h * b).collect() };
-        let mp = DMatrix::from_row_slice(n, n, &fm.run(&[&shift(1.0)])[0]);
-        let mn = DMatrix::from_row_slice(n, n, &fm.run(&[&shift(-1.0)])[0]);
-        let mdot = (mp - mn) / (2.0 * h);
-        let s = &mdot - 2.0 * &cc;
-        let scale = mdot.abs().max().max(2.0 * cc.abs().max());
-        acc[8].add_scaled(&row_major(&s), &row_major(&(-s.transpose())), scale);
+        let m_along = |s: f64| -> Vec<f64> {
+            let qs: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + s * b).collect();
+            fm.run(&[&qs])[0].clone()
+        };
+        let (mdot, mdot_err) = central(&m_along, h);
+        let c_ct = row_major(&(&cc + cc.transpose()));
+        let scale = nan_max(armgen_runtime::compare::max_abs(&mdot), armgen_runtime::compare::max_abs(&c_ct));
+        add_beyond(&mut acc[8], &c_ct, &mdot, &mdot_err, scale);
         // G = ∇V, V from the reference's potential energy, central differences.
         let mut grad = vec![0.0; n];
-        for (k, gk) in grad.iter_mut().enumerate() {
-            let mut qp = vq.clone();
-            let mut qn = vq.clone();
-            qp[k] += h;
-            qn[k] -= h;
-            *gk = (reference.potential_energy(&qp) - reference.potential_energy(&qn)) / (2.0 * h);
+        let mut grad_err = vec![0.0; n];
+        for k in 0..n {
+            let v_along = |s: f64| -> Vec<f64> {
+                let mut qs = vq.clone();
+                qs[k] += s;
+                vec![reference.potential_energy(&qs)]
+            };
+            let (d, e) = central(&v_along, h);
+            grad[k] = d[0];
+            grad_err[k] = e[0];
         }
-        acc[9].add(g, &grad);
+        add_beyond(&mut acc[9], g, &grad, &grad_err, armgen_runtime::compare::max_abs(&grad));
         // ID(q, q̇, q̈) vs FD round trip on the generated pair.
         acc[10].add(&ffd.run(&[&q, &qd, tau])[0], &qdd);
         samples.push(Sample {
@@ -289,323 +305,60 @@ pub fn check_with(gen: &Generator, options: &Options) -> Result<Report> {
             qdd,
         });
     }
-    let mut rows = vec![
-        acc[0].row("mass_matrix vs reference CRBA", TOL_DIRECT),
-        acc[1].row("coriolis_matrix vs reference Christoffel", TOL_DIRECT),
-        acc[2].row("gravity vs reference", TOL_DIRECT),
-        acc[3].row("inverse_dynamics vs reference RNEA", TOL_DIRECT),
-        acc[4].row("forward_dynamics vs reference ABA", TOL_DIRECT),
-        acc[5].row("M symmetric", TOL_DIRECT),
-        acc[6].row("ID = M qdd + C qd + G", TOL_DIRECT),
-        acc[7].row("FD vs reference ABA on generated tau", TOL_DIRECT),
-        acc[8].row("Mdot - 2C skew (finite differences)", TOL_FINITE_DIFF),
-        acc[9].row("G = grad V (finite differences)", TOL_FINITE_DIFF),
-        acc[10].row("FD(q, qd, ID(q, qd, qdd)) = qdd", TOL_DIRECT),
-    ];
+    let mut rows: Vec<Row> =
+        REFERENCE_ROWS.iter().zip(&acc).map(|((_, label), e)| Row::new(label, e, TOL_DIRECT)).collect();
+    rows.extend([
+        Row::new("M symmetric", &acc[5], TOL_DIRECT),
+        Row::new("ID = M qdd + C qd + G", &acc[6], TOL_DIRECT),
+        Row::new("FD vs reference ABA on generated tau", &acc[7], TOL_DIRECT),
+        Row::new("Mdot = C + C^T (finite differences, beyond their error)", &acc[8], TOL_FINITE_DIFF),
+        Row::new("G = grad V (finite differences, beyond their error)", &acc[9], TOL_FINITE_DIFF),
+        Row::new("FD(q, qd, ID(q, qd, qdd)) = qdd", &acc[10], TOL_DIRECT),
+    ]);
+    let pd_failed = min_eig_ratio.is_nan() || min_eig_ratio <= 0.0;
     rows.push(Row {
         name: format!("M positive definite (min eig/max eig {min_eig_ratio:.1e})"),
-        max_abs: if min_eig_ratio > 0.0 { 0.0 } else { 1.0 },
-        max_rel: if min_eig_ratio > 0.0 { 0.0 } else { 1.0 },
+        max_abs: if pd_failed { 1.0 } else { 0.0 },
+        max_rel: if pd_failed { 1.0 } else { 0.0 },
         tol: 0.0,
     });
-    let mut report = Report { robot: desc.name.clone(), dof: n, states, rows, notes: Vec::new() };
-    match &options.cc {
-        CCompiler::Skip => {}
-        CCompiler::Auto => c_rows(&out.unit, "cc", false, &samples, &mut report)?,
-        CCompiler::Command(cmd) => c_rows(&out.unit, cmd, true, &samples, &mut report)?,
-    }
-    Ok(report)
+    let report = Report { robot: desc.name.clone(), dof: n, states, rows, notes: Vec::new() };
+    Ok((report, samples))
 }
 
-fn qdd_from(reference: &Reference, q: &DVector<f64>, qd: &DVector<f64>, tau: &[f64]) -> Vec<f64> {
-    reference.forward_dynamics(q, qd, &DVector::from_vec(tau.to_vec())).as_slice().to_vec()
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-/// The input arrays of `f` on one sample, matched by parameter name (`q`, `qd`, `qdd`, `tau`:
-/// the reference torque, as in the forward-dynamics rows); `None` if the harness cannot fill one.
-fn inputs_for<'a>(f: &Function, s: &'a Sample) -> Option<Vec<&'a [f64]>> {
-    f.inputs
-        .iter()
-        .map(|p| {
-            let a: &[f64] = match p.name.as_str() {
-                "q" => &s.q,
-                "qd" => &s.qd,
-                "qdd" => &s.qdd,
-                "tau" => &s.tau,
-                _ => return None,
-            };
-            (a.len() == p.shape.len()).then_some(a)
-        })
-        .collect()
-}
+    fn planar2() -> Output {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../urdf/planar2.urdf");
+        crate::Config::new(root).generate().unwrap()
+    }
 
-/// A row that records a failure that has no numbers (compile error, crash).
-fn failed_row(name: &str) -> Row {
-    Row { name: name.into(), max_abs: f64::INFINITY, max_rel: f64::INFINITY, tol: 0.0 }
-}
+    #[test]
+    fn passes_on_a_bundled_robot_and_refuses_zero_states() {
+        let out = planar2();
+        let (report, samples) = check(&out, 20).unwrap();
+        assert!(report.passed(), "{report}");
+        assert_eq!(samples.len(), 20);
+        assert!(check(&out, 0).is_err());
+    }
 
-/// The first `max` lines of a tool's output, indented.
-fn excerpt(bytes: &[u8], max: usize) -> String {
-    let text = String::from_utf8_lossy(bytes);
-    let mut lines: Vec<&str> = text.lines().take(max).collect();
-    if text.lines().count() > max {
-        lines.push("…");
-    }
-    lines.join("\n")
-}
-
-/// The C source of the harness: reads, from the file named by its argument, the number of
-/// states and then, per state, the inputs of every function in `fs` in order; calls the
-/// functions; prints every output array on one line with `%.17g`.
-fn harness_source(unit: &Unit, fs: &[&Function]) -> String {
-    let mut c = String::new();
-    let _ = write!(
-        c,
-        "/* armgen check: test harness for {name}.c, generated for one run and deleted after it. */\n\
-         #include <stdio.h>\n\
-         #include \"{name}.h\"\n\n\
-         static int read_array(FILE *in, double *a, int n)\n{{\n    int i;\n    for (i = 0; i < n; ++i) {{\n        \
-         if (fscanf(in, \"%lf\", &a[i]) != 1) {{\n            return 0;\n        }}\n    }}\n    return 1;\n}}\n\n\
-         static void print_array(const double *a, int n)\n{{\n    int i;\n    for (i = 0; i < n; ++i) {{\n        \
-         printf(i == 0 ? \"%.17g\" : \" %.17g\", a[i]);\n    }}\n    printf(\"\\n\");\n}}\n\n\
-         int main(int argc, char **argv)\n{{\n    FILE *in;\n    long states, s;\n    \
-         if (argc != 2) {{\n        fprintf(stderr, \"usage: %s STATES_FILE\\n\", argv[0]);\n        return 2;\n    }}\n    \
-         in = fopen(argv[1], \"r\");\n    if (in == NULL) {{\n        perror(argv[1]);\n        return 2;\n    }}\n    \
-         if (fscanf(in, \"%ld\", &states) != 1) {{\n        fprintf(stderr, \"%s: no state count\\n\", argv[1]);\n        \
-         return 2;\n    }}\n    for (s = 0; s < states; ++s) {{\n",
-        name = unit.name
-    );
-    for f in fs {
-        let size = |n: usize| n.max(1);
-        let _ = writeln!(c, "        {{ /* {} */", f.name);
-        for (k, p) in f.inputs.iter().enumerate() {
-            let _ = writeln!(c, "            double in{k}[{}];", size(p.shape.len()));
-        }
-        for (k, p) in f.outputs.iter().enumerate() {
-            let _ = writeln!(c, "            double out{k}[{}];", size(p.shape.len()));
-        }
-        for (k, p) in f.inputs.iter().enumerate() {
-            let _ = writeln!(
-                c,
-                "            if (!read_array(in, in{k}, {})) {{\n                \
-                 fprintf(stderr, \"state %ld: cannot read input {} of {}\\n\", s);\n                \
-                 return 3;\n            }}",
-                p.shape.len(),
-                p.name,
-                f.name
-            );
-        }
-        let args: Vec<String> = (0..f.inputs.len())
-            .map(|k| format!("in{k}"))
-            .chain((0..f.outputs.len()).map(|k| format!("out{k}")))
-            .collect();
-        let _ = writeln!(c, "            {}_{}({});", unit.name, f.name, args.join(", "));
-        for (k, p) in f.outputs.iter().enumerate() {
-            let _ = writeln!(c, "            print_array(out{k}, {});", p.shape.len());
-        }
-        let _ = writeln!(c, "        }}");
-    }
-    c.push_str("    }\n    fclose(in);\n    return 0;\n}\n");
-    c
-}
-
-/// Compiles the emitted C of `unit` with `cmd` and the strict flags, runs it on `samples` and
-/// appends its rows (or a failed row, or a note saying why it was skipped) to `report`.
-fn c_rows(unit: &Unit, cmd: &str, required: bool, samples: &[Sample], report: &mut Report) -> Result<()> {
-    let words: Vec<&str> = cmd.split_whitespace().collect();
-    let Some((program, flags)) = words.split_first() else {
-        return Err(Error::Option {
-            option: "--cc".into(),
-            problem: "the compiler command is empty".into(),
-            fix: "pass a compiler and its flags, e.g. --cc \"gcc -O2\", or --no-c to skip the C".into(),
-        });
-    };
-    let (callable, skipped): (Vec<&Function>, Vec<&Function>) =
-        unit.functions.iter().partition(|f| samples.first().is_none_or(|s| inputs_for(f, s).is_some()));
-    if !skipped.is_empty() {
-        let names: Vec<&str> = skipped.iter().map(|f| f.name.as_str()).collect();
-        report.notes.push(format!("C: not called (the harness has no values for their inputs): {}", names.join(", ")));
-    }
-    let tmp_err = |source| Error::Write { path: std::env::temp_dir(), source };
-    let dir = tempfile::Builder::new().prefix("armgen-check-").tempdir().map_err(tmp_err)?;
-    let write = |name: &str, contents: &str| {
-        let path = dir.path().join(name);
-        std::fs::write(&path, contents).map_err(|source| Error::Write { path: path.clone(), source })?;
-        Ok::<_, Error>(path)
-    };
-    let mut sources = Vec::new();
-    for (name, contents) in back::c::emit(unit, &COptions { precision: Precision::F64 })? {
-        let path = write(&name, &contents)?;
-        if name.ends_with(".c") {
-            sources.push(path);
+    /// A generated function that returns NaN (or a wrong value) fails every comparison path of
+    /// the check: reference rows, identities and the finite-difference rows.
+    #[test]
+    fn a_nan_returning_function_fails() {
+        use crate::ir::schedule::Operand;
+        for name in ["mass_matrix", "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics"] {
+            let mut out = planar2();
+            let f = out.unit.functions.iter_mut().find(|f| f.name == name).unwrap();
+            // Overwrite the first stored value with NaN.
+            let store = f.stores.first_mut().unwrap();
+            store.value = Operand::Const(f64::NAN);
+            let (report, _) = check(&out, 5).unwrap();
+            assert!(!report.passed(), "{name} returning NaN passed:\n{report}");
+            let failed: Vec<&str> = report.rows.iter().filter(|r| !r.passed()).map(|r| r.name.as_str()).collect();
+            assert!(!failed.is_empty());
         }
     }
-    sources.push(write("harness.c", &harness_source(unit, &callable))?);
-    let mut input = format!("{}\n", samples.len());
-    for s in samples {
-        for f in &callable {
-            for a in inputs_for(f, s).expect("callable") {
-                for v in a {
-                    let _ = write!(input, "{v:e} ");
-                }
-                input.push('\n');
-            }
-        }
-    }
-    let states_file = write("states.txt", &input)?;
-    let exe = dir.path().join("harness");
-    let shown = format!("{} {}", words.join(" "), STRICT_C_FLAGS.join(" "));
-    let t0 = Instant::now();
-    // Both run inside the temporary folder, so whatever they write (object files, sanitizer or
-    // profiling logs) is removed with it.
-    // A relative program path (`./my-cc`) means relative to where armgen was started.
-    let program_path = match Path::new(program) {
-        p if p.components().count() > 1 && p.is_relative() => {
-            std::env::current_dir().map(|d| d.join(p)).unwrap_or_else(|_| p.to_path_buf())
-        }
-        p => p.to_path_buf(),
-    };
-    let compiled = Command::new(&program_path)
-        .current_dir(dir.path())
-        .args(flags)
-        .args(STRICT_C_FLAGS)
-        // No -I: the sources find "<name>.h" next to themselves, and a -I folder would also be
-        // searched for the system's <…> headers (a robot named "features" would hide glibc's
-        // <features.h>).
-        .args(&sources)
-        .arg("-o")
-        .arg(&exe)
-        .arg("-lm")
-        .output();
-    let compiled = match compiled {
-        Ok(o) => o,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            if required {
-                return Err(Error::Option {
-                    option: "--cc".into(),
-                    problem: format!("the C compiler \"{program}\" was not found"),
-                    fix: "install it, pass another compiler with --cc, or skip the C with --no-c".into(),
-                });
-            }
-            report.notes.push(format!(
-                "C: skipped: no C compiler found (\"{program}\" is not on PATH); install one or pass --cc"
-            ));
-            return Ok(());
-        }
-        Err(e) => {
-            return Err(Error::Option {
-                option: "--cc".into(),
-                problem: format!("cannot run the C compiler \"{program}\": {e}"),
-                fix: "pass a runnable compiler with --cc, or skip the C with --no-c".into(),
-            })
-        }
-    };
-    let compile_time = t0.elapsed();
-    if !compiled.status.success() {
-        report.rows.push(failed_row("C compiles (strict flags, warnings = errors)"));
-        report.notes.push(format!(
-            "C: `{shown}` failed ({}):\n{}",
-            compiled.status,
-            excerpt(&[compiled.stdout, compiled.stderr].concat(), 40)
-        ));
-        return Ok(());
-    }
-    let t1 = Instant::now();
-    let ran = Command::new(&exe)
-        .current_dir(dir.path())
-        .arg(&states_file)
-        .output()
-        .map_err(|source| Error::Write { path: exe.clone(), source })?;
-    let run_time = t1.elapsed();
-    if !ran.status.success() {
-        report.rows.push(failed_row("C harness runs (no crash, no sanitizer error)"));
-        report.notes.push(format!(
-            "C: the harness built with `{shown}` failed ({}):\n{}",
-            ran.status,
-            excerpt(&ran.stderr, 40)
-        ));
-        return Ok(());
-    }
-    let text = String::from_utf8_lossy(&ran.stdout);
-    match compare_c(&text, &callable, samples) {
-        Ok(rows) => report.rows.extend(rows),
-        Err(problem) => {
-            report.rows.push(failed_row("C harness output readable"));
-            report.notes.push(format!("C: the harness output is not what was expected: {problem}"));
-            return Ok(());
-        }
-    }
-    if !ran.stderr.is_empty() {
-        report.notes.push(format!("C: the harness wrote to stderr:\n{}", excerpt(&ran.stderr, 20)));
-    }
-    report.notes.push(format!(
-        "C: compiled with `{shown}` in {:.2} s; {} states × {} functions ran in {:.3} s",
-        compile_time.as_secs_f64(),
-        samples.len(),
-        callable.len(),
-        run_time.as_secs_f64()
-    ));
-    Ok(())
-}
-
-/// Reads the harness output and compares it with the reference (standard functions) and with
-/// the interpreter (every function).
-fn compare_c(text: &str, fs: &[&Function], samples: &[Sample]) -> std::result::Result<Vec<Row>, String> {
-    let reference_rows = [
-        ("mass_matrix", "C mass_matrix vs reference CRBA"),
-        ("coriolis_matrix", "C coriolis_matrix vs reference Christoffel"),
-        ("gravity", "C gravity vs reference"),
-        ("inverse_dynamics", "C inverse_dynamics vs reference RNEA"),
-        ("forward_dynamics", "C forward_dynamics vs reference ABA"),
-    ];
-    let mut vs_reference: Vec<Acc> = reference_rows.iter().map(|_| Acc::new()).collect();
-    let mut vs_interpreter = Acc::new();
-    let mut lines = text.lines();
-    for (k, s) in samples.iter().enumerate() {
-        for f in fs {
-            let inputs = inputs_for(f, s).expect("callable");
-            let interpreted = f.run(&inputs);
-            for (p, want) in f.outputs.iter().zip(&interpreted) {
-                let line = lines.next().ok_or_else(|| format!("output ends at state {k}, function {}", f.name))?;
-                let got: Vec<f64> = line
-                    .split_whitespace()
-                    .map(|w| w.parse::<f64>().map_err(|_| format!("\"{w}\" is not a number (state {k}, {})", f.name)))
-                    .collect::<std::result::Result<_, _>>()?;
-                if got.len() != p.shape.len() {
-                    return Err(format!(
-                        "state {k}, {} output {}: {} numbers instead of {}",
-                        f.name,
-                        p.name,
-                        got.len(),
-                        p.shape.len()
-                    ));
-                }
-                vs_interpreter.add(&got, want);
-                if f.outputs.len() == 1 {
-                    let reference: Option<&[f64]> = match f.name.as_str() {
-                        "mass_matrix" => Some(&s.m),
-                        "coriolis_matrix" => Some(&s.c),
-                        "gravity" => Some(&s.g),
-                        "inverse_dynamics" => Some(&s.tau),
-                        "forward_dynamics" => Some(&s.fd),
-                        _ => None,
-                    };
-                    if let (Some(r), Some(i)) = (reference, reference_rows.iter().position(|(n, _)| *n == f.name)) {
-                        vs_reference[i].add(&got, r);
-                    }
-                }
-            }
-        }
-    }
-    if lines.any(|l| !l.trim().is_empty()) {
-        return Err("more output than expected".into());
-    }
-    let mut rows: Vec<Row> = reference_rows
-        .iter()
-        .zip(&vs_reference)
-        .filter(|((n, _), _)| fs.iter().any(|f| f.name == *n))
-        .map(|((_, label), acc)| acc.row(label, TOL_DIRECT))
-        .collect();
-    rows.push(vs_interpreter.row(&format!("C = interpreter ({} functions)", fs.len()), TOL_C_VS_INTERPRETER));
-    Ok(rows)
 }

@@ -1,6 +1,12 @@
-//! The library API: a builder in the style of `prost-build`, a pure [`Generator::generate`]
-//! that returns files in memory, and a thin [`Output::write`] that writes them atomically and
-//! only when their content changed.
+//! The library API, in the style of `prost-build`: one [`Config`] whose setters only record,
+//! a pure [`Config::generate`] that returns files in memory ([`Output`]), [`Config::write_to`]
+//! that also writes them (atomically, only files whose content changed), and
+//! [`Config::compile`], the build-script entry that also prints the cargo lines. The CLI builds
+//! the same `Config`.
+//!
+//! Validation runs once per generation: [`Config::load`] reads the robot, applies the options
+//! and returns a [`Checked`] robot (the description with its derivation model, built once);
+//! everything after it (controller design, tracing, printing) takes that.
 
 use crate::back::{self, c::COptions, names, rust::RustOptions, Precision, Unit};
 use crate::control::{design::Design, spec::Spec, ControlUnit};
@@ -9,7 +15,6 @@ use crate::desc::Description;
 use crate::error::{Error, Result};
 use crate::model::Model;
 use std::path::{Path, PathBuf};
-
 /// Output language.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Lang {
@@ -34,15 +39,72 @@ impl std::str::FromStr for Lang {
     }
 }
 
-/// Configures and runs code generation for one robot.
+/// Configures code generation for one robot: the robot file (or a description built in code),
+/// an optional controller, languages, precision, names and the output folder.
+///
+/// Every setter records a value and returns `&mut Self`; nothing is read until
+/// [`generate`](Config::generate), [`write_to`](Config::write_to) or
+/// [`compile`](Config::compile). Defaults: Rust only, `f64`, no controller, the robot's own name
+/// and gravity, the runtime at `::armgen_runtime`, output into `OUT_DIR` (for `compile`).
+///
+/// ```
+/// use armgen::Config;
+///
+/// let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+/// let out = Config::new(format!("{root}/urdf/planar2.urdf")).generate().unwrap();
+/// assert_eq!(out.files.len(), 1); // planar2.rs: Rust only by default
+/// assert!(out.files[0].contents.contains("pub mod planar2"));
+/// ```
 #[derive(Clone, Debug)]
-pub struct Generator {
-    desc: Description,
+pub struct Config {
+    robot: Robot,
+    pub(crate) controller: Controller,
     name: Option<String>,
+    gravity: Option<[f64; 3]>,
     langs: Vec<Lang>,
     precision: Precision,
     runtime_path: Option<String>,
-    controller: Option<Design>,
+    pub(crate) out_dir: Option<PathBuf>,
+}
+
+/// Where the robot comes from.
+#[derive(Clone, Debug)]
+enum Robot {
+    File(PathBuf),
+    Description(Box<Description>),
+}
+
+/// Which controllers to generate.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) enum Controller {
+    None,
+    Spec(PathBuf),
+    Default,
+}
+
+/// A robot that passed every check, with its derivation model (built once).
+#[derive(Clone, Debug)]
+pub struct Checked {
+    /// The description (options such as gravity applied).
+    pub desc: Description,
+    /// The derivation model of `desc`.
+    pub model: Model,
+}
+
+impl Checked {
+    /// Validates `desc` and builds its model: the one place generation does so.
+    pub fn new(desc: Description) -> Result<Checked> {
+        desc.validate()?;
+        let model = Model::from_description(&desc)?;
+        Ok(Checked { desc, model })
+    }
+
+    /// The independent numeric reference of the same description.
+    pub fn reference(&self) -> Result<armgen_runtime::reference::Model> {
+        armgen_runtime::reference::Model::new(&self.desc.to_reference()).map_err(|e| {
+            Error::robot(&self.desc.source, "kinematic tree", e.to_string(), "see the reference's message")
+        })
+    }
 }
 
 /// One generated file.
@@ -61,12 +123,18 @@ pub struct Output {
     pub files: Vec<File>,
     /// The unit that was printed (functions with their operation counts).
     pub unit: Unit,
-    /// The derivation model.
-    pub model: Model,
+    /// The checked robot (description and derivation model) the unit was derived from.
+    pub robot: Checked,
     /// Warnings from the front end.
     pub warnings: Vec<String>,
     /// The controllers that were printed (when a controller was requested).
     pub control: Option<ControlUnit>,
+    /// The controller design (constants, checks and notes), when a controller was requested.
+    pub design: Option<Design>,
+    /// Every input file that was read: the robot file and, when given, the controller spec.
+    pub inputs: Vec<PathBuf>,
+    /// The precision of the printed code.
+    pub precision: Precision,
 }
 
 /// What [`Output::write`] did to one file.
@@ -78,25 +146,60 @@ pub struct Written {
     pub changed: bool,
 }
 
-impl Generator {
-    /// Loads a robot from a `.urdf` or DH `.toml` file.
-    pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
-        Ok(Self::from_description(crate::front::load(path.as_ref())?))
+fn option_error(option: &str, problem: impl Into<String>, fix: impl Into<String>) -> Error {
+    Error::Option { option: option.into(), problem: problem.into(), fix: fix.into() }
+}
+
+impl Config {
+    /// Starts a configuration for the robot description at `robot` (a `.urdf` file or a DH
+    /// table `.toml`). Relative paths are relative to the current folder (in a build script, the
+    /// package root).
+    pub fn new(robot: impl AsRef<Path>) -> Self {
+        Self::with_robot(Robot::File(robot.as_ref().to_path_buf()))
     }
 
-    /// Starts from an already-loaded description.
+    /// Starts from a description built in code; [`generate`](Config::generate) gives it the
+    /// checks a loaded file gets.
     pub fn from_description(desc: Description) -> Self {
-        Generator {
-            desc,
+        Self::with_robot(Robot::Description(Box::new(desc)))
+    }
+
+    fn with_robot(robot: Robot) -> Self {
+        Config {
+            robot,
+            controller: Controller::None,
             name: None,
-            langs: vec![Lang::C, Lang::Rust],
+            gravity: None,
+            langs: vec![Lang::Rust],
             precision: Precision::F64,
             runtime_path: None,
-            controller: None,
+            out_dir: None,
         }
     }
 
-    /// Overrides the identifier prefix / module name (default: the robot's sanitised name).
+    /// Also generates the controllers described by the TOML controller spec at `spec` (format:
+    /// [`crate::control::spec`]) into `<name>_control.{rs,h,c}`. The spec's design checks run in
+    /// [`generate`](Config::generate); a failed check is an error naming the spec file and key.
+    pub fn controller(&mut self, spec: impl AsRef<Path>) -> &mut Self {
+        self.controller = Controller::Spec(spec.as_ref().to_path_buf());
+        self
+    }
+
+    /// Also generates controllers, with the default spec armgen derives from the robot (the
+    /// design notes say what was chosen). Replaces [`Config::controller`].
+    pub fn default_controller(&mut self) -> &mut Self {
+        self.controller = Controller::Default;
+        self
+    }
+
+    /// Generates no controller (the default).
+    pub fn no_controller(&mut self) -> &mut Self {
+        self.controller = Controller::None;
+        self
+    }
+
+    /// Module name and C identifier prefix, also the stem of the output files (default: the
+    /// robot's name, made a legal identifier by [`names::snake`]).
     pub fn name(&mut self, name: &str) -> &mut Self {
         self.name = Some(name.to_string());
         self
@@ -104,143 +207,179 @@ impl Generator {
 
     /// Overrides gravity (m/s², root-link coordinates).
     pub fn gravity(&mut self, g: [f64; 3]) -> &mut Self {
-        self.desc.gravity = g.into();
+        self.gravity = Some(g);
         self
     }
 
-    /// Chooses the output languages (default: C and Rust).
+    /// Output languages (default: Rust only).
     pub fn langs(&mut self, langs: &[Lang]) -> &mut Self {
-        self.langs = langs.to_vec();
-        self.langs.sort();
-        self.langs.dedup();
+        let mut v = langs.to_vec();
+        v.sort();
+        v.dedup();
+        self.langs = v;
         self
     }
 
-    /// Chooses the floating-point precision (default f64).
+    /// Floating-point precision of the emitted code (default `f64`).
     pub fn precision(&mut self, p: Precision) -> &mut Self {
         self.precision = p;
         self
     }
 
-    /// Path of the runtime crate as the generated Rust names it (default `::armgen_runtime`).
+    /// Path of the runtime crate as the generated Rust names it (default `::armgen_runtime`),
+    /// e.g. `crate::rt` when the runtime is re-exported.
     pub fn runtime_path(&mut self, path: &str) -> &mut Self {
         self.runtime_path = Some(path.to_string());
         self
     }
 
-    /// The loaded description.
-    pub fn description(&self) -> &Description {
-        &self.desc
+    /// Output folder of [`compile`](Config::compile) (default: the `OUT_DIR` cargo sets for
+    /// build scripts).
+    pub fn out_dir(&mut self, dir: impl Into<PathBuf>) -> &mut Self {
+        self.out_dir = Some(dir.into());
+        self
     }
 
-    /// Also generates the controllers described by the TOML controller spec at `spec` (see
-    /// [`crate::control::spec`]): loads it and runs every design check now, so a bad spec fails
-    /// here, before anything is generated or written. [`Generator::generate`] then also emits
-    /// `<name>_control.{h,c,rs}`.
-    pub fn controller(&mut self, spec: impl AsRef<Path>) -> Result<&mut Self> {
-        self.controller_recorded(spec.as_ref(), spec.as_ref().to_path_buf())
-    }
-
-    /// [`Generator::controller`], reading `path` but naming it `recorded` in messages and banners
-    /// (the bundle records workspace-relative paths).
-    pub(crate) fn controller_recorded(&mut self, path: &Path, recorded: PathBuf) -> Result<&mut Self> {
-        let model = Model::from_description(&self.desc)?;
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: recorded.clone(), source })?;
-        let spec = Spec::parse(&text, &recorded, &model)?;
-        self.controller = Some(self.design(&spec, &model)?);
-        Ok(self)
-    }
-
-    /// Also generates controllers with the built-in default spec (derived from the robot; the
-    /// design notes say what was chosen, see [`Generator::controller_design`]).
-    pub fn default_controller(&mut self) -> Result<&mut Self> {
-        let model = Model::from_description(&self.desc)?;
-        self.controller = Some(self.design(&Spec::default_spec(), &model)?);
-        Ok(self)
-    }
-
-    fn design(&self, spec: &Spec, model: &Model) -> Result<Design> {
-        let reference = armgen_runtime::reference::Model::new(&self.desc.to_reference()).map_err(|e| {
-            Error::robot(&self.desc.source, "kinematic tree", e.to_string(), "see the reference's message")
-        })?;
-        crate::control::design::design(spec, model, &reference, &self.desc.source)
-    }
-
-    /// The controller design (constants, checks and notes), when a controller was requested.
-    pub fn controller_design(&self) -> Option<&Design> {
-        self.controller.as_ref()
-    }
-
-    /// Every input file: the robot description and, when given, the controller spec (for
-    /// `cargo:rerun-if-changed`).
+    /// Every input file, as given: the robot file (when the robot comes from a file) and, if
+    /// set, the controller spec.
     pub fn inputs(&self) -> Vec<PathBuf> {
-        let mut v = vec![self.desc.source.clone()];
-        v.extend(self.controller.as_ref().and_then(|d| d.spec.clone()));
+        let mut v = Vec::new();
+        match &self.robot {
+            Robot::File(p) => v.push(p.clone()),
+            Robot::Description(d) if !d.source.as_os_str().is_empty() && d.source.is_file() => v.push(d.source.clone()),
+            Robot::Description(_) => {}
+        }
+        if let Controller::Spec(spec) = &self.controller {
+            v.push(spec.clone());
+        }
         v
     }
 
-    /// Runs the pipeline and returns the files in memory. Writes nothing.
+    /// Reads the robot (or takes the description), applies the options that change the model
+    /// (gravity) and runs every check once.
+    pub fn load(&self) -> Result<Checked> {
+        if let Some(g) = self.gravity {
+            if !g.iter().all(|x| x.is_finite()) {
+                return Err(option_error(
+                    "Config::gravity",
+                    format!("{g:?} is not three finite numbers"),
+                    "give gravity in m/s^2, e.g. [0.0, 0.0, -9.81]",
+                ));
+            }
+        }
+        let mut desc = match &self.robot {
+            Robot::File(p) => crate::front::load(p)?,
+            Robot::Description(d) => (**d).clone(),
+        };
+        if let Some(g) = self.gravity {
+            desc.gravity = g.into();
+        }
+        Checked::new(desc)
+    }
+
+    /// The controller design of `robot` as configured (`None` without a controller). Reads the
+    /// spec and runs every design check.
+    pub fn design(&self, robot: &Checked) -> Result<Option<Design>> {
+        let spec = match &self.controller {
+            Controller::None => return Ok(None),
+            Controller::Default => Spec::default_spec(),
+            Controller::Spec(path) => {
+                let text =
+                    std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.clone(), source })?;
+                Spec::parse(&text, path, &robot.model)?
+            }
+        };
+        let reference = robot.reference()?;
+        crate::control::design::design(&spec, &robot.model, &reference, &robot.desc.source).map(Some)
+    }
+
+    /// Loads the robot and runs the controller design only (no tracing, no printing): its
+    /// constants, checks and notes, or `None` without a controller.
+    pub fn controller_design(&self) -> Result<Option<Design>> {
+        let robot = self.load()?;
+        self.design(&robot)
+    }
+
+    /// Runs the whole pipeline in memory and returns the files. Reads the input files; prints
+    /// nothing, writes nothing.
     pub fn generate(&self) -> Result<Output> {
-        // A description built in code (`from_description`) gets the checks a loaded file got.
-        self.desc.validate()?;
-        let model = Model::from_description(&self.desc)?;
-        let name = names::snake(self.name.as_deref().unwrap_or(&self.desc.name));
+        if self.langs.is_empty() {
+            return Err(option_error(
+                "Config::langs",
+                "no output language is selected",
+                "select at least one of Lang::Rust and Lang::C (--lang rust,c)",
+            ));
+        }
+        let robot = self.load()?;
+        let design = self.design(&robot)?;
+        self.generate_from(robot, design)
+    }
+
+    /// [`generate`](Config::generate) on an already checked robot and design.
+    pub fn generate_from(&self, robot: Checked, design: Option<Design>) -> Result<Output> {
+        let model = &robot.model;
+        let desc = &robot.desc;
+        let name = names::snake(self.name.as_deref().unwrap_or(&desc.name));
+        let source = names::file_label(&desc.source);
         let unit = Unit {
             name: name.clone(),
-            title: format!("Rigid-body dynamics of \"{}\" ({} DOF).", self.desc.name, model.dof()),
-            banner: format!(
-                "@generated by armgen {} from {} (gravity {:?} m/s^2). Do not edit.",
+            title: names::comment_text(&format!("Rigid-body dynamics of \"{}\" ({} DOF).", desc.name, model.dof())),
+            banner: names::comment_text(&format!(
+                "@generated by armgen {} from {source} (gravity {:?} m/s^2). Do not edit.",
                 env!("CARGO_PKG_VERSION"),
-                self.desc.source.display().to_string().replace('\\', "/"),
                 [model.gravity[0], model.gravity[1], model.gravity[2]],
-            ),
+            )),
             joints: model.joint_names(),
-            functions: dynamics_functions(&model),
+            functions: dynamics_functions(model),
         };
-        let control = match &self.controller {
+        let control = match &design {
             None => None,
             Some(design) => {
                 if self.precision != Precision::F64 {
-                    return Err(Error::Option {
-                        option: "--precision".into(),
-                        problem: "controllers are generated in f64 only".into(),
-                        fix: "use --precision f64, or generate the dynamics without a controller".into(),
-                    });
+                    return Err(option_error(
+                        "--precision",
+                        "controllers are generated in f64 only",
+                        "use --precision f64, or generate the dynamics without a controller",
+                    ));
                 }
-                let spec = design
-                    .spec
-                    .as_ref()
-                    .map_or("the default spec".to_string(), |p| p.display().to_string().replace('\\', "/"));
-                let banner = format!(
-                    "@generated by armgen {} from {} and {spec}. Do not edit.",
+                let spec = design.spec.as_ref().map_or("the default spec".to_string(), |p| names::file_label(p));
+                let banner = names::comment_text(&format!(
+                    "@generated by armgen {} from {source} and {spec}. Do not edit.",
                     env!("CARGO_PKG_VERSION"),
-                    self.desc.source.display().to_string().replace('\\', "/"),
-                );
-                Some(ControlUnit::new(&model, design, &name, banner))
+                ));
+                Some(ControlUnit::new(model, design, &name, banner))
             }
         };
+        let rust_options = RustOptions { precision: self.precision, runtime_path: self.runtime_path.clone() };
         let mut files = Vec::new();
         for lang in &self.langs {
             let printed = match lang {
                 Lang::C => back::c::emit(&unit, &COptions { precision: self.precision })?,
-                Lang::Rust => back::rust::emit(
-                    &unit,
-                    &RustOptions { precision: self.precision, runtime_path: self.runtime_path.clone() },
-                )?,
+                Lang::Rust => back::rust::emit(&unit, &rust_options)?,
             };
             files.extend(printed.into_iter().map(|(name, contents)| File { name, contents }));
             if let Some(cu) = &control {
                 let printed = match lang {
                     Lang::C => back::control_c::emit(cu)?,
-                    Lang::Rust => back::control_rust::emit(
-                        cu,
-                        &RustOptions { precision: self.precision, runtime_path: self.runtime_path.clone() },
-                    )?,
+                    Lang::Rust => back::control_rust::emit(cu, &rust_options)?,
                 };
                 files.extend(printed.into_iter().map(|(name, contents)| File { name, contents }));
             }
         }
-        Ok(Output { files, unit, model, warnings: self.desc.warnings.clone(), control })
+        let mut inputs = self.inputs();
+        if let Robot::Description(_) = self.robot {
+            inputs.retain(|p| p != &desc.source);
+        }
+        let warnings = desc.warnings.clone();
+        Ok(Output { files, unit, robot, warnings, control, design, inputs, precision: self.precision })
+    }
+
+    /// [`generate`](Config::generate), then writes every file into `dir` ([`Output::write`]).
+    /// Nothing is written if generation fails.
+    pub fn write_to(&self, dir: &Path) -> Result<(Output, Vec<Written>)> {
+        let output = self.generate()?;
+        let written = output.write(dir)?;
+        Ok((output, written))
     }
 }
 
@@ -251,51 +390,104 @@ impl Output {
     }
 }
 
+/// Mode of a newly written output file: the usual `rw-r--r--`.
 #[cfg(unix)]
-fn default_permissions(_: &std::fs::File) -> std::io::Result<std::fs::Permissions> {
+fn set_default_permissions(f: &std::fs::File) -> std::io::Result<()> {
     use std::os::unix::fs::PermissionsExt;
-    Ok(std::fs::Permissions::from_mode(0o644))
+    f.set_permissions(std::fs::Permissions::from_mode(0o644))
 }
 #[cfg(not(unix))]
-fn default_permissions(f: &std::fs::File) -> std::io::Result<std::fs::Permissions> {
-    Ok(f.metadata()?.permissions())
+fn set_default_permissions(_: &std::fs::File) -> std::io::Result<()> {
+    Ok(())
+}
+
+/// Refuses anything at `path` that is not a regular file (a FIFO would block the read, a device
+/// or socket is no output file); nothing there is fine.
+fn check_regular(path: &Path) -> Result<()> {
+    let werr = |source| Error::Write { path: path.into(), source };
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => Ok(()),
+        Ok(m) if m.is_dir() => Err(werr(std::io::Error::other("a folder is in the way of this file"))),
+        Ok(_) => Err(werr(std::io::Error::other(
+            "a special file (FIFO, device or socket) is in the way of this file; remove it or choose another --out",
+        ))),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(werr(e)),
+    }
+}
+
+/// A temporary file beside `path`, created exclusively: `.<name>.<pid>-<n>.armgen-tmp`.
+fn create_temporary(dir: &Path, name: &str) -> std::io::Result<(PathBuf, std::fs::File)> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    loop {
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let tmp = dir.join(format!(".{name}.{}-{n}.armgen-tmp", std::process::id()));
+        match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
+            Ok(f) => return Ok((tmp, f)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+/// Removes the temporary files of a write that failed (or was interrupted) when dropped.
+struct Staged(Vec<(PathBuf, PathBuf)>);
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        for (tmp, _) in &self.0 {
+            let _ = std::fs::remove_file(tmp);
+        }
+    }
 }
 
 /// Writes `files` into `dir` (created if missing). Each file is written to a temporary file in
 /// the same folder and renamed into place, so a reader never sees half a file; a file whose
 /// content is unchanged is not touched (its modification time stays). Callers generate every
 /// file before writing the first, so a generation error writes nothing. All temporary files are
-/// written before the first rename, so an unwritable folder, a full disk or a folder standing
-/// where a file should be fails before any output file is created or modified (the error names
-/// the path).
+/// written before the first rename, so an unwritable folder, a full disk, or a folder or special
+/// file (FIFO, device) standing where a file should be fails before any output file is created
+/// or modified (the error names the path), and the temporaries are removed.
+///
+/// The folder is locked (an exclusive advisory lock on the folder itself) from the first
+/// comparison to the last rename, so two runs writing into one folder at once leave the complete
+/// set of one of them, never a mix. The command line also holds SIGINT and SIGTERM while this
+/// runs, so an interrupt leaves no temporary file behind.
 pub fn write_files(files: &[File], dir: &Path) -> Result<Vec<Written>> {
     std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: dir.into(), source })?;
-    let mut staged = Vec::new();
+    let lock = std::fs::File::open(dir).map_err(|source| Error::Write { path: dir.into(), source })?;
+    lock.lock().map_err(|source| Error::Write { path: dir.into(), source })?;
+    let mut staged = Staged(Vec::new());
     let mut done = Vec::new();
     for f in files {
         let path = dir.join(&f.name);
-        if std::fs::read_to_string(&path).map(|old| old == f.contents).unwrap_or(false) {
+        check_regular(&path)?;
+        if std::fs::read(&path).map(|old| old == f.contents.as_bytes()).unwrap_or(false) {
             done.push(Written { path, changed: false });
             continue;
         }
         let werr = |source| Error::Write { path: path.clone(), source };
-        if path.is_dir() {
-            return Err(werr(std::io::Error::other("a folder is in the way of this file")));
+        let (tmp, mut file) = create_temporary(dir, &f.name).map_err(werr)?;
+        staged.0.push((tmp, path.clone()));
+        std::io::Write::write_all(&mut file, f.contents.as_bytes()).map_err(werr)?;
+        // The output keeps the permissions of the file it replaces, or gets the usual 0644.
+        match std::fs::metadata(&path) {
+            Ok(old) => file.set_permissions(old.permissions()).map_err(werr)?,
+            Err(_) => set_default_permissions(&file).map_err(werr)?,
         }
-        let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(werr)?;
-        std::io::Write::write_all(&mut tmp, f.contents.as_bytes()).map_err(werr)?;
-        // A temporary file is private (0600); the output keeps the permissions of the file it
-        // replaces, or gets the usual 0644 (rw-r--r--).
-        let permissions = match std::fs::metadata(&path) {
-            Ok(old) => old.permissions(),
-            Err(_) => default_permissions(tmp.as_file()).map_err(werr)?,
-        };
-        tmp.as_file().set_permissions(permissions).map_err(werr)?;
-        staged.push((tmp, path.clone()));
+        file.sync_all().map_err(werr)?;
         done.push(Written { path, changed: true });
     }
-    for (tmp, path) in staged {
-        tmp.persist(&path).map_err(|e| Error::Write { path, source: e.error })?;
+    let items = std::mem::take(&mut staged.0);
+    for (k, (tmp, path)) in items.iter().enumerate() {
+        if let Err(source) = std::fs::rename(tmp, path) {
+            for (t, _) in &items[k..] {
+                let _ = std::fs::remove_file(t);
+            }
+            return Err(Error::Write { path: path.clone(), source });
+        }
     }
+    drop(lock);
     Ok(done)
 }

@@ -5,12 +5,14 @@
 //!
 //! The folders follow the pipeline: [`front`] (parsers) → [`desc`] (the description they share)
 //! → [`model`] (the derivation model) → [`derive`](mod@derive) (algorithms traced into the [`ir`]) →
-//! [`ir::schedule`] (straight-line functions) → [`back`] (printers).
+//! [`ir::schedule`] (straight-line functions) → [`back`] (printers). [`Config`] drives it.
+//!
+//! This is the crate a `build.rs` compiles; the tools (the `armgen` command line with its C
+//! harness, `stats`, `simulate` and `bundle`) live in the `armgen-cli` crate.
 #![warn(missing_docs)]
 
 pub mod back;
 pub mod build_script;
-pub mod bundle;
 pub mod check;
 pub mod control;
 pub mod derive;
@@ -20,9 +22,6 @@ pub mod front;
 pub mod generate;
 pub mod ir;
 pub mod model;
-pub mod random;
-pub mod simulate;
-pub mod stats;
 
 pub use error::{Error, Result};
-pub use generate::{Generator, Lang, Output};
+pub use generate::{Checked, Config, Lang, Output};

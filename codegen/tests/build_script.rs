@@ -2,7 +2,7 @@
 //! clean errors that name the file, the element and the fix, and nothing written on failure.
 
 use armgen::build_script::{Config, Generated};
-use armgen::{Generator, Lang};
+use armgen::Lang;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};
 
@@ -70,7 +70,7 @@ fn prints_rerun_if_changed_for_every_input_and_writes_the_rust_module() {
     let names: Vec<_> = std::fs::read_dir(out.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(names, ["planar2.rs"], "nothing else (no temporary file) is left in OUT_DIR");
     // The same bytes as the library's generator with the same options.
-    let direct = Generator::from_file(&robot).unwrap().langs(&[Lang::Rust]).generate().unwrap();
+    let direct = Config::new(&robot).generate().unwrap();
     assert_eq!(std::fs::read_to_string(&rs).unwrap(), direct.files[0].contents);
 }
 
@@ -149,7 +149,7 @@ fn errors_name_the_file_the_element_and_the_fix_and_write_nothing() {
 
 #[test]
 fn a_missing_relative_path_explains_what_it_is_relative_to() {
-    let err = Config::new("urdf/missing.urdf").out_dir(std::env::temp_dir()).generate().unwrap_err();
+    let err = compile(Config::new("urdf/missing.urdf").out_dir(std::env::temp_dir())).0.unwrap_err();
     let text = err.to_string();
     assert!(text.contains("urdf/missing.urdf") && text.contains("cannot read"), "{text}");
     assert!(text.contains("fix: relative paths are relative to the package root"), "{text}");

@@ -15,7 +15,6 @@
 //! proptest shrinks a failing robot to a small one; `PROPTEST_CASES` sets the number of robots.
 
 use armgen::ir::schedule::Function;
-use armgen::Generator;
 use armgen_runtime::reference::Model as Reference;
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3};
 use proptest::prelude::*;
@@ -234,15 +233,13 @@ fn render(r: &Robot) -> String {
     format!("<?xml version=\"1.0\"?>\n<robot name=\"random robot\">\n{}</robot>\n", items.concat())
 }
 
-fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
-}
+use armgen_runtime::compare::{abs_err, max_abs, nan_max};
 
 /// `got` ≈ `want` to `tol` relative to the larger of `want`'s magnitude and `floor` (for
 /// quantities that are near zero by structure, e.g. C of a single joint).
 fn close(got: &[f64], want: &[f64], tol: f64, floor: f64) -> Result<(), String> {
-    let scale = max_abs(want).max(floor).max(1e-12);
-    let err = got.iter().zip(want).fold(0.0f64, |m, (g, w)| m.max((g - w).abs()));
+    let scale = nan_max(nan_max(max_abs(want), floor), 1e-12);
+    let err = abs_err(got, want);
     if err <= tol * scale {
         Ok(())
     } else {
@@ -290,11 +287,12 @@ fn check(r: &Robot) -> Result<(), TestCaseError> {
     }
 
     // 2. Generation succeeds and agrees with the reference.
-    let gen = Generator::from_description(desc.clone());
+    let mut gen = armgen::Config::from_description(desc.clone());
+    gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
     let out = gen.generate().map_err(|e| TestCaseError::fail(format!("generation failed: {e}\n{text}")))?;
     let reference = Reference::new(&desc.to_reference()).map_err(|e| TestCaseError::fail(e.to_string()))?;
-    prop_assert_eq!(reference.joint_names(), out.model.joint_names());
-    let n = out.model.dof();
+    prop_assert_eq!(reference.joint_names(), out.robot.model.joint_names());
+    let n = out.robot.model.dof();
     let fs = &out.unit.functions;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(r.order_seed ^ 0x5eed);
     let row_major = |m: &DMatrix<f64>| m.transpose().as_slice().to_vec();

@@ -6,12 +6,14 @@
 //!   Coriolis matrix, gravity, inverse and forward dynamics on fixed-size arrays);
 //! * [`control`] — the [`control::Controller`] trait every generated controller implements and
 //!   its [`control::Status`];
+//! * [`compare`] — NaN-safe error measures for tests of generated code;
 //! * [`math`] — `sin`/`cos`/`sqrt` that work without `std` (backed by `libm`);
 //! * `reference` (feature `reference`, needs `std`) — an independent numeric implementation of the
 //!   same dynamics on `nalgebra` types, used to validate generated code.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![warn(missing_docs)]
 
+pub mod compare;
 pub mod control;
 pub mod math;
 

@@ -1,6 +1,6 @@
 //! The scaling study: random serial chains (2 … 40 DOF) and branching trees (12 … 45 DOF), all
 //! with generic (non-aligned) joint axes, rotated joint frames and random inertias
-//! (`armgen::random::random_robot`); per robot: generation time and peak memory, the emitted
+//! (`armgen_cli::random::random_robot`); per robot: generation time and peak memory, the emitted
 //! operation count of every function, and the compile time of the emitted C (`gcc -O2 -c`) and
 //! Rust (`rustc -O`, a library against a prebuilt `armgen-runtime`).
 //!
@@ -14,13 +14,13 @@
 //!
 //! Each robot is generated in a child process (this binary with `--child`), so its peak resident
 //! memory (`VmHWM`) is that of one generation, not of the whole study; generation time is the
-//! CPU time (and, in parentheses, the wall time) of `Generator::generate` (model, derivation,
+//! CPU time (and, in parentheses, the wall time) of `Config::generate` (model, derivation,
 //! scheduling, C and Rust printing; no controller). Compile times are the CPU time of the
 //! compiler's whole process tree, which a shared machine barely disturbs (wall time would).
 //! Everything is seeded: the robots, hence the operation counts and the sizes, are reproducible.
 
-use armgen::random::{random_robot, RandomRobot};
-use armgen::stats::Featherstone;
+use armgen_cli::random::{random_robot, RandomRobot};
+use armgen_cli::stats::Featherstone;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -114,15 +114,16 @@ fn child(shape: &str, dof: &str, dir: &Path) -> Result<(), String> {
     };
     let dof: usize = dof.parse().map_err(|e| format!("DOF {dof}: {e}"))?;
     let desc = random_robot(shape.seed(dof), shape.options(dof));
-    let gen = armgen::Generator::from_description(desc);
+    let mut gen = armgen::Config::from_description(desc);
+    gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
     let (t0, c0) = (Instant::now(), cpu_seconds(libc::RUSAGE_SELF));
     let out = gen.generate().map_err(|e| e.to_string())?;
     let (generation_s, generation_cpu_s) = (t0.elapsed().as_secs_f64(), cpu_seconds(libc::RUSAGE_SELF) - c0);
     let peak = peak_rss_kib();
     out.write(dir).map_err(|e| e.to_string())?;
-    let mut depth = vec![0usize; out.model.dof()];
+    let mut depth = vec![0usize; out.robot.model.dof()];
     for i in 0..depth.len() {
-        depth[i] = 1 + out.model.parent(i).map_or(0, |p| depth[p]);
+        depth[i] = 1 + out.robot.model.parent(i).map_or(0, |p| depth[p]);
     }
     let ops = FUNCTIONS
         .iter()
@@ -261,11 +262,11 @@ fn markdown(rows: &[Row], compile: bool, cc: &str, limit: u64) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "Random robots from `armgen::random::random_robot` (generic joint axes, rotated joint frames, random \
+        "Random robots from `armgen_cli::random::random_robot` (generic joint axes, rotated joint frames, random \
          inertias; chains: seed = DOF; trees: seed = 1000 + DOF, branching probability {TREE_BRANCHING}). \
          Operation counts: all emitted operations (add/sub, mul, div, neg, sin/cos, sqrt). RNEA and CRBA: \
          Featherstone, Table 10.1 (mul + add) for the same n. Generation: CPU time (wall time in parentheses) \
-         of `Generator::generate` (C and Rust, no controller) in its own process; peak RSS: that process's `VmHWM`.{}\n",
+         of `Config::generate` (C and Rust, no controller) in its own process; peak RSS: that process's `VmHWM`.{}\n",
         if compile {
             format!(
                 " Compile: `{cc} -O2 -c` of the emitted C and `rustc -O --crate-type lib` of the emitted Rust against \

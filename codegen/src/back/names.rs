@@ -1,4 +1,18 @@
-//! The one namer: makes identifiers legal in both C and Rust.
+//! The one namer: makes identifiers legal in both C and Rust, and the escapers through which
+//! every other piece of input text (file names, robot, link and joint names, spec values)
+//! reaches a generated file:
+//!
+//! | context | function |
+//! |---|---|
+//! | identifier (C and Rust) | [`snake`], [`camel`] |
+//! | comment or doc text (C `/* */`, C and Rust `//`, Rust `///` and `//!`) | [`comment_text`] |
+//! | C string literal | [`c_string`] |
+//! | Rust string literal | [`rust_string`] |
+//!
+//! Each output is plain printable ASCII: anything else (control characters, newlines, Unicode
+//! bidirectional controls, any non-ASCII character) is written as an escape, so no input can
+//! end a comment or a literal, start a new line of code, or be shown differently from what the
+//! compiler reads.
 
 const C_KEYWORDS: &[&str] = &[
     "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else", "enum", "extern", "float",
@@ -82,9 +96,9 @@ const SYSTEM_HEADERS: &[&str] = &[
     "wctype",
 ];
 
-/// Upper camel case of [`snake`], for Rust type names.
+/// Upper camel case of [`snake`], for Rust type names (never a keyword: `self` gives `Self_`).
 pub fn camel(name: &str) -> String {
-    snake(name)
+    let out: String = snake(name)
         .split('_')
         .filter(|p| !p.is_empty())
         .map(|p| {
@@ -94,7 +108,71 @@ pub fn camel(name: &str) -> String {
                 None => String::new(),
             }
         })
-        .collect()
+        .collect();
+    if RUST_KEYWORDS.contains(&out.as_str()) {
+        out + "_"
+    } else {
+        out
+    }
+}
+
+/// `text` made safe inside any comment of the generated C and Rust, on one line: printable ASCII
+/// is kept except that `*/`, `/*` and `??` (a C trigraph) are broken up (`* /`, `/ *`, `? ?`);
+/// every other character (backslash, which would continue a `//` line, newline, tab, control
+/// characters, bidi controls, any non-ASCII) is written as `\u{XXXX}`.
+pub fn comment_text(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for ch in text.chars() {
+        match ch {
+            '/' if out.ends_with('*') => out.push_str(" /"),
+            '?' if out.ends_with('?') => out.push_str(" ?"),
+            '\\' => out.push_str("\\u{005c}"),
+            '*' if out.ends_with('/') => out.push_str(" *"),
+            ' '..='~' => out.push(ch),
+            _ => out.push_str(&format!("\\u{{{:04x}}}", ch as u32)),
+        }
+    }
+    out
+}
+
+/// The name of an input file as the generated banners show it: its file name only (not the
+/// path as typed, so `./x.urdf` and `x.urdf` give the same output), as [`comment_text`].
+pub fn file_label(path: &std::path::Path) -> String {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| path.display().to_string());
+    comment_text(&name)
+}
+
+/// The contents of a C string literal (without the quotes) that reads back as `text`: printable
+/// ASCII is kept except `"`, `\\` and `?` (trigraphs), which are escaped; every other byte of the
+/// UTF-8 encoding is a three-digit octal escape.
+pub fn c_string(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for &b in text.as_bytes() {
+        match b {
+            b'"' => out.push_str("\\\""),
+            b'\\' => out.push_str("\\\\"),
+            b'?' => out.push_str("\\?"),
+            b' '..=b'~' => out.push(b as char),
+            _ => out.push_str(&format!("\\{b:03o}")),
+        }
+    }
+    out
+}
+
+/// A Rust string literal, quotes included, that reads back as `text`; only printable ASCII
+/// appears in it (everything else as `\u{…}`, so bidi controls cannot reorder the source).
+pub fn rust_string(text: &str) -> String {
+    let mut out = String::from("\"");
+    for ch in text.chars() {
+        match ch {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            ' '..='~' => out.push(ch),
+            _ => out.push_str(&format!("\\u{{{:x}}}", ch as u32)),
+        }
+    }
+    out.push('"');
+    out
 }
 
 #[cfg(test)]
@@ -110,5 +188,22 @@ mod tests {
         assert_eq!(snake("--"), "robot");
         assert_eq!(snake("features"), "features_robot");
         assert_eq!(snake("Math"), "math_robot");
+        assert_eq!(snake("self"), "self_");
+        assert_eq!(camel("self"), "Self_");
+        assert_eq!(camel("Self"), "Self_");
+    }
+
+    #[test]
+    fn escapes_comments_and_literals() {
+        assert_eq!(comment_text("p */ int x = 7; /*"), "p * / int x = 7; / *");
+        assert_eq!(comment_text("a\nb"), "a\\u{000a}b");
+        assert_eq!(comment_text("x\u{202e}y"), "x\\u{202e}y");
+        assert_eq!(comment_text("///"), "///");
+        assert_eq!(comment_text("a\\"), "a\\u{005c}");
+        assert_eq!(comment_text("??/"), "? ?/");
+        assert_eq!(comment_text("/**/"), "/ ** /");
+        assert_eq!(c_string("a\"b\\c?\u{e9}"), "a\\\"b\\\\c\\?\\303\\251");
+        assert_eq!(rust_string("a\"\u{202e}"), "\"a\\\"\\u{202e}\"");
+        assert_eq!(file_label(std::path::Path::new("./dir/x.urdf")), "x.urdf");
     }
 }

@@ -382,12 +382,12 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::generate::Generator;
+    use crate::generate::Config;
 
     #[test]
     fn function_tokens_form_one_item() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        let out = Generator::from_file(root.join("urdf/planar2.urdf")).unwrap().generate().unwrap();
+        let out = Config::new(root.join("urdf/planar2.urdf")).generate().unwrap();
         let runtime: TokenStream = "::armgen_runtime".parse().unwrap();
         for f in &out.unit.functions {
             let item: syn::ItemFn = syn::parse2(function(f, Precision::F64, &runtime, 2)).unwrap();
@@ -400,7 +400,7 @@ mod tests {
     fn fast_path_equals_prettyplease() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
         for file in ["urdf/sagittarius.toml", "urdf/planar2.urdf", "urdf/quadruped_a1.urdf", "urdf/features.urdf"] {
-            let out = Generator::from_file(root.join(file)).unwrap().generate().unwrap();
+            let out = Config::new(root.join(file)).generate().unwrap();
             for precision in [Precision::F64, Precision::F32] {
                 let opt = RustOptions { precision, runtime_path: None };
                 let fast = emit_with(&out.unit, &opt, false).unwrap();

@@ -3,11 +3,12 @@
 //! (`armgen_runtime::reference::control`, dense matrices from the numeric reference) on random
 //! states, references, observer states and ramp phases.
 
-use super::{ControlUnit, Kind};
+use super::Kind;
 use crate::check::{Report, Row, TOL_DIRECT};
 use crate::error::{Error, Result};
-use crate::generate::Generator;
+use crate::generate::Output;
 use crate::ir::schedule::Function;
+use armgen_runtime::compare::MaxError;
 use armgen_runtime::reference::control::{Controller, State};
 use armgen_runtime::reference::Model as Reference;
 use nalgebra::DVector;
@@ -108,24 +109,28 @@ pub fn reference_state(ctl: &Controller<'_>, s: &Sample) -> State {
     st
 }
 
-fn scale_err(got: &[f64], want: &[f64]) -> (f64, f64) {
-    let scale = want.iter().fold(1e-12f64, |m, v| m.max(v.abs()));
-    let abs = got.iter().zip(want).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-    (abs, abs / scale)
-}
-
-/// Checks every controller kernel of `gen` (which must have a controller) on `states` samples.
-pub fn check(gen: &Generator, states: usize) -> Result<Report> {
-    let design = gen.controller_design().ok_or_else(|| Error::Option {
+/// Checks every controller kernel that `out` emitted (it must have a controller) on `states`
+/// samples.
+pub fn check(out: &Output, states: usize) -> Result<Report> {
+    let no_controller = || Error::Option {
         option: "--controller".into(),
         problem: "no controller was requested".into(),
         fix: "give --controller FILE (or let armgen use the default)".into(),
-    })?;
-    let desc = gen.description();
-    let model = crate::model::Model::from_description(desc)?;
-    let reference = Reference::new(&desc.to_reference())
-        .map_err(|e| Error::robot(&desc.source, "kinematic tree", e.to_string(), "see the reference's message"))?;
-    let unit = ControlUnit::new(&model, design, "robot", String::new());
+    };
+    let (design, unit) = match (&out.design, &out.control) {
+        (Some(d), Some(u)) => (d, u),
+        _ => return Err(no_controller()),
+    };
+    if states == 0 {
+        return Err(Error::Option {
+            option: "--states".into(),
+            problem: "0 random states: a check on no state proves nothing".into(),
+            fix: "give at least 1 state (the default is 1000)".into(),
+        });
+    }
+    let desc = &out.robot.desc;
+    let model = &out.robot.model;
+    let reference: Reference = out.robot.reference()?;
     let mut rows = Vec::new();
     for law in &unit.laws {
         let ctl = Controller::new(
@@ -133,8 +138,8 @@ pub fn check(gen: &Generator, states: usize) -> Result<Report> {
             design.reference_common(),
             design.reference_law(law.kind).expect("designed law has a reference"),
         );
-        let mut samples = Samples::new(&model, 0xc0de + law.kind as u64, states.max(1), law.ramps.len());
-        let (mut tau_acc, mut obs_acc) = ((0.0f64, 0.0f64), (0.0f64, 0.0f64));
+        let mut samples = Samples::new(model, 0xc0de + law.kind as u64, states.max(1), law.ramps.len());
+        let (mut tau_acc, mut obs_acc) = (MaxError::new(), MaxError::new());
         for _ in 0..states {
             let s = samples.sample();
             let (tau, _raw, d_hat, z_next) = run_kernel(&law.kernel, law.kind, &s);
@@ -142,28 +147,16 @@ pub fn check(gen: &Generator, states: usize) -> Result<Report> {
             let v = |x: &[f64]| DVector::from_vec(x.to_vec());
             let (want, obs) = ctl.law_torque(&st, &v(&s.q), &v(&s.qd), &v(&s.q_ref), &v(&s.qd_ref), &v(&s.qdd_ref));
             let want = ctl.command(&want);
-            let (a, r) = scale_err(&tau, want.as_slice());
-            tau_acc = (tau_acc.0.max(a), tau_acc.1.max(r));
+            tau_acc.add(&tau, want.as_slice());
             if let Some((z, d)) = obs {
                 for (got, want) in [(&d_hat, &d), (&z_next, &z)] {
-                    let (a, r) = scale_err(got, want.as_slice());
-                    obs_acc = (obs_acc.0.max(a), obs_acc.1.max(r));
+                    obs_acc.add(got, want.as_slice());
                 }
             }
         }
-        rows.push(Row {
-            name: format!("{} command vs reference law", law.kind.id()),
-            max_abs: tau_acc.0,
-            max_rel: tau_acc.1,
-            tol: TOL_DIRECT,
-        });
+        rows.push(Row::new(&format!("{} command vs reference law", law.kind.id()), &tau_acc, TOL_DIRECT));
         if law.kind.has_observer() {
-            rows.push(Row {
-                name: format!("{} observer (d_hat, z) vs reference", law.kind.id()),
-                max_abs: obs_acc.0,
-                max_rel: obs_acc.1,
-                tol: TOL_DIRECT,
-            });
+            rows.push(Row::new(&format!("{} observer (d_hat, z) vs reference", law.kind.id()), &obs_acc, TOL_DIRECT));
         }
     }
     Ok(Report {

@@ -1,6 +1,6 @@
 //! Random but physically valid robots, for property tests and the scaling study.
 
-use crate::desc::{rpy_to_matrix, Description, JointDesc, JointKind, Limits, LinkDesc};
+use armgen::desc::{rpy_to_matrix, Description, JointDesc, JointKind, Limits, LinkDesc};
 use nalgebra::{Matrix3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -5,9 +5,11 @@
 //! `controller` (a controller spec relative to the workspace root: the f64 variant then also gets
 //! `<name>_control.{h,c,rs}`).
 
-use crate::back::Precision;
-use crate::error::{Error, Result};
-use crate::generate::{File, Generator, Lang};
+use armgen::back::names;
+use armgen::back::Precision;
+use armgen::error::{Error, Result};
+use armgen::generate::{File, Lang};
+use armgen::Config;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -62,32 +64,38 @@ pub fn generate(manifest: &Path) -> Result<Bundle> {
     let mut mods = Vec::new();
     let mut controls = Vec::new();
     for e in &m.robot {
-        // Load through the root-relative path but record the path as written in the manifest.
-        let text_path = root.join(&e.file);
-        let mut desc = crate::front::load(&text_path)?;
-        desc.source = PathBuf::from(&e.file);
-        let mut gen = Generator::from_description(desc);
-        gen.name(&e.name).langs(&[Lang::C, Lang::Rust]);
+        // Robot and spec paths are relative to the workspace root; the banners name files by
+        // their file name, so the output does not depend on where the bundle is read from.
+        let mut config = Config::new(root.join(&e.file));
+        config.langs(&[Lang::C, Lang::Rust]);
         if let Some(g) = e.gravity {
-            gen.gravity(g);
+            config.gravity(g);
         }
         for &p in &e.precision {
             let (name, note) = match p {
                 EntryPrecision::F64 => (e.name.clone(), ""),
                 EntryPrecision::F32 => (format!("{}_f32", e.name), ", f32"),
             };
-            let mut gen = gen.clone();
-            gen.name(&name).precision(if p == EntryPrecision::F32 { Precision::F32 } else { Precision::F64 });
-            if let (EntryPrecision::F64, Some(spec)) = (p, &e.controller) {
-                gen.controller_recorded(&root.join(spec), PathBuf::from(spec))?;
-                controls.push((name.clone(), spec.clone()));
+            let mut config = config.clone();
+            config.name(&name).precision(if p == EntryPrecision::F32 { Precision::F32 } else { Precision::F64 });
+            let control = match (p, &e.controller) {
+                (EntryPrecision::F64, Some(spec)) => {
+                    config.controller(root.join(spec));
+                    true
+                }
+                _ => false,
+            };
+            let out = config.generate()?;
+            // The module and file stem as generated (a legal identifier; `my-arm` gives `my_arm`).
+            let module = out.unit.name.clone();
+            if control {
+                controls.push((module.clone(), e.controller.clone().unwrap_or_default()));
             }
-            let out = gen.generate()?;
             for f in out.files {
                 let sub = if f.name.ends_with(".rs") { &m.rust_dir } else { &m.c_dir };
                 files.push((Path::new(sub).join(&f.name), f));
             }
-            mods.push((name, format!("{}{note}", e.file), out.model.dof()));
+            mods.push((module, format!("{}{note}", e.file), out.robot.model.dof()));
         }
     }
     let mut lib = String::from(
@@ -99,9 +107,11 @@ pub fn generate(manifest: &Path) -> Result<Bundle> {
          #![no_std]\n\n",
     );
     for (name, file, dof) in &mods {
+        let file = names::comment_text(file);
         lib.push_str(&format!("// {name}: {dof} DOF, from {file}\ninclude!(\"{name}.rs\");\n"));
     }
     for (name, spec) in &controls {
+        let spec = names::comment_text(spec);
         lib.push_str(&format!(
             "// {name}_control: controllers (armgen_runtime::control::Controller) from {spec}\n\
              include!(\"{name}_control.rs\");\n"
@@ -113,12 +123,12 @@ pub fn generate(manifest: &Path) -> Result<Bundle> {
 
 impl Bundle {
     /// Writes every file (atomically, only when changed).
-    pub fn write(&self) -> Result<Vec<crate::generate::Written>> {
+    pub fn write(&self) -> Result<Vec<armgen::generate::Written>> {
         let mut done = Vec::new();
         for (rel, f) in &self.files {
             let path = self.dir.join(rel);
             let folder = path.parent().unwrap_or(Path::new("."));
-            done.extend(crate::generate::write_files(std::slice::from_ref(f), folder)?);
+            done.extend(armgen::generate::write_files(std::slice::from_ref(f), folder)?);
         }
         Ok(done)
     }

@@ -9,11 +9,13 @@ use std::process::Command;
 fn hostile_joint_name_round_trips_through_c() {
     let name = "gelenk_ä\\x??/\"q 日本";
     let dir = tempfile::tempdir().expect("temp dir");
-    let fixture =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/bad/negative_mass.urdf"))
-            .expect("fixture")
-            .replace("-0.5", "0.5")
-            .replace("name=\"j2\"", "name=\"gelenk_ä\\x??/&quot;q 日本\"");
+    let fixture = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../codegen/tests/fixtures/bad/negative_mass.urdf"
+    ))
+    .expect("fixture")
+    .replace("-0.5", "0.5")
+    .replace("name=\"j2\"", "name=\"gelenk_ä\\x??/&quot;q 日本\"");
     let robot = dir.path().join("two.urdf");
     std::fs::write(&robot, fixture).expect("write");
     let out = dir.path().join("out");

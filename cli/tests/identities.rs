@@ -3,7 +3,7 @@
 use armgen::derive::functions::dynamics_functions;
 use armgen::ir::schedule::Function;
 use armgen::model::Model;
-use armgen::random::{random_robot, RandomRobot};
+use armgen_cli::random::{random_robot, RandomRobot};
 use rand::{Rng, SeedableRng};
 
 fn get<'a>(fs: &'a [Function], name: &str) -> &'a Function {
@@ -40,7 +40,7 @@ fn check(opt: RandomRobot, seed: u64) {
         let qm: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a - h * b).collect();
         let mp = &get(&fs, "mass_matrix").run(&[&qp])[0];
         let mm = &get(&fs, "mass_matrix").run(&[&qm])[0];
-        let mscale = m.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        let mscale = armgen_runtime::compare::max_abs(m);
         for i in 0..n {
             for j in 0..n {
                 let s = |i: usize, j: usize| (mp[i * n + j] - mm[i * n + j]) / (2.0 * h) - 2.0 * c[i * n + j];

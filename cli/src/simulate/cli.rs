@@ -1,7 +1,7 @@
 //! The `armgen simulate` command: options → scenario → runs → files and the printed table.
 
 use super::{output, Law, Metrics, Scenario, Trace, DOF};
-use crate::error::Error;
+use armgen::error::Error;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -69,10 +69,10 @@ fn parse_laws(spec: Option<&str>) -> anyhow::Result<Vec<Law>> {
 
 /// The plant's description: the bundled arm, or a robot file with the bundled arm's kinematics
 /// (its inertial parameters may differ: a mismatched plant).
-fn plant_description(robot: Option<&Path>) -> anyhow::Result<crate::desc::Description> {
-    let bundled = crate::front::dh::parse(Path::new(BUNDLED_PATH), BUNDLED)?;
+fn plant_description(robot: Option<&Path>) -> anyhow::Result<armgen::desc::Description> {
+    let bundled = armgen::front::dh::parse(Path::new(BUNDLED_PATH), BUNDLED)?;
     let Some(path) = robot else { return Ok(bundled) };
-    let desc = crate::front::load(path)?;
+    let desc = armgen::front::load(path)?;
     let same_kinematics = desc.joints.len() == bundled.joints.len()
         && desc.joints.iter().zip(&bundled.joints).all(|(a, b)| {
             a.kind == b.kind
@@ -94,14 +94,31 @@ fn plant_description(robot: Option<&Path>) -> anyhow::Result<crate::desc::Descri
     Ok(desc)
 }
 
+/// Smallest accepted controller sample time (s).
+pub const MIN_DT: f64 = 1e-6;
+/// Most samples simulated per controller (each is kept for the CSV and the plots).
+pub const MAX_STEPS: usize = 200_000;
+
 fn validate(o: &Options) -> anyhow::Result<()> {
     if !(o.duration.is_finite() && o.duration > 0.0 && o.duration <= 600.0) {
         return Err(option_error("--duration", format!("{} is not in (0, 600] s", o.duration), "e.g. --duration 5"));
     }
     if let Some(dt) = o.dt {
-        if !(dt.is_finite() && dt > 0.0 && dt <= o.duration) {
-            return Err(option_error("--dt", format!("{dt} is not in (0, duration]"), "e.g. --dt 0.001"));
+        if !(dt.is_finite() && dt >= MIN_DT && dt <= o.duration) {
+            return Err(option_error(
+                "--dt",
+                format!("{dt} is not in [{MIN_DT:e} s, duration]"),
+                "give the controller sample time in s, e.g. --dt 0.001",
+            ));
         }
+    }
+    let steps = o.duration / o.dt.unwrap_or(1e-3);
+    if steps > MAX_STEPS as f64 {
+        return Err(option_error(
+            "--duration / --dt",
+            format!("{steps:.0} samples per controller; at most {MAX_STEPS} are simulated (every sample is kept for the CSV and plots)"),
+            "shorten --duration or raise --dt",
+        ));
     }
     if !(o.mismatch.is_finite() && o.mismatch > 0.0) {
         return Err(option_error(

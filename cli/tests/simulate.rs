@@ -2,7 +2,7 @@
 //! the error dynamics the eigenvalues of F prescribe (closed form), the observer's effect, and
 //! energy conservation of the plant integrator.
 
-use armgen::simulate::{run, Law, Metrics, Plant, Scenario, DOF};
+use armgen_cli::simulate::{run, Law, Metrics, Plant, Scenario, DOF};
 use armgen_runtime::reference::Tree;
 use nalgebra::DVector;
 use std::path::Path;
@@ -33,14 +33,18 @@ fn hofa_error_decays_at_the_rate_of_f() {
     sc.duration = 2.0;
     let trace = run(&tree(), &sc, Law::Hofa, &mut |_| {}).unwrap();
     let (_, qd_ref0, _) = sc.reference(0.0);
-    let e_max0 = trace.samples[0].e.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    let e_max0 = armgen_runtime::compare::max_abs(&trace.samples[0].e);
     for i in 0..DOF {
         let (a, b) = (P[i], P[i + 6]);
         let e0 = trace.samples[0].e[i];
         let v0 = sc.qd0[i] - qd_ref0[i];
         // Whole trajectory against the closed form, within 1% of the largest initial error (the
         // residual is the 1 ms zero-order hold, measured ≈ 0.4%; see `deviation_is_discretisation`).
-        let worst = trace.samples.iter().map(|s| (s.e[i] - analytic(a, b, e0, v0, s.t)).abs()).fold(0.0, f64::max);
+        let worst = trace
+            .samples
+            .iter()
+            .map(|s| (s.e[i] - analytic(a, b, e0, v0, s.t)).abs())
+            .fold(0.0, armgen_runtime::compare::nan_max);
         assert!(
             worst < 0.01 * e_max0,
             "joint {}: max |e − e_analytic| = {worst:.3e} vs max |e(0)| = {e_max0:.3}",
@@ -143,7 +147,7 @@ fn unforced_plant_conserves_energy() {
 /// Settling time is the first sample after the last excursion out of the 2% band.
 #[test]
 fn settling_time_definition() {
-    use armgen::simulate::{settling_time, Sample};
+    use armgen_cli::simulate::{settling_time, Sample};
     let mk = |t: f64, e: f64| Sample {
         t,
         q: [0.0; DOF],

@@ -7,7 +7,7 @@
 //! is the command-line front of this module.
 //!
 //! * **Operation counts** are those of the scheduled straight-line program
-//!   ([`crate::ir::schedule::Function::op_count`]): one per emitted `+ − × ÷`, negation, `sin`
+//!   ([`armgen::ir::schedule::Function::op_count`]): one per emitted `+ − × ÷`, negation, `sin`
 //!   or `cos` (a paired `sincos` counts as two), `sqrt`, `min`/`max`. Constant folding and
 //!   common-subexpression elimination have already happened, so this is what the compiler gets.
 //! * **Temporaries**: the SSA values of the program; **slots**: the locals the Rust back end
@@ -20,9 +20,9 @@
 //!   transforms, which the emitted counts include. For a branched tree the CRBA count is an upper
 //!   bound (the recursion stops at the root of each branch).
 
-use crate::control::Kind;
-use crate::generate::Output;
-use crate::ir::schedule::{Function, OpCount};
+use armgen::control::Kind;
+use armgen::generate::Output;
+use armgen::ir::schedule::{Function, OpCount};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -138,7 +138,7 @@ fn ratio(x: usize, y: i64) -> f64 {
 }
 
 impl Stats {
-    /// Measures `output` (the result of [`crate::Generator::generate`]); `source` names the robot
+    /// Measures `output` (the result of [`armgen::Config::generate`]); `source` names the robot
     /// file in the report.
     pub fn of(output: &Output, source: &str) -> Stats {
         let unit = &output.unit;
@@ -204,7 +204,7 @@ impl Stats {
                 ));
             }
         }
-        let dof = output.model.dof();
+        let dof = output.robot.model.dof();
         let featherstone = Featherstone::new(dof);
         let find = |name: &str| functions.iter().find(|f| f.name == name);
         let mut ratios = Vec::new();
@@ -343,7 +343,10 @@ mod tests {
     #[test]
     fn planar_arm_counts_match_the_scheduled_program() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        let out = crate::Generator::from_file(root.join("urdf/planar2.urdf")).unwrap().generate().unwrap();
+        let out = armgen::Config::new(root.join("urdf/planar2.urdf"))
+            .langs(&[armgen::Lang::C, armgen::Lang::Rust])
+            .generate()
+            .unwrap();
         let stats = Stats::of(&out, "urdf/planar2.urdf");
         assert_eq!(stats.dof, 2);
         assert_eq!(stats.functions.len(), out.unit.functions.len());
@@ -352,7 +355,7 @@ mod tests {
             assert_eq!(s.total, f.op_count().total());
             // One line per statement (a sincos pair is one), plus signature, braces and stores:
             // the emitted definition is never shorter than the program.
-            let statements = f.body.iter().filter(|s| !matches!(s.op, crate::ir::schedule::Op::CosPaired(_))).count();
+            let statements = f.body.iter().filter(|s| !matches!(s.op, armgen::ir::schedule::Op::CosPaired(_))).count();
             assert!(s.c_lines.unwrap() >= statements + 2, "{}: C {:?}", s.name, s.c_lines);
             assert!(s.rust_lines.unwrap() >= statements + 2, "{}: Rust {:?}", s.name, s.rust_lines);
             assert!(s.slots <= s.temps);

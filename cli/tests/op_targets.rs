@@ -14,9 +14,8 @@
 use armgen::derive::functions::dynamics_functions;
 use armgen::ir::schedule::Function;
 use armgen::model::Model;
-use armgen::random::{random_robot, RandomRobot};
-use armgen::stats::Featherstone;
-use armgen::Generator;
+use armgen_cli::random::{random_robot, RandomRobot};
+use armgen_cli::stats::Featherstone;
 use std::path::Path;
 
 fn root() -> &'static Path {
@@ -77,8 +76,9 @@ fn generic_random_chains_and_trees_beat_the_generic_algorithms() {
 
 #[test]
 fn hofa_step_costs_at_most_three_inverse_dynamics() {
-    let mut gen = Generator::from_file(root().join("urdf/sagittarius.toml")).unwrap();
-    gen.controller(root().join("urdf/sagittarius.control.toml")).unwrap();
+    let mut gen = armgen::Config::new(root().join("urdf/sagittarius.toml"));
+    gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
+    gen.controller(root().join("urdf/sagittarius.control.toml"));
     let out = gen.generate().unwrap();
     let id = ops(&out.unit.functions, "inverse_dynamics");
     let control = out.control.expect("the controller was generated");

@@ -2,13 +2,14 @@
 //! miscompiled, non-compiling or crashing C program fails the report instead of passing silently.
 //! Needs a C compiler named `cc` (the workspace tests need one anyway, see tests/build.rs).
 
-use armgen::check::{check_with, CCompiler, Options, Report};
-use armgen::Generator;
+use armgen::check::Report;
+use armgen::Config;
+use armgen_cli::check_c::{check_with, CCompiler};
 use std::path::Path;
 
 fn run(robot: &str, cc: &str, states: usize) -> Report {
-    let gen = Generator::from_file(Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf").join(robot)).unwrap();
-    check_with(&gen, &Options { states, cc: CCompiler::Command(cc.into()) }).unwrap()
+    let gen = Config::new(Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf").join(robot));
+    check_with(&gen, states, &CCompiler::Command(cc.into())).unwrap()
 }
 
 fn c_rows(r: &Report) -> Vec<&armgen::check::Row> {
@@ -90,9 +91,7 @@ fn unreadable_harness_output_is_a_failed_row() {
 
 #[test]
 fn a_missing_compiler_that_was_asked_for_is_an_error() {
-    let gen = Generator::from_file(Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf/planar2.urdf")).unwrap();
-    let err = check_with(&gen, &Options { states: 1, cc: CCompiler::Command("armgen-no-such-cc -O2".into()) })
-        .unwrap_err()
-        .to_string();
+    let gen = Config::new(Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf/planar2.urdf"));
+    let err = check_with(&gen, 1, &CCompiler::Command("armgen-no-such-cc -O2".into())).unwrap_err().to_string();
     assert!(err.contains("armgen-no-such-cc") && err.contains("not found") && err.contains("fix:"), "{err}");
 }

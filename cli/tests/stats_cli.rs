@@ -22,8 +22,9 @@ fn stats_json_matches_the_generator() {
     assert_eq!(v["featherstone"]["rnea"]["total"], 450 + 386);
     assert_eq!(v["featherstone"]["crba"]["total"], 460 + 395);
 
-    let mut gen = armgen::Generator::from_file(root().join("urdf/sagittarius.toml")).unwrap();
-    gen.controller(root().join("urdf/sagittarius.control.toml")).unwrap();
+    let mut gen = armgen::Config::new(root().join("urdf/sagittarius.toml"));
+    gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
+    gen.controller(root().join("urdf/sagittarius.control.toml"));
     let out = gen.generate().unwrap();
     let functions = v["functions"].as_array().unwrap();
     for f in &out.unit.functions {

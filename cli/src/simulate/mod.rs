@@ -403,7 +403,7 @@ impl Metrics {
         let s = &trace.samples;
         let after = |t0: f64| s.iter().filter(move |x| x.t >= t0 - 1e-9);
         let en = |x: &Sample| norm(&x.e);
-        let max = |it: &mut dyn Iterator<Item = f64>| it.fold(0.0f64, f64::max);
+        let max = |it: &mut dyn Iterator<Item = f64>| it.fold(0.0f64, armgen_runtime::compare::nan_max);
         let mut settling = [None; DOF];
         for (i, st) in settling.iter_mut().enumerate() {
             *st = settling_time(s, i);

@@ -2,7 +2,8 @@
 
 use anyhow::Context;
 use armgen::back::Precision;
-use armgen::{Generator, Lang};
+use armgen::{Config, Lang};
+use armgen_cli::check_c::{self, CCompiler};
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -91,6 +92,7 @@ enum Command {
         #[arg(long, conflicts_with = "cc")]
         no_c: bool,
     },
+    #[cfg(feature = "simulate")]
     /// Simulate the generated controllers of the bundled sagittarius arm in closed loop with the
     /// numeric reference dynamics (default: the seed experiment, 5 s at 1 ms) and write a CSV of
     /// every time series, plots (SVG + PNG) and a comparison table.
@@ -141,47 +143,60 @@ fn parse_gravity(s: &str) -> anyhow::Result<[f64; 3]> {
     }
 }
 
+fn parse_precision(s: &str) -> anyhow::Result<Precision> {
+    match s {
+        "f64" => Ok(Precision::F64),
+        "f32" => Ok(Precision::F32),
+        other => Err(armgen::Error::Option {
+            option: "--precision".into(),
+            problem: format!("unknown precision \"{other}\""),
+            fix: "use f64 or f32".into(),
+        }
+        .into()),
+    }
+}
+
+/// Prints the rows of a report and fails if any row failed.
+fn report(report: &armgen::check::Report, what: &Path, kind: &str) -> anyhow::Result<()> {
+    print!("{report}");
+    if report.passed() {
+        Ok(())
+    } else {
+        anyhow::bail!("{}: {kind}validation failed", what.display())
+    }
+}
+
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Generate { robot, lang, out, name, gravity, precision, check, controller, no_controller } => {
             let t0 = std::time::Instant::now();
-            let mut gen = Generator::from_file(&robot)?;
+            let mut config = Config::new(&robot);
+            config.langs(&[Lang::C, Lang::Rust]);
             if let Some(n) = &name {
-                gen.name(n);
+                config.name(n);
             }
             if let Some(g) = &gravity {
-                gen.gravity(parse_gravity(g)?);
+                config.gravity(parse_gravity(g)?);
             }
             if !lang.is_empty() {
                 let langs: Result<Vec<Lang>, _> = lang.iter().map(|l| l.parse()).collect();
-                gen.langs(&langs?);
+                config.langs(&langs?);
             }
-            gen.precision(match precision.as_str() {
-                "f64" => Precision::F64,
-                "f32" => Precision::F32,
-                other => {
-                    return Err(armgen::Error::Option {
-                        option: "--precision".into(),
-                        problem: format!("unknown precision \"{other}\""),
-                        fix: "use f64 or f32".into(),
-                    }
-                    .into())
-                }
-            });
+            config.precision(parse_precision(&precision)?);
             if !no_controller {
-                select_controller(&mut gen, &robot, controller.as_deref())?;
+                select_controller(&mut config, &robot, controller.as_deref());
             }
-            let output = gen.generate()?;
+            let output = config.generate()?;
             for w in &output.warnings {
                 eprintln!("warning: {w}");
             }
-            let written = output.write(&out)?;
+            let written = hold_signals(|| output.write(&out))?;
             let dt = t0.elapsed();
             println!(
                 "{} ({} DOF, joints: {}) generated in {:.1} ms",
                 robot.display(),
-                output.model.dof(),
-                output.model.joint_names().join(", "),
+                output.robot.model.dof(),
+                output.robot.model.joint_names().join(", "),
                 dt.as_secs_f64() * 1e3
             );
             for f in &output.unit.functions {
@@ -192,42 +207,42 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     armgen::back::ops_comment(&f.op_count())
                 );
             }
-            if let (Some(cu), Some(design)) = (&output.control, gen.controller_design()) {
+            if let (Some(cu), Some(design)) = (&output.control, &output.design) {
                 print_controller(cu, design);
             }
             for w in written {
                 println!("  {} {}", if w.changed { "wrote    " } else { "unchanged" }, w.path.display());
             }
             if check {
-                let report = armgen::check::check(&gen, 1000)?;
-                print!("{report}");
-                if !report.passed() {
-                    anyhow::bail!("{}: validation failed", robot.display());
+                // What was written: the interpreter runs the printed unit, the C harness compiles
+                // the files as they are on disk.
+                let (mut rep, samples) = armgen::check::check(&output, 1000)?;
+                let c_files = check_c::c_on_disk(&output, &out)?;
+                if !c_files.is_empty() {
+                    check_c::c_check(&output, &c_files, &CCompiler::Auto, &samples, &mut rep)?;
                 }
-                if gen.controller_design().is_some() {
-                    let report = armgen::control::verify::check(&gen, 1000)?;
-                    print!("{report}");
-                    if !report.passed() {
-                        anyhow::bail!("{}: controller validation failed", robot.display());
-                    }
+                report(&rep, &robot, "")?;
+                if output.control.is_some() {
+                    report(&armgen::control::verify::check(&output, 1000)?, &robot, "controller ")?;
                 }
             }
             Ok(())
         }
         Command::Bundle { manifest } => {
-            let bundle = armgen::bundle::generate(&manifest)?;
-            for w in bundle.write()? {
+            let bundle = armgen_cli::bundle::generate(&manifest)?;
+            for w in hold_signals(|| bundle.write())? {
                 println!("  {} {}", if w.changed { "wrote    " } else { "unchanged" }, w.path.display());
             }
             Ok(())
         }
         Command::Stats { robot, controller, json } => {
-            let mut gen = Generator::from_file(&robot)?;
+            let mut config = Config::new(&robot);
+            config.langs(&[Lang::C, Lang::Rust]);
             if let Some(spec) = &controller {
-                gen.controller(spec)?;
+                config.controller(spec);
             }
-            let output = gen.generate()?;
-            let stats = armgen::stats::Stats::of(&output, &robot.display().to_string());
+            let output = config.generate()?;
+            let stats = armgen_cli::stats::Stats::of(&output, &robot.display().to_string());
             if json {
                 println!("{}", serde_json::to_string_pretty(&stats)?);
             } else {
@@ -236,34 +251,31 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Check { robot, states, gravity, controller, cc, no_c } => {
-            let mut gen = Generator::from_file(&robot)?;
+            let mut config = Config::new(&robot);
+            config.langs(&[Lang::C, Lang::Rust]);
             if let Some(g) = &gravity {
-                gen.gravity(parse_gravity(g)?);
+                config.gravity(parse_gravity(g)?);
             }
             if let Some(spec) = &controller {
-                gen.controller(spec)?;
-                let report = armgen::control::verify::check(&gen, states)
+                config.controller(spec);
+            }
+            let output = config.generate().with_context(|| format!("checking {}", robot.display()))?;
+            if let Some(spec) = &controller {
+                let rep = armgen::control::verify::check(&output, states)
                     .with_context(|| format!("checking the controllers of {}", spec.display()))?;
-                print!("{report}");
-                if !report.passed() {
-                    anyhow::bail!("{}: controller validation failed", spec.display());
-                }
+                report(&rep, spec, "controller ")?;
             }
             let cc = match (cc, no_c) {
-                (_, true) => armgen::check::CCompiler::Skip,
-                (Some(cmd), false) => armgen::check::CCompiler::Command(cmd),
-                (None, false) => armgen::check::CCompiler::Auto,
+                (_, true) => CCompiler::Skip,
+                (Some(cmd), false) => CCompiler::Command(cmd),
+                (None, false) => CCompiler::Auto,
             };
-            let options = armgen::check::Options { states, cc };
-            let report =
-                armgen::check::check_with(&gen, &options).with_context(|| format!("checking {}", robot.display()))?;
-            print!("{report}");
-            if report.passed() {
-                Ok(())
-            } else {
-                anyhow::bail!("{}: validation failed", robot.display())
-            }
+            let (mut rep, samples) =
+                armgen::check::check(&output, states).with_context(|| format!("checking {}", robot.display()))?;
+            check_c::c_check(&output, &check_c::emitted_c(&output), &cc, &samples, &mut rep)?;
+            report(&rep, &robot, "")
         }
+        #[cfg(feature = "simulate")]
         Command::Simulate {
             robot,
             controller,
@@ -275,7 +287,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             no_disturbance,
             torque_limits,
             setpoint,
-        } => armgen::simulate::cli::run(&armgen::simulate::cli::Options {
+        } => armgen_cli::simulate::cli::run(&armgen_cli::simulate::cli::Options {
             robot,
             controller,
             duration,
@@ -290,27 +302,52 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
+/// Runs `f` with SIGINT, SIGTERM, SIGHUP and SIGQUIT held (blocked, not ignored): one that
+/// arrives while the files are being written is delivered when `f` returns, after every
+/// temporary file was renamed into place or removed, so an interrupted run leaves either the
+/// old or the new files, and no temporary.
+#[cfg(unix)]
+fn hold_signals<T>(f: impl FnOnce() -> T) -> T {
+    // SAFETY: plain libc calls on a local, zero-initialised sigset_t; the previous mask is
+    // restored before returning.
+    unsafe {
+        let mut set: libc::sigset_t = std::mem::zeroed();
+        let mut old: libc::sigset_t = std::mem::zeroed();
+        libc::sigemptyset(&mut set);
+        for sig in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP, libc::SIGQUIT] {
+            libc::sigaddset(&mut set, sig);
+        }
+        libc::pthread_sigmask(libc::SIG_BLOCK, &set, &mut old);
+        let result = f();
+        libc::pthread_sigmask(libc::SIG_SETMASK, &old, std::ptr::null_mut());
+        result
+    }
+}
+#[cfg(not(unix))]
+fn hold_signals<T>(f: impl FnOnce() -> T) -> T {
+    f()
+}
+
 /// `--controller FILE`, else `<stem>.control.toml` beside the robot, else the default spec.
-fn select_controller(gen: &mut Generator, robot: &Path, spec: Option<&Path>) -> anyhow::Result<()> {
+fn select_controller(config: &mut Config, robot: &Path, spec: Option<&Path>) {
     let sibling = robot.with_file_name(format!(
         "{}.control.toml",
         robot.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
     ));
     match spec {
-        Some(s) => gen.controller(s)?,
+        Some(s) => config.controller(s),
         None if sibling.is_file() => {
             println!("controller spec: {} (found next to the robot file)", sibling.display());
-            gen.controller(&sibling)?
+            config.controller(&sibling)
         }
         None => {
             println!(
                 "controller spec: none given and no {} found: using the default controller (--no-controller to skip)",
                 sibling.display()
             );
-            gen.default_controller()?
+            config.default_controller()
         }
     };
-    Ok(())
 }
 
 fn print_controller(cu: &armgen::control::ControlUnit, design: &armgen::control::design::Design) {
@@ -340,7 +377,17 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    match run(Cli::parse()) {
+    // Usage errors exit with status 1 like every other error (clap's own default is 2); --help
+    // and --version print and succeed.
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { ExitCode::FAILURE } else { ExitCode::SUCCESS };
+            let _ = e.print();
+            return code;
+        }
+    };
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // armgen's errors already print their cause (an I/O error) in their message; print the
