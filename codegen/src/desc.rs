@@ -87,18 +87,135 @@ pub struct Description {
     pub joints: Vec<JointDesc>,
     /// Gravity in root-link coordinates (m/s²).
     pub gravity: Vector3<f64>,
-    /// Warnings the front end produced (e.g. mimic joints treated as independent).
+    /// Warnings the front end produced (e.g. mimic joints treated as independent, angles
+    /// snapped to right angles).
     pub warnings: Vec<String>,
+    /// What the front end snapped to right angles and coordinate axes ([`ANGLE_SNAP`]); empty
+    /// when it loaded the file exactly.
+    pub snapped: SnapRecord,
 }
 
 /// Angles (rad) and axis directions this close to a multiple of π/2 or to a coordinate axis are
-/// taken as exact: 1e-5 rad is 2 arc seconds, far below any robot's build tolerance, and
-/// catches the rounded π/2 of real files (`1.5708` is 3.7e-6 rad off, `1.570796327` 3e-10),
-/// which would otherwise leave 1e-6-sized entries in every joint transform and cost up to 90%
-/// more operations. Both the generated code and the numeric reference are built from the
-/// snapped description, so validation is unaffected; the physical change is below 1e-5
-/// relative.
+/// taken as exact unless the description is loaded exactly ([`crate::front::LoadOptions::exact`]):
+/// 1e-5 rad is 2 arc seconds, far below any robot's build tolerance, and catches the rounded π/2
+/// of real files (`1.5708` is 3.7e-6 rad off, `1.570796327` 3e-10), which would otherwise leave
+/// 1e-6-sized entries in every joint transform and cost up to 90% more operations. The change is
+/// physical (the model then differs from the file as written by up to about the snapped amount,
+/// relative), so the front ends record it ([`SnapRecord`]) and warn.
 pub const ANGLE_SNAP: f64 = 1e-5;
+
+/// Snapping changes at or below this (rad, or relative for axis components) are floating-point
+/// rounding of π/2 itself (e.g. `1.5707963267949`) and are not reported.
+pub const SNAP_REPORT_FLOOR: f64 = 1e-12;
+
+/// What snapping ([`ANGLE_SNAP`]) changed in a description: empty when it was loaded exactly or
+/// nothing was within reach of a right angle or a coordinate axis.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SnapRecord {
+    /// Angles (joint and inertial rpy components, DH α and θ) moved to a multiple of π/2.
+    pub angles: usize,
+    /// Joint axis components set to zero.
+    pub axis_components: usize,
+    /// The largest change: rad for an angle, relative to the axis length for an axis component
+    /// (which is the change of the axis direction in rad, to first order).
+    pub largest: f64,
+    /// The elements with a snapped number (`joint "j1"`, `link "l2"`), in first-seen order.
+    pub elements: Vec<String>,
+}
+
+impl SnapRecord {
+    /// True when nothing was snapped.
+    pub fn is_empty(&self) -> bool {
+        self.angles == 0 && self.axis_components == 0
+    }
+
+    fn note(&mut self, element: &str, change: f64) {
+        self.largest = self.largest.max(change);
+        if !self.elements.iter().any(|e| e == element) {
+            self.elements.push(element.to_string());
+        }
+    }
+
+    /// The warning the front ends add to [`Description::warnings`] (`None` when nothing was
+    /// snapped): counts, the largest change, the elements, and how to avoid it.
+    pub fn warning(&self, path: &std::path::Path) -> Option<String> {
+        if self.is_empty() {
+            return None;
+        }
+        let mut what = Vec::new();
+        let plural = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+        if self.angles > 0 {
+            what.push(plural(self.angles, "angle", "angles"));
+        }
+        if self.axis_components > 0 {
+            what.push(plural(self.axis_components, "axis component", "axis components"));
+        }
+        const SHOWN: usize = 6;
+        let mut at = self.elements.iter().take(SHOWN).cloned().collect::<Vec<_>>().join(", ");
+        if self.elements.len() > SHOWN {
+            at.push_str(&format!(" and {} more", self.elements.len() - SHOWN));
+        }
+        Some(format!(
+            "{}: {} within {ANGLE_SNAP:e} of a right angle or a coordinate axis taken as exact (largest change              {:.2e} rad) in {at}; the generated model and the check's reference differ from the file as written by              about that much, relative; load with --exact (build.rs: exact) to take every angle and axis as written",
+            path.display(),
+            what.join(" and "),
+            self.largest,
+        ))
+    }
+}
+
+/// Turns a front end's angles and axes into rotations and unit axes, snapping ([`ANGLE_SNAP`])
+/// unless `exact`, and records what snapping changed.
+#[derive(Clone, Debug, Default)]
+pub struct Snapper {
+    /// Take every angle and axis as written.
+    pub exact: bool,
+    /// What was snapped so far.
+    pub record: SnapRecord,
+}
+
+impl Snapper {
+    /// A snapper that snaps (`exact = false`) or takes numbers as written.
+    pub fn new(exact: bool) -> Self {
+        Snapper { exact, record: SnapRecord::default() }
+    }
+
+    /// `(sin a, cos a)` of an angle of `element`, snapped as [`sin_cos_snapped`] unless exact.
+    pub fn sin_cos(&mut self, element: &str, a: f64) -> (f64, f64) {
+        if self.exact {
+            return a.sin_cos();
+        }
+        let k = (a / std::f64::consts::FRAC_PI_2).round();
+        let change = (a - k * std::f64::consts::FRAC_PI_2).abs();
+        if change <= ANGLE_SNAP && change > SNAP_REPORT_FLOOR && k.abs() < 1e9 {
+            self.record.angles += 1;
+            self.record.note(element, change);
+        }
+        sin_cos_snapped(a)
+    }
+
+    /// URDF's rotation from roll, pitch, yaw (as [`rpy_to_matrix`]) of `element`.
+    pub fn rpy(&mut self, element: &str, rpy: [f64; 3]) -> Matrix3<f64> {
+        let (sr, cr) = self.sin_cos(element, rpy[0]);
+        let (sp, cp) = self.sin_cos(element, rpy[1]);
+        let (sy, cy) = self.sin_cos(element, rpy[2]);
+        rpy_from_sin_cos((sr, cr), (sp, cp), (sy, cy))
+    }
+
+    /// The unit axis of joint `joint` ([`unit_axis`], components snapped unless exact).
+    pub fn axis(&mut self, path: &std::path::Path, joint: &str, xyz: [f64; 3]) -> Result<Vector3<f64>> {
+        let a = unit_axis_exact(path, joint, xyz)?;
+        if self.exact {
+            return Ok(a);
+        }
+        let el = format!("joint \"{joint}\"");
+        for x in a.iter().filter(|x| x.abs() <= ANGLE_SNAP && x.abs() > SNAP_REPORT_FLOOR) {
+            self.record.axis_components += 1;
+            self.record.note(&el, x.abs());
+        }
+        unit_axis(path, joint, xyz)
+    }
+}
 
 /// `(sin a, cos a)`, exact when `a` is within [`ANGLE_SNAP`] of a multiple of π/2.
 pub fn sin_cos_snapped(a: f64) -> (f64, f64) {
@@ -113,9 +230,10 @@ pub fn sin_cos_snapped(a: f64) -> (f64, f64) {
 /// URDF's rotation from roll, pitch, yaw: R = Rz(yaw) Ry(pitch) Rx(roll). Angles within
 /// [`ANGLE_SNAP`] of a multiple of π/2 are exact.
 pub fn rpy_to_matrix(rpy: [f64; 3]) -> Matrix3<f64> {
-    let (sr, cr) = sin_cos_snapped(rpy[0]);
-    let (sp, cp) = sin_cos_snapped(rpy[1]);
-    let (sy, cy) = sin_cos_snapped(rpy[2]);
+    rpy_from_sin_cos(sin_cos_snapped(rpy[0]), sin_cos_snapped(rpy[1]), sin_cos_snapped(rpy[2]))
+}
+
+fn rpy_from_sin_cos((sr, cr): (f64, f64), (sp, cp): (f64, f64), (sy, cy): (f64, f64)) -> Matrix3<f64> {
     Matrix3::new(
         cy * cp,
         cy * sp * sr - sy * cr,
@@ -212,15 +330,65 @@ impl Description {
         Ok(())
     }
 
+    /// Which links are fixed to the world: the root links (children of no joint) and every link
+    /// welded to one by fixed joints. Their inertia never enters the dynamics.
+    pub fn fixed_to_world(&self) -> Vec<bool> {
+        let n = self.links.len();
+        let mut fixed = vec![true; n];
+        for j in self.joints.iter().filter(|j| j.child < n) {
+            fixed[j.child] = false;
+        }
+        // Walk down fixed joints from the roots (a worklist: no recursion on deep trees).
+        let mut work: Vec<usize> = (0..n).filter(|&k| fixed[k]).collect();
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for j in self.joints.iter().filter(|j| j.kind == JointKind::Fixed && j.parent < n && j.child < n) {
+            children[j.parent].push(j.child);
+        }
+        while let Some(k) = work.pop() {
+            for &c in &children[k] {
+                if !fixed[c] {
+                    fixed[c] = true;
+                    work.push(c);
+                }
+            }
+        }
+        fixed
+    }
+
+    /// Warnings about the inertias of links fixed to the world ([`Description::fixed_to_world`]),
+    /// which [`Description::validate_numbers`] does not check because they never enter the
+    /// dynamics: one per link whose inertia would fail the check of a moving link.
+    pub fn fixed_inertia_warnings(&self) -> Vec<String> {
+        let fixed = self.fixed_to_world();
+        self.links
+            .iter()
+            .zip(fixed)
+            .filter(|(_, f)| *f)
+            .filter_map(|(l, _)| {
+                let el = format!("link \"{}\"", l.name);
+                match check_inertia(&self.source, &el, l.mass, &l.inertia) {
+                    Err(Error::Robot { problem, .. }) => Some(format!(
+                        "{}: {el}: {problem}; ignored, because the link is fixed to the world and its inertia \
+                         never enters the dynamics",
+                        self.source.display()
+                    )),
+                    _ => None,
+                }
+            })
+            .collect()
+    }
+
     /// Checks numbers that every front end must guarantee: finite values, nonnegative masses,
-    /// physically valid inertia tensors, unit axes, limits with lower < upper and positive
-    /// effort and velocity.
+    /// physically valid inertia tensors (within [`INERTIA_TOLERANCE`]; not for links fixed to the
+    /// world, see [`Description::fixed_to_world`]), unit axes, limits with lower < upper and
+    /// positive effort and velocity.
     pub fn validate_numbers(&self) -> Result<()> {
         let path = &self.source;
         if !self.gravity.iter().all(|g| g.is_finite()) {
             return Err(Error::robot(path, "gravity", "gravity is not finite", "give three finite numbers"));
         }
-        for l in &self.links {
+        let fixed = self.fixed_to_world();
+        for (k, l) in self.links.iter().enumerate() {
             let el = format!("link \"{}\"", l.name);
             let finite =
                 l.mass.is_finite() && l.com.iter().all(|x| x.is_finite()) && l.inertia.iter().all(|x| x.is_finite());
@@ -240,7 +408,9 @@ impl Description {
                     "give a mass > 0 kg (or drop the <inertial> of a massless frame link)",
                 ));
             }
-            check_inertia(path, &el, l.mass, &l.inertia)?;
+            if !fixed[k] {
+                check_inertia(path, &el, l.mass, &l.inertia)?;
+            }
         }
         for j in &self.joints {
             let el = format!("joint \"{}\"", j.name);
@@ -346,8 +516,19 @@ impl Description {
     }
 }
 
-/// A normalised axis, or an error naming the joint when it has zero length.
+/// A normalised axis, or an error naming the joint when it has zero length. Components below
+/// [`ANGLE_SNAP`] of the length are noise of a coordinate axis (e.g. 1e-9 from CAD) and are set
+/// to zero; [`unit_axis_exact`] keeps them.
 pub fn unit_axis(path: &std::path::Path, joint: &str, xyz: [f64; 3]) -> Result<Vector3<f64>> {
+    unit_axis_exact(path, joint, xyz)?;
+    let a = Vector3::from(xyz);
+    let n = a.norm();
+    let a = a.map(|x| if x.abs() <= ANGLE_SNAP * n { 0.0 } else { x });
+    Ok(a / a.norm())
+}
+
+/// A normalised axis as written, or an error naming the joint when it has zero length.
+pub fn unit_axis_exact(path: &std::path::Path, joint: &str, xyz: [f64; 3]) -> Result<Vector3<f64>> {
     let a = Vector3::from(xyz);
     let n = a.norm();
     let el = format!("joint \"{joint}\" <axis>");
@@ -362,10 +543,15 @@ pub fn unit_axis(path: &std::path::Path, joint: &str, xyz: [f64; 3]) -> Result<V
             "give a nonzero axis, e.g. xyz=\"0 0 1\" (armgen normalises it)",
         ));
     }
-    // Components below ANGLE_SNAP of the length are noise of a coordinate axis (e.g. 1e-9 from CAD).
-    let a = a.map(|x| if x.abs() <= ANGLE_SNAP * n { 0.0 } else { x });
-    Ok(a / a.norm())
+    Ok(a / n)
 }
+
+/// Tolerance of the inertia checks, relative to the largest principal moment: a principal
+/// moment may be this much below zero, and a triangle inequality may fail by this much, before
+/// the tensor is rejected. Real files print inertias with 6–9 significant digits, and CAD
+/// exports of thin parts land a rounding error off the boundary (a rod's (I, I, 0) written as
+/// (I, I, −1e-22)); a mistyped entry is off by far more.
+pub const INERTIA_TOLERANCE: f64 = 1e-9;
 
 fn check_inertia(path: &std::path::Path, el: &str, mass: f64, i: &Matrix3<f64>) -> Result<()> {
     let asym = (i - i.transpose()).abs().max();
@@ -385,8 +571,8 @@ fn check_inertia(path: &std::path::Path, el: &str, mass: f64, i: &Matrix3<f64>) 
         return Ok(());
     }
     let eig = i.symmetric_eigenvalues();
-    let tol = 1e-12 * scale;
     let (a, b, c) = (eig[0], eig[1], eig[2]);
+    let tol = INERTIA_TOLERANCE * a.max(b).max(c).max(0.0);
     // Semidefinite tensors (point masses, thin rods) are physical and appear in real URDFs.
     if a < -tol || b < -tol || c < -tol {
         return Err(Error::robot(

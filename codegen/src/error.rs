@@ -14,6 +14,22 @@ pub enum Error {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// The input file is not one armgen reads: not a regular file (a FIFO, device or folder),
+    /// larger than the input limit, or not UTF-8. Checked before parsing, by
+    /// [`crate::front::read_input`].
+    #[error("{}{}: {what}: {problem}\n  fix: {fix}", path.display(), at(location))]
+    Input {
+        /// The file.
+        path: PathBuf,
+        /// Where in the file (for text that is not UTF-8), if anywhere.
+        location: Option<Location>,
+        /// What the file was read as, e.g. `robot file` or `controller spec`.
+        what: String,
+        /// What is wrong.
+        problem: String,
+        /// How to fix it.
+        fix: String,
+    },
     /// The file is not valid XML/URDF or TOML.
     #[error("{}: {message}", path.display())]
     Syntax {

@@ -183,6 +183,16 @@ fn urdf_limits_reversed() {
     );
 }
 
+#[test]
+fn urdf_negative_effort() {
+    rejects("negative_effort.urdf", Some((30, 41)), "joint \"j2\" <limit>", &["effort=\"-5\" is negative", "0 means no limit"]);
+}
+
+#[test]
+fn urdf_negative_velocity() {
+    rejects("negative_velocity.urdf", Some((30, 54)), "joint \"j2\" <limit>", &["velocity=\"-2\" is negative"]);
+}
+
 // ---- URDF: masses, inertias, numbers ----
 
 #[test]
@@ -335,7 +345,94 @@ fn dh_limits() {
     );
 }
 
+#[test]
+fn dh_negative_effort() {
+    rejects(
+        "dh_negative_effort.toml",
+        Some((28, 10)),
+        "[[link]] #2 (\"l2\") key \"effort\"",
+        &["effort limit -5 is not positive"],
+    );
+}
+
+#[test]
+fn dh_too_many_dof() {
+    rejects(
+        "dh_too_many_dof.toml",
+        None,
+        "kinematic tree",
+        &["the robot has 65 degrees of freedom, more than the limit of 64", "--max-dof 65"],
+    );
+}
+
 // ---- files and options ----
+
+#[test]
+fn input_not_utf8() {
+    rejects(
+        "not_utf8.urdf",
+        Some((3, 38)),
+        "robot file",
+        &["not UTF-8 text: byte 137 (0xe9) does not start a valid UTF-8 character", "save the file as UTF-8"],
+    );
+}
+
+/// `armgen generate <file>` must refuse `file` before reading it: `problem` is in the message.
+fn refuses_input(file: &Path, problem: &str) {
+    let dir = scratch();
+    let out = dir.path().join("out");
+    let t0 = std::time::Instant::now();
+    let r = armgen(&["generate".as_ref(), file.as_os_str(), "--out".as_ref(), out.as_os_str()]);
+    let secs = t0.elapsed().as_secs_f64();
+    assert!(!r.success, "{}: accepted", file.display());
+    assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+    let prefix = format!("error: {}: robot file: {problem}", file.display());
+    assert!(r.stderr.starts_with(&prefix), "expected\n  {prefix}\ngot\n  {}", r.stderr);
+    assert!(r.stderr.contains("\n  fix: "), "{}", r.stderr);
+    assert!(secs < 10.0, "{}: took {secs:.1} s to refuse", file.display());
+    assert!(!out.exists());
+}
+
+#[test]
+fn input_device() {
+    // /dev/zero reads without end: it must be refused as a device, not read (through a link
+    // with a robot file's name, so that the extension is not what refuses it).
+    let dir = scratch();
+    let link = dir.path().join("zero.urdf");
+    std::os::unix::fs::symlink("/dev/zero", &link).expect("symlink");
+    refuses_input(&link, "is a character device, not a regular file");
+}
+
+#[test]
+fn input_folder() {
+    let dir = scratch();
+    let folder = dir.path().join("robot.urdf");
+    fs::create_dir(&folder).expect("mkdir");
+    refuses_input(&folder, "is a folder, not a regular file");
+}
+
+#[test]
+fn input_fifo() {
+    // Opening a FIFO for reading blocks until a writer appears; armgen must not wait for one.
+    let dir = scratch();
+    let fifo = dir.path().join("robot.urdf");
+    let ok = Command::new("mkfifo").arg(&fifo).status().map(|s| s.success()).unwrap_or(false);
+    if !ok {
+        eprintln!("mkfifo not available: FIFO case not run");
+        return;
+    }
+    refuses_input(&fifo, "is a FIFO (named pipe), not a regular file");
+}
+
+#[test]
+fn input_too_large() {
+    // A sparse file one byte over the limit: refused from its size, before reading.
+    let dir = scratch();
+    let big = dir.path().join("big.urdf");
+    let f = fs::File::create(&big).expect("create");
+    f.set_len(armgen::front::MAX_INPUT_BYTES + 1).expect("set_len");
+    refuses_input(&big, "is 64.0 MiB, larger than the input limit of 64.0 MiB");
+}
 
 #[test]
 fn unknown_file_type() {

@@ -14,7 +14,8 @@
 //! with `deny_unknown_fields`, the single definition of the format) — and serde's messages are
 //! translated to name the row and key and say how to fix them.
 
-use crate::desc::{Description, JointDesc, JointKind, Limits, LinkDesc};
+use crate::desc::{Description, JointDesc, JointKind, Limits, LinkDesc, Snapper};
+use crate::front::LoadOptions;
 use crate::error::{Error, Location, Result};
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
@@ -66,18 +67,25 @@ struct Inertia {
     iyz: f64,
 }
 
-/// Rotations about x and z, exact for angles within [`crate::desc::ANGLE_SNAP`] of a multiple of π/2.
-fn rx(a: f64) -> Matrix3<f64> {
-    let (s, c) = crate::desc::sin_cos_snapped(a);
+/// Rotations about x and z, exact for angles within [`crate::desc::ANGLE_SNAP`] of a multiple of
+/// π/2 unless the snapper is exact.
+fn rx(snap: &mut Snapper, element: &str, a: f64) -> Matrix3<f64> {
+    let (s, c) = snap.sin_cos(element, a);
     Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
 }
-fn rz(a: f64) -> Matrix3<f64> {
-    let (s, c) = crate::desc::sin_cos_snapped(a);
+fn rz(snap: &mut Snapper, element: &str, a: f64) -> Matrix3<f64> {
+    let (s, c) = snap.sin_cos(element, a);
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
-/// Parses a DH table. The returned description has passed [`Description::validate`].
+/// Parses a DH table with the default [`LoadOptions`] ([`parse_with`]).
 pub fn parse(path: &Path, text: &str) -> Result<Description> {
+    parse_with(path, text, &LoadOptions::default())
+}
+
+/// Parses a DH table. The returned description has passed [`Description::validate`] and the
+/// size limit of `opts`.
+pub fn parse_with(path: &Path, text: &str, opts: &LoadOptions) -> Result<Description> {
     let src = Source { path, text, skeleton: Skeleton::default() };
     if let Err(e) = toml::from_str::<toml::Table>(text) {
         let problem = format!("not well-formed: {}", e.message());
@@ -127,7 +135,11 @@ pub fn parse(path: &Path, text: &str) -> Result<Description> {
             ));
         }
     }
-    let desc = build(path, table, modified, base)?;
+    let mut desc = build(path, table, modified, base, opts.exact)?;
+    crate::front::check_size(&desc, opts)?;
+    if let Some(w) = desc.snapped.warning(path) {
+        desc.warnings.push(w);
+    }
     desc.validate().map_err(|e| {
         // Errors about link i (link 0 is the base) concern the inertial numbers of row i.
         let row =
@@ -146,7 +158,8 @@ pub fn parse(path: &Path, text: &str) -> Result<Description> {
     Ok(desc)
 }
 
-fn build(path: &Path, table: Table, modified: bool, base: String) -> Result<Description> {
+fn build(path: &Path, table: Table, modified: bool, base: String, exact: bool) -> Result<Description> {
+    let mut snap = Snapper::new(exact);
     let mut links = vec![LinkDesc { name: base, mass: 0.0, com: Vector3::zeros(), inertia: Matrix3::zeros() }];
     let mut joints = Vec::new();
     // Constant part of the previous standard-DH row, carried to the next joint's origin.
@@ -165,15 +178,17 @@ fn build(path: &Path, table: Table, modified: bool, base: String) -> Result<Desc
             row.inertia.izz,
         );
         let com_dh = Vector3::from(row.com);
+        let el = format!("joint \"{}\"", row.joint);
         let (rotation, translation, com, inertia) = if modified {
             // Rx(α) Dx(a) Rz(θ) Dz(d): rotation Rx(α)Rz(θ), origin Rx(α)(a,0,0) + Rx(α)Rz(θ)(0,0,d).
-            let r = rx(row.alpha) * rz(row.theta);
+            let r = rx(&mut snap, &el, row.alpha) * rz(&mut snap, &el, row.theta);
             let p = Vector3::new(row.a, 0.0, 0.0) + r * Vector3::new(0.0, 0.0, row.d);
             (r, p, com_dh, inertia_dh)
         } else {
             // This row's constant part C = Rz(θ) Dz(d) Dx(a) Rx(α) follows the motion.
-            let rc = rz(row.theta) * rx(row.alpha);
-            let pc = Vector3::new(0.0, 0.0, row.d) + rz(row.theta) * Vector3::new(row.a, 0.0, 0.0);
+            let rz_theta = rz(&mut snap, &el, row.theta);
+            let rc = rz_theta * rx(&mut snap, &el, row.alpha);
+            let pc = Vector3::new(0.0, 0.0, row.d) + rz_theta * Vector3::new(row.a, 0.0, 0.0);
             let (r, p) = std::mem::replace(&mut carry, (rc, pc));
             (r, p, rc * com_dh + pc, rc * inertia_dh * rc.transpose())
         };
@@ -190,7 +205,15 @@ fn build(path: &Path, table: Table, modified: bool, base: String) -> Result<Desc
         });
     }
     let gravity = Vector3::from(table.gravity.unwrap_or([0.0, 0.0, -9.81]));
-    Ok(Description { name: table.name, source: path.into(), links, joints, gravity, warnings: Vec::new() })
+    Ok(Description {
+        name: table.name,
+        source: path.into(),
+        links,
+        joints,
+        gravity,
+        warnings: Vec::new(),
+        snapped: snap.record,
+    })
 }
 
 fn joint_kind(s: &str) -> Option<JointKind> {

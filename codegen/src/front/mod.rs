@@ -1,35 +1,264 @@
 //! Front ends: robot files → [`crate::desc::Description`]. The only modules that know file formats.
+//!
+//! Every input file goes through [`read_input`] first: it refuses what is not a regular file
+//! (FIFO, device, folder) before reading, reads at most [`MAX_INPUT_BYTES`], and refuses text
+//! that is not UTF-8, naming the byte. The work a robot costs is bounded before any of it is
+//! done: [`LoadOptions::max_dof`] refuses robots with more degrees of freedom than the limit.
 
 pub mod dh;
 pub mod urdf;
 
 use crate::desc::Description;
-use crate::error::{Error, Result};
+use crate::error::{Error, Location, Result};
+use std::io::Read;
 use std::path::Path;
+
+/// Largest input file read (64 MiB). The largest real URDFs (humanoids with inline meshes
+/// stripped) are a few MB; a file past this is almost certainly not a robot description.
+/// [`LoadOptions::max_input_bytes`] overrides it.
+pub const MAX_INPUT_BYTES: u64 = 64 << 20;
+
+/// Default [`LoadOptions::max_dof`]. Generation time, memory and code size grow faster than the
+/// square of the DOF (the mass and Coriolis matrices have n² entries, each a sum over the chain);
+/// the README's input-limits row gives measured costs. Real arms, legged robots and humanoids
+/// have well under this.
+pub const DEFAULT_MAX_DOF: usize = 64;
+
+/// How to load a robot file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadOptions {
+    /// Take every angle and axis as written: no snapping of angles within
+    /// [`crate::desc::ANGLE_SNAP`] of a multiple of π/2 or of axis components below it (default
+    /// false: snap, record what was snapped in [`Description::snapped`] and warn).
+    pub exact: bool,
+    /// Refuse robots with more actuated joints than this (default [`DEFAULT_MAX_DOF`]).
+    pub max_dof: usize,
+    /// Refuse input files larger than this many bytes (default [`MAX_INPUT_BYTES`]).
+    pub max_input_bytes: u64,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions { exact: false, max_dof: DEFAULT_MAX_DOF, max_input_bytes: MAX_INPUT_BYTES }
+    }
+}
+
+impl LoadOptions {
+    /// Sets [`LoadOptions::exact`].
+    pub fn exact(mut self, exact: bool) -> Self {
+        self.exact = exact;
+        self
+    }
+    /// Sets [`LoadOptions::max_dof`].
+    pub fn max_dof(mut self, max_dof: usize) -> Self {
+        self.max_dof = max_dof;
+        self
+    }
+}
+
+/// Loads a robot from a `.urdf` file or a DH `.toml` file with the default options
+/// ([`load_with`]).
+pub fn load(path: &Path) -> Result<Description> {
+    load_with(path, &LoadOptions::default())
+}
 
 /// Loads a robot from a `.urdf` file or a DH `.toml` file, chosen by extension, and checks it
 /// ([`Description::validate`]). Errors name the file, the element, the problem and the fix, with
 /// line and column where the front end knows them.
-pub fn load(path: &Path) -> Result<Description> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.into(), source })?;
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-    let desc = match ext.as_str() {
-        "urdf" | "xml" => urdf::parse(path, &text)?,
-        "toml" => dh::parse(path, &text)?,
-        _ => {
-            return Err(Error::robot(
+pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Description> {
+    let kind = Kind::of(path)?;
+    let text = read_input_limited(path, "robot file", opts.max_input_bytes)?;
+    kind.parse(path, &text, opts)
+}
+
+/// Loads a robot twice from one read of the file: as `opts` say, and — when that snapped anything
+/// ([`Description::snapped`]) — taken as written (`exact`), for comparing the two (e.g. the
+/// check's "snapped against as written" row: build the reference of both with
+/// [`Description::to_reference`]). The second is `None` when loading was exact or nothing was
+/// snapped, so the two would be identical.
+pub fn load_with_as_written(path: &Path, opts: &LoadOptions) -> Result<(Description, Option<Description>)> {
+    let kind = Kind::of(path)?;
+    let text = read_input_limited(path, "robot file", opts.max_input_bytes)?;
+    let desc = kind.parse(path, &text, opts)?;
+    if opts.exact || desc.snapped.is_empty() {
+        return Ok((desc, None));
+    }
+    let exact = kind.parse(path, &text, &LoadOptions { exact: true, ..opts.clone() })?;
+    Ok((desc, Some(exact)))
+}
+
+/// The numeric reference of the robot in `path` taken as written (no snapping), whatever
+/// `opts.exact` says.
+pub fn as_written_reference(path: &Path, opts: &LoadOptions) -> Result<armgen_runtime::reference::Tree> {
+    Ok(load_with(path, &LoadOptions { exact: true, ..opts.clone() })?.to_reference())
+}
+
+/// Parses robot text (a URDF or a DH table, chosen by the extension of `path`) as [`load_with`]
+/// does, without reading the file.
+pub fn parse_with(path: &Path, text: &str, opts: &LoadOptions) -> Result<Description> {
+    Kind::of(path)?.parse(path, text, opts)
+}
+
+#[derive(Clone, Copy)]
+enum Kind {
+    Urdf,
+    Dh,
+}
+
+impl Kind {
+    fn of(path: &Path) -> Result<Kind> {
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        match ext.as_str() {
+            "urdf" | "xml" => Ok(Kind::Urdf),
+            "toml" => Ok(Kind::Dh),
+            _ => Err(Error::robot(
                 path,
                 "file name",
                 format!("unknown robot file type \".{ext}\""),
                 "give a .urdf file or a DH table as .toml (xacro files must be expanded to .urdf first: `xacro robot.urdf.xacro > robot.urdf`)",
-            ))
+            )),
         }
-    };
-    desc.validate()?;
-    if ext != "urdf" && ext != "xml" {
-        // (the URDF front end runs these itself, to give their errors line numbers)
-        crate::model::Model::from_description(&desc)?;
-        desc.check_mass_matrix()?;
     }
-    Ok(desc)
+
+    fn parse(self, path: &Path, text: &str, opts: &LoadOptions) -> Result<Description> {
+        match self {
+            // (the URDF front end runs the tree checks itself, to give their errors line numbers)
+            Kind::Urdf => urdf::parse_with(path, text, opts),
+            Kind::Dh => {
+                let desc = dh::parse_with(path, text, opts)?;
+                crate::model::Model::from_description(&desc)?;
+                desc.check_mass_matrix()?;
+                Ok(desc)
+            }
+        }
+    }
+}
+
+/// Refuses a description with more degrees of freedom than `opts.max_dof`, before any work that
+/// grows with them is done. Front ends call it right after building the description.
+pub(crate) fn check_size(desc: &Description, opts: &LoadOptions) -> Result<()> {
+    let dof = desc.joints.iter().filter(|j| j.kind.is_actuated()).count();
+    if dof > opts.max_dof {
+        return Err(Error::robot(
+            &desc.source,
+            "kinematic tree",
+            format!(
+                "the robot has {dof} degrees of freedom, more than the limit of {} (generation time, memory and \
+                 code size grow faster than the square of the DOF; {} links, {} joints)",
+                opts.max_dof,
+                desc.links.len(),
+                desc.joints.len()
+            ),
+            format!(
+                "raise the limit if you mean it: --max-dof {dof} (build.rs: Config::max_dof; library: \
+                 LoadOptions::max_dof), or split the robot into smaller subtrees"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Reads an input file (`what` names it in errors, e.g. `robot file`, `controller spec`) with the
+/// limit [`MAX_INPUT_BYTES`]: see [`read_input_limited`].
+pub fn read_input(path: &Path, what: &str) -> Result<String> {
+    read_input_limited(path, what, MAX_INPUT_BYTES)
+}
+
+/// Reads an input file as UTF-8 text, refusing — with an [`Error::Input`] that says why and how
+/// to fix it — anything that is not a regular file (checked on the opened file before reading,
+/// so a FIFO or device never blocks or streams), files larger than `limit` bytes (read through
+/// a bounded reader, so a file growing meanwhile cannot exceed it), and text that is not UTF-8
+/// (naming the first bad byte and its line:column). Errors opening or reading are
+/// [`Error::Read`].
+pub fn read_input_limited(path: &Path, what: &str, limit: u64) -> Result<String> {
+    let read_err = |source| Error::Read { path: path.into(), source };
+    let input_err = |problem: String, fix: &str| Error::Input {
+        path: path.into(),
+        location: None,
+        what: what.into(),
+        problem,
+        fix: fix.into(),
+    };
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        // Opening a FIFO for reading blocks until a writer appears; non-blocking, it returns at
+        // once and the type check below refuses it. (No effect on regular files.)
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = options.open(path).map_err(read_err)?;
+    let meta = file.metadata().map_err(read_err)?;
+    if !meta.is_file() {
+        return Err(input_err(
+            format!("is {}, not a regular file", file_type_name(&meta.file_type())),
+            "give the path of a file (armgen reads regular files only, so that reading is bounded)",
+        ));
+    }
+    let too_large = |size: String| {
+        input_err(
+            format!("is {size}, larger than the input limit of {}", bytes(limit)),
+            "give the robot description itself (strip inline meshes or generated content), or raise the limit \
+             (library: LoadOptions::max_input_bytes)",
+        )
+    };
+    if meta.len() > limit {
+        return Err(too_large(bytes(meta.len())));
+    }
+    let mut buf = Vec::with_capacity(usize::try_from(meta.len()).unwrap_or(0));
+    file.take(limit.saturating_add(1)).read_to_end(&mut buf).map_err(read_err)?;
+    if buf.len() as u64 > limit {
+        return Err(too_large(format!("more than {}", bytes(limit))));
+    }
+    String::from_utf8(buf).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        // The prefix is valid UTF-8, so the position can be given as line:column too.
+        let prefix = std::str::from_utf8(&bytes[..at]).unwrap_or("");
+        let location = Location::of_offset(prefix, prefix.len());
+        let byte = bytes.get(at).copied().unwrap_or(0);
+        Error::Input {
+            path: path.into(),
+            location: Some(location),
+            what: what.into(),
+            problem: format!("not UTF-8 text: byte {at} (0x{byte:02x}) does not start a valid UTF-8 character"),
+            fix: "save the file as UTF-8 (e.g. `iconv -f LATIN1 -t UTF-8 file > file.utf8`); URDF and TOML are \
+                  UTF-8 text"
+                .into(),
+        }
+    })
+}
+
+fn file_type_name(t: &std::fs::FileType) -> &'static str {
+    if t.is_dir() {
+        return "a folder";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO (named pipe)";
+        }
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    "a special file"
+}
+
+/// `n` bytes in the largest binary unit that keeps it readable.
+fn bytes(n: u64) -> String {
+    match n {
+        n if n >= 1 << 30 => format!("{:.1} GiB", n as f64 / (1u64 << 30) as f64),
+        n if n >= 1 << 20 => format!("{:.1} MiB", n as f64 / (1u64 << 20) as f64),
+        n if n >= 1 << 10 => format!("{:.1} KiB", n as f64 / 1024.0),
+        n => format!("{n} bytes"),
+    }
 }

@@ -2,25 +2,29 @@
 //!
 //! Supported: `revolute`, `continuous`, `prismatic` and `fixed` joints in any tree; joint origins
 //! (xyz + rpy); arbitrary axes (normalised here); inertial origins (xyz + rpy) and full inertia
-//! tensors. Visual, collision, material, gazebo and transmission elements are ignored. `mimic`
-//! joints become independent joints (with a warning); `floating`, `planar` and `spherical` joints
-//! are rejected.
+//! tensors. Visual, collision, material, gazebo and transmission elements (every child of
+//! `<robot>` other than `<link>` and `<joint>`, every child of `<link>` other than `<inertial>`)
+//! are ignored, whatever they contain. `mimic` joints become independent joints (with a warning);
+//! `floating`, `planar` and `spherical` joints are rejected.
 //!
 //! Reading is two passes over the same text:
 //! 1. [`roxmltree`] checks that the text is well-formed XML (errors carry line:column), that the
 //!    root is a `<robot>`, that it is not an unexpanded xacro file, and that every element and
 //!    number armgen or urdf-rs reads is present, parses and is finite — so each such error points
-//!    at the element that has it. This pass also records the position of every link and joint.
-//! 2. `urdf_rs` reads the URDF semantics (versions, defaults, `quat_xyzw`); the description is
-//!    built from its result and checked ([`Description::validate`]), and
-//!    errors about a link or joint get that element's position.
+//!    at the element that has it. This pass also records the position of every link and joint,
+//!    and the byte ranges of the ignored elements.
+//! 2. `urdf_rs` reads the URDF semantics (versions, defaults, `quat_xyzw`) from the text with the
+//!    ignored elements blanked out (replaced by spaces, newlines kept, so offsets do not move and
+//!    urdf-rs never sees them); the description is built from its result and checked
+//!    ([`Description::validate`]), and errors about a link or joint get that element's position.
 //!
 //! urdf-rs defaults are kept on purpose: a link without `<inertial>` has mass 0 (the tree check
 //! in [`crate::model`] rejects a moving subtree that then has no mass), a joint without `<axis>`
 //! turns about x, as the URDF specification says.
 
-use crate::desc::{rpy_to_matrix, unit_axis, Description, JointDesc, JointKind, Limits, LinkDesc};
+use crate::desc::{Description, JointDesc, JointKind, Limits, LinkDesc, Snapper};
 use crate::error::{Error, LineIndex, Location, Result};
+use crate::front::LoadOptions;
 use nalgebra::{Matrix3, Vector3};
 use roxmltree::{Document, Node, ParsingOptions};
 use std::collections::HashMap;
@@ -44,16 +48,49 @@ struct Locations {
     elements: HashMap<String, usize>,
     /// A link's `<inertial>` (or the link when it has none), for errors about its numbers.
     inertials: HashMap<String, usize>,
+    /// Byte ranges of the elements armgen ignores (blanked before urdf-rs reads the text).
+    ignored: Vec<std::ops::Range<usize>>,
+}
+
+/// Children of `<link>` that armgen reads; every other child (visual, collision, …) is ignored.
+const LINK_CHILDREN: [&str; 1] = ["inertial"];
+/// Children of `<robot>` that armgen reads; every other child (material, gazebo, transmission,
+/// …) is ignored.
+const ROBOT_CHILDREN: [&str; 2] = ["link", "joint"];
+
+/// `text` with the byte ranges `ranges` replaced by spaces (line breaks kept): same length, same
+/// line structure, still UTF-8 (whole elements are blanked, multi-byte characters become spaces).
+fn blank(text: &str, ranges: &[std::ops::Range<usize>]) -> String {
+    if ranges.is_empty() {
+        return text.to_string();
+    }
+    let mut bytes = text.as_bytes().to_vec();
+    for r in ranges {
+        for b in &mut bytes[r.clone()] {
+            if *b != b'\n' && *b != b'\r' {
+                *b = b' ';
+            }
+        }
+    }
+    // Only ASCII was written over whole elements (which start and end at ASCII '<' and '>').
+    String::from_utf8(bytes).unwrap_or_else(|_| text.to_string())
+}
+
+/// Parses URDF text with the default [`LoadOptions`] ([`parse_with`]).
+pub fn parse(path: &Path, text: &str) -> Result<Description> {
+    parse_with(path, text, &LoadOptions::default())
 }
 
 /// Parses URDF text. `path` is used in messages and recorded as the source. The returned
-/// description has passed [`Description::validate`].
-pub fn parse(path: &Path, text: &str) -> Result<Description> {
-    let opts = ParsingOptions { allow_dtd: false, nodes_limit: MAX_NODES, ..ParsingOptions::default() };
-    let doc = Document::parse_with_options(text, opts).map_err(|e| xml_error(path, e))?;
+/// description has passed [`Description::validate`], the size limit of `opts` and the tree
+/// checks.
+pub fn parse_with(path: &Path, text: &str, opts: &LoadOptions) -> Result<Description> {
+    let xml = ParsingOptions { allow_dtd: false, nodes_limit: MAX_NODES, ..ParsingOptions::default() };
+    let doc = Document::parse_with_options(text, xml).map_err(|e| xml_error(path, e))?;
     let lines = LineIndex::new(text);
     let locs = Prepass { path, doc: &doc, lines: &lines }.run()?;
-    let robot = urdf_rs::read_from_string(text).map_err(|e| {
+    let read = blank(text, &locs.ignored);
+    let robot = urdf_rs::read_from_string(&read).map_err(|e| {
         Error::robot(
             path,
             "<robot>",
@@ -65,7 +102,12 @@ pub fn parse(path: &Path, text: &str) -> Result<Description> {
         let loc = e.element().and_then(|el| locs.elements.get(el)).map(|&o| lines.locate(o));
         e.at(loc)
     };
-    let desc = convert(path, robot).map_err(locate)?;
+    let mut desc = convert(path, robot, opts.exact).map_err(locate)?;
+    crate::front::check_size(&desc, opts)?;
+    if let Some(w) = desc.snapped.warning(path) {
+        desc.warnings.push(w);
+    }
+    desc.warnings.extend(desc.fixed_inertia_warnings());
     // Number errors about a link concern its <inertial>.
     desc.validate().map_err(|e| {
         let loc = e.element().and_then(|el| locs.inertials.get(el).or_else(|| locs.elements.get(el)));
@@ -79,8 +121,9 @@ pub fn parse(path: &Path, text: &str) -> Result<Description> {
 }
 
 /// Builds the description from urdf-rs's robot.
-fn convert(path: &Path, robot: urdf_rs::Robot) -> Result<Description> {
+fn convert(path: &Path, robot: urdf_rs::Robot, exact: bool) -> Result<Description> {
     let mut warnings = Vec::new();
+    let mut snap = Snapper::new(exact);
     let mut index = HashMap::new();
     let mut links = Vec::with_capacity(robot.links.len());
     for (i, l) in robot.links.iter().enumerate() {
@@ -95,7 +138,7 @@ fn convert(path: &Path, robot: urdf_rs::Robot) -> Result<Description> {
         let inertial = &l.inertial;
         let m = &inertial.inertia;
         let inertia_local = Matrix3::new(m.ixx, m.ixy, m.ixz, m.ixy, m.iyy, m.iyz, m.ixz, m.iyz, m.izz);
-        let r = rpy_to_matrix(*inertial.origin.rpy);
+        let r = snap.rpy(&format!("link \"{}\"", l.name), *inertial.origin.rpy);
         links.push(LinkDesc {
             name: l.name.clone(),
             mass: inertial.mass.value,
@@ -143,8 +186,10 @@ fn convert(path: &Path, robot: urdf_rs::Robot) -> Result<Description> {
         if j.mimic.is_some() {
             warnings.push(format!("{}: {el} is a mimic joint; it is treated as an independent joint", path.display()));
         }
-        let axis = if kind.is_actuated() { unit_axis(path, &j.name, *j.axis.xyz)? } else { Vector3::z() };
+        let axis = if kind.is_actuated() { snap.axis(path, &j.name, *j.axis.xyz)? } else { Vector3::z() };
         let lim = &j.limit;
+        // 0 (urdf-rs's value when the attribute is missing, and what files write for "none")
+        // means no limit; negative values were rejected by the pre-pass.
         let pos = |v: f64| (v.is_finite() && v > 0.0).then_some(v);
         let limits = Limits {
             effort: pos(lim.effort),
@@ -161,7 +206,7 @@ fn convert(path: &Path, robot: urdf_rs::Robot) -> Result<Description> {
             kind,
             parent,
             child,
-            rotation: rpy_to_matrix(*j.origin.rpy),
+            rotation: snap.rpy(&el, *j.origin.rpy),
             translation: Vector3::from(*j.origin.xyz),
             axis,
             limits,
@@ -174,6 +219,7 @@ fn convert(path: &Path, robot: urdf_rs::Robot) -> Result<Description> {
         joints,
         gravity: Vector3::new(0.0, 0.0, -9.81),
         warnings,
+        snapped: snap.record,
     })
 }
 
@@ -196,7 +242,8 @@ fn xml_error(path: &Path, e: roxmltree::Error) -> Error {
         .at(Some(Location { line: pos.row, column: pos.col }))
 }
 
-/// Numeric attributes that armgen or urdf-rs read, by element: (element, attribute, count).
+/// Numeric attributes that armgen or urdf-rs read, by element: (element, attribute, count)
+/// (ignored elements excluded: urdf-rs does not see them).
 const NUMBERS: &[(&str, &str, usize)] = &[
     ("origin", "xyz", 3),
     ("origin", "rpy", 3),
@@ -226,14 +273,6 @@ const NUMBERS: &[(&str, &str, usize)] = &[
     ("safety_controller", "soft_upper_limit", 1),
     ("safety_controller", "k_position", 1),
     ("safety_controller", "k_velocity", 1),
-    ("box", "size", 3),
-    ("cylinder", "radius", 1),
-    ("cylinder", "length", 1),
-    ("capsule", "radius", 1),
-    ("capsule", "length", 1),
-    ("sphere", "radius", 1),
-    ("mesh", "scale", 3),
-    ("color", "rgba", 4),
 ];
 
 /// Required attributes (urdf-rs fails without them): (element, attribute).
@@ -250,14 +289,6 @@ const REQUIRED: &[(&str, &str)] = &[
     ("parent", "link"),
     ("child", "link"),
     ("mimic", "joint"),
-    ("box", "size"),
-    ("cylinder", "radius"),
-    ("cylinder", "length"),
-    ("capsule", "radius"),
-    ("capsule", "length"),
-    ("sphere", "radius"),
-    ("mesh", "filename"),
-    ("color", "rgba"),
 ];
 
 /// Child elements that may appear at most once (urdf-rs reads one), by parent element.
@@ -265,8 +296,6 @@ const SINGLE: &[(&str, &[&str])] = &[
     ("link", &["inertial"]),
     ("inertial", &["origin", "mass", "inertia"]),
     ("joint", &["origin", "parent", "child", "axis", "limit", "dynamics", "calibration", "mimic", "safety_controller"]),
-    ("visual", &["origin", "geometry"]),
-    ("collision", &["origin", "geometry"]),
 ];
 
 struct Prepass<'a, 'i> {
@@ -307,6 +336,14 @@ impl Prepass<'_, '_> {
             }
         }
         let mut locs = Locations::default();
+        for child in robot.children().filter(|n| n.is_element()) {
+            if !ROBOT_CHILDREN.contains(&child.tag_name().name()) {
+                locs.ignored.push(child.range());
+            } else if child.has_tag_name("link") {
+                let ignored = child.children().filter(|n| n.is_element() && !LINK_CHILDREN.contains(&n.tag_name().name()));
+                locs.ignored.extend(ignored.map(|n| n.range()));
+            }
+        }
         let mut link_lines: HashMap<&str, usize> = HashMap::new();
         let mut joint_lines: HashMap<&str, usize> = HashMap::new();
         let elements = || robot.children().filter(|n| n.is_element());
@@ -393,11 +430,36 @@ impl Prepass<'_, '_> {
                 }
             }
             self.check_element(joint, &el)?;
+            self.check_limits(joint, &el)?;
             let axis = joint.children().find(|n| n.has_tag_name("axis")).unwrap_or(joint);
             locs.elements.insert(format!("{el} <axis>"), axis.range().start);
             locs.elements.insert(el, here);
         }
         Ok(locs)
+    }
+
+    /// Effort and velocity limits of a moving joint must not be negative (0 means no limit, as
+    /// in URDFs that write `effort="0"` for "not given"). Numbers were checked by
+    /// [`Prepass::check_element`].
+    fn check_limits(&self, joint: Node, el: &str) -> Result<()> {
+        if joint.attribute("type") == Some("fixed") {
+            return Ok(());
+        }
+        let Some(limit) = joint.children().find(|n| n.has_tag_name("limit")) else { return Ok(()) };
+        for attr in ["effort", "velocity"] {
+            let Some(a) = limit.attribute_node(attr) else { continue };
+            if a.value().trim().parse::<f64>().is_ok_and(|v| v < 0.0) {
+                let unit = if attr == "effort" { "N m, or N for a prismatic joint" } else { "rad/s or m/s" };
+                return Err(Error::robot(
+                    self.path,
+                    format!("{el} <limit>"),
+                    format!("{attr}=\"{}\" is negative", a.value()),
+                    format!("give the largest {attr} as a positive number ({unit}); 0 means no limit"),
+                )
+                .at(self.pos(a.range_value().start)));
+            }
+        }
+        Ok(())
     }
 
     fn name_of<'n>(&self, node: Node<'n, '_>, what: &str) -> Result<&'n str> {
@@ -447,7 +509,13 @@ impl Prepass<'_, '_> {
     /// Required attributes, single children and numbers of `top` (a link or joint) and the
     /// elements inside it.
     fn check_element(&self, top: Node, el: &str) -> Result<()> {
-        for node in top.descendants().filter(|n| n.is_element()) {
+        // Pre-order (document order, as errors are reported), skipping the ignored children of
+        // a link.
+        let mut stack = vec![top];
+        while let Some(node) = stack.pop() {
+            let skip = |c: &Node| node.has_tag_name("link") && !LINK_CHILDREN.contains(&c.tag_name().name());
+            let children: Vec<Node> = node.children().filter(|c| c.is_element() && !skip(c)).collect();
+            stack.extend(children.into_iter().rev());
             let tag = node.tag_name().name();
             let here = if node == top { el.to_string() } else { format!("{el} <{tag}>") };
             for &(_, attr) in REQUIRED.iter().filter(|(t, _)| *t == tag) {
