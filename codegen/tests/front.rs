@@ -1,0 +1,275 @@
+//! Front-end behaviour on real-world URDF habits (`tests/fixtures/ok/`): rounded right angles
+//! snapped and reported, or taken as written with `exact`; malformed visual, collision and
+//! material elements ignored; impossible inertias of links fixed to the world ignored; inertias a
+//! rounding error outside the physical range accepted; the DOF and input-size limits.
+
+use armgen::front::{self, LoadOptions};
+use armgen_runtime::reference::Model as Reference;
+use nalgebra::{DMatrix, DVector, Rotation3, Vector3};
+use std::path::{Path, PathBuf};
+
+fn ok(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/ok").join(name)
+}
+
+fn bad(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/bad").join(name)
+}
+
+/// The valid 2-DOF arm every fixture is derived from, written to `dir`.
+fn base_arm(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(bad("negative_mass.urdf")).expect("fixture").replace("-0.5", "0.5");
+    let p = dir.join("two.urdf");
+    std::fs::write(&p, text).expect("write");
+    p
+}
+
+fn states(n: usize) -> Vec<DVector<f64>> {
+    [0.0, 0.4, -1.3, 2.2].iter().map(|&s| DVector::from_fn(n, |i, _| s * (1.0 + 0.61 * i as f64))).collect()
+}
+
+/// The largest relative difference of the mass matrices, Coriolis matrices and gravity torques of
+/// two references over a few states, each quantity relative to its own largest entry in `a`
+/// (NaN propagates, and fails every comparison the callers make).
+fn rel_diff(a: &Reference, b: &Reference) -> f64 {
+    let n = a.joint_names().len();
+    assert_eq!(b.joint_names().len(), n);
+    let max = |m: &DMatrix<f64>| m.iter().fold(0.0f64, |acc, x| if x.is_nan() { f64::NAN } else { acc.max(x.abs()) });
+    let mut diff = [0.0f64; 3];
+    let mut scale = [0.0f64; 3];
+    for q in states(n) {
+        let qd = DVector::from_fn(n, |i, _| 0.8 - 0.5 * i as f64);
+        let column = |v: DVector<f64>| DMatrix::from_column_slice(n, 1, v.as_slice());
+        let pairs: [(DMatrix<f64>, DMatrix<f64>); 3] = [
+            (a.mass_matrix(&q), b.mass_matrix(&q)),
+            (a.coriolis_matrix(&q, &qd), b.coriolis_matrix(&q, &qd)),
+            (column(a.gravity_torque(&q)), column(b.gravity_torque(&q))),
+        ];
+        for (k, (x, y)) in pairs.iter().enumerate() {
+            diff[k] = diff[k].max(max(&(x - y)));
+            scale[k] = scale[k].max(max(x));
+        }
+    }
+    (0..3).fold(0.0f64, |acc, k| {
+        assert!(scale[k] > 0.0 && scale[k].is_finite(), "quantity {k} is zero or not finite at every state");
+        let r = diff[k] / scale[k];
+        if r.is_nan() || acc.is_nan() { f64::NAN } else { acc.max(r) }
+    })
+}
+
+fn reference(desc: &armgen::desc::Description) -> Reference {
+    Reference::new(&desc.to_reference()).expect("reference")
+}
+
+// ---- rounded right angles ----
+
+#[test]
+fn rounded_right_angles_are_snapped_recorded_and_warned() {
+    let path = ok("rounded_right_angles.urdf");
+    let desc = front::load(&path).expect("loads");
+    let s = &desc.snapped;
+    // rpy="1.5708 0.4 -1.57079" (two angles) and axis xyz="1e-7 1 0" (one component).
+    assert_eq!((s.angles, s.axis_components), (2, 1), "{s:?}");
+    let largest = std::f64::consts::FRAC_PI_2 - 1.57079;
+    assert!((s.largest - largest).abs() < 1e-12, "largest change {} rad, expected {largest}", s.largest);
+    assert_eq!(s.elements, ["joint \"j2\""]);
+    let w = desc.warnings.iter().find(|w| w.contains("taken as exact")).expect("a snapping warning");
+    assert!(w.contains("2 angles and 1 axis component"), "{w}");
+    assert!(w.contains("6.33e-6 rad") && w.contains("joint \"j2\"") && w.contains("--exact"), "{w}");
+}
+
+#[test]
+fn exact_loading_takes_the_file_as_written() {
+    let path = ok("rounded_right_angles.urdf");
+    let snapped = front::load(&path).expect("loads");
+    let exact = front::load_with(&path, &LoadOptions::default().exact(true)).expect("loads exactly");
+    assert!(exact.snapped.is_empty(), "{:?}", exact.snapped);
+    assert!(!exact.warnings.iter().any(|w| w.contains("taken as exact")), "{:?}", exact.warnings);
+
+    // An independent computation on the raw numbers: nalgebra's Euler angles (URDF's
+    // R = Rz(yaw) Ry(pitch) Rx(roll)) and the axis normalised as written.
+    let mut tree = exact.to_reference();
+    let j2 = tree.joints.iter_mut().find(|j| j.name == "j2").expect("j2");
+    j2.rotation = *Rotation3::from_euler_angles(1.5708, 0.4, -1.57079).matrix();
+    j2.axis = Vector3::new(1e-7, 1.0, 0.0).normalize();
+    let independent = Reference::new(&tree).expect("reference");
+    let exact_vs_raw = rel_diff(&reference(&exact), &independent);
+    assert!(exact_vs_raw < 1e-13, "exact load differs from the raw numbers by {exact_vs_raw:e} (relative)");
+
+    // Snapping moves the model by about the snapped amount (6e-6 rad), relative.
+    let snapped_vs_raw = rel_diff(&reference(&snapped), &independent);
+    eprintln!("exact vs raw numbers: {exact_vs_raw:.2e}; snapped vs raw numbers: {snapped_vs_raw:.2e} (relative)");
+    assert!(
+        (1e-6..3e-5).contains(&snapped_vs_raw),
+        "snapped and as-written models differ by {snapped_vs_raw:e} (relative); expected about 1e-6 to 1e-5"
+    );
+}
+
+#[test]
+fn as_written_is_loaded_only_when_something_was_snapped() {
+    let (desc, as_written) = front::load_with_as_written(&ok("rounded_right_angles.urdf"), &LoadOptions::default())
+        .expect("loads");
+    let as_written = as_written.expect("the as-written description");
+    assert!(!desc.snapped.is_empty() && as_written.snapped.is_empty());
+    let tree = front::as_written_reference(&ok("rounded_right_angles.urdf"), &LoadOptions::default()).expect("tree");
+    let d = rel_diff(&reference(&as_written), &Reference::new(&tree).expect("reference"));
+    assert!(d == 0.0, "two as-written loads differ by {d:e}");
+
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (desc, as_written) = front::load_with_as_written(&base_arm(dir.path()), &LoadOptions::default()).expect("loads");
+    assert!(desc.snapped.is_empty() && as_written.is_none());
+}
+
+#[test]
+fn dh_angles_are_snapped_and_recorded() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let text = std::fs::read_to_string(bad("dh_limits.toml"))
+        .expect("fixture")
+        .replace("upper = -3.0", "upper = 3.0")
+        .replace("alpha = 1.5707963267948966", "alpha = 1.5708");
+    let p = dir.path().join("two.toml");
+    std::fs::write(&p, text).expect("write");
+    let desc = front::load(&p).expect("loads");
+    assert_eq!((desc.snapped.angles, desc.snapped.elements.as_slice()), (1, &["joint \"j2\"".to_string()][..]));
+    let exact = front::load_with(&p, &LoadOptions::default().exact(true)).expect("loads");
+    assert!(exact.snapped.is_empty());
+    let d = rel_diff(&reference(&desc), &reference(&exact));
+    // 1.5708 is 3.7e-6 rad off π/2.
+    eprintln!("DH alpha = 1.5708: snapped vs exact {d:.2e} (relative)");
+    assert!((1e-6..3e-5).contains(&d), "snapped and exact DH models differ by {d:e}");
+}
+
+#[test]
+fn bundled_robots_snap_at_most_a_nanoradian() {
+    // The bundled files write π/2 to 9 or more digits (ur5.urdf: 1.570796325, 1.8e-9 rad off):
+    // their generated code is the files as written to that precision.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf");
+    for name in ["sagittarius.toml", "sagittarius.urdf", "panda.urdf", "ur5.urdf", "quadruped_a1.urdf"] {
+        let desc = front::load(&root.join(name)).expect("bundled robot");
+        assert!(desc.snapped.largest < 2e-9, "{name}: {:?}", desc.snapped);
+        assert_eq!(desc.snapped.is_empty(), !desc.warnings.iter().any(|w| w.contains("taken as exact")), "{name}");
+    }
+}
+
+// ---- ignored elements ----
+
+#[test]
+fn malformed_visual_collision_and_material_are_ignored() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let plain = front::load(&base_arm(dir.path())).expect("base arm");
+    let decorated = front::load(&ok("ignored_elements.urdf")).expect("malformed ignored elements must not matter");
+    let d = rel_diff(&reference(&plain), &reference(&decorated));
+    assert!(d == 0.0, "ignored elements changed the dynamics by {d:e}");
+}
+
+// ---- inertias ----
+
+#[test]
+fn inertia_of_links_fixed_to_the_world_is_not_checked() {
+    let desc = front::load(&ok("fixed_root_inertia.urdf")).expect("a fixed root's inertia never matters");
+    for link in ["base", "mount"] {
+        assert!(
+            desc.warnings.iter().any(|w| w.contains(&format!("link \"{link}\"")) && w.contains("fixed to the world")),
+            "no warning about link {link}: {:?}",
+            desc.warnings
+        );
+    }
+    // The weld and the root's inertia change nothing.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let plain = front::load(&base_arm(dir.path())).expect("base arm");
+    let d = rel_diff(&reference(&plain), &reference(&desc));
+    assert!(d == 0.0, "the fixed links changed the dynamics by {d:e}");
+}
+
+#[test]
+fn inertia_within_rounding_of_the_physical_range_is_accepted() {
+    let urdf = front::load(&ok("inertia_rounding.urdf")).expect("URDF rod within tolerance");
+    let dh = front::load(&ok("dh_inertia_rounding.toml")).expect("DH disc within tolerance");
+    for d in [&urdf, &dh] {
+        assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+    }
+}
+
+#[test]
+fn inertia_beyond_the_tolerance_is_rejected() {
+    // The same rod with the triangle inequality off by 1e-6 relative (1000 × the tolerance).
+    let dir = tempfile::tempdir().expect("tempdir");
+    let text = std::fs::read_to_string(ok("inertia_rounding.urdf")).expect("fixture").replace(
+        "izz=\"0.004000000000004\"",
+        "izz=\"0.004000004\"",
+    );
+    let p = dir.path().join("rod.urdf");
+    std::fs::write(&p, text).expect("write");
+    let e = front::load(&p).expect_err("outside the tolerance").to_string();
+    assert!(e.contains("link \"l2\"") && e.contains("triangle inequality"), "{e}");
+    // A moving link with the fixed root's impossible tensor is still rejected.
+    let text = std::fs::read_to_string(bad("negative_mass.urdf")).expect("fixture").replace(
+        "<mass value=\"-0.5\"/>\n      <inertia ixx=\"0.002\" ixy=\"0\" ixz=\"0\" iyy=\"0.004\" iyz=\"0\" izz=\"0.004\"/>",
+        "<mass value=\"0.5\"/>\n      <inertia ixx=\"3e-6\" ixy=\"0\" ixz=\"0\" iyy=\"-2.2e-22\" iyz=\"0\" izz=\"0\"/>",
+    );
+    assert!(text.contains("3e-6"), "fixture changed");
+    std::fs::write(&p, text).expect("write");
+    let e = front::load(&p).expect_err("a moving link's inertia is checked").to_string();
+    assert!(e.contains("link \"l2\"") && e.contains("triangle inequality"), "{e}");
+}
+
+#[test]
+fn principal_moments_tolerance_is_relative_to_the_largest() {
+    // A tiny body (moments 1e-12) is judged on its own scale, not an absolute one.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let text = std::fs::read_to_string(bad("negative_mass.urdf")).expect("fixture").replace(
+        "<mass value=\"-0.5\"/>\n      <inertia ixx=\"0.002\" ixy=\"0\" ixz=\"0\" iyy=\"0.004\" iyz=\"0\" izz=\"0.004\"/>",
+        "<mass value=\"0.5\"/>\n      <inertia ixx=\"1e-12\" ixy=\"0\" ixz=\"0\" iyy=\"1e-12\" iyz=\"0\" izz=\"-1e-18\"/>",
+    );
+    let p = dir.path().join("tiny.urdf");
+    std::fs::write(&p, &text).expect("write");
+    let e = front::load(&p).expect_err("-1e-6 relative is outside the tolerance").to_string();
+    assert!(e.contains("not positive semidefinite"), "{e}");
+    std::fs::write(&p, text.replace("izz=\"-1e-18\"", "izz=\"-1e-22\"")).expect("write");
+    front::load(&p).expect("-1e-10 relative is inside the tolerance");
+}
+
+// ---- limits ----
+
+#[test]
+fn dof_limit_is_checked_and_can_be_raised() {
+    let long = bad("dh_too_many_dof.toml");
+    let e = front::load(&long).expect_err("over the default limit").to_string();
+    assert!(e.contains("65 degrees of freedom") && e.contains("limit of 64"), "{e}");
+    let desc = front::load_with(&long, &LoadOptions::default().max_dof(65)).expect("limit raised");
+    assert_eq!(desc.joints.len(), 65);
+    let dir = tempfile::tempdir().expect("tempdir");
+    let e = front::load_with(&base_arm(dir.path()), &LoadOptions::default().max_dof(1)).expect_err("URDF over 1");
+    assert!(e.to_string().contains("2 degrees of freedom, more than the limit of 1"), "{e}");
+}
+
+#[test]
+fn read_input_names_what_it_reads_and_bounds_it() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = dir.path().join("spec.toml");
+    std::fs::write(&p, "x".repeat(200)).expect("write");
+    let e = front::read_input_limited(&p, "controller spec", 100).expect_err("over the limit").to_string();
+    assert!(e.starts_with(&format!("{}: controller spec: is 200 bytes, larger than the input limit of 100 bytes", p.display())), "{e}");
+    assert_eq!(front::read_input_limited(&p, "controller spec", 200).expect("at the limit").len(), 200);
+    std::fs::write(&p, b"a = 1\nb = \"\xff\"\n").expect("write");
+    let e = front::read_input(&p, "controller spec").expect_err("not UTF-8").to_string();
+    assert!(e.starts_with(&format!("{}:2:6: controller spec: not UTF-8 text: byte 11 (0xff)", p.display())), "{e}");
+}
+
+#[test]
+fn large_attribute_within_the_limit_is_handled_in_reasonable_time() {
+    // A 32 MiB attribute in an ignored element: read, checked and ignored without quadratic work.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let text = std::fs::read_to_string(base_arm(dir.path())).expect("read").replace(
+        "<link name=\"base\"/>",
+        &format!("<link name=\"base\"><visual><geometry><mesh filename=\"{}\"/></geometry></visual></link>", "a".repeat(32 << 20)),
+    );
+    let p = dir.path().join("big.urdf");
+    std::fs::write(&p, text).expect("write");
+    let t0 = std::time::Instant::now();
+    front::load(&p).expect("loads");
+    let secs = t0.elapsed().as_secs_f64();
+    eprintln!("32 MiB attribute: loaded in {secs:.2} s");
+    assert!(secs < 20.0, "a 32 MiB attribute took {secs:.1} s");
+}
+
