@@ -156,7 +156,9 @@ impl SnapRecord {
             at.push_str(&format!(" and {} more", self.elements.len() - SHOWN));
         }
         Some(format!(
-            "{}: {} within {ANGLE_SNAP:e} of a right angle or a coordinate axis taken as exact (largest change              {:.2e} rad) in {at}; the generated model and the check's reference differ from the file as written by              about that much, relative; load with --exact (build.rs: exact) to take every angle and axis as written",
+            "{}: {} within {ANGLE_SNAP:e} of a right angle or a coordinate axis snapped to it (largest change \
+             {:.2e} rad) in {at}; the generated code and the check's reference differ from the file as written by \
+             about that much, relative; load with --exact (build.rs: exact) to take every angle and axis as written",
             path.display(),
             what.join(" and "),
             self.largest,

@@ -185,7 +185,12 @@ fn urdf_limits_reversed() {
 
 #[test]
 fn urdf_negative_effort() {
-    rejects("negative_effort.urdf", Some((30, 41)), "joint \"j2\" <limit>", &["effort=\"-5\" is negative", "0 means no limit"]);
+    rejects(
+        "negative_effort.urdf",
+        Some((30, 41)),
+        "joint \"j2\" <limit>",
+        &["effort=\"-5\" is negative", "0 means no limit"],
+    );
 }
 
 #[test]

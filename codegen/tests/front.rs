@@ -53,7 +53,11 @@ fn rel_diff(a: &Reference, b: &Reference) -> f64 {
     (0..3).fold(0.0f64, |acc, k| {
         assert!(scale[k] > 0.0 && scale[k].is_finite(), "quantity {k} is zero or not finite at every state");
         let r = diff[k] / scale[k];
-        if r.is_nan() || acc.is_nan() { f64::NAN } else { acc.max(r) }
+        if r.is_nan() || acc.is_nan() {
+            f64::NAN
+        } else {
+            acc.max(r)
+        }
     })
 }
 
@@ -73,8 +77,8 @@ fn rounded_right_angles_are_snapped_recorded_and_warned() {
     let largest = std::f64::consts::FRAC_PI_2 - 1.57079;
     assert!((s.largest - largest).abs() < 1e-12, "largest change {} rad, expected {largest}", s.largest);
     assert_eq!(s.elements, ["joint \"j2\""]);
-    let w = desc.warnings.iter().find(|w| w.contains("taken as exact")).expect("a snapping warning");
-    assert!(w.contains("2 angles and 1 axis component"), "{w}");
+    let w = desc.warnings.iter().find(|w| w.contains("snapped to it")).expect("a snapping warning");
+    assert!(w.contains("2 angles and 1 axis component") && !w.contains("  "), "{w}");
     assert!(w.contains("6.33e-6 rad") && w.contains("joint \"j2\"") && w.contains("--exact"), "{w}");
 }
 
@@ -84,7 +88,7 @@ fn exact_loading_takes_the_file_as_written() {
     let snapped = front::load(&path).expect("loads");
     let exact = front::load_with(&path, &LoadOptions::default().exact(true)).expect("loads exactly");
     assert!(exact.snapped.is_empty(), "{:?}", exact.snapped);
-    assert!(!exact.warnings.iter().any(|w| w.contains("taken as exact")), "{:?}", exact.warnings);
+    assert!(!exact.warnings.iter().any(|w| w.contains("snapped to it")), "{:?}", exact.warnings);
 
     // An independent computation on the raw numbers: nalgebra's Euler angles (URDF's
     // R = Rz(yaw) Ry(pitch) Rx(roll)) and the axis normalised as written.
@@ -107,8 +111,8 @@ fn exact_loading_takes_the_file_as_written() {
 
 #[test]
 fn as_written_is_loaded_only_when_something_was_snapped() {
-    let (desc, as_written) = front::load_with_as_written(&ok("rounded_right_angles.urdf"), &LoadOptions::default())
-        .expect("loads");
+    let (desc, as_written) =
+        front::load_with_as_written(&ok("rounded_right_angles.urdf"), &LoadOptions::default()).expect("loads");
     let as_written = as_written.expect("the as-written description");
     assert!(!desc.snapped.is_empty() && as_written.snapped.is_empty());
     let tree = front::as_written_reference(&ok("rounded_right_angles.urdf"), &LoadOptions::default()).expect("tree");
@@ -116,7 +120,8 @@ fn as_written_is_loaded_only_when_something_was_snapped() {
     assert!(d == 0.0, "two as-written loads differ by {d:e}");
 
     let dir = tempfile::tempdir().expect("tempdir");
-    let (desc, as_written) = front::load_with_as_written(&base_arm(dir.path()), &LoadOptions::default()).expect("loads");
+    let (desc, as_written) =
+        front::load_with_as_written(&base_arm(dir.path()), &LoadOptions::default()).expect("loads");
     assert!(desc.snapped.is_empty() && as_written.is_none());
 }
 
@@ -147,7 +152,7 @@ fn bundled_robots_snap_at_most_a_nanoradian() {
     for name in ["sagittarius.toml", "sagittarius.urdf", "panda.urdf", "ur5.urdf", "quadruped_a1.urdf"] {
         let desc = front::load(&root.join(name)).expect("bundled robot");
         assert!(desc.snapped.largest < 2e-9, "{name}: {:?}", desc.snapped);
-        assert_eq!(desc.snapped.is_empty(), !desc.warnings.iter().any(|w| w.contains("taken as exact")), "{name}");
+        assert_eq!(desc.snapped.is_empty(), !desc.warnings.iter().any(|w| w.contains("snapped to it")), "{name}");
     }
 }
 
@@ -194,10 +199,9 @@ fn inertia_within_rounding_of_the_physical_range_is_accepted() {
 fn inertia_beyond_the_tolerance_is_rejected() {
     // The same rod with the triangle inequality off by 1e-6 relative (1000 × the tolerance).
     let dir = tempfile::tempdir().expect("tempdir");
-    let text = std::fs::read_to_string(ok("inertia_rounding.urdf")).expect("fixture").replace(
-        "izz=\"0.004000000000004\"",
-        "izz=\"0.004000004\"",
-    );
+    let text = std::fs::read_to_string(ok("inertia_rounding.urdf"))
+        .expect("fixture")
+        .replace("izz=\"0.004000000000004\"", "izz=\"0.004000004\"");
     let p = dir.path().join("rod.urdf");
     std::fs::write(&p, text).expect("write");
     let e = front::load(&p).expect_err("outside the tolerance").to_string();
@@ -249,7 +253,13 @@ fn read_input_names_what_it_reads_and_bounds_it() {
     let p = dir.path().join("spec.toml");
     std::fs::write(&p, "x".repeat(200)).expect("write");
     let e = front::read_input_limited(&p, "controller spec", 100).expect_err("over the limit").to_string();
-    assert!(e.starts_with(&format!("{}: controller spec: is 200 bytes, larger than the input limit of 100 bytes", p.display())), "{e}");
+    assert!(
+        e.starts_with(&format!(
+            "{}: controller spec: is 200 bytes, larger than the input limit of 100 bytes",
+            p.display()
+        )),
+        "{e}"
+    );
     assert_eq!(front::read_input_limited(&p, "controller spec", 200).expect("at the limit").len(), 200);
     std::fs::write(&p, b"a = 1\nb = \"\xff\"\n").expect("write");
     let e = front::read_input(&p, "controller spec").expect_err("not UTF-8").to_string();
@@ -262,7 +272,10 @@ fn large_attribute_within_the_limit_is_handled_in_reasonable_time() {
     let dir = tempfile::tempdir().expect("tempdir");
     let text = std::fs::read_to_string(base_arm(dir.path())).expect("read").replace(
         "<link name=\"base\"/>",
-        &format!("<link name=\"base\"><visual><geometry><mesh filename=\"{}\"/></geometry></visual></link>", "a".repeat(32 << 20)),
+        &format!(
+            "<link name=\"base\"><visual><geometry><mesh filename=\"{}\"/></geometry></visual></link>",
+            "a".repeat(32 << 20)
+        ),
     );
     let p = dir.path().join("big.urdf");
     std::fs::write(&p, text).expect("write");
@@ -272,4 +285,3 @@ fn large_attribute_within_the_limit_is_handled_in_reasonable_time() {
     eprintln!("32 MiB attribute: loaded in {secs:.2} s");
     assert!(secs < 20.0, "a 32 MiB attribute took {secs:.1} s");
 }
-

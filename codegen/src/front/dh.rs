@@ -15,8 +15,8 @@
 //! translated to name the row and key and say how to fix them.
 
 use crate::desc::{Description, JointDesc, JointKind, Limits, LinkDesc, Snapper};
-use crate::front::LoadOptions;
 use crate::error::{Error, Location, Result};
+use crate::front::LoadOptions;
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap};

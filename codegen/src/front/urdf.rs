@@ -18,6 +18,9 @@
 //!    urdf-rs never sees them); the description is built from its result and checked
 //!    ([`Description::validate`]), and errors about a link or joint get that element's position.
 //!
+//! Limits: `effort` and `velocity` of a moving joint must not be negative (an error at the
+//! attribute); 0 means no limit, as urdf-rs reads a missing attribute and as many files write it.
+//!
 //! urdf-rs defaults are kept on purpose: a link without `<inertial>` has mass 0 (the tree check
 //! in [`crate::model`] rejects a moving subtree that then has no mass), a joint without `<axis>`
 //! turns about x, as the URDF specification says.
@@ -340,7 +343,8 @@ impl Prepass<'_, '_> {
             if !ROBOT_CHILDREN.contains(&child.tag_name().name()) {
                 locs.ignored.push(child.range());
             } else if child.has_tag_name("link") {
-                let ignored = child.children().filter(|n| n.is_element() && !LINK_CHILDREN.contains(&n.tag_name().name()));
+                let ignored =
+                    child.children().filter(|n| n.is_element() && !LINK_CHILDREN.contains(&n.tag_name().name()));
                 locs.ignored.extend(ignored.map(|n| n.range()));
             }
         }
