@@ -3,6 +3,9 @@
 //! material elements ignored; impossible inertias of links fixed to the world ignored; inertias a
 //! rounding error outside the physical range accepted; the DOF and input-size limits.
 
+// The rounded right angles below (1.5708, 1.57079) are the point: they are what real files write.
+#![allow(clippy::approx_constant)]
+
 use armgen::front::{self, LoadOptions};
 use armgen_runtime::reference::Model as Reference;
 use nalgebra::{DMatrix, DVector, Rotation3, Vector3};
