@@ -50,6 +50,14 @@ enum Command {
         /// Generate the dynamics only, no controller.
         #[arg(long, conflicts_with = "controller")]
         no_controller: bool,
+        /// Take every angle and axis as written (default: angles within 1e-5 rad of a right angle,
+        /// and axis components below 1e-5, are snapped, with a warning saying what was snapped).
+        #[arg(long)]
+        exact: bool,
+        /// Refuse robots with more degrees of freedom than this (generation cost grows faster
+        /// than the square of the DOF).
+        #[arg(long, value_name = "N", default_value_t = armgen::front::DEFAULT_MAX_DOF)]
+        max_dof: usize,
     },
     /// Regenerate every robot of a bundle manifest (e.g. generated/bundled.toml).
     Bundle {
@@ -67,6 +75,14 @@ enum Command {
         /// Print JSON instead of a Markdown table.
         #[arg(long)]
         json: bool,
+        /// Take every angle and axis as written (default: angles within 1e-5 rad of a right angle,
+        /// and axis components below 1e-5, are snapped, with a warning saying what was snapped).
+        #[arg(long)]
+        exact: bool,
+        /// Refuse robots with more degrees of freedom than this (generation cost grows faster
+        /// than the square of the DOF).
+        #[arg(long, value_name = "N", default_value_t = armgen::front::DEFAULT_MAX_DOF)]
+        max_dof: usize,
     },
     /// Validate the generated expressions against the independent numeric reference.
     Check {
@@ -91,6 +107,14 @@ enum Command {
         /// Do not compile and run the emitted C.
         #[arg(long, conflicts_with = "cc")]
         no_c: bool,
+        /// Take every angle and axis as written (default: angles within 1e-5 rad of a right angle,
+        /// and axis components below 1e-5, are snapped, with a warning saying what was snapped).
+        #[arg(long)]
+        exact: bool,
+        /// Refuse robots with more degrees of freedom than this (generation cost grows faster
+        /// than the square of the DOF).
+        #[arg(long, value_name = "N", default_value_t = armgen::front::DEFAULT_MAX_DOF)]
+        max_dof: usize,
     },
     #[cfg(feature = "simulate")]
     /// Simulate the generated controllers of the bundled sagittarius arm in closed loop with the
@@ -156,6 +180,13 @@ fn parse_precision(s: &str) -> anyhow::Result<Precision> {
     }
 }
 
+/// Prints the front end's and the generator's warnings on stderr.
+fn warn(output: &armgen::Output) {
+    for w in &output.warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
 /// Prints the rows of a report and fails if any row failed.
 fn report(report: &armgen::check::Report, what: &Path, kind: &str) -> anyhow::Result<()> {
     print!("{report}");
@@ -168,9 +199,22 @@ fn report(report: &armgen::check::Report, what: &Path, kind: &str) -> anyhow::Re
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Generate { robot, lang, out, name, gravity, precision, check, controller, no_controller } => {
+        Command::Generate {
+            robot,
+            lang,
+            out,
+            name,
+            gravity,
+            precision,
+            check,
+            controller,
+            no_controller,
+            exact,
+            max_dof,
+        } => {
             let t0 = std::time::Instant::now();
             let mut config = Config::new(&robot);
+            config.exact(exact).max_dof(max_dof);
             config.langs(&[Lang::C, Lang::Rust]);
             if let Some(n) = &name {
                 config.name(n);
@@ -187,9 +231,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 select_controller(&mut config, &robot, controller.as_deref());
             }
             let output = config.generate()?;
-            for w in &output.warnings {
-                eprintln!("warning: {w}");
-            }
+            warn(&output);
             let written = hold_signals(|| output.write(&out))?;
             let dt = t0.elapsed();
             println!(
@@ -235,13 +277,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Stats { robot, controller, json } => {
+        Command::Stats { robot, controller, json, exact, max_dof } => {
             let mut config = Config::new(&robot);
+            config.exact(exact).max_dof(max_dof);
             config.langs(&[Lang::C, Lang::Rust]);
             if let Some(spec) = &controller {
                 config.controller(spec);
             }
             let output = config.generate()?;
+            warn(&output);
             let stats = armgen_cli::stats::Stats::of(&output, &robot.display().to_string());
             if json {
                 println!("{}", serde_json::to_string_pretty(&stats)?);
@@ -250,8 +294,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Check { robot, states, gravity, controller, cc, no_c } => {
+        Command::Check { robot, states, gravity, controller, cc, no_c, exact, max_dof } => {
             let mut config = Config::new(&robot);
+            config.exact(exact).max_dof(max_dof);
             config.langs(&[Lang::C, Lang::Rust]);
             if let Some(g) = &gravity {
                 config.gravity(parse_gravity(g)?);
@@ -260,6 +305,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 config.controller(spec);
             }
             let output = config.generate().with_context(|| format!("checking {}", robot.display()))?;
+            warn(&output);
             if let Some(spec) = &controller {
                 let rep = armgen::control::verify::check(&output, states)
                     .with_context(|| format!("checking the controllers of {}", spec.display()))?;

@@ -134,6 +134,19 @@ impl Sample {
             .collect()
     }
 
+    /// The reference value of output `name` of a function with these inputs: `m`, `c`, `g`
+    /// (M, C, G), `tau` (inverse dynamics at q̈), `qdd` (forward dynamics at τ).
+    pub fn reference_output(&self, name: &str) -> Option<&[f64]> {
+        match name {
+            "m" => Some(&self.m),
+            "c" => Some(&self.c),
+            "g" => Some(&self.g),
+            "tau" => Some(&self.tau),
+            "qdd" => Some(&self.fd),
+            _ => None,
+        }
+    }
+
     /// The reference value of the standard function `name`, if it is one.
     pub fn reference_of(&self, name: &str) -> Option<&[f64]> {
         match name {
@@ -192,6 +205,33 @@ fn add_beyond(acc: &mut MaxError, got: &[f64], fd: &[f64], fd_err: &[f64], scale
     }
 }
 
+/// How far the snapped model (what was generated and checked) is from the file as written:
+/// M, G and inverse dynamics of the two references on the same states.
+fn as_written_note(
+    snapped: &Reference,
+    record: &crate::desc::SnapRecord,
+    exact: &crate::desc::Description,
+    samples: &[Sample],
+) -> Result<String> {
+    let written = Reference::new(&exact.to_reference())
+        .map_err(|e| Error::robot(&exact.source, "kinematic tree", e.to_string(), "see the reference's message"))?;
+    let (mut m, mut g, mut id) = (MaxError::new(), MaxError::new(), MaxError::new());
+    let row_major = |a: &DMatrix<f64>| a.transpose().as_slice().to_vec();
+    for s in samples {
+        let (q, qd, qdd) =
+            (DVector::from_vec(s.q.clone()), DVector::from_vec(s.qd.clone()), DVector::from_vec(s.qdd.clone()));
+        m.add(&row_major(&snapped.mass_matrix(&q)), &row_major(&written.mass_matrix(&q)));
+        g.add(snapped.gravity_torque(&q).as_slice(), written.gravity_torque(&q).as_slice());
+        id.add(snapped.inverse_dynamics(&q, &qd, &qdd).as_slice(), written.inverse_dynamics(&q, &qd, &qdd).as_slice());
+    }
+    Ok(format!(
+        "snapped {} angles and {} axis components (largest change {:.1e}): the snapped model differs from the \
+         file as written by M {:.1e}, G {:.1e}, ID {:.1e} (relative, max over the states); --exact takes the \
+         file as written",
+        record.angles, record.axis_components, record.largest, m.rel, g.rel, id.rel
+    ))
+}
+
 /// Runs every check of the emitted unit of `out` on `states` random states (deterministic
 /// seed) and returns the report with the states it used (with the reference's values, for the C
 /// harness).
@@ -219,6 +259,11 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         find(out, "inverse_dynamics")?,
         find(out, "forward_dynamics")?,
     );
+    // Every other emitted function (e.g. the fused mass_coriolis_gravity) is compared output by
+    // output with the reference; one the check cannot feed or compare is named in a note.
+    let standard = |f: &&Function| REFERENCE_ROWS.iter().any(|(n, _)| *n == f.name);
+    let others: Vec<&Function> = out.unit.functions.iter().filter(|f| !standard(f)).collect();
+    let mut other_acc = vec![MaxError::new(); others.len()];
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed);
     let mut acc: Vec<MaxError> = vec![MaxError::new(); 11];
     let mut min_eig_ratio = f64::INFINITY;
@@ -294,7 +339,7 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         add_beyond(&mut acc[9], g, &grad, &grad_err, armgen_runtime::compare::max_abs(&grad));
         // ID(q, q̇, q̈) vs FD round trip on the generated pair.
         acc[10].add(&ffd.run(&[&q, &qd, tau])[0], &qdd);
-        samples.push(Sample {
+        let sample = Sample {
             m: row_major(&rm),
             c: row_major(&rc),
             g: rg.as_slice().to_vec(),
@@ -303,7 +348,18 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
             q,
             qd,
             qdd,
-        });
+        };
+        for (f, acc) in others.iter().zip(&mut other_acc) {
+            if let Some(inputs) = sample.inputs_for(f) {
+                for (p, got) in f.outputs.iter().zip(f.run(&inputs)) {
+                    match sample.reference_output(&p.name) {
+                        Some(want) => acc.add(&got, want),
+                        None => acc.add_error(f64::NAN, 1.0),
+                    }
+                }
+            }
+        }
+        samples.push(sample);
     }
     let mut rows: Vec<Row> =
         REFERENCE_ROWS.iter().zip(&acc).map(|((_, label), e)| Row::new(label, e, TOL_DIRECT)).collect();
@@ -311,10 +367,23 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         Row::new("M symmetric", &acc[5], TOL_DIRECT),
         Row::new("ID = M qdd + C qd + G", &acc[6], TOL_DIRECT),
         Row::new("FD vs reference ABA on generated tau", &acc[7], TOL_DIRECT),
-        Row::new("Mdot = C + C^T (finite differences, beyond their error)", &acc[8], TOL_FINITE_DIFF),
-        Row::new("G = grad V (finite differences, beyond their error)", &acc[9], TOL_FINITE_DIFF),
+        Row::new("Mdot = C + C^T (finite differences)", &acc[8], TOL_FINITE_DIFF),
+        Row::new("G = grad V (finite differences)", &acc[9], TOL_FINITE_DIFF),
         Row::new("FD(q, qd, ID(q, qd, qdd)) = qdd", &acc[10], TOL_DIRECT),
     ]);
+    let mut notes = Vec::new();
+    if let Some(exact) = &out.robot.as_written {
+        notes.push(as_written_note(&reference, &desc.snapped, exact, &samples)?);
+    }
+    for (f, e) in others.iter().zip(&other_acc) {
+        let comparable = samples[0].inputs_for(f).is_some()
+            && f.outputs.iter().all(|p| samples[0].reference_output(&p.name).is_some());
+        if comparable {
+            rows.push(Row::new(&format!("{} vs reference", f.name), e, TOL_DIRECT));
+        } else {
+            notes.push(format!("{}: not compared with the reference (no reference for its inputs or outputs)", f.name));
+        }
+    }
     let pd_failed = min_eig_ratio.is_nan() || min_eig_ratio <= 0.0;
     rows.push(Row {
         name: format!("M positive definite (min eig/max eig {min_eig_ratio:.1e})"),
@@ -322,7 +391,7 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         max_rel: if pd_failed { 1.0 } else { 0.0 },
         tol: 0.0,
     });
-    let report = Report { robot: desc.name.clone(), dof: n, states, rows, notes: Vec::new() };
+    let report = Report { robot: desc.name.clone(), dof: n, states, rows, notes };
     Ok((report, samples))
 }
 

@@ -13,6 +13,7 @@ use crate::control::{design::Design, spec::Spec, ControlUnit};
 use crate::derive::functions::dynamics_functions;
 use crate::desc::Description;
 use crate::error::{Error, Result};
+use crate::front::LoadOptions;
 use crate::model::Model;
 use std::path::{Path, PathBuf};
 /// Output language.
@@ -65,6 +66,7 @@ pub struct Config {
     precision: Precision,
     runtime_path: Option<String>,
     pub(crate) out_dir: Option<PathBuf>,
+    load: LoadOptions,
 }
 
 /// Where the robot comes from.
@@ -89,14 +91,21 @@ pub struct Checked {
     pub desc: Description,
     /// The derivation model of `desc`.
     pub model: Model,
+    /// The same robot taken as written, when loading snapped angles or axes
+    /// ([`Description::snapped`]); `None` when it was loaded exactly or nothing was snapped.
+    pub as_written: Option<Description>,
 }
 
 impl Checked {
     /// Validates `desc` and builds its model: the one place generation does so.
     pub fn new(desc: Description) -> Result<Checked> {
+        Self::with_as_written(desc, None)
+    }
+
+    fn with_as_written(desc: Description, as_written: Option<Description>) -> Result<Checked> {
         desc.validate()?;
         let model = Model::from_description(&desc)?;
-        Ok(Checked { desc, model })
+        Ok(Checked { desc, model, as_written })
     }
 
     /// The independent numeric reference of the same description.
@@ -174,6 +183,7 @@ impl Config {
             precision: Precision::F64,
             runtime_path: None,
             out_dir: None,
+            load: LoadOptions::default(),
         }
     }
 
@@ -240,6 +250,21 @@ impl Config {
         self
     }
 
+    /// Takes every angle and axis of the robot file as written (default false: angles within
+    /// [`crate::desc::ANGLE_SNAP`] of a right angle, and tiny axis components, are snapped, and
+    /// a warning says what was snapped).
+    pub fn exact(&mut self, exact: bool) -> &mut Self {
+        self.load.exact = exact;
+        self
+    }
+
+    /// Refuses robots with more actuated joints than `max_dof` before any work (default
+    /// [`crate::front::DEFAULT_MAX_DOF`]).
+    pub fn max_dof(&mut self, max_dof: usize) -> &mut Self {
+        self.load.max_dof = max_dof;
+        self
+    }
+
     /// Every input file, as given: the robot file (when the robot comes from a file) and, if
     /// set, the controller spec.
     pub fn inputs(&self) -> Vec<PathBuf> {
@@ -267,14 +292,20 @@ impl Config {
                 ));
             }
         }
-        let mut desc = match &self.robot {
-            Robot::File(p) => crate::front::load(p)?,
-            Robot::Description(d) => (**d).clone(),
+        let (mut desc, mut as_written) = match &self.robot {
+            Robot::File(p) => crate::front::load_with_as_written(p, &self.load)?,
+            Robot::Description(d) => {
+                crate::front::check_size(d, &self.load)?;
+                ((**d).clone(), None)
+            }
         };
         if let Some(g) = self.gravity {
             desc.gravity = g.into();
+            if let Some(w) = as_written.as_mut() {
+                w.gravity = g.into();
+            }
         }
-        Checked::new(desc)
+        Checked::with_as_written(desc, as_written)
     }
 
     /// The controller design of `robot` as configured (`None` without a controller). Reads the
@@ -284,8 +315,7 @@ impl Config {
             Controller::None => return Ok(None),
             Controller::Default => Spec::default_spec(),
             Controller::Spec(path) => {
-                let text =
-                    std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.clone(), source })?;
+                let text = crate::front::read_input(path, "controller spec")?;
                 Spec::parse(&text, path, &robot.model)?
             }
         };

@@ -136,7 +136,7 @@ impl Kind {
 
 /// Refuses a description with more degrees of freedom than `opts.max_dof`, before any work that
 /// grows with them is done. Front ends call it right after building the description.
-pub(crate) fn check_size(desc: &Description, opts: &LoadOptions) -> Result<()> {
+pub fn check_size(desc: &Description, opts: &LoadOptions) -> Result<()> {
     let dof = desc.joints.iter().filter(|j| j.kind.is_actuated()).count();
     if dof > opts.max_dof {
         return Err(Error::robot(
