@@ -39,64 +39,87 @@ pub fn sqrtf(x: f32) -> f32 {
     libm::sqrtf(x)
 }
 
-/// `(sin x, cos x)` in one call, the same algorithm as the generated C: for |x| ≤ 1e5, x is
-/// reduced by π/2 with a three-part Cody–Waite constant (each `n · part` exact for |n| < 2¹⁷),
-/// then fdlibm's minimax kernels on [−π/4, π/4] give both values (about 1 ulp); the quadrant
-/// n mod 4 swaps and negates. Larger, infinite or NaN arguments use `libm`.
+/// `(sin x, cos x)` in one call, the same algorithm as the generated C, which must stay right
+/// under `-ffast-math` (Rust has no fast-math, but the two give the same results): for
+/// |x| ≤ 1e5 (a compare of the bit pattern, which infinities and NaNs fail), k = x · 2/π
+/// rounded by converting x · 2/π + 65536.5 to an integer (positive, so truncation is floor);
+/// h = x − k · p₁ is exact (p₁ = π/2 to 33 bits, |k| < 2¹⁷) and d = h − k · (π/2 − p₁) with the
+/// rest of π/2 in two parts (Cody–Waite); fdlibm's minimax kernels on [−π/4, π/4] are evaluated
+/// at h, and lo = k · (π/2 − p₁) enters by the angle-difference formula to third order. The
+/// quadrant k mod 4 swaps the two and multiplies by signs converted from k's bits. About 1 ulp;
+/// larger, infinite or NaN arguments use `libm`. (Why each step: the comment on the C helper in
+/// `templates/c/robot.c.tera`.)
 #[inline]
 pub fn sincos(x: f64) -> (f64, f64) {
-    if x.is_nan() || x.abs() > 1e5 {
+    if x.to_bits() & 0x7fff_ffff_ffff_ffff > 0x40f8_6a00_0000_0000 {
+        // |x| > 1e5, infinite or NaN
         return (libm::sin(x), libm::cos(x));
     }
-    const TOINT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: adding it rounds to an integer
-    let n = (x * core::f64::consts::FRAC_2_PI + TOINT) - TOINT;
-    let r = ((x - n * 1.570_796_326_734_125_6) - n * 6.077_100_506_303_966e-11) - n * 2.022_266_248_711_166_5e-21;
-    let z = r * r;
-    let sr = r + r
-        * z
+    let k = (x * core::f64::consts::FRAC_2_PI + 65_536.5) as i64 - 65_536;
+    let n = k as f64;
+    let h = x - n * 1.570_796_326_734_125_6;
+    let d = (h - n * 6.077_100_506_303_966e-11) - n * 2.022_266_248_711_166_5e-21;
+    let lo = n * 6.077_100_506_506_192e-11;
+    let z = h * h;
+    let ps = z
         * (-1.666_666_666_666_663_2e-1
             + z * (8.333_333_333_322_49e-3
                 + z * (-1.984_126_982_985_795e-4
                     + z * (2.755_731_370_707_006_8e-6
                         + z * (-2.505_076_025_340_686_3e-8 + z * 1.589_690_995_211_55e-10)))));
-    let cr = 1.0 - 0.5 * z
-        + z * z
-            * (4.166_666_666_666_66e-2
+    let pc = z
+        * (-0.5
+            + z * (4.166_666_666_666_66e-2
                 + z * (-1.388_888_888_887_411e-3
                     + z * (2.480_158_728_947_673e-5
                         + z * (-2.755_731_435_139_066_3e-7
-                            + z * (2.087_572_321_298_175e-9 + z * -1.135_964_755_778_819_5e-11)))));
-    match (n as i64) & 3 {
-        0 => (sr, cr),
-        1 => (cr, -sr),
-        2 => (-sr, -cr),
-        _ => (-cr, sr),
+                            + z * (2.087_572_321_298_175e-9 + z * -1.135_964_755_778_819_5e-11))))));
+    let sh = h + h * ps;
+    let ch = 1.0 + pc;
+    let l2 = 0.5 * lo * lo;
+    let sr = d + (((h * ps - lo * pc) - l2 * sh) + l2 * lo * 0.333_333_333_333_333_3);
+    let cr = (ch + lo * sh) - l2 * ch;
+    let ss = (1 - (k & 2)) as f64;
+    let sc = (1 - ((k + 1) & 2)) as f64;
+    if k & 1 != 0 {
+        (ss * cr, sc * sr)
+    } else {
+        (ss * sr, sc * cr)
     }
 }
 
 /// Single-precision `(sin x, cos x)` in float arithmetic only (no double: on a Cortex-M4F,
 /// whose FPU is single precision, `libm::sincosf` reduces and evaluates in f64, i.e. in software).
-/// The same algorithm as the generated f32 C: for |x| ≤ 100, x is reduced by π/2 with fdlibm's
-/// three-part float constant (17-bit parts, so `n · part` is exact for |n| < 2⁷), then musl's
-/// minimax kernels on [−π/4, π/4] (|error| < 2⁻³⁷ before rounding) give both values within 2 ulp
-/// (`tests::sincosf_within_2_ulp`); the quadrant n mod 4 swaps and negates. Larger, infinite or
-/// NaN arguments use `libm`.
+/// The same algorithm as the generated f32 C and as [`sincos`], for |x| ≤ 100: k = x · 2/π
+/// rounded by converting x · 2/π + 128.5 to an integer, fdlibm's three-part float constant
+/// (17-bit parts, so `k · part` is exact for |k| < 2⁷), and musl's minimax kernels on
+/// [−π/4, π/4] (|error| < 2⁻³⁷ before rounding): within 2 ulp (`tests::sincosf_within_2_ulp`).
+/// Larger, infinite or NaN arguments use `libm`.
 #[inline]
 pub fn sincosf(x: f32) -> (f32, f32) {
-    if x.is_nan() || x.abs() > 100.0 {
+    if x.to_bits() & 0x7fff_ffff > 0x42c8_0000 {
+        // |x| > 100, infinite or NaN
         return libm::sincosf(x);
     }
-    const TOINT: f32 = 12_582_912.0; // 1.5 · 2^23: adding it rounds to an integer
-    let n = (x * core::f32::consts::FRAC_2_PI + TOINT) - TOINT;
-    let r = ((x - n * 1.570_785_5) - n * 1.080_427_3e-5) - n * 6.077_094_4e-11;
-    let z = r * r;
-    let sr = r + r * z * (-1.666_666_7e-1 + z * (8.333_329e-3 + z * (-1.983_933_5e-4 + z * 2.718_311_4e-6)));
-    let cr = 1.0 + z * (-5.0e-1 + z * (4.166_662_3e-2 + z * (-1.388_676_3e-3 + z * 2.439_044_9e-5)));
-    match (n as i32) & 3 {
-        0 => (sr, cr),
-        1 => (cr, -sr),
-        2 => (-sr, -cr),
-        _ => (-cr, sr),
+    let k = (x * core::f32::consts::FRAC_2_PI + 128.5) as i32 - 128;
+    let n = k as f32;
+    let h = x - n * 1.570_785_5;
+    let d = (h - n * 1.080_427_3e-5) - n * 6.077_094_4e-11;
+    let lo = n * 1.080_433_4e-5;
+    let z = h * h;
+    let ps = z * (-1.666_666_7e-1 + z * (8.333_329e-3 + z * (-1.983_933_5e-4 + z * 2.718_311_4e-6)));
+    let pc = z * (-5.0e-1 + z * (4.166_662_3e-2 + z * (-1.388_676_3e-3 + z * 2.439_044_9e-5)));
+    let sh = h + h * ps;
+    let ch = 1.0 + pc;
+    let l2 = 0.5 * lo * lo;
+    let sr = d + (((h * ps - lo * pc) - l2 * sh) + l2 * lo * 0.333_333_34);
+    let cr = (ch + lo * sh) - l2 * ch;
+    let ss = (1 - (k & 2)) as f32;
+    let sc = (1 - ((k + 1) & 2)) as f32;
+    if k & 1 != 0 {
+        (ss * cr, sc * sr)
+    } else {
+        (ss * sr, sc * cr)
     }
 }
 
