@@ -45,7 +45,8 @@ pub fn sqrtf(x: f32) -> f32 {
 /// rounded by converting x · 2/π + 65536.5 to an integer (positive, so truncation is floor);
 /// h = x − k · p₁ is exact (p₁ = π/2 to 33 bits, |k| < 2¹⁷) and d = h − k · (π/2 − p₁) with the
 /// rest of π/2 in two parts (Cody–Waite); fdlibm's minimax kernels on [−π/4, π/4] are evaluated
-/// at h, and lo = k · (π/2 − p₁) enters by the angle-difference formula to third order. The
+/// at h, and lo = k · (π/2 − p₁) enters by the angle-difference formula to second order (the
+/// third-order term is below 1e-17; [`sincosf`] keeps it). The
 /// quadrant k mod 4 swaps the two and multiplies by signs converted from k's bits. About 1 ulp;
 /// larger, infinite or NaN arguments use `libm`. (Why each step: the comment on the C helper in
 /// `templates/c/robot.c.tera`.)
@@ -77,7 +78,7 @@ pub fn sincos(x: f64) -> (f64, f64) {
     let sh = h + h * ps;
     let ch = 1.0 + pc;
     let l2 = 0.5 * lo * lo;
-    let sr = d + (((h * ps - lo * pc) - l2 * sh) + l2 * lo * 0.333_333_333_333_333_3);
+    let sr = d + ((h * ps - lo * pc) - l2 * sh);
     let cr = (ch + lo * sh) - l2 * ch;
     let ss = (1 - (k & 2)) as f64;
     let sc = (1 - ((k + 1) & 2)) as f64;
@@ -92,7 +93,8 @@ pub fn sincos(x: f64) -> (f64, f64) {
 /// whose FPU is single precision, `libm::sincosf` reduces and evaluates in f64, i.e. in software).
 /// The same algorithm as the generated f32 C and as [`sincos`], for |x| ≤ 100: k = x · 2/π
 /// rounded by converting x · 2/π + 128.5 to an integer, fdlibm's three-part float constant
-/// (17-bit parts, so `k · part` is exact for |k| < 2⁷), and musl's minimax kernels on
+/// (17-bit parts, so `k · part` is exact for |k| < 2⁷), the angle-difference formula to third
+/// order (lo reaches 7e-4), and musl's minimax kernels on
 /// [−π/4, π/4] (|error| < 2⁻³⁷ before rounding): within 2 ulp (`tests::sincosf_within_2_ulp`).
 /// Larger, infinite or NaN arguments use `libm`.
 #[inline]

@@ -2,7 +2,10 @@
 //! with generic (non-aligned) joint axes, rotated joint frames and random inertias
 //! (`armgen::random::random_robot`); per robot: generation time and peak memory, the emitted
 //! operation count of every function, and the compile time of the emitted C (`gcc -O2 -c`) and
-//! Rust (`rustc -O`, a library against a prebuilt `armgen-runtime`).
+//! Rust (`rustc -O`, a library against a prebuilt `armgen-runtime`). Large functions are emitted
+//! in parts (`Function::split`); the C is also compiled as it was before splitting existed (every
+//! function whole, `SplitLimits::NEVER`), and callgrind counts the instructions of one call of
+//! each of the five functions in both builds (when valgrind is installed).
 //!
 //! ```sh
 //! cargo run --release -p armgen-bench --bin scaling                 # writes docs/scaling.{md,svg}
@@ -10,6 +13,7 @@
 //! cargo run --release -p armgen-bench --bin scaling -- --out DIR --no-compile
 //! cargo run --release -p armgen-bench --bin scaling -- --replot    # redraw docs/scaling.{md,svg} from docs/scaling.json
 //! cargo run --release -p armgen-bench --bin scaling -- --compile-limit 300   # default 180 s of CPU per compiler run
+//! cargo run --release -p armgen-bench --bin scaling -- --only chain:40,tree:29 --out DIR   # a reduced run
 //! ```
 //!
 //! Each robot is generated in a child process (this binary with `--child`), so its peak resident
@@ -19,6 +23,8 @@
 //! compiler's whole process tree, which a shared machine barely disturbs (wall time would).
 //! Everything is seeded: the robots, hence the operation counts and the sizes, are reproducible.
 
+use armgen::back::c::COptions;
+use armgen::ir::schedule::SplitLimits;
 use armgen::random::{random_robot, RandomRobot};
 use armgen::stats::Featherstone;
 use plotters::prelude::*;
@@ -79,6 +85,12 @@ struct Generated {
     ops: Vec<usize>,
     c_bytes: usize,
     rust_bytes: usize,
+    /// Number of part helpers of the split functions (0: every function whole).
+    #[serde(default)]
+    parts: usize,
+    /// Size of the C with every function whole.
+    #[serde(default)]
+    c_whole_bytes: usize,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -88,6 +100,15 @@ struct Row {
     gen: Generated,
     gcc_s: Option<Result<f64, String>>,
     rustc_s: Option<Result<f64, String>>,
+    /// `gcc -O2` of the C with every function whole (as before splitting).
+    #[serde(default)]
+    gcc_whole_s: Option<Result<f64, String>>,
+    /// Instructions of one call of each of the five functions (callgrind), split C.
+    #[serde(default)]
+    instructions: Option<u64>,
+    /// The same, C with every function whole.
+    #[serde(default)]
+    instructions_whole: Option<u64>,
 }
 
 /// CPU time (user + system, s) of this process, or of its waited-for descendants.
@@ -106,7 +127,7 @@ fn peak_rss_kib() -> Option<u64> {
 }
 
 /// `--child chain|tree DOF DIR`: generate one robot into DIR, print [`Generated`] as JSON.
-fn child(shape: &str, dof: &str, dir: &Path) -> Result<(), String> {
+fn child(shape: &str, dof: &str, dir: &Path, part: Option<usize>) -> Result<(), String> {
     let shape = match shape {
         "chain" => Shape::Chain,
         "tree" => Shape::Tree,
@@ -120,6 +141,13 @@ fn child(shape: &str, dof: &str, dir: &Path) -> Result<(), String> {
     let (generation_s, generation_cpu_s) = (t0.elapsed().as_secs_f64(), cpu_seconds(libc::RUSAGE_SELF) - c0);
     let peak = peak_rss_kib();
     out.write(dir).map_err(|e| e.to_string())?;
+    let limits = SplitLimits { part: part.unwrap_or(armgen::ir::schedule::PART_STATEMENTS), ..SplitLimits::default() };
+    if part.is_some() {
+        // `--part N`: the C split into parts of about N statements instead of the default.
+        for (file, text) in armgen::back::c::emit_with(&out.unit, &COptions::default(), limits).map_err(|e| e.to_string())? {
+            std::fs::write(dir.join(file), text).map_err(|e| e.to_string())?;
+        }
+    }
     let mut depth = vec![0usize; out.model.dof()];
     for i in 0..depth.len() {
         depth[i] = 1 + out.model.parent(i).map_or(0, |p| depth[p]);
@@ -129,6 +157,11 @@ fn child(shape: &str, dof: &str, dir: &Path) -> Result<(), String> {
         .map(|name| out.unit.functions.iter().find(|f| f.name == *name).map_or(0, |f| f.op_count().total()))
         .collect();
     let size = |ext: &str| out.files.iter().filter(|f| f.name.ends_with(ext)).map(|f| f.contents.len()).sum();
+    // The C as it was before splitting: every function whole.
+    let whole = armgen::back::c::emit_with(&out.unit, &COptions::default(), SplitLimits::NEVER).map_err(|e| e.to_string())?;
+    let (_, whole_c) = whole.iter().find(|(n, _)| n.ends_with(".c")).ok_or("no C source")?;
+    std::fs::write(dir.join(format!("{}_whole.c", out.unit.name)), whole_c).map_err(|e| e.to_string())?;
+    let parts = out.unit.functions.iter().filter_map(|f| f.split_with(limits)).map(|s| s.parts.len()).sum();
     let g = Generated {
         name: out.unit.name.clone(),
         max_depth: depth.iter().copied().max().unwrap_or(0),
@@ -138,6 +171,8 @@ fn child(shape: &str, dof: &str, dir: &Path) -> Result<(), String> {
         ops,
         c_bytes: size(".c"),
         rust_bytes: size(".rs"),
+        parts,
+        c_whole_bytes: whole_c.len(),
     };
     println!("{}", serde_json::to_string(&g).map_err(|e| e.to_string())?);
     Ok(())
@@ -247,6 +282,63 @@ fn prebuilt_runtime(dir: &Path) -> Result<Vec<String>, String> {
     ])
 }
 
+/// A harness that calls each of the five functions once per iteration, cycling over 4 fixed
+/// states, `argv[1]` iterations.
+fn harness(name: &str) -> String {
+    let up = name.to_ascii_uppercase();
+    format!(
+        "#include <stdio.h>\n#include <stdlib.h>\n#include \"{name}.h\"\n#define N {up}_DOF\n\
+         static double q[4][N], qd[4][N], x[4][N], out[N * N], acc;\n\
+         int main(int argc, char **argv) {{\n  long n = argc > 1 ? atol(argv[1]) : 1;\n\
+           for (int k = 0; k < 4; k++) for (int i = 0; i < N; i++) {{\n\
+             q[k][i] = 0.3 * (i + 1) - 0.7 * k; qd[k][i] = 0.1 * k - 0.05 * i; x[k][i] = 0.2 * i - k; }}\n\
+           for (long c = 0; c < n; c++) {{\n    int k = (int)(c % 4);\n\
+             {name}_inverse_dynamics(q[k], qd[k], x[k], out); acc += out[0];\n\
+             {name}_mass_matrix(q[k], out); acc += out[0];\n\
+             {name}_coriolis_matrix(q[k], qd[k], out); acc += out[0];\n\
+             {name}_gravity(q[k], out); acc += out[0];\n\
+             {name}_forward_dynamics(q[k], qd[k], x[k], out); acc += out[0];\n  }}\n\
+           printf(\"%g\\n\", acc);\n  return 0;\n}}\n"
+    )
+}
+
+/// Instructions per iteration of the harness linked with `object` (callgrind: the whole
+/// program's count at 2N iterations minus at N, over N), or `None` without valgrind.
+fn instructions(cc: &str, dir: &Path, name: &str, object: &Path) -> Option<u64> {
+    let exe = dir.join("harness");
+    let ok = Command::new(cc)
+        .args(["-O2", "-I"])
+        .arg(dir)
+        .arg(dir.join("harness.c"))
+        .arg(object)
+        .args(["-lm", "-o"])
+        .arg(&exe)
+        .status()
+        .ok()?
+        .success();
+    if !ok {
+        eprintln!("warning: {name}: linking the instruction-count harness failed");
+        return None;
+    }
+    let count = |n: u64| -> Option<u64> {
+        let out = Command::new("valgrind")
+            .args(["--tool=callgrind", "--callgrind-out-file=/dev/null"])
+            .arg(&exe)
+            .arg(n.to_string())
+            .output()
+            .ok()?;
+        let text = String::from_utf8_lossy(&out.stderr);
+        text.lines().find_map(|l| l.split("Collected : ").nth(1)).and_then(|v| v.trim().parse().ok())
+    };
+    const N: u64 = 8;
+    let (a, b) = (count(N)?, count(2 * N)?);
+    Some((b.saturating_sub(a) + N / 2) / N)
+}
+
+fn fmt_count(c: Option<u64>) -> String {
+    c.map_or("–".into(), |c| c.to_string())
+}
+
 fn fmt_time(t: &Option<Result<f64, String>>) -> String {
     match t {
         None => "–".into(),
@@ -265,27 +357,33 @@ fn markdown(rows: &[Row], compile: bool, cc: &str, limit: u64) -> String {
          inertias; chains: seed = DOF; trees: seed = 1000 + DOF, branching probability {TREE_BRANCHING}). \
          Operation counts: all emitted operations (add/sub, mul, div, neg, sin/cos, sqrt). RNEA and CRBA: \
          Featherstone, Table 10.1 (mul + add) for the same n. Generation: CPU time (wall time in parentheses) \
-         of `Generator::generate` (C and Rust, no controller) in its own process; peak RSS: that process's `VmHWM`.{}\n",
+         of `Generator::generate` (C and Rust, no controller) in its own process; peak RSS: that process's `VmHWM`. \
+         Parts: number of helper functions the split functions are printed in (functions over {} statements, parts of \
+         about {}; 0: every function whole).{}\n",
+        armgen::ir::schedule::SPLIT_ABOVE,
+        armgen::ir::schedule::PART_STATEMENTS,
         if compile {
             format!(
-                " Compile: `{cc} -O2 -c` of the emitted C and `rustc -O --crate-type lib` of the emitted Rust against \
-                 a prebuilt `armgen-runtime`: CPU time (user + system, all threads); a run over {limit} s of CPU time \
-                 is stopped, and the larger robots of that shape are then not compiled by it."
+                " Compile: `{cc} -O2 -c` of the emitted C (split, and *whole*: every function in one piece, as before \
+                 splitting) and `rustc -O --crate-type lib` of the emitted Rust against a prebuilt `armgen-runtime`: CPU \
+                 time (user + system, all threads); a run over {limit} s of CPU time is stopped, and the larger robots \
+                 of that shape are then not compiled by it. Instructions: callgrind's count for one call of each of the \
+                 five functions, the objects of those two `{cc} -O2` builds."
             )
         } else {
             String::new()
         }
     );
     s.push_str(
-        "| robot | DOF | depth | generation | peak RSS | ID | M | C | G | FD | ID / RNEA | M / CRBA | C source | gcc -O2 | rustc -O |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| robot | DOF | depth | generation | peak RSS | ID | M | C | G | FD | ID / RNEA | M / CRBA | C source | parts | gcc -O2 whole | gcc -O2 | instructions whole | instructions | rustc -O |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         let f = Featherstone::new(r.dof);
         let g = &r.gen;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {:.3} s ({:.3} s) | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {} KiB | {} | {} |",
+            "| {} | {} | {} | {:.3} s ({:.3} s) | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {} KiB | {} | {} | {} | {} | {} | {} |",
             r.shape.label(),
             r.dof,
             g.max_depth,
@@ -300,7 +398,11 @@ fn markdown(rows: &[Row], compile: bool, cc: &str, limit: u64) -> String {
             g.ops[0] as f64 / f.rnea.total as f64,
             g.ops[1] as f64 / f.crba.total as f64,
             g.c_bytes / 1024,
+            g.parts,
+            fmt_time(&r.gcc_whole_s),
             fmt_time(&r.gcc_s),
+            fmt_count(r.instructions_whole),
+            fmt_count(r.instructions),
             fmt_time(&r.rustc_s),
         );
     }
@@ -424,6 +526,34 @@ fn run(args: &[String]) -> Result<(), String> {
         None => Duration::from_secs(COMPILE_LIMIT),
     };
     let cc = std::env::var("CC").unwrap_or_else(|_| "gcc".into());
+    // `--part N`: C parts of about N statements instead of the default (for choosing it).
+    let part: Option<usize> = match args.iter().position(|a| a == "--part") {
+        Some(i) => Some(args.get(i + 1).and_then(|v| v.parse().ok()).ok_or("--part needs a number of statements")?),
+        None => None,
+    };
+    let count_instructions = Command::new("valgrind").arg("--version").output().is_ok_and(|o| o.status.success());
+    if !count_instructions {
+        eprintln!("warning: valgrind is not installed: no instruction counts (apt-get install valgrind)");
+    }
+    // `--only chain:24,tree:29`: a reduced run of the listed robots.
+    let only: Option<Vec<(Shape, usize)>> = match args.iter().position(|a| a == "--only") {
+        Some(i) => Some(
+            args.get(i + 1)
+                .ok_or("--only needs a list such as chain:24,tree:29")?
+                .split(',')
+                .map(|item| {
+                    let (shape, dof) = item.split_once(':').ok_or(format!("--only: {item}: expected SHAPE:DOF"))?;
+                    let shape = match shape {
+                        "chain" => Shape::Chain,
+                        "tree" => Shape::Tree,
+                        s => return Err(format!("--only: unknown shape {s} (chain or tree)")),
+                    };
+                    Ok((shape, dof.parse().map_err(|e| format!("--only: {item}: {e}"))?))
+                })
+                .collect::<Result<_, String>>()?,
+        ),
+        None => None,
+    };
     if args.iter().any(|a| a == "--replot") {
         let path = out.join("scaling.json");
         let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -433,7 +563,9 @@ fn run(args: &[String]) -> Result<(), String> {
     let work = std::env::temp_dir().join(format!("armgen-scaling-{}", std::process::id()));
     std::fs::create_dir_all(&work).map_err(|e| e.to_string())?;
     let rustc_args = if compile { Some(prebuilt_runtime(&work.join("runtime"))?) } else { None };
-    let configs: Vec<(Shape, usize)> = if quick {
+    let configs: Vec<(Shape, usize)> = if let Some(only) = only {
+        only
+    } else if quick {
         vec![(Shape::Chain, 2), (Shape::Chain, 6), (Shape::Chain, 12), (Shape::Tree, 12)]
     } else {
         CHAINS.iter().map(|&n| (Shape::Chain, n)).chain(TREES.iter().map(|&n| (Shape::Tree, n))).collect()
@@ -444,16 +576,20 @@ fn run(args: &[String]) -> Result<(), String> {
     for (shape, dof) in configs {
         let dir = work.join(format!("{}{dof}", shape.label()));
         std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
-        let o = Command::new(&exe)
-            .args(["--child", shape.label(), &dof.to_string()])
-            .arg(&dir)
+        let mut child_cmd = Command::new(&exe);
+        child_cmd.args(["--child", shape.label(), &dof.to_string()]).arg(&dir);
+        if let Some(p) = part {
+            child_cmd.arg(p.to_string());
+        }
+        let o = child_cmd
             .output()
             .map_err(|e| e.to_string())?;
         if !o.status.success() {
             return Err(format!("{} {dof}: {}", shape.label(), String::from_utf8_lossy(&o.stderr)));
         }
         let gen: Generated = serde_json::from_slice(&o.stdout).map_err(|e| format!("child output: {e}"))?;
-        let (mut gcc_s, mut rustc_s) = (None, None);
+        let (mut gcc_s, mut rustc_s, mut gcc_whole_s) = (None, None, None);
+        let (mut instructions_split, mut instructions_whole) = (None, None);
         if let Some(rargs) = &rustc_args {
             // Configurations come in increasing DOF per shape: once a compiler ran over the limit,
             // the larger robots of that shape are not compiled by it (reported as over the limit).
@@ -468,6 +604,25 @@ fn run(args: &[String]) -> Result<(), String> {
                     &dir.join("gcc.log"),
                 )
             });
+            let whole = dir.join(format!("{}_whole.c", gen.name));
+            gcc_whole_s = Some(if over_limit.contains(&(shape, "gcc whole")) {
+                over.clone()
+            } else {
+                timed(
+                    Command::new(&cc).args(["-O2", "-c"]).arg(&whole).arg("-o").arg(dir.join("robot_whole.o")),
+                    limit,
+                    &dir.join("gcc_whole.log"),
+                )
+            });
+            if count_instructions {
+                std::fs::write(dir.join("harness.c"), harness(&gen.name)).map_err(|e| e.to_string())?;
+                if matches!(gcc_s, Some(Ok(_))) {
+                    instructions_split = instructions(&cc, &dir, &gen.name, &dir.join("robot.o"));
+                }
+                if matches!(gcc_whole_s, Some(Ok(_))) {
+                    instructions_whole = instructions(&cc, &dir, &gen.name, &dir.join("robot_whole.o"));
+                }
+            }
             let rs = dir.join(format!("{}.rs", gen.name));
             rustc_s = Some(if over_limit.contains(&(shape, "rustc")) {
                 over
@@ -483,27 +638,40 @@ fn run(args: &[String]) -> Result<(), String> {
                     &dir.join("rustc.log"),
                 )
             });
-            for (what, r) in [("gcc", &gcc_s), ("rustc", &rustc_s)] {
+            for (what, r) in [("gcc", &gcc_s), ("rustc", &rustc_s), ("gcc whole", &gcc_whole_s)] {
                 if matches!(r, Some(Err(e)) if e.starts_with("over ")) {
                     over_limit.push((shape, what));
                 }
             }
-            for (what, r) in [("gcc", &gcc_s), ("rustc", &rustc_s)] {
+            for (what, r) in [("gcc", &gcc_s), ("rustc", &rustc_s), ("gcc whole", &gcc_whole_s)] {
                 if let Some(Err(e)) = r {
                     eprintln!("warning: {} {dof}: {what}: {e}", shape.label());
                 }
             }
         }
         eprintln!(
-            "{:5} {:2} DOF: generated in {:.3} s, ops {:?}, gcc {}, rustc {}",
+            "{:5} {:2} DOF: generated in {:.3} s, ops {:?}, {} parts, gcc whole {} / split {}, instructions whole {} / split {}, rustc {}",
             shape.label(),
             dof,
             gen.generation_s,
             gen.ops,
+            gen.parts,
+            fmt_time(&gcc_whole_s),
             fmt_time(&gcc_s),
+            fmt_count(instructions_whole),
+            fmt_count(instructions_split),
             fmt_time(&rustc_s)
         );
-        rows.push(Row { shape, dof, gen, gcc_s, rustc_s });
+        rows.push(Row {
+            shape,
+            dof,
+            gen,
+            gcc_s,
+            rustc_s,
+            gcc_whole_s,
+            instructions: instructions_split,
+            instructions_whole,
+        });
         let _ = std::fs::remove_dir_all(&dir);
     }
     let _ = std::fs::remove_dir_all(&work);
@@ -539,9 +707,12 @@ fn write_outputs(study: &Study, out: &Path) -> Result<(), String> {
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = if args.first().map(String::as_str) == Some("--child") {
-        match args.get(1..4) {
-            Some([shape, dof, dir]) => child(shape, dof, Path::new(dir)),
-            _ => Err("usage: scaling --child chain|tree DOF DIR".into()),
+        match args.get(1..) {
+            Some([shape, dof, dir]) => child(shape, dof, Path::new(dir), None),
+            Some([shape, dof, dir, part]) => {
+                child(shape, dof, Path::new(dir), Some(part.parse().map_err(|e| format!("part {part}: {e}")).unwrap_or(0)))
+            }
+            _ => Err("usage: scaling --child chain|tree DOF DIR [PART]".into()),
         }
     } else {
         run(&args)

@@ -3,7 +3,7 @@
 
 use super::{float_literal, ops_comment, Precision, Unit};
 use crate::error::{Error, Result};
-use crate::ir::schedule::{Function, Op, Operand, Shape};
+use crate::ir::schedule::{Function, Op, Operand, Shape, Split, SplitLimits};
 use serde::Serialize;
 
 const HEADER: &str = include_str!("../../../templates/c/robot.h.tera");
@@ -33,18 +33,42 @@ pub(crate) struct FnCtx {
     pub(crate) stores: Vec<String>,
     pub(crate) ops: String,
     temps: usize,
+    /// The helper functions of a split function ([`Function::split`]), printed before it; empty
+    /// when the function is printed whole.
+    parts: Vec<PartCtx>,
 }
+
+/// One part of a split function: a `static` helper that runs a range of the statements.
+#[derive(Serialize)]
+struct PartCtx {
+    name: String,
+    signature: String,
+    unused: Vec<String>,
+    body: Vec<String>,
+}
+
+/// The name of the carry array of a split function (no clash: temporaries are `t…`, `s…`,
+/// `c…`, `sa…`, `ca…`; parameters are the function's own).
+const CARRY: &str = "w";
 
 struct Printer<'a> {
     f: &'a Function,
     real: &'static str,
     precision: Precision,
+    /// When printing one part of a split function: the split and the part's first statement;
+    /// temporaries defined before it are read from the carry array.
+    part: Option<(&'a Split, usize)>,
 }
 
 impl Printer<'_> {
     fn operand(&self, o: Operand) -> String {
         match o {
-            Operand::Temp(k) => self.f.temps[k].clone(),
+            Operand::Temp(k) => match self.part {
+                Some((split, start)) if k < start => {
+                    format!("{CARRY}[{}]", split.carry[k].expect("a value read in a later part is carried"))
+                }
+                _ => self.f.temps[k].clone(),
+            },
             Operand::Input { arg, index } => format!("{}[{}]", self.f.inputs[arg].name, index),
             Operand::Const(v) => {
                 let lit = float_literal(v.abs(), self.precision);
@@ -100,37 +124,46 @@ fn signature(f: &Function, real: &str, upper: &str) -> String {
     parts.join(", ")
 }
 
-pub(crate) fn function_ctx(f: &Function, prefix: &str, upper: &str, precision: Precision) -> FnCtx {
-    let real = match precision {
-        Precision::F64 => "double",
-        Precision::F32 => "float",
-    };
-    let pr = Printer { f, real, precision };
+/// Marks the inputs read by statements `range` and by the stores `stores`.
+fn used_inputs(f: &Function, range: std::ops::Range<usize>, stores: &[usize]) -> Vec<bool> {
     let mut used = vec![false; f.inputs.len()];
     let mut mark = |o: Operand| {
         if let Operand::Input { arg, .. } = o {
             used[arg] = true;
         }
     };
-    for s in &f.body {
+    for s in &f.body[range] {
         s.op.operands().into_iter().flatten().for_each(&mut mark);
     }
-    for s in &f.stores {
-        mark(s.value);
+    for &i in stores {
+        mark(f.stores[i].value);
     }
+    used
+}
+
+/// The statements `range` of `f` with their stores (`after`, as [`Function::stores_after`];
+/// `leading`: the stores printed before the first statement), and, in a part of a split
+/// function, the writes of the values later parts read.
+fn statements(pr: &Printer<'_>, range: std::ops::Range<usize>, leading: &[usize], prefix: &str) -> Vec<String> {
+    let f = pr.f;
     let store = |i: usize| {
         let s = &f.stores[i];
         format!("{}[{}] = {};", f.outputs[s.param].name, s.index, pr.operand(s.value))
     };
-    // Stores follow the statement that computes their value (short live ranges).
     let after = f.stores_after();
-    let mut body: Vec<String> = after[0].iter().map(|&i| store(i)).collect();
-    for (k, s) in f.body.iter().enumerate() {
+    let carry_out = |t: usize| -> Option<String> {
+        let (split, _) = pr.part?;
+        let slot = split.carry[t]?;
+        Some(format!("{CARRY}[{slot}] = {};", f.temps[t]))
+    };
+    let mut body: Vec<String> = leading.iter().map(|&i| store(i)).collect();
+    for k in range {
+        let s = &f.body[k];
         match s.op {
             Op::SinCos(a) => {
                 let (sn, cn) = (&f.temps[s.temp], &f.temps[s.temp + 1]);
                 let a = pr.operand(a);
-                body.push(match precision {
+                body.push(match pr.precision {
                     Precision::F64 => format!("double {sn}, {cn};\n    {prefix}_sincos({a}, &{sn}, &{cn});"),
                     Precision::F32 => format!("float {sn}, {cn};\n    {prefix}_sincosf({a}, &{sn}, &{cn});"),
                 });
@@ -138,29 +171,99 @@ pub(crate) fn function_ctx(f: &Function, prefix: &str, upper: &str, precision: P
             Op::CosPaired(_) => {}
             op => body.push(format!("const {} {} = {};", pr.real, f.temps[s.temp], pr.op(op))),
         }
+        if let Op::SinCos(_) = s.op {
+            // The cosine's carry write follows its definition, the `sincos` call.
+            body.extend(carry_out(s.temp));
+            body.extend(carry_out(s.temp + 1));
+        } else if !matches!(s.op, Op::CosPaired(_)) {
+            body.extend(carry_out(s.temp));
+        }
         body.extend(after[k + 1].iter().map(|&i| store(i)));
     }
-    let stores = Vec::new();
+    body
+}
+
+pub(crate) fn function_ctx(f: &Function, prefix: &str, upper: &str, precision: Precision) -> FnCtx {
+    function_ctx_with(f, prefix, upper, precision, SplitLimits::default())
+}
+
+fn function_ctx_with(f: &Function, prefix: &str, upper: &str, precision: Precision, limits: SplitLimits) -> FnCtx {
+    let real = match precision {
+        Precision::F64 => "double",
+        Precision::F32 => "float",
+    };
+    let split = f.split_with(limits);
+    let pr = Printer { f, real, precision, part: None };
+    let after = f.stores_after();
+    let all_stores: Vec<usize> = (0..f.stores.len()).collect();
+    let names_of = |used: &[bool]| -> Vec<String> {
+        f.inputs.iter().zip(used).filter(|(_, u)| !**u).map(|(p, _)| p.name.clone()).collect()
+    };
+    let sig = signature(f, real, upper);
+    let (unused, body, parts) = match &split {
+        None => {
+            let used = used_inputs(f, 0..f.body.len(), &all_stores);
+            (names_of(&used), statements(&pr, 0..f.body.len(), &after[0], prefix), Vec::new())
+        }
+        Some(split) => {
+            let stores = split.stores_of_parts(f);
+            let args: Vec<&str> = f.inputs.iter().chain(&f.outputs).map(|p| p.name.as_str()).collect();
+            let mut calls = vec![format!("{real} {CARRY}[{}];", split.carry_len.max(1))];
+            let mut parts = Vec::new();
+            for (k, range) in split.parts.iter().enumerate() {
+                let name = format!("{prefix}_{}_part{k}", f.name);
+                let ppr = Printer { f, real, precision, part: Some((split, range.start)) };
+                let leading: &[usize] = if k == 0 { &after[0] } else { &[] };
+                let used = used_inputs(f, range.clone(), &stores[k]);
+                let mut unused = names_of(&used);
+                let written: Vec<bool> =
+                    (0..f.outputs.len()).map(|o| stores[k].iter().any(|&i| f.stores[i].param == o)).collect();
+                unused.extend(f.outputs.iter().zip(&written).filter(|(_, w)| !**w).map(|(p, _)| p.name.clone()));
+                let reads_carry = f.body[range.clone()].iter().any(|s| {
+                    s.op.operands().into_iter().flatten().any(|o| matches!(o, Operand::Temp(t) if t < range.start))
+                }) || stores[k].iter().any(|&i| matches!(f.stores[i].value, Operand::Temp(t) if t < range.start));
+                let writes_carry = range.clone().any(|t| split.carry[t].is_some());
+                if !reads_carry && !writes_carry {
+                    unused.push(CARRY.to_string());
+                }
+                parts.push(PartCtx {
+                    signature: format!("{sig}, {real} *restrict {CARRY}"),
+                    unused,
+                    body: statements(&ppr, range.clone(), leading, prefix),
+                    name: name.clone(),
+                });
+                calls.push(format!("{name}({}, {CARRY});", args.join(", ")));
+            }
+            (Vec::new(), calls, parts)
+        }
+    };
     FnCtx {
         name: f.name.clone(),
         doc: f.doc.clone(),
-        signature: signature(f, real, upper),
+        signature: sig,
         params: f
             .inputs
             .iter()
             .map(|p| ParamCtx { name: p.name.clone(), doc: format!("[in] {}", p.doc) })
             .chain(f.outputs.iter().map(|p| ParamCtx { name: p.name.clone(), doc: format!("[out] {}", p.doc) }))
             .collect(),
-        unused: f.inputs.iter().zip(&used).filter(|(_, u)| !**u).map(|(p, _)| p.name.clone()).collect(),
+        unused,
         body,
-        stores,
+        stores: Vec::new(),
         ops: ops_comment(&f.op_count()),
         temps: f.temps.len(),
+        parts,
     }
 }
 
 /// Prints `<name>.h` and `<name>.c`; returns `(file name, contents)` pairs.
 pub fn emit(unit: &Unit, options: &COptions) -> Result<Vec<(String, String)>> {
+    emit_with(unit, options, SplitLimits::default())
+}
+
+/// [`emit`], splitting large functions by `limits` instead of the default (e.g.
+/// [`SplitLimits::NEVER`] prints every function whole, for comparing compile times).
+pub fn emit_with(unit: &Unit, options: &COptions, limits: SplitLimits) -> Result<Vec<(String, String)>> {
     let upper = unit.name.to_ascii_uppercase();
     let mut tera = tera::Tera::default();
     let backend_err = |e: tera::Error| Error::Backend { backend: "C", message: format!("{e:?}") };
@@ -176,10 +279,11 @@ pub fn emit(unit: &Unit, options: &COptions) -> Result<Vec<(String, String)>> {
     ctx.insert("joints", &unit.joints.iter().map(|j| c_string(j)).collect::<Vec<_>>());
     ctx.insert("joint_list", &unit.joints.join(", ").replace("*/", "* /"));
     let fns: Vec<FnCtx> =
-        unit.functions.iter().map(|f| function_ctx(f, &unit.name, &upper, options.precision)).collect();
+        unit.functions.iter().map(|f| function_ctx_with(f, &unit.name, &upper, options.precision, limits)).collect();
     let sincos = unit.functions.iter().any(|f| f.body.iter().any(|s| matches!(s.op, Op::SinCos(_))));
     ctx.insert("uses_sincos", &(sincos && options.precision == Precision::F64));
     ctx.insert("uses_sincos_f32", &(sincos && options.precision == Precision::F32));
+    ctx.insert("splits", &fns.iter().any(|f| !f.parts.is_empty()));
     ctx.insert("functions", &fns);
     let h = tera.render("robot.h", &ctx).map_err(backend_err)?;
     let c = tera.render("robot.c", &ctx).map_err(backend_err)?;

@@ -7,7 +7,7 @@
 
 use super::{float_literal, names, ops_comment, Precision, Unit};
 use crate::error::{Error, Result};
-use crate::ir::schedule::{Function, Op, Operand, Shape, Slots};
+use crate::ir::schedule::{Function, Op, Operand, Shape, Slots, Split};
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote, ToTokens};
 
@@ -27,6 +27,9 @@ struct Ctx<'a> {
     slots: Slots,
     /// Slots live in one scratch array `t` (very large functions; see [`SCRATCH_ARRAY_ABOVE`]).
     array: bool,
+    /// When printing one part of a split function: the split and the part's first statement;
+    /// temporaries defined before it are read from the carry array `w`.
+    part: Option<(&'a Split, usize)>,
 }
 
 /// Above this many slots the temporaries live in one array instead of named locals: every `let`
@@ -35,6 +38,15 @@ struct Ctx<'a> {
 const SCRATCH_ARRAY_ABOVE: usize = 1000;
 
 impl Ctx<'_> {
+    /// The literal `0.0` of `precision`.
+    fn zero(precision: Precision) -> String {
+        let text = float_literal(0.0, precision);
+        if text.contains('.') || text.contains('e') {
+            text
+        } else {
+            format!("{text}.0")
+        }
+    }
     fn lit(&self, v: f64) -> String {
         let text = float_literal(v.abs(), self.precision);
         let text = if text.contains('.') || text.contains('e') { text } else { format!("{text}.0") };
@@ -60,7 +72,12 @@ impl Ctx<'_> {
     }
     fn operand(&self, o: Operand) -> String {
         match o {
-            Operand::Temp(k) => self.slot_ref(self.slots.slot[k]),
+            Operand::Temp(k) => match self.part {
+                Some((split, start)) if k < start => {
+                    format!("w[{}]", split.carry[k].expect("a value read in a later part is carried"))
+                }
+                _ => self.slot_ref(self.slots.slot[k]),
+            },
             Operand::Input { arg, index } => self.input(arg, index),
             Operand::Const(v) => self.lit(v),
         }
@@ -145,49 +162,28 @@ fn param_type(shape: Shape, real: &TokenStream, dof: usize) -> TokenStream {
     }
 }
 
-/// A function item whose body is the single marker statement `armgen_body!(marker);`, and the
-/// body's statements as text (prettyplease's formatting of them; see [`splice_bodies`]).
-pub(crate) fn function_parts(
-    f: &Function,
-    precision: Precision,
-    runtime: &str,
-    dof: usize,
-    marker: usize,
-) -> (TokenStream, Vec<String>) {
-    let real = match precision {
-        Precision::F64 => quote!(f64),
-        Precision::F32 => quote!(f32),
-    };
-    let slots = f.allocate_slots();
-    let array = slots.names.len() > SCRATCH_ARRAY_ABOVE;
-    let ctx = Ctx { f, precision, math: format!("{runtime}::math"), slots, array };
-    let name = format_ident!("{}", f.name);
+/// The inputs read by statements `range` and by the stores `stores`.
+fn used_inputs(f: &Function, range: std::ops::Range<usize>, stores: &[usize]) -> Vec<bool> {
     let mut used = vec![false; f.inputs.len()];
     let mut mark = |o: Operand| {
         if let Operand::Input { arg, .. } = o {
             used[arg] = true;
         }
     };
-    for s in &f.body {
+    for s in &f.body[range] {
         s.op.operands().into_iter().flatten().for_each(&mut mark);
     }
-    for s in &f.stores {
-        mark(s.value);
+    for &i in stores {
+        mark(f.stores[i].value);
     }
-    let params = f
-        .inputs
-        .iter()
-        .zip(&used)
-        .map(|(p, &u)| {
-            let id = if u { format_ident!("{}", p.name) } else { format_ident!("_{}", p.name) };
-            let ty = param_type(p.shape, &real, dof);
-            quote!(#id: &#ty)
-        })
-        .chain(f.outputs.iter().map(|p| {
-            let id = format_ident!("{}", p.name);
-            let ty = param_type(p.shape, &real, dof);
-            quote!(#id: &mut #ty)
-        }));
+    used
+}
+
+/// The statements `range` of `ctx.f` as text, with their stores (`leading`: those printed
+/// before the first statement) and, in a part of a split function, the writes of the values
+/// later parts read (`w[slot] = …;`).
+fn statement_lines(ctx: &Ctx<'_>, range: std::ops::Range<usize>, leading: &[usize]) -> Vec<String> {
+    let f = ctx.f;
     let store = |i: usize| {
         let s = &f.stores[i];
         let p = &f.outputs[s.param];
@@ -197,17 +193,23 @@ pub(crate) fn function_parts(
         };
         format!("{target} = {};", ctx.operand(s.value))
     };
+    let carry_out = |t: usize| -> Option<String> {
+        let (split, _) = ctx.part?;
+        let slot = split.carry[t]?;
+        Some(format!("w[{slot}] = {};", ctx.slot_ref(ctx.slots.slot[t])))
+    };
     let after = f.stores_after();
     let mut lines: Vec<String> = Vec::new();
     if ctx.array {
         lines.push(format!("let mut t = [{}; {}];", ctx.lit(0.0), ctx.slots.names.len()));
     }
-    lines.extend(after[0].iter().map(|&i| store(i)));
+    lines.extend(leading.iter().map(|&i| store(i)));
     let mut declared = vec![false; ctx.slots.names.len()];
-    for (k, s) in f.body.iter().enumerate() {
+    for k in range {
+        let s = &f.body[k];
         if let Op::SinCos(a) = s.op {
             let (sn, cn) = (ctx.slot_ref(ctx.slots.slot[s.temp]), ctx.slot_ref(ctx.slots.slot[s.temp + 1]));
-            let call = match precision {
+            let call = match ctx.precision {
                 Precision::F64 => format!("{}::sincos({})", ctx.math, ctx.operand(a)),
                 Precision::F32 => format!("{}::sincosf({})", ctx.math, ctx.operand(a)),
             };
@@ -216,6 +218,8 @@ pub(crate) fn function_parts(
             } else {
                 format!("let ({sn}, {cn}) = {call};")
             });
+            lines.extend(carry_out(s.temp));
+            lines.extend(carry_out(s.temp + 1));
             lines.extend(after[k + 1].iter().map(|&i| store(i)));
             continue;
         }
@@ -227,15 +231,68 @@ pub(crate) fn function_parts(
         let e = ctx.op(s.op);
         let target = ctx.slot_ref(slot);
         lines.push(if ctx.array || declared[slot] {
-            compound(&ctx, s.op, slot).unwrap_or_else(|| format!("{target} = {e};"))
+            compound(ctx, s.op, slot).unwrap_or_else(|| format!("{target} = {e};"))
         } else if ctx.slots.reassigned[slot] {
             format!("let mut {target} = {e};")
         } else {
             format!("let {target} = {e};")
         });
         declared[slot] = true;
+        lines.extend(carry_out(s.temp));
         lines.extend(after[k + 1].iter().map(|&i| store(i)));
     }
+    lines
+}
+
+/// A function item whose body is the single marker statement `armgen_body!(marker);`, and the
+/// body's statements as text (prettyplease's formatting of them; see [`splice_bodies`]).
+pub(crate) fn function_parts(
+    f: &Function,
+    precision: Precision,
+    runtime: &str,
+    dof: usize,
+    marker: usize,
+) -> (TokenStream, Vec<String>) {
+    let mut bodies = Vec::new();
+    let tokens = function_items(f, precision, runtime, dof, marker, &mut bodies, false);
+    (tokens, bodies.into_iter().next().unwrap_or_default())
+}
+
+/// The item(s) of `f`: its `pub fn`, and, when `split` and [`Function::split`] cuts it, one
+/// private `#[inline(never)]` function per part before it. Each body is a marker statement
+/// `armgen_body!(k);` whose lines are pushed to `bodies` (k = `marker` + their index there).
+fn function_items(
+    f: &Function,
+    precision: Precision,
+    runtime: &str,
+    dof: usize,
+    marker: usize,
+    bodies: &mut Vec<Vec<String>>,
+    split: bool,
+) -> TokenStream {
+    let real = match precision {
+        Precision::F64 => quote!(f64),
+        Precision::F32 => quote!(f32),
+    };
+    let math = format!("{runtime}::math");
+    let name = format_ident!("{}", f.name);
+    let all_stores: Vec<usize> = (0..f.stores.len()).collect();
+    let params_of = |used: &[bool], written: &[bool]| -> Vec<TokenStream> {
+        f.inputs
+            .iter()
+            .zip(used)
+            .map(|(p, &u)| {
+                let id = if u { format_ident!("{}", p.name) } else { format_ident!("_{}", p.name) };
+                let ty = param_type(p.shape, &real, dof);
+                quote!(#id: &#ty)
+            })
+            .chain(f.outputs.iter().zip(written).map(|(p, &w)| {
+                let id = if w { format_ident!("{}", p.name) } else { format_ident!("_{}", p.name) };
+                let ty = param_type(p.shape, &real, dof);
+                quote!(#id: &mut #ty)
+            }))
+            .collect()
+    };
     let mut doc_lines: Vec<String> = vec![format!(" {}", f.doc), String::new()];
     for p in &f.inputs {
         doc_lines.push(format!(" * `{}`: {}", p.name, p.doc));
@@ -246,15 +303,70 @@ pub(crate) fn function_parts(
     doc_lines.push(String::new());
     doc_lines.push(format!(" Operations: {}.", ops_comment(&f.op_count())));
     let docs = doc_lines.iter().map(|d| quote!(#[doc = #d]));
-    let marker_lit = Literal::usize_unsuffixed(marker);
-    let tokens = quote! {
+    let after = f.stores_after();
+    let split = if split { f.split() } else { None };
+    let Some(split) = split else {
+        let slots = f.allocate_slots();
+        let array = slots.names.len() > SCRATCH_ARRAY_ABOVE;
+        let ctx = Ctx { f, precision, math, slots, array, part: None };
+        let used = used_inputs(f, 0..f.body.len(), &all_stores);
+        let params = params_of(&used, &vec![true; f.outputs.len()]);
+        bodies.push(statement_lines(&ctx, 0..f.body.len(), &after[0]));
+        let marker_lit = Literal::usize_unsuffixed(marker + bodies.len() - 1);
+        return quote! {
+            #(#docs)*
+            #[allow(clippy::approx_constant, clippy::excessive_precision)]
+            pub fn #name(#(#params),*) {
+                armgen_body!(#marker_lit);
+            }
+        };
+    };
+    let stores = split.stores_of_parts(f);
+    let k_len = Literal::usize_unsuffixed(split.carry_len.max(1));
+    let mut items = Vec::new();
+    let mutable = if split.carry_len > 0 { "mut " } else { "" };
+    let mut calls = vec![format!("let {mutable}w = [{}; {}];", Ctx::zero(precision), split.carry_len.max(1))];
+    let args: Vec<&str> = f.inputs.iter().chain(&f.outputs).map(|p| p.name.as_str()).collect();
+    for (k, range) in split.parts.iter().enumerate() {
+        let slots = f.allocate_slots_in(range.clone());
+        let array = slots.names.len() > SCRATCH_ARRAY_ABOVE;
+        let ctx = Ctx { f, precision, math: math.clone(), slots, array, part: Some((&split, range.start)) };
+        let leading: &[usize] = if k == 0 { &after[0] } else { &[] };
+        let used = used_inputs(f, range.clone(), &stores[k]);
+        let written: Vec<bool> =
+            (0..f.outputs.len()).map(|o| stores[k].iter().any(|&i| f.stores[i].param == o)).collect();
+        let reads_carry = f.body[range.clone()].iter().any(|s| {
+            s.op.operands().into_iter().flatten().any(|o| matches!(o, Operand::Temp(t) if t < range.start))
+        }) || stores[k].iter().any(|&i| matches!(f.stores[i].value, Operand::Temp(t) if t < range.start));
+        let writes_carry = range.clone().any(|t| split.carry[t].is_some());
+        let w = if reads_carry || writes_carry { format_ident!("w") } else { format_ident!("_w") };
+        let w_ty = if writes_carry { quote!(&mut [#real; #k_len]) } else { quote!(&[#real; #k_len]) };
+        let params = params_of(&used, &written);
+        bodies.push(statement_lines(&ctx, range.clone(), leading));
+        let marker_lit = Literal::usize_unsuffixed(marker + bodies.len() - 1);
+        let part_name = format_ident!("{}_part{}", f.name, k);
+        let doc = format!(" Part {k} of {} of [`{}`].", split.parts.len(), f.name);
+        items.push(quote! {
+            #[doc = #doc]
+            #[inline(never)]
+            #[allow(clippy::approx_constant, clippy::excessive_precision, clippy::too_many_arguments)]
+            fn #part_name(#(#params),*, #w: #w_ty) {
+                armgen_body!(#marker_lit);
+            }
+        });
+        let w_arg = if writes_carry { "&mut w" } else { "&w" };
+        calls.push(format!("{part_name}({}, {w_arg});", args.join(", ")));
+    }
+    bodies.push(calls);
+    let marker_lit = Literal::usize_unsuffixed(marker + bodies.len() - 1);
+    let params = params_of(&vec![true; f.inputs.len()], &vec![true; f.outputs.len()]);
+    quote! {
+        #(#items)*
         #(#docs)*
-        #[allow(clippy::approx_constant, clippy::excessive_precision)]
         pub fn #name(#(#params),*) {
             armgen_body!(#marker_lit);
         }
-    };
-    (tokens, lines)
+    }
 }
 
 /// Prints `f` as a complete `pub fn` token tree (statements parsed back into tokens): for small
@@ -311,12 +423,12 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
     let ty = format_ident!("{}", names::camel(&unit.name));
     let dof = Literal::usize_unsuffixed(unit.joints.len());
     let joints = unit.joints.iter();
-    let (fns, bodies): (Vec<TokenStream>, Vec<Vec<String>>) = unit
+    let mut bodies: Vec<Vec<String>> = Vec::new();
+    let fns: Vec<TokenStream> = unit
         .functions
         .iter()
-        .enumerate()
-        .map(|(k, f)| function_parts(f, options.precision, runtime_text, unit.joints.len(), k))
-        .unzip();
+        .map(|f| function_items(f, options.precision, runtime_text, unit.joints.len(), 0, &mut bodies, true))
+        .collect();
     let has = |n: &str| unit.functions.iter().any(|f| f.name == n);
     let fused = if has("mass_coriolis_gravity") {
         quote! {

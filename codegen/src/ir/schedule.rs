@@ -376,15 +376,26 @@ impl Function {
     /// maximum number of simultaneously live values, not the number of temporaries. `sin`/`cos`
     /// temporaries keep their own slots and names.
     pub fn allocate_slots(&self) -> Slots {
+        self.allocate_slots_in(0..self.body.len())
+    }
+
+    /// [`Function::allocate_slots`] for the statements `range` alone, as one part of a split
+    /// function ([`Function::split`]): temporaries defined before the range are read from the
+    /// carry array, not from slots, and those outside the range get slot `usize::MAX`.
+    pub fn allocate_slots_in(&self, range: std::ops::Range<usize>) -> Slots {
         let n = self.temps.len();
+        let (lo, hi) = (range.start, range.end);
         // Statement k defines temp k (body order); last use = last statement reading it.
         let mut last = vec![0usize; n];
         let operands = |op: &Op| op.operands();
-        for (k, s) in self.body.iter().enumerate() {
+        for k in lo..hi {
+            let s = &self.body[k];
             last[s.temp] = last[s.temp].max(k);
             for o in operands(&s.op).into_iter().flatten() {
                 if let Operand::Temp(t) = o {
-                    last[t] = last[t].max(k);
+                    if t >= lo {
+                        last[t] = last[t].max(k);
+                    }
                 }
             }
         }
@@ -394,13 +405,14 @@ impl Function {
         // Free slots as a min-heap: the lowest is reused first (deterministic, compact).
         let mut free: BinaryHeap<Reverse<usize>> = BinaryHeap::new();
         let mut dying: Vec<Vec<usize>> = vec![Vec::new(); self.body.len()];
-        for (t, &l) in last.iter().enumerate() {
-            dying[l].push(t);
+        for t in lo..hi {
+            dying[last[t]].push(t);
         }
         // Results of `sincos` get their own slots: they are bound together by one `let (s, c)`.
         let is_pair: Vec<bool> = self.body.iter().map(|s| matches!(s.op, Op::SinCos(_) | Op::CosPaired(_))).collect();
         let special = |t: usize| is_pair[t] || matches!(self.body[t].op, Op::Sin(_) | Op::Cos(_));
-        for (k, s) in self.body.iter().enumerate() {
+        for k in lo..hi {
+            let s = &self.body[k];
             // Operands whose last use is this statement free their slots first, so the result may
             // reuse one (`t3 = t3 * t5;`).
             for &t in &dying[k] {
@@ -431,5 +443,276 @@ impl Function {
             *nm = format!("t{counter}");
         }
         Slots { slot, names, reassigned }
+    }
+}
+
+/// Functions with more statements than this are printed in parts ([`Function::split`]). Every
+/// bundled robot's functions are below it (the largest has about 2000), so they stay one
+/// function each.
+pub const SPLIT_ABOVE: usize = 4000;
+
+/// Target number of statements of one part of a split function. gcc's register allocation grows
+/// faster than linearly with the size of a function (on a 29-DOF tree, `-ftime-report` puts over
+/// half of `gcc -O2`'s time in IRA and LRA), so parts of bounded size make compile time about
+/// linear in code size; parts much larger compile slower, much smaller ones carry more values
+/// through memory.
+pub const PART_STATEMENTS: usize = 2000;
+
+/// A function's body cut into consecutive parts, each printed as its own (non-inlined) helper
+/// function; the values that cross a cut go through a scratch array, the *carry* array, that the
+/// function passes to every part.
+///
+/// Invariants: `parts` cover `0..body.len()` in order without gaps; no cut falls between an
+/// [`Op::SinCos`] and its [`Op::CosPaired`]; `carry[t]` is `Some(slot)` exactly for the
+/// temporaries read by a statement of a later part than the one defining them, and two
+/// temporaries share a slot only if the first one's last reading part comes before the part
+/// that defines the second one.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Split {
+    /// Statement ranges of the parts (statement k defines temporary k).
+    pub parts: Vec<std::ops::Range<usize>>,
+    /// Carry-array slot of each temporary that crosses a cut.
+    pub carry: Vec<Option<usize>>,
+    /// Length of the carry array.
+    pub carry_len: usize,
+}
+
+impl Split {
+    /// The part that contains statement `k`.
+    pub fn part_of(&self, k: usize) -> usize {
+        self.parts.partition_point(|r| r.end <= k)
+    }
+
+    /// For each part, the indices of the stores printed in it: a store goes with the statement
+    /// that computes its value ([`Function::stores_after`]); stores of constants and inputs go
+    /// in the first part.
+    pub fn stores_of_parts(&self, f: &Function) -> Vec<Vec<usize>> {
+        let mut out = vec![Vec::new(); self.parts.len()];
+        for (i, s) in f.stores.iter().enumerate() {
+            let p = match s.value {
+                Operand::Temp(t) => self.part_of(t),
+                _ => 0,
+            };
+            out[p].push(i);
+        }
+        out
+    }
+}
+
+/// When and how finely [`Function::split_with`] cuts a function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SplitLimits {
+    /// Functions with more statements than this are split.
+    pub above: usize,
+    /// Target number of statements per part.
+    pub part: usize,
+}
+
+impl SplitLimits {
+    /// Never split (every function printed whole, as before splitting existed).
+    pub const NEVER: SplitLimits = SplitLimits { above: usize::MAX, part: PART_STATEMENTS };
+}
+
+impl Default for SplitLimits {
+    /// [`SPLIT_ABOVE`] and [`PART_STATEMENTS`].
+    fn default() -> Self {
+        SplitLimits { above: SPLIT_ABOVE, part: PART_STATEMENTS }
+    }
+}
+
+impl Function {
+    /// The parts this function is printed in with the default [`SplitLimits`], or `None` when it
+    /// is printed as one function. See [`Function::split_with`].
+    pub fn split(&self) -> Option<Split> {
+        self.split_with(SplitLimits::default())
+    }
+
+    /// Cuts a body of more than `limits.above` statements into parts of about `limits.part`
+    /// statements. Each cut is placed, within half a part of its target, where the fewest values
+    /// are live across it (defined before, read after), so that little crosses through the carry
+    /// array.
+    pub fn split_with(&self, limits: SplitLimits) -> Option<Split> {
+        let n = self.body.len();
+        let part = limits.part.max(2);
+        if n <= limits.above {
+            return None;
+        }
+        // last[t]: the last statement reading temporary t (t itself if none does).
+        let mut last: Vec<usize> = (0..n).collect();
+        for (k, s) in self.body.iter().enumerate() {
+            for o in s.op.operands().into_iter().flatten() {
+                if let Operand::Temp(t) = o {
+                    last[t] = last[t].max(k);
+                }
+            }
+        }
+        // live[b]: number of temporaries live across the boundary before statement b.
+        let mut diff = vec![0i64; n + 2];
+        for (t, &l) in last.iter().enumerate() {
+            if l > t {
+                diff[t + 1] += 1;
+                diff[l + 1] -= 1;
+            }
+        }
+        let mut live = vec![0i64; n + 1];
+        let mut acc = 0;
+        for b in 0..=n {
+            acc += diff[b];
+            live[b] = acc;
+        }
+        let can_cut = |b: usize| b > 0 && b < n && !matches!(self.body[b].op, Op::CosPaired(_));
+        let mut cuts = vec![0usize];
+        loop {
+            let start = *cuts.last().unwrap();
+            if n - start <= part + part / 2 {
+                break;
+            }
+            let target = start + part;
+            let lo = start + part / 2;
+            let hi = (start + part + part / 2).min(n - part / 2);
+            let best = (lo..=hi)
+                .filter(|&b| can_cut(b))
+                .min_by_key(|&b| (live[b], b.abs_diff(target)))
+                .unwrap_or(target.min(n - 1));
+            let best = if can_cut(best) { best } else { best + 1 };
+            if best <= start || best >= n {
+                break;
+            }
+            cuts.push(best);
+        }
+        cuts.push(n);
+        let parts: Vec<std::ops::Range<usize>> = cuts.windows(2).map(|w| w[0]..w[1]).collect();
+        let part_of = |k: usize| parts.partition_point(|r| r.end <= k);
+        // Carried temporaries: [defining part, last reading part], slots reused greedily.
+        let mut carry = vec![None; n];
+        let mut intervals: Vec<(usize, usize, usize)> = Vec::new(); // (def part, last part, temp)
+        for t in 0..n {
+            let (a, b) = (part_of(t), part_of(last[t]));
+            if b > a {
+                intervals.push((a, b, t));
+            }
+        }
+        let mut free: BinaryHeap<Reverse<usize>> = BinaryHeap::new();
+        let mut busy: BinaryHeap<Reverse<(usize, usize)>> = BinaryHeap::new(); // (last part, slot)
+        let mut carry_len = 0;
+        for &(a, b, t) in &intervals {
+            while let Some(&Reverse((end, slot))) = busy.peek() {
+                if end < a {
+                    busy.pop();
+                    free.push(Reverse(slot));
+                } else {
+                    break;
+                }
+            }
+            let slot = match free.pop() {
+                Some(Reverse(s)) => s,
+                None => {
+                    carry_len += 1;
+                    carry_len - 1
+                }
+            };
+            carry[t] = Some(slot);
+            busy.push(Reverse((b, slot)));
+        }
+        Some(Split { parts, carry, carry_len })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs `f` part by part as the back ends print it: each part sees only its own
+    /// temporaries, the inputs and the carry array; a value from an earlier part is read from
+    /// its carry slot, and a slot reused too early gives a wrong value.
+    fn run_split(f: &Function, split: &Split, inputs: &[&[f64]]) -> Vec<Vec<f64>> {
+        let mut carry = vec![f64::NAN; split.carry_len];
+        let mut out: Vec<Vec<f64>> = f.outputs.iter().map(|p| vec![f64::NAN; p.shape.len()]).collect();
+        let stores = split.stores_of_parts(f);
+        for (k, range) in split.parts.iter().enumerate() {
+            let mut local = vec![f64::NAN; f.temps.len()];
+            let val = |o: Operand, local: &[f64], carry: &[f64]| match o {
+                Operand::Temp(t) if t >= range.start => local[t],
+                Operand::Temp(t) => carry[split.carry[t].expect("read across a cut, so carried")],
+                Operand::Input { arg, index } => inputs[arg][index],
+                Operand::Const(v) => v,
+            };
+            for t in range.clone() {
+                let s = &f.body[t];
+                let [a, b] = s.op.operands();
+                let x = val(a.unwrap(), &local, &carry);
+                let y = b.map_or(0.0, |b| val(b, &local, &carry));
+                local[t] = match s.op {
+                    Op::Add(..) => x + y,
+                    Op::Sub(..) => x - y,
+                    Op::Mul(..) => x * y,
+                    Op::Div(..) => x / y,
+                    Op::Neg(_) => -x,
+                    Op::Sin(_) | Op::SinCos(_) => x.sin(),
+                    Op::Cos(_) | Op::CosPaired(_) => x.cos(),
+                    Op::Sqrt(_) => x.sqrt(),
+                    Op::Min(..) => x.min(y),
+                    Op::Max(..) => x.max(y),
+                };
+                if let Some(slot) = split.carry[t] {
+                    carry[slot] = local[t];
+                }
+            }
+            for &i in &stores[k] {
+                let s = &f.stores[i];
+                out[s.param][s.index] = val(s.value, &local, &carry);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn split_parts_compute_the_same_as_the_whole() {
+        use crate::random::{random_robot, RandomRobot};
+        let desc = random_robot(7, RandomRobot { dof: 7, branching: 0.3, ..Default::default() });
+        let out = crate::Generator::from_description(desc).generate().unwrap();
+        let limits = SplitLimits { above: 100, part: 150 };
+        let mut checked = 0;
+        for f in &out.unit.functions {
+            // The default limits keep a 7-DOF robot whole.
+            assert_eq!(f.split(), None, "{}", f.name);
+            let split = f.split_with(limits).unwrap();
+            let n = f.body.len();
+            assert_eq!(split.parts.first().unwrap().start, 0);
+            assert_eq!(split.parts.last().unwrap().end, n);
+            for w in split.parts.windows(2) {
+                assert_eq!(w[0].end, w[1].start);
+                assert!(!matches!(f.body[w[1].start].op, Op::CosPaired(_)), "{}: a cut inside a sincos", f.name);
+            }
+            assert!(split.parts.iter().all(|r| r.len() >= 75 && r.len() <= 225 + 75), "{}: {:?}", f.name, split.parts);
+            let inputs: Vec<Vec<f64>> = f
+                .inputs
+                .iter()
+                .enumerate()
+                .map(|(a, p)| (0..p.shape.len()).map(|i| 0.3 + 0.17 * i as f64 - 0.4 * a as f64).collect())
+                .collect();
+            let refs: Vec<&[f64]> = inputs.iter().map(|v| v.as_slice()).collect();
+            let whole = f.run(&refs);
+            let parts = run_split(f, &split, &refs);
+            for (a, b) in whole.iter().flatten().zip(parts.iter().flatten()) {
+                // Bit for bit (the same operations in the same order); NaN fails.
+                assert!(a.to_bits() == b.to_bits() && a.is_finite(), "{}: {a} vs {b}", f.name);
+            }
+            // Fewer carry slots than carried values when lifetimes do not overlap.
+            let carried = split.carry.iter().filter(|c| c.is_some()).count();
+            assert!(split.carry_len <= carried && (carried == 0 || split.carry_len > 0));
+            checked += 1;
+        }
+        assert!(checked >= 5);
+    }
+
+    #[test]
+    fn small_functions_are_not_split() {
+        let desc = crate::random::random_robot(3, crate::random::RandomRobot { dof: 3, ..Default::default() });
+        let out = crate::Generator::from_description(desc).generate().unwrap();
+        for f in &out.unit.functions {
+            assert!(f.split_with(SplitLimits::NEVER).is_none());
+            assert!(f.body.len() > 10 && f.split_with(SplitLimits { above: 10, part: 4 }).unwrap().parts.len() > 1);
+        }
     }
 }
