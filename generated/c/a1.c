@@ -7,35 +7,63 @@
 #include "a1.h"
 
 #include <math.h>
+#include <stdint.h>
 
 /*
- * sin(x) and cos(x) in one call, without libm for |x| <= 1e5: x is reduced by pi/2 with a
- * three-part Cody-Waite constant (n * part exact for |n| < 2^17), then fdlibm's minimax kernels
- * on [-pi/4, pi/4] give both values (error about 1 ulp); the quadrant n mod 4 swaps and negates.
- * Larger, infinite or NaN arguments go to libm's sin and cos.
+ * sin(x) and cos(x) in one call, without libm for |x| <= 1e5, and right under -ffast-math and
+ * -Ofast too: nothing below relies on associativity, on a NaN test or on IEEE rounding tricks.
+ * - The domain test compares the bit pattern (infinities and NaNs fail it): fast-math assumes
+ *   no NaN and folds x != x away.
+ * - k = x * 2/pi rounded to nearest by an integer conversion of x * 2/pi + 65536.5 (positive,
+ *   so truncation is floor); fast-math may fold the add-and-subtract rounding trick to nothing.
+ * - h = x - k * p1 is exact (p1 = pi/2 to 33 bits, |k| < 2^17); d = h - k * (pi/2 - p1) with
+ *   the rest of pi/2 in two parts (Cody-Waite). fdlibm's minimax kernels on [-pi/4, pi/4] are
+ *   evaluated at h, and the small lo = k * (pi/2 - p1) enters by the angle-difference formula
+ *   to second order (sin d = d + (sin h - h) - lo (cos h - 1) - lo^2/2 sin h; the third-order
+ *   term is below 1e-17 for |x| <= 1e5, and kept in the float helper). h feeds products, so no
+ *   compiler folds x into the sums after it: reassociated, (x - k * p1) - lo would become
+ *   x - (k * p1 + lo) and lose 1e-11 at |x| = 1e4. Every later sum has terms below 1 in
+ *   magnitude, so reassociation costs at most about an ulp of the result's scale.
+ * - The quadrant k mod 4 swaps the two and multiplies by signs converted from k's bits (a
+ *   negation could be folded back into the sums).
+ * About 1 ulp (without fast-math, also near the zeros). Larger, infinite or NaN arguments go to
+ * libm's sin and cos. The same algorithm as armgen_runtime::math::sincos.
  */
 static void a1_sincos(double x, double *s, double *c)
 {
-    if (!(fabs(x) <= 1e5)) {
+    /* A union reads the bits (C99 TC3 6.5.2.3), without memcpy and <string.h>. */
+    union { double f; uint64_t u; } bits;
+    bits.f = x;
+    if ((bits.u & 0x7fffffffffffffffULL) > 0x40f86a0000000000ULL) { /* |x| > 1e5, infinite or NaN */
         *s = sin(x);
         *c = cos(x);
         return;
     }
-    const double n = (x * 6.36619772367581382433e-01 + 6755399441055744.0) - 6755399441055744.0;
-    const double r = ((x - n * 1.57079632673412561417e+00) - n * 6.07710050630396597660e-11)
-                     - n * 2.02226624871116645580e-21;
-    const double z = r * r;
-    const double sr = r + r * z * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
+    const int64_t k = (int64_t)(x * 6.36619772367581382433e-01 + 65536.5) - 65536;
+    const double n = (double)k;
+    const double h = x - n * 1.57079632673412561417e+00;
+    const double d = (h - n * 6.07710050630396597660e-11) - n * 2.02226624871116645580e-21;
+    const double lo = n * 6.07710050650619224932e-11;
+    const double z = h * h;
+    const double ps = z * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
                       + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06
                       + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))));
-    const double cr = 1.0 - 0.5 * z + z * z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03
+    const double pc = z * (-0.5 + z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03
                       + z * (2.48015872894767294178e-05 + z * (-2.75573143513906633035e-07
-                      + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11)))));
-    switch ((unsigned long)(long)n & 3UL) {
-    case 0: *s = sr; *c = cr; break;
-    case 1: *s = cr; *c = -sr; break;
-    case 2: *s = -sr; *c = -cr; break;
-    default: *s = -cr; *c = sr; break;
+                      + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11))))));
+    const double sh = h + h * ps;
+    const double ch = 1.0 + pc;
+    const double l2 = 0.5 * lo * lo;
+    const double sr = d + ((h * ps - lo * pc) - l2 * sh);
+    const double cr = (ch + lo * sh) - l2 * ch;
+    const double ss = (double)(1 - (k & 2));
+    const double sc = (double)(1 - ((k + 1) & 2));
+    if (k & 1) {
+        *s = ss * cr;
+        *c = sc * sr;
+    } else {
+        *s = ss * sr;
+        *c = sc * cr;
     }
 }
 

@@ -7,33 +7,48 @@
 #include "sagittarius_urdf_f32.h"
 
 #include <math.h>
+#include <stdint.h>
 
 /*
- * sinf(x) and cosf(x) in one call in float arithmetic only, without libm for |x| <= 100: x is
- * reduced by pi/2 with fdlibm's three-part float constant (17-bit parts, n * part exact for
- * |n| < 2^7), then musl's minimax kernels on [-pi/4, pi/4] give both values (within 2 ulp);
- * the quadrant n mod 4 swaps and negates. Larger, infinite or NaN arguments go to libm's sinf
- * and cosf. The same algorithm as armgen_runtime::math::sincosf.
+ * sinf(x) and cosf(x) in one call in float arithmetic only, without libm for |x| <= 100, and
+ * right under -ffast-math and -Ofast too; the same steps as the double helper above, with
+ * k = x * 2/pi rounded by an integer conversion of x * 2/pi + 128.5f, fdlibm's 17-bit float
+ * parts of pi/2 (|k| < 2^7), the angle-difference formula to third order (lo reaches 7e-4)
+ * and musl's minimax kernels on [-pi/4, pi/4] (within 2 ulp).
+ * Larger, infinite or NaN arguments go to libm's sinf and cosf. The same algorithm as
+ * armgen_runtime::math::sincosf.
  */
 static void sagittarius_urdf_f32_sincosf(float x, float *s, float *c)
 {
-    if (!(fabsf(x) <= 100.0f)) {
+    /* A union reads the bits (C99 TC3 6.5.2.3), without memcpy and <string.h>. */
+    union { float f; uint32_t u; } bits;
+    bits.f = x;
+    if ((bits.u & 0x7fffffffu) > 0x42c80000u) { /* |x| > 100, infinite or NaN */
         *s = sinf(x);
         *c = cosf(x);
         return;
     }
-    const float n = (x * 6.3661977e-01f + 12582912.0f) - 12582912.0f;
-    const float r = ((x - n * 1.5707855225e+00f) - n * 1.0804273188e-05f) - n * 6.0770943833e-11f;
-    const float z = r * r;
-    const float sr = r + r * z * (-1.6666667e-01f + z * (8.333329e-03f + z * (-1.9839335e-04f
-                     + z * 2.7183114e-06f)));
-    const float cr = 1.0f + z * (-5.0e-01f + z * (4.1666623e-02f + z * (-1.3886763e-03f
-                     + z * 2.4390449e-05f)));
-    switch ((unsigned)(int)n & 3u) {
-    case 0: *s = sr; *c = cr; break;
-    case 1: *s = cr; *c = -sr; break;
-    case 2: *s = -sr; *c = -cr; break;
-    default: *s = -cr; *c = sr; break;
+    const int32_t k = (int32_t)(x * 6.3661977e-01f + 128.5f) - 128;
+    const float n = (float)k;
+    const float h = x - n * 1.5707855225e+00f;
+    const float d = (h - n * 1.0804273188e-05f) - n * 6.0770943833e-11f;
+    const float lo = n * 1.0804334e-05f;
+    const float z = h * h;
+    const float ps = z * (-1.6666667e-01f + z * (8.333329e-03f + z * (-1.9839335e-04f + z * 2.7183114e-06f)));
+    const float pc = z * (-5.0e-01f + z * (4.1666623e-02f + z * (-1.3886763e-03f + z * 2.4390449e-05f)));
+    const float sh = h + h * ps;
+    const float ch = 1.0f + pc;
+    const float l2 = 0.5f * lo * lo;
+    const float sr = d + (((h * ps - lo * pc) - l2 * sh) + l2 * lo * 3.3333334e-01f);
+    const float cr = (ch + lo * sh) - l2 * ch;
+    const float ss = (float)(1 - (k & 2));
+    const float sc = (float)(1 - ((k + 1) & 2));
+    if (k & 1) {
+        *s = ss * cr;
+        *c = sc * sr;
+    } else {
+        *s = ss * sr;
+        *c = sc * cr;
     }
 }
 
