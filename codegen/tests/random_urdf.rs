@@ -257,7 +257,10 @@ fn get<'a>(fs: &'a [Function], name: &str) -> &'a Function {
 fn check(r: &Robot) -> Result<(), TestCaseError> {
     let text = render(r);
     let path = std::path::Path::new("random.urdf");
-    let desc = armgen::front::urdf::parse(path, &text)
+    // Exact: a random angle within ANGLE_SNAP of a right angle (or a shrunk one near 0) would
+    // otherwise be snapped, and the description would differ from the file by design.
+    let exact = armgen::front::LoadOptions::default().exact(true);
+    let desc = armgen::front::urdf::parse_with(path, &text, &exact)
         .map_err(|e| TestCaseError::fail(format!("valid robot rejected: {e}\n{text}")))?;
 
     // 1. The description is what the file says.
