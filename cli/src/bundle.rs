@@ -55,7 +55,7 @@ pub struct Bundle {
 /// Generates every robot of the manifest at `manifest` in memory. Robot paths are relative to
 /// the manifest folder's parent (the workspace root), and are recorded as given in the headers.
 pub fn generate(manifest: &Path) -> Result<Bundle> {
-    let text = std::fs::read_to_string(manifest).map_err(|source| Error::Read { path: manifest.into(), source })?;
+    let text = armgen::front::read_input(manifest, "bundle manifest")?;
     let m: Manifest =
         toml::from_str(&text).map_err(|e| Error::Syntax { path: manifest.into(), message: e.to_string() })?;
     let dir = manifest.parent().unwrap_or(Path::new(".")).to_path_buf();

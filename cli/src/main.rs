@@ -227,10 +227,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 config.langs(&langs?);
             }
             config.precision(parse_precision(&precision)?);
-            if !no_controller {
-                select_controller(&mut config, &robot, controller.as_deref());
-            }
+            let chosen = if no_controller { None } else { select_controller(&mut config, &robot, controller.as_deref()) };
             let output = config.generate()?;
+            if let Some(line) = chosen {
+                println!("{line}");
+            }
             warn(&output);
             let written = hold_signals(|| output.write(&out))?;
             let dt = t0.elapsed();
@@ -374,26 +375,30 @@ fn hold_signals<T>(f: impl FnOnce() -> T) -> T {
     f()
 }
 
-/// `--controller FILE`, else `<stem>.control.toml` beside the robot, else the default spec.
-fn select_controller(config: &mut Config, robot: &Path, spec: Option<&Path>) {
+/// `--controller FILE`, else `<stem>.control.toml` beside the robot, else the default spec; the
+/// line saying which, printed once generation succeeded.
+fn select_controller(config: &mut Config, robot: &Path, spec: Option<&Path>) -> Option<String> {
     let sibling = robot.with_file_name(format!(
         "{}.control.toml",
         robot.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
     ));
     match spec {
-        Some(s) => config.controller(s),
+        Some(s) => {
+            config.controller(s);
+            None
+        }
         None if sibling.is_file() => {
-            println!("controller spec: {} (found next to the robot file)", sibling.display());
-            config.controller(&sibling)
+            config.controller(&sibling);
+            Some(format!("controller spec: {} (found next to the robot file)", sibling.display()))
         }
         None => {
-            println!(
+            config.default_controller();
+            Some(format!(
                 "controller spec: none given and no {} found: using the default controller (--no-controller to skip)",
                 sibling.display()
-            );
-            config.default_controller()
+            ))
         }
-    };
+    }
 }
 
 fn print_controller(cu: &armgen::control::ControlUnit, design: &armgen::control::design::Design) {

@@ -277,8 +277,8 @@ pub fn emit_with(unit: &Unit, options: &COptions, limits: SplitLimits) -> Result
     ctx.insert("name", &unit.name);
     ctx.insert("NAME", &upper);
     ctx.insert("dof", &unit.joints.len());
-    ctx.insert("joints", &unit.joints.iter().map(|j| c_string(j)).collect::<Vec<_>>());
-    ctx.insert("joint_list", &unit.joints.join(", ").replace("*/", "* /"));
+    ctx.insert("joints", &unit.joints.iter().map(|j| super::names::c_string(j)).collect::<Vec<_>>());
+    ctx.insert("joint_list", &super::names::comment_text(&unit.joints.join(", ")));
     let fns: Vec<FnCtx> =
         unit.functions.iter().map(|f| function_ctx_with(f, &unit.name, &upper, options.precision, limits)).collect();
     let sincos = unit.functions.iter().any(|f| f.body.iter().any(|s| matches!(s.op, Op::SinCos(_))));
@@ -291,19 +291,3 @@ pub fn emit_with(unit: &Unit, options: &COptions, limits: SplitLimits) -> Result
     Ok(vec![(format!("{}.h", unit.name), h), (format!("{}.c", unit.name), c)])
 }
 
-/// The contents of a C string literal for `s`: printable ASCII as is (with `\\`, `\"` and `?`
-/// escaped), every other byte of its UTF-8 as a three-digit octal escape (Rust's
-/// `escape_default` writes `\u{e4}`, which is not C).
-fn c_string(s: &str) -> String {
-    let mut out = String::new();
-    for b in s.bytes() {
-        match b {
-            b'\\' => out.push_str("\\\\"),
-            b'"' => out.push_str("\\\""),
-            b'?' => out.push_str("\\?"), // no trigraphs (??/ would be a backslash)
-            0x20..=0x7e => out.push(char::from(b)),
-            _ => out.push_str(&format!("\\{b:03o}")),
-        }
-    }
-    out
-}

@@ -423,7 +423,13 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
     let module = format_ident!("{}", unit.name);
     let ty = format_ident!("{}", names::camel(&unit.name));
     let dof = Literal::usize_unsuffixed(unit.joints.len());
-    let joints = unit.joints.iter();
+    // Printable-ASCII literals (names::rust_string): no bidi control or other invisible
+    // character reaches the source, whatever the robot file holds.
+    let joints: Vec<Literal> = unit
+        .joints
+        .iter()
+        .map(|j| super::names::rust_string(j).parse().expect("rust_string is a string literal"))
+        .collect();
     let mut bodies: Vec<Vec<String>> = Vec::new();
     let fns: Vec<TokenStream> = unit
         .functions
@@ -458,7 +464,7 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
         quote!()
     };
     let mod_doc = format!(" {}", unit.title);
-    let mod_doc2 = format!(" Joint order: {}.", unit.joints.join(", "));
+    let mod_doc2 = format!(" Joint order: {}.", super::names::comment_text(&unit.joints.join(", ")));
     let tokens = quote! {
         #[doc = #mod_doc]
         #[doc = ""]
