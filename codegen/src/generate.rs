@@ -231,8 +231,8 @@ impl Generator {
             files.extend(printed.into_iter().map(|(name, contents)| File { name, contents }));
             if let Some(cu) = &control {
                 let printed = match lang {
-                    Lang::C => back::control_c::emit(cu)?,
-                    Lang::Rust => back::control_rust::emit(
+                    Lang::C => back::plan::c::emit(cu)?,
+                    Lang::Rust => back::plan::rust::emit(
                         cu,
                         &RustOptions { precision: self.precision, runtime_path: self.runtime_path.clone() },
                     )?,

@@ -2,9 +2,8 @@
 //! a [`Unit`] (names, joint list, functions) and their own options.
 
 pub mod c;
-pub mod control_c;
-pub mod control_rust;
 pub mod names;
+pub mod plan;
 pub mod rust;
 
 use crate::ir::schedule::{Function, OpCount};

@@ -812,35 +812,9 @@ impl Design {
         }
     }
 
-    /// The reference implementation's law of controller `kind` (`None` if not designed).
+    /// The reference implementation's law of controller `kind` (`None` if not designed); see
+    /// [`super::law::ControlLaw::reference`].
     pub fn reference_law(&self, kind: super::Kind) -> Option<armgen_runtime::reference::control::Law> {
-        use armgen_runtime::reference::control as rc;
-        let ramp = |r: &Option<RampDesign>| r.map(|r| rc::Ramp { a: r.ramp.a, b: r.ramp.b, rate: r.rate });
-        let v = |x: &[f64]| DVector::from_vec(x.to_vec());
-        Some(match kind {
-            super::Kind::Hofa => rc::Law::Hofa { abar: self.hofa.abar.clone(), y: self.observer.y.clone() },
-            super::Kind::Ct => rc::Law::ComputedTorque { abar: self.ct_abar.clone() },
-            super::Kind::Pd => {
-                let p = self.pd.as_ref()?;
-                rc::Law::Pd {
-                    kp: v(&p.kp),
-                    kd: v(&p.kd),
-                    kp_ramp: ramp(&p.kp_ramp),
-                    kd_ramp: ramp(&p.kd_ramp),
-                    gravity_compensation: p.gravity_compensation,
-                }
-            }
-            super::Kind::Backstepping => {
-                let b = self.backstepping.as_ref()?;
-                rc::Law::Backstepping {
-                    c0: v(&b.c0),
-                    c1: v(&b.c1),
-                    c2: v(&b.c2),
-                    c0_ramp: ramp(&b.c0_ramp),
-                    c1_ramp: ramp(&b.c1_ramp),
-                    c2_ramp: ramp(&b.c2_ramp),
-                }
-            }
-        })
+        kind.reference(self)
     }
 }

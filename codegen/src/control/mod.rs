@@ -2,9 +2,17 @@
 //! observer (the seed paper's controller), and computed-torque, PD and backstepping baselines,
 //! all emitted as allocation-free straight-line code that needs no matrix inversion at run time.
 //!
-//! Pipeline: [`spec`] (TOML → [`spec::Spec`], shapes and signs) → [`design`] (f64: Ā, checks,
-//! defaults) → [`trace`] (the laws over `Sym` into the IR) → [`ControlUnit`] → `back::control_c`
-//! and `back::control_rust` (printers).
+//! # Shape
+//! [`spec`] (TOML → [`spec::Spec`], shapes and signs) → [`design`] (f64: Ā, checks, defaults) →
+//! one [`law::ControlLaw`] per law, each in its own file under [`law`] (hofa, ct, pd,
+//! backstepping) → [`law::trace`] turns a law into a straight-line *kernel* ([`Function`]) plus a
+//! [`plan::StepPlan`]: the state fields, where every kernel input comes from and every output goes
+//! (bound by handle, not by position), what an accepted step commits, what a rejected one does
+//! (safe torque, flags), the gain ramps and the exposed estimate → [`ControlUnit`] (laws, safe-torque
+//! kernel, summary) → `back::plan::c` and `back::plan::rust`, which print kernels with the dynamics
+//! printers and steps from the plans, and decide nothing about a law. [`Kind`] names the laws;
+//! adding one is a law file, a [`Kind`] variant and its reference twin. General algorithms the
+//! laws use (dense LDLᵀ, C(q, q̇) v) are in [`crate::derive::linear`].
 //!
 //! # The HOFA law and the paper's [K0 K1]
 //! Plant M(q) q̈ + C(q, q̇) q̇ + G(q) = B u + d, error x = [e; ė], e = q − q_ref. The paper picks
@@ -65,24 +73,27 @@
 
 pub mod design;
 pub mod eig;
+pub mod law;
+pub mod plan;
 pub mod spec;
 pub mod trace;
 pub mod verify;
 
 use crate::ir::schedule::Function;
 use crate::model::Model;
-use design::{Design, RampDesign};
+use design::Design;
+use law::ControlLaw;
 
-/// The generated control laws.
+/// The generated control laws: handles of the [`law::ControlLaw`] implementations.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Kind {
-    /// Fully-actuated feedback with the nonlinear disturbance observer.
+    /// Fully-actuated feedback with the nonlinear disturbance observer ([`law::hofa`]).
     Hofa,
-    /// Computed torque, no observer.
+    /// Computed torque, no observer ([`law::ct`]).
     Ct,
-    /// PD baseline.
+    /// PD baseline ([`law::pd`]).
     Pd,
-    /// Backstepping baseline.
+    /// Backstepping baseline ([`law::backstepping`]).
     Backstepping,
 }
 
@@ -90,128 +101,52 @@ impl Kind {
     /// Every kind, in output order.
     pub const ALL: [Kind; 4] = [Kind::Hofa, Kind::Ct, Kind::Pd, Kind::Backstepping];
 
+    /// The law.
+    pub fn law(self) -> &'static dyn ControlLaw {
+        match self {
+            Kind::Hofa => &law::hofa::Hofa,
+            Kind::Ct => &law::ct::Ct,
+            Kind::Pd => &law::pd::Pd,
+            Kind::Backstepping => &law::backstepping::Backstepping,
+        }
+    }
+
     /// Identifier used in generated names (`<name>_<id>_step`, module `<id>`).
     pub fn id(self) -> &'static str {
-        match self {
-            Kind::Hofa => "hofa",
-            Kind::Ct => "ct",
-            Kind::Pd => "pd",
-            Kind::Backstepping => "backstepping",
-        }
+        self.law().id()
     }
 
     /// Rust type name of the controller.
     pub fn type_name(self) -> &'static str {
-        match self {
-            Kind::Hofa => "Hofa",
-            Kind::Ct => "Ct",
-            Kind::Pd => "Pd",
-            Kind::Backstepping => "Backstepping",
-        }
-    }
-
-    /// True for the law with the disturbance observer.
-    pub fn has_observer(self) -> bool {
-        self == Kind::Hofa
-    }
-
-    /// The gain ramps of this law in state order, with their names.
-    pub fn ramp_slots(self, design: &Design) -> Vec<(&'static str, RampDesign)> {
-        let slots: Vec<(&'static str, Option<RampDesign>)> = match self {
-            Kind::Pd => design.pd.as_ref().map_or(Vec::new(), |p| vec![("kp", p.kp_ramp), ("kd", p.kd_ramp)]),
-            Kind::Backstepping => design
-                .backstepping
-                .as_ref()
-                .map_or(Vec::new(), |b| vec![("c0", b.c0_ramp), ("c1", b.c1_ramp), ("c2", b.c2_ramp)]),
-            _ => Vec::new(),
-        };
-        slots.into_iter().filter_map(|(n, r)| r.map(|r| (n, r))).collect()
-    }
-
-    /// The gain ramps of this law in state order.
-    pub fn ramps(self, design: &Design) -> Vec<RampDesign> {
-        self.ramp_slots(design).into_iter().map(|(_, r)| r).collect()
+        self.law().type_name()
     }
 
     /// True when the design contains this law.
     pub fn designed(self, design: &Design) -> bool {
-        match self {
-            Kind::Hofa | Kind::Ct => true,
-            Kind::Pd => design.pd.is_some(),
-            Kind::Backstepping => design.backstepping.is_some(),
-        }
+        self.law().designed(design)
     }
 
     /// One-paragraph description of the law with its constants (generated documentation).
     pub fn law_doc(self, design: &Design) -> String {
-        let fmt = |v: &[f64]| format!("{v:?}");
-        match self {
-            Kind::Hofa => format!(
-                "Fully-actuated (HOFA) tracking with a nonlinear disturbance observer: \
-                 u = B⁻¹ [M(q) (q̈_ref + Ā [e; ė]) + C(q, q̇) q̇ + G(q) − d̂], e = q − q_ref, with \
-                 Ā = Z F² V⁻¹ computed at generation time (closed-loop error eigenvalues: F's). This is the \
-                 paper's [K0 K1] = W V⁻¹, W = M Z F² + C Z F, since Z F V⁻¹ = [0 I]. Observer \
-                 d̂ = z + c m_p q̇, ż = c m_p M⁻¹ (C q̇ + G − u − c m_p q̇ − z) (c = {}, m_p diagonal {}), stepped by \
-                 backward Euler with the torque applied over the last sample.",
-                design.observer.c,
-                fmt(design.observer.mp.diagonal().as_slice())
-            ),
-            Kind::Ct => format!(
-                "Computed torque without observer: u = B⁻¹ [M(q) (q̈_ref − Kp e − Kd ė) + C(q, q̇) q̇ + G(q)]{}.",
-                if design.ct_from_hofa {
-                    ", with [−Kp −Kd] = the HOFA design's Ā (HOFA minus the observer)"
-                } else {
-                    ""
-                }
-            ),
-            Kind::Pd => match &design.pd {
-                Some(p) => format!(
-                    "PD: u = B⁻¹ [−Kp(t) e − Kd(t) ė{}], Kp = {}, Kd = {}{}.",
-                    if p.gravity_compensation { " + G(q)" } else { "" },
-                    fmt(&p.kp),
-                    fmt(&p.kd),
-                    ramp_doc(&[("Kp", p.kp_ramp), ("Kd", p.kd_ramp)])
-                ),
-                None => String::new(),
-            },
-            Kind::Backstepping => match &design.backstepping {
-                Some(b) => format!(
-                    "Backstepping (the seed's law): z1 = e, α = −c1 z1, z2 = ė − α, α̇ = −c1 (z2 − c1 z1), \
-                     u = B⁻¹ [−c2 z2 − c0 z1 + M(q) (q̈_ref + α̇) + C(q, q̇) (q̇_ref + α) + G(q)], c0 = {}, c1 = {}, \
-                     c2 = {}{}.",
-                    fmt(&b.c0),
-                    fmt(&b.c1),
-                    fmt(&b.c2),
-                    ramp_doc(&[("c0", b.c0_ramp), ("c1", b.c1_ramp), ("c2", b.c2_ramp)])
-                ),
-                None => String::new(),
-            },
-        }
+        self.law().doc(design)
     }
 
-    fn kernel_doc(self, design: &Design) -> String {
-        format!(
-            "The traced step of the {} controller, without the state bookkeeping of `step`: a pure function of \
-             the measurements, the reference and the controller state. {}",
-            self.id(),
-            self.law_doc(design)
-        )
+    /// The reference implementation's law (`None` if not designed).
+    pub fn reference(self, design: &Design) -> Option<armgen_runtime::reference::control::Law> {
+        self.law().reference(design)
     }
 }
 
-fn ramp_doc(r: &[(&str, Option<RampDesign>)]) -> String {
-    let parts: Vec<String> = r
-        .iter()
-        .filter_map(|(n, r)| r.map(|r| format!("{n}(t) = {n} ({} + {} (1 − {}^t))", r.ramp.a, r.ramp.b, r.ramp.rho)))
-        .collect();
-    if parts.is_empty() {
-        String::new()
-    } else {
-        format!("; ramps {}", parts.join(", "))
-    }
+fn kernel_doc(law: &dyn ControlLaw, design: &Design) -> String {
+    format!(
+        "The traced step of the {} controller, without the state bookkeeping of `step`: a pure function of \
+         the measurements, the reference and the controller state. {}",
+        law.id(),
+        law.doc(design)
+    )
 }
 
-/// One generated controller.
+/// One generated controller: its kernel, the plan of its step, and extra functions.
 #[derive(Clone, Debug)]
 pub struct Law {
     /// Which law.
@@ -220,8 +155,8 @@ pub struct Law {
     pub doc: String,
     /// The traced kernel.
     pub kernel: Function,
-    /// Names and per-step factors ρ^dt of its gain ramps, in state order.
-    pub ramps: Vec<(String, f64)>,
+    /// What `step` does around the kernel.
+    pub step: plan::StepPlan,
     /// The HOFA split u = u_c + u_f (HOFA only).
     pub split: Option<Function>,
 }
@@ -254,12 +189,14 @@ impl ControlUnit {
             .iter()
             .filter(|k| k.designed(design))
             .filter_map(|&kind| {
+                let l = kind.law();
+                let traced = law::trace(l, model, design, &kernel_doc(l, design))?;
                 Some(Law {
                     kind,
-                    doc: kind.law_doc(design),
-                    kernel: trace::kernel(model, design, kind)?,
-                    ramps: kind.ramp_slots(design).into_iter().map(|(n, r)| (n.to_string(), r.rate)).collect(),
-                    split: (kind == Kind::Hofa).then(|| trace::hofa_split(model, design)),
+                    doc: l.doc(design),
+                    kernel: traced.kernel,
+                    step: traced.plan,
+                    split: l.extras(model, design).into_iter().next(),
                 })
             })
             .collect();

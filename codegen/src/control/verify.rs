@@ -3,11 +3,11 @@
 //! (`armgen_runtime::reference::control`, dense matrices from the numeric reference) on random
 //! states, references, observer states and ramp phases.
 
-use super::{ControlUnit, Kind};
+use super::plan::{Signal, Sink, Source};
+use super::{ControlUnit, Law};
 use crate::check::{Report, Row, TOL_DIRECT};
 use crate::error::{Error, Result};
 use crate::generate::Generator;
-use crate::ir::schedule::Function;
 use armgen_runtime::reference::control::{Controller, State};
 use armgen_runtime::reference::Model as Reference;
 use nalgebra::DVector;
@@ -77,22 +77,66 @@ impl Samples {
     }
 }
 
-/// Runs the kernel of `kind` on `s`: (tau, tau_raw, d_hat, z_next) (d_hat and z_next empty for
-/// laws without observer).
-pub fn run_kernel(kernel: &Function, kind: Kind, s: &Sample) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+/// The kernel outputs [`run_kernel`] returns.
+pub struct KernelOut {
+    /// The clipped command.
+    pub tau: Vec<f64>,
+    /// The command before clipping.
+    pub tau_raw: Vec<f64>,
+    /// The disturbance estimate committed by the step (empty without observer).
+    pub d_hat: Vec<f64>,
+    /// The observer state committed by the step (empty without observer).
+    pub z_next: Vec<f64>,
+}
+
+/// Runs `law`'s kernel on `s`, each input taken where the law's step plan takes it from. Errors
+/// on a state field this checker does not know how to sample.
+pub fn run_kernel(law: &Law, s: &Sample) -> Result<KernelOut> {
+    let plan = &law.step;
     let primed = [if s.primed { 1.0 } else { 0.0 }];
-    let mut inputs: Vec<&[f64]> = vec![&s.q, &s.qd, &s.q_ref, &s.qd_ref, &s.qdd_ref];
-    if !s.ramp.is_empty() {
-        inputs.push(&s.ramp);
+    let mut inputs: Vec<&[f64]> = Vec::new();
+    for source in &plan.inputs {
+        inputs.push(match *source {
+            Source::Signal(Signal::Q) => &s.q,
+            Source::Signal(Signal::Qd) => &s.qd,
+            Source::Signal(Signal::QRef) => &s.q_ref,
+            Source::Signal(Signal::QdRef) => &s.qd_ref,
+            Source::Signal(Signal::QddRef) => &s.qdd_ref,
+            Source::Ramps => &s.ramp,
+            Source::Field(f) => match plan.field(f).name {
+                "z" => &s.z,
+                "u_prev" => &s.u_prev,
+                "d_hat" => &s.d_hold,
+                "primed" => &primed,
+                other => return Err(unknown_field(law, other)),
+            },
+        });
     }
-    if kind.has_observer() {
-        inputs.extend([&s.z[..], &s.u_prev[..], &s.d_hold[..], &primed[..]]);
+    let out = law.kernel.run(&inputs);
+    let mut k = KernelOut { tau: Vec::new(), tau_raw: Vec::new(), d_hat: Vec::new(), z_next: Vec::new() };
+    for (sink, value) in plan.outputs.iter().zip(out) {
+        match *sink {
+            Sink::Command => k.tau = value,
+            Sink::Raw => k.tau_raw = value,
+            Sink::Commit { field, .. } => match plan.field(field).name {
+                "d_hat" => k.d_hat = value,
+                "z" => k.z_next = value,
+                "u_prev" => {}
+                other => return Err(unknown_field(law, other)),
+            },
+        }
     }
-    let out = kernel.run(&inputs);
-    if kind.has_observer() {
-        (out[0].clone(), out[1].clone(), out[2].clone(), out[3].clone())
-    } else {
-        (out[0].clone(), out[1].clone(), Vec::new(), Vec::new())
+    Ok(k)
+}
+
+fn unknown_field(law: &Law, field: &str) -> Error {
+    Error::Backend {
+        backend: "check (controller)",
+        message: format!(
+            "the {} controller keeps a state field `{field}` that `check` does not sample: teach \
+             control::verify::run_kernel and the reference state about it",
+            law.kind.id()
+        ),
     }
 }
 
@@ -131,13 +175,16 @@ pub fn check(gen: &Generator, states: usize) -> Result<Report> {
         let ctl = Controller::new(
             &reference,
             design.reference_common(),
-            design.reference_law(law.kind).expect("designed law has a reference"),
+            law.kind.reference(design).ok_or_else(|| Error::Backend {
+                backend: "check (controller)",
+                message: format!("the {} controller has no reference implementation", law.kind.id()),
+            })?,
         );
-        let mut samples = Samples::new(&model, 0xc0de + law.kind as u64, states.max(1), law.ramps.len());
+        let mut samples = Samples::new(&model, 0xc0de + law.kind as u64, states.max(1), law.step.ramps.len());
         let (mut tau_acc, mut obs_acc) = ((0.0f64, 0.0f64), (0.0f64, 0.0f64));
         for _ in 0..states {
             let s = samples.sample();
-            let (tau, _raw, d_hat, z_next) = run_kernel(&law.kernel, law.kind, &s);
+            let KernelOut { tau, d_hat, z_next, .. } = run_kernel(law, &s)?;
             let st = reference_state(&ctl, &s);
             let v = |x: &[f64]| DVector::from_vec(x.to_vec());
             let (want, obs) = ctl.law_torque(&st, &v(&s.q), &v(&s.qd), &v(&s.q_ref), &v(&s.qd_ref), &v(&s.qdd_ref));
@@ -157,7 +204,7 @@ pub fn check(gen: &Generator, states: usize) -> Result<Report> {
             max_rel: tau_acc.1,
             tol: TOL_DIRECT,
         });
-        if law.kind.has_observer() {
+        if law.step.estimate.is_some() {
             rows.push(Row {
                 name: format!("{} observer (d_hat, z) vs reference", law.kind.id()),
                 max_abs: obs_acc.0,

@@ -12,8 +12,12 @@
 //!   Christoffel-consistent Coriolis matrix by differentiation (see [`functions`]).
 //! * [`ltdl_solve`] — Featherstone's sparse LᵀDL factorisation and solve of M x = b, which
 //!   exploits branch-induced sparsity: no fill-in, one division per joint.
+//! * [`linear`] — the dense LDLᵀ solve and C(q, q̇) v by polarisation (used by the controllers).
 
 pub mod functions;
+pub mod linear;
+
+pub use linear::{coriolis_times, ldlt_solve};
 
 use crate::ir::Scalar;
 use crate::model::{Body, Model, Motion};

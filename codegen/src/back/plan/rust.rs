@@ -1,11 +1,12 @@
 //! Rust back end of the controllers: `<name>_control.rs`, one `pub mod <name>_control { … }`
 //! item (so it can be `include!`d) with a submodule per law. Kernels are printed by the
-//! dynamics printer (`back::rust::function`); the step wrappers are quoted here from flags
-//! decided in [`crate::control`]. `no_std`, allocation-free, no panicking path (every index is a
-//! constant or an iterator over a fixed-size array).
+//! dynamics printer (`back::rust::function`); each step is quoted here from its [`StepPlan`].
+//! `no_std`, allocation-free, no panicking path (every index is a constant or an iterator over a
+//! fixed-size array).
 
-use super::rust::{function, RustOptions};
-use super::{float_literal, Precision};
+use crate::back::rust::{function, RustOptions};
+use crate::back::{float_literal, Precision};
+use crate::control::plan::{FieldId, FieldType, Sink, Source, StepPlan};
 use crate::control::{ControlUnit, Law};
 use crate::error::{Error, Result};
 use proc_macro2::{Literal, TokenStream};
@@ -30,40 +31,125 @@ fn docs(text: &str) -> TokenStream {
     quote!(#(#[doc = #lines])*)
 }
 
+/// Doc attributes, one per line of `text`.
+fn doc_lines(text: &str) -> TokenStream {
+    let lines = text.lines().map(|l| format!(" {l}"));
+    quote!(#(#[doc = #lines])*)
+}
+
+/// The Rust name of the kernel output bound to `sink` (a step local).
+fn local(sink: Sink) -> proc_macro2::Ident {
+    match sink {
+        Sink::Command => format_ident!("cmd"),
+        Sink::Raw => format_ident!("raw"),
+        Sink::Commit { local, .. } => format_ident!("{local}"),
+    }
+}
+
+/// The kernel call and the commit of an accepted step, as the block's tokens (its value: ok).
+fn call_and_commit(plan: &StepPlan) -> TokenStream {
+    let mut prelude = Vec::new();
+    let mut args = Vec::new();
+    for source in &plan.inputs {
+        args.push(match *source {
+            Source::Signal(s) => {
+                let id = format_ident!("{}", s.name());
+                quote!(#id)
+            }
+            Source::Ramps => quote!(&state.ramp),
+            Source::Field(id) => {
+                let f = plan.field(id);
+                let name = format_ident!("{}", f.name);
+                match f.ty {
+                    FieldType::Joints => quote!(&state.#name),
+                    FieldType::Flag => {
+                        prelude.push(quote!(let #name = [if state.#name { 1.0 } else { 0.0 }];));
+                        quote!(&#name)
+                    }
+                }
+            }
+        });
+    }
+    let mut decls = Vec::new();
+    for sink in &plan.outputs {
+        let l = local(*sink);
+        if let Sink::Commit { .. } = sink {
+            decls.push(quote!(let mut #l = [0.0; DOF];));
+        }
+        args.push(quote!(&mut #l));
+    }
+    let checks = plan.outputs.iter().map(|s| {
+        let l = local(*s);
+        quote!(all_finite(&#l))
+    });
+    let flag = |&(id, v): &(FieldId, bool)| {
+        let name = format_ident!("{}", plan.field(id).name);
+        quote!(state.#name = #v;)
+    };
+    let commits: Vec<TokenStream> = plan
+        .joint_fields()
+        .filter_map(|(id, f)| {
+            plan.commit_of(id).map(|(_, l)| {
+                let (name, l) = (format_ident!("{}", f.name), format_ident!("{l}"));
+                quote!(state.#name = #l;)
+            })
+        })
+        .chain(plan.on_commit.iter().map(flag))
+        .collect();
+    if commits.is_empty() {
+        quote! {
+            kernel(#(#args),*);
+            #(#checks)&&*
+        }
+    } else {
+        quote! {
+            #(#decls)*
+            #(#prelude)*
+            kernel(#(#args),*);
+            if #(#checks)&&* {
+                #(#commits)*
+                true
+            } else {
+                false
+            }
+        }
+    }
+}
+
 fn law_module(law: &Law, runtime: &TokenStream, dof: usize) -> TokenStream {
+    let plan = &law.step;
     let id = format_ident!("{}", law.kind.id());
     let ty = format_ident!("{}", law.kind.type_name());
     let name_str = law.kind.id();
-    let obs = law.kind.has_observer();
-    let nr = law.ramps.len();
+    let nr = plan.ramps.len();
     let kernel = function(&law.kernel, Precision::F64, runtime, dof);
     let split = law.split.as_ref().map(|f| {
         let tokens = function(f, Precision::F64, runtime, dof);
         quote!(#[allow(clippy::too_many_arguments)] #tokens)
     });
     let law_doc = docs(&law.doc);
-    let ramp_names = law.ramps.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ");
-    let (obs_fields, obs_init) = if obs {
-        (
-            quote! {
-                /// Observer state z = d̂ − c m_p q̇ (N m).
-                pub z: [f64; DOF],
-                /// Latest disturbance estimate d̂ (N m).
-                pub d_hat: [f64; DOF],
-                /// Joint torque B u applied since the previous step: the observer's input (N m).
-                pub u_prev: [f64; DOF],
-                /// True while the observer runs; false after init and after a rejected step
-                /// (it then restarts from `d_hat`).
-                pub primed: bool,
-            },
-            quote! { z: [0.0; DOF], d_hat: [0.0; DOF], u_prev: [0.0; DOF], primed: false, },
-        )
-    } else {
-        (quote!(), quote!())
-    };
+    let ramp_names = plan.ramps.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(", ");
+    let field_decls = plan.fields.iter().map(|f| {
+        let name = format_ident!("{}", f.name);
+        let doc = doc_lines(f.doc);
+        let ty = match f.ty {
+            FieldType::Joints => quote!([f64; DOF]),
+            FieldType::Flag => quote!(bool),
+        };
+        quote!(#doc pub #name: #ty,)
+    });
+    let obs_fields = quote!(#(#field_decls)*);
+    let field_inits = plan.fields.iter().map(|f| {
+        let name = format_ident!("{}", f.name);
+        match f.ty {
+            FieldType::Joints => quote!(#name: [0.0; DOF],),
+            FieldType::Flag => quote!(#name: false,),
+        }
+    });
+    let obs_init = quote!(#(#field_inits)*);
     let (ramp_field, ramp_init, ramp_const, ramp_advance) = if nr > 0 {
         let k = Literal::usize_unsuffixed(nr);
-        let rates = law.ramps.iter().map(|(_, r)| lit(*r));
+        let rates = plan.ramps.iter().map(|r| lit(r.rate));
         let doc = format!(" ρ^t of the gain ramps ({ramp_names}), t = step · dt.");
         let cdoc = format!(" ρ^dt of each gain ramp ({ramp_names}): `ramp` is multiplied by it after every step.");
         (
@@ -83,60 +169,43 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize) -> TokenStream {
     } else {
         (quote!(), quote!(), quote!(), quote!())
     };
-    let (d_hat_param, d_hat_doc, d_hat_out) = if obs {
-        (
+    let estimate_field = plan.estimate.map(|f| format_ident!("{}", plan.field(f).name));
+    let (d_hat_param, d_hat_doc, d_hat_out) = match &estimate_field {
+        Some(f) => (
             quote!(, d_hat: &mut [f64; DOF]),
             quote!(#[doc = " * `d_hat` (out): the disturbance estimate d̂ used by this step (N m)"]),
-            quote!(*d_hat = state.d_hat;),
-        )
-    } else {
-        (quote!(), quote!(), quote!())
+            quote!(*d_hat = state.#f;),
+        ),
+        None => (quote!(), quote!(), quote!()),
     };
-    let call = if obs {
-        quote! {
-            let mut dh = [0.0; DOF];
-            let mut zn = [0.0; DOF];
-            let mut ua = [0.0; DOF];
-            let primed = [if state.primed { 1.0 } else { 0.0 }];
-            kernel(q, qd, q_ref, qd_ref, qdd_ref, &state.z, &state.u_prev, &state.d_hat, &primed, &mut cmd, &mut raw, &mut dh, &mut zn, &mut ua);
-            if all_finite(&cmd) && all_finite(&raw) && all_finite(&dh) && all_finite(&zn) && all_finite(&ua) {
-                state.z = zn;
-                state.d_hat = dh;
-                state.u_prev = ua;
-                state.primed = true;
-                true
-            } else {
-                false
+    let call = call_and_commit(plan);
+    let reject_flags = plan.on_reject.iter().map(|&(id, v)| {
+        let name = format_ident!("{}", plan.field(id).name);
+        quote!(state.#name = #v;)
+    });
+    let fallback = match plan.safe_applied {
+        Some(f) => {
+            let f = format_ident!("{}", plan.field(f).name);
+            quote! {
+                status |= super::safe(&state.q_hold, state.has_q_hold, tau, &mut state.#f, &mut state.saturated);
+                #(#reject_flags)*
             }
         }
-    } else {
-        let ramp_arg = if nr > 0 { quote!(&state.ramp,) } else { quote!() };
-        quote! {
-            kernel(q, qd, q_ref, qd_ref, qdd_ref, #ramp_arg &mut cmd, &mut raw);
-            all_finite(&cmd) && all_finite(&raw)
-        }
-    };
-    let fallback = if obs {
-        quote! {
-            status |= super::safe(&state.q_hold, state.has_q_hold, tau, &mut state.u_prev, &mut state.saturated);
-            state.primed = false;
-        }
-    } else {
-        quote! {
+        None => quote! {
             let mut unused = [0.0; DOF];
             status |= super::safe(&state.q_hold, state.has_q_hold, tau, &mut unused, &mut state.saturated);
-        }
+            #(#reject_flags)*
+        },
     };
-    let estimate = if obs {
-        quote! {
+    let estimate = match &estimate_field {
+        Some(f) => quote! {
             fn disturbance_estimate(state: &State) -> [f64; DOF] {
-                state.d_hat
+                state.#f
             }
-        }
-    } else {
-        quote!()
+        },
+        None => quote!(),
     };
-    let step_call_args = if obs { quote!(, &mut [0.0; DOF]) } else { quote!() };
+    let step_call_args = if estimate_field.is_some() { quote!(, &mut [0.0; DOF]) } else { quote!() };
     let mod_doc = format!(" The {name_str} controller (see the module `{name_str}`'s functions).");
     let step_doc = format!(
         " One sample of the {name_str} controller: call once per [`DT`](super::DT) and apply `tau` until the \

@@ -1,0 +1,228 @@
+//! C99 back end of the controllers: `<name>_control.h` and `<name>_control.c`, printed through
+//! tera templates (`templates/c/control.*.tera`). The kernels' bodies are printed by the same
+//! printer as the dynamics (`back::c::function_ctx`); each step's law-specific lines (locals,
+//! kernel call, commits, rejection) are printed here from its [`StepPlan`].
+
+use crate::back::c::{function_ctx, FnCtx};
+use crate::back::{float_literal, Precision};
+use crate::control::plan::{FieldType, Sink, Source, StepPlan};
+use crate::control::{ControlUnit, Law};
+use crate::error::{Error, Result};
+use crate::ir::schedule::{Function, Op, Shape};
+use serde::Serialize;
+
+const HEADER: &str = include_str!("../../../../templates/c/control.h.tera");
+const SOURCE: &str = include_str!("../../../../templates/c/control.c.tera");
+/// The dynamics template, whose `uses_sincos` block defines the static `<prefix>_sincos` the
+/// kernels call; the controller source gets its own copy (prefix `<name>_control`), taken from
+/// there so that there is one definition to maintain.
+const ROBOT_SOURCE: &str = include_str!("../../../../templates/c/robot.c.tera");
+
+fn sincos_template() -> Result<String> {
+    let start = "{%- if uses_sincos %}";
+    let end = "{%- endif %}";
+    let missing =
+        || Error::Backend { backend: "C (control)", message: "robot.c.tera has no `uses_sincos` block".into() };
+    let a = ROBOT_SOURCE.find(start).ok_or_else(missing)? + start.len();
+    let b = a + ROBOT_SOURCE[a..].find(end).ok_or_else(missing)?;
+    Ok(format!("\n{}", ROBOT_SOURCE[a..b].trim()))
+}
+
+#[derive(Serialize)]
+struct RampCtx {
+    name: String,
+    rate: String,
+}
+
+#[derive(Serialize)]
+struct FieldCtx {
+    name: String,
+    doc: String,
+}
+
+#[derive(Serialize)]
+struct LawCtx {
+    id: String,
+    doc: String,
+    joint_fields: Vec<FieldCtx>,
+    flags: Vec<FieldCtx>,
+    estimate: Option<String>,
+    ramps: Vec<RampCtx>,
+    ramp_names: String,
+    kernel: FnCtx,
+    split: Option<FnCtx>,
+    locals: Vec<String>,
+    flag_inputs: Vec<String>,
+    call: String,
+    ok: String,
+    commits: Vec<String>,
+    commit_flags: Vec<String>,
+    reject: Vec<String>,
+}
+
+/// The C name of the kernel output bound to `sink` (a step local).
+fn local(sink: Sink) -> &'static str {
+    match sink {
+        Sink::Command => "cmd",
+        Sink::Raw => "raw",
+        Sink::Commit { local, .. } => local,
+    }
+}
+
+/// The law-specific lines of a step.
+struct StepLines {
+    locals: Vec<String>,
+    flag_inputs: Vec<String>,
+    call: String,
+    ok: String,
+    commits: Vec<String>,
+    commit_flags: Vec<String>,
+    reject: Vec<String>,
+}
+
+fn step_lines(plan: &StepPlan, kernel: &str, name: &str, upper: &str) -> StepLines {
+    let mut locals: Vec<String> = plan.outputs.iter().map(|s| format!("double {}[{upper}_DOF];", local(*s))).collect();
+    let mut flag_inputs = Vec::new();
+    let mut args = Vec::new();
+    for source in &plan.inputs {
+        args.push(match *source {
+            Source::Signal(s) => s.name().to_string(),
+            Source::Ramps => "state->ramp".into(),
+            Source::Field(id) => {
+                let f = plan.field(id);
+                match f.ty {
+                    FieldType::Joints => format!("state->{}", f.name),
+                    FieldType::Flag => {
+                        locals.push(format!("double {}[1];", f.name));
+                        flag_inputs.push(format!("{0}[0] = state->{0} ? 1.0 : 0.0;", f.name));
+                        f.name.to_string()
+                    }
+                }
+            }
+        });
+    }
+    args.extend(plan.outputs.iter().map(|s| local(*s).to_string()));
+    let checks: Vec<String> =
+        plan.outputs.iter().map(|s| format!("{name}_all_finite({}, {upper}_DOF)", local(*s))).collect();
+    let ok = checks.chunks(2).map(|c| c.join(" && ")).collect::<Vec<_>>().join("\n            && ");
+    let commits = plan
+        .joint_fields()
+        .filter_map(|(id, f)| plan.commit_of(id).map(|(_, l)| format!("state->{}[i] = {l}[i];", f.name)))
+        .collect();
+    let flag = |&(id, v): &(crate::control::plan::FieldId, bool)| {
+        format!("state->{} = {};", plan.field(id).name, if v { 1 } else { 0 })
+    };
+    let mut reject = Vec::new();
+    let applied = match plan.safe_applied {
+        Some(id) => format!("state->{}", plan.field(id).name),
+        None => {
+            reject.push(format!("double unused[{upper}_DOF];"));
+            "unused".into()
+        }
+    };
+    reject.push(format!("status |= {name}_safe(state->q_hold, state->has_q_hold, tau, {applied}, state->saturated);"));
+    reject.extend(plan.on_reject.iter().map(flag));
+    StepLines {
+        locals,
+        flag_inputs,
+        call: format!("{kernel}({});", args.join(", ")),
+        ok: format!("ok = {ok};"),
+        commits,
+        commit_flags: plan.on_commit.iter().map(flag).collect(),
+        reject,
+    }
+}
+
+fn signature(f: &Function, upper: &str, dof: usize) -> String {
+    let dim = |s: &Shape| match *s {
+        Shape::Vector(n) if n == dof => format!("{upper}_DOF"),
+        Shape::Vector(n) => n.to_string(),
+        Shape::Matrix(r, c) => (r * c).to_string(),
+    };
+    let ins = f.inputs.iter().map(|p| format!("const double {}[{}]", p.name, dim(&p.shape)));
+    let outs = f.outputs.iter().map(|p| format!("double {}[{}]", p.name, dim(&p.shape)));
+    ins.chain(outs).collect::<Vec<_>>().join(", ")
+}
+
+fn fn_ctx(f: &Function, prefix: &str, upper: &str, dof: usize) -> FnCtx {
+    let mut ctx = function_ctx(f, prefix, upper, Precision::F64);
+    ctx.signature = signature(f, upper, dof);
+    ctx
+}
+
+fn law_ctx(law: &Law, name: &str, prefix: &str, upper: &str, dof: usize) -> LawCtx {
+    let plan = &law.step;
+    let id = law.kind.id();
+    let lines = step_lines(plan, &format!("{name}_{id}_kernel"), name, upper);
+    let fields = |ty: FieldType| {
+        plan.fields
+            .iter()
+            .filter(|f| f.ty == ty)
+            .map(|f| FieldCtx { name: f.name.to_string(), doc: f.doc_c.replace("*/", "* /") })
+            .collect()
+    };
+    LawCtx {
+        id: id.to_string(),
+        doc: crate::control::wrap(&law.doc.replace("*/", "* /"), 96).join("\n * "),
+        joint_fields: fields(FieldType::Joints),
+        flags: fields(FieldType::Flag),
+        estimate: plan.estimate.map(|f| plan.field(f).name.to_string()),
+        ramps: plan
+            .ramps
+            .iter()
+            .map(|r| RampCtx { name: r.name.clone(), rate: float_literal(r.rate, Precision::F64) })
+            .collect(),
+        ramp_names: plan.ramps.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(", "),
+        kernel: fn_ctx(&law.kernel, prefix, upper, dof),
+        split: law.split.as_ref().map(|f| {
+            let mut c = fn_ctx(f, prefix, upper, dof);
+            c.doc = crate::control::wrap(&c.doc, 96).join("\n * ");
+            c
+        }),
+        locals: lines.locals,
+        flag_inputs: lines.flag_inputs,
+        call: lines.call,
+        ok: lines.ok,
+        commits: lines.commits,
+        commit_flags: lines.commit_flags,
+        reject: lines.reject,
+    }
+}
+
+/// Prints `<name>_control.h` and `<name>_control.c`.
+pub fn emit(unit: &ControlUnit) -> Result<Vec<(String, String)>> {
+    let upper = unit.name.to_ascii_uppercase();
+    let dof = unit.joints.len();
+    let mut tera = tera::Tera::default();
+    let backend_err = |e: tera::Error| Error::Backend { backend: "C (control)", message: format!("{e:?}") };
+    tera.add_raw_template("control.h", HEADER).map_err(backend_err)?;
+    tera.add_raw_template("control.c", SOURCE).map_err(backend_err)?;
+    tera.add_raw_template("sincos", &sincos_template()?).map_err(backend_err)?;
+    tera.autoescape_on(vec![]);
+    let mut ctx = tera::Context::new();
+    ctx.insert("banner", &unit.banner);
+    ctx.insert("title", &unit.title);
+    ctx.insert("name", &unit.name);
+    ctx.insert("NAME", &upper);
+    ctx.insert("dt", &float_literal(unit.dt, Precision::F64));
+    ctx.insert("joint_list", &unit.joints.join(", ").replace("*/", "* /"));
+    let summary: Vec<String> =
+        unit.summary.iter().flat_map(|s| crate::control::wrap(&s.replace("*/", "* /"), 96)).collect();
+    ctx.insert("summary", &summary);
+    let prefix = format!("{}_control", unit.name);
+    ctx.insert("safe", &unit.safe.as_ref().map(|f| fn_ctx(f, &prefix, &upper, dof)));
+    ctx.insert("laws", &unit.laws.iter().map(|l| law_ctx(l, &unit.name, &prefix, &upper, dof)).collect::<Vec<_>>());
+    let h = tera.render("control.h", &ctx).map_err(backend_err)?;
+    let functions = unit.safe.iter().chain(unit.laws.iter().flat_map(|l| std::iter::once(&l.kernel).chain(&l.split)));
+    let uses_sincos = functions.into_iter().any(|f| f.body.iter().any(|s| matches!(s.op, Op::SinCos(_))));
+    let sincos = if uses_sincos {
+        let mut sc = tera::Context::new();
+        sc.insert("name", &prefix);
+        tera.render("sincos", &sc).map_err(backend_err)?
+    } else {
+        String::new()
+    };
+    ctx.insert("sincos", &sincos);
+    let c = tera.render("control.c", &ctx).map_err(backend_err)?;
+    Ok(vec![(format!("{}_control.h", unit.name), h), (format!("{}_control.c", unit.name), c)])
+}

@@ -1,0 +1,79 @@
+//! The seed's backstepping baseline: z1 = e, α = −c1 z1, z2 = ė − α, α̇ = −c1 (z2 − c1 z1),
+//! u = B⁻¹ [−c2 z2 − c0 z1 + M(q) (q̈_ref + α̇) + C(q, q̇) (q̇_ref + α) + G(q)], with optional gain
+//! ramps on c0, c1, c2. No state besides the ramps.
+
+use super::{ControlLaw, KernelCx};
+use crate::control::design::{Design, RampDesign};
+use crate::derive::{coriolis_times, rnea};
+use crate::ir::Sym;
+use armgen_runtime::reference::control as rc;
+use nalgebra::DVector;
+
+/// The backstepping law.
+pub struct Backstepping;
+
+impl ControlLaw for Backstepping {
+    fn id(&self) -> &'static str {
+        "backstepping"
+    }
+
+    fn type_name(&self) -> &'static str {
+        "Backstepping"
+    }
+
+    fn designed(&self, design: &Design) -> bool {
+        design.backstepping.is_some()
+    }
+
+    fn doc(&self, design: &Design) -> String {
+        let Some(b) = &design.backstepping else { return String::new() };
+        format!(
+            "Backstepping (the seed's law): z1 = e, α = −c1 z1, z2 = ė − α, α̇ = −c1 (z2 − c1 z1), \
+             u = B⁻¹ [−c2 z2 − c0 z1 + M(q) (q̈_ref + α̇) + C(q, q̇) (q̇_ref + α) + G(q)], c0 = {:?}, c1 = {:?}, \
+             c2 = {:?}{}.",
+            b.c0,
+            b.c1,
+            b.c2,
+            super::ramp_doc(&self.ramp_slots(design))
+        )
+    }
+
+    fn ramp_slots(&self, design: &Design) -> Vec<(&'static str, Option<RampDesign>)> {
+        design
+            .backstepping
+            .as_ref()
+            .map_or(Vec::new(), |b| vec![("c0", b.c0_ramp), ("c1", b.c1_ramp), ("c2", b.c2_ramp)])
+    }
+
+    fn torque<'g>(&self, k: &mut KernelCx<'_, 'g>) -> Option<Vec<Sym<'g>>> {
+        let b = k.t.design.backstepping.as_ref()?;
+        let f = k.gain_factors();
+        let (t, n, x) = (&k.t, k.t.n, &k.x);
+        let c0: Vec<Sym> = b.c0.iter().map(|&c| t.lit(c) * f[0]).collect();
+        let c1: Vec<Sym> = b.c1.iter().map(|&c| t.lit(c) * f[1]).collect();
+        let c2: Vec<Sym> = b.c2.iter().map(|&c| t.lit(c) * f[2]).collect();
+        let z1 = &x[..n];
+        let alpha: Vec<Sym> = (0..n).map(|i| -(c1[i] * z1[i])).collect();
+        let z2: Vec<Sym> = (0..n).map(|i| x[n + i] - alpha[i]).collect();
+        let alpha_d: Vec<Sym> = (0..n).map(|i| -(c1[i] * (z2[i] - c1[i] * z1[i]))).collect();
+        // M (q̈_ref + α̇) + G in one pass at zero velocity; C(q, q̇)(q̇_ref + α) by polarisation.
+        let acc: Vec<Sym> = (0..n).map(|i| k.qdd_ref[i] + alpha_d[i]).collect();
+        let mg = rnea(t.model, &k.jt, &t.zeros(), &acc, true);
+        let v: Vec<Sym> = (0..n).map(|i| k.qd_ref[i] + alpha[i]).collect();
+        let cv = coriolis_times(t.model, &k.jt, &k.qd, &v);
+        Some((0..n).map(|i| -(c2[i] * z2[i]) - c0[i] * z1[i] + mg[i] + cv[i]).collect())
+    }
+
+    fn reference(&self, design: &Design) -> Option<rc::Law> {
+        let b = design.backstepping.as_ref()?;
+        let v = |x: &[f64]| DVector::from_vec(x.to_vec());
+        Some(rc::Law::Backstepping {
+            c0: v(&b.c0),
+            c1: v(&b.c1),
+            c2: v(&b.c2),
+            c0_ramp: super::reference_ramp(&b.c0_ramp),
+            c1_ramp: super::reference_ramp(&b.c1_ramp),
+            c2_ramp: super::reference_ramp(&b.c2_ramp),
+        })
+    }
+}

@@ -1,0 +1,71 @@
+//! The PD baseline: u = B⁻¹ [−Kp(t) e − Kd(t) ė (+ G(q))], with optional gain ramps
+//! K(t) = K (a + b (1 − ρ^t)). No state besides the ramps.
+
+use super::{ControlLaw, KernelCx};
+use crate::control::design::{Design, RampDesign};
+use crate::derive::rnea;
+use crate::ir::Sym;
+use armgen_runtime::reference::control as rc;
+use nalgebra::DVector;
+
+/// The PD law.
+pub struct Pd;
+
+impl ControlLaw for Pd {
+    fn id(&self) -> &'static str {
+        "pd"
+    }
+
+    fn type_name(&self) -> &'static str {
+        "Pd"
+    }
+
+    fn designed(&self, design: &Design) -> bool {
+        design.pd.is_some()
+    }
+
+    fn doc(&self, design: &Design) -> String {
+        let Some(p) = &design.pd else { return String::new() };
+        format!(
+            "PD: u = B⁻¹ [−Kp(t) e − Kd(t) ė{}], Kp = {:?}, Kd = {:?}{}.",
+            if p.gravity_compensation { " + G(q)" } else { "" },
+            p.kp,
+            p.kd,
+            super::ramp_doc(&[("Kp", p.kp_ramp), ("Kd", p.kd_ramp)])
+        )
+    }
+
+    fn ramp_slots(&self, design: &Design) -> Vec<(&'static str, Option<RampDesign>)> {
+        design.pd.as_ref().map_or(Vec::new(), |p| vec![("kp", p.kp_ramp), ("kd", p.kd_ramp)])
+    }
+
+    fn torque<'g>(&self, k: &mut KernelCx<'_, 'g>) -> Option<Vec<Sym<'g>>> {
+        let pd = k.t.design.pd.as_ref()?;
+        let f = k.gain_factors();
+        let (t, n, x) = (&k.t, k.t.n, &k.x);
+        let grav = if pd.gravity_compensation { Some(rnea(t.model, &k.jt, &t.zeros(), &t.zeros(), true)) } else { None };
+        Some(
+            (0..n)
+                .map(|i| {
+                    let u = -(t.lit(pd.kp[i]) * x[i] * f[0]) - t.lit(pd.kd[i]) * x[n + i] * f[1];
+                    match &grav {
+                        Some(gr) => u + gr[i],
+                        None => u,
+                    }
+                })
+                .collect(),
+        )
+    }
+
+    fn reference(&self, design: &Design) -> Option<rc::Law> {
+        let p = design.pd.as_ref()?;
+        let v = |x: &[f64]| DVector::from_vec(x.to_vec());
+        Some(rc::Law::Pd {
+            kp: v(&p.kp),
+            kd: v(&p.kd),
+            kp_ramp: super::reference_ramp(&p.kp_ramp),
+            kd_ramp: super::reference_ramp(&p.kd_ramp),
+            gravity_compensation: p.gravity_compensation,
+        })
+    }
+}
