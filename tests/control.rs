@@ -132,10 +132,10 @@ fn generated_rust_c_and_reference_agree_over_step_sequences() {
             let k = kind(law);
             let refi: Impl = reference_impl(reference(&e), design.reference_common(), design.reference_law(k).unwrap());
             let n = design.dof;
-            let ramps = k.ramps(&design).len();
+            let ramps = armgen::control::law::ramps(k.law(), &design).len();
             // init agrees.
             let (ir, ic, iref) = ((rust.init)(), (c.init)(), (refi.init)());
-            let obs = k.has_observer();
+            let obs = k == Kind::Hofa;
             compare(&format!("{robot} {law} init Rust vs C"), &ir, &ic, 0.0, obs);
             compare(&format!("{robot} {law} init Rust vs reference"), &ir, &iref, 0.0, obs);
             let mut r = Rand { rng: rand_chacha::ChaCha8Rng::seed_from_u64(17), states: States::new(&e, 99) };

@@ -274,6 +274,11 @@ fn lt(a: f64, b: f64) -> bool {
     a < b
 }
 
+/// `a <= b`, false when either is NaN.
+fn le(a: f64, b: f64) -> bool {
+    a <= b
+}
+
 struct Checker<'a> {
     cx: Ctx<'a>,
     model: &'a Model,
@@ -307,7 +312,7 @@ pub fn design(spec: &Spec, model: &Model, reference: &Reference, robot: &Path) -
             a.view_mut((0, 0), (n, n)).copy_from(&(-kp));
             a.view_mut((0, n), (n, n)).copy_from(&(-kd));
             let eig = complex_eigs(&closed_loop(&a));
-            if let Some(bad) = eig.iter().find(|l| l.re >= 0.0) {
+            if let Some(bad) = eig.iter().find(|l| !lt(l.re, 0.0)) {
                 return Err(ck.cx.err(
                     "computed_torque.kp",
                     format!(
@@ -318,7 +323,7 @@ pub fn design(spec: &Spec, model: &Model, reference: &Reference, robot: &Path) -
                 ));
             }
             let rho = spectral_radius(&zoh_matrix(&a, dt));
-            if rho >= 1.0 {
+            if !lt(rho, 1.0) {
                 return Err(ck.cx.err(
                     "computed_torque.kd",
                     format!("the sampled loop at dt = {dt} s is unstable (spectral radius {rho:.6})"),
@@ -344,7 +349,7 @@ pub fn design(spec: &Spec, model: &Model, reference: &Reference, robot: &Path) -
         c1_ramp: rate(&b.c1_ramp),
         c2_ramp: rate(&b.c2_ramp),
     });
-    Ok(Design {
+    let design = Design {
         spec: spec.path.clone(),
         dof: n,
         dt,
@@ -359,11 +364,84 @@ pub fn design(spec: &Spec, model: &Model, reference: &Reference, robot: &Path) -
         pd,
         backstepping,
         notes: ck.notes,
-    })
+    };
+    check_finite(&design, model, &ck.cx)?;
+    Ok(design)
 }
 
+/// Every number derived from the spec is finite: Ā, Y, dt Y, B⁻¹, the ramp rates, and every
+/// constant of the traced kernels (products of gains, ramp factors and dt are folded there, and
+/// an overflow would print `inf`, which is not a C or Rust literal). Fails closed on NaN.
+fn check_finite(design: &Design, model: &Model, cx: &Ctx<'_>) -> Result<()> {
+    let bad = |m: &DMatrix<f64>| m.iter().copied().find(|x| !x.is_finite());
+    let fix_gains = "give gains, ramps and dt of moderate size (every product of them must stay finite in f64)";
+    let matrices: [(&str, &str, Option<&DMatrix<f64>>); 4] = [
+        ("hofa.eigenvalues", "Ā = Z F² V⁻¹", Some(&design.hofa.abar)),
+        ("observer.mp", "the observer gain c m_p", Some(&design.observer.y)),
+        ("computed_torque.kp", "the computed-torque gains", Some(&design.ct_abar)),
+        ("input_matrix", "B⁻¹", design.input_matrix_inv.as_ref()),
+    ];
+    for (key, what, m) in matrices {
+        if let Some(x) = m.and_then(bad) {
+            return Err(cx.err(key, format!("{what} has the entry {x}"), fix_gains));
+        }
+    }
+    if let Some(x) = bad(&(&design.observer.y * design.dt)) {
+        return Err(cx.err("dt", format!("dt c m_p has the entry {x}"), "give dt in s, e.g. 0.001"));
+    }
+    for kind in super::Kind::ALL.iter().filter(|k| k.designed(design)) {
+        let law = kind.law();
+        if let Some((name, r)) = super::law::ramps(law, design).into_iter().find(|(_, r)| !r.rate.is_finite()) {
+            return Err(cx.err(
+                &format!("{}.{name}_ramp", law.spec_key()),
+                format!("the per-step ramp factor ρ^dt is {}", r.rate),
+                fix_gains,
+            ));
+        }
+        if let Some((key, what, x)) = law.derived_numbers(design).into_iter().find(|(_, _, x)| !x.is_finite()) {
+            return Err(cx.err(&key, format!("{what} is {x}"), fix_gains));
+        }
+        let mut kernels: Vec<_> = super::law::trace(law, model, design, "").into_iter().map(|t| t.kernel).collect();
+        kernels.extend(law.extras(model, design));
+        for f in &kernels {
+            if let Some(x) = non_finite_constant(f) {
+                return Err(cx.err(
+                    law.spec_key(),
+                    format!(
+                        "the traced {} law contains the constant {x}: a product of its gains, ramp factors, \
+                         limits or dt overflows f64",
+                        law.id()
+                    ),
+                    fix_gains,
+                ));
+            }
+        }
+    }
+    if let Some(x) = super::trace::safe_torque(model, design).as_ref().and_then(non_finite_constant) {
+        return Err(cx.err("input_matrix", format!("the safe-torque kernel contains the constant {x}"), fix_gains));
+    }
+    Ok(())
+}
+
+/// The first non-finite literal of `f`.
+fn non_finite_constant(f: &crate::ir::schedule::Function) -> Option<f64> {
+    use crate::ir::schedule::Operand;
+    let ops = f.body.iter().flat_map(|s| s.op.operands().into_iter().flatten()).chain(f.stores.iter().map(|s| s.value));
+    ops.filter_map(|o| match o {
+        Operand::Const(v) => Some(v),
+        _ => None,
+    })
+    .find(|v| !v.is_finite())
+}
+
+/// Largest |λ|; NaN when any eigenvalue is NaN (`f64::max` would drop it), so that a check
+/// written `!(radius < 1.0)` fails closed.
 fn spectral_radius(m: &DMatrix<f64>) -> f64 {
-    complex_eigs(m).iter().fold(0.0f64, |r, z| r.max(z.norm()))
+    radius(&complex_eigs(m))
+}
+
+fn radius(eig: &[Complex<f64>]) -> f64 {
+    eig.iter().fold(0.0f64, |r, z| if r.is_nan() || z.norm().is_nan() { f64::NAN } else { r.max(z.norm()) })
 }
 
 impl Checker<'_> {
@@ -557,8 +635,8 @@ impl Checker<'_> {
         // 5. The sampled loop: ë = Ā x_k held over each sample.
         let phi = zoh_matrix(&abar, dt);
         let sig = complex_eigs(&phi);
-        let zoh_radius = sig.iter().fold(0.0f64, |r, z| r.max(z.norm()));
-        if zoh_radius >= 1.0 {
+        let zoh_radius = radius(&sig);
+        if !lt(zoh_radius, 1.0) {
             let fastest = eigenvalues.iter().fold(0.0f64, |m, l| m.max(l.norm()));
             return Err(self.cx.err(
                 "dt",
@@ -618,7 +696,7 @@ impl Checker<'_> {
         };
         // m_p symmetric positive definite.
         let asym = (&mp - mp.transpose()).abs().max();
-        if asym > 1e-12 * mp.abs().max() {
+        if !le(asym, 1e-12 * mp.abs().max()) {
             return Err(self.cx.err(
                 "observer.mp",
                 format!("m_p is not symmetric (largest |m_p − m_pᵀ| entry {asym:.3e})"),
@@ -708,7 +786,7 @@ impl Checker<'_> {
             let minv = m.clone().try_inverse().unwrap_or_else(|| DMatrix::from_element(n, n, f64::NAN));
             let l = &y * minv;
             for z in complex_eigs(&l) {
-                if !lt(0.0, z.re) || z.im.abs() > 1e-6 * z.norm() {
+                if !lt(0.0, z.re) || !le(z.im.abs(), 1e-6 * z.norm()) {
                     return Err(self.cx.err(
                         "observer.mp",
                         format!(
@@ -769,7 +847,8 @@ impl Checker<'_> {
                 let s = &two_y - (&mdot + mdot.transpose()) * 0.5;
                 let lmin = s.symmetric_eigenvalues().iter().fold(f64::INFINITY, |m, &x| m.min(x));
                 let rel = lmin / top;
-                if rel < worst.0 {
+                // A NaN margin is kept (and fails the check): `rel < worst` alone would skip it.
+                if !worst.0.is_nan() && !le(worst.0, rel) {
                     worst = (rel, (q.clone(), qd, lmin));
                 }
             }

@@ -346,8 +346,8 @@ impl Ctx<'_> {
 
     fn ramp(&self, key: &str, r: Option<RawRamp>) -> Result<Option<Ramp>> {
         let Some(r) = r else { return Ok(None) };
-        if ![r.a, r.b, r.rho].iter().all(|x| x.is_finite()) {
-            return Err(self.err(key, "a, b and rho must be finite", "give finite numbers"));
+        if ![r.a, r.b, r.rho, r.a + r.b].iter().all(|x| x.is_finite()) {
+            return Err(self.err(key, "a, b, rho and a + b must be finite", "give finite numbers of moderate size"));
         }
         if !(r.rho > 0.0 && r.rho <= 1.0) {
             return Err(self.err(
@@ -369,6 +369,30 @@ impl Ctx<'_> {
         }
         Ok(Some(Ramp { a: r.a, b: r.b, rho: r.rho }))
     }
+}
+
+/// The raw spec, or a TOML error with its position and a `fix:` line: malformed TOML, an unknown
+/// or missing key, or a value of the wrong type.
+fn parse_raw(text: &str, path: &Path) -> Result<Raw> {
+    let at = |e: &toml::de::Error| e.span().map(|s| crate::error::Location::of_offset(text, s.start));
+    if let Err(e) = toml::from_str::<toml::Table>(text) {
+        let problem = format!("not well-formed: {}", e.message());
+        return Err(
+            Error::robot(path, "TOML", problem, "correct the TOML syntax at this position (toml.io)").at(at(&e))
+        );
+    }
+    toml::from_str(text).map_err(|e| {
+        let msg = e.message().trim().to_string();
+        let fix = if msg.starts_with("unknown field") {
+            "remove the key or correct its spelling (the spec format is documented in \
+             urdf/sagittarius.control.toml and the armgen::control::spec docs)"
+        } else if msg.starts_with("missing field") {
+            "add the key (e.g. dt = 0.001 for the sample period in s)"
+        } else {
+            "write the value with the type the key needs (a number, a list of numbers, a boolean or a string)"
+        };
+        Error::robot(path, "controller spec", msg, fix).at(at(&e))
+    })
 }
 
 impl Spec {
@@ -397,7 +421,7 @@ impl Spec {
 
     /// Parses spec text (`path` is used in messages).
     pub fn parse(text: &str, path: &Path, model: &Model) -> Result<Spec> {
-        let raw: Raw = toml::from_str(text).map_err(|e| Error::Syntax { path: path.into(), message: e.to_string() })?;
+        let raw = parse_raw(text, path)?;
         let cx = Ctx { path };
         let n = model.dof();
         if !(raw.dt.is_finite() && raw.dt > 0.0) {

@@ -21,6 +21,10 @@ impl ControlLaw for Backstepping {
         "Backstepping"
     }
 
+    fn spec_key(&self) -> &'static str {
+        "backstepping"
+    }
+
     fn designed(&self, design: &Design) -> bool {
         design.backstepping.is_some()
     }
@@ -43,6 +47,14 @@ impl ControlLaw for Backstepping {
             .backstepping
             .as_ref()
             .map_or(Vec::new(), |b| vec![("c0", b.c0_ramp), ("c1", b.c1_ramp), ("c2", b.c2_ramp)])
+    }
+
+    fn derived_numbers(&self, design: &Design) -> Vec<(String, String, f64)> {
+        let Some(b) = &design.backstepping else { return Vec::new() };
+        let mut v = super::ramped("backstepping.c0", &b.c0, &b.c0_ramp, 1);
+        v.extend(super::ramped("backstepping.c1", &b.c1, &b.c1_ramp, 2)); // α̇ has c1²
+        v.extend(super::ramped("backstepping.c2", &b.c2, &b.c2_ramp, 1));
+        v
     }
 
     fn torque<'g>(&self, k: &mut KernelCx<'_, 'g>) -> Option<Vec<Sym<'g>>> {

@@ -20,6 +20,10 @@ impl ControlLaw for Ct {
         "Ct"
     }
 
+    fn spec_key(&self) -> &'static str {
+        "computed_torque"
+    }
+
     fn designed(&self, _design: &Design) -> bool {
         true
     }

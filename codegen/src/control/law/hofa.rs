@@ -26,6 +26,10 @@ impl ControlLaw for Hofa {
         "Hofa"
     }
 
+    fn spec_key(&self) -> &'static str {
+        "hofa"
+    }
+
     fn designed(&self, _design: &Design) -> bool {
         true
     }

@@ -26,6 +26,8 @@ pub trait ControlLaw: Sync {
     fn id(&self) -> &'static str;
     /// Rust type name of the generated controller.
     fn type_name(&self) -> &'static str;
+    /// The spec section (TOML table) of the law's gains, named in error messages.
+    fn spec_key(&self) -> &'static str;
     /// True when `design` contains this law.
     fn designed(&self, design: &Design) -> bool;
     /// One-paragraph description of the law with its constants (generated documentation).
@@ -33,6 +35,11 @@ pub trait ControlLaw: Sync {
     /// The law's gain-ramp slots in state order (`None`: that gain has no ramp). The kernel gets
     /// one factor per slot, [`KernelCx::gain_factors`].
     fn ramp_slots(&self, _design: &Design) -> Vec<(&'static str, Option<RampDesign>)> {
+        Vec::new()
+    }
+    /// Numbers the law derives from its gains at run time, at their largest (e.g. a gain times
+    /// its ramp's largest factor), as (spec key, what, value): the design refuses non-finite ones.
+    fn derived_numbers(&self, _design: &Design) -> Vec<(String, String, f64)> {
         Vec::new()
     }
     /// Traces the law's joint torque (before B⁻¹ and clipping) into `k`, declaring the state it
@@ -49,6 +56,24 @@ pub trait ControlLaw: Sync {
 /// The ramps that exist, with their names, in state order.
 pub fn ramps(law: &dyn ControlLaw, design: &Design) -> Vec<(&'static str, RampDesign)> {
     law.ramp_slots(design).into_iter().filter_map(|(n, r)| r.map(|r| (n, r))).collect()
+}
+
+/// The largest factor a + b (1 − ρ^t) of a ramp over t ≥ 0 (1 without a ramp).
+pub fn max_factor(r: &Option<RampDesign>) -> f64 {
+    r.map_or(1.0, |r| r.ramp.a.max(r.ramp.a + r.ramp.b))
+}
+
+/// `gains[i] · max_factor(ramp)` for every joint, as [`ControlLaw::derived_numbers`] entries.
+pub fn ramped(key: &str, gains: &[f64], ramp: &Option<RampDesign>, power: i32) -> Vec<(String, String, f64)> {
+    let f = max_factor(ramp);
+    gains
+        .iter()
+        .enumerate()
+        .map(|(i, &g)| {
+            let what = if power == 1 { format!("entry {i} times its largest ramp factor") } else { format!("entry {i} times its largest ramp factor, to the power {power}") };
+            (key.to_string(), what, (g * f).powi(power))
+        })
+        .collect()
 }
 
 /// "; ramps K(t) = K (a + b (1 − ρ^t)), …" for the ramps that exist (empty without any).

@@ -20,6 +20,10 @@ impl ControlLaw for Pd {
         "Pd"
     }
 
+    fn spec_key(&self) -> &'static str {
+        "pd"
+    }
+
     fn designed(&self, design: &Design) -> bool {
         design.pd.is_some()
     }
@@ -37,6 +41,13 @@ impl ControlLaw for Pd {
 
     fn ramp_slots(&self, design: &Design) -> Vec<(&'static str, Option<RampDesign>)> {
         design.pd.as_ref().map_or(Vec::new(), |p| vec![("kp", p.kp_ramp), ("kd", p.kd_ramp)])
+    }
+
+    fn derived_numbers(&self, design: &Design) -> Vec<(String, String, f64)> {
+        let Some(p) = &design.pd else { return Vec::new() };
+        let mut v = super::ramped("pd.kp", &p.kp, &p.kp_ramp, 1);
+        v.extend(super::ramped("pd.kd", &p.kd, &p.kd_ramp, 1));
+        v
     }
 
     fn torque<'g>(&self, k: &mut KernelCx<'_, 'g>) -> Option<Vec<Sym<'g>>> {
