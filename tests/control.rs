@@ -1327,3 +1327,219 @@ fn timing() {
     );
     println!("  C:    inverse_dynamics {c_id:.1}, hofa_step {c_hofa:.1} ({:.2}x)", c_hofa / c_id);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Hardening of the printed C: fast-math builds, robots whose safe torque ignores q.
+// ---------------------------------------------------------------------------------------------
+
+/// The strict flags the generated C is compiled with everywhere.
+const STRICT: [&str; 9] = [
+    "-std=c99",
+    "-Wall",
+    "-Wextra",
+    "-Wpedantic",
+    "-Wconversion",
+    "-Wdouble-promotion",
+    "-Wshadow",
+    "-Wcast-qual",
+    "-Werror",
+];
+
+fn run_cmd(cmd: &mut std::process::Command) -> String {
+    let out = cmd.output().unwrap_or_else(|e| panic!("cannot run {cmd:?}: {e}"));
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "{cmd:?} failed:\n{text}");
+    text
+}
+
+fn have(compiler: &str) -> bool {
+    std::process::Command::new(compiler).arg("--version").output().is_ok_and(|o| o.status.success())
+}
+
+/// A C harness (compiled without fast-math) that steps every sagittarius controller once with
+/// finite inputs, then with a NaN in q, in q̇ and in the reference, and checks the status bit and
+/// that tau is the safe torque: gravity compensation at the last finite q (the committed spec has
+/// no torque limits), from the generated `sagittarius_gravity`.
+const FAST_MATH_HARNESS: &str = r#"
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include "sagittarius_control.h"
+
+static int check(const char *law, const char *what, uint32_t st, const double tau[6], const double g[6])
+{
+    int i, bad = 0;
+    if (!(st & SAGITTARIUS_STATUS_NONFINITE_INPUT)) {
+        printf("%s, %s: status %u lacks NONFINITE_INPUT\n", law, what, (unsigned)st);
+        bad = 1;
+    }
+    for (i = 0; i < 6; ++i) {
+        double d = tau[i] - g[i];
+        if (!(d <= 1e-9 * (1.0 + fabs(g[i])) && -d <= 1e-9 * (1.0 + fabs(g[i])))) {
+            printf("%s, %s: tau[%d] = %g, safe torque %g\n", law, what, i, tau[i], g[i]);
+            bad = 1;
+        }
+    }
+    return bad;
+}
+
+#define RUN(law, extra)                                                                      \
+    do {                                                                                     \
+        sagittarius_##law##_state s;                                                         \
+        uint32_t st;                                                                         \
+        int k;                                                                               \
+        sagittarius_##law##_init(&s);                                                        \
+        st = sagittarius_##law##_step(&s, q, qd, q_ref, qd, zero, tau extra);                \
+        if (st & 6u) {                                                                       \
+            printf(#law ": finite step rejected (%u)\n", (unsigned)st);                      \
+            bad = 1;                                                                         \
+        }                                                                                    \
+        for (k = 0; k < 3; ++k) {                                                            \
+            double bq[6], bqd[6], bref[6];                                                   \
+            memcpy(bq, q, sizeof bq);                                                        \
+            memcpy(bqd, qd, sizeof bqd);                                                     \
+            memcpy(bref, q_ref, sizeof bref);                                                \
+            if (k == 0) bq[1] = NAN;                                                         \
+            if (k == 1) bqd[4] = INFINITY;                                                   \
+            if (k == 2) bref[0] = NAN;                                                       \
+            st = sagittarius_##law##_step(&s, bq, bqd, bref, qd, zero, tau extra);           \
+            bad |= check(#law, k == 0 ? "NaN q" : k == 1 ? "inf qd" : "NaN q_ref", st, tau, g); \
+        }                                                                                    \
+    } while (0)
+
+int main(void)
+{
+    const double q[6] = {0.3, -0.7, 1.1, 0.2, -0.4, 0.9};
+    const double qd[6] = {0.1, 0.2, -0.3, 0.4, -0.5, 0.6};
+    const double q_ref[6] = {0.2, -0.6, 1.0, 0.1, -0.3, 0.8};
+    const double zero[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    double g[6], tau[6], dh[6];
+    int bad = 0;
+    sagittarius_gravity(q, g);
+    RUN(hofa, , dh);
+    RUN(ct, );
+    RUN(pd, );
+    RUN(backstepping, );
+    printf(bad ? "FAILED\n" : "guards hold\n");
+    return bad;
+}
+"#;
+
+/// Built with `gcc -O2 -ffast-math` and `clang -Ofast`, the generated controllers still reject a
+/// NaN or infinite input and output the safe torque: the finiteness guards test bit patterns,
+/// which fast-math cannot assume away (it may fold `isfinite` to 1).
+#[test]
+fn fast_math_builds_keep_the_finiteness_guards() {
+    let gen = root().join("generated/c");
+    let dir = tempdir().join("fast_math");
+    std::fs::create_dir_all(&dir).unwrap();
+    let harness = dir.join("harness.c");
+    std::fs::write(&harness, FAST_MATH_HARNESS).unwrap();
+    let mut ran = 0;
+    for (cc, flags) in [("gcc", &["-O2", "-ffast-math"][..]), ("clang", &["-Ofast"][..])] {
+        if !have(cc) {
+            assert!(cc != "gcc", "gcc is needed for this test");
+            println!("{cc} not installed: skipped");
+            continue;
+        }
+        let mut objs = Vec::new();
+        for src in ["sagittarius.c", "sagittarius_control.c"] {
+            let obj = dir.join(format!("{cc}_{src}.o"));
+            run_cmd(
+                std::process::Command::new(cc)
+                    .args(STRICT)
+                    .args(flags)
+                    .arg("-c")
+                    .arg(gen.join(src))
+                    .arg("-o")
+                    .arg(&obj),
+            );
+            objs.push(obj);
+        }
+        let exe = dir.join(format!("{cc}_harness"));
+        run_cmd(
+            std::process::Command::new(cc)
+                .args(["-std=c99", "-O0", "-I"])
+                .arg(&gen)
+                .arg(&harness)
+                .args(&objs)
+                .arg("-o")
+                .arg(&exe)
+                .arg("-lm"),
+        );
+        let out = run_cmd(&mut std::process::Command::new(&exe));
+        println!("{cc} {}: {}", flags.join(" "), out.trim());
+        assert!(out.contains("guards hold"), "{out}");
+        ran += 1;
+    }
+    assert!(ran >= 1);
+}
+
+/// An all-prismatic robot's gravity does not depend on q, so its safe-torque kernel ignores q:
+/// the default controller must still compile under the strict flags (gcc and clang) and its Rust
+/// must mark the parameter unused.
+#[test]
+fn all_prismatic_default_controller_compiles_strict() {
+    const URDF: &str = r#"<?xml version="1.0"?>
+<robot name="gantry">
+  <link name="base"/>
+  <link name="carriage">
+    <inertial><origin xyz="0 0 0"/><mass value="2.0"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+  </link>
+  <link name="slide">
+    <inertial><origin xyz="0.1 0 0"/><mass value="1.0"/><inertia ixx="0.005" iyy="0.005" izz="0.005" ixy="0" ixz="0" iyz="0"/></inertial>
+  </link>
+  <joint name="x" type="prismatic">
+    <parent link="base"/><child link="carriage"/><origin xyz="0 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="-1" upper="1" effort="100" velocity="1"/>
+  </joint>
+  <joint name="z" type="prismatic">
+    <parent link="carriage"/><child link="slide"/><origin xyz="0 0 0.2"/><axis xyz="0 0 1"/>
+    <limit lower="-0.5" upper="0.5" effort="100" velocity="1"/>
+  </joint>
+</robot>
+"#;
+    let dir = tempdir().join("prismatic");
+    std::fs::create_dir_all(&dir).unwrap();
+    let urdf = dir.join("gantry.urdf");
+    std::fs::write(&urdf, URDF).unwrap();
+    let mut gen = armgen::Generator::from_file(&urdf).unwrap();
+    gen.default_controller().unwrap();
+    let out = gen.generate().unwrap();
+    out.write(&dir).unwrap();
+    let c = out.files.iter().find(|f| f.name == "gantry_control.c").expect("controller C");
+    assert!(c.contents.contains("(void)q;"), "the safe torque ignores q and should say so");
+    let rs = out.files.iter().find(|f| f.name == "gantry_control.rs").expect("controller Rust");
+    assert!(rs.contents.contains("fn safe_torque(\n        _q: &[f64; DOF]"), "{}", &rs.contents[..2000]);
+    for cc in ["gcc", "clang"] {
+        if !have(cc) {
+            assert!(cc != "gcc", "gcc is needed for this test");
+            continue;
+        }
+        for src in ["gantry.c", "gantry_control.c"] {
+            run_cmd(
+                std::process::Command::new(cc)
+                    .args(STRICT)
+                    .arg("-c")
+                    .arg(dir.join(src))
+                    .arg("-o")
+                    .arg(dir.join(format!("{cc}_{src}.o"))),
+            );
+        }
+    }
+}
+
+/// Controllers are f64 only: an f32 generation with a controller spec produces the f32 dynamics,
+/// no controller, and a warning saying so.
+#[test]
+fn f32_generation_skips_the_controller_with_a_warning() {
+    let e = entry("sagittarius");
+    let mut gen = armgen::Generator::from_description(description(&e));
+    gen.controller(spec_path("sagittarius")).unwrap();
+    gen.precision(armgen::back::Precision::F32);
+    let out = gen.generate().unwrap();
+    assert!(out.control.is_none());
+    assert!(out.files.iter().all(|f| !f.name.contains("_control")), "{:?}", out.files.iter().map(|f| &f.name).collect::<Vec<_>>());
+    assert!(out.files.iter().any(|f| f.name == "sagittarius.c" && f.contents.contains("float")));
+    assert!(out.warnings.iter().any(|w| w.contains("f64 only") && w.contains("skipped")), "{:?}", out.warnings);
+}

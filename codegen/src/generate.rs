@@ -197,16 +197,20 @@ impl Generator {
             joints: model.joint_names(),
             functions: dynamics_functions(&model),
         };
+        let mut warnings = self.desc.warnings.clone();
         let control = match &self.controller {
             None => None,
+            // Controllers are f64 only (until f32 controllers exist): the dynamics are generated
+            // and the controller is skipped, with a warning.
+            Some(_) if self.precision != Precision::F64 => {
+                warnings.push(
+                    "controllers are generated in f64 only: skipped the controller of this f32 output \
+                     (generate with --precision f64 for <name>_control.*)"
+                        .into(),
+                );
+                None
+            }
             Some(design) => {
-                if self.precision != Precision::F64 {
-                    return Err(Error::Option {
-                        option: "--precision".into(),
-                        problem: "controllers are generated in f64 only".into(),
-                        fix: "use --precision f64, or generate the dynamics without a controller".into(),
-                    });
-                }
                 let spec = design
                     .spec
                     .as_ref()
@@ -240,7 +244,7 @@ impl Generator {
                 files.extend(printed.into_iter().map(|(name, contents)| File { name, contents }));
             }
         }
-        Ok(Output { files, unit, model, warnings: self.desc.warnings.clone(), control })
+        Ok(Output { files, unit, model, warnings, control })
     }
 }
 
