@@ -7,6 +7,7 @@
 #include "planar2_control.h"
 
 #include <math.h>
+#include <string.h>
 
 /*
  * sin(x) and cos(x) in one call, without libm for |x| <= 1e5: x is reduced by pi/2 with a
@@ -39,11 +40,16 @@ static void planar2_control_sincos(double x, double *s, double *c)
     }
 }
 
+/* 1 when no x[i] is NaN or infinite. Tested on the bit pattern (exponent bits all ones means
+ * NaN or infinity) rather than with isfinite(), which -ffast-math / -Ofast may fold to 1. */
 static int planar2_all_finite(const double *x, int n)
 {
+    const uint64_t exponent = UINT64_C(0x7ff0000000000000);
     int i;
     for (i = 0; i < n; ++i) {
-        if (!isfinite(x[i])) {
+        uint64_t bits;
+        memcpy(&bits, &x[i], sizeof bits);
+        if ((bits & exponent) == exponent) {
             return 0;
         }
     }

@@ -4,7 +4,8 @@
  * Tracking controllers of "sagittarius" (6 DOF).
  * Joint order (every array below): joint1, joint2, joint3, joint4, joint5, joint6.
  * Units: SI (rad, m, s, N, N m). C99, no heap, no recursion, no global mutable state, no matrix
- * inversion; <math.h> and <stdint.h> only.
+ * inversion; <math.h>, <stdint.h> and <string.h> (memcpy) only. The finiteness guards test bit
+ * patterns, so they hold under -ffast-math too.
  *
  * Usage, once per sample period SAGITTARIUS_CONTROL_DT (zero-order hold: apply tau until the next
  * call; the disturbance observer assumes exactly that):
