@@ -1383,6 +1383,7 @@ static int check(const char *law, const char *what, uint32_t st, const double ta
     return bad;
 }
 
+#define WITH_D_HAT , dh
 #define RUN(law, extra)                                                                      \
     do {                                                                                     \
         sagittarius_##law##_state s;                                                         \
@@ -1416,7 +1417,7 @@ int main(void)
     double g[6], tau[6], dh[6];
     int bad = 0;
     sagittarius_gravity(q, g);
-    RUN(hofa, , dh);
+    RUN(hofa, WITH_D_HAT);
     RUN(ct, );
     RUN(pd, );
     RUN(backstepping, );
@@ -1542,4 +1543,29 @@ fn f32_generation_skips_the_controller_with_a_warning() {
     assert!(out.files.iter().all(|f| !f.name.contains("_control")), "{:?}", out.files.iter().map(|f| &f.name).collect::<Vec<_>>());
     assert!(out.files.iter().any(|f| f.name == "sagittarius.c" && f.contents.contains("float")));
     assert!(out.warnings.iter().any(|w| w.contains("f64 only") && w.contains("skipped")), "{:?}", out.warnings);
+}
+
+/// Every derived number is checked finite and every check fails closed on NaN: a huge dt (whose
+/// sampled loop has NaN eigenvalues), gains whose ramped products overflow, and malformed TOML
+/// all give an error naming the file, the key and a fix.
+#[test]
+fn check_derived_numbers_finite_and_toml_errors() {
+    // dt = 1e100: the sampled loop's spectral radius is NaN; `NaN >= 1` is false, so the check
+    // must ask for the good case.
+    let t = with_line(&seed_spec(), "dt =", "dt = 1e100");
+    expect(&spec_error(&t), &["bad.control.toml", "key `dt`", "spectral radius NaN"]);
+    // Kp times its largest ramp factor overflows.
+    let t = with_line(&seed_spec(), "kp =", "kp = [1e200, 1600.0, 400.0, 100.0, 40.0, 20.0]");
+    let t = with_line(&t, "kp_ramp", "kp_ramp = { a = 0.0, b = 1e200, rho = 0.2 }");
+    expect(&spec_error(&t), &["key `pd.kp`", "entry 0", "inf"]);
+    // Backstepping's α̇ has c1²: 1e200² overflows.
+    let t = with_line(&seed_spec(), "c1 =", "c1 = [1e200, 300.0, 3.0, 0.03, 15.0, 0.3]");
+    expect(&spec_error(&t), &["key `backstepping.c1`", "entry 0", "inf"]);
+    // a + b of a ramp overflows by itself.
+    let t = with_line(&seed_spec(), "kd_ramp", "kd_ramp = { a = 1e308, b = 1e308, rho = 0.2 }");
+    expect(&spec_error(&t), &["key `pd.kd_ramp`", "finite"]);
+    // TOML syntax errors and schema errors name the position and carry a fix.
+    expect(&spec_error("dt = 0.001\n[hofa\n"), &["bad.control.toml:2:", "not well-formed", "TOML syntax"]);
+    expect(&spec_error("dt = \"fast\"\n"), &["bad.control.toml:1:", "invalid type"]);
+    expect(&spec_error("torque_limits = false\n"), &["bad.control.toml", "missing field `dt`"]);
 }
