@@ -15,7 +15,12 @@
 //! Every failure is an [`Error::Robot`] naming the spec file and key, the offending value and a
 //! fix. Nothing is written on failure: the design runs before any output is generated.
 
+use super::law::{backstepping, ct, pd};
 use super::spec::{Ctx, Ramp, SafeTorque, Spec, TorqueLimits};
+
+pub use backstepping::BacksteppingDesign;
+pub use ct::CtDesign;
+pub use pd::PdDesign;
 use crate::error::{Error, Result};
 use crate::model::{Model, Motion};
 use armgen_runtime::reference::Model as Reference;
@@ -37,6 +42,11 @@ pub const EIGEN_TOL: f64 = 1e-9;
 pub const DEFAULT_SPEED: f64 = std::f64::consts::TAU;
 /// Random joint positions sampled by the observer checks.
 pub const OBSERVER_STATES: usize = 128;
+
+/// The ramp of a spec with its per-step factor ρ^dt.
+pub fn ramp_design(r: &Option<Ramp>, dt: f64) -> Option<RampDesign> {
+    r.map(|ramp| RampDesign { ramp, rate: ramp.rho.powf(dt) })
+}
 
 /// A gain ramp with its per-step factor.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,38 +99,6 @@ pub struct ObserverDesign {
     pub lyapunov_margin: f64,
 }
 
-/// The PD baseline.
-#[derive(Clone, Debug)]
-pub struct PdDesign {
-    /// Kp.
-    pub kp: Vec<f64>,
-    /// Kd.
-    pub kd: Vec<f64>,
-    /// Ramp of Kp.
-    pub kp_ramp: Option<RampDesign>,
-    /// Ramp of Kd.
-    pub kd_ramp: Option<RampDesign>,
-    /// Adds G(q).
-    pub gravity_compensation: bool,
-}
-
-/// The backstepping baseline.
-#[derive(Clone, Debug)]
-pub struct BacksteppingDesign {
-    /// c0.
-    pub c0: Vec<f64>,
-    /// c1.
-    pub c1: Vec<f64>,
-    /// c2.
-    pub c2: Vec<f64>,
-    /// Ramp of c0.
-    pub c0_ramp: Option<RampDesign>,
-    /// Ramp of c1.
-    pub c1_ramp: Option<RampDesign>,
-    /// Ramp of c2.
-    pub c2_ramp: Option<RampDesign>,
-}
-
 /// Everything the controller trace needs, computed and checked.
 #[derive(Clone, Debug)]
 pub struct Design {
@@ -142,10 +120,8 @@ pub struct Design {
     pub hofa: HofaDesign,
     /// Observer.
     pub observer: ObserverDesign,
-    /// Computed-torque gains as Ā_ct = −[Kp Kd] (n × 2n).
-    pub ct_abar: DMatrix<f64>,
-    /// True when the computed-torque gains are HOFA's Ā (no `[computed_torque]` section).
-    pub ct_from_hofa: bool,
+    /// Computed torque.
+    pub ct: CtDesign,
     /// PD baseline.
     pub pd: Option<PdDesign>,
     /// Backstepping baseline.
@@ -160,7 +136,7 @@ pub fn complex_eigs(m: &DMatrix<f64>) -> Vec<Complex<f64>> {
     super::eig::eigenvalues(m)
 }
 
-fn fmt_c(z: Complex<f64>) -> String {
+pub(crate) fn fmt_c(z: Complex<f64>) -> String {
     if z.im == 0.0 {
         format!("{}", z.re)
     } else {
@@ -270,12 +246,12 @@ fn tree_sparse(model: &Model, y: &DMatrix<f64>) -> bool {
 type InputMatrix = (Option<DMatrix<f64>>, Option<DMatrix<f64>>);
 
 /// `a < b`, false when either is NaN (the checks below refuse NaN by asking for the good case).
-fn lt(a: f64, b: f64) -> bool {
+pub(crate) fn lt(a: f64, b: f64) -> bool {
     a < b
 }
 
 /// `a <= b`, false when either is NaN.
-fn le(a: f64, b: f64) -> bool {
+pub(crate) fn le(a: f64, b: f64) -> bool {
     a <= b
 }
 
@@ -305,50 +281,9 @@ pub fn design(spec: &Spec, model: &Model, reference: &Reference, robot: &Path) -
     let limits = ck.limits(spec, input_matrix.is_some())?;
     let hofa = ck.hofa(spec)?;
     let observer = ck.observer(spec)?;
-    let (ct_abar, ct_from_hofa) = match &spec.computed_torque {
-        None => (hofa.abar.clone(), true),
-        Some((kp, kd)) => {
-            let mut a = DMatrix::zeros(n, 2 * n);
-            a.view_mut((0, 0), (n, n)).copy_from(&(-kp));
-            a.view_mut((0, n), (n, n)).copy_from(&(-kd));
-            let eig = complex_eigs(&closed_loop(&a));
-            if let Some(bad) = eig.iter().find(|l| !lt(l.re, 0.0)) {
-                return Err(ck.cx.err(
-                    "computed_torque.kp",
-                    format!(
-                        "the error dynamics ë = −Kp e − Kd ė have the eigenvalue {} (not in the open left half plane)",
-                        fmt_c(*bad)
-                    ),
-                    "give positive definite Kp and Kd (e.g. Kp = ω², Kd = 2ω per joint)",
-                ));
-            }
-            let rho = spectral_radius(&zoh_matrix(&a, dt));
-            if !lt(rho, 1.0) {
-                return Err(ck.cx.err(
-                    "computed_torque.kd",
-                    format!("the sampled loop at dt = {dt} s is unstable (spectral radius {rho:.6})"),
-                    "lower the gains or the sample period dt",
-                ));
-            }
-            (a, false)
-        }
-    };
-    let rate = |r: &Option<Ramp>| r.map(|ramp| RampDesign { ramp, rate: ramp.rho.powf(dt) });
-    let pd = spec.pd.as_ref().map(|p| PdDesign {
-        kp: p.kp.clone(),
-        kd: p.kd.clone(),
-        kp_ramp: rate(&p.kp_ramp),
-        kd_ramp: rate(&p.kd_ramp),
-        gravity_compensation: p.gravity_compensation,
-    });
-    let backstepping = spec.backstepping.as_ref().map(|b| BacksteppingDesign {
-        c0: b.c0.clone(),
-        c1: b.c1.clone(),
-        c2: b.c2.clone(),
-        c0_ramp: rate(&b.c0_ramp),
-        c1_ramp: rate(&b.c1_ramp),
-        c2_ramp: rate(&b.c2_ramp),
-    });
+    let ct = ct::design(spec.computed_torque.as_ref(), &hofa.abar, dt, &ck.cx)?;
+    let pd = spec.pd.as_ref().map(|p| pd::design(p, dt));
+    let backstepping = spec.backstepping.as_ref().map(|b| backstepping::design(b, dt));
     let design = Design {
         spec: spec.path.clone(),
         dof: n,
@@ -359,8 +294,7 @@ pub fn design(spec: &Spec, model: &Model, reference: &Reference, robot: &Path) -
         safe_torque: spec.safe_torque,
         hofa,
         observer,
-        ct_abar,
-        ct_from_hofa,
+        ct,
         pd,
         backstepping,
         notes: ck.notes,
@@ -378,7 +312,7 @@ fn check_finite(design: &Design, model: &Model, cx: &Ctx<'_>) -> Result<()> {
     let matrices: [(&str, &str, Option<&DMatrix<f64>>); 4] = [
         ("hofa.eigenvalues", "Ā = Z F² V⁻¹", Some(&design.hofa.abar)),
         ("observer.mp", "the observer gain c m_p", Some(&design.observer.y)),
-        ("computed_torque.kp", "the computed-torque gains", Some(&design.ct_abar)),
+        ("computed_torque.kp", "the computed-torque gains", Some(&design.ct.abar)),
         ("input_matrix", "B⁻¹", design.input_matrix_inv.as_ref()),
     ];
     for (key, what, m) in matrices {
@@ -436,7 +370,7 @@ fn non_finite_constant(f: &crate::ir::schedule::Function) -> Option<f64> {
 
 /// Largest |λ|; NaN when any eigenvalue is NaN (`f64::max` would drop it), so that a check
 /// written `!(radius < 1.0)` fails closed.
-fn spectral_radius(m: &DMatrix<f64>) -> f64 {
+pub(crate) fn spectral_radius(m: &DMatrix<f64>) -> f64 {
     radius(&complex_eigs(m))
 }
 

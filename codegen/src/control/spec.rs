@@ -40,8 +40,12 @@
 //! c0_ramp = { a = 0.001, b = 0.999, rho = 0.9 } # optional, also c1_ramp, c2_ramp
 //! ```
 
+use super::law::{backstepping, ct, pd};
 use crate::error::{Error, Result};
 use crate::model::Model;
+
+pub use backstepping::BacksteppingSpec;
+pub use pd::PdSpec;
 use nalgebra::DMatrix;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -55,9 +59,9 @@ struct Raw {
     input_matrix: Option<toml::Value>,
     hofa: Option<RawHofa>,
     observer: Option<RawObserver>,
-    computed_torque: Option<RawCt>,
-    pd: Option<RawPd>,
-    backstepping: Option<RawBackstepping>,
+    computed_torque: Option<ct::RawCt>,
+    pd: Option<pd::RawPd>,
+    backstepping: Option<backstepping::RawBackstepping>,
 }
 
 #[derive(Deserialize)]
@@ -79,40 +83,13 @@ struct RawObserver {
     max_velocity: Option<toml::Value>,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawCt {
-    kp: toml::Value,
-    kd: toml::Value,
-}
-
+/// A ramp as written: `{ a = .., b = .., rho = .. }`.
 #[derive(Deserialize, Clone, Copy)]
 #[serde(deny_unknown_fields)]
-struct RawRamp {
+pub(crate) struct RawRamp {
     a: f64,
     b: f64,
     rho: f64,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawPd {
-    kp: toml::Value,
-    kd: toml::Value,
-    kp_ramp: Option<RawRamp>,
-    kd_ramp: Option<RawRamp>,
-    gravity_compensation: Option<bool>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawBackstepping {
-    c0: toml::Value,
-    c1: toml::Value,
-    c2: toml::Value,
-    c0_ramp: Option<RawRamp>,
-    c1_ramp: Option<RawRamp>,
-    c2_ramp: Option<RawRamp>,
 }
 
 /// Where the torque limits come from.
@@ -170,38 +147,6 @@ pub struct ObserverSpec {
     pub max_velocity: Option<Vec<f64>>,
 }
 
-/// The `[pd]` section.
-#[derive(Clone, Debug)]
-pub struct PdSpec {
-    /// Kp (diagonal).
-    pub kp: Vec<f64>,
-    /// Kd (diagonal).
-    pub kd: Vec<f64>,
-    /// Ramp of Kp.
-    pub kp_ramp: Option<Ramp>,
-    /// Ramp of Kd.
-    pub kd_ramp: Option<Ramp>,
-    /// Add G(q).
-    pub gravity_compensation: bool,
-}
-
-/// The `[backstepping]` section.
-#[derive(Clone, Debug)]
-pub struct BacksteppingSpec {
-    /// c0 (diagonal).
-    pub c0: Vec<f64>,
-    /// c1 (diagonal).
-    pub c1: Vec<f64>,
-    /// c2 (diagonal).
-    pub c2: Vec<f64>,
-    /// Ramp of c0.
-    pub c0_ramp: Option<Ramp>,
-    /// Ramp of c1.
-    pub c1_ramp: Option<Ramp>,
-    /// Ramp of c2.
-    pub c2_ramp: Option<Ramp>,
-}
-
 /// A parsed, shape-checked controller specification.
 #[derive(Clone, Debug)]
 pub struct Spec {
@@ -219,12 +164,12 @@ pub struct Spec {
     pub hofa: HofaSpec,
     /// `[observer]`.
     pub observer: ObserverSpec,
-    /// `[computed_torque]` gains (Kp, Kd), if given.
-    pub computed_torque: Option<(DMatrix<f64>, DMatrix<f64>)>,
+    /// `[computed_torque]`, if given.
+    pub computed_torque: Option<ct::CtSpec>,
     /// `[pd]`.
-    pub pd: Option<PdSpec>,
+    pub pd: Option<pd::PdSpec>,
     /// `[backstepping]`.
-    pub backstepping: Option<BacksteppingSpec>,
+    pub backstepping: Option<backstepping::BacksteppingSpec>,
 }
 
 /// Builds spec errors that name the file and the key.
@@ -330,7 +275,7 @@ impl Ctx<'_> {
     }
 
     /// A diagonal gain list of `n` nonnegative (or, when `positive`, positive) numbers.
-    fn gains(&self, key: &str, v: &toml::Value, n: usize, positive: bool) -> Result<Vec<f64>> {
+    pub(crate) fn gains(&self, key: &str, v: &toml::Value, n: usize, positive: bool) -> Result<Vec<f64>> {
         let g = self.list(key, v)?;
         let g = self.vector(key, &g, n, "DOF")?;
         if let Some((i, x)) = g.iter().enumerate().find(|(_, &x)| if positive { x <= 0.0 } else { x < 0.0 }) {
@@ -344,7 +289,7 @@ impl Ctx<'_> {
         Ok(g)
     }
 
-    fn ramp(&self, key: &str, r: Option<RawRamp>) -> Result<Option<Ramp>> {
+    pub(crate) fn ramp(&self, key: &str, r: Option<RawRamp>) -> Result<Option<Ramp>> {
         let Some(r) = r else { return Ok(None) };
         if ![r.a, r.b, r.rho, r.a + r.b].iter().all(|x| x.is_finite()) {
             return Err(self.err(key, "a, b, rho and a + b must be finite", "give finite numbers of moderate size"));
@@ -534,35 +479,9 @@ impl Spec {
                 observer.max_velocity = Some(list);
             }
         }
-        let computed_torque = match raw.computed_torque {
-            None => None,
-            Some(ct) => {
-                let kp = cx.matrix("computed_torque.kp", &ct.kp, n, n, true)?.0;
-                let kd = cx.matrix("computed_torque.kd", &ct.kd, n, n, true)?.0;
-                Some((kp, kd))
-            }
-        };
-        let pd = match raw.pd {
-            None => None,
-            Some(p) => Some(PdSpec {
-                kp: cx.gains("pd.kp", &p.kp, n, false)?,
-                kd: cx.gains("pd.kd", &p.kd, n, false)?,
-                kp_ramp: cx.ramp("pd.kp_ramp", p.kp_ramp)?,
-                kd_ramp: cx.ramp("pd.kd_ramp", p.kd_ramp)?,
-                gravity_compensation: p.gravity_compensation.unwrap_or(false),
-            }),
-        };
-        let backstepping = match raw.backstepping {
-            None => None,
-            Some(b) => Some(BacksteppingSpec {
-                c0: cx.gains("backstepping.c0", &b.c0, n, true)?,
-                c1: cx.gains("backstepping.c1", &b.c1, n, true)?,
-                c2: cx.gains("backstepping.c2", &b.c2, n, true)?,
-                c0_ramp: cx.ramp("backstepping.c0_ramp", b.c0_ramp)?,
-                c1_ramp: cx.ramp("backstepping.c1_ramp", b.c1_ramp)?,
-                c2_ramp: cx.ramp("backstepping.c2_ramp", b.c2_ramp)?,
-            }),
-        };
+        let computed_torque = raw.computed_torque.map(|r| ct::parse(&cx, r, n)).transpose()?;
+        let pd = raw.pd.map(|r| pd::parse(&cx, r, n)).transpose()?;
+        let backstepping = raw.backstepping.map(|r| backstepping::parse(&cx, r, n)).transpose()?;
         Ok(Spec {
             path: Some(path.to_path_buf()),
             dt: raw.dt,

@@ -8,6 +8,10 @@ use crate::derive::{coriolis_times, rnea};
 use crate::ir::Sym;
 use armgen_runtime::reference::control as rc;
 use nalgebra::DVector;
+use crate::control::design::ramp_design;
+use crate::control::spec::{Ctx, Ramp, RawRamp};
+use crate::error::Result;
+use serde::Deserialize;
 
 /// The backstepping law.
 pub struct Backstepping;
@@ -87,5 +91,75 @@ impl ControlLaw for Backstepping {
             c1_ramp: super::reference_ramp(&b.c1_ramp),
             c2_ramp: super::reference_ramp(&b.c2_ramp),
         })
+    }
+}
+
+/// The `[backstepping]` section as written.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawBackstepping {
+    c0: toml::Value,
+    c1: toml::Value,
+    c2: toml::Value,
+    c0_ramp: Option<RawRamp>,
+    c1_ramp: Option<RawRamp>,
+    c2_ramp: Option<RawRamp>,
+}
+
+/// The `[backstepping]` section.
+#[derive(Clone, Debug)]
+pub struct BacksteppingSpec {
+    /// c0 (diagonal).
+    pub c0: Vec<f64>,
+    /// c1 (diagonal).
+    pub c1: Vec<f64>,
+    /// c2 (diagonal).
+    pub c2: Vec<f64>,
+    /// Ramp of c0.
+    pub c0_ramp: Option<Ramp>,
+    /// Ramp of c1.
+    pub c1_ramp: Option<Ramp>,
+    /// Ramp of c2.
+    pub c2_ramp: Option<Ramp>,
+}
+
+/// The backstepping design.
+#[derive(Clone, Debug)]
+pub struct BacksteppingDesign {
+    /// c0.
+    pub c0: Vec<f64>,
+    /// c1.
+    pub c1: Vec<f64>,
+    /// c2.
+    pub c2: Vec<f64>,
+    /// Ramp of c0.
+    pub c0_ramp: Option<RampDesign>,
+    /// Ramp of c1.
+    pub c1_ramp: Option<RampDesign>,
+    /// Ramp of c2.
+    pub c2_ramp: Option<RampDesign>,
+}
+
+/// Checks the `[backstepping]` section for `n` joints.
+pub(crate) fn parse(cx: &Ctx<'_>, b: RawBackstepping, n: usize) -> Result<BacksteppingSpec> {
+    Ok(BacksteppingSpec {
+        c0: cx.gains("backstepping.c0", &b.c0, n, true)?,
+        c1: cx.gains("backstepping.c1", &b.c1, n, true)?,
+        c2: cx.gains("backstepping.c2", &b.c2, n, true)?,
+        c0_ramp: cx.ramp("backstepping.c0_ramp", b.c0_ramp)?,
+        c1_ramp: cx.ramp("backstepping.c1_ramp", b.c1_ramp)?,
+        c2_ramp: cx.ramp("backstepping.c2_ramp", b.c2_ramp)?,
+    })
+}
+
+/// The design at sample period `dt`.
+pub(crate) fn design(b: &BacksteppingSpec, dt: f64) -> BacksteppingDesign {
+    BacksteppingDesign {
+        c0: b.c0.clone(),
+        c1: b.c1.clone(),
+        c2: b.c2.clone(),
+        c0_ramp: ramp_design(&b.c0_ramp, dt),
+        c1_ramp: ramp_design(&b.c1_ramp, dt),
+        c2_ramp: ramp_design(&b.c2_ramp, dt),
     }
 }

@@ -7,6 +7,11 @@ use crate::control::design::Design;
 use crate::derive::rnea;
 use crate::ir::Sym;
 use armgen_runtime::reference::control as rc;
+use crate::control::design::{closed_loop, complex_eigs, fmt_c, lt, spectral_radius, zoh_matrix};
+use crate::control::spec::Ctx;
+use crate::error::Result;
+use nalgebra::DMatrix;
+use serde::Deserialize;
 
 /// The computed-torque law.
 pub struct Ct;
@@ -31,18 +36,84 @@ impl ControlLaw for Ct {
     fn doc(&self, design: &Design) -> String {
         format!(
             "Computed torque without observer: u = B⁻¹ [M(q) (q̈_ref − Kp e − Kd ė) + C(q, q̇) q̇ + G(q)]{}.",
-            if design.ct_from_hofa { ", with [−Kp −Kd] = the HOFA design's Ā (HOFA minus the observer)" } else { "" }
+            if design.ct.from_hofa { ", with [−Kp −Kd] = the HOFA design's Ā (HOFA minus the observer)" } else { "" }
         )
     }
 
     fn torque<'g>(&self, k: &mut KernelCx<'_, 'g>) -> Option<Vec<Sym<'g>>> {
         let t = &k.t;
-        let fb = t.cmul(&t.design.ct_abar, &k.x);
+        let fb = t.cmul(&t.design.ct.abar, &k.x);
         let acc: Vec<Sym> = (0..t.n).map(|i| k.qdd_ref[i] + fb[i]).collect();
         Some(rnea(t.model, &k.jt, &k.qd, &acc, true))
     }
 
     fn reference(&self, design: &Design) -> Option<rc::Law> {
-        Some(rc::Law::ComputedTorque { abar: design.ct_abar.clone() })
+        Some(rc::Law::ComputedTorque { abar: design.ct.abar.clone() })
     }
+}
+
+/// The `[computed_torque]` section as written.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawCt {
+    kp: toml::Value,
+    kd: toml::Value,
+}
+
+/// The `[computed_torque]` section.
+#[derive(Clone, Debug)]
+pub struct CtSpec {
+    /// Kp (n × n).
+    pub kp: DMatrix<f64>,
+    /// Kd (n × n).
+    pub kd: DMatrix<f64>,
+}
+
+/// The computed-torque design.
+#[derive(Clone, Debug)]
+pub struct CtDesign {
+    /// Ā_ct = −[Kp Kd] (n × 2n).
+    pub abar: DMatrix<f64>,
+    /// True when the gains are HOFA's Ā (no `[computed_torque]` section).
+    pub from_hofa: bool,
+}
+
+/// Checks the `[computed_torque]` section for `n` joints.
+pub(crate) fn parse(cx: &Ctx<'_>, ct: RawCt, n: usize) -> Result<CtSpec> {
+    Ok(CtSpec {
+        kp: cx.matrix("computed_torque.kp", &ct.kp, n, n, true)?.0,
+        kd: cx.matrix("computed_torque.kd", &ct.kd, n, n, true)?.0,
+    })
+}
+
+/// The design: HOFA's Ā without a section; else −[Kp Kd], checked Hurwitz and stable when
+/// sampled at `dt`.
+pub(crate) fn design(spec: Option<&CtSpec>, hofa_abar: &DMatrix<f64>, dt: f64, cx: &Ctx<'_>) -> Result<CtDesign> {
+    let Some(CtSpec { kp, kd }) = spec else {
+        return Ok(CtDesign { abar: hofa_abar.clone(), from_hofa: true });
+    };
+    let n = kp.nrows();
+    let mut a = DMatrix::zeros(n, 2 * n);
+    a.view_mut((0, 0), (n, n)).copy_from(&(-kp));
+    a.view_mut((0, n), (n, n)).copy_from(&(-kd));
+    let eig = complex_eigs(&closed_loop(&a));
+    if let Some(bad) = eig.iter().find(|l| !lt(l.re, 0.0)) {
+        return Err(cx.err(
+            "computed_torque.kp",
+            format!(
+                "the error dynamics ë = −Kp e − Kd ė have the eigenvalue {} (not in the open left half plane)",
+                fmt_c(*bad)
+            ),
+            "give positive definite Kp and Kd (e.g. Kp = ω², Kd = 2ω per joint)",
+        ));
+    }
+    let rho = spectral_radius(&zoh_matrix(&a, dt));
+    if !lt(rho, 1.0) {
+        return Err(cx.err(
+            "computed_torque.kd",
+            format!("the sampled loop at dt = {dt} s is unstable (spectral radius {rho:.6})"),
+            "lower the gains or the sample period dt",
+        ));
+    }
+    Ok(CtDesign { abar: a, from_hofa: false })
 }

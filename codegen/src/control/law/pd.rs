@@ -7,6 +7,10 @@ use crate::derive::rnea;
 use crate::ir::Sym;
 use armgen_runtime::reference::control as rc;
 use nalgebra::DVector;
+use crate::control::design::ramp_design;
+use crate::control::spec::{Ctx, Ramp, RawRamp};
+use crate::error::Result;
+use serde::Deserialize;
 
 /// The PD law.
 pub struct Pd;
@@ -78,5 +82,68 @@ impl ControlLaw for Pd {
             kd_ramp: super::reference_ramp(&p.kd_ramp),
             gravity_compensation: p.gravity_compensation,
         })
+    }
+}
+
+/// The `[pd]` section as written.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawPd {
+    kp: toml::Value,
+    kd: toml::Value,
+    kp_ramp: Option<RawRamp>,
+    kd_ramp: Option<RawRamp>,
+    gravity_compensation: Option<bool>,
+}
+
+/// The `[pd]` section.
+#[derive(Clone, Debug)]
+pub struct PdSpec {
+    /// Kp (diagonal).
+    pub kp: Vec<f64>,
+    /// Kd (diagonal).
+    pub kd: Vec<f64>,
+    /// Ramp of Kp.
+    pub kp_ramp: Option<Ramp>,
+    /// Ramp of Kd.
+    pub kd_ramp: Option<Ramp>,
+    /// Add G(q).
+    pub gravity_compensation: bool,
+}
+
+/// The PD design.
+#[derive(Clone, Debug)]
+pub struct PdDesign {
+    /// Kp.
+    pub kp: Vec<f64>,
+    /// Kd.
+    pub kd: Vec<f64>,
+    /// Ramp of Kp.
+    pub kp_ramp: Option<RampDesign>,
+    /// Ramp of Kd.
+    pub kd_ramp: Option<RampDesign>,
+    /// Adds G(q).
+    pub gravity_compensation: bool,
+}
+
+/// Checks the `[pd]` section for `n` joints.
+pub(crate) fn parse(cx: &Ctx<'_>, p: RawPd, n: usize) -> Result<PdSpec> {
+    Ok(PdSpec {
+        kp: cx.gains("pd.kp", &p.kp, n, false)?,
+        kd: cx.gains("pd.kd", &p.kd, n, false)?,
+        kp_ramp: cx.ramp("pd.kp_ramp", p.kp_ramp)?,
+        kd_ramp: cx.ramp("pd.kd_ramp", p.kd_ramp)?,
+        gravity_compensation: p.gravity_compensation.unwrap_or(false),
+    })
+}
+
+/// The design at sample period `dt`.
+pub(crate) fn design(p: &PdSpec, dt: f64) -> PdDesign {
+    PdDesign {
+        kp: p.kp.clone(),
+        kd: p.kd.clone(),
+        kp_ramp: ramp_design(&p.kp_ramp, dt),
+        kd_ramp: ramp_design(&p.kd_ramp, dt),
+        gravity_compensation: p.gravity_compensation,
     }
 }
