@@ -1569,3 +1569,68 @@ fn check_derived_numbers_finite_and_toml_errors() {
     expect(&spec_error("dt = \"fast\"\n"), &["bad.control.toml:1:", "invalid type"]);
     expect(&spec_error("torque_limits = false\n"), &["bad.control.toml", "missing field `dt`"]);
 }
+
+/// Gain ramps on computed torque (`[computed_torque] kp_ramp, kd_ramp`, added in law/ct.rs
+/// only): the kernel matches the reference at random ramp phases, the generated C compiles under
+/// the strict flags, the Rust carries the ramp rates, and at t = 0 the command is exactly that
+/// of the gains scaled by the ramps' start factors a.
+#[test]
+fn computed_torque_gain_ramps() {
+    let e = entry("sagittarius");
+    let gains = "kp = [100.0, 100.0, 100.0, 100.0, 100.0, 100.0]\nkd = [20.0, 20.0, 20.0, 20.0, 20.0, 20.0]";
+    let ramped = format!(
+        "{}\n[computed_torque]\n{gains}\nkp_ramp = {{ a = 0.1, b = 0.9, rho = 0.2 }}\nkd_ramp = {{ a = 0.5, b = 0.5, rho = 0.5 }}\n",
+        seed_spec()
+    );
+    let scaled = format!(
+        "{}\n[computed_torque]\nkp = [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]\nkd = [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]\n",
+        seed_spec()
+    );
+    let dir = tempdir().join("ct_ramp");
+    std::fs::create_dir_all(&dir).unwrap();
+    let gen_for = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        let mut gen = armgen::Generator::from_description(description(&e));
+        gen.controller(&p).unwrap();
+        gen
+    };
+    let gen = gen_for("ramped.control.toml", &ramped);
+    let report = armgen::control::verify::check(&gen, 300).unwrap();
+    for row in &report.rows {
+        println!("ct ramps {:44} max rel {:.2e}", row.name, row.max_rel);
+    }
+    assert!(report.passed(), "{report}");
+    let out = gen.generate().unwrap();
+    let cu = out.control.as_ref().unwrap();
+    let ct = cu.laws.iter().find(|l| l.kind == Kind::Ct).unwrap();
+    assert_eq!(ct.step.ramps.iter().map(|r| r.name.as_str()).collect::<Vec<_>>(), ["kp", "kd"]);
+    assert!(ct.doc.contains("Kp(t)") && ct.doc.contains("ramps Kp(t)"), "{}", ct.doc);
+    // t = 0 (ρ^t = 1): factors a = 0.1 and 0.5, i.e. Kp = 10, Kd = 10.
+    let reference_gen = gen_for("scaled.control.toml", &scaled);
+    let plain = reference_gen.generate().unwrap();
+    let ct0 = plain.control.as_ref().unwrap().laws.iter().find(|l| l.kind == Kind::Ct).unwrap();
+    let model = armgen::model::Model::from_description(&description(&e)).unwrap();
+    let mut samples = armgen::control::verify::Samples::new(&model, 5, 20, 2);
+    for _ in 0..20 {
+        let mut s = samples.sample();
+        s.ramp = vec![1.0, 1.0];
+        let a = armgen::control::verify::run_kernel(ct, &s).unwrap().tau;
+        s.ramp = Vec::new();
+        let b = armgen::control::verify::run_kernel(ct0, &s).unwrap().tau;
+        assert!(rel(&a, &b) <= 1e-12, "{a:?} vs {b:?}");
+    }
+    // The printed controllers: the C compiles strictly, the Rust has the rates.
+    out.write(&dir).unwrap();
+    let rs = out.files.iter().find(|f| f.name == "sagittarius_control.rs").unwrap();
+    let ct_mod = &rs.contents[rs.contents.find("pub mod ct {").unwrap()..];
+    assert!(ct_mod[..ct_mod.find("pub mod pd {").unwrap()].contains("RAMP_RATE"));
+    run_cmd(
+        std::process::Command::new("gcc")
+            .args(STRICT)
+            .arg("-c")
+            .arg(dir.join("sagittarius_control.c"))
+            .arg("-o")
+            .arg(dir.join("ct.o")),
+    );
+}

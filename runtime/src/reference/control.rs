@@ -74,6 +74,10 @@ pub enum Law {
     ComputedTorque {
         /// Ā = −[Kp Kd] (n × 2n).
         abar: DMatrix<f64>,
+        /// Ramp of the Kp block (columns 0..n of Ā).
+        kp_ramp: Option<Ramp>,
+        /// Ramp of the Kd block (columns n..2n of Ā).
+        kd_ramp: Option<Ramp>,
     },
     /// u = −Kp(t) e − Kd(t) ė (+ G(q)).
     Pd {
@@ -107,10 +111,13 @@ pub enum Law {
 }
 
 impl Law {
-    /// The ramps that exist, in state order (Kp, Kd for PD; c0, c1, c2 for backstepping).
+    /// The ramps that exist, in state order (Kp, Kd for PD and computed torque; c0, c1, c2 for
+    /// backstepping).
     pub fn ramps(&self) -> Vec<Ramp> {
         match self {
-            Law::Pd { kp_ramp, kd_ramp, .. } => [kp_ramp, kd_ramp].into_iter().flatten().copied().collect(),
+            Law::Pd { kp_ramp, kd_ramp, .. } | Law::ComputedTorque { kp_ramp, kd_ramp, .. } => {
+                [kp_ramp, kd_ramp].into_iter().flatten().copied().collect()
+            }
             Law::Backstepping { c0_ramp, c1_ramp, c2_ramp, .. } => {
                 [c0_ramp, c1_ramp, c2_ramp].into_iter().flatten().copied().collect()
             }
@@ -262,8 +269,10 @@ impl<'a> Controller<'a> {
                 let tau = &mass * acc + &cor * qd + &g - &d_hat;
                 (tau, Some((z, d_hat)))
             }
-            Law::ComputedTorque { abar } => {
-                let acc = qdd_ref + abar * &x;
+            Law::ComputedTorque { abar, kp_ramp, kd_ramp } => {
+                let f = factors(&[*kp_ramp, *kd_ramp], &state.ramp);
+                let fb = abar.columns(0, n) * &e * f[0] + abar.columns(n, n) * &ed * f[1];
+                let acc = qdd_ref + fb;
                 (&mass * acc + &cor * qd + &g, None)
             }
             Law::Pd { kp, kd, kp_ramp, kd_ramp, gravity_compensation } => {
