@@ -1540,7 +1540,11 @@ fn f32_generation_skips_the_controller_with_a_warning() {
     gen.precision(armgen::back::Precision::F32);
     let out = gen.generate().unwrap();
     assert!(out.control.is_none());
-    assert!(out.files.iter().all(|f| !f.name.contains("_control")), "{:?}", out.files.iter().map(|f| &f.name).collect::<Vec<_>>());
+    assert!(
+        out.files.iter().all(|f| !f.name.contains("_control")),
+        "{:?}",
+        out.files.iter().map(|f| &f.name).collect::<Vec<_>>()
+    );
     assert!(out.files.iter().any(|f| f.name == "sagittarius.c" && f.contents.contains("float")));
     assert!(out.warnings.iter().any(|w| w.contains("f64 only") && w.contains("skipped")), "{:?}", out.warnings);
 }

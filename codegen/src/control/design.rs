@@ -18,13 +18,13 @@
 use super::law::{backstepping, ct, pd};
 use super::spec::{Ctx, Ramp, SafeTorque, Spec, TorqueLimits};
 
-pub use backstepping::BacksteppingDesign;
-pub use ct::CtDesign;
-pub use pd::PdDesign;
 use crate::error::{Error, Result};
 use crate::model::{Model, Motion};
 use armgen_runtime::reference::Model as Reference;
+pub use backstepping::BacksteppingDesign;
+pub use ct::CtDesign;
 use nalgebra::{Complex, DMatrix, DVector};
+pub use pd::PdDesign;
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 

@@ -1,6 +1,7 @@
 //! The controller specification: a TOML file (serde, unknown keys are errors), parsed into
 //! [`Spec`] with every shape and sign checked here. Checks that need the robot's dynamics (the
-//! HOFA design, the observer's stability, defaults scaled by M(q)) are in [`super::design`].
+//! HOFA design, the observer's stability, defaults scaled by M(q)) are in [`super::design`]. The
+//! sections of the baseline laws are parsed and designed in their law files ([`super::law`]).
 //!
 //! ```toml
 //! dt = 0.001                    # sample period (s), required
@@ -25,6 +26,7 @@
 //! [computed_torque]             # optional; default Kp, Kd = −Ā, i.e. HOFA without observer
 //! kp = [100.0, 100.0]           # diagonal list or n×n rows
 //! kd = [20.0, 20.0]
+//! kp_ramp = { a = 0.1, b = 0.9, rho = 0.2 }     # optional ramps, as PD's
 //!
 //! [pd]                          # optional: emits the PD baseline
 //! kp = [10000.0, 1600.0]
@@ -45,8 +47,8 @@ use crate::error::{Error, Result};
 use crate::model::Model;
 
 pub use backstepping::BacksteppingSpec;
-pub use pd::PdSpec;
 use nalgebra::DMatrix;
+pub use pd::PdSpec;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 

@@ -91,18 +91,22 @@ mod tests {
     #[test]
     fn coriolis_times_matches_the_matrix() {
         // C(q, q̇) v against the Coriolis matrix of the numeric reference.
-        let desc = crate::front::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../urdf/sagittarius.toml")))
-            .unwrap();
+        let desc =
+            crate::front::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../urdf/sagittarius.toml")))
+                .unwrap();
         let model = Model::from_description(&desc).unwrap();
         let reference = armgen_runtime::reference::Model::new(&desc.to_reference()).unwrap();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let n = model.dof();
         for _ in 0..20 {
-            let v = |rng: &mut rand_chacha::ChaCha8Rng| -> Vec<f64> { (0..n).map(|_| rng.random_range(-2.0..2.0)).collect() };
+            let v = |rng: &mut rand_chacha::ChaCha8Rng| -> Vec<f64> {
+                (0..n).map(|_| rng.random_range(-2.0..2.0)).collect()
+            };
             let (q, qd, w) = (v(&mut rng), v(&mut rng), v(&mut rng));
             let jt = crate::derive::joint_trig(&model, &q);
             let got = coriolis_times(&model, &jt, &qd, &w);
-            let c = reference.coriolis_matrix(&nalgebra::DVector::from_vec(q), &nalgebra::DVector::from_vec(qd.clone()));
+            let c =
+                reference.coriolis_matrix(&nalgebra::DVector::from_vec(q), &nalgebra::DVector::from_vec(qd.clone()));
             let want = c * nalgebra::DVector::from_vec(w);
             let err = got.iter().zip(want.iter()).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
             assert!(err <= 1e-10 * want.amax().max(1.0), "{err:e}");

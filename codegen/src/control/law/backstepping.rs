@@ -3,14 +3,14 @@
 //! ramps on c0, c1, c2. No state besides the ramps.
 
 use super::{ControlLaw, KernelCx};
+use crate::control::design::ramp_design;
 use crate::control::design::{Design, RampDesign};
+use crate::control::spec::{Ctx, Ramp, RawRamp};
 use crate::derive::{coriolis_times, rnea};
+use crate::error::Result;
 use crate::ir::Sym;
 use armgen_runtime::reference::control as rc;
 use nalgebra::DVector;
-use crate::control::design::ramp_design;
-use crate::control::spec::{Ctx, Ramp, RawRamp};
-use crate::error::Result;
 use serde::Deserialize;
 
 /// The backstepping law.

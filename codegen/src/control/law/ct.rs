@@ -4,13 +4,13 @@
 //! ramps `kp_ramp`, `kd_ramp` (as PD's) scale the Kp and Kd blocks; no other state.
 
 use super::{ControlLaw, KernelCx};
+use crate::control::design::{closed_loop, complex_eigs, fmt_c, lt, spectral_radius, zoh_matrix};
 use crate::control::design::{ramp_design, Design, RampDesign};
+use crate::control::spec::{Ctx, Ramp, RawRamp};
 use crate::derive::rnea;
+use crate::error::Result;
 use crate::ir::Sym;
 use armgen_runtime::reference::control as rc;
-use crate::control::design::{closed_loop, complex_eigs, fmt_c, lt, spectral_radius, zoh_matrix};
-use crate::control::spec::{Ctx, Ramp, RawRamp};
-use crate::error::Result;
 use nalgebra::DMatrix;
 use serde::Deserialize;
 
@@ -51,10 +51,20 @@ impl ControlLaw for Ct {
 
     fn derived_numbers(&self, design: &Design) -> Vec<(String, String, f64)> {
         let (a, n) = (&design.ct.abar, design.dof);
-        let largest = |cols: std::ops::Range<usize>| cols.flat_map(|j| a.column(j).iter().map(|x| x.abs()).collect::<Vec<_>>()).fold(0.0, f64::max);
+        let largest = |cols: std::ops::Range<usize>| {
+            cols.flat_map(|j| a.column(j).iter().map(|x| x.abs()).collect::<Vec<_>>()).fold(0.0, f64::max)
+        };
         vec![
-            ("computed_torque.kp".into(), "the largest Kp entry times its largest ramp factor".into(), largest(0..n) * super::max_factor(&design.ct.kp_ramp)),
-            ("computed_torque.kd".into(), "the largest Kd entry times its largest ramp factor".into(), largest(n..2 * n) * super::max_factor(&design.ct.kd_ramp)),
+            (
+                "computed_torque.kp".into(),
+                "the largest Kp entry times its largest ramp factor".into(),
+                largest(0..n) * super::max_factor(&design.ct.kp_ramp),
+            ),
+            (
+                "computed_torque.kd".into(),
+                "the largest Kd entry times its largest ramp factor".into(),
+                largest(n..2 * n) * super::max_factor(&design.ct.kd_ramp),
+            ),
         ]
     }
 

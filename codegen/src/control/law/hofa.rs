@@ -93,9 +93,7 @@ impl ControlLaw for Hofa {
         let dty = &obs.y * dt;
         let a: Vec<Vec<Sym>> = (0..n)
             .map(|i| {
-                (0..n)
-                    .map(|j| if dty[(i, j)] != 0.0 { mass[i][j] + t.lit(dty[(i, j)]) } else { mass[i][j] })
-                    .collect()
+                (0..n).map(|j| if dty[(i, j)] != 0.0 { mass[i][j] + t.lit(dty[(i, j)]) } else { mass[i][j] }).collect()
             })
             .collect();
         let w = if obs.tree_sparse { ltdl_solve(model, &a, &rhs) } else { ldlt_solve(&a, &rhs) };

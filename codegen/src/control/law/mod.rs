@@ -70,7 +70,11 @@ pub fn ramped(key: &str, gains: &[f64], ramp: &Option<RampDesign>, power: i32) -
         .iter()
         .enumerate()
         .map(|(i, &g)| {
-            let what = if power == 1 { format!("entry {i} times its largest ramp factor") } else { format!("entry {i} times its largest ramp factor, to the power {power}") };
+            let what = if power == 1 {
+                format!("entry {i} times its largest ramp factor")
+            } else {
+                format!("entry {i} times its largest ramp factor, to the power {power}")
+            };
             (key.to_string(), what, (g * f).powi(power))
         })
         .collect()

@@ -2,14 +2,14 @@
 //! K(t) = K (a + b (1 − ρ^t)). No state besides the ramps.
 
 use super::{ControlLaw, KernelCx};
+use crate::control::design::ramp_design;
 use crate::control::design::{Design, RampDesign};
+use crate::control::spec::{Ctx, Ramp, RawRamp};
 use crate::derive::rnea;
+use crate::error::Result;
 use crate::ir::Sym;
 use armgen_runtime::reference::control as rc;
 use nalgebra::DVector;
-use crate::control::design::ramp_design;
-use crate::control::spec::{Ctx, Ramp, RawRamp};
-use crate::error::Result;
 use serde::Deserialize;
 
 /// The PD law.
@@ -58,7 +58,8 @@ impl ControlLaw for Pd {
         let pd = k.t.design.pd.as_ref()?;
         let f = k.gain_factors();
         let (t, n, x) = (&k.t, k.t.n, &k.x);
-        let grav = if pd.gravity_compensation { Some(rnea(t.model, &k.jt, &t.zeros(), &t.zeros(), true)) } else { None };
+        let grav =
+            if pd.gravity_compensation { Some(rnea(t.model, &k.jt, &t.zeros(), &t.zeros(), true)) } else { None };
         Some(
             (0..n)
                 .map(|i| {
