@@ -1,6 +1,6 @@
 //! The step plan: what a controller's `step` does around its straight-line kernel, as data.
 //!
-//! A generated controller is a traced kernel (a pure [`Function`] of the measurements, the
+//! A generated controller is a traced kernel (a pure [`Function`](crate::ir::schedule::Function) of the measurements, the
 //! reference and the controller state) plus this plan. The back ends print the plan the way they
 //! print functions — they decide nothing about a law:
 //!

@@ -1,5 +1,5 @@
 //! `armgen check --controller`: the traced controller kernels (interpreted exactly as scheduled,
-//! [`Function::run`]) against the reference implementation of the same laws
+//! [`Function::run`](crate::ir::schedule::Function::run)) against the reference implementation of the same laws
 //! (`armgen_runtime::reference::control`, dense matrices from the numeric reference) on random
 //! states, references, observer states and ramp phases.
 

@@ -1,5 +1,5 @@
 //! Back ends of the controllers: print a [`crate::control::ControlUnit`] — kernels through the
-//! dynamics printers ([`super::c::function_ctx`], [`super::rust::function`]) and each `step` from
+//! dynamics printers (`back::c::function_ctx`, `back::rust::function`) and each `step` from
 //! its [`crate::control::plan::StepPlan`]. Nothing here knows a control law: every law-specific
 //! line comes from the plan's fields, bindings, commits and flags.
 
