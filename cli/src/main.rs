@@ -227,7 +227,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 config.langs(&langs?);
             }
             config.precision(parse_precision(&precision)?);
-            let chosen = if no_controller { None } else { select_controller(&mut config, &robot, controller.as_deref()) };
+            let chosen =
+                if no_controller { None } else { select_controller(&mut config, &robot, controller.as_deref()) };
             let output = config.generate()?;
             if let Some(line) = chosen {
                 println!("{line}");

@@ -290,4 +290,3 @@ pub fn emit_with(unit: &Unit, options: &COptions, limits: SplitLimits) -> Result
     let c = tera.render("robot.c", &ctx).map_err(backend_err)?;
     Ok(vec![(format!("{}.h", unit.name), h), (format!("{}.c", unit.name), c)])
 }
-

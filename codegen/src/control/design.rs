@@ -15,11 +15,16 @@
 //! Every failure is an [`Error::Robot`] naming the spec file and key, the offending value and a
 //! fix. Nothing is written on failure: the design runs before any output is generated.
 
+use super::law::{backstepping, ct, pd};
 use super::spec::{Ctx, Ramp, SafeTorque, Spec, TorqueLimits};
+
 use crate::error::{Error, Result};
 use crate::model::{Model, Motion};
 use armgen_runtime::reference::Model as Reference;
+pub use backstepping::BacksteppingDesign;
+pub use ct::CtDesign;
 use nalgebra::{Complex, DMatrix, DVector};
+pub use pd::PdDesign;
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 
@@ -37,6 +42,11 @@ pub const EIGEN_TOL: f64 = 1e-9;
 pub const DEFAULT_SPEED: f64 = std::f64::consts::TAU;
 /// Random joint positions sampled by the observer checks.
 pub const OBSERVER_STATES: usize = 128;
+
+/// The ramp of a spec with its per-step factor ρ^dt.
+pub fn ramp_design(r: &Option<Ramp>, dt: f64) -> Option<RampDesign> {
+    r.map(|ramp| RampDesign { ramp, rate: ramp.rho.powf(dt) })
+}
 
 /// A gain ramp with its per-step factor.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,38 +99,6 @@ pub struct ObserverDesign {
     pub lyapunov_margin: f64,
 }
 
-/// The PD baseline.
-#[derive(Clone, Debug)]
-pub struct PdDesign {
-    /// Kp.
-    pub kp: Vec<f64>,
-    /// Kd.
-    pub kd: Vec<f64>,
-    /// Ramp of Kp.
-    pub kp_ramp: Option<RampDesign>,
-    /// Ramp of Kd.
-    pub kd_ramp: Option<RampDesign>,
-    /// Adds G(q).
-    pub gravity_compensation: bool,
-}
-
-/// The backstepping baseline.
-#[derive(Clone, Debug)]
-pub struct BacksteppingDesign {
-    /// c0.
-    pub c0: Vec<f64>,
-    /// c1.
-    pub c1: Vec<f64>,
-    /// c2.
-    pub c2: Vec<f64>,
-    /// Ramp of c0.
-    pub c0_ramp: Option<RampDesign>,
-    /// Ramp of c1.
-    pub c1_ramp: Option<RampDesign>,
-    /// Ramp of c2.
-    pub c2_ramp: Option<RampDesign>,
-}
-
 /// Everything the controller trace needs, computed and checked.
 #[derive(Clone, Debug)]
 pub struct Design {
@@ -142,10 +120,8 @@ pub struct Design {
     pub hofa: HofaDesign,
     /// Observer.
     pub observer: ObserverDesign,
-    /// Computed-torque gains as Ā_ct = −[Kp Kd] (n × 2n).
-    pub ct_abar: DMatrix<f64>,
-    /// True when the computed-torque gains are HOFA's Ā (no `[computed_torque]` section).
-    pub ct_from_hofa: bool,
+    /// Computed torque.
+    pub ct: CtDesign,
     /// PD baseline.
     pub pd: Option<PdDesign>,
     /// Backstepping baseline.
@@ -160,7 +136,7 @@ pub fn complex_eigs(m: &DMatrix<f64>) -> Vec<Complex<f64>> {
     super::eig::eigenvalues(m)
 }
 
-fn fmt_c(z: Complex<f64>) -> String {
+pub(crate) fn fmt_c(z: Complex<f64>) -> String {
     if z.im == 0.0 {
         format!("{}", z.re)
     } else {
@@ -270,8 +246,13 @@ fn tree_sparse(model: &Model, y: &DMatrix<f64>) -> bool {
 type InputMatrix = (Option<DMatrix<f64>>, Option<DMatrix<f64>>);
 
 /// `a < b`, false when either is NaN (the checks below refuse NaN by asking for the good case).
-fn lt(a: f64, b: f64) -> bool {
+pub(crate) fn lt(a: f64, b: f64) -> bool {
     a < b
+}
+
+/// `a <= b`, false when either is NaN.
+pub(crate) fn le(a: f64, b: f64) -> bool {
+    a <= b
 }
 
 struct Checker<'a> {
@@ -300,51 +281,10 @@ pub fn design(spec: &Spec, model: &Model, reference: &Reference, robot: &Path) -
     let limits = ck.limits(spec, input_matrix.is_some())?;
     let hofa = ck.hofa(spec)?;
     let observer = ck.observer(spec)?;
-    let (ct_abar, ct_from_hofa) = match &spec.computed_torque {
-        None => (hofa.abar.clone(), true),
-        Some((kp, kd)) => {
-            let mut a = DMatrix::zeros(n, 2 * n);
-            a.view_mut((0, 0), (n, n)).copy_from(&(-kp));
-            a.view_mut((0, n), (n, n)).copy_from(&(-kd));
-            let eig = complex_eigs(&closed_loop(&a));
-            if let Some(bad) = eig.iter().find(|l| l.re >= 0.0) {
-                return Err(ck.cx.err(
-                    "computed_torque.kp",
-                    format!(
-                        "the error dynamics ë = −Kp e − Kd ė have the eigenvalue {} (not in the open left half plane)",
-                        fmt_c(*bad)
-                    ),
-                    "give positive definite Kp and Kd (e.g. Kp = ω², Kd = 2ω per joint)",
-                ));
-            }
-            let rho = spectral_radius(&zoh_matrix(&a, dt));
-            if rho >= 1.0 {
-                return Err(ck.cx.err(
-                    "computed_torque.kd",
-                    format!("the sampled loop at dt = {dt} s is unstable (spectral radius {rho:.6})"),
-                    "lower the gains or the sample period dt",
-                ));
-            }
-            (a, false)
-        }
-    };
-    let rate = |r: &Option<Ramp>| r.map(|ramp| RampDesign { ramp, rate: ramp.rho.powf(dt) });
-    let pd = spec.pd.as_ref().map(|p| PdDesign {
-        kp: p.kp.clone(),
-        kd: p.kd.clone(),
-        kp_ramp: rate(&p.kp_ramp),
-        kd_ramp: rate(&p.kd_ramp),
-        gravity_compensation: p.gravity_compensation,
-    });
-    let backstepping = spec.backstepping.as_ref().map(|b| BacksteppingDesign {
-        c0: b.c0.clone(),
-        c1: b.c1.clone(),
-        c2: b.c2.clone(),
-        c0_ramp: rate(&b.c0_ramp),
-        c1_ramp: rate(&b.c1_ramp),
-        c2_ramp: rate(&b.c2_ramp),
-    });
-    Ok(Design {
+    let ct = ct::design(spec.computed_torque.as_ref(), &hofa.abar, dt, &ck.cx)?;
+    let pd = spec.pd.as_ref().map(|p| pd::design(p, dt));
+    let backstepping = spec.backstepping.as_ref().map(|b| backstepping::design(b, dt));
+    let design = Design {
         spec: spec.path.clone(),
         dof: n,
         dt,
@@ -354,16 +294,88 @@ pub fn design(spec: &Spec, model: &Model, reference: &Reference, robot: &Path) -
         safe_torque: spec.safe_torque,
         hofa,
         observer,
-        ct_abar,
-        ct_from_hofa,
+        ct,
         pd,
         backstepping,
         notes: ck.notes,
-    })
+    };
+    check_finite(&design, model, &ck.cx)?;
+    Ok(design)
 }
 
-fn spectral_radius(m: &DMatrix<f64>) -> f64 {
-    complex_eigs(m).iter().fold(0.0f64, |r, z| r.max(z.norm()))
+/// Every number derived from the spec is finite: Ā, Y, dt Y, B⁻¹, the ramp rates, and every
+/// constant of the traced kernels (products of gains, ramp factors and dt are folded there, and
+/// an overflow would print `inf`, which is not a C or Rust literal). Fails closed on NaN.
+fn check_finite(design: &Design, model: &Model, cx: &Ctx<'_>) -> Result<()> {
+    let bad = |m: &DMatrix<f64>| m.iter().copied().find(|x| !x.is_finite());
+    let fix_gains = "give gains, ramps and dt of moderate size (every product of them must stay finite in f64)";
+    let matrices: [(&str, &str, Option<&DMatrix<f64>>); 4] = [
+        ("hofa.eigenvalues", "Ā = Z F² V⁻¹", Some(&design.hofa.abar)),
+        ("observer.mp", "the observer gain c m_p", Some(&design.observer.y)),
+        ("computed_torque.kp", "the computed-torque gains", Some(&design.ct.abar)),
+        ("input_matrix", "B⁻¹", design.input_matrix_inv.as_ref()),
+    ];
+    for (key, what, m) in matrices {
+        if let Some(x) = m.and_then(bad) {
+            return Err(cx.err(key, format!("{what} has the entry {x}"), fix_gains));
+        }
+    }
+    if let Some(x) = bad(&(&design.observer.y * design.dt)) {
+        return Err(cx.err("dt", format!("dt c m_p has the entry {x}"), "give dt in s, e.g. 0.001"));
+    }
+    for kind in super::Kind::ALL.iter().filter(|k| k.designed(design)) {
+        let law = kind.law();
+        if let Some((name, r)) = super::law::ramps(law, design).into_iter().find(|(_, r)| !r.rate.is_finite()) {
+            return Err(cx.err(
+                &format!("{}.{name}_ramp", law.spec_key()),
+                format!("the per-step ramp factor ρ^dt is {}", r.rate),
+                fix_gains,
+            ));
+        }
+        if let Some((key, what, x)) = law.derived_numbers(design).into_iter().find(|(_, _, x)| !x.is_finite()) {
+            return Err(cx.err(&key, format!("{what} is {x}"), fix_gains));
+        }
+        let mut kernels: Vec<_> = super::law::trace(law, model, design, "").into_iter().map(|t| t.kernel).collect();
+        kernels.extend(law.extras(model, design));
+        for f in &kernels {
+            if let Some(x) = non_finite_constant(f) {
+                return Err(cx.err(
+                    law.spec_key(),
+                    format!(
+                        "the traced {} law contains the constant {x}: a product of its gains, ramp factors, \
+                         limits or dt overflows f64",
+                        law.id()
+                    ),
+                    fix_gains,
+                ));
+            }
+        }
+    }
+    if let Some(x) = super::trace::safe_torque(model, design).as_ref().and_then(non_finite_constant) {
+        return Err(cx.err("input_matrix", format!("the safe-torque kernel contains the constant {x}"), fix_gains));
+    }
+    Ok(())
+}
+
+/// The first non-finite literal of `f`.
+fn non_finite_constant(f: &crate::ir::schedule::Function) -> Option<f64> {
+    use crate::ir::schedule::Operand;
+    let ops = f.body.iter().flat_map(|s| s.op.operands().into_iter().flatten()).chain(f.stores.iter().map(|s| s.value));
+    ops.filter_map(|o| match o {
+        Operand::Const(v) => Some(v),
+        _ => None,
+    })
+    .find(|v| !v.is_finite())
+}
+
+/// Largest |λ|; NaN when any eigenvalue is NaN (`f64::max` would drop it), so that a check
+/// written `!(radius < 1.0)` fails closed.
+pub(crate) fn spectral_radius(m: &DMatrix<f64>) -> f64 {
+    radius(&complex_eigs(m))
+}
+
+fn radius(eig: &[Complex<f64>]) -> f64 {
+    eig.iter().fold(0.0f64, |r, z| if r.is_nan() || z.norm().is_nan() { f64::NAN } else { r.max(z.norm()) })
 }
 
 impl Checker<'_> {
@@ -557,8 +569,8 @@ impl Checker<'_> {
         // 5. The sampled loop: ë = Ā x_k held over each sample.
         let phi = zoh_matrix(&abar, dt);
         let sig = complex_eigs(&phi);
-        let zoh_radius = sig.iter().fold(0.0f64, |r, z| r.max(z.norm()));
-        if zoh_radius >= 1.0 {
+        let zoh_radius = radius(&sig);
+        if !lt(zoh_radius, 1.0) {
             let fastest = eigenvalues.iter().fold(0.0f64, |m, l| m.max(l.norm()));
             return Err(self.cx.err(
                 "dt",
@@ -618,7 +630,7 @@ impl Checker<'_> {
         };
         // m_p symmetric positive definite.
         let asym = (&mp - mp.transpose()).abs().max();
-        if asym > 1e-12 * mp.abs().max() {
+        if !le(asym, 1e-12 * mp.abs().max()) {
             return Err(self.cx.err(
                 "observer.mp",
                 format!("m_p is not symmetric (largest |m_p − m_pᵀ| entry {asym:.3e})"),
@@ -708,7 +720,7 @@ impl Checker<'_> {
             let minv = m.clone().try_inverse().unwrap_or_else(|| DMatrix::from_element(n, n, f64::NAN));
             let l = &y * minv;
             for z in complex_eigs(&l) {
-                if !lt(0.0, z.re) || z.im.abs() > 1e-6 * z.norm() {
+                if !lt(0.0, z.re) || !le(z.im.abs(), 1e-6 * z.norm()) {
                     return Err(self.cx.err(
                         "observer.mp",
                         format!(
@@ -769,7 +781,8 @@ impl Checker<'_> {
                 let s = &two_y - (&mdot + mdot.transpose()) * 0.5;
                 let lmin = s.symmetric_eigenvalues().iter().fold(f64::INFINITY, |m, &x| m.min(x));
                 let rel = lmin / top;
-                if rel < worst.0 {
+                // A NaN margin is kept (and fails the check): `rel < worst` alone would skip it.
+                if !worst.0.is_nan() && !le(worst.0, rel) {
                     worst = (rel, (q.clone(), qd, lmin));
                 }
             }
@@ -812,35 +825,9 @@ impl Design {
         }
     }
 
-    /// The reference implementation's law of controller `kind` (`None` if not designed).
+    /// The reference implementation's law of controller `kind` (`None` if not designed); see
+    /// [`super::law::ControlLaw::reference`].
     pub fn reference_law(&self, kind: super::Kind) -> Option<armgen_runtime::reference::control::Law> {
-        use armgen_runtime::reference::control as rc;
-        let ramp = |r: &Option<RampDesign>| r.map(|r| rc::Ramp { a: r.ramp.a, b: r.ramp.b, rate: r.rate });
-        let v = |x: &[f64]| DVector::from_vec(x.to_vec());
-        Some(match kind {
-            super::Kind::Hofa => rc::Law::Hofa { abar: self.hofa.abar.clone(), y: self.observer.y.clone() },
-            super::Kind::Ct => rc::Law::ComputedTorque { abar: self.ct_abar.clone() },
-            super::Kind::Pd => {
-                let p = self.pd.as_ref()?;
-                rc::Law::Pd {
-                    kp: v(&p.kp),
-                    kd: v(&p.kd),
-                    kp_ramp: ramp(&p.kp_ramp),
-                    kd_ramp: ramp(&p.kd_ramp),
-                    gravity_compensation: p.gravity_compensation,
-                }
-            }
-            super::Kind::Backstepping => {
-                let b = self.backstepping.as_ref()?;
-                rc::Law::Backstepping {
-                    c0: v(&b.c0),
-                    c1: v(&b.c1),
-                    c2: v(&b.c2),
-                    c0_ramp: ramp(&b.c0_ramp),
-                    c1_ramp: ramp(&b.c1_ramp),
-                    c2_ramp: ramp(&b.c2_ramp),
-                }
-            }
-        })
+        kind.reference(self)
     }
 }

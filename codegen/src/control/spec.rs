@@ -1,6 +1,7 @@
 //! The controller specification: a TOML file (serde, unknown keys are errors), parsed into
 //! [`Spec`] with every shape and sign checked here. Checks that need the robot's dynamics (the
-//! HOFA design, the observer's stability, defaults scaled by M(q)) are in [`super::design`].
+//! HOFA design, the observer's stability, defaults scaled by M(q)) are in [`super::design`]. The
+//! sections of the baseline laws are parsed and designed in their law files ([`super::law`]).
 //!
 //! ```toml
 //! dt = 0.001                    # sample period (s), required
@@ -25,6 +26,7 @@
 //! [computed_torque]             # optional; default Kp, Kd = −Ā, i.e. HOFA without observer
 //! kp = [100.0, 100.0]           # diagonal list or n×n rows
 //! kd = [20.0, 20.0]
+//! kp_ramp = { a = 0.1, b = 0.9, rho = 0.2 }     # optional ramps, as PD's
 //!
 //! [pd]                          # optional: emits the PD baseline
 //! kp = [10000.0, 1600.0]
@@ -40,9 +42,13 @@
 //! c0_ramp = { a = 0.001, b = 0.999, rho = 0.9 } # optional, also c1_ramp, c2_ramp
 //! ```
 
+use super::law::{backstepping, ct, pd};
 use crate::error::{Error, Result};
 use crate::model::Model;
+
+pub use backstepping::BacksteppingSpec;
 use nalgebra::DMatrix;
+pub use pd::PdSpec;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -55,9 +61,9 @@ struct Raw {
     input_matrix: Option<toml::Value>,
     hofa: Option<RawHofa>,
     observer: Option<RawObserver>,
-    computed_torque: Option<RawCt>,
-    pd: Option<RawPd>,
-    backstepping: Option<RawBackstepping>,
+    computed_torque: Option<ct::RawCt>,
+    pd: Option<pd::RawPd>,
+    backstepping: Option<backstepping::RawBackstepping>,
 }
 
 #[derive(Deserialize)]
@@ -79,40 +85,13 @@ struct RawObserver {
     max_velocity: Option<toml::Value>,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawCt {
-    kp: toml::Value,
-    kd: toml::Value,
-}
-
+/// A ramp as written: `{ a = .., b = .., rho = .. }`.
 #[derive(Deserialize, Clone, Copy)]
 #[serde(deny_unknown_fields)]
-struct RawRamp {
+pub(crate) struct RawRamp {
     a: f64,
     b: f64,
     rho: f64,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawPd {
-    kp: toml::Value,
-    kd: toml::Value,
-    kp_ramp: Option<RawRamp>,
-    kd_ramp: Option<RawRamp>,
-    gravity_compensation: Option<bool>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawBackstepping {
-    c0: toml::Value,
-    c1: toml::Value,
-    c2: toml::Value,
-    c0_ramp: Option<RawRamp>,
-    c1_ramp: Option<RawRamp>,
-    c2_ramp: Option<RawRamp>,
 }
 
 /// Where the torque limits come from.
@@ -170,38 +149,6 @@ pub struct ObserverSpec {
     pub max_velocity: Option<Vec<f64>>,
 }
 
-/// The `[pd]` section.
-#[derive(Clone, Debug)]
-pub struct PdSpec {
-    /// Kp (diagonal).
-    pub kp: Vec<f64>,
-    /// Kd (diagonal).
-    pub kd: Vec<f64>,
-    /// Ramp of Kp.
-    pub kp_ramp: Option<Ramp>,
-    /// Ramp of Kd.
-    pub kd_ramp: Option<Ramp>,
-    /// Add G(q).
-    pub gravity_compensation: bool,
-}
-
-/// The `[backstepping]` section.
-#[derive(Clone, Debug)]
-pub struct BacksteppingSpec {
-    /// c0 (diagonal).
-    pub c0: Vec<f64>,
-    /// c1 (diagonal).
-    pub c1: Vec<f64>,
-    /// c2 (diagonal).
-    pub c2: Vec<f64>,
-    /// Ramp of c0.
-    pub c0_ramp: Option<Ramp>,
-    /// Ramp of c1.
-    pub c1_ramp: Option<Ramp>,
-    /// Ramp of c2.
-    pub c2_ramp: Option<Ramp>,
-}
-
 /// A parsed, shape-checked controller specification.
 #[derive(Clone, Debug)]
 pub struct Spec {
@@ -219,12 +166,12 @@ pub struct Spec {
     pub hofa: HofaSpec,
     /// `[observer]`.
     pub observer: ObserverSpec,
-    /// `[computed_torque]` gains (Kp, Kd), if given.
-    pub computed_torque: Option<(DMatrix<f64>, DMatrix<f64>)>,
+    /// `[computed_torque]`, if given.
+    pub computed_torque: Option<ct::CtSpec>,
     /// `[pd]`.
-    pub pd: Option<PdSpec>,
+    pub pd: Option<pd::PdSpec>,
     /// `[backstepping]`.
-    pub backstepping: Option<BacksteppingSpec>,
+    pub backstepping: Option<backstepping::BacksteppingSpec>,
 }
 
 /// Builds spec errors that name the file and the key.
@@ -330,7 +277,7 @@ impl Ctx<'_> {
     }
 
     /// A diagonal gain list of `n` nonnegative (or, when `positive`, positive) numbers.
-    fn gains(&self, key: &str, v: &toml::Value, n: usize, positive: bool) -> Result<Vec<f64>> {
+    pub(crate) fn gains(&self, key: &str, v: &toml::Value, n: usize, positive: bool) -> Result<Vec<f64>> {
         let g = self.list(key, v)?;
         let g = self.vector(key, &g, n, "DOF")?;
         if let Some((i, x)) = g.iter().enumerate().find(|(_, &x)| if positive { x <= 0.0 } else { x < 0.0 }) {
@@ -344,10 +291,10 @@ impl Ctx<'_> {
         Ok(g)
     }
 
-    fn ramp(&self, key: &str, r: Option<RawRamp>) -> Result<Option<Ramp>> {
+    pub(crate) fn ramp(&self, key: &str, r: Option<RawRamp>) -> Result<Option<Ramp>> {
         let Some(r) = r else { return Ok(None) };
-        if ![r.a, r.b, r.rho].iter().all(|x| x.is_finite()) {
-            return Err(self.err(key, "a, b and rho must be finite", "give finite numbers"));
+        if ![r.a, r.b, r.rho, r.a + r.b].iter().all(|x| x.is_finite()) {
+            return Err(self.err(key, "a, b, rho and a + b must be finite", "give finite numbers of moderate size"));
         }
         if !(r.rho > 0.0 && r.rho <= 1.0) {
             return Err(self.err(
@@ -371,6 +318,30 @@ impl Ctx<'_> {
     }
 }
 
+/// The raw spec, or a TOML error with its position and a `fix:` line: malformed TOML, an unknown
+/// or missing key, or a value of the wrong type.
+fn parse_raw(text: &str, path: &Path) -> Result<Raw> {
+    let at = |e: &toml::de::Error| e.span().map(|s| crate::error::Location::of_offset(text, s.start));
+    if let Err(e) = toml::from_str::<toml::Table>(text) {
+        let problem = format!("not well-formed: {}", e.message());
+        return Err(
+            Error::robot(path, "TOML", problem, "correct the TOML syntax at this position (toml.io)").at(at(&e))
+        );
+    }
+    toml::from_str(text).map_err(|e| {
+        let msg = e.message().trim().to_string();
+        let fix = if msg.starts_with("unknown field") {
+            "remove the key or correct its spelling (the spec format is documented in \
+             urdf/sagittarius.control.toml and the armgen::control::spec docs)"
+        } else if msg.starts_with("missing field") {
+            "add the key (e.g. dt = 0.001 for the sample period in s)"
+        } else {
+            "write the value with the type the key needs (a number, a list of numbers, a boolean or a string)"
+        };
+        Error::robot(path, "controller spec", msg, fix).at(at(&e))
+    })
+}
+
 impl Spec {
     /// The built-in default: dt = 1 ms, everything else derived from the robot in
     /// [`super::design`].
@@ -391,13 +362,13 @@ impl Spec {
 
     /// Reads and parses the spec at `path` for `model`.
     pub fn load(path: &Path, model: &Model) -> Result<Spec> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.into(), source })?;
+        let text = crate::front::read_input(path, "controller spec")?;
         Spec::parse(&text, path, model)
     }
 
     /// Parses spec text (`path` is used in messages).
     pub fn parse(text: &str, path: &Path, model: &Model) -> Result<Spec> {
-        let raw: Raw = toml::from_str(text).map_err(|e| Error::Syntax { path: path.into(), message: e.to_string() })?;
+        let raw = parse_raw(text, path)?;
         let cx = Ctx { path };
         let n = model.dof();
         if !(raw.dt.is_finite() && raw.dt > 0.0) {
@@ -510,35 +481,9 @@ impl Spec {
                 observer.max_velocity = Some(list);
             }
         }
-        let computed_torque = match raw.computed_torque {
-            None => None,
-            Some(ct) => {
-                let kp = cx.matrix("computed_torque.kp", &ct.kp, n, n, true)?.0;
-                let kd = cx.matrix("computed_torque.kd", &ct.kd, n, n, true)?.0;
-                Some((kp, kd))
-            }
-        };
-        let pd = match raw.pd {
-            None => None,
-            Some(p) => Some(PdSpec {
-                kp: cx.gains("pd.kp", &p.kp, n, false)?,
-                kd: cx.gains("pd.kd", &p.kd, n, false)?,
-                kp_ramp: cx.ramp("pd.kp_ramp", p.kp_ramp)?,
-                kd_ramp: cx.ramp("pd.kd_ramp", p.kd_ramp)?,
-                gravity_compensation: p.gravity_compensation.unwrap_or(false),
-            }),
-        };
-        let backstepping = match raw.backstepping {
-            None => None,
-            Some(b) => Some(BacksteppingSpec {
-                c0: cx.gains("backstepping.c0", &b.c0, n, true)?,
-                c1: cx.gains("backstepping.c1", &b.c1, n, true)?,
-                c2: cx.gains("backstepping.c2", &b.c2, n, true)?,
-                c0_ramp: cx.ramp("backstepping.c0_ramp", b.c0_ramp)?,
-                c1_ramp: cx.ramp("backstepping.c1_ramp", b.c1_ramp)?,
-                c2_ramp: cx.ramp("backstepping.c2_ramp", b.c2_ramp)?,
-            }),
-        };
+        let computed_torque = raw.computed_torque.map(|r| ct::parse(&cx, r, n)).transpose()?;
+        let pd = raw.pd.map(|r| pd::parse(&cx, r, n)).transpose()?;
+        let backstepping = raw.backstepping.map(|r| backstepping::parse(&cx, r, n)).transpose()?;
         Ok(Spec {
             path: Some(path.to_path_buf()),
             dt: raw.dt,
