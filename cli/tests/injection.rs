@@ -18,9 +18,6 @@ const FRAGMENTS: &[&str] = &[
     "*/",
     "/*",
     "//",
-    "\n",
-    "\r\n",
-    "\t",
     "\"",
     "'",
     "\\",
@@ -57,8 +54,17 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// Fragments that only file names get: names with control characters are refused (a clean
+/// error, tested below), file names with them are legal on Linux.
+const FILE_FRAGMENTS: &[&str] = &["\n", "\r\n", "\t"];
+
 fn hostile() -> impl Strategy<Value = String> {
     proptest::collection::vec(proptest::sample::select(FRAGMENTS), 1..5).prop_map(|v| v.concat())
+}
+
+fn hostile_file() -> impl Strategy<Value = String> {
+    let all: Vec<&'static str> = FRAGMENTS.iter().chain(FILE_FRAGMENTS).copied().collect();
+    proptest::collection::vec(proptest::sample::select(all), 1..5).prop_map(|v| v.concat())
 }
 
 /// XML attribute text for `s` (the URDF parser reads it back as `s`, newlines normalised).
@@ -206,7 +212,6 @@ fn generate(path: &Path, out: &Path) -> Result<Option<Generated>, String> {
 }
 
 #[test]
-#[ignore = "until the back ends escape every name (in progress)"]
 fn hostile_names_and_paths_cannot_inject_code() {
     let dir = tempfile::tempdir().unwrap();
     // The plain-named twin: the symbols and items every accepted robot must have.
@@ -221,7 +226,7 @@ fn hostile_names_and_paths_cannot_inject_code() {
     );
     use std::cell::Cell;
     let case = Cell::new(0usize);
-    let strategy = (hostile(), hostile(), hostile(), hostile(), hostile(), hostile(), hostile());
+    let strategy = (hostile(), hostile(), hostile(), hostile(), hostile(), hostile(), hostile_file());
     let (accepted, refused) = (Cell::new(0usize), Cell::new(0usize));
     runner
         .run(&strategy, |(robot, l0, l1, l2, j0, j1, file)| {
@@ -247,5 +252,9 @@ fn hostile_names_and_paths_cannot_inject_code() {
         .unwrap();
     let (accepted, refused) = (accepted.get(), refused.get());
     println!("hostile names: {accepted} accepted and compiled, {refused} refused cleanly");
+    // A name with a control character is refused with a clean error, nothing written.
+    let bad = dir.path().join("bad.urdf");
+    std::fs::write(&bad, urdf("bad", ["base_link", "l\u{1}1", "link2"], ["joint1", "joint2"])).unwrap();
+    assert!(generate(&bad, &dir.path().join("bad")).unwrap().is_none());
     assert!(accepted >= 12, "most hostile names must be accepted (escaped), not refused: {accepted} accepted");
 }

@@ -28,7 +28,8 @@ const RUST_KEYWORDS: &[&str] = &[
 ];
 
 /// A lower-case snake-case identifier legal in C and Rust: non-alphanumerics become `_`, runs of
-/// `_` collapse, a leading digit gets an `r` prefix, keywords get a `_` suffix.
+/// `_` collapse, a leading digit gets an `r` prefix, keywords and system header names get a
+/// `_robot` suffix.
 pub fn snake(name: &str) -> String {
     let mut out = String::new();
     for ch in name.chars() {
@@ -45,8 +46,10 @@ pub fn snake(name: &str) -> String {
     if out.starts_with(|c: char| c.is_ascii_digit()) {
         out.insert(0, 'r');
     }
+    // A keyword gets a word, not a bare `_` (`self_` would make `self__control`, which is not
+    // snake case).
     if C_KEYWORDS.contains(&out.as_str()) || RUST_KEYWORDS.contains(&out.as_str()) {
-        out.push('_');
+        out.push_str("_robot");
     }
     // `<name>.h` must not shadow a system header: with `-I` on the output folder, the C library's
     // own `#include <features.h>` (from <stdint.h>) would pick up a robot called "features".
@@ -116,23 +119,51 @@ pub fn camel(name: &str) -> String {
     }
 }
 
-/// `text` made safe inside any comment of the generated C and Rust, on one line: printable ASCII
-/// is kept except that `*/`, `/*` and `??` (a C trigraph) are broken up (`* /`, `/ *`, `? ?`);
-/// every other character (backslash, which would continue a `//` line, newline, tab, control
-/// characters, bidi controls, any non-ASCII) is written as `\u{XXXX}`.
+/// `text` made safe inside any comment of the generated C and Rust, on one line: `*/`, `/*` and
+/// `??` (a C trigraph) are broken up (`* /`, `/ *`, `? ?`); a backslash (which would continue a
+/// `//` line) and every invisible or reordering character — control characters (newline, tab,
+/// …), Unicode bidirectional controls, zero-width and other format characters, line and paragraph
+/// separators — are written as `\u{XXXX}`. Other text, non-ASCII letters and symbols included,
+/// is kept as it is.
 pub fn comment_text(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for ch in text.chars() {
         match ch {
             '/' if out.ends_with('*') => out.push_str(" /"),
+            '*' if out.ends_with('/') => out.push_str(" *"),
             '?' if out.ends_with('?') => out.push_str(" ?"),
             '\\' => out.push_str("\\u{005c}"),
-            '*' if out.ends_with('/') => out.push_str(" *"),
-            ' '..='~' => out.push(ch),
-            _ => out.push_str(&format!("\\u{{{:04x}}}", ch as u32)),
+            c if is_invisible(c) => out.push_str(&format!("\\u{{{:04x}}}", c as u32)),
+            c => out.push(c),
         }
     }
     out
+}
+
+/// Control characters, and the Unicode format characters and separators that are invisible or
+/// change the order text is shown in (bidi controls, zero-width characters, the byte-order mark,
+/// tag characters): what a reader of the generated file could not see, or would see reordered.
+pub fn is_invisible(c: char) -> bool {
+    c.is_control()
+        || matches!(
+            c,
+            '\u{00ad}'
+                | '\u{034f}'
+                | '\u{061c}'
+                | '\u{115f}'..='\u{1160}'
+                | '\u{17b4}'..='\u{17b5}'
+                | '\u{180b}'..='\u{180f}'
+                | '\u{200b}'..='\u{200f}'
+                | '\u{2028}'..='\u{202e}'
+                | '\u{2060}'..='\u{206f}'
+                | '\u{3164}'
+                | '\u{fe00}'..='\u{fe0f}'
+                | '\u{feff}'
+                | '\u{ffa0}'
+                | '\u{fff0}'..='\u{fffb}'
+                | '\u{1d173}'..='\u{1d17a}'
+                | '\u{e0000}'..='\u{e0fff}'
+        )
 }
 
 /// The name of an input file as the generated banners show it: its file name only (not the
@@ -182,15 +213,15 @@ mod tests {
     fn legalises() {
         assert_eq!(snake("ur5e-robot.v2"), "ur5e_robot_v2");
         assert_eq!(snake("3dof"), "r3dof");
-        assert_eq!(snake("double"), "double_");
+        assert_eq!(snake("double"), "double_robot");
         assert_eq!(snake("Panda Arm"), "panda_arm");
         assert_eq!(camel("panda_arm"), "PandaArm");
         assert_eq!(snake("--"), "robot");
         assert_eq!(snake("features"), "features_robot");
         assert_eq!(snake("Math"), "math_robot");
-        assert_eq!(snake("self"), "self_");
-        assert_eq!(camel("self"), "Self_");
-        assert_eq!(camel("Self"), "Self_");
+        assert_eq!(snake("self"), "self_robot");
+        assert_eq!(camel("self"), "SelfRobot");
+        assert_eq!(camel("Self"), "SelfRobot");
     }
 
     #[test]
@@ -198,6 +229,8 @@ mod tests {
         assert_eq!(comment_text("p */ int x = 7; /*"), "p * / int x = 7; / *");
         assert_eq!(comment_text("a\nb"), "a\\u{000a}b");
         assert_eq!(comment_text("x\u{202e}y"), "x\\u{202e}y");
+        assert_eq!(comment_text("gelenk ä 日本 q\u{307}"), "gelenk ä 日本 q\u{307}");
+        assert_eq!(comment_text("a\u{200b}b\u{feff}"), "a\\u{200b}b\\u{feff}");
         assert_eq!(comment_text("///"), "///");
         assert_eq!(comment_text("a\\"), "a\\u{005c}");
         assert_eq!(comment_text("??/"), "? ?/");

@@ -226,7 +226,11 @@ impl ControlUnit {
         }
         ControlUnit {
             name: name.to_string(),
-            title: format!("Tracking controllers of \"{}\" ({} DOF).", model.name, model.dof()),
+            title: crate::back::names::comment_text(&format!(
+                "Tracking controllers of \"{}\" ({} DOF).",
+                model.name,
+                model.dof()
+            )),
             banner,
             joints: model.joint_names(),
             dt: design.dt,

@@ -4,6 +4,7 @@
 //! kernel call, commits, rejection) are printed here from its [`StepPlan`].
 
 use crate::back::c::{function_ctx, FnCtx};
+use crate::back::names::comment_text;
 use crate::back::{float_literal, Precision};
 use crate::control::plan::{FieldType, Sink, Source, StepPlan};
 use crate::control::{ControlUnit, Law};
@@ -158,12 +159,12 @@ fn law_ctx(law: &Law, name: &str, prefix: &str, upper: &str, dof: usize) -> LawC
         plan.fields
             .iter()
             .filter(|f| f.ty == ty)
-            .map(|f| FieldCtx { name: f.name.to_string(), doc: f.doc_c.replace("*/", "* /") })
+            .map(|f| FieldCtx { name: f.name.to_string(), doc: comment_text(&f.doc_c) })
             .collect()
     };
     LawCtx {
         id: id.to_string(),
-        doc: crate::control::wrap(&law.doc.replace("*/", "* /"), 96).join("\n * "),
+        doc: crate::control::wrap(&comment_text(&law.doc), 96).join("\n * "),
         joint_fields: fields(FieldType::Joints),
         flags: fields(FieldType::Flag),
         estimate: plan.estimate.map(|f| plan.field(f).name.to_string()),
@@ -205,9 +206,8 @@ pub fn emit(unit: &ControlUnit) -> Result<Vec<(String, String)>> {
     ctx.insert("name", &unit.name);
     ctx.insert("NAME", &upper);
     ctx.insert("dt", &float_literal(unit.dt, Precision::F64));
-    ctx.insert("joint_list", &unit.joints.join(", ").replace("*/", "* /"));
-    let summary: Vec<String> =
-        unit.summary.iter().flat_map(|s| crate::control::wrap(&s.replace("*/", "* /"), 96)).collect();
+    ctx.insert("joint_list", &comment_text(&unit.joints.join(", ")));
+    let summary: Vec<String> = unit.summary.iter().flat_map(|s| crate::control::wrap(&comment_text(s), 96)).collect();
     ctx.insert("summary", &summary);
     let prefix = format!("{}_control", unit.name);
     ctx.insert("safe", &unit.safe.as_ref().map(|f| fn_ctx(f, &prefix, &upper, dof)));

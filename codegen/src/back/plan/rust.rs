@@ -23,8 +23,12 @@ fn docs(text: &str) -> TokenStream {
         .lines()
         .flat_map(|l| if l.is_empty() { vec![String::new()] } else { crate::control::wrap(l, 96) })
         .map(|l| {
-            let escaped: String =
-                l.chars().flat_map(|c| if "[]<>".contains(c) { vec!['\\', c] } else { vec![c] }).collect();
+            // Comment-safe (no invisible or reordering character, whatever a name held), then
+            // rustdoc-safe (no link or HTML brackets).
+            let escaped: String = crate::back::names::comment_text(&l)
+                .chars()
+                .flat_map(|c| if "[]<>".contains(c) { vec!['\\', c] } else { vec![c] })
+                .collect();
             format!(" {escaped}")
         })
         .collect();
