@@ -159,7 +159,7 @@ fn law_ctx(law: &Law, name: &str, prefix: &str, upper: &str, dof: usize) -> LawC
         plan.fields
             .iter()
             .filter(|f| f.ty == ty)
-            .map(|f| FieldCtx { name: f.name.to_string(), doc: comment_text(&f.doc_c) })
+            .map(|f| FieldCtx { name: f.name.to_string(), doc: comment_text(f.doc_c) })
             .collect()
     };
     LawCtx {
