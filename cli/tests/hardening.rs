@@ -144,3 +144,30 @@ fn simulate_bounds_its_arguments() {
         assert!(t0.elapsed() < Duration::from_secs(30), "{args:?} was not refused up front");
     }
 }
+
+/// The finite-difference rows of `check` (Ṁ = C + Cᵀ, G = ∇V) allow for the finite
+/// differences' own error, which grows with the number of terms summed: a valid robot with 200
+/// fixed links hanging off each moving body passes.
+#[test]
+fn finite_difference_rows_scale_with_the_robot() {
+    let base = std::fs::read_to_string(root().join("urdf/planar2.urdf")).unwrap();
+    let mut extra = String::new();
+    for body in ["link1", "link2"] {
+        for k in 0..200 {
+            let x = 0.01 * k as f64;
+            extra.push_str(&format!(
+                "  <link name=\"{body}_f{k}\">\n    <inertial>\n      <origin xyz=\"{x} 0.03 -0.02\"/>\n      \
+                 <mass value=\"0.013\"/>\n      <inertia ixx=\"1e-5\" ixy=\"0\" ixz=\"0\" iyy=\"1e-5\" iyz=\"0\" izz=\"1e-5\"/>\n    \
+                 </inertial>\n  </link>\n  <joint name=\"{body}_fix{k}\" type=\"fixed\">\n    <parent link=\"{body}\"/>\n    \
+                 <child link=\"{body}_f{k}\"/>\n    <origin xyz=\"0.1 0.2 {x}\" rpy=\"0.3 0.1 {x}\"/>\n  </joint>\n"
+            ));
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let robot = dir.path().join("many_fixed.urdf");
+    std::fs::write(&robot, base.replace("</robot>", &format!("{extra}</robot>"))).unwrap();
+    let o = armgen(&["check", robot.to_str().unwrap(), "--states", "200", "--no-c"]);
+    let msg = text(&o);
+    assert!(o.status.success(), "{msg}");
+    assert!(msg.contains("G = grad V (finite differences)") && msg.contains("Mdot = C + C^T"), "{msg}");
+}
