@@ -38,10 +38,11 @@ fn compiled_c_agrees_with_the_reference_and_the_interpreter() {
 
 #[test]
 fn a_miscompiled_c_fails_its_rows_only() {
-    // A printer bug, simulated: the first `+` of the emitted planar2.c becomes `-` before it is
-    // compiled. The C rows must fail, the interpreter rows not.
+    // A printer bug, simulated: the first `+` of the emitted mass matrix in planar2.c becomes
+    // `-` before it is compiled. The C rows must fail, the interpreter rows not.
     let dir = tempfile::tempdir().unwrap();
-    let r = run("planar2.urdf", &wrapped_cc(dir.path(), "sed -i '0,/ + /s// - /' planar2.c", None), 50);
+    let edit = r"perl -0pi -e 's/(void planar2_mass_matrix\(.*?) \+ /$1 - /s' planar2.c";
+    let r = run("planar2.urdf", &wrapped_cc(dir.path(), edit, None), 50);
     assert!(!r.passed(), "{r}");
     let failed: Vec<&str> = r.rows.iter().filter(|row| row.max_rel > row.tol).map(|row| row.name.as_str()).collect();
     assert!(failed.iter().all(|n| n.starts_with("C ")), "{failed:?}");
