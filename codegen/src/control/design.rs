@@ -172,7 +172,7 @@ fn match_error(want: &[Complex<f64>], got: &[Complex<f64>]) -> (f64, usize) {
 
 fn condition(m: &DMatrix<f64>) -> f64 {
     let s = m.clone().singular_values();
-    let (lo, hi) = s.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+    let (lo, hi) = (nan_min(s.iter().copied()), nan_max(s.iter().copied()));
     if lo == 0.0 {
         f64::INFINITY
     } else {
@@ -248,6 +248,16 @@ type InputMatrix = (Option<DMatrix<f64>>, Option<DMatrix<f64>>);
 /// `a < b`, false when either is NaN (the checks below refuse NaN by asking for the good case).
 pub(crate) fn lt(a: f64, b: f64) -> bool {
     a < b
+}
+
+/// The smallest value (+∞ for none), NaN if any is NaN (`f64::min` would drop it).
+fn nan_min(v: impl Iterator<Item = f64>) -> f64 {
+    v.fold(f64::INFINITY, |m, x| if m.is_nan() || x.is_nan() { f64::NAN } else { m.min(x) })
+}
+
+/// The largest value (0 for none), NaN if any is NaN.
+fn nan_max(v: impl Iterator<Item = f64>) -> f64 {
+    v.fold(0.0, |m, x| if m.is_nan() || x.is_nan() { f64::NAN } else { m.max(x) })
 }
 
 /// `a <= b`, false when either is NaN.
@@ -604,7 +614,7 @@ impl Checker<'_> {
         // Constraint 3: M(q) nonsingular (positive definite) at every sampled state.
         for (q, m) in states.iter().zip(&masses) {
             let eig = m.clone().symmetric_eigenvalues();
-            let (lo, hi) = eig.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x.abs())));
+            let (lo, hi) = (nan_min(eig.iter().copied()), nan_max(eig.iter().map(|x| x.abs())));
             if !lt(1e-12 * hi, lo) {
                 let k = (0..n).min_by(|&a, &b| m[(a, a)].total_cmp(&m[(b, b)])).unwrap_or(0);
                 return Err(Error::robot(
@@ -638,7 +648,7 @@ impl Checker<'_> {
             ));
         }
         let eig = mp.clone().symmetric_eigenvalues();
-        let lo = eig.iter().fold(f64::INFINITY, |m, &x| m.min(x));
+        let lo = nan_min(eig.iter().copied());
         if !lt(0.0, lo) {
             return Err(self.cx.err(
                 "observer.mp",
@@ -765,7 +775,7 @@ impl Checker<'_> {
         let n = self.model.dof();
         let two_y = y * 2.0;
         let two_y = (&two_y + two_y.transpose()) * 0.5;
-        let top = two_y.clone().symmetric_eigenvalues().iter().fold(0.0f64, |m, &x| m.max(x));
+        let top = nan_max(two_y.clone().symmetric_eigenvalues().iter().copied());
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x1a9u64);
         let mut worst = (f64::INFINITY, (DVector::zeros(n), DVector::zeros(n), 0.0));
         for q in states {
@@ -779,7 +789,7 @@ impl Checker<'_> {
                     mdot += &dm[k] * qd[k];
                 }
                 let s = &two_y - (&mdot + mdot.transpose()) * 0.5;
-                let lmin = s.symmetric_eigenvalues().iter().fold(f64::INFINITY, |m, &x| m.min(x));
+                let lmin = nan_min(s.symmetric_eigenvalues().iter().copied());
                 let rel = lmin / top;
                 // A NaN margin is kept (and fails the check): `rel < worst` alone would skip it.
                 if !worst.0.is_nan() && !le(worst.0, rel) {
