@@ -10,8 +10,10 @@ use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use std::process::Command;
 
-/// A random serial chain with generic axes (the scaling study's kind of robot).
-const DOF: usize = 24;
+/// A random serial chain with generic axes (the scaling study's kind of robot), large enough
+/// that M, C, FD and the fused M, C, G are split (a 24-DOF chain works the same, in twice the
+/// compile time).
+const DOF: usize = 16;
 const STATES: usize = 50;
 const TOL: f64 = 1e-9;
 
@@ -36,7 +38,7 @@ fn err(a: &[f64], b: &[f64]) -> f64 {
 }
 
 #[test]
-fn a_split_24_dof_chain_compiles_and_matches_the_reference() {
+fn a_split_16_dof_chain_compiles_and_matches_the_reference() {
     let desc = random_robot(DOF as u64, RandomRobot { dof: DOF, ..Default::default() });
     let reference = Reference::new(&desc.to_reference()).unwrap();
     let out = armgen::Generator::from_description(desc).generate().unwrap();

@@ -43,10 +43,9 @@ pub fn sqrtf(x: f32) -> f32 {
 /// under `-ffast-math` (Rust has no fast-math, but the two give the same results): for
 /// |x| ≤ 1e5 (a compare of the bit pattern, which infinities and NaNs fail), k = x · 2/π
 /// rounded by converting x · 2/π + 65536.5 to an integer (positive, so truncation is floor);
-/// h = x − k · p₁ is exact (p₁ = π/2 to 33 bits, |k| < 2¹⁷) and d = h − k · (π/2 − p₁) with the
-/// rest of π/2 in two parts (Cody–Waite); fdlibm's minimax kernels on [−π/4, π/4] are evaluated
-/// at h, and lo = k · (π/2 − p₁) enters by the angle-difference formula to second order (the
-/// third-order term is below 1e-17; [`sincosf`] keeps it). The
+/// h = x − k · p₁ is exact (p₁ = π/2 to 33 bits, |k| < 2¹⁷); fdlibm's minimax kernels on
+/// [−π/4, π/4] are evaluated at h, and the rest lo = k · (π/2 − p₁) enters by the
+/// angle-difference formula to second order (the third-order term is below 1e-17). The
 /// quadrant k mod 4 swaps the two and multiplies by signs converted from k's bits. About 1 ulp;
 /// larger, infinite or NaN arguments use `libm`. (Why each step: the comment on the C helper in
 /// `templates/c/robot.c.tera`.)
@@ -59,7 +58,6 @@ pub fn sincos(x: f64) -> (f64, f64) {
     let k = (x * core::f64::consts::FRAC_2_PI + 65_536.5) as i64 - 65_536;
     let n = k as f64;
     let h = x - n * 1.570_796_326_734_125_6;
-    let d = (h - n * 6.077_100_506_303_966e-11) - n * 2.022_266_248_711_166_5e-21;
     let lo = n * 6.077_100_506_506_192e-11;
     let z = h * h;
     let ps = z
@@ -78,7 +76,7 @@ pub fn sincos(x: f64) -> (f64, f64) {
     let sh = h + h * ps;
     let ch = 1.0 + pc;
     let l2 = 0.5 * lo * lo;
-    let sr = d + ((h * ps - lo * pc) - l2 * sh);
+    let sr = (sh - lo * ch) - l2 * sh;
     let cr = (ch + lo * sh) - l2 * ch;
     let ss = (1 - (k & 2)) as f64;
     let sc = (1 - ((k + 1) & 2)) as f64;
@@ -94,7 +92,8 @@ pub fn sincos(x: f64) -> (f64, f64) {
 /// The same algorithm as the generated f32 C and as [`sincos`], for |x| ≤ 100: k = x · 2/π
 /// rounded by converting x · 2/π + 128.5 to an integer, fdlibm's three-part float constant
 /// (17-bit parts, so `k · part` is exact for |k| < 2⁷), the angle-difference formula to third
-/// order (lo reaches 7e-4), and musl's minimax kernels on
+/// order (lo reaches 7e-4) with the sine's leading term d = (h − k · p₂) − k · p₃, and musl's
+/// minimax kernels on
 /// [−π/4, π/4] (|error| < 2⁻³⁷ before rounding): within 2 ulp (`tests::sincosf_within_2_ulp`).
 /// Larger, infinite or NaN arguments use `libm`.
 #[inline]
@@ -139,6 +138,14 @@ mod tests {
             x += 0.000_731;
         }
         assert!(worst < 4e-16, "worst abs error {worst:e}");
+        // Out to the libm fallback at |x| = 1e5, where the rest of pi/2 (lo) is largest.
+        let mut x = -1.001e5f64;
+        while x < 1.001e5 {
+            let (s, c) = sincos(x);
+            worst = worst.max((s - libm::sin(x)).abs()).max((c - libm::cos(x)).abs());
+            x += 0.731_3;
+        }
+        assert!(worst < 4e-16, "worst abs error {worst:e} for |x| <= 1e5");
         for x in [0.0, -0.0, 1e-300, 1e5, -1e5, 1e5 + 1.0, 1e300, f64::INFINITY] {
             let (s, c) = sincos(x);
             assert!((s - libm::sin(x)).abs() < 4e-16 || (s.is_nan() && libm::sin(x).is_nan()));
