@@ -13,8 +13,10 @@
  * sinf(x) and cosf(x) in one call in float arithmetic only, without libm for |x| <= 100, and
  * right under -ffast-math and -Ofast too; the same steps as the double helper above, with
  * k = x * 2/pi rounded by an integer conversion of x * 2/pi + 128.5f, fdlibm's 17-bit float
- * parts of pi/2 (|k| < 2^7), the angle-difference formula to third order (lo reaches 7e-4)
- * and musl's minimax kernels on [-pi/4, pi/4] (within 2 ulp).
+ * parts of pi/2 (|k| < 2^7) and musl's minimax kernels on [-pi/4, pi/4]. lo reaches 7e-4, so
+ * the angle-difference formula goes to third order, and the sine's leading term is
+ * d = (h - k * p2) - k * p3 (three-part Cody-Waite), which keeps it within 2 ulp near its zeros
+ * too (with fast-math, within an ulp of 1 there).
  * Larger, infinite or NaN arguments go to libm's sinf and cosf. The same algorithm as
  * armgen_runtime::math::sincosf.
  */
