@@ -42,12 +42,8 @@ fn a_split_16_dof_chain_compiles_and_matches_the_reference() {
     let desc = random_robot(DOF as u64, RandomRobot { dof: DOF, ..Default::default() });
     let reference = Reference::new(&desc.to_reference()).unwrap();
     let out = armgen::Generator::from_description(desc).generate().unwrap();
-    let split: Vec<(&str, usize)> = out
-        .unit
-        .functions
-        .iter()
-        .filter_map(|f| f.split().map(|s| (f.name.as_str(), s.parts.len())))
-        .collect();
+    let split: Vec<(&str, usize)> =
+        out.unit.functions.iter().filter_map(|f| f.split().map(|s| (f.name.as_str(), s.parts.len()))).collect();
     println!("parts: {split:?}");
     // The large functions are split, and the default limits are what the C shows.
     for name in ["mass_matrix", "coriolis_matrix", "forward_dynamics", "mass_coriolis_gravity"] {
@@ -97,9 +93,14 @@ int main(void)
     let mut states = Vec::new();
     let mut input = Vec::new();
     for _ in 0..STATES {
-        let v = |rng: &mut rand_chacha::ChaCha8Rng, a: f64| (0..DOF).map(|_| rng.random_range(-a..a)).collect::<Vec<_>>();
+        let v =
+            |rng: &mut rand_chacha::ChaCha8Rng, a: f64| (0..DOF).map(|_| rng.random_range(-a..a)).collect::<Vec<_>>();
         let (q, qd, qdd) = (v(&mut rng, 3.14), v(&mut rng, 2.0), v(&mut rng, 5.0));
-        let tau = reference.inverse_dynamics(&DVector::from_vec(q.clone()), &DVector::from_vec(qd.clone()), &DVector::from_vec(qdd.clone()));
+        let tau = reference.inverse_dynamics(
+            &DVector::from_vec(q.clone()),
+            &DVector::from_vec(qd.clone()),
+            &DVector::from_vec(qdd.clone()),
+        );
         for x in q.iter().chain(&qd).chain(&qdd).chain(tau.iter()) {
             input.extend(x.to_le_bytes());
         }

@@ -144,7 +144,9 @@ fn child(shape: &str, dof: &str, dir: &Path, part: Option<usize>) -> Result<(), 
     let limits = SplitLimits { part: part.unwrap_or(armgen::ir::schedule::PART_STATEMENTS), ..SplitLimits::default() };
     if part.is_some() {
         // `--part N`: the C split into parts of about N statements instead of the default.
-        for (file, text) in armgen::back::c::emit_with(&out.unit, &COptions::default(), limits).map_err(|e| e.to_string())? {
+        for (file, text) in
+            armgen::back::c::emit_with(&out.unit, &COptions::default(), limits).map_err(|e| e.to_string())?
+        {
             std::fs::write(dir.join(file), text).map_err(|e| e.to_string())?;
         }
     }
@@ -158,7 +160,8 @@ fn child(shape: &str, dof: &str, dir: &Path, part: Option<usize>) -> Result<(), 
         .collect();
     let size = |ext: &str| out.files.iter().filter(|f| f.name.ends_with(ext)).map(|f| f.contents.len()).sum();
     // The C as it was before splitting: every function whole.
-    let whole = armgen::back::c::emit_with(&out.unit, &COptions::default(), SplitLimits::NEVER).map_err(|e| e.to_string())?;
+    let whole =
+        armgen::back::c::emit_with(&out.unit, &COptions::default(), SplitLimits::NEVER).map_err(|e| e.to_string())?;
     let (_, whole_c) = whole.iter().find(|(n, _)| n.ends_with(".c")).ok_or("no C source")?;
     std::fs::write(dir.join(format!("{}_whole.c", out.unit.name)), whole_c).map_err(|e| e.to_string())?;
     let parts = out.unit.functions.iter().filter_map(|f| f.split_with(limits)).map(|s| s.parts.len()).sum();
@@ -581,9 +584,7 @@ fn run(args: &[String]) -> Result<(), String> {
         if let Some(p) = part {
             child_cmd.arg(p.to_string());
         }
-        let o = child_cmd
-            .output()
-            .map_err(|e| e.to_string())?;
+        let o = child_cmd.output().map_err(|e| e.to_string())?;
         if !o.status.success() {
             return Err(format!("{} {dof}: {}", shape.label(), String::from_utf8_lossy(&o.stderr)));
         }
@@ -717,9 +718,12 @@ fn main() -> ExitCode {
     let result = if args.first().map(String::as_str) == Some("--child") {
         match args.get(1..) {
             Some([shape, dof, dir]) => child(shape, dof, Path::new(dir), None),
-            Some([shape, dof, dir, part]) => {
-                child(shape, dof, Path::new(dir), Some(part.parse().map_err(|e| format!("part {part}: {e}")).unwrap_or(0)))
-            }
+            Some([shape, dof, dir, part]) => child(
+                shape,
+                dof,
+                Path::new(dir),
+                Some(part.parse().map_err(|e| format!("part {part}: {e}")).unwrap_or(0)),
+            ),
             _ => Err("usage: scaling --child chain|tree DOF DIR [PART]".into()),
         }
     } else {

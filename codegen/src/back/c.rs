@@ -219,9 +219,10 @@ fn function_ctx_with(f: &Function, prefix: &str, upper: &str, precision: Precisi
                 let written: Vec<bool> =
                     (0..f.outputs.len()).map(|o| stores[k].iter().any(|&i| f.stores[i].param == o)).collect();
                 unused.extend(f.outputs.iter().zip(&written).filter(|(_, w)| !**w).map(|(p, _)| p.name.clone()));
-                let reads_carry = f.body[range.clone()].iter().any(|s| {
-                    s.op.operands().into_iter().flatten().any(|o| matches!(o, Operand::Temp(t) if t < range.start))
-                }) || stores[k].iter().any(|&i| matches!(f.stores[i].value, Operand::Temp(t) if t < range.start));
+                let reads_carry =
+                    f.body[range.clone()].iter().any(|s| {
+                        s.op.operands().into_iter().flatten().any(|o| matches!(o, Operand::Temp(t) if t < range.start))
+                    }) || stores[k].iter().any(|&i| matches!(f.stores[i].value, Operand::Temp(t) if t < range.start));
                 let writes_carry = range.clone().any(|t| split.carry[t].is_some());
                 if !reads_carry && !writes_carry {
                     unused.push(CARRY.to_string());

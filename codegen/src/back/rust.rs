@@ -335,9 +335,10 @@ fn function_items(
         let used = used_inputs(f, range.clone(), &stores[k]);
         let written: Vec<bool> =
             (0..f.outputs.len()).map(|o| stores[k].iter().any(|&i| f.stores[i].param == o)).collect();
-        let reads_carry = f.body[range.clone()].iter().any(|s| {
-            s.op.operands().into_iter().flatten().any(|o| matches!(o, Operand::Temp(t) if t < range.start))
-        }) || stores[k].iter().any(|&i| matches!(f.stores[i].value, Operand::Temp(t) if t < range.start));
+        let reads_carry = f.body[range.clone()]
+            .iter()
+            .any(|s| s.op.operands().into_iter().flatten().any(|o| matches!(o, Operand::Temp(t) if t < range.start)))
+            || stores[k].iter().any(|&i| matches!(f.stores[i].value, Operand::Temp(t) if t < range.start));
         let writes_carry = range.clone().any(|t| split.carry[t].is_some());
         let w = if reads_carry || writes_carry { format_ident!("w") } else { format_ident!("_w") };
         let w_ty = if writes_carry { quote!(&mut [#real; #k_len]) } else { quote!(&[#real; #k_len]) };
@@ -506,6 +507,28 @@ mod tests {
             assert_eq!(item.sig.ident, f.name);
             assert!(!item.block.stmts.is_empty());
         }
+    }
+
+    #[test]
+    fn split_functions_print_as_parts_that_parse() {
+        use crate::random::{random_robot, RandomRobot};
+        let desc = random_robot(12, RandomRobot { dof: 12, ..Default::default() });
+        let out = Generator::from_description(desc).generate().unwrap();
+        let f = out.unit.functions.iter().find(|f| f.name == "coriolis_matrix").unwrap();
+        let parts = f.split().expect("a 12-DOF chain's Coriolis matrix is split").parts.len();
+        let text = &emit(&out.unit, &RustOptions::default()).unwrap()[0].1;
+        let file = syn::parse_file(text).expect("the split Rust parses");
+        let syn::Item::Mod(m) = &file.items[0] else { panic!("one module") };
+        let items = &m.content.as_ref().unwrap().1;
+        let names: Vec<String> = items
+            .iter()
+            .filter_map(|i| if let syn::Item::Fn(f) = i { Some(f.sig.ident.to_string()) } else { None })
+            .collect();
+        for k in 0..parts {
+            assert!(names.contains(&format!("coriolis_matrix_part{k}")), "part {k} missing");
+        }
+        assert!(!names.contains(&format!("coriolis_matrix_part{parts}")));
+        assert!(text.contains("let mut w = [0.0; "), "the carry array");
     }
 
     #[test]

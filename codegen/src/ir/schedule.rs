@@ -454,9 +454,10 @@ pub const SPLIT_ABOVE: usize = 4000;
 /// Target number of statements of one part of a split function. gcc's register allocation grows
 /// faster than linearly with the size of a function (on a 29-DOF tree, `-ftime-report` puts over
 /// half of `gcc -O2`'s time in IRA and LRA), so parts of bounded size make compile time about
-/// linear in code size; parts much larger compile slower, much smaller ones carry more values
-/// through memory.
-pub const PART_STATEMENTS: usize = 2000;
+/// linear in code size. Chosen with the scaling study's `--part`: on a 16-DOF chain and a 29-DOF
+/// tree, parts of 1000 compiled a little faster than parts of 2000 and ran a few percent fewer
+/// instructions (fewer spills outweigh the values carried through memory).
+pub const PART_STATEMENTS: usize = 1000;
 
 /// A function's body cut into consecutive parts, each printed as its own (non-inlined) helper
 /// function; the values that cross a cut go through a scratch array, the *carry* array, that the
