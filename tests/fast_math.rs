@@ -22,6 +22,7 @@ use armgen_tests::*;
 use f32_bound::running_error;
 use nalgebra::DVector;
 use rand::{Rng, SeedableRng};
+use std::cmp::Ordering;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -212,7 +213,8 @@ fn f64_c_is_right_under_fast_math() {
                 let line = NAMES.iter().zip(worst).map(|(n, w)| format!("{n} {w:.1e}")).collect::<Vec<_>>();
                 println!("{:12} {cc:5} {:16} {}", e.name, flags.join(" "), line.join(", "));
                 for (n, w) in NAMES.iter().zip(worst) {
-                    if !(w <= F64_TOL) {
+                    // Not `w > F64_TOL`: a NaN must fail.
+                    if !matches!(w.partial_cmp(&F64_TOL), Some(Ordering::Less | Ordering::Equal)) {
                         failures.push(format!("{} {cc} {}: {n} off by {w:.3e} of its scale", e.name, flags.join(" ")));
                     }
                 }
@@ -255,7 +257,8 @@ fn f32_c_is_within_its_error_bound_under_fast_math() {
                         for i in 0..g[k].len() {
                             let e_abs = (g[k][i] - c.want[k][i]).abs();
                             ratio = ratio.max(e_abs / (b[k][i] + REF_SLACK * scale));
-                            if !(e_abs <= factor * b[k][i] + REF_SLACK * scale) {
+                            let allowed = factor * b[k][i] + REF_SLACK * scale;
+                            if !matches!(e_abs.partial_cmp(&allowed), Some(Ordering::Less | Ordering::Equal)) {
                                 failures.push(format!(
                                     "{}_f32 {cc} {}: {} element {i}: error {e_abs:.3e} over {factor} x the bound {:.3e}",
                                     e.name,

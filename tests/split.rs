@@ -95,7 +95,7 @@ int main(void)
     for _ in 0..STATES {
         let v =
             |rng: &mut rand_chacha::ChaCha8Rng, a: f64| (0..DOF).map(|_| rng.random_range(-a..a)).collect::<Vec<_>>();
-        let (q, qd, qdd) = (v(&mut rng, 3.14), v(&mut rng, 2.0), v(&mut rng, 5.0));
+        let (q, qd, qdd) = (v(&mut rng, std::f64::consts::PI), v(&mut rng, 2.0), v(&mut rng, 5.0));
         let tau = reference.inverse_dynamics(
             &DVector::from_vec(q.clone()),
             &DVector::from_vec(qd.clone()),

@@ -411,8 +411,7 @@ impl Function {
         // Results of `sincos` get their own slots: they are bound together by one `let (s, c)`.
         let is_pair: Vec<bool> = self.body.iter().map(|s| matches!(s.op, Op::SinCos(_) | Op::CosPaired(_))).collect();
         let special = |t: usize| is_pair[t] || matches!(self.body[t].op, Op::Sin(_) | Op::Cos(_));
-        for k in lo..hi {
-            let s = &self.body[k];
+        for (k, s) in self.body.iter().enumerate().take(hi).skip(lo) {
             // Operands whose last use is this statement free their slots first, so the result may
             // reuse one (`t3 = t3 * t5;`).
             for &t in &dying[k] {
@@ -587,8 +586,8 @@ impl Function {
         // Carried temporaries: [defining part, last reading part], slots reused greedily.
         let mut carry = vec![None; n];
         let mut intervals: Vec<(usize, usize, usize)> = Vec::new(); // (def part, last part, temp)
-        for t in 0..n {
-            let (a, b) = (part_of(t), part_of(last[t]));
+        for (t, &l) in last.iter().enumerate() {
+            let (a, b) = (part_of(t), part_of(l));
             if b > a {
                 intervals.push((a, b, t));
             }
