@@ -411,11 +411,10 @@ impl Function {
         // Results of `sincos` get their own slots: they are bound together by one `let (s, c)`.
         let is_pair: Vec<bool> = self.body.iter().map(|s| matches!(s.op, Op::SinCos(_) | Op::CosPaired(_))).collect();
         let special = |t: usize| is_pair[t] || matches!(self.body[t].op, Op::Sin(_) | Op::Cos(_));
-        for (k, dying_here) in dying.iter().enumerate().take(hi).skip(lo) {
-            let s = &self.body[k];
+        for (k, s) in self.body.iter().enumerate().take(hi).skip(lo) {
             // Operands whose last use is this statement free their slots first, so the result may
             // reuse one (`t3 = t3 * t5;`).
-            for &t in dying_here {
+            for &t in &dying[k] {
                 if t != s.temp && slot[t] != usize::MAX && !special(t) {
                     free.push(Reverse(slot[t]));
                 }
@@ -454,9 +453,10 @@ pub const SPLIT_ABOVE: usize = 4000;
 /// Target number of statements of one part of a split function. gcc's register allocation grows
 /// faster than linearly with the size of a function (on a 29-DOF tree, `-ftime-report` puts over
 /// half of `gcc -O2`'s time in IRA and LRA), so parts of bounded size make compile time about
-/// linear in code size; parts much larger compile slower, much smaller ones carry more values
-/// through memory.
-pub const PART_STATEMENTS: usize = 2000;
+/// linear in code size. Chosen with the scaling study's `--part`: on a 16-DOF chain and a 29-DOF
+/// tree, parts of 1000 compiled a little faster than parts of 2000 and ran a few percent fewer
+/// instructions (fewer spills outweigh the values carried through memory).
+pub const PART_STATEMENTS: usize = 1000;
 
 /// A function's body cut into consecutive parts, each printed as its own (non-inlined) helper
 /// function; the values that cross a cut go through a scratch array, the *carry* array, that the
@@ -586,7 +586,7 @@ impl Function {
         // Carried temporaries: [defining part, last reading part], slots reused greedily.
         let mut carry = vec![None; n];
         let mut intervals: Vec<(usize, usize, usize)> = Vec::new(); // (def part, last part, temp)
-        for (t, &l) in last.iter().enumerate().take(n) {
+        for (t, &l) in last.iter().enumerate() {
             let (a, b) = (part_of(t), part_of(l));
             if b > a {
                 intervals.push((a, b, t));
