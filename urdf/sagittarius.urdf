@@ -2,7 +2,7 @@
 <!--
   Sagittarius 6-DOF arm (the seed arm of this project), written by hand as a URDF.
 
-  Source of every kinematic and inertial number: /work/shared/seed/EXPERIMENT.md
+  Source of every kinematic and inertial number: ../shared/seed/EXPERIMENT.md (beside the repository)
   (modified / Craig DH table plus masses, CoMs and principal inertias, taken from
   the seed authors' simulation scripts). sagittarius.toml holds the same arm as a
   DH table.
