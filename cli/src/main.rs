@@ -180,6 +180,13 @@ fn parse_precision(s: &str) -> anyhow::Result<Precision> {
     }
 }
 
+/// The `Config` every command starts from: the robot, C and Rust, the loading options.
+fn base_config(robot: &Path, exact: bool, max_dof: usize) -> Config {
+    let mut config = Config::new(robot);
+    config.exact(exact).max_dof(max_dof).langs(&[Lang::C, Lang::Rust]);
+    config
+}
+
 /// Prints the front end's and the generator's warnings on stderr.
 fn warn(output: &armgen::Output) {
     for w in &output.warnings {
@@ -213,9 +220,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             max_dof,
         } => {
             let t0 = std::time::Instant::now();
-            let mut config = Config::new(&robot);
-            config.exact(exact).max_dof(max_dof);
-            config.langs(&[Lang::C, Lang::Rust]);
+            let mut config = base_config(&robot, exact, max_dof);
             if let Some(n) = &name {
                 config.name(n);
             }
@@ -280,9 +285,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Stats { robot, controller, json, exact, max_dof } => {
-            let mut config = Config::new(&robot);
-            config.exact(exact).max_dof(max_dof);
-            config.langs(&[Lang::C, Lang::Rust]);
+            let mut config = base_config(&robot, exact, max_dof);
             if let Some(spec) = &controller {
                 config.controller(spec);
             }
@@ -297,9 +300,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Check { robot, states, gravity, controller, cc, no_c, exact, max_dof } => {
-            let mut config = Config::new(&robot);
-            config.exact(exact).max_dof(max_dof);
-            config.langs(&[Lang::C, Lang::Rust]);
+            let mut config = base_config(&robot, exact, max_dof);
             if let Some(g) = &gravity {
                 config.gravity(parse_gravity(g)?);
             }

@@ -177,7 +177,7 @@ fn find<'a>(out: &'a Output, name: &str) -> Result<&'a Function> {
 }
 
 /// The options error for a state count of zero (a check on no state proves nothing).
-fn no_states() -> Error {
+pub(crate) fn no_states() -> Error {
     Error::Option {
         option: "--states".into(),
         problem: "0 random states: a check on no state proves nothing".into(),

@@ -166,11 +166,7 @@ pub fn check(out: &Output, states: usize) -> Result<Report> {
         _ => return Err(no_controller()),
     };
     if states == 0 {
-        return Err(Error::Option {
-            option: "--states".into(),
-            problem: "0 random states: a check on no state proves nothing".into(),
-            fix: "give at least 1 state (the default is 1000)".into(),
-        });
+        return Err(crate::check::no_states());
     }
     let desc = &out.robot.desc;
     let model = &out.robot.model;
