@@ -184,15 +184,17 @@ fn want_fused(c: &Case) -> Vec<f64> {
     [c.want[0].clone(), c.want[1].clone(), c.want[2].clone()].concat()
 }
 
-fn work_dir() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("armgen-fast-math-{}", std::process::id()));
+/// A folder of the test's own: the two tests run in parallel threads, and one removing a shared
+/// folder would pull it from under the other.
+fn work_dir(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("armgen-fast-math-{}-{test}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
 
 #[test]
 fn f64_c_is_right_under_fast_math() {
-    let dir = work_dir();
+    let dir = work_dir("f64");
     let mut failures = Vec::new();
     for e in bundled().iter().filter(|e| ROBOTS.contains(&e.name.as_str())) {
         let cases = cases(e, false);
@@ -223,8 +225,7 @@ fn f64_c_is_right_under_fast_math() {
 
 #[test]
 fn f32_c_is_within_its_error_bound_under_fast_math() {
-    let dir = work_dir().join("f32");
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = work_dir("f32");
     let mut failures = Vec::new();
     for e in bundled().iter().filter(|e| ROBOTS.contains(&e.name.as_str())) {
         let mut gen = armgen::Config::from_description(description(e));
