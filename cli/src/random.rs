@@ -1,6 +1,6 @@
 //! Random but physically valid robots, for property tests and the scaling study.
 
-use armgen::desc::{rpy_to_matrix, Description, JointDesc, JointKind, Limits, LinkDesc};
+use armgen::desc::{rpy_to_matrix, Description, Drive, JointDesc, JointKind, Limits, LinkDesc};
 use nalgebra::{Matrix3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -85,6 +85,7 @@ pub fn random_robot(seed: u64, opt: RandomRobot) -> Description {
             ),
             axis,
             limits: Limits { effort: Some(50.0), ..Limits::default() },
+            drive: Drive::default(),
         });
         last = child;
         k += 1;

@@ -40,6 +40,40 @@ pub struct Limits {
     pub upper: Option<f64>,
 }
 
+/// Default velocity scale `v_c` of the smooth Coulomb friction `f_c tanh(q̇ / v_c)` (rad/s or m/s).
+pub const DEFAULT_VELOCITY_SCALE: f64 = 0.01;
+
+/// A joint's drive train: reflected rotor inertia and friction, all zero when the input gives
+/// none. Friction torque `τ_f = viscous · q̇ + coulomb · tanh(q̇ / velocity_scale) + offset`; the
+/// armature adds to the joint's diagonal entry of M.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drive {
+    /// Reflected rotor inertia `I_a` = rotor inertia × gear ratio² (kg m², or kg for prismatic).
+    pub armature: f64,
+    /// Viscous friction `f_v` (N m s/rad or N s/m).
+    pub viscous: f64,
+    /// Coulomb friction `f_c` (N m or N).
+    pub coulomb: f64,
+    /// Constant torque offset `f_o` (N m or N).
+    pub offset: f64,
+    /// Velocity scale `v_c` of the Coulomb term's tanh (rad/s or m/s), > 0; a fixed shape, not a
+    /// parameter.
+    pub velocity_scale: f64,
+}
+
+impl Default for Drive {
+    fn default() -> Self {
+        Drive { armature: 0.0, viscous: 0.0, coulomb: 0.0, offset: 0.0, velocity_scale: DEFAULT_VELOCITY_SCALE }
+    }
+}
+
+impl Drive {
+    /// True when the drive adds nothing (no armature, no friction).
+    pub fn is_zero(&self) -> bool {
+        self.armature == 0.0 && self.viscous == 0.0 && self.coulomb == 0.0 && self.offset == 0.0
+    }
+}
+
 /// A link and its inertial properties.
 #[derive(Clone, Debug)]
 pub struct LinkDesc {
@@ -72,6 +106,8 @@ pub struct JointDesc {
     pub axis: Vector3<f64>,
     /// Limits.
     pub limits: Limits,
+    /// Drive train (zero for fixed joints).
+    pub drive: Drive,
 }
 
 /// A robot as its description file states it.
@@ -275,6 +311,13 @@ impl Description {
                     rotation: j.rotation,
                     translation: j.translation,
                     axis: j.axis,
+                    drive: r::Drive {
+                        armature: j.drive.armature,
+                        viscous: j.drive.viscous,
+                        coulomb: j.drive.coulomb,
+                        offset: j.drive.offset,
+                        velocity_scale: j.drive.velocity_scale,
+                    },
                 })
                 .collect(),
             gravity: self.gravity,

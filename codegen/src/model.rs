@@ -14,7 +14,7 @@
 //! Body k's frame is `parent body frame · (rot, pos) · Rz(q_k)` (revolute) or `· Tz(q_k)`
 //! (prismatic); body frames of children of the root are relative to the root link's frame.
 
-use crate::desc::{Description, JointKind, Limits};
+use crate::desc::{Description, Drive, JointKind, Limits};
 use crate::error::{Error, Result};
 use nalgebra::{Matrix3, Vector3};
 
@@ -55,6 +55,46 @@ pub struct Body {
     /// Constant angle added to q before the joint rotation (revolute joints): the body frame is
     /// `joint frame · Rz(q + offset)`. Chosen by the frame pass so that `rot` is sparse.
     pub offset: f64,
+    /// Drive train of the joint (armature, friction).
+    pub drive: Drive,
+    /// The joint's child link frame (the URDF frame the standard parameters are expressed in),
+    /// as seen from the body frame: its axes in body coordinates (columns).
+    pub link_rot: [[f64; 3]; 3],
+    /// Origin of the joint's child link frame in body coordinates (m).
+    pub link_pos: [f64; 3],
+    /// The body's standard inertial parameters before regrouping, in the child link frame:
+    /// `[m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]` with the inertia about the
+    /// link-frame origin (the order and frame of Pinocchio's `Inertia::toDynamicParameters`).
+    pub standard: [f64; 10],
+}
+
+/// Number of standard inertial parameters per body.
+pub const BODY_PARAMS: usize = 10;
+
+/// Number of drive-train parameters per joint: `[I_a, f_v, f_c, f_o]`.
+pub const DRIVE_PARAMS: usize = 4;
+
+/// Rigid-body parameters `(m, h, I about the origin)` of a body given in the child link frame by
+/// its 10 standard parameters, re-expressed in a frame where the link frame has axes `r` and
+/// origin `p`. Linear in the parameters.
+pub fn link_to_body(std: &[f64; 10], r: &Matrix3<f64>, p: &Vector3<f64>) -> (f64, Vector3<f64>, Matrix3<f64>) {
+    let m = std[0];
+    let hl = Vector3::new(std[1], std[2], std[3]);
+    let il = Matrix3::new(std[4], std[5], std[7], std[5], std[6], std[8], std[7], std[8], std[9]);
+    let hr = r * hl;
+    let (px, hx) = (p.cross_matrix(), hr.cross_matrix());
+    (m, hr + m * p, r * il * r.transpose() - m * px * px - px * hx - hx * px)
+}
+
+/// Inverse of [`link_to_body`]: the standard parameters in the link frame of `(m, h, I)` given in
+/// the body frame.
+fn body_to_link(m: f64, h: &Vector3<f64>, i: &Matrix3<f64>, r: &Matrix3<f64>, p: &Vector3<f64>) -> [f64; 10] {
+    let (px, hx) = (p.cross_matrix(), h.cross_matrix());
+    // About the link origin p: I_p = I_o + [h]×[p]× + [p]×[h]× − m [p]×², then link axes.
+    let ip = i + hx * px + px * hx - m * px * px;
+    let il = r.transpose() * ip * r;
+    let hl = r.transpose() * (h - m * p);
+    [m, hl.x, hl.y, hl.z, il[(0, 0)], il[(0, 1)], il[(1, 1)], il[(0, 2)], il[(1, 2)], il[(2, 2)]]
 }
 
 impl Body {
@@ -259,6 +299,10 @@ fn move_frame(bodies: &mut [Body], inertias: &mut [Inertia], i: usize, beta: f64
         let mut pos = Vector3::from(b.pos) + delta * ez;
         snap(pos.as_mut_slice(), SNAP);
         b.pos = [pos.x, pos.y, pos.z];
+        let lr = r.transpose() * from_arr3(&b.link_rot);
+        let lp = r.transpose() * (Vector3::from(b.link_pos) - shift);
+        b.link_rot = to_arr3(&lr);
+        b.link_pos = [lp.x, lp.y, lp.z];
         match b.motion {
             Motion::Revolute => b.offset += beta,
             Motion::Prismatic => {
@@ -457,6 +501,10 @@ impl Model {
                         limits: j.limits,
                         continuous: j.kind == JointKind::Continuous,
                         offset: 0.0,
+                        drive: j.drive,
+                        link_rot: to_arr3(&q.transpose()),
+                        link_pos: [0.0; 3],
+                        standard: [0.0; 10],
                     });
                     inertias.push(Inertia::zero());
                     // The link frame is the body frame rotated by Qᵀ (Rot(a, q) = Q Rz(q) Qᵀ).
@@ -498,6 +546,8 @@ impl Model {
         normalise_offsets(&mut bodies);
         for (b, inertia) in bodies.iter_mut().zip(&inertias) {
             b.set_inertia(inertia.m, inertia.h, inertia.i);
+            let (r, p) = (from_arr3(&b.link_rot), Vector3::from(b.link_pos));
+            b.standard = body_to_link(inertia.m, &inertia.h, &inertia.i, &r, &p);
         }
         // A subtree without mass and inertia makes M singular.
         let n = bodies.len();
@@ -518,5 +568,61 @@ impl Model {
         }
         regroup_inertia(&mut bodies);
         Ok(Model { name: desc.name.clone(), gravity: [desc.gravity.x, desc.gravity.y, desc.gravity.z], bodies })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The standard parameters of a body whose child link has no fixed descendants are the
+    /// link's own inertial, moved to the link origin; and [`link_to_body`] inverts
+    /// [`body_to_link`].
+    #[test]
+    fn standard_parameters_are_the_links_inertial_in_its_frame() {
+        let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../urdf/panda.urdf"));
+        let desc = crate::front::load(path).unwrap();
+        let model = Model::from_description(&desc).unwrap();
+        let mut checked = 0;
+        for b in &model.bodies {
+            let j = desc.joints.iter().find(|j| j.name == b.joint).unwrap();
+            if desc.joints.iter().any(|k| k.parent == j.child && k.kind == JointKind::Fixed) {
+                continue; // fixed descendants may be merged in
+            }
+            let l = &desc.links[j.child];
+            let c = l.com;
+            let io = l.inertia - l.mass * c.cross_matrix() * c.cross_matrix();
+            let want = [
+                l.mass,
+                l.mass * c.x,
+                l.mass * c.y,
+                l.mass * c.z,
+                io[(0, 0)],
+                io[(0, 1)],
+                io[(1, 1)],
+                io[(0, 2)],
+                io[(1, 2)],
+                io[(2, 2)],
+            ];
+            for k in 0..10 {
+                assert!(
+                    (b.standard[k] - want[k]).abs() < 1e-12,
+                    "{} param {k}: {} vs {}",
+                    b.joint,
+                    b.standard[k],
+                    want[k]
+                );
+            }
+            checked += 1;
+        }
+        assert!(checked >= 6, "only {checked} bodies checked");
+        let r = rz(0.3) * align_z(&Vector3::new(0.2, -0.5, 0.7).normalize());
+        let p = Vector3::new(0.1, -0.2, 0.3);
+        let std = model.bodies[2].standard;
+        let (m, h, i) = link_to_body(&std, &r, &p);
+        let back = body_to_link(m, &h, &i, &r, &p);
+        for k in 0..10 {
+            assert!((back[k] - std[k]).abs() < 1e-12 * (1.0 + std[k].abs()));
+        }
     }
 }

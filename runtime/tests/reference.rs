@@ -102,7 +102,7 @@ fn joint(
     translation: Vector3<f64>,
     axis: Vector3<f64>,
 ) -> Joint {
-    Joint { name: name.to_string(), kind, parent, child, rotation, translation, axis }
+    Joint { name: name.to_string(), kind, parent, child, rotation, translation, axis, drive: Default::default() }
 }
 
 /// A random physically valid inertia about the CoM: R diag(σy+σz, σx+σz, σx+σy) Rᵀ with σ > 0

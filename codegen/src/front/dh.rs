@@ -14,7 +14,7 @@
 //! with `deny_unknown_fields`, the single definition of the format) — and serde's messages are
 //! translated to name the row and key and say how to fix them.
 
-use crate::desc::{Description, JointDesc, JointKind, Limits, LinkDesc, Snapper};
+use crate::desc::{Description, Drive, JointDesc, JointKind, Limits, LinkDesc, Snapper};
 use crate::error::{Error, Location, Result};
 use crate::front::LoadOptions;
 use nalgebra::{Matrix3, Vector3};
@@ -202,6 +202,7 @@ fn build(path: &Path, table: Table, modified: bool, base: String, exact: bool) -
             translation,
             axis: Vector3::z(),
             limits: Limits { effort: row.effort, velocity: row.velocity, lower: row.lower, upper: row.upper },
+            drive: Drive::default(),
         });
     }
     let gravity = Vector3::from(table.gravity.unwrap_or([0.0, 0.0, -9.81]));

@@ -25,7 +25,7 @@
 //! in [`crate::model`] rejects a moving subtree that then has no mass), a joint without `<axis>`
 //! turns about x, as the URDF specification says.
 
-use crate::desc::{Description, JointDesc, JointKind, Limits, LinkDesc, Snapper};
+use crate::desc::{Description, Drive, JointDesc, JointKind, Limits, LinkDesc, Snapper};
 use crate::error::{Error, LineIndex, Location, Result};
 use crate::front::LoadOptions;
 use nalgebra::{Matrix3, Vector3};
@@ -213,6 +213,7 @@ fn convert(path: &Path, robot: urdf_rs::Robot, exact: bool) -> Result<Descriptio
             translation: Vector3::from(*j.origin.xyz),
             axis,
             limits,
+            drive: Drive::default(),
         });
     }
     Ok(Description {

@@ -25,7 +25,7 @@ pub mod model;
 mod multibody;
 pub mod spatial;
 
-pub use model::{Joint, JointKind, Link, Tree};
+pub use model::{Drive, Joint, JointKind, Link, Tree};
 pub use multibody::Model;
 
 use std::fmt;

@@ -49,6 +49,30 @@ pub struct Joint {
     pub translation: Vector3<f64>,
     /// Unit joint axis in joint-frame coordinates (ignored for fixed joints).
     pub axis: Vector3<f64>,
+    /// Drive train of the joint (ignored for fixed joints).
+    pub drive: Drive,
+}
+
+/// A joint's drive train: friction torque `viscous · q̇ + coulomb · tanh(q̇ / velocity_scale) +
+/// offset`, and `armature` (reflected rotor inertia) on the joint's diagonal entry of M.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drive {
+    /// Reflected rotor inertia (kg m² or kg).
+    pub armature: f64,
+    /// Viscous friction (N m s/rad or N s/m).
+    pub viscous: f64,
+    /// Coulomb friction (N m or N).
+    pub coulomb: f64,
+    /// Constant offset (N m or N).
+    pub offset: f64,
+    /// Velocity scale of the Coulomb tanh (rad/s or m/s), > 0.
+    pub velocity_scale: f64,
+}
+
+impl Default for Drive {
+    fn default() -> Self {
+        Drive { armature: 0.0, viscous: 0.0, coulomb: 0.0, offset: 0.0, velocity_scale: 0.01 }
+    }
 }
 
 /// A kinematic tree: links, joints in document order, and gravity in the root link's frame.
