@@ -75,6 +75,11 @@ pub fn running_error(f: &Function, inputs: &[&[f64]]) -> (Vec<f64>, Vec<f64>) {
                 let v = va.cos();
                 (v, ea + 4.0 * U * v.abs())
             }
+            // |d tanh| = 1 − tanh² ≤ 1; libm's tanhf is within a few ulp.
+            Op::Tanh(_) => {
+                let v = va.tanh();
+                (v, ea * (1.0 - v * v).max(0.0) + 4.0 * U * v.abs())
+            }
             Op::Sqrt(_) => {
                 let v = va.sqrt();
                 let prop = ea / (v + (va - ea).max(0.0).sqrt());

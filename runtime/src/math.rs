@@ -21,6 +21,18 @@ pub fn sqrt(x: f64) -> f64 {
     libm::sqrt(x)
 }
 
+/// Hyperbolic tangent of `x` (the drive train's smooth Coulomb friction).
+#[inline]
+pub fn tanh(x: f64) -> f64 {
+    libm::tanh(x)
+}
+
+/// Single-precision hyperbolic tangent of `x`.
+#[inline]
+pub fn tanhf(x: f32) -> f32 {
+    libm::tanhf(x)
+}
+
 /// Single-precision sine of `x` (rad).
 #[inline]
 pub fn sinf(x: f32) -> f32 {

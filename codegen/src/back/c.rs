@@ -102,6 +102,7 @@ impl Printer<'_> {
             Op::SinCos(_) | Op::CosPaired(_) => unreachable!("printed by the statement printer"),
             Op::Cos(a) => format!("{}({})", self.call("cos"), o(a)),
             Op::Sqrt(a) => format!("{}({})", self.call("sqrt"), o(a)),
+            Op::Tanh(a) => format!("{}({})", self.call("tanh"), o(a)),
             Op::Min(a, b) => format!("{}({}, {})", self.call("fmin"), o(a), o(b)),
             Op::Max(a, b) => format!("{}({}, {})", self.call("fmax"), o(a), o(b)),
         }

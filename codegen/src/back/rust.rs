@@ -115,6 +115,10 @@ impl Ctx<'_> {
             Precision::F64 => ("sin", "cos", "sqrt"),
             Precision::F32 => ("sinf", "cosf", "sqrtf"),
         };
+        let tanh = match self.precision {
+            Precision::F64 => "tanh",
+            Precision::F32 => "tanhf",
+        };
         match op {
             Op::Add(a, b) => format!("{} + {}", o(a), o(b)),
             Op::Sub(a, b) => format!("{} - {}", o(a), o(b)),
@@ -124,6 +128,7 @@ impl Ctx<'_> {
             Op::Sin(a) => format!("{m}::{sin}({})", o(a)),
             Op::Cos(a) => format!("{m}::{cos}({})", o(a)),
             Op::Sqrt(a) => format!("{m}::{sqrt}({})", o(a)),
+            Op::Tanh(a) => format!("{m}::{tanh}({})", o(a)),
             Op::SinCos(_) | Op::CosPaired(_) => unreachable!("printed by the statement printer"),
             Op::Min(a, b) => format!("{}.min({})", self.receiver(a), self.argument(b)),
             Op::Max(a, b) => format!("{}.max({})", self.receiver(a), self.argument(b)),

@@ -154,10 +154,6 @@ fn wrench_to_parent<S: Scalar>(b: &Body, j: &JointTrig<S>, n: &V3<S>, f: &V3<S>)
     }
 }
 
-fn inertia_times<S: Scalar>(i: &[[f64; 3]; 3], w: &V3<S>) -> V3<S> {
-    cmul(i, w)
-}
-
 /// `W = [ω̇]× + [ω]×[ω]×`, so that `ω̇ × r + ω × (ω × r) = W r` for any r: built once per body
 /// (6 products), then applied to every child origin and to the body's first moment.
 fn accel_matrix<S: Scalar>(w: &V3<S>, wd: &V3<S>) -> [[S; 3]; 3] {
@@ -171,9 +167,128 @@ fn mat_vec<S: Scalar>(m: &[[S; 3]; 3], v: &V3<S>) -> V3<S> {
     [row(&m[0]), row(&m[1]), row(&m[2])]
 }
 
-/// Recursive Newton–Euler: τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (G dropped when `with_gravity` is
-/// false). `qd`/`qdd` may be structural zeros (gravity, bias terms) and fold away.
+/// The parameters the dynamics algorithms multiply by, per body in body coordinates: the rigid
+/// body's mass, first moment and inertia about the body origin, and the joint's drive train.
+/// Constants for the folded code ([`Params::folded`]), or expressions of input parameters
+/// ([`Params::from_standard`]) for the regressor and the run-time-parameter variants.
+#[derive(Clone, Copy)]
+pub struct BodyParams<S> {
+    /// Mass.
+    pub m: S,
+    /// First mass moment m·c.
+    pub h: V3<S>,
+    /// Rotational inertia about the body-frame origin (symmetric).
+    pub i: [[S; 3]; 3],
+    /// Drive train `[I_a, f_v, f_c, f_o]`.
+    pub drive: [S; 4],
+}
+
+/// [`BodyParams`] of every body, in joint order.
+#[derive(Clone)]
+pub struct Params<S>(pub Vec<BodyParams<S>>);
+
+impl<S: Scalar> Params<S> {
+    /// The model's own parameters (after its regrouping) as constants in `ctx`'s context.
+    pub fn folded(model: &Model, ctx: &S) -> Self {
+        Params(
+            model
+                .bodies
+                .iter()
+                .map(|b| {
+                    let d = &b.drive;
+                    BodyParams {
+                        m: ctx.lit(b.mass),
+                        h: lit3(ctx, &b.h),
+                        i: b.inertia.map(|row| lit3(ctx, &row)),
+                        drive: [ctx.lit(d.armature), ctx.lit(d.viscous), ctx.lit(d.coulomb), ctx.lit(d.offset)],
+                    }
+                })
+                .collect(),
+        )
+    }
+
+    /// Parameters from a vector of standard parameters `pi` (length
+    /// [`crate::model::BODY_PARAMS`] · n + [`crate::model::DRIVE_PARAMS`] · n, the order of
+    /// [`crate::regressor`]): per body 10 values in its child link frame, mapped linearly into the
+    /// body frame ([`crate::model::link_to_body`], symbolically), then per joint the drive train.
+    pub fn from_standard(model: &Model, pi: &[S]) -> Self {
+        use crate::model::{BODY_PARAMS, DRIVE_PARAMS};
+        let n = model.dof();
+        assert_eq!(pi.len(), (BODY_PARAMS + DRIVE_PARAMS) * n, "standard parameter vector length");
+        Params(
+            model
+                .bodies
+                .iter()
+                .enumerate()
+                .map(|(k, b)| {
+                    let p = &pi[BODY_PARAMS * k..BODY_PARAMS * (k + 1)];
+                    let m = p[0];
+                    let hl = [p[1], p[2], p[3]];
+                    let il = [[p[4], p[5], p[7]], [p[5], p[6], p[8]], [p[7], p[8], p[9]]];
+                    let r = &b.link_rot;
+                    let pos = lit3(&m, &b.link_pos);
+                    let hr = cmul(r, &hl);
+                    // r · il · rᵀ with r constant.
+                    let ri: [V3<S>; 3] = [0, 1, 2].map(|c| cmul(r, &[il[0][c], il[1][c], il[2][c]]));
+                    let rirt: [[S; 3]; 3] = [0, 1, 2].map(|a| {
+                        let row = [ri[0][a], ri[1][a], ri[2][a]];
+                        cmul(r, &row)
+                    });
+                    // − m [p]×² − [p]×[hr]× − [hr]×[p]×: for vectors a, b,
+                    // ([a]×[b]×)_ij = b_i a_j − (a·b) δ_ij.
+                    let dot = |a: &V3<S>, c: &V3<S>| a[0] * c[0] + a[1] * c[1] + a[2] * c[2];
+                    let (pp, ph) = (dot(&pos, &pos), dot(&pos, &hr));
+                    let i: [[S; 3]; 3] = [0, 1, 2].map(|a| {
+                        [0, 1, 2].map(|c| {
+                            let mut v = rirt[a][c] - m * (pos[a] * pos[c]) - (hr[a] * pos[c] + pos[a] * hr[c]);
+                            if a == c {
+                                v += m * pp + (ph + ph);
+                            }
+                            v
+                        })
+                    });
+                    let h = add(&hr, &scale(m, &pos));
+                    let d = &pi[BODY_PARAMS * n + DRIVE_PARAMS * k..BODY_PARAMS * n + DRIVE_PARAMS * (k + 1)];
+                    BodyParams { m, h, i, drive: [d[0], d[1], d[2], d[3]] }
+                })
+                .collect(),
+        )
+    }
+}
+
+/// Recursive Newton–Euler: τ = M(q) q̈ + C(q, q̇) q̇ + G(q) of the rigid bodies (G dropped when
+/// `with_gravity` is false; no drive train: see [`drive_torque`]). `qd`/`qdd` may be structural
+/// zeros (gravity, bias terms) and fold away.
 pub fn rnea<S: Scalar>(model: &Model, jt: &[JointTrig<S>], qd: &[S], qdd: &[S], with_gravity: bool) -> Vec<S> {
+    let params = Params::folded(model, &jt[0].q);
+    rnea_with(model, &params, jt, qd, qdd, with_gravity)
+}
+
+/// The drive train's torque `I_a q̈ + f_v q̇ + f_c tanh(q̇ / v_c) + f_o` per joint (`qdd` may be
+/// structural zeros: then it is the friction torque alone).
+pub fn drive_torque<S: Scalar>(model: &Model, params: &Params<S>, qd: &[S], qdd: &[S]) -> Vec<S> {
+    model
+        .bodies
+        .iter()
+        .zip(&params.0)
+        .enumerate()
+        .map(|(k, (b, p))| {
+            let [ia, fv, fc, fo] = p.drive;
+            let coulomb = if fc.is_zero() { fc } else { fc * (qd[k] * qd[k].lit(1.0 / b.drive.velocity_scale)).tanh() };
+            ia * qdd[k] + fv * qd[k] + coulomb + fo
+        })
+        .collect()
+}
+
+/// [`rnea`] on the parameters `params`.
+pub fn rnea_with<S: Scalar>(
+    model: &Model,
+    params: &Params<S>,
+    jt: &[JointTrig<S>],
+    qd: &[S],
+    qdd: &[S],
+    with_gravity: bool,
+) -> Vec<S> {
     let n = model.dof();
     let z = jt[0].q.zero();
     let zero3 = [z, z, z];
@@ -209,12 +324,12 @@ pub fn rnea<S: Scalar>(model: &Model, jt: &[JointTrig<S>], qd: &[S], qdd: &[S], 
             }
         }
         acc_m[i] = accel_matrix(&w[i], &wd[i]);
-        let h = lit3(&z, &b.h);
-        let mass = z.lit(b.mass);
+        let bp = &params.0[i];
+        let (h, mass) = (bp.h, bp.m);
         // f = m a + ω̇ × h + ω × (ω × h) = m a + W h.
         f[i] = add(&scale(mass, &a[i]), &mat_vec(&acc_m[i], &h));
-        let iw = inertia_times(&b.inertia, &w[i]);
-        m[i] = add(&add(&inertia_times(&b.inertia, &wd[i]), &cross(&w[i], &iw)), &cross(&h, &a[i]));
+        let iw = mat_vec(&bp.i, &w[i]);
+        m[i] = add(&add(&mat_vec(&bp.i, &wd[i]), &cross(&w[i], &iw)), &cross(&h, &a[i]));
     }
     let mut tau = vec![z; n];
     for i in (0..n).rev() {
@@ -254,6 +369,16 @@ pub struct MomentumParts<S> {
 
 /// [`momentum`] with velocities and subtree momenta.
 pub fn momentum_parts<S: Scalar>(model: &Model, jt: &[JointTrig<S>], qd: &[S]) -> MomentumParts<S> {
+    momentum_parts_with(model, &Params::folded(model, &jt[0].q), jt, qd)
+}
+
+/// [`momentum_parts`] on the parameters `params` (rigid bodies only).
+pub fn momentum_parts_with<S: Scalar>(
+    model: &Model,
+    params: &Params<S>,
+    jt: &[JointTrig<S>],
+    qd: &[S],
+) -> MomentumParts<S> {
     let n = model.dof();
     let z = jt[0].q.zero();
     let zero3 = [z, z, z];
@@ -279,9 +404,10 @@ pub fn momentum_parts<S: Scalar>(model: &Model, jt: &[JointTrig<S>], qd: &[S]) -
                 v[i] = add(&to_body(b, j, &vo), &ez_qd);
             }
         }
-        let h = lit3(&z, &b.h);
-        lin[i] = add(&scale(z.lit(b.mass), &v[i]), &cross(&w[i], &h));
-        ang[i] = add(&inertia_times(&b.inertia, &w[i]), &cross(&h, &v[i]));
+        let bp = &params.0[i];
+        let h = bp.h;
+        lin[i] = add(&scale(bp.m, &v[i]), &cross(&w[i], &h));
+        ang[i] = add(&mat_vec(&bp.i, &w[i]), &cross(&h, &v[i]));
     }
     let mut p = vec![z; n];
     for i in (0..n).rev() {
@@ -310,20 +436,9 @@ struct SymInertia<S> {
 }
 
 impl<S: Scalar> SymInertia<S> {
-    fn of_body(ctx: &S, b: &Body) -> Self {
-        let i = &b.inertia;
-        SymInertia {
-            m: ctx.lit(b.mass),
-            h: lit3(ctx, &b.h),
-            i: [
-                ctx.lit(i[0][0]),
-                ctx.lit(i[1][1]),
-                ctx.lit(i[2][2]),
-                ctx.lit(i[0][1]),
-                ctx.lit(i[0][2]),
-                ctx.lit(i[1][2]),
-            ],
-        }
+    fn of_params(p: &BodyParams<S>) -> Self {
+        let i = &p.i;
+        SymInertia { m: p.m, h: p.h, i: [i[0][0], i[1][1], i[2][2], i[0][1], i[0][2], i[1][2]] }
     }
     fn full(&self) -> [[S; 3]; 3] {
         let i = &self.i;
@@ -430,9 +545,23 @@ fn along_axis<S: Scalar>(b: &Body, f: &Force<S>) -> S {
 
 /// [`crba`] with the propagated column forces and composite inertias.
 pub fn crba_parts<S: Scalar>(model: &Model, jt: &[JointTrig<S>]) -> CrbaParts<S> {
+    crba_parts_with(model, &Params::folded(model, &jt[0].q), jt)
+}
+
+/// The mass matrix with the drive train: [`crba`] on `params` plus the armature on the diagonal.
+pub fn mass_matrix_with<S: Scalar>(model: &Model, params: &Params<S>, jt: &[JointTrig<S>]) -> Vec<Vec<S>> {
+    let mut m = crba_parts_with(model, params, jt).m;
+    for (k, p) in params.0.iter().enumerate() {
+        m[k][k] += p.drive[0];
+    }
+    m
+}
+
+/// [`crba_parts`] on the parameters `params` (rigid bodies only: no armature).
+pub fn crba_parts_with<S: Scalar>(model: &Model, params: &Params<S>, jt: &[JointTrig<S>]) -> CrbaParts<S> {
     let n = model.dof();
     let z = jt[0].q.zero();
-    let mut ic: Vec<SymInertia<S>> = model.bodies.iter().map(|b| SymInertia::of_body(&z, b)).collect();
+    let mut ic: Vec<SymInertia<S>> = params.0.iter().map(SymInertia::of_params).collect();
     for i in (0..n).rev() {
         let b = &model.bodies[i];
         if let Some(p) = b.parent {
@@ -482,10 +611,20 @@ pub fn crba_parts<S: Scalar>(model: &Model, jt: &[JointTrig<S>]) -> CrbaParts<S>
 /// This is what forward-mode differentiation of [`momentum`] would give, at a fraction of the
 /// operations.
 pub fn momentum_jacobian<S: Scalar>(model: &Model, jt: &[JointTrig<S>], qd: &[S]) -> Vec<Vec<S>> {
+    momentum_jacobian_with(model, &Params::folded(model, &jt[0].q), jt, qd)
+}
+
+/// [`momentum_jacobian`] on the parameters `params` (the armature is constant and adds nothing).
+pub fn momentum_jacobian_with<S: Scalar>(
+    model: &Model,
+    params: &Params<S>,
+    jt: &[JointTrig<S>],
+    qd: &[S],
+) -> Vec<Vec<S>> {
     let n = model.dof();
     let z = jt[0].q.zero();
-    let crba = crba_parts(model, jt);
-    let mom = momentum_parts(model, jt, qd);
+    let crba = crba_parts_with(model, params, jt);
+    let mom = momentum_parts_with(model, params, jt, qd);
     // Ṡ_j in body j coordinates, as (angular, linear) parts.
     let sdot: Vec<(V3<S>, V3<S>)> = (0..n)
         .map(|j| {

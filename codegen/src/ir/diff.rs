@@ -86,6 +86,12 @@ pub fn jvp(graph: &Graph, roots: &[Id], tangent: impl Fn(u16, u16) -> Option<Id>
                 );
                 None
             }
+            // d tanh a = (1 − tanh² a) da
+            Node::Tanh(a) => get(a, &d).map(|x| {
+                let one = graph.constant(1.0);
+                let slope = graph.sub(one, graph.mul(id, id));
+                graph.mul(slope, x)
+            }),
             Node::Sqrt(a) => get(a, &d).map(|x| {
                 let two_root = graph.mul(graph.constant(2.0), id);
                 graph.div(x, two_root)

@@ -50,6 +50,7 @@ impl<'a> Evaluator<'a> {
                 Node::Sin(a) => v(a).sin(),
                 Node::Cos(a) => v(a).cos(),
                 Node::Sqrt(a) => v(a).sqrt(),
+                Node::Tanh(a) => v(a).tanh(),
                 Node::Min(a, b) => v(a).min(v(b)),
                 Node::Max(a, b) => v(a).max(v(b)),
             };

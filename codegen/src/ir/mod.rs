@@ -66,6 +66,8 @@ pub enum Node {
     Cos(Id),
     /// `√a`
     Sqrt(Id),
+    /// `tanh a` (the smooth Coulomb friction of the drive train)
+    Tanh(Id),
     /// `min(a, b)` (branch-free saturation; not differentiable)
     Min(Id, Id),
     /// `max(a, b)` (branch-free saturation; not differentiable)
@@ -83,7 +85,7 @@ impl Node {
             | Node::Div(a, b)
             | Node::Min(a, b)
             | Node::Max(a, b) => (Some(a), Some(b)),
-            Node::Neg(a) | Node::Sin(a) | Node::Cos(a) | Node::Sqrt(a) => (Some(a), None),
+            Node::Neg(a) | Node::Sin(a) | Node::Cos(a) | Node::Sqrt(a) | Node::Tanh(a) => (Some(a), None),
         };
         a.into_iter().chain(b)
     }
@@ -391,6 +393,18 @@ impl Graph {
         match self.node(a) {
             Node::Const(bits) => self.constant(f64::from_bits(bits).sqrt()),
             _ => self.intern(Node::Sqrt(a)),
+        }
+    }
+
+    /// `tanh a`, folded (odd: `tanh(−x) = −tanh x`, so negations are pulled outwards).
+    pub fn tanh(&self, a: Id) -> Id {
+        match self.node(a) {
+            Node::Const(bits) => self.constant(f64::from_bits(bits).tanh()),
+            Node::Neg(x) => {
+                let t = self.tanh(x);
+                self.neg(t)
+            }
+            _ => self.intern(Node::Tanh(a)),
         }
     }
 }

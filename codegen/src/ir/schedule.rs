@@ -81,6 +81,8 @@ pub enum Op {
     Cos(Operand),
     /// `√a`
     Sqrt(Operand),
+    /// `tanh a`
+    Tanh(Operand),
     /// `sin a`, computed together with `cos a` into the next temporary (whose statement is the
     /// [`Op::CosPaired`] right after this one): one `sincos` call.
     SinCos(Operand),
@@ -100,7 +102,9 @@ impl Op {
             Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) | Op::Min(a, b) | Op::Max(a, b) => {
                 [Some(a), Some(b)]
             }
-            Op::Neg(a) | Op::Sin(a) | Op::Cos(a) | Op::Sqrt(a) | Op::SinCos(a) | Op::CosPaired(a) => [Some(a), None],
+            Op::Neg(a) | Op::Sin(a) | Op::Cos(a) | Op::Sqrt(a) | Op::Tanh(a) | Op::SinCos(a) | Op::CosPaired(a) => {
+                [Some(a), None]
+            }
         }
     }
 }
@@ -140,6 +144,8 @@ pub struct OpCount {
     pub trig: usize,
     /// Square roots.
     pub sqrt: usize,
+    /// `tanh` calls (smooth Coulomb friction).
+    pub tanh: usize,
     /// Minima and maxima (saturation).
     pub minmax: usize,
 }
@@ -147,7 +153,7 @@ pub struct OpCount {
 impl OpCount {
     /// All arithmetic operations (add + mul + div + neg + trig + sqrt).
     pub fn total(&self) -> usize {
-        self.add + self.mul + self.div + self.neg + self.trig + self.sqrt + self.minmax
+        self.add + self.mul + self.div + self.neg + self.trig + self.sqrt + self.tanh + self.minmax
     }
 }
 
@@ -244,6 +250,7 @@ impl Function {
                     }
                 }
                 Node::Sqrt(a) => Op::Sqrt(op_of(a)),
+                Node::Tanh(a) => Op::Tanh(op_of(a)),
                 Node::Min(a, b) => Op::Min(op_of(a), op_of(b)),
                 Node::Max(a, b) => Op::Max(op_of(a), op_of(b)),
             };
@@ -307,6 +314,7 @@ impl Function {
                 Op::Neg(..) => c.neg += 1,
                 Op::Sin(..) | Op::Cos(..) | Op::SinCos(..) | Op::CosPaired(..) => c.trig += 1,
                 Op::Sqrt(..) => c.sqrt += 1,
+                Op::Tanh(..) => c.tanh += 1,
                 Op::Min(..) | Op::Max(..) => c.minmax += 1,
             }
         }
@@ -331,6 +339,7 @@ impl Function {
                 Op::Sin(a) | Op::SinCos(a) => val(a, &t).sin(),
                 Op::Cos(a) | Op::CosPaired(a) => val(a, &t).cos(),
                 Op::Sqrt(a) => val(a, &t).sqrt(),
+                Op::Tanh(a) => val(a, &t).tanh(),
                 Op::Min(a, b) => val(a, &t).min(val(b, &t)),
                 Op::Max(a, b) => val(a, &t).max(val(b, &t)),
             };
@@ -651,6 +660,7 @@ mod tests {
                     Op::Sin(_) | Op::SinCos(_) => x.sin(),
                     Op::Cos(_) | Op::CosPaired(_) => x.cos(),
                     Op::Sqrt(_) => x.sqrt(),
+                    Op::Tanh(_) => x.tanh(),
                     Op::Min(..) => x.min(y),
                     Op::Max(..) => x.max(y),
                 };

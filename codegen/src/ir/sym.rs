@@ -26,6 +26,8 @@ pub trait Scalar:
     fn cos(self) -> Self;
     /// Square root.
     fn sqrt(self) -> Self;
+    /// Hyperbolic tangent.
+    fn tanh(self) -> Self;
     /// True when the value is known to be exactly zero (a structural zero).
     fn is_zero(&self) -> bool;
     /// The constant zero in `self`'s context.
@@ -46,6 +48,9 @@ impl Scalar for f64 {
     }
     fn sqrt(self) -> Self {
         f64::sqrt(self)
+    }
+    fn tanh(self) -> Self {
+        f64::tanh(self)
     }
     fn is_zero(&self) -> bool {
         *self == 0.0
@@ -140,6 +145,9 @@ impl Scalar for Sym<'_> {
     }
     fn sqrt(self) -> Self {
         self.wrap(self.graph.sqrt(self.id))
+    }
+    fn tanh(self) -> Self {
+        self.wrap(self.graph.tanh(self.id))
     }
     fn is_zero(&self) -> bool {
         self.graph.as_const(self.id) == Some(0.0)
