@@ -521,7 +521,8 @@ fn run_robot(e: &Entry, work: &Path) -> Report {
 
     // The image: what the generated code needs from outside, what the link pulled in, recursion.
     let undefined = run(Command::new("arm-none-eabi-nm").current_dir(&dir).args(["-u", "dyn.o"]));
-    let math = ["sinf", "cosf", "sqrtf", "tanhf", "fminf", "fmaxf", "sin", "cos", "sqrt", "tanh", "fabs", "fmin", "fmax"];
+    let math =
+        ["sinf", "cosf", "sqrtf", "tanhf", "fminf", "fmaxf", "sin", "cos", "sqrt", "tanh", "fabs", "fmin", "fmax"];
     for sym in undefined.split_whitespace().filter(|s| *s != "U") {
         assert!(math.contains(&sym), "{}: the generated f32 dynamics call {sym}, not a math function", e.name);
     }

@@ -9,12 +9,16 @@
 //! everything after it (controller design, tracing, printing) takes that.
 
 use crate::back::{self, c::COptions, names, rust::RustOptions, Precision, Unit};
+use crate::back::{Size, Table};
 use crate::control::{design::Design, spec::Spec, ControlUnit};
-use crate::derive::functions::dynamics_functions;
+use crate::derive::functions::{
+    base_regressor_function, dynamics_functions, dynamics_functions_theta, regressor_function,
+};
 use crate::desc::Description;
 use crate::error::{Error, Result};
 use crate::front::LoadOptions;
 use crate::model::Model;
+use crate::params::Parameters;
 use std::path::{Path, PathBuf};
 /// Output language.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -67,6 +71,7 @@ pub struct Config {
     runtime_path: Option<String>,
     pub(crate) out_dir: Option<PathBuf>,
     load: LoadOptions,
+    runtime_params: bool,
 }
 
 /// Where the robot comes from.
@@ -144,6 +149,8 @@ pub struct Output {
     pub inputs: Vec<PathBuf>,
     /// The precision of the printed code.
     pub precision: Precision,
+    /// The dynamic parameters: standard vector, base parameters and their regrouping.
+    pub params: Parameters,
 }
 
 /// What [`Output::write`] did to one file.
@@ -184,6 +191,7 @@ impl Config {
             runtime_path: None,
             out_dir: None,
             load: LoadOptions::default(),
+            runtime_params: false,
         }
     }
 
@@ -255,6 +263,14 @@ impl Config {
     /// a warning says what was snapped).
     pub fn exact(&mut self, exact: bool) -> &mut Self {
         self.load.exact = exact;
+        self
+    }
+
+    /// With `true`, the dynamics functions take the base parameters θ (`theta[NBASE]`, the order
+    /// of `<name>_base_params`) as their first argument instead of folding the description's
+    /// parameters into the code, so identified parameters drop in without regenerating.
+    pub fn runtime_params(&mut self, on: bool) -> &mut Self {
+        self.runtime_params = on;
         self
     }
 
@@ -346,8 +362,72 @@ impl Config {
     pub fn generate_from(&self, robot: Checked, design: Option<Design>) -> Result<Output> {
         let model = &robot.model;
         let desc = &robot.desc;
+        if self.runtime_params && design.is_some() {
+            return Err(option_error(
+                "Config::runtime_params",
+                "controllers are not generated with run-time parameters yet",
+                "generate the controller without --runtime-params (its model is then folded), or drop the controller",
+            ));
+        }
         let name = names::snake(self.name.as_deref().unwrap_or(&desc.name));
         let source = names::file_label(&desc.source);
+        let regressor = regressor_function(model);
+        let params = crate::params::base_parameters(model, &regressor);
+        let base_regressor = base_regressor_function(model, &params.base);
+        let mut functions =
+            if self.runtime_params { dynamics_functions_theta(model, &params.base) } else { dynamics_functions(model) };
+        functions.push(regressor);
+        functions.push(base_regressor);
+        let np = params.count();
+        let sizes = vec![
+            Size {
+                name: "NPARAMS".into(),
+                value: np,
+                doc: "Number of standard parameters: 10 per moving body, then 4 drive-train parameters per joint."
+                    .into(),
+            },
+            Size {
+                name: "NBASE".into(),
+                value: params.base_count(),
+                doc: "Number of base parameters (independent combinations of the standard ones).".into(),
+            },
+        ];
+        let mut map_doc = vec![
+            "The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.".to_string(),
+            "Each base parameter combines standard ones as follows:".to_string(),
+        ];
+        map_doc.extend(params.describe().into_iter().map(|l| format!("  {l}")));
+        let tables = vec![
+            Table {
+                name: "params".into(),
+                doc: vec![
+                    "The description's standard parameters: per moving body in joint order".into(),
+                    "[m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the"
+                        .into(),
+                    "origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);"
+                        .into(),
+                    "then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).".into(),
+                    format!("Names in order: {}.", params.names.join(", ")),
+                ],
+                dims: vec!["NPARAMS".into()],
+                values: params.standard.clone(),
+            },
+            Table {
+                name: "base_params".into(),
+                doc: vec![
+                    "The description's base parameters, base_params = base_map * params (the theta argument of".into(),
+                    "the run-time-parameter variants).".into(),
+                ],
+                dims: vec!["NBASE".into()],
+                values: params.base_values.clone(),
+            },
+            Table {
+                name: "base_map".into(),
+                doc: map_doc,
+                dims: vec!["NBASE".into(), "NPARAMS".into()],
+                values: params.map.clone(),
+            },
+        ];
         let unit = Unit {
             name: name.clone(),
             title: names::comment_text(&format!("Rigid-body dynamics of \"{}\" ({} DOF).", desc.name, model.dof())),
@@ -357,7 +437,9 @@ impl Config {
                 [model.gravity[0], model.gravity[1], model.gravity[2]],
             )),
             joints: model.joint_names(),
-            functions: dynamics_functions(model),
+            functions,
+            sizes,
+            tables,
         };
         let mut warnings = desc.warnings.clone();
         let control = match &design {
@@ -382,7 +464,7 @@ impl Config {
             }
         };
         let rust_options = RustOptions { precision: self.precision, runtime_path: self.runtime_path.clone() };
-        let mut files = Vec::new();
+        let mut files = vec![File { name: format!("{name}_params.json"), contents: params.to_json(&desc.name) }];
         for lang in &self.langs {
             let printed = match lang {
                 Lang::C => back::c::emit(&unit, &COptions { precision: self.precision })?,
@@ -401,7 +483,7 @@ impl Config {
         if let Robot::Description(_) = self.robot {
             inputs.retain(|p| p != &desc.source);
         }
-        Ok(Output { files, unit, robot, warnings, control, design, inputs, precision: self.precision })
+        Ok(Output { files, unit, robot, warnings, control, design, inputs, precision: self.precision, params })
     }
 
     /// [`generate`](Config::generate), then writes every file into `dir` ([`Output::write`]).

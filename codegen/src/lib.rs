@@ -22,6 +22,7 @@ pub mod front;
 pub mod generate;
 pub mod ir;
 pub mod model;
+pub mod params;
 
 pub use error::{Error, Result};
 pub use generate::{Checked, Config, Lang, Output};

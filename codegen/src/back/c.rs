@@ -109,11 +109,18 @@ impl Printer<'_> {
     }
 }
 
-fn signature(f: &Function, real: &str, upper: &str) -> String {
+/// The C parameter list, array lengths named by the DOF or by one of `sizes` (value, name) where
+/// one matches, else a literal.
+fn sized_signature(f: &Function, real: &str, upper: &str, sizes: &[(usize, String)]) -> String {
+    let name =
+        |n: usize| sizes.iter().find(|(v, _)| *v == n).map_or(n.to_string(), |(_, name)| format!("{upper}_{name}"));
+    let dof = f.inputs.iter().find(|p| p.name == "q" || p.name == "qd").map(|p| p.shape.len());
     let dim = |s: &Shape| match *s {
-        Shape::Vector(n) if n > 0 => format!("{upper}_DOF"),
-        Shape::Matrix(..) => format!("{upper}_DOF * {upper}_DOF"),
-        Shape::Vector(n) => n.to_string(),
+        Shape::Vector(n) if Some(n) == dof || (dof.is_none() && n > 0) => format!("{upper}_DOF"),
+        Shape::Matrix(r, c) if Some(r) == dof && Some(c) == dof => format!("{upper}_DOF * {upper}_DOF"),
+        Shape::Matrix(r, c) if Some(r) == dof => format!("{upper}_DOF * {}", name(c)),
+        Shape::Matrix(r, c) => format!("{} * {}", name(r), name(c)),
+        Shape::Vector(n) => name(n),
     };
     let mut parts = Vec::new();
     for p in &f.inputs {
@@ -185,10 +192,17 @@ fn statements(pr: &Printer<'_>, range: std::ops::Range<usize>, leading: &[usize]
 }
 
 pub(crate) fn function_ctx(f: &Function, prefix: &str, upper: &str, precision: Precision) -> FnCtx {
-    function_ctx_with(f, prefix, upper, precision, SplitLimits::default())
+    function_ctx_with(f, prefix, upper, precision, SplitLimits::default(), &[])
 }
 
-fn function_ctx_with(f: &Function, prefix: &str, upper: &str, precision: Precision, limits: SplitLimits) -> FnCtx {
+fn function_ctx_with(
+    f: &Function,
+    prefix: &str,
+    upper: &str,
+    precision: Precision,
+    limits: SplitLimits,
+    sizes: &[(usize, String)],
+) -> FnCtx {
     let real = match precision {
         Precision::F64 => "double",
         Precision::F32 => "float",
@@ -200,7 +214,7 @@ fn function_ctx_with(f: &Function, prefix: &str, upper: &str, precision: Precisi
     let names_of = |used: &[bool]| -> Vec<String> {
         f.inputs.iter().zip(used).filter(|(_, u)| !**u).map(|(p, _)| p.name.clone()).collect()
     };
-    let sig = signature(f, real, upper);
+    let sig = sized_signature(f, real, upper, sizes);
     let (unused, body, parts) = match &split {
         None => {
             let used = used_inputs(f, 0..f.body.len(), &all_stores);
@@ -258,6 +272,37 @@ fn function_ctx_with(f: &Function, prefix: &str, upper: &str, precision: Precisi
     }
 }
 
+#[derive(serde::Serialize)]
+struct SizeCtx {
+    name: String,
+    value: usize,
+    doc: String,
+}
+
+#[derive(serde::Serialize)]
+struct TableCtx {
+    name: String,
+    doc: Vec<String>,
+    len: String,
+    values: Vec<String>,
+}
+
+fn real_type(p: Precision) -> &'static str {
+    match p {
+        Precision::F64 => "double",
+        Precision::F32 => "float",
+    }
+}
+
+/// A table entry as a C literal of the precision (`f` suffix for float).
+fn c_literal(v: f64, p: Precision) -> String {
+    let lit = float_literal(v, p);
+    match p {
+        Precision::F64 => lit,
+        Precision::F32 => format!("{lit}f"),
+    }
+}
+
 /// Prints `<name>.h` and `<name>.c`; returns `(file name, contents)` pairs.
 pub fn emit(unit: &Unit, options: &COptions) -> Result<Vec<(String, String)>> {
     emit_with(unit, options, SplitLimits::default())
@@ -280,8 +325,30 @@ pub fn emit_with(unit: &Unit, options: &COptions, limits: SplitLimits) -> Result
     ctx.insert("dof", &unit.joints.len());
     ctx.insert("joints", &unit.joints.iter().map(|j| super::names::c_string(j)).collect::<Vec<_>>());
     ctx.insert("joint_list", &super::names::comment_text(&unit.joints.join(", ")));
-    let fns: Vec<FnCtx> =
-        unit.functions.iter().map(|f| function_ctx_with(f, &unit.name, &upper, options.precision, limits)).collect();
+    let sizes: Vec<SizeCtx> = unit
+        .sizes
+        .iter()
+        .map(|z| SizeCtx { name: z.name.clone(), value: z.value, doc: super::names::comment_text(&z.doc) })
+        .collect();
+    ctx.insert("sizes", &sizes);
+    let tables: Vec<TableCtx> = unit
+        .tables
+        .iter()
+        .map(|t| TableCtx {
+            name: t.name.clone(),
+            doc: t.doc.iter().map(|l| super::names::comment_text(l)).collect(),
+            len: t.dims.iter().map(|d| format!("{upper}_{d}")).collect::<Vec<_>>().join(" * "),
+            values: t.values.iter().map(|&v| c_literal(v, options.precision)).collect(),
+        })
+        .collect();
+    ctx.insert("tables", &tables);
+    ctx.insert("real", real_type(options.precision));
+    let named: Vec<(usize, String)> = unit.sizes.iter().map(|z| (z.value, z.name.clone())).collect();
+    let fns: Vec<FnCtx> = unit
+        .functions
+        .iter()
+        .map(|f| function_ctx_with(f, &unit.name, &upper, options.precision, limits, &named))
+        .collect();
     let sincos = unit.functions.iter().any(|f| f.body.iter().any(|s| matches!(s.op, Op::SinCos(_))));
     ctx.insert("uses_sincos", &(sincos && options.precision == Precision::F64));
     ctx.insert("uses_sincos_f32", &(sincos && options.precision == Precision::F32));

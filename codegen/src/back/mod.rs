@@ -31,11 +31,41 @@ pub struct Unit {
     pub joints: Vec<String>,
     /// The functions.
     pub functions: Vec<Function>,
+    /// Named sizes besides the DOF (`#define <NAME>_<size>` in C, `pub const <size>: usize` in
+    /// Rust), e.g. the parameter counts.
+    pub sizes: Vec<Size>,
+    /// Constant tables (`const <real> <name>_<table>[…]` in C, `pub const <TABLE>` in Rust).
+    pub tables: Vec<Table>,
+}
+
+/// A named size of a unit.
+#[derive(Clone, Debug)]
+pub struct Size {
+    /// Upper-case name, e.g. `NPARAMS` (legal in C and Rust).
+    pub name: String,
+    /// Value.
+    pub value: usize,
+    /// One-line description (plain text; escaped by the back ends).
+    pub doc: String,
+}
+
+/// A constant table of a unit.
+#[derive(Clone, Debug)]
+pub struct Table {
+    /// Lower-case name, e.g. `base_params` (legal in C and Rust).
+    pub name: String,
+    /// Description lines (plain text; escaped by the back ends).
+    pub doc: Vec<String>,
+    /// Length as a product of size names, e.g. `["NBASE", "NPARAMS"]`.
+    pub dims: Vec<String>,
+    /// The values.
+    pub values: Vec<f64>,
 }
 
 /// One-line operation summary used in comments.
 pub fn ops_comment(c: &OpCount) -> String {
-    format!("{} add/sub, {} mul, {} div, {} neg, {} sin/cos, {} sqrt", c.add, c.mul, c.div, c.neg, c.trig, c.sqrt)
+    let tanh = if c.tanh > 0 { format!(", {} tanh", c.tanh) } else { String::new() };
+    format!("{} add/sub, {} mul, {} div, {} neg, {} sin/cos, {} sqrt{tanh}", c.add, c.mul, c.div, c.neg, c.trig, c.sqrt)
 }
 
 /// Shortest decimal that round-trips to `v` in the target precision, legal in C and Rust.

@@ -468,6 +468,39 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
     } else {
         quote!()
     };
+    let real = match options.precision {
+        Precision::F64 => quote!(f64),
+        Precision::F32 => quote!(f32),
+    };
+    let sizes: Vec<TokenStream> = unit
+        .sizes
+        .iter()
+        .map(|z| {
+            let id = format_ident!("{}", z.name);
+            let v = Literal::usize_unsuffixed(z.value);
+            let doc = format!(" {}", names::comment_text(&z.doc));
+            quote! { #[doc = #doc] pub const #id: usize = #v; }
+        })
+        .collect();
+    let mut tables: Vec<TokenStream> = Vec::new();
+    for t in &unit.tables {
+        let id = format_ident!("{}", t.name.to_ascii_uppercase());
+        let dims: TokenStream = t
+            .dims
+            .join(" * ")
+            .parse()
+            .map_err(|e| Error::Backend { backend: "Rust", message: format!("bad table size: {e}") })?;
+        let text: Vec<String> = t.values.iter().map(|&v| super::float_literal(v, options.precision)).collect();
+        let values: TokenStream = text
+            .join(", ")
+            .parse()
+            .map_err(|e| Error::Backend { backend: "Rust", message: format!("bad table literal: {e}") })?;
+        let docs: Vec<String> = t.doc.iter().map(|l| format!(" {}", names::comment_text(l))).collect();
+        tables.push(quote! {
+            #(#[doc = #docs])*
+            pub const #id: [#real; #dims] = [#values];
+        });
+    }
     let mod_doc = format!(" {}", unit.title);
     let mod_doc2 = format!(" Joint order: {}.", super::names::comment_text(&unit.joints.join(", ")));
     let tokens = quote! {
@@ -480,6 +513,8 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
             pub const DOF: usize = #dof;
             /// Joint names, in the order of every array.
             pub const JOINT_NAMES: [&str; DOF] = [#(#joints),*];
+            #(#sizes)*
+            #(#tables)*
             /// This robot, as a type implementing the runtime's traits.
             #[derive(Clone, Copy, Debug, Default)]
             pub struct #ty;

@@ -7,7 +7,7 @@
 //! the traced CRBA) and `N = ∂(M q̇)/∂q` (in closed form, [`super::momentum_jacobian`]). Then
 //! `C q̇ = Ṁ q̇ − ½ ∂(q̇ᵀ M q̇)/∂q` and `Ṁ − 2C = Nᵀ − N` is skew-symmetric by construction.
 
-use super::{crba, joint_trig, ltdl_solve, momentum_jacobian, rnea};
+use super::{drive_torque, joint_trig, ltdl_solve, mass_matrix_with, momentum_jacobian_with, rnea_with, Params};
 use crate::ir::diff::jvp;
 use crate::ir::schedule::{Function, Param, Shape};
 use crate::ir::{Graph, Id, Sym};
@@ -23,6 +23,10 @@ pub mod arg {
     pub const QDD: u16 = 2;
     /// Joint torques τ.
     pub const TAU: u16 = 3;
+    /// Standard parameters π (the regressor's trace).
+    pub const PI: u16 = 4;
+    /// Base parameters θ (run-time-parameter variants).
+    pub const THETA: u16 = 5;
 }
 
 /// An input/output parameter of the standard API.
@@ -35,6 +39,7 @@ pub fn param(name: &str, n: usize) -> Param {
         "m" => (Shape::Matrix(n, n), "mass matrix M(q) (kg m², kg m or kg), symmetric"),
         "c" => (Shape::Matrix(n, n), "Coriolis matrix C(q, q̇), Christoffel-consistent"),
         "g" => (Shape::Vector(n), "gravity torques G(q) (N m or N)"),
+        "tau_f" => (Shape::Vector(n), "drive-train friction torques (N m or N)"),
         _ => (Shape::Vector(n), ""),
     };
     Param { name: name.to_string(), shape, doc: doc.to_string() }
@@ -49,8 +54,30 @@ fn ids(v: &[Sym<'_>]) -> Vec<Id> {
 }
 
 /// Traces and schedules mass matrix, Coriolis matrix, gravity, their fused form, inverse and
-/// forward dynamics.
+/// forward dynamics, and the drive train's friction, with the model's parameters folded in.
 pub fn dynamics_functions(model: &Model) -> Vec<Function> {
+    dynamics_functions_of(model, None)
+}
+
+/// [`dynamics_functions`] with the base parameters θ as a run-time input (`theta`, the first
+/// argument of every function): the standard parameters are θ_b at the standard parameter each
+/// base parameter is based on (`base`) and zero elsewhere, which is exact because the dynamics
+/// depend on π only through θ = K π.
+pub fn dynamics_functions_theta(model: &Model, base: &[usize]) -> Vec<Function> {
+    dynamics_functions_of(model, Some(base))
+}
+
+/// The `theta` input parameter.
+pub fn theta_param(nbase: usize) -> Param {
+    Param {
+        name: "theta".into(),
+        shape: Shape::Vector(nbase),
+        doc: "base parameters, in the order and units of <name>_base_params".into(),
+    }
+}
+
+fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Function> {
+    use crate::model::{BODY_PARAMS, DRIVE_PARAMS};
     let n = model.dof();
     let g = Graph::new();
     let q = inputs(&g, arg::Q, n);
@@ -59,16 +86,30 @@ pub fn dynamics_functions(model: &Model) -> Vec<Function> {
     let tau = inputs(&g, arg::TAU, n);
     let zero = vec![g.sym(g.constant(0.0)); n];
     let jt = joint_trig(model, &q);
+    let params = match runtime {
+        None => Params::folded(model, &zero[0]),
+        Some(base) => {
+            let theta = inputs(&g, arg::THETA, base.len());
+            let mut pi = vec![zero[0]; (BODY_PARAMS + DRIVE_PARAMS) * n];
+            for (b, &j) in base.iter().enumerate() {
+                pi[j] = theta[b];
+            }
+            Params::from_standard(model, &pi)
+        }
+    };
 
-    let m = crba(model, &jt);
+    let m = mass_matrix_with(model, &params, &jt);
     let m_flat: Vec<Id> = m.iter().flat_map(|row| ids(row)).collect();
 
-    let grav = rnea(model, &jt, &zero, &zero, true);
-    let id = rnea(model, &jt, &qd, &qdd, true);
+    let grav = rnea_with(model, &params, &jt, &zero, &zero, true);
+    let drive = drive_torque(model, &params, &qd, &qdd);
+    let friction = drive_torque(model, &params, &qd, &zero);
+    let id: Vec<Sym> =
+        rnea_with(model, &params, &jt, &qd, &qdd, true).iter().zip(&drive).map(|(&r, &d)| r + d).collect();
 
     // Christoffel-consistent Coriolis matrix C = ½ (Ṁ + N − Nᵀ).
     let mdot = jvp(&g, &m_flat, |a, i| (a == arg::Q).then(|| g.input(arg::QD, i)));
-    let nm = momentum_jacobian(model, &jt, &qd);
+    let nm = momentum_jacobian_with(model, &params, &jt, &qd);
     let half = g.constant(0.5);
     let mut c_flat = Vec::with_capacity(n * n);
     for i in 0..n {
@@ -78,54 +119,134 @@ pub fn dynamics_functions(model: &Model) -> Vec<Function> {
         }
     }
 
-    let bias = rnea(model, &jt, &qd, &zero, true);
-    let rhs: Vec<Sym> = tau.iter().zip(&bias).map(|(&t, &b)| t - b).collect();
+    let bias = rnea_with(model, &params, &jt, &qd, &zero, true);
+    let rhs: Vec<Sym> = tau.iter().zip(&bias).zip(&friction).map(|((&t, &b), &f)| t - b - f).collect();
     let fd = ltdl_solve(model, &m, &rhs);
 
     let pq = || (arg::Q, param("q", n));
     let pqd = || (arg::QD, param("qd", n));
-    vec![
+    // With run-time parameters, θ is every function's first argument.
+    let with_theta = |mut v: Vec<(u16, Param)>| {
+        if let Some(base) = runtime {
+            v.insert(0, (arg::THETA, theta_param(base.len())));
+        }
+        v
+    };
+    let fns = vec![
         Function::build(
             &g,
             "mass_matrix",
-            "Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm).",
-            vec![pq()],
+            "Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm), with the drive train's armature on the diagonal.",
+            with_theta(vec![pq()]),
             vec![(param("m", n), m_flat.clone())],
         ),
         Function::build(
             &g,
             "coriolis_matrix",
             "Christoffel-consistent Coriolis matrix C(q, q̇): C q̇ is the Coriolis and centrifugal torque and Ṁ − 2C is skew-symmetric.",
-            vec![pq(), pqd()],
+            with_theta(vec![pq(), pqd()]),
             vec![(param("c", n), c_flat.clone())],
         ),
         Function::build(
             &g,
             "gravity",
             "Gravity torque G(q) = ∂V/∂q (Newton–Euler with zero velocity and acceleration).",
-            vec![pq()],
+            with_theta(vec![pq()]),
             vec![(param("g", n), ids(&grav))],
         ),
         Function::build(
             &g,
             "mass_coriolis_gravity",
             "M(q), C(q, q̇) and G(q) in one pass, for model-based controllers: the three share sines, cosines, rotations and composite inertias, so this costs much less than the three functions called in turn.",
-            vec![pq(), pqd()],
+            with_theta(vec![pq(), pqd()]),
             vec![(param("m", n), m_flat.clone()), (param("c", n), c_flat.clone()), (param("g", n), ids(&grav))],
         ),
         Function::build(
             &g,
             "inverse_dynamics",
-            "Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (recursive Newton–Euler).",
-            vec![pq(), pqd(), (arg::QDD, param("qdd", n))],
+            "Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇) (recursive Newton–Euler; τ_f the drive train's friction).",
+            with_theta(vec![pq(), pqd(), (arg::QDD, param("qdd", n))]),
             vec![(param("tau", n), ids(&id))],
         ),
         Function::build(
             &g,
             "forward_dynamics",
-            "Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)), by a sparse LᵀDL solve (no inverse).",
-            vec![pq(), pqd(), (arg::TAU, param("tau", n))],
+            "Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).",
+            with_theta(vec![pq(), pqd(), (arg::TAU, param("tau", n))]),
             vec![(param("qdd", n), ids(&fd))],
         ),
-    ]
+        Function::build(
+            &g,
+            "friction",
+            "Drive-train friction τ_f = f_v q̇ + f_c tanh(q̇ / v_c) + f_o per joint (zero without a drive train).",
+            with_theta(vec![pqd()]),
+            vec![(param("tau_f", n), ids(&friction))],
+        ),
+    ];
+    fns
+}
+
+/// The regressor Y(q, q̇, q̈) with τ = Y π (row-major DOF × NPARAMS), traced with π as symbols
+/// and differentiated along each parameter (τ is linear in π, so the result holds no π).
+pub fn regressor_function(model: &Model) -> Function {
+    use crate::model::{BODY_PARAMS, DRIVE_PARAMS};
+    let n = model.dof();
+    let np = (BODY_PARAMS + DRIVE_PARAMS) * n;
+    let g = Graph::new();
+    let q = inputs(&g, arg::Q, n);
+    let qd = inputs(&g, arg::QD, n);
+    let qdd = inputs(&g, arg::QDD, n);
+    let pi = inputs(&g, arg::PI, np);
+    let jt = joint_trig(model, &q);
+    let params = Params::from_standard(model, &pi);
+    let drive = drive_torque(model, &params, &qd, &qdd);
+    let tau: Vec<Id> =
+        rnea_with(model, &params, &jt, &qd, &qdd, true).iter().zip(&drive).map(|(&r, &d)| (r + d).id()).collect();
+    let one = g.constant(1.0);
+    let columns: Vec<Vec<Id>> =
+        (0..np).map(|j| jvp(&g, &tau, |a, i| (a == arg::PI && i as usize == j).then_some(one))).collect();
+    let y: Vec<Id> = (0..n).flat_map(|i| columns.iter().map(move |c| c[i])).collect();
+    Function::build(
+        &g,
+        "regressor",
+        "Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.",
+        vec![(arg::Q, param("q", n)), (arg::QD, param("qd", n)), (arg::QDD, param("qdd", n))],
+        vec![(
+            Param { name: "y".into(), shape: Shape::Matrix(n, np), doc: "the regressor, row-major DOF × NPARAMS".into() },
+            y,
+        )],
+    )
+}
+
+/// The base regressor Y_b (row-major DOF × NBASE, full column rank): the columns `base` of
+/// [`regressor_function`], so that τ = Y_b θ.
+pub fn base_regressor_function(model: &Model, base: &[usize]) -> Function {
+    use crate::model::{BODY_PARAMS, DRIVE_PARAMS};
+    let n = model.dof();
+    let np = (BODY_PARAMS + DRIVE_PARAMS) * n;
+    let g = Graph::new();
+    let q = inputs(&g, arg::Q, n);
+    let qd = inputs(&g, arg::QD, n);
+    let qdd = inputs(&g, arg::QDD, n);
+    let pi = inputs(&g, arg::PI, np);
+    let jt = joint_trig(model, &q);
+    let params = Params::from_standard(model, &pi);
+    let drive = drive_torque(model, &params, &qd, &qdd);
+    let tau: Vec<Id> =
+        rnea_with(model, &params, &jt, &qd, &qdd, true).iter().zip(&drive).map(|(&r, &d)| (r + d).id()).collect();
+    let one = g.constant(1.0);
+    let columns: Vec<Vec<Id>> =
+        base.iter().map(|&j| jvp(&g, &tau, |a, i| (a == arg::PI && i as usize == j).then_some(one))).collect();
+    let nb = base.len();
+    let y: Vec<Id> = (0..n).flat_map(|i| columns.iter().map(move |c| c[i])).collect();
+    Function::build(
+        &g,
+        "base_regressor",
+        "Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.",
+        vec![(arg::Q, param("q", n)), (arg::QD, param("qd", n)), (arg::QDD, param("qdd", n))],
+        vec![(
+            Param { name: "yb".into(), shape: Shape::Matrix(n, nb), doc: "the base regressor, row-major DOF × NBASE".into() },
+            y,
+        )],
+    )
 }
