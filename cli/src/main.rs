@@ -50,6 +50,12 @@ enum Command {
         /// Generate the dynamics only, no controller.
         #[arg(long, conflicts_with = "controller")]
         no_controller: bool,
+        /// Dynamics functions take the base parameters `theta[NBASE]` (order of
+        /// `<name>_base_params`) as their first argument instead of folding the robot file's
+        /// values in, so identified parameters drop in without regenerating. Implies
+        /// --no-controller (controllers are not generated with run-time parameters yet).
+        #[arg(long, conflicts_with = "controller")]
+        runtime_params: bool,
         /// Take every angle and axis as written (default: angles within 1e-5 rad of a right angle,
         /// and axis components below 1e-5, are snapped, with a warning saying what was snapped).
         #[arg(long)]
@@ -216,11 +222,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             check,
             controller,
             no_controller,
+            runtime_params,
             exact,
             max_dof,
         } => {
             let t0 = std::time::Instant::now();
             let mut config = base_config(&robot, exact, max_dof);
+            config.runtime_params(runtime_params);
+            let no_controller = no_controller || runtime_params;
             if let Some(n) = &name {
                 config.name(n);
             }

@@ -18,6 +18,23 @@ use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use std::fmt;
 
+/// The description's drive-train friction at `qd` (joints in `names` order).
+fn friction_of(desc: &crate::desc::Description, names: &[String], qd: &[f64]) -> Vec<f64> {
+    names
+        .iter()
+        .zip(qd)
+        .map(|(name, &v)| {
+            desc.joints.iter().find(|j| &j.name == name).map_or(f64::NAN, |j| {
+                let d = &j.drive;
+                d.viscous * v + d.coulomb * (v / d.velocity_scale).tanh() + d.offset
+            })
+        })
+        .collect()
+}
+
+/// Functions with rows of their own in [`check`] beyond [`REFERENCE_ROWS`].
+pub const PARAMETER_ROWS: [&str; 3] = ["regressor", "base_regressor", "friction"];
+
 /// Tolerance for direct comparisons with the reference (relative to the quantity's scale).
 pub const TOL_DIRECT: f64 = 1e-10;
 /// Tolerance for identities checked by finite differences, beyond the finite differences' own
@@ -112,6 +129,8 @@ pub struct Sample {
     pub g: Vec<f64>,
     /// Reference forward dynamics at `tau`.
     pub fd: Vec<f64>,
+    /// The description's base parameters (the `theta` input of run-time-parameter functions).
+    pub theta: Vec<f64>,
 }
 
 impl Sample {
@@ -127,6 +146,7 @@ impl Sample {
                     "qd" => &self.qd,
                     "qdd" => &self.qdd,
                     "tau" => &self.tau,
+                    "theta" => &self.theta,
                     _ => return None,
                 };
                 (a.len() == p.shape.len()).then_some(a)
@@ -261,7 +281,11 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
     );
     // Every other emitted function (e.g. the fused mass_coriolis_gravity) is compared output by
     // output with the reference; one the check cannot feed or compare is named in a note.
-    let standard = |f: &&Function| REFERENCE_ROWS.iter().any(|(n, _)| *n == f.name);
+    let standard =
+        |f: &&Function| REFERENCE_ROWS.iter().any(|(n, _)| *n == f.name) || PARAMETER_ROWS.contains(&f.name.as_str());
+    let (fy, fyb, ffr) = (find(out, "regressor")?, find(out, "base_regressor")?, find(out, "friction")?);
+    let params = &out.params;
+    let mut param_acc = vec![MaxError::new(); 3];
     let others: Vec<&Function> = out.unit.functions.iter().filter(|f| !standard(f)).collect();
     let mut other_acc = vec![MaxError::new(); others.len()];
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed);
@@ -281,10 +305,10 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         let qdd: Vec<f64> = (0..n).map(|_| rng.random_range(-5.0..5.0)).collect();
         let (vq, vqd, vqdd) =
             (DVector::from_vec(q.clone()), DVector::from_vec(qd.clone()), DVector::from_vec(qdd.clone()));
-        let m = &fm.run(&[&q])[0];
-        let c = &fc.run(&[&q, &qd])[0];
-        let g = &fg.run(&[&q])[0];
-        let tau = &fid.run(&[&q, &qd, &qdd])[0];
+        let m = &out.call(fm, &[&q])[0];
+        let c = &out.call(fc, &[&q, &qd])[0];
+        let g = &out.call(fg, &[&q])[0];
+        let tau = &out.call(fid, &[&q, &qd, &qdd])[0];
         let rm = reference.mass_matrix(&vq);
         let rc = reference.coriolis_matrix(&vq, &vqd);
         let rg = reference.gravity_torque(&vq);
@@ -295,7 +319,7 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         acc[2].add(g, rg.as_slice());
         acc[3].add(tau, rtau.as_slice());
         let rfd = reference.forward_dynamics(&vq, &vqd, &rtau);
-        let fd = &ffd.run(&[&q, &qd, rtau.as_slice()])[0];
+        let fd = &out.call(ffd, &[&q, &qd, rtau.as_slice()])[0];
         acc[4].add(fd, rfd.as_slice());
         // Identities on the generated functions.
         let mm = DMatrix::from_row_slice(n, n, m);
@@ -317,7 +341,7 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         let h = 1e-6;
         let m_along = |s: f64| -> Vec<f64> {
             let qs: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + s * b).collect();
-            fm.run(&[&qs])[0].clone()
+            out.call(fm, &[&qs])[0].clone()
         };
         let (mdot, mdot_err) = central(&m_along, h);
         let c_ct = row_major(&(&cc + cc.transpose()));
@@ -338,13 +362,22 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         }
         add_beyond(&mut acc[9], g, &grad, &grad_err, armgen_runtime::compare::max_abs(&grad));
         // ID(q, q̇, q̈) vs FD round trip on the generated pair.
-        acc[10].add(&ffd.run(&[&q, &qd, tau])[0], &qdd);
+        acc[10].add(&out.call(ffd, &[&q, &qd, tau])[0], &qdd);
+        // τ = Y π and τ = Y_b θ against the reference's inverse dynamics; the friction against
+        // the description's drive train.
+        let times = |y: &[f64], x: &[f64]| -> Vec<f64> {
+            (0..n).map(|i| (0..x.len()).map(|j| y[i * x.len() + j] * x[j]).sum()).collect()
+        };
+        param_acc[0].add(&times(&out.call(fy, &[&q, &qd, &qdd])[0], &params.standard), rtau.as_slice());
+        param_acc[1].add(&times(&out.call(fyb, &[&q, &qd, &qdd])[0], &params.base_values), rtau.as_slice());
+        param_acc[2].add(&out.call(ffr, &[&qd])[0], &friction_of(desc, &names, &qd));
         let sample = Sample {
             m: row_major(&rm),
             c: row_major(&rc),
             g: rg.as_slice().to_vec(),
             fd: rfd.as_slice().to_vec(),
             tau: rtau.as_slice().to_vec(),
+            theta: params.base_values.clone(),
             q,
             qd,
             qdd,
@@ -370,6 +403,11 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         Row::new("Mdot = C + C^T (finite differences)", &acc[8], TOL_FINITE_DIFF),
         Row::new("G = grad V (finite differences)", &acc[9], TOL_FINITE_DIFF),
         Row::new("FD(q, qd, ID(q, qd, qdd)) = qdd", &acc[10], TOL_DIRECT),
+    ]);
+    rows.extend([
+        Row::new("regressor: Y pi vs reference RNEA", &param_acc[0], TOL_DIRECT),
+        Row::new("base_regressor: Yb theta vs reference RNEA", &param_acc[1], TOL_DIRECT),
+        Row::new("friction vs reference", &param_acc[2], TOL_DIRECT),
     ]);
     let mut notes = Vec::new();
     if let Some(exact) = &out.robot.as_written {

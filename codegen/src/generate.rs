@@ -496,6 +496,18 @@ impl Config {
 }
 
 impl Output {
+    /// Runs `f` as printed ([`Function::run`]) on `inputs`; a run-time-parameter function
+    /// ([`Config::runtime_params`]) gets the description's base parameters as its `theta`.
+    pub fn call(&self, f: &crate::ir::schedule::Function, inputs: &[&[f64]]) -> Vec<Vec<f64>> {
+        if f.inputs.first().is_some_and(|p| p.name == "theta") {
+            let mut all: Vec<&[f64]> = vec![&self.params.base_values];
+            all.extend_from_slice(inputs);
+            f.run(&all)
+        } else {
+            f.run(inputs)
+        }
+    }
+
     /// Writes every file into `dir`; see [`write_files`].
     pub fn write(&self, dir: &Path) -> Result<Vec<Written>> {
         write_files(&self.files, dir)
