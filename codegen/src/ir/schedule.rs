@@ -682,8 +682,17 @@ mod tests {
         let out = crate::Config::new(robot).generate().unwrap();
         let limits = SplitLimits { above: 100, part: 150 };
         let mut checked = 0;
-        for f in &out.unit.functions {
-            // The default limits keep a 7-DOF robot whole.
+        // The rigid-body functions (the regressors of a 12-DOF robot are split by default).
+        let rigid = [
+            "mass_matrix",
+            "coriolis_matrix",
+            "gravity",
+            "mass_coriolis_gravity",
+            "inverse_dynamics",
+            "forward_dynamics",
+        ];
+        for f in out.unit.functions.iter().filter(|f| rigid.contains(&f.name.as_str())) {
+            // The default limits keep these whole.
             assert_eq!(f.split(), None, "{}", f.name);
             let split = f.split_with(limits).unwrap();
             let n = f.body.len();
@@ -719,7 +728,8 @@ mod tests {
     fn small_functions_are_not_split() {
         let out =
             crate::Config::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../urdf/sagittarius.toml")).generate().unwrap();
-        for f in &out.unit.functions {
+        // Every function but the friction, which is empty without a drive train.
+        for f in out.unit.functions.iter().filter(|f| f.name != "friction") {
             assert!(f.split_with(SplitLimits::NEVER).is_none());
             assert!(f.body.len() > 10 && f.split_with(SplitLimits { above: 10, part: 4 }).unwrap().parts.len() > 1);
         }
