@@ -81,6 +81,9 @@ enum Command {
         /// Print JSON instead of a Markdown table.
         #[arg(long)]
         json: bool,
+        /// Count the run-time-parameter variant (see `generate --runtime-params`).
+        #[arg(long, conflicts_with = "controller")]
+        runtime_params: bool,
         /// Take every angle and axis as written (default: angles within 1e-5 rad of a right angle,
         /// and axis components below 1e-5, are snapped, with a warning saying what was snapped).
         #[arg(long)]
@@ -293,8 +296,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Stats { robot, controller, json, exact, max_dof } => {
+        Command::Stats { robot, controller, json, runtime_params, exact, max_dof } => {
             let mut config = base_config(&robot, exact, max_dof);
+            config.runtime_params(runtime_params);
             if let Some(spec) = &controller {
                 config.controller(spec);
             }

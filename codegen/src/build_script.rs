@@ -193,7 +193,10 @@ impl Config {
                 )
             })?,
         };
-        let output = self.generate()?;
+        let mut output = self.generate()?;
+        // The parameter table is in the generated module (PARAMS, BASE_PARAMS, BASE_MAP); its
+        // JSON copy is for scripts run on `armgen generate` output, not for a build.
+        output.files.retain(|f| !f.name.ends_with("_params.json"));
         // Anything else the generator read (none today; e.g. included files later).
         for p in &output.inputs {
             if !inputs.contains(p) {

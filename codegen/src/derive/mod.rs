@@ -280,6 +280,32 @@ pub fn drive_torque<S: Scalar>(model: &Model, params: &Params<S>, qd: &[S], qdd:
         .collect()
 }
 
+/// Inverse dynamics with the drive train, on the model's parameters: [`rnea`] plus
+/// [`drive_torque`] (armature and friction), what a model-based controller compensates.
+pub fn inverse_dynamics<S: Scalar>(model: &Model, jt: &[JointTrig<S>], qd: &[S], qdd: &[S], with_gravity: bool) -> Vec<S> {
+    let params = Params::folded(model, &jt[0].q);
+    let drive = drive_torque(model, &params, qd, qdd);
+    rnea_with(model, &params, jt, qd, qdd, with_gravity).into_iter().zip(drive).map(|(r, d)| r + d).collect()
+}
+
+/// M(q) v with the armature, on the model's parameters (no friction, no gravity).
+pub fn mass_times<S: Scalar>(model: &Model, jt: &[JointTrig<S>], v: &[S]) -> Vec<S> {
+    let z = vec![jt[0].q.zero(); v.len()];
+    let rigid = rnea(model, jt, &z, v, false);
+    rigid.into_iter().zip(&model.bodies).zip(v).map(|((r, b), &x)| r + x * x.lit(b.drive.armature)).collect()
+}
+
+/// The mass matrix with the armature, on the model's parameters.
+pub fn mass_matrix<S: Scalar>(model: &Model, jt: &[JointTrig<S>]) -> Vec<Vec<S>> {
+    mass_matrix_with(model, &Params::folded(model, &jt[0].q), jt)
+}
+
+/// The drive train's friction `f_v q̇ + f_c tanh(q̇ / v_c) + f_o` on the model's parameters.
+pub fn friction<S: Scalar>(model: &Model, qd: &[S]) -> Vec<S> {
+    let z = vec![qd[0].zero(); qd.len()];
+    drive_torque(model, &Params::folded(model, &qd[0]), qd, &z)
+}
+
 /// [`rnea`] on the parameters `params`.
 pub fn rnea_with<S: Scalar>(
     model: &Model,
