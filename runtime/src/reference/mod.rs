@@ -9,7 +9,13 @@
 //! * [`Model::mass_matrix_derivatives`] — exact ∂M/∂q_k from world-frame motion subspaces and
 //!   composite inertias; [`Model::coriolis_matrix`] — Christoffel symbols of the first kind built
 //!   from them;
-//! * [`Model::kinetic_energy`], [`Model::potential_energy`], [`Model::link_pose`].
+//! * [`Model::kinetic_energy`], [`Model::potential_energy`], [`Model::link_pose`];
+//! * the drive train of every joint ([`Drive`]: armature on M's diagonal, friction
+//!   [`Model::friction_torque`] in inverse and forward dynamics; C, G and the bias torque stay
+//!   rigid-body);
+//! * [`Model::regressor`] — τ = Y(q, q̇, q̈) π, linear in the standard parameters
+//!   [`Model::standard_parameters`] (Pinocchio's order and frame); [`Model::with_parameters`]
+//!   builds the model of other parameters ([`regressor`]).
 //!
 //! Fixed joints are kept as zero-degree-of-freedom joints in every recursion (no merging), so
 //! chains of fixed joints, fixed joints in the middle of the tree and massless links need no
@@ -23,6 +29,7 @@
 pub mod control;
 pub mod model;
 mod multibody;
+pub mod regressor;
 pub mod spatial;
 
 pub use model::{Drive, Joint, JointKind, Link, Tree};

@@ -1,14 +1,23 @@
 //! The compiled multibody [`Model`] and the dynamics algorithms on it.
+//!
+//! Drive train ([`Drive`]): each actuated joint's armature `I_a` adds to its diagonal entry of
+//! M (so to [`Model::mass_matrix`], [`Model::inverse_dynamics`], [`Model::forward_dynamics`] and
+//! [`Model::kinetic_energy`]), and its friction torque `τ_f = f_v q̇ + f_c tanh(q̇ / v_c) + f_o`
+//! ([`Model::friction_torque`]) adds to inverse dynamics: `τ = M q̈ + C q̇ + G + τ_f`, and forward
+//! dynamics solves `M q̈ = τ − C q̇ − G − τ_f`. [`Model::coriolis_matrix`],
+//! [`Model::gravity_torque`], [`Model::bias_torque`] and [`Model::potential_energy`] stay the
+//! rigid-body terms (the armature is constant, so it adds nothing to C). With a zero drive every
+//! method gives the rigid-body numbers (the drive terms add exact zeros).
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 
-use super::model::{JointKind, Tree};
+use super::model::{Drive, JointKind, Tree};
 use super::spatial::{axis_angle, crf, crm, plucker, spatial_inertia, vec6};
 use super::ReferenceError;
 
 /// The joint that connects a body to its parent body.
 #[derive(Clone, Debug)]
-struct BodyJoint {
+pub(super) struct BodyJoint {
     /// Joint name.
     name: String,
     /// Joint type.
@@ -20,41 +29,42 @@ struct BodyJoint {
     /// Normalised joint axis in joint-frame (= child-frame) coordinates.
     axis: Vector3<f64>,
     /// Index into q of this joint's coordinate (`None` for fixed joints).
-    dof: Option<usize>,
+    pub(super) dof: Option<usize>,
+    /// Drive train (zero for fixed joints).
+    pub(super) drive: Drive,
 }
 
 /// One link of the tree, as a body of the recursion.
 #[derive(Clone, Debug)]
-struct Body {
+pub(super) struct Body {
     /// Link name.
-    name: String,
+    pub(super) name: String,
     /// Parent body index (always smaller than this body's index); `None` for the root.
-    parent: Option<usize>,
+    pub(super) parent: Option<usize>,
     /// Joint to the parent; `None` for the root.
-    joint: Option<BodyJoint>,
+    pub(super) joint: Option<BodyJoint>,
     /// Mass (kg).
-    mass: f64,
-    /// Centre of mass in the link frame (m).
-    com: Vector3<f64>,
-    /// Rotational inertia about the centre of mass, link-frame axes (kg m²).
-    inertia_com: Matrix3<f64>,
-    /// Spatial inertia about the link-frame origin, link coordinates.
-    inertia: Matrix6<f64>,
+    pub(super) mass: f64,
+    /// First moment of mass `m c` (c the centre of mass) in the link frame (kg m).
+    pub(super) first_moment: Vector3<f64>,
+    /// Spatial inertia about the link-frame origin, link coordinates (the only inertia the
+    /// algorithms read, besides `mass` and `first_moment` for the potential energy).
+    pub(super) inertia: Matrix6<f64>,
     /// One past the last body of this body's subtree (bodies are in pre-order, so the subtree of
     /// body `i` is `i..subtree_end`).
-    subtree_end: usize,
+    pub(super) subtree_end: usize,
 }
 
 /// Position-dependent kinematic quantities of every body.
-struct Kinematics {
+pub(super) struct Kinematics {
     /// `i_X_λ(i)`: motion transform from the parent body's frame to body `i`'s frame (identity
     /// for the root).
-    x_up: Vec<Matrix6<f64>>,
+    pub(super) x_up: Vec<Matrix6<f64>>,
     /// World (root-link) orientation of each body frame: columns are the body axes in world
     /// coordinates.
-    rot: Vec<Matrix3<f64>>,
+    pub(super) rot: Vec<Matrix3<f64>>,
     /// World position of each body-frame origin (m).
-    pos: Vec<Vector3<f64>>,
+    pub(super) pos: Vec<Vector3<f64>>,
 }
 
 /// A kinematic tree compiled for the dynamics algorithms.
@@ -73,11 +83,11 @@ struct Kinematics {
 #[derive(Clone, Debug)]
 pub struct Model {
     /// Bodies in pre-order; body 0 is the root.
-    bodies: Vec<Body>,
+    pub(super) bodies: Vec<Body>,
     /// `dof_body[k]`: body whose joint carries coordinate `k`.
-    dof_body: Vec<usize>,
+    pub(super) dof_body: Vec<usize>,
     /// Gravitational acceleration in world coordinates (m/s²).
-    gravity: Vector3<f64>,
+    pub(super) gravity: Vector3<f64>,
 }
 
 impl Model {
@@ -162,6 +172,7 @@ impl Model {
                         translation: joint.translation,
                         axis,
                         dof,
+                        drive: if joint.kind == JointKind::Fixed { Drive::default() } else { joint.drive },
                     })
                 }
                 _ => None,
@@ -172,8 +183,7 @@ impl Model {
                 parent,
                 joint,
                 mass: link.mass,
-                com: link.com,
-                inertia_com: link.inertia,
+                first_moment: link.com * link.mass,
                 inertia: spatial_inertia(link.mass, &link.com, &link.inertia),
                 subtree_end: index + 1,
             });
@@ -221,7 +231,7 @@ impl Model {
     // Kinematics helpers
     // ---------------------------------------------------------------------------------------
 
-    fn check_len(&self, v: &DVector<f64>, what: &str) {
+    pub(super) fn check_len(&self, v: &DVector<f64>, what: &str) {
         assert_eq!(
             v.len(),
             self.dof(),
@@ -232,12 +242,12 @@ impl Model {
     }
 
     /// Coordinate of joint `joint` taken from `v` (0 for a fixed joint).
-    fn coord(joint: &BodyJoint, v: &DVector<f64>) -> f64 {
+    pub(super) fn coord(joint: &BodyJoint, v: &DVector<f64>) -> f64 {
         joint.dof.map_or(0.0, |k| v[k])
     }
 
     /// Motion subspace of a joint in child-link coordinates (`None` for fixed joints).
-    fn subspace(joint: &BodyJoint) -> Option<Vector6<f64>> {
+    pub(super) fn subspace(joint: &BodyJoint) -> Option<Vector6<f64>> {
         match joint.kind {
             JointKind::Revolute => Some(vec6(&joint.axis, &Vector3::zeros())),
             JointKind::Prismatic => Some(vec6(&Vector3::zeros(), &joint.axis)),
@@ -255,7 +265,7 @@ impl Model {
         }
     }
 
-    fn kinematics(&self, q: &DVector<f64>) -> Kinematics {
+    pub(super) fn kinematics(&self, q: &DVector<f64>) -> Kinematics {
         let n = self.bodies.len();
         let mut k = Kinematics {
             x_up: vec![Matrix6::identity(); n],
@@ -286,7 +296,7 @@ impl Model {
     }
 
     /// Spatial acceleration of the root that stands in for gravity: `[0; −g]`.
-    fn root_acceleration(&self) -> Vector6<f64> {
+    pub(super) fn root_acceleration(&self) -> Vector6<f64> {
         vec6(&Vector3::zeros(), &(-self.gravity))
     }
 
@@ -294,9 +304,54 @@ impl Model {
     // Dynamics
     // ---------------------------------------------------------------------------------------
 
-    /// Inverse dynamics by the recursive Newton–Euler algorithm:
-    /// τ = M(q) q̈ + C(q, q̇) q̇ + G(q), all vectors of length [`Model::dof`].
+    /// Drive train of every actuated joint, in coordinate order.
+    pub fn drives(&self) -> Vec<Drive> {
+        self.dof_body.iter().filter_map(|&b| self.bodies[b].joint.as_ref().map(|j| j.drive)).collect()
+    }
+
+    /// Sets the drive train of every actuated joint (`drives` in coordinate order, length
+    /// [`Model::dof`]).
+    ///
+    /// # Panics
+    ///
+    /// If `drives.len()` differs from [`Model::dof`].
+    pub fn set_drives(&mut self, drives: &[Drive]) {
+        assert_eq!(drives.len(), self.dof(), "reference: set_drives needs one drive per actuated joint");
+        for (&b, d) in self.dof_body.iter().zip(drives) {
+            if let Some(j) = self.bodies[b].joint.as_mut() {
+                j.drive = *d;
+            }
+        }
+    }
+
+    /// Joint friction torque `τ_f,k = f_v q̇_k + f_c tanh(q̇_k / v_c) + f_o` of every actuated
+    /// joint (length [`Model::dof`]; zero when the drives have no friction).
+    pub fn friction_torque(&self, qd: &DVector<f64>) -> DVector<f64> {
+        self.check_len(qd, "qd");
+        let drives = self.drives();
+        DVector::from_fn(self.dof(), |k, _| {
+            let d = &drives[k];
+            // (no Coulomb term when there is none, so a zero velocity scale cannot make 0 · NaN)
+            let coulomb = if d.coulomb == 0.0 { 0.0 } else { d.coulomb * (qd[k] / d.velocity_scale).tanh() };
+            d.viscous * qd[k] + coulomb + d.offset
+        })
+    }
+
+    /// Inverse dynamics: τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇), all vectors of length
+    /// [`Model::dof`]: the recursive Newton–Euler algorithm for the links, plus each joint's
+    /// armature times q̈ and its friction torque ([`Model::friction_torque`]).
     pub fn inverse_dynamics(&self, q: &DVector<f64>, qd: &DVector<f64>, qdd: &DVector<f64>) -> DVector<f64> {
+        let mut tau = self.rigid_inverse_dynamics(q, qd, qdd);
+        let friction = self.friction_torque(qd);
+        for (k, d) in self.drives().iter().enumerate() {
+            tau[k] += d.armature * qdd[k] + friction[k];
+        }
+        tau
+    }
+
+    /// The rigid links' part of [`Model::inverse_dynamics`] (no armature, no friction), by the
+    /// recursive Newton–Euler algorithm.
+    pub fn rigid_inverse_dynamics(&self, q: &DVector<f64>, qd: &DVector<f64>, qdd: &DVector<f64>) -> DVector<f64> {
         self.check_len(q, "q");
         self.check_len(qd, "qd");
         self.check_len(qdd, "qdd");
@@ -338,7 +393,8 @@ impl Model {
     }
 
     /// Joint-space mass matrix M(q) (dof × dof, symmetric positive semi-definite; definite unless
-    /// some joint moves only massless links) by the composite-rigid-body algorithm.
+    /// some joint moves only massless links) by the composite-rigid-body algorithm, with each
+    /// joint's armature added to its diagonal entry.
     pub fn mass_matrix(&self, q: &DVector<f64>) -> DMatrix<f64> {
         self.check_len(q, "q");
         let n = self.bodies.len();
@@ -360,7 +416,7 @@ impl Model {
             };
             // Force needed to accelerate the subtree of i with unit q̈_a, carried up the tree.
             let mut force = ic[i] * s_i;
-            m[(a, a)] = s_i.dot(&force);
+            m[(a, a)] = s_i.dot(&force) + self.bodies[i].joint.as_ref().map_or(0.0, |j| j.drive.armature);
             let mut j = i;
             while let Some(p) = self.bodies[j].parent {
                 force = kin.x_up[j].transpose() * force;
@@ -377,18 +433,19 @@ impl Model {
         m
     }
 
-    /// Gravity torque G(q) = ∂V/∂q (length [`Model::dof`]); equals the inverse dynamics at
-    /// q̇ = q̈ = 0.
+    /// Gravity torque G(q) = ∂V/∂q (length [`Model::dof`]); equals the rigid-body inverse
+    /// dynamics at q̇ = q̈ = 0 (no friction offset: [`Model::inverse_dynamics`] at rest is
+    /// G + τ_f(0)).
     pub fn gravity_torque(&self, q: &DVector<f64>) -> DVector<f64> {
         let zero = DVector::zeros(self.dof());
-        self.inverse_dynamics(q, &zero, &zero)
+        self.rigid_inverse_dynamics(q, &zero, &zero)
     }
 
-    /// Bias torque C(q, q̇) q̇ + G(q) (length [`Model::dof`]); equals the inverse dynamics at
-    /// q̈ = 0.
+    /// Bias torque C(q, q̇) q̇ + G(q) (length [`Model::dof`]), the rigid-body terms only; equals
+    /// the inverse dynamics at q̈ = 0 minus the friction torque.
     pub fn bias_torque(&self, q: &DVector<f64>, qd: &DVector<f64>) -> DVector<f64> {
         let zero = DVector::zeros(self.dof());
-        self.inverse_dynamics(q, qd, &zero)
+        self.rigid_inverse_dynamics(q, qd, &zero)
     }
 
     /// Exact partial derivatives of the mass matrix: element `k` of the result is ∂M/∂q_k
@@ -412,8 +469,9 @@ impl Model {
             .iter()
             .enumerate()
             .map(|(i, b)| {
-                let r = &kin.rot[i];
-                spatial_inertia(b.mass, &(kin.pos[i] + r * b.com), &(r * b.inertia_com * r.transpose()))
+                // World → body motion transform X; a body inertia in world coordinates is Xᵀ I X.
+                let x = plucker(&kin.rot[i].transpose(), &kin.pos[i]);
+                x.transpose() * b.inertia * x
             })
             .collect();
         for i in (1..n).rev() {
@@ -496,13 +554,15 @@ impl Model {
         })
     }
 
-    /// Forward dynamics by the articulated-body algorithm: q̈ with M(q) q̈ + C q̇ + G = τ
-    /// (vectors of length [`Model::dof`]; τ in N m or N). No matrix is inverted; if M(q) is
+    /// Forward dynamics by the articulated-body algorithm: q̈ with M(q) q̈ + C q̇ + G = τ − τ_f
+    /// (vectors of length [`Model::dof`]; τ in N m or N; M includes the armature, which adds to
+    /// each joint's articulated pivot `D = Sᵀ Iᴬ S + I_a`). No matrix is inverted; if M(q) is
     /// singular (a joint that moves only massless links) the result contains non-finite values.
     pub fn forward_dynamics(&self, q: &DVector<f64>, qd: &DVector<f64>, tau: &DVector<f64>) -> DVector<f64> {
         self.check_len(q, "q");
         self.check_len(qd, "qd");
         self.check_len(tau, "tau");
+        let friction = self.friction_torque(qd);
         let n = self.bodies.len();
         let kin = self.kinematics(q);
         let v = self.body_velocities(&kin, qd);
@@ -530,8 +590,8 @@ impl Model {
             let (ia_art, pa_art) = match Self::subspace(joint) {
                 Some(s) => {
                     u_vec[i] = ia[i] * s;
-                    d[i] = s.dot(&u_vec[i]);
-                    u[i] = Self::coord(joint, tau) - s.dot(&pa[i]);
+                    d[i] = s.dot(&u_vec[i]) + joint.drive.armature;
+                    u[i] = Self::coord(joint, tau) - Self::coord(joint, &friction) - s.dot(&pa[i]);
                     let ia_art = ia[i] - u_vec[i] * u_vec[i].transpose() / d[i];
                     let pa_art = pa[i] + ia_art * c[i] + u_vec[i] * (u[i] / d[i]);
                     (ia_art, pa_art)
@@ -572,18 +632,21 @@ impl Model {
         self.bodies
             .iter()
             .enumerate()
-            .map(|(i, b)| -b.mass * self.gravity.dot(&(kin.pos[i] + kin.rot[i] * b.com)))
+            .map(|(i, b)| -self.gravity.dot(&(kin.pos[i] * b.mass + kin.rot[i] * b.first_moment)))
             .sum()
     }
 
-    /// Kinetic energy T = ½ Σ_i v_iᵀ I_i v_i (J) from the spatial velocities v_i and spatial
-    /// inertias I_i of all links in link coordinates (equals ½ q̇ᵀ M(q) q̇).
+    /// Kinetic energy T = ½ Σ_i v_iᵀ I_i v_i + ½ Σ_k I_a,k q̇_k² (J) from the spatial velocities
+    /// v_i and spatial inertias I_i of all links in link coordinates and the joints' armatures
+    /// (equals ½ q̇ᵀ M(q) q̇).
     pub fn kinetic_energy(&self, q: &DVector<f64>, qd: &DVector<f64>) -> f64 {
         self.check_len(q, "q");
         self.check_len(qd, "qd");
         let kin = self.kinematics(q);
         let v = self.body_velocities(&kin, qd);
-        self.bodies.iter().zip(&v).map(|(b, v)| 0.5 * v.dot(&(b.inertia * v))).sum()
+        let links: f64 = self.bodies.iter().zip(&v).map(|(b, v)| 0.5 * v.dot(&(b.inertia * v))).sum();
+        let rotors: f64 = self.drives().iter().zip(qd.iter()).map(|(d, w)| 0.5 * d.armature * w * w).sum();
+        links + rotors
     }
 
     /// World (root-link) pose of the frame of the link named `link_name` at configuration `q`:
