@@ -58,6 +58,10 @@ enum Command {
         /// than the square of the DOF).
         #[arg(long, value_name = "N", default_value_t = armgen::front::DEFAULT_MAX_DOF)]
         max_dof: usize,
+        /// Drive file (TOML: joint armature and friction). Default: `<robot stem>.drive.toml`
+        /// next to the robot file if it exists.
+        #[arg(long, value_name = "FILE")]
+        drive: Option<PathBuf>,
     },
     /// Regenerate every robot of a bundle manifest (e.g. generated/bundled.toml).
     Bundle {
@@ -83,6 +87,10 @@ enum Command {
         /// than the square of the DOF).
         #[arg(long, value_name = "N", default_value_t = armgen::front::DEFAULT_MAX_DOF)]
         max_dof: usize,
+        /// Drive file (TOML: joint armature and friction). Default: `<robot stem>.drive.toml`
+        /// next to the robot file if it exists.
+        #[arg(long, value_name = "FILE")]
+        drive: Option<PathBuf>,
     },
     /// Validate the generated expressions against the independent numeric reference.
     Check {
@@ -115,6 +123,10 @@ enum Command {
         /// than the square of the DOF).
         #[arg(long, value_name = "N", default_value_t = armgen::front::DEFAULT_MAX_DOF)]
         max_dof: usize,
+        /// Drive file (TOML: joint armature and friction). Default: `<robot stem>.drive.toml`
+        /// next to the robot file if it exists.
+        #[arg(long, value_name = "FILE")]
+        drive: Option<PathBuf>,
     },
     #[cfg(feature = "simulate")]
     /// Simulate the generated controllers of the bundled sagittarius arm in closed loop with the
@@ -181,9 +193,12 @@ fn parse_precision(s: &str) -> anyhow::Result<Precision> {
 }
 
 /// The `Config` every command starts from: the robot, C and Rust, the loading options.
-fn base_config(robot: &Path, exact: bool, max_dof: usize) -> Config {
+fn base_config(robot: &Path, exact: bool, max_dof: usize, drive: Option<&Path>) -> Config {
     let mut config = Config::new(robot);
     config.exact(exact).max_dof(max_dof).langs(&[Lang::C, Lang::Rust]);
+    if let Some(d) = drive {
+        config.drive(d);
+    }
     config
 }
 
@@ -218,9 +233,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             no_controller,
             exact,
             max_dof,
+            drive,
         } => {
             let t0 = std::time::Instant::now();
-            let mut config = base_config(&robot, exact, max_dof);
+            let mut config = base_config(&robot, exact, max_dof, drive.as_deref());
             if let Some(n) = &name {
                 config.name(n);
             }
@@ -284,8 +300,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Stats { robot, controller, json, exact, max_dof } => {
-            let mut config = base_config(&robot, exact, max_dof);
+        Command::Stats { robot, controller, json, exact, max_dof, drive } => {
+            let mut config = base_config(&robot, exact, max_dof, drive.as_deref());
             if let Some(spec) = &controller {
                 config.controller(spec);
             }
@@ -299,8 +315,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Check { robot, states, gravity, controller, cc, no_c, exact, max_dof } => {
-            let mut config = base_config(&robot, exact, max_dof);
+        Command::Check { robot, states, gravity, controller, cc, no_c, exact, max_dof, drive } => {
+            let mut config = base_config(&robot, exact, max_dof, drive.as_deref());
             if let Some(g) = &gravity {
                 config.gravity(parse_gravity(g)?);
             }

@@ -98,5 +98,6 @@ pub fn random_robot(seed: u64, opt: RandomRobot) -> Description {
         gravity: Vector3::new(0.0, 0.0, -9.81),
         warnings: Vec::new(),
         snapped: Default::default(),
+        drive_source: None,
     }
 }

@@ -129,6 +129,9 @@ pub struct Description {
     /// What the front end snapped to right angles and coordinate axes ([`ANGLE_SNAP`]); empty
     /// when it loaded the file exactly.
     pub snapped: SnapRecord,
+    /// The drive file applied to the joints' drive trains ([`crate::front::drive`]), if any
+    /// (`None`: the drives are the robot file's own, or zero).
+    pub drive_source: Option<PathBuf>,
 }
 
 /// Angles (rad) and axis directions this close to a multiple of π/2 or to a coordinate axis are
@@ -510,7 +513,7 @@ impl Description {
                 }
             }
         }
-        Ok(())
+        crate::front::drive::validate(self)
     }
 }
 

@@ -265,6 +265,14 @@ impl Config {
         self
     }
 
+    /// Applies the drive file `path` (joint armature and friction, [`crate::front::drive`]),
+    /// which must exist (default: `<robot stem>.drive.toml` next to the robot file when it
+    /// exists).
+    pub fn drive(&mut self, path: impl Into<PathBuf>) -> &mut Self {
+        self.load.drive = Some(path.into());
+        self
+    }
+
     /// Every input file, as given: the robot file (when the robot comes from a file) and, if
     /// set, the controller spec.
     pub fn inputs(&self) -> Vec<PathBuf> {
@@ -276,6 +284,13 @@ impl Config {
         }
         if let Controller::Spec(spec) = &self.controller {
             v.push(spec.clone());
+        }
+        match (&self.load.drive, &self.robot) {
+            (Some(d), _) => v.push(d.clone()),
+            (None, Robot::File(p)) if crate::front::drive::default_path(p).is_file() => {
+                v.push(crate::front::drive::default_path(p))
+            }
+            _ => {}
         }
         v
     }

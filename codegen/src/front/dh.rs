@@ -51,6 +51,11 @@ struct Row {
     velocity: Option<f64>,
     lower: Option<f64>,
     upper: Option<f64>,
+    armature: Option<f64>,
+    viscous: Option<f64>,
+    coulomb: Option<f64>,
+    offset: Option<f64>,
+    velocity_scale: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -202,7 +207,16 @@ fn build(path: &Path, table: Table, modified: bool, base: String, exact: bool) -
             translation,
             axis: Vector3::z(),
             limits: Limits { effort: row.effort, velocity: row.velocity, lower: row.lower, upper: row.upper },
-            drive: Drive::default(),
+            drive: {
+                let d = Drive::default();
+                Drive {
+                    armature: row.armature.unwrap_or(d.armature),
+                    viscous: row.viscous.unwrap_or(d.viscous),
+                    coulomb: row.coulomb.unwrap_or(d.coulomb),
+                    offset: row.offset.unwrap_or(d.offset),
+                    velocity_scale: row.velocity_scale.unwrap_or(d.velocity_scale),
+                }
+            },
         });
     }
     let gravity = Vector3::from(table.gravity.unwrap_or([0.0, 0.0, -9.81]));
@@ -214,6 +228,7 @@ fn build(path: &Path, table: Table, modified: bool, base: String, exact: bool) -
         gravity,
         warnings: Vec::new(),
         snapped: snap.record,
+        drive_source: None,
     })
 }
 
@@ -227,7 +242,8 @@ fn joint_kind(s: &str) -> Option<JointKind> {
 }
 
 const ROW_KEYS: &str = "name, joint, type, a, alpha, d, theta, mass, com and inertia \
-                        (optional: effort, velocity, lower, upper)";
+                        (optional: effort, velocity, lower, upper; drive: armature, viscous, coulomb, offset, \
+                        velocity_scale)";
 
 type SpannedMap = BTreeMap<Spanned<String>, Spanned<toml::Value>>;
 
@@ -327,11 +343,18 @@ impl Source<'_> {
             ("com", &row.com),
             ("inertia", &inertia),
         ];
+        let drive = [
+            ("armature", row.armature),
+            ("viscous", row.viscous),
+            ("coulomb", row.coulomb),
+            ("offset", row.offset),
+            ("velocity_scale", row.velocity_scale),
+        ];
         let optional = [("effort", row.effort), ("velocity", row.velocity), ("lower", row.lower), ("upper", row.upper)];
         for (key, values) in numbers
             .iter()
             .copied()
-            .chain(optional.iter().filter_map(|(k, v)| v.as_ref().map(|v| (*k, std::slice::from_ref(v)))))
+            .chain(optional.iter().chain(&drive).filter_map(|(k, v)| v.as_ref().map(|v| (*k, std::slice::from_ref(v)))))
         {
             if let Some(v) = values.iter().find(|v| !v.is_finite()) {
                 return Err(self.row_error(
@@ -340,6 +363,11 @@ impl Source<'_> {
                     format!("{key} contains {v}: not a finite number"),
                     "give finite numbers (TOML's nan and inf are not accepted)",
                 ));
+            }
+        }
+        for (key, v) in drive.iter().filter_map(|(k, v)| v.map(|v| (*k, v))) {
+            if let Err((problem, fix)) = crate::front::drive::check_value(key, v) {
+                return Err(self.row_error(i, Some(key), problem, fix));
             }
         }
         if row.mass < 0.0 {

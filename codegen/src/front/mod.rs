@@ -6,12 +6,13 @@
 //! done: [`LoadOptions::max_dof`] refuses robots with more degrees of freedom than the limit.
 
 pub mod dh;
+pub mod drive;
 pub mod urdf;
 
 use crate::desc::Description;
 use crate::error::{Error, Location, Result};
 use std::io::Read;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Largest input file read (64 MiB). The largest real URDFs (humanoids with inline meshes
 /// stripped) are a few MB; a file past this is almost certainly not a robot description.
@@ -35,11 +36,14 @@ pub struct LoadOptions {
     pub max_dof: usize,
     /// Refuse input files larger than this many bytes (default [`MAX_INPUT_BYTES`]).
     pub max_input_bytes: u64,
+    /// The drive file to apply ([`drive`]); it must exist. `None` (default): the robot's
+    /// `<stem>.drive.toml` next to it ([`drive::default_path`]) when that exists, else none.
+    pub drive: Option<PathBuf>,
 }
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        LoadOptions { exact: false, max_dof: DEFAULT_MAX_DOF, max_input_bytes: MAX_INPUT_BYTES }
+        LoadOptions { exact: false, max_dof: DEFAULT_MAX_DOF, max_input_bytes: MAX_INPUT_BYTES, drive: None }
     }
 }
 
@@ -54,6 +58,11 @@ impl LoadOptions {
         self.max_dof = max_dof;
         self
     }
+    /// Sets [`LoadOptions::drive`].
+    pub fn drive(mut self, drive: impl Into<PathBuf>) -> Self {
+        self.drive = Some(drive.into());
+        self
+    }
 }
 
 /// Loads a robot from a `.urdf` file or a DH `.toml` file with the default options
@@ -63,12 +72,48 @@ pub fn load(path: &Path) -> Result<Description> {
 }
 
 /// Loads a robot from a `.urdf` file or a DH `.toml` file, chosen by extension, and checks it
-/// ([`Description::validate`]). Errors name the file, the element, the problem and the fix, with
-/// line and column where the front end knows them.
+/// ([`Description::validate`]), then applies its drive file ([`LoadOptions::drive`]). Errors
+/// name the file, the element, the problem and the fix, with line and column where the front end
+/// knows them.
 pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Description> {
     let kind = Kind::of(path)?;
     let text = read_input_limited(path, "robot file", opts.max_input_bytes)?;
-    kind.parse(path, &text, opts)
+    let mut desc = kind.parse(path, &text, opts)?;
+    if let Some((drive_path, drive_text)) = read_drive(path, opts)? {
+        drive::apply(&mut desc, &drive_path, &drive_text)?;
+    }
+    Ok(desc)
+}
+
+/// The drive file to apply to the robot in `path` and its text: the explicit
+/// [`LoadOptions::drive`] (an error if it does not exist), else the default
+/// [`drive::default_path`] when it exists, else `None`.
+pub fn read_drive(path: &Path, opts: &LoadOptions) -> Result<Option<(PathBuf, String)>> {
+    let drive_path = match &opts.drive {
+        Some(p) => {
+            if std::fs::symlink_metadata(p).is_err() {
+                return Err(Error::Input {
+                    path: p.clone(),
+                    location: None,
+                    what: "drive file".into(),
+                    problem: "does not exist".into(),
+                    fix: "give the path of an existing drive file (--drive FILE, Config::drive), or leave the option \
+                          out to use <robot stem>.drive.toml next to the robot file when there is one"
+                        .into(),
+                });
+            }
+            p.clone()
+        }
+        None => {
+            let p = drive::default_path(path);
+            if std::fs::symlink_metadata(&p).is_err() {
+                return Ok(None);
+            }
+            p
+        }
+    };
+    let text = read_input_limited(&drive_path, "drive file", opts.max_input_bytes)?;
+    Ok(Some((drive_path, text)))
 }
 
 /// Loads a robot twice from one read of the file: as `opts` say, and — when that snapped anything
@@ -79,11 +124,18 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Description> {
 pub fn load_with_as_written(path: &Path, opts: &LoadOptions) -> Result<(Description, Option<Description>)> {
     let kind = Kind::of(path)?;
     let text = read_input_limited(path, "robot file", opts.max_input_bytes)?;
-    let desc = kind.parse(path, &text, opts)?;
+    let drive_file = read_drive(path, opts)?;
+    let mut desc = kind.parse(path, &text, opts)?;
+    if let Some((p, t)) = &drive_file {
+        drive::apply(&mut desc, p, t)?;
+    }
     if opts.exact || desc.snapped.is_empty() {
         return Ok((desc, None));
     }
-    let exact = kind.parse(path, &text, &LoadOptions { exact: true, ..opts.clone() })?;
+    let mut exact = kind.parse(path, &text, &LoadOptions { exact: true, ..opts.clone() })?;
+    if let Some((p, t)) = &drive_file {
+        drive::apply(&mut exact, p, t)?;
+    }
     Ok((desc, Some(exact)))
 }
 
@@ -94,7 +146,7 @@ pub fn as_written_reference(path: &Path, opts: &LoadOptions) -> Result<armgen_ru
 }
 
 /// Parses robot text (a URDF or a DH table, chosen by the extension of `path`) as [`load_with`]
-/// does, without reading the file.
+/// does, without reading the file (and without a drive file: apply one with [`drive::apply`]).
 pub fn parse_with(path: &Path, text: &str, opts: &LoadOptions) -> Result<Description> {
     Kind::of(path)?.parse(path, text, opts)
 }

@@ -21,6 +21,10 @@
 //! Limits: `effort` and `velocity` of a moving joint must not be negative (an error at the
 //! attribute); 0 means no limit, as urdf-rs reads a missing attribute and as many files write it.
 //!
+//! `<dynamics damping="…" friction="…"/>` (ROS meaning) gives a moving joint's viscous friction
+//! (N m s/rad) and Coulomb friction (N m) in its [`Drive`]; negative values are an error at the
+//! attribute, and a drive file ([`crate::front::drive`]) overrides them.
+//!
 //! urdf-rs defaults are kept on purpose: a link without `<inertial>` has mass 0 (the tree check
 //! in [`crate::model`] rejects a moving subtree that then has no mass), a joint without `<axis>`
 //! turns about x, as the URDF specification says.
@@ -213,7 +217,12 @@ fn convert(path: &Path, robot: urdf_rs::Robot, exact: bool) -> Result<Descriptio
             translation: Vector3::from(*j.origin.xyz),
             axis,
             limits,
-            drive: Drive::default(),
+            // ROS meaning of <dynamics>: damping is viscous friction, friction is Coulomb
+            // friction (negative values were rejected by the pre-pass; fixed joints have none).
+            drive: match (&j.dynamics, kind.is_actuated()) {
+                (Some(d), true) => Drive { viscous: d.damping, coulomb: d.friction, ..Drive::default() },
+                _ => Drive::default(),
+            },
         });
     }
     Ok(Description {
@@ -224,6 +233,7 @@ fn convert(path: &Path, robot: urdf_rs::Robot, exact: bool) -> Result<Descriptio
         gravity: Vector3::new(0.0, 0.0, -9.81),
         warnings,
         snapped: snap.record,
+        drive_source: None,
     })
 }
 
@@ -436,6 +446,7 @@ impl Prepass<'_, '_> {
             }
             self.check_element(joint, &el)?;
             self.check_limits(joint, &el)?;
+            self.check_dynamics(joint, &el)?;
             let axis = joint.children().find(|n| n.has_tag_name("axis")).unwrap_or(joint);
             locs.elements.insert(format!("{el} <axis>"), axis.range().start);
             locs.elements.insert(el, here);
@@ -460,6 +471,33 @@ impl Prepass<'_, '_> {
                     format!("{el} <limit>"),
                     format!("{attr}=\"{}\" is negative", a.value()),
                     format!("give the largest {attr} as a positive number ({unit}); 0 means no limit"),
+                )
+                .at(self.pos(a.range_value().start)));
+            }
+        }
+        Ok(())
+    }
+
+    /// `<dynamics damping friction>` of a moving joint must not be negative (friction opposes
+    /// motion). Numbers were checked by [`Prepass::check_element`].
+    fn check_dynamics(&self, joint: Node, el: &str) -> Result<()> {
+        if joint.attribute("type") == Some("fixed") {
+            return Ok(());
+        }
+        let Some(dynamics) = joint.children().find(|n| n.has_tag_name("dynamics")) else { return Ok(()) };
+        for attr in ["damping", "friction"] {
+            let Some(a) = dynamics.attribute_node(attr) else { continue };
+            if a.value().trim().parse::<f64>().is_ok_and(|v| v < 0.0) {
+                let (what, unit) = if attr == "damping" {
+                    ("viscous friction", "N m s/rad, or N s/m for a prismatic joint")
+                } else {
+                    ("Coulomb friction", "N m, or N for a prismatic joint")
+                };
+                return Err(Error::robot(
+                    self.path,
+                    format!("{el} <dynamics>"),
+                    format!("{attr}=\"{}\" is negative", a.value()),
+                    format!("give the {what} as a number >= 0 ({unit}); friction opposes motion"),
                 )
                 .at(self.pos(a.range_value().start)));
             }
