@@ -370,6 +370,146 @@ fn dh_too_many_dof() {
     );
 }
 
+// ---- drive train: URDF <dynamics>, DH drive keys, drive files ----
+
+#[test]
+fn urdf_negative_damping() {
+    rejects("negative_damping.urdf", Some((31, 24)), "joint \"j2\" <dynamics>", &["damping=\"-0.1\" is negative"]);
+    rejects("negative_friction.urdf", Some((31, 39)), "joint \"j2\" <dynamics>", &["friction=\"-0.2\" is negative"]);
+}
+
+#[test]
+fn dh_drive_keys() {
+    rejects(
+        "dh_drive_velocity_scale.toml",
+        Some((32, 18)),
+        "[[link]] #2 (\"l2\") key \"velocity_scale\"",
+        &["velocity_scale = -0.01 is not positive"],
+    );
+    rejects(
+        "dh_drive_negative.toml",
+        Some((31, 12)),
+        "[[link]] #2 (\"l2\") key \"armature\"",
+        &["armature = -0.002 is negative", "gear ratio squared"],
+    );
+}
+
+/// The robot the drive-file fixtures are written for: joints "weld" (fixed), "j1", "j2".
+fn drive_robot() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../codegen/tests/fixtures/ok/fixed_root_inertia.urdf")
+}
+
+/// `armgen <command> <drive robot> --drive <fixture>` for `generate`, `check` and `stats`: each
+/// must fail with a message that starts with the drive file, `line:column` and `element`.
+fn rejects_drive(name: &str, at: (u32, u32), element: &str, problem: &[&str]) {
+    let drive = fixture(name);
+    let robot = drive_robot();
+    for command in ["generate", "check", "stats"] {
+        let dir = scratch();
+        let out = dir.path().join("out");
+        let mut args: Vec<&std::ffi::OsStr> =
+            vec![command.as_ref(), robot.as_os_str(), "--drive".as_ref(), drive.as_os_str()];
+        if command == "generate" {
+            args.extend(["--out".as_ref(), out.as_os_str()]);
+        }
+        let r = armgen(&args);
+        assert!(!r.success, "{name} ({command}): accepted");
+        assert!(!r.stderr.contains("panicked"), "{name}: panicked:\n{}", r.stderr);
+        // (check names what it was checking first)
+        let context = if command == "check" { format!("checking {}: ", robot.display()) } else { String::new() };
+        let prefix = format!("error: {context}{}:{}:{}: {element}: ", drive.display(), at.0, at.1);
+        assert!(r.stderr.starts_with(&prefix), "{name} ({command}): expected\n  {prefix}\ngot\n  {}", r.stderr);
+        for p in problem {
+            assert!(r.stderr.contains(p), "{name}: message lacks {p:?}:\n{}", r.stderr);
+        }
+        assert!(r.stderr.contains("\n  fix: "), "{name}: no fix:\n{}", r.stderr);
+        assert!(!out.exists(), "{name}: the output folder was created");
+    }
+}
+
+#[test]
+fn drive_unknown_key() {
+    rejects_drive(
+        "drive_unknown_key.drive.toml",
+        (8, 1),
+        "[joint.j2] key \"friction\"",
+        &["unknown key \"friction\"", "armature, viscous, coulomb, offset, velocity_scale", "its friction is coulomb"],
+    );
+    rejects_drive("drive_unknown_table.drive.toml", (2, 1), "key \"robot\"", &["unknown key \"robot\""]);
+}
+
+#[test]
+fn drive_unknown_joint() {
+    rejects_drive(
+        "drive_unknown_joint.drive.toml",
+        (5, 8),
+        "[joint.elbow]",
+        &["the robot has no joint \"elbow\"", "moving joints: j1, j2"],
+    );
+}
+
+#[test]
+fn drive_fixed_joint() {
+    rejects_drive("drive_fixed_joint.drive.toml", (2, 8), "[joint.weld]", &["joint \"weld\" is fixed: it has no drive"]);
+}
+
+#[test]
+fn drive_bad_values() {
+    rejects_drive("drive_negative.drive.toml", (4, 11), "[joint.j2] key \"coulomb\"", &["coulomb = -0.6 is negative"]);
+    rejects_drive("drive_nan.drive.toml", (3, 11), "[joint.j2] key \"viscous\"", &["viscous = NaN is not a finite number"]);
+    rejects_drive(
+        "drive_velocity_scale.drive.toml",
+        (4, 18),
+        "[joint.j1] key \"velocity_scale\"",
+        &["velocity_scale = 0 is not positive"],
+    );
+    rejects_drive(
+        "drive_wrong_type.drive.toml",
+        (3, 12),
+        "[joint.j1] key \"armature\"",
+        &["expected a number, found string \"0.01 kg m2\""],
+    );
+    rejects_drive("drive_malformed.drive.toml", (2, 10), "TOML", &["not well-formed", "unclosed table"]);
+}
+
+#[test]
+fn drive_file_next_to_the_robot_is_read_by_default() {
+    // A broken <stem>.drive.toml next to the robot: read without --drive, so its error shows.
+    let dir = scratch();
+    let robot = dir.path().join("arm.urdf");
+    fs::copy(drive_robot(), &robot).expect("copy");
+    let drive = dir.path().join("arm.drive.toml");
+    fs::copy(fixture("drive_negative.drive.toml"), &drive).expect("copy");
+    let out = dir.path().join("out");
+    let r = generate(&robot, &out);
+    assert!(!r.success, "the default drive file was not read");
+    assert!(r.stderr.starts_with(&format!("error: {}:4:11: ", drive.display())), "{}", r.stderr);
+    // Without it (or with a good one) the robot generates.
+    fs::write(&drive, "[joint.j1]\narmature = 0.01\n").expect("write");
+    let r = generate(&robot, &out);
+    assert!(r.success, "{}", r.stderr);
+}
+
+#[test]
+fn missing_drive_file() {
+    let dir = scratch();
+    let out = dir.path().join("out");
+    let drive = dir.path().join("nonexistent.drive.toml");
+    let robot = drive_robot();
+    let r = armgen(&[
+        "generate".as_ref(),
+        robot.as_os_str(),
+        "--drive".as_ref(),
+        drive.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert!(!r.success);
+    assert!(r.stderr.starts_with(&format!("error: {}: drive file: does not exist", drive.display())), "{}", r.stderr);
+    assert!(r.stderr.contains("\n  fix: "), "{}", r.stderr);
+    assert!(!out.exists());
+}
+
 // ---- files and options ----
 
 #[test]

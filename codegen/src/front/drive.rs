@@ -111,12 +111,16 @@ pub fn apply(desc: &mut Description, path: &Path, text: &str) -> Result<()> {
                 "offset" => &mut drive.offset,
                 "velocity_scale" => &mut drive.velocity_scale,
                 _ => {
+                    let hint = match k {
+                        "damping" | "friction" => " (URDF's <dynamics> damping is viscous, its friction is coulomb)",
+                        _ => "",
+                    };
                     return Err(err(
                         el,
                         format!("unknown key \"{k}\""),
-                        format!("use the keys {}", KEYS.join(", ")),
+                        format!("use the keys {}{hint}", KEYS.join(", ")),
                         key.span().start,
-                    ))
+                    ));
                 }
             };
             let v = match value.get_ref() {
@@ -164,7 +168,11 @@ pub fn check_value(key: &str, v: f64) -> std::result::Result<(), (String, String
                 crate::desc::DEFAULT_VELOCITY_SCALE
             ),
         )),
-        "armature" | "viscous" | "coulomb" if v < 0.0 => {
+        "armature" if v < 0.0 => Err((
+            format!("armature = {v} is negative"),
+            format!("give armature >= 0 ({}): the rotor inertia times the gear ratio squared", unit(key)),
+        )),
+        "viscous" | "coulomb" if v < 0.0 => {
             Err((format!("{key} = {v} is negative"), format!("give {key} >= 0 ({}); friction opposes motion", unit(key))))
         }
         _ => Ok(()),
