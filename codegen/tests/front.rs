@@ -288,3 +288,75 @@ fn large_attribute_within_the_limit_is_handled_in_reasonable_time() {
     eprintln!("32 MiB attribute: loaded in {secs:.2} s");
     assert!(secs < 20.0, "a 32 MiB attribute took {secs:.1} s");
 }
+
+// ---- drive train: URDF <dynamics>, DH drive keys, drive files ----
+
+fn drive_of<'a>(desc: &'a armgen::desc::Description, joint: &str) -> &'a armgen::desc::Drive {
+    &desc.joints.iter().find(|j| j.name == joint).expect("joint").drive
+}
+
+#[test]
+fn urdf_dynamics_are_viscous_and_coulomb_friction() {
+    let desc = front::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf/features.urdf")).expect("bundled");
+    let d = drive_of(&desc, "a_j1");
+    assert_eq!((d.viscous, d.coulomb, d.armature, d.offset), (0.1, 0.05, 0.0, 0.0));
+    assert_eq!(d.velocity_scale, armgen::desc::DEFAULT_VELOCITY_SCALE);
+    // damping only: no Coulomb friction
+    assert_eq!((drive_of(&desc, "a_j2").viscous, drive_of(&desc, "a_j2").coulomb), (0.05, 0.0));
+    assert!(desc.drive_source.is_none());
+    // A joint without <dynamics> has no drive.
+    let plain = front::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf/planar2.urdf")).expect("bundled");
+    assert!(plain.joints.iter().all(|j| j.drive.is_zero()));
+}
+
+#[test]
+fn drive_file_overrides_per_key_and_is_recorded() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let text = std::fs::read_to_string(bad("negative_mass.urdf"))
+        .expect("fixture")
+        .replace("-0.5", "0.5")
+        .replace("effort=\"5\" velocity=\"2\"/>", "effort=\"5\" velocity=\"2\"/>\n    <dynamics damping=\"0.2\" friction=\"0.4\"/>");
+    let robot = dir.path().join("two.urdf");
+    std::fs::write(&robot, text).expect("write");
+    let from_urdf = front::load(&robot).expect("robot");
+    assert_eq!((drive_of(&from_urdf, "j2").viscous, drive_of(&from_urdf, "j2").coulomb), (0.2, 0.4));
+    // The default drive file next to it overrides the keys it gives and keeps the others.
+    let drive = dir.path().join("two.drive.toml");
+    std::fs::write(&drive, "[joint.j2]\narmature = 0.012\ncoulomb = 0.6\nvelocity_scale = 0.02\n\n[joint.j1]\noffset = -0.1\n")
+        .expect("write");
+    let desc = front::load(&robot).expect("robot");
+    let d = drive_of(&desc, "j2");
+    assert_eq!((d.armature, d.viscous, d.coulomb, d.offset, d.velocity_scale), (0.012, 0.2, 0.6, 0.0, 0.02));
+    assert_eq!(drive_of(&desc, "j1").offset, -0.1);
+    assert_eq!(desc.drive_source.as_deref(), Some(drive.as_path()));
+    // The reference gets the same numbers.
+    let reference = Reference::new(&desc.to_reference()).expect("reference");
+    assert_eq!(reference.drives()[1].armature, 0.012);
+    // An explicit file replaces the default one; both loaders apply it.
+    let other = dir.path().join("other.toml");
+    std::fs::write(&other, "[joint.j1]\narmature = 0.5\n").expect("write");
+    let opts = LoadOptions::default().drive(&other);
+    let desc = front::load_with(&robot, &opts).expect("robot");
+    assert_eq!((drive_of(&desc, "j1").armature, drive_of(&desc, "j2").armature), (0.5, 0.0));
+    assert_eq!(desc.drive_source.as_deref(), Some(other.as_path()));
+    let (snapped, _) = front::load_with_as_written(&robot, &opts).expect("robot");
+    assert_eq!(drive_of(&snapped, "j1").armature, 0.5);
+    // Config::drive and Config::inputs (for cargo:rerun-if-changed).
+    let mut config = armgen::Config::new(&robot);
+    config.drive(&other);
+    assert!(config.inputs().contains(&other));
+    assert_eq!(drive_of(&config.load().expect("load").desc, "j1").armature, 0.5);
+    let config = armgen::Config::new(&robot);
+    assert!(config.inputs().contains(&drive), "the default drive file is an input");
+}
+
+#[test]
+fn dh_rows_take_drive_keys() {
+    let text = std::fs::read_to_string(bad("dh_negative_mass.toml"))
+        .expect("fixture")
+        .replace("mass = -0.5", "mass = 0.5\narmature = 0.01\nviscous = 0.3\ncoulomb = 0.2\noffset = 0.05\nvelocity_scale = 0.1");
+    let desc = armgen::front::dh::parse(Path::new("two.toml"), &text).expect("table");
+    let d = drive_of(&desc, "j2");
+    assert_eq!((d.armature, d.viscous, d.coulomb, d.offset, d.velocity_scale), (0.01, 0.3, 0.2, 0.05, 0.1));
+    assert!(drive_of(&desc, "j1").is_zero());
+}
