@@ -11,9 +11,9 @@
 //!   the child link with the links welded to it by fixed joints, as in the reference, so the two
 //!   compare column for column once Pinocchio's joints are matched to ours by name;
 //! * what Pinocchio and MuJoCo do with a URDF's `<dynamics damping friction>` (the README's
-//!   drive-train notes): Pinocchio's rnea and aba ignore `model.damping` and `model.friction`;
-//!   MuJoCo reads damping as a passive force −damping·q̇ and friction as `frictionloss`, a
-//!   dry-friction constraint row per joint.
+//!   drive-train notes): Pinocchio's parser reads them into `model.damping` and
+//!   `model.friction`, which its rnea and aba ignore; MuJoCo reads damping as a passive force
+//!   −damping·q̇ and friction as `frictionloss`, a dry-friction constraint row per joint.
 //!
 //! Needs python3 with pinocchio and mujoco (`pip install -r .ci/pip-requirements.txt`): the test
 //! fails, saying so, when they are missing. A robot Pinocchio cannot load is skipped with a note
@@ -167,22 +167,23 @@ fn what_pinocchio_and_mujoco_do_with_urdf_dynamics() {
     let get = |tag: &str| lines.iter().find(|(t, _, _)| t == tag).map(|(_, v, _)| v.clone()).expect(tag);
     // Pinocchio stores damping and friction but its rnea and aba do not use them.
     assert_eq!(get("PIN_DAMPING_IGNORED"), vec![0.0]);
-    // MuJoCo: the same numbers as armgen reads (damping = viscous, friction = Coulomb).
+    // Both read the numbers armgen reads (damping = viscous, friction = Coulomb).
     let desc = armgen::front::load(&path).expect("features");
     let reference = Reference::new(&desc.to_reference()).expect("reference");
     let viscous: Vec<f64> = reference.drives().iter().map(|d| d.viscous).collect();
     let coulomb: Vec<f64> = reference.drives().iter().map(|d| d.coulomb).collect();
-    let (mut damping, mut friction) = (get("MJ_DAMPING"), get("MJ_FRICTIONLOSS"));
-    // (MuJoCo's dof order may differ from ours: compare as sorted lists)
-    for v in [&mut damping, &mut friction] {
-        v.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
-    }
+    // (their dof order may differ from ours: compare as sorted lists)
     let sorted = |mut v: Vec<f64>| {
         v.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
         v
     };
-    assert_eq!(damping, sorted(viscous), "MuJoCo's dof_damping");
-    assert_eq!(friction, sorted(coulomb), "MuJoCo's dof_frictionloss");
+    let (viscous, coulomb) = (sorted(viscous), sorted(coulomb));
+    assert!(viscous.iter().any(|&v| v > 0.0) && coulomb.iter().any(|&v| v > 0.0));
+    // Pinocchio's URDF parser reads the same numbers into model.damping and model.friction.
+    assert_eq!(sorted(get("PIN_DAMPING")), viscous, "Pinocchio's model.damping");
+    assert_eq!(sorted(get("PIN_FRICTION")), coulomb, "Pinocchio's model.friction");
+    assert_eq!(sorted(get("MJ_DAMPING")), viscous, "MuJoCo's dof_damping");
+    assert_eq!(sorted(get("MJ_FRICTIONLOSS")), coulomb, "MuJoCo's dof_frictionloss");
     // Damping is a passive force −damping·q̇; frictionloss one dry-friction constraint row per dof.
     assert!(get("MJ_PASSIVE")[0] <= 1e-12, "qfrc_passive is not -damping * qvel");
     let rows = get("MJ_FRICTION_ROWS");

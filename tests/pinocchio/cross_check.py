@@ -13,7 +13,8 @@ and prints, in the joint order the job gives (matched to Pinocchio's joints by n
 or `SKIP <reason>` when Pinocchio cannot load the file.
 
 Mode `behaviour`: what Pinocchio and MuJoCo do with a URDF's <dynamics damping friction>, on the
-given URDF: prints `PIN_DAMPING_IGNORED <max change of rnea and aba>` after setting
+given URDF: prints `PIN_DAMPING <model.damping>`, `PIN_FRICTION <model.friction>` (what the
+parser read), `PIN_DAMPING_IGNORED <max change of rnea and aba>` after setting
 model.damping and model.friction, and `MJ_DAMPING <dof_damping...>`, `MJ_FRICTIONLOSS
 <dof_frictionloss...>`, `MJ_PASSIVE <max |qfrc_passive + damping * qvel|>`,
 `MJ_FRICTION_ROWS <number of dry-friction constraint rows> <dofs with frictionloss>`.
@@ -96,6 +97,8 @@ def behaviour(job):
     rng = np.random.default_rng(1)
     q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
     v, a, tau = (rng.uniform(-1, 1, model.nv) for _ in range(3))
+    line("PIN_DAMPING", model.damping)
+    line("PIN_FRICTION", model.friction)
     before = (pin.rnea(model, data, q, v, a).copy(), pin.aba(model, data, q, v, tau).copy())
     model.damping[:] = 3.0
     model.friction[:] = 2.0
