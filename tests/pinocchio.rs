@@ -122,7 +122,8 @@ fn reference_matches_pinocchio_on_the_bundled_urdfs() {
             skipped.push(format!("{}: {why}", entry.file));
             continue;
         }
-        let get = |tag: &str| -> Vec<&Vec<f64>> { lines.iter().filter(|(t, _, _)| t == tag).map(|(_, v, _)| v).collect() };
+        let get =
+            |tag: &str| -> Vec<&Vec<f64>> { lines.iter().filter(|(t, _, _)| t == tag).map(|(_, v, _)| v).collect() };
         let mut note = |what: &'static str, e: f64| {
             assert!(e <= TOL, "{}: {what} differs from Pinocchio by {e:e} (relative)", entry.file);
             let w = worst.entry(what).or_insert(0.0);
@@ -188,4 +189,8 @@ fn what_pinocchio_and_mujoco_do_with_urdf_dynamics() {
     assert!(get("MJ_PASSIVE")[0] <= 1e-12, "qfrc_passive is not -damping * qvel");
     let rows = get("MJ_FRICTION_ROWS");
     assert!(rows[1] > 0.0 && rows[0] == rows[1], "friction rows {rows:?}");
+    // Both add the armature to M's diagonal, as armgen does; Pinocchio's crba ignores damping and
+    // friction.
+    assert!(get("MJ_ARMATURE")[0] <= 1e-12, "MuJoCo's armature is not M's diagonal");
+    assert_eq!(get("PIN_CRBA_IGNORES"), vec![0.0]);
 }

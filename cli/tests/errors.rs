@@ -450,13 +450,23 @@ fn drive_unknown_joint() {
 
 #[test]
 fn drive_fixed_joint() {
-    rejects_drive("drive_fixed_joint.drive.toml", (2, 8), "[joint.weld]", &["joint \"weld\" is fixed: it has no drive"]);
+    rejects_drive(
+        "drive_fixed_joint.drive.toml",
+        (2, 8),
+        "[joint.weld]",
+        &["joint \"weld\" is fixed: it has no drive"],
+    );
 }
 
 #[test]
 fn drive_bad_values() {
     rejects_drive("drive_negative.drive.toml", (4, 11), "[joint.j2] key \"coulomb\"", &["coulomb = -0.6 is negative"]);
-    rejects_drive("drive_nan.drive.toml", (3, 11), "[joint.j2] key \"viscous\"", &["viscous = NaN is not a finite number"]);
+    rejects_drive(
+        "drive_nan.drive.toml",
+        (3, 11),
+        "[joint.j2] key \"viscous\"",
+        &["viscous = NaN is not a finite number"],
+    );
     rejects_drive(
         "drive_velocity_scale.drive.toml",
         (4, 18),

@@ -312,18 +312,21 @@ fn urdf_dynamics_are_viscous_and_coulomb_friction() {
 #[test]
 fn drive_file_overrides_per_key_and_is_recorded() {
     let dir = tempfile::tempdir().expect("tmp");
-    let text = std::fs::read_to_string(bad("negative_mass.urdf"))
-        .expect("fixture")
-        .replace("-0.5", "0.5")
-        .replace("effort=\"5\" velocity=\"2\"/>", "effort=\"5\" velocity=\"2\"/>\n    <dynamics damping=\"0.2\" friction=\"0.4\"/>");
+    let text = std::fs::read_to_string(bad("negative_mass.urdf")).expect("fixture").replace("-0.5", "0.5").replace(
+        "effort=\"5\" velocity=\"2\"/>",
+        "effort=\"5\" velocity=\"2\"/>\n    <dynamics damping=\"0.2\" friction=\"0.4\"/>",
+    );
     let robot = dir.path().join("two.urdf");
     std::fs::write(&robot, text).expect("write");
     let from_urdf = front::load(&robot).expect("robot");
     assert_eq!((drive_of(&from_urdf, "j2").viscous, drive_of(&from_urdf, "j2").coulomb), (0.2, 0.4));
     // The default drive file next to it overrides the keys it gives and keeps the others.
     let drive = dir.path().join("two.drive.toml");
-    std::fs::write(&drive, "[joint.j2]\narmature = 0.012\ncoulomb = 0.6\nvelocity_scale = 0.02\n\n[joint.j1]\noffset = -0.1\n")
-        .expect("write");
+    std::fs::write(
+        &drive,
+        "[joint.j2]\narmature = 0.012\ncoulomb = 0.6\nvelocity_scale = 0.02\n\n[joint.j1]\noffset = -0.1\n",
+    )
+    .expect("write");
     let desc = front::load(&robot).expect("robot");
     let d = drive_of(&desc, "j2");
     assert_eq!((d.armature, d.viscous, d.coulomb, d.offset, d.velocity_scale), (0.012, 0.2, 0.6, 0.0, 0.02));
@@ -352,9 +355,10 @@ fn drive_file_overrides_per_key_and_is_recorded() {
 
 #[test]
 fn dh_rows_take_drive_keys() {
-    let text = std::fs::read_to_string(bad("dh_negative_mass.toml"))
-        .expect("fixture")
-        .replace("mass = -0.5", "mass = 0.5\narmature = 0.01\nviscous = 0.3\ncoulomb = 0.2\noffset = 0.05\nvelocity_scale = 0.1");
+    let text = std::fs::read_to_string(bad("dh_negative_mass.toml")).expect("fixture").replace(
+        "mass = -0.5",
+        "mass = 0.5\narmature = 0.01\nviscous = 0.3\ncoulomb = 0.2\noffset = 0.05\nvelocity_scale = 0.1",
+    );
     let desc = armgen::front::dh::parse(Path::new("two.toml"), &text).expect("table");
     let d = drive_of(&desc, "j2");
     assert_eq!((d.armature, d.viscous, d.coulomb, d.offset, d.velocity_scale), (0.01, 0.3, 0.2, 0.05, 0.1));

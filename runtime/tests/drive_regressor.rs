@@ -253,8 +253,13 @@ fn pendulum(m: f64, l: f64, c: f64, g: f64, drive: Drive) -> Model {
         axis: Vector3::z(),
         drive,
     };
-    Model::new(&Tree { name: "pendulum".into(), links: vec![base, arm], joints: vec![joint], gravity: -g * Vector3::y() })
-        .unwrap()
+    Model::new(&Tree {
+        name: "pendulum".into(),
+        links: vec![base, arm],
+        joints: vec![joint],
+        gravity: -g * Vector3::y(),
+    })
+    .unwrap()
 }
 
 #[test]
@@ -264,7 +269,8 @@ fn pendulum_with_armature_and_friction_matches_the_closed_form() {
     let model = pendulum(m, l, c, g, drive);
     let inertia = c + m * l * l + drive.armature;
     for (q, qd, qdd) in [(0.3, 0.0, 1.0), (-1.2, 0.01, -2.0), (2.5, -3.0, 0.5), (0.0, 1e-4, 0.0)] {
-        let (qv, qdv, qddv) = (DVector::from_element(1, q), DVector::from_element(1, qd), DVector::from_element(1, qdd));
+        let (qv, qdv, qddv) =
+            (DVector::from_element(1, q), DVector::from_element(1, qd), DVector::from_element(1, qdd));
         let gravity = m * g * l * f64::cos(q);
         let friction = drive.viscous * qd + drive.coulomb * (qd / drive.velocity_scale).tanh() + drive.offset;
         let tau = inertia * qdd + gravity + friction;

@@ -17,7 +17,9 @@ given URDF: prints `PIN_DAMPING <model.damping>`, `PIN_FRICTION <model.friction>
 parser read), `PIN_DAMPING_IGNORED <max change of rnea and aba>` after setting
 model.damping and model.friction, and `MJ_DAMPING <dof_damping...>`, `MJ_FRICTIONLOSS
 <dof_frictionloss...>`, `MJ_PASSIVE <max |qfrc_passive + damping * qvel|>`,
-`MJ_FRICTION_ROWS <number of dry-friction constraint rows> <dofs with frictionloss>`.
+`MJ_FRICTION_ROWS <number of dry-friction constraint rows> <dofs with frictionloss>`,
+`MJ_ARMATURE <max |M(armature) - M(0) - diag(armature)|>`, `PIN_CRBA_IGNORES <max change of
+crba when damping and friction are cleared>`.
 """
 import json
 import sys
@@ -117,6 +119,20 @@ def behaviour(job):
     line("MJ_PASSIVE", [np.abs(d.qfrc_passive + m.dof_damping * d.qvel).max()])
     rows = int(np.sum(d.efc_type[: d.nefc] == int(mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF)))
     line("MJ_FRICTION_ROWS", [rows, int(np.sum(m.dof_frictionloss > 0))])
+    # armature: M with dof_armature minus M without it
+    full = []
+    for armature in (np.zeros(m.nv), np.linspace(0.1, 0.7, m.nv)):
+        m.dof_armature[:] = armature
+        mujoco.mj_forward(m, d)
+        dense = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, dense)
+        full.append(dense)
+    line("MJ_ARMATURE", [np.abs(full[1] - full[0] - np.diag(armature)).max()])
+    # Pinocchio's crba ignores damping and friction too (model.damping, model.friction still set)
+    m0 = pin.crba(model, data, q).copy()
+    model.damping[:] = 0.0
+    model.friction[:] = 0.0
+    line("PIN_CRBA_IGNORES", [np.abs(pin.crba(model, data, q) - m0).max()])
 
 
 if __name__ == "__main__":

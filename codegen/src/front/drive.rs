@@ -51,8 +51,13 @@ pub fn apply(desc: &mut Description, path: &Path, text: &str) -> Result<()> {
         Error::robot(path, element, problem, fix).at(at(offset))
     };
     let top: BTreeMap<Spanned<String>, Spanned<toml::Value>> = toml::from_str(text).map_err(|e| {
-        Error::robot(path, "TOML", format!("not well-formed: {}", e.message()), "correct the TOML syntax at this position (toml.io)")
-            .at(e.span().and_then(|s| at(s.start)))
+        Error::robot(
+            path,
+            "TOML",
+            format!("not well-formed: {}", e.message()),
+            "correct the TOML syntax at this position (toml.io)",
+        )
+        .at(e.span().and_then(|s| at(s.start)))
     })?;
     if let Some((k, _)) = top.iter().find(|(k, _)| k.get_ref() != "joint") {
         return Err(err(
@@ -172,9 +177,10 @@ pub fn check_value(key: &str, v: f64) -> std::result::Result<(), (String, String
             format!("armature = {v} is negative"),
             format!("give armature >= 0 ({}): the rotor inertia times the gear ratio squared", unit(key)),
         )),
-        "viscous" | "coulomb" if v < 0.0 => {
-            Err((format!("{key} = {v} is negative"), format!("give {key} >= 0 ({}); friction opposes motion", unit(key))))
-        }
+        "viscous" | "coulomb" if v < 0.0 => Err((
+            format!("{key} = {v} is negative"),
+            format!("give {key} >= 0 ({}); friction opposes motion", unit(key)),
+        )),
         _ => Ok(()),
     }
 }
@@ -183,9 +189,13 @@ pub fn check_value(key: &str, v: f64) -> std::result::Result<(), (String, String
 pub fn validate(desc: &Description) -> Result<()> {
     for j in desc.joints.iter().filter(|j| j.kind.is_actuated()) {
         let Drive { armature, viscous, coulomb, offset, velocity_scale } = j.drive;
-        for (k, v) in
-            [("armature", armature), ("viscous", viscous), ("coulomb", coulomb), ("offset", offset), ("velocity_scale", velocity_scale)]
-        {
+        for (k, v) in [
+            ("armature", armature),
+            ("viscous", viscous),
+            ("coulomb", coulomb),
+            ("offset", offset),
+            ("velocity_scale", velocity_scale),
+        ] {
             check_value(k, v).map_err(|(p, f)| Error::robot(&desc.source, format!("joint \"{}\"", j.name), p, f))?;
         }
     }
