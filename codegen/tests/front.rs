@@ -364,3 +364,40 @@ fn dh_rows_take_drive_keys() {
     assert_eq!((d.armature, d.viscous, d.coulomb, d.offset, d.velocity_scale), (0.01, 0.3, 0.2, 0.05, 0.1));
     assert!(drive_of(&desc, "j1").is_zero());
 }
+
+#[test]
+fn drive_files_never_panic_and_errors_have_positions() {
+    // Every prefix of a good drive file and every fixture of the bad folder: a clear error or a
+    // description, never a panic; TOML-level errors carry line:column.
+    let robot = front::load(&ok("fixed_root_inertia.urdf")).expect("robot");
+    let good =
+        "# drive\n[joint.j1]\narmature = 0.01\nviscous = 0.3\n\n[joint.\"j2\"]\ncoulomb = 0.6\nvelocity_scale = 2e-2\n";
+    let mut inputs: Vec<String> =
+        (0..=good.len()).filter(|&i| good.is_char_boundary(i)).map(|i| good[..i].to_string()).collect();
+    for entry in std::fs::read_dir(bad("")).expect("fixtures") {
+        let p = entry.expect("entry").path();
+        if let Ok(t) = std::fs::read_to_string(&p) {
+            inputs.push(t);
+        }
+    }
+    let (mut accepted, mut rejected) = (0, 0);
+    for text in &inputs {
+        let mut desc = robot.clone();
+        match front::drive::apply(&mut desc, Path::new("x.drive.toml"), text) {
+            Ok(()) => {
+                accepted += 1;
+                assert!(desc.validate().is_ok(), "an applied drive file left invalid numbers:\n{text}");
+            }
+            Err(e) => {
+                rejected += 1;
+                let msg = e.to_string();
+                assert!(msg.starts_with("x.drive.toml:") && msg.contains("\n  fix: "), "{msg}");
+            }
+        }
+    }
+    assert!(accepted > 5 && rejected > 5, "{accepted} accepted, {rejected} rejected");
+    // The whole good file applies.
+    let mut desc = robot.clone();
+    front::drive::apply(&mut desc, Path::new("x.drive.toml"), good).expect("good file");
+    assert_eq!(drive_of(&desc, "j2").velocity_scale, 0.02);
+}
