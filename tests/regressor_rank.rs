@@ -17,9 +17,25 @@ fn state(rng: &mut impl Rng, n: usize) -> (DVector<f64>, DVector<f64>, DVector<f
     (v(3.0), v(2.0), v(5.0))
 }
 
+/// Singular values in decreasing order, with their index in nalgebra's order.
+fn sorted_singular_values(m: &DMatrix<f64>) -> Vec<(f64, usize)> {
+    let mut sv: Vec<(f64, usize)> = m.singular_values().iter().copied().zip(0..).collect();
+    sv.sort_by(|a, b| b.0.partial_cmp(&a.0).expect("finite singular values"));
+    sv
+}
+
+/// The numerical rank (singular values above 1e-9 of the largest) and the ratio of the last one
+/// kept to the first one dropped.
+fn rank_and_gap(sv: &[(f64, usize)]) -> (usize, f64) {
+    let tol = 1e-9 * sv[0].0;
+    let rank = sv.iter().filter(|(s, _)| *s > tol).count();
+    let gap = if rank < sv.len() { sv[rank - 1].0 / sv[rank].0.max(1e-300) } else { f64::INFINITY };
+    (rank, gap)
+}
+
 #[test]
 fn stacked_regressor_rank_and_null_space_of_the_bundled_robots() {
-    println!("{:18} {:>4} {:>8} {:>6} {:>10}", "robot", "DOF", "NPARAMS", "rank", "gap");
+    println!("{:18} {:>4} {:>8} {:>6} {:>10} {:>9} {:>10}", "robot", "DOF", "NPARAMS", "rank", "gap", "links", "gap");
     for e in bundled() {
         let mut model = Model::new(&description(&e).to_reference()).expect("reference");
         let n = model.dof();
@@ -62,14 +78,14 @@ fn stacked_regressor_rank_and_null_space_of_the_bundled_robots() {
                 ys.column_mut(c).fill(0.0);
             }
         }
-        let svd = ys.svd(false, true);
+        let svd = ys.clone().svd(false, true);
         let mut sv: Vec<(f64, usize)> = svd.singular_values.iter().copied().zip(0..).collect();
         sv.sort_by(|a, b| b.0.partial_cmp(&a.0).expect("finite singular values"));
-        let tol = 1e-9 * sv[0].0;
-        let rank = sv.iter().filter(|(s, _)| *s > tol).count();
-        let gap = if rank < sv.len() { sv[rank - 1].0 / sv[rank].0.max(1e-300) } else { f64::INFINITY };
-        println!("{:18} {n:>4} {np:>8} {rank:>6} {gap:>10.1e}", e.name);
-        assert!(gap > 1e4, "{}: no clear rank gap ({gap:e})", e.name);
+        let (rank, gap) = rank_and_gap(&sv);
+        // The links alone (the first 10 · dof columns): the inertial base parameters.
+        let inertial = rank_and_gap(&sorted_singular_values(&ys.columns(0, 10 * n).into_owned()));
+        println!("{:18} {n:>4} {np:>8} {rank:>6} {gap:>10.1e} {:>9} {:>10.1e}", e.name, inertial.0, inertial.1);
+        assert!(gap > 1e4 && inertial.1 > 1e4, "{}: no clear rank gap ({gap:e}, {:e})", e.name, inertial.1);
         // A direction of the null space (in the scaled coordinates, mapped back), added to π:
         // no state can tell the two models apart.
         let v_t = svd.v_t.expect("V");
