@@ -267,7 +267,7 @@ impl Config {
 
     /// Applies the drive file `path` (joint armature and friction, [`crate::front::drive`]),
     /// which must exist (default: `<robot stem>.drive.toml` next to the robot file when it
-    /// exists).
+    /// exists; for a robot given as a description, only an explicit file is applied).
     pub fn drive(&mut self, path: impl Into<PathBuf>) -> &mut Self {
         self.load.drive = Some(path.into());
         self
@@ -311,7 +311,15 @@ impl Config {
             Robot::File(p) => crate::front::load_with_as_written(p, &self.load)?,
             Robot::Description(d) => {
                 crate::front::check_size(d, &self.load)?;
-                ((**d).clone(), None)
+                let mut desc = (**d).clone();
+                // An explicit drive file applies to a given description too (the default one
+                // next to its source is not looked for: the description is taken as given).
+                if self.load.drive.is_some() {
+                    if let Some((p, t)) = crate::front::read_drive(&desc.source, &self.load)? {
+                        crate::front::drive::apply(&mut desc, &p, &t)?;
+                    }
+                }
+                (desc, None)
             }
         };
         if let Some(g) = self.gravity {

@@ -351,6 +351,15 @@ fn drive_file_overrides_per_key_and_is_recorded() {
     assert_eq!(drive_of(&config.load().expect("load").desc, "j1").armature, 0.5);
     let config = armgen::Config::new(&robot);
     assert!(config.inputs().contains(&drive), "the default drive file is an input");
+    // A robot given as a description takes an explicit drive file, and no default one.
+    let plain = front::parse_with(&robot, &std::fs::read_to_string(&robot).expect("read"), &LoadOptions::default())
+        .expect("robot");
+    assert_eq!(drive_of(&plain, "j2").armature, 0.0);
+    let loaded = armgen::Config::from_description(plain.clone()).load().expect("load").desc;
+    assert_eq!((drive_of(&loaded, "j2").armature, loaded.drive_source.clone()), (0.0, None));
+    let mut config = armgen::Config::from_description(plain);
+    config.drive(&other);
+    assert_eq!(drive_of(&config.load().expect("load").desc, "j1").armature, 0.5);
 }
 
 #[test]
