@@ -286,6 +286,12 @@ fn pendulum_with_armature_and_friction_matches_the_closed_form() {
         close(model.kinetic_energy(&qv, &qdv), 0.5 * inertia * qd * qd, "T");
         // Standard parameters of the arm about the hinge's frame origin: m, m l along x, and
         // I_zz = c + m l², I_yy = 0.02 + m l².
+        let names = model.parameter_names();
+        assert_eq!(names.len(), 14);
+        assert_eq!(
+            (names[0].as_str(), names[9].as_str(), names[10].as_str()),
+            ("hinge.m", "hinge.izz", "hinge.armature")
+        );
         let pi = model.standard_parameters();
         let want = [m, m * l, 0.0, 0.0, 0.01, 0.0, 0.02 + m * l * l, 0.0, 0.0, c + m * l * l, 0.12, 0.35, 0.6, 0.05];
         assert!(rel_err(pi.as_slice(), &want, 1.0) <= 1e-15, "{pi} vs {want:?}");

@@ -60,6 +60,18 @@ impl Model {
         (BODY_PARAMETERS + DRIVE_PARAMETERS) * self.dof()
     }
 
+    /// Names of the standard parameters in their order: `<joint>.<parameter>` with the
+    /// parameters `m, mcx, mcy, mcz, ixx, ixy, iyy, ixz, iyz, izz` (of the joint's child link)
+    /// and `armature, viscous, coulomb, offset`.
+    pub fn parameter_names(&self) -> Vec<String> {
+        const BODY: [&str; BODY_PARAMETERS] = ["m", "mcx", "mcy", "mcz", "ixx", "ixy", "iyy", "ixz", "iyz", "izz"];
+        const DRIVE: [&str; DRIVE_PARAMETERS] = ["armature", "viscous", "coulomb", "offset"];
+        let joints = self.joint_names();
+        let body = joints.iter().flat_map(|j| BODY.iter().map(move |p| format!("{j}.{p}")));
+        let drive = joints.iter().flat_map(|j| DRIVE.iter().map(move |p| format!("{j}.{p}")));
+        body.chain(drive).collect()
+    }
+
     /// For every body, the body that carries its inertia in the parameters: itself when its joint
     /// is actuated, its parent's carrier when its joint is fixed, `None` for the root and the
     /// bodies welded to it (fixed to the world: they never move). Also the motion transform from
