@@ -18,20 +18,6 @@ use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use std::fmt;
 
-/// The description's drive-train friction at `qd` (joints in `names` order).
-fn friction_of(desc: &crate::desc::Description, names: &[String], qd: &[f64]) -> Vec<f64> {
-    names
-        .iter()
-        .zip(qd)
-        .map(|(name, &v)| {
-            desc.joints.iter().find(|j| &j.name == name).map_or(f64::NAN, |j| {
-                let d = &j.drive;
-                d.viscous * v + d.coulomb * (v / d.velocity_scale).tanh() + d.offset
-            })
-        })
-        .collect()
-}
-
 /// Functions with rows of their own in [`check`] beyond [`REFERENCE_ROWS`].
 pub const PARAMETER_ROWS: [&str; 3] = ["regressor", "base_regressor", "friction"];
 
@@ -370,7 +356,7 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         };
         param_acc[0].add(&times(&out.call(fy, &[&q, &qd, &qdd])[0], &params.standard), rtau.as_slice());
         param_acc[1].add(&times(&out.call(fyb, &[&q, &qd, &qdd])[0], &params.base_values), rtau.as_slice());
-        param_acc[2].add(&out.call(ffr, &[&qd])[0], &friction_of(desc, &names, &qd));
+        param_acc[2].add(&out.call(ffr, &[&qd])[0], reference.friction_torque(&vqd).as_slice());
         let sample = Sample {
             m: row_major(&rm),
             c: row_major(&rc),

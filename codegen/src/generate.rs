@@ -281,6 +281,14 @@ impl Config {
         self
     }
 
+    /// Applies the drive file `path` (joint armature and friction, [`crate::front::drive`]),
+    /// which must exist (default: `<robot stem>.drive.toml` next to the robot file when it
+    /// exists; for a robot given as a description, only an explicit file is applied).
+    pub fn drive(&mut self, path: impl Into<PathBuf>) -> &mut Self {
+        self.load.drive = Some(path.into());
+        self
+    }
+
     /// Every input file, as given: the robot file (when the robot comes from a file) and, if
     /// set, the controller spec.
     pub fn inputs(&self) -> Vec<PathBuf> {
@@ -292,6 +300,13 @@ impl Config {
         }
         if let Controller::Spec(spec) = &self.controller {
             v.push(spec.clone());
+        }
+        match (&self.load.drive, &self.robot) {
+            (Some(d), _) => v.push(d.clone()),
+            (None, Robot::File(p)) if crate::front::drive::default_path(p).is_file() => {
+                v.push(crate::front::drive::default_path(p))
+            }
+            _ => {}
         }
         v
     }
@@ -312,7 +327,15 @@ impl Config {
             Robot::File(p) => crate::front::load_with_as_written(p, &self.load)?,
             Robot::Description(d) => {
                 crate::front::check_size(d, &self.load)?;
-                ((**d).clone(), None)
+                let mut desc = (**d).clone();
+                // An explicit drive file applies to a given description too (the default one
+                // next to its source is not looked for: the description is taken as given).
+                if self.load.drive.is_some() {
+                    if let Some((p, t)) = crate::front::read_drive(&desc.source, &self.load)? {
+                        crate::front::drive::apply(&mut desc, &p, &t)?;
+                    }
+                }
+                (desc, None)
             }
         };
         if let Some(g) = self.gravity {
