@@ -19,8 +19,143 @@ extern "C" {
 /** Joint names, in the order of every array. */
 extern const char *const a1_joint_names[A1_DOF];
 
+/** Number of standard parameters: 10 per moving body, then 4 drive-train parameters per joint. */
+#define A1_NPARAMS 168
+
+/** Number of base parameters (independent combinations of the standard ones). */
+#define A1_NBASE 108
+
 /**
- * Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm).
+ * The description's standard parameters: per moving body in joint order
+ * [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
+ * origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
+ * then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
+ * Names in order: FR_hip_joint.m, FR_hip_joint.mcx, FR_hip_joint.mcy, FR_hip_joint.mcz, FR_hip_joint.ixx, FR_hip_joint.ixy, FR_hip_joint.iyy, FR_hip_joint.ixz, FR_hip_joint.iyz, FR_hip_joint.izz, FR_thigh_joint.m, FR_thigh_joint.mcx, FR_thigh_joint.mcy, FR_thigh_joint.mcz, FR_thigh_joint.ixx, FR_thigh_joint.ixy, FR_thigh_joint.iyy, FR_thigh_joint.ixz, FR_thigh_joint.iyz, FR_thigh_joint.izz, FR_calf_joint.m, FR_calf_joint.mcx, FR_calf_joint.mcy, FR_calf_joint.mcz, FR_calf_joint.ixx, FR_calf_joint.ixy, FR_calf_joint.iyy, FR_calf_joint.ixz, FR_calf_joint.iyz, FR_calf_joint.izz, FL_hip_joint.m, FL_hip_joint.mcx, FL_hip_joint.mcy, FL_hip_joint.mcz, FL_hip_joint.ixx, FL_hip_joint.ixy, FL_hip_joint.iyy, FL_hip_joint.ixz, FL_hip_joint.iyz, FL_hip_joint.izz, FL_thigh_joint.m, FL_thigh_joint.mcx, FL_thigh_joint.mcy, FL_thigh_joint.mcz, FL_thigh_joint.ixx, FL_thigh_joint.ixy, FL_thigh_joint.iyy, FL_thigh_joint.ixz, FL_thigh_joint.iyz, FL_thigh_joint.izz, FL_calf_joint.m, FL_calf_joint.mcx, FL_calf_joint.mcy, FL_calf_joint.mcz, FL_calf_joint.ixx, FL_calf_joint.ixy, FL_calf_joint.iyy, FL_calf_joint.ixz, FL_calf_joint.iyz, FL_calf_joint.izz, RR_hip_joint.m, RR_hip_joint.mcx, RR_hip_joint.mcy, RR_hip_joint.mcz, RR_hip_joint.ixx, RR_hip_joint.ixy, RR_hip_joint.iyy, RR_hip_joint.ixz, RR_hip_joint.iyz, RR_hip_joint.izz, RR_thigh_joint.m, RR_thigh_joint.mcx, RR_thigh_joint.mcy, RR_thigh_joint.mcz, RR_thigh_joint.ixx, RR_thigh_joint.ixy, RR_thigh_joint.iyy, RR_thigh_joint.ixz, RR_thigh_joint.iyz, RR_thigh_joint.izz, RR_calf_joint.m, RR_calf_joint.mcx, RR_calf_joint.mcy, RR_calf_joint.mcz, RR_calf_joint.ixx, RR_calf_joint.ixy, RR_calf_joint.iyy, RR_calf_joint.ixz, RR_calf_joint.iyz, RR_calf_joint.izz, RL_hip_joint.m, RL_hip_joint.mcx, RL_hip_joint.mcy, RL_hip_joint.mcz, RL_hip_joint.ixx, RL_hip_joint.ixy, RL_hip_joint.iyy, RL_hip_joint.ixz, RL_hip_joint.iyz, RL_hip_joint.izz, RL_thigh_joint.m, RL_thigh_joint.mcx, RL_thigh_joint.mcy, RL_thigh_joint.mcz, RL_thigh_joint.ixx, RL_thigh_joint.ixy, RL_thigh_joint.iyy, RL_thigh_joint.ixz, RL_thigh_joint.iyz, RL_thigh_joint.izz, RL_calf_joint.m, RL_calf_joint.mcx, RL_calf_joint.mcy, RL_calf_joint.mcz, RL_calf_joint.ixx, RL_calf_joint.ixy, RL_calf_joint.iyy, RL_calf_joint.ixz, RL_calf_joint.iyz, RL_calf_joint.izz, FR_hip_joint.armature, FR_hip_joint.viscous, FR_hip_joint.coulomb, FR_hip_joint.offset, FR_thigh_joint.armature, FR_thigh_joint.viscous, FR_thigh_joint.coulomb, FR_thigh_joint.offset, FR_calf_joint.armature, FR_calf_joint.viscous, FR_calf_joint.coulomb, FR_calf_joint.offset, FL_hip_joint.armature, FL_hip_joint.viscous, FL_hip_joint.coulomb, FL_hip_joint.offset, FL_thigh_joint.armature, FL_thigh_joint.viscous, FL_thigh_joint.coulomb, FL_thigh_joint.offset, FL_calf_joint.armature, FL_calf_joint.viscous, FL_calf_joint.coulomb, FL_calf_joint.offset, RR_hip_joint.armature, RR_hip_joint.viscous, RR_hip_joint.coulomb, RR_hip_joint.offset, RR_thigh_joint.armature, RR_thigh_joint.viscous, RR_thigh_joint.coulomb, RR_thigh_joint.offset, RR_calf_joint.armature, RR_calf_joint.viscous, RR_calf_joint.coulomb, RR_calf_joint.offset, RL_hip_joint.armature, RL_hip_joint.viscous, RL_hip_joint.coulomb, RL_hip_joint.offset, RL_thigh_joint.armature, RL_thigh_joint.viscous, RL_thigh_joint.coulomb, RL_thigh_joint.offset, RL_calf_joint.armature, RL_calf_joint.viscous, RL_calf_joint.coulomb, RL_calf_joint.offset.
+ */
+extern const double a1_params[A1_NPARAMS];
+
+/**
+ * The description's base parameters, base_params = base_map * params (the theta argument of
+ * the run-time-parameter variants).
+ */
+extern const double a1_base_params[A1_NBASE];
+
+/**
+ * The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.
+ * Each base parameter combines standard ones as follows:
+ *   theta[0] = FR_hip_joint.mcy - 8.380000e-2 * FR_thigh_joint.m + FR_thigh_joint.mcy - 8.380000e-2 * FR_calf_joint.m + FR_calf_joint.mcy
+ *   theta[1] = FR_hip_joint.mcz
+ *   theta[2] = FR_hip_joint.ixx + 7.022440e-3 * FR_thigh_joint.m - 1.676000e-1 * FR_thigh_joint.mcy + FR_thigh_joint.izz + 7.022440e-3 * FR_calf_joint.m - 1.676000e-1 * FR_calf_joint.mcy + FR_calf_joint.izz + FR_hip_joint.armature
+ *   theta[3] = FR_thigh_joint.mcx
+ *   theta[4] = FR_thigh_joint.mcz - 2.000000e-1 * FR_calf_joint.m
+ *   theta[5] = FR_thigh_joint.ixx - FR_thigh_joint.izz + 4.000000e-2 * FR_calf_joint.m
+ *   theta[6] = FR_thigh_joint.ixy
+ *   theta[7] = FR_thigh_joint.iyy + 4.000000e-2 * FR_calf_joint.m + FR_thigh_joint.armature
+ *   theta[8] = FR_thigh_joint.ixz
+ *   theta[9] = FR_thigh_joint.iyz + 2.000000e-1 * FR_calf_joint.mcy
+ *   theta[10] = FR_calf_joint.mcx
+ *   theta[11] = FR_calf_joint.mcz
+ *   theta[12] = FR_calf_joint.ixx - FR_calf_joint.izz
+ *   theta[13] = FR_calf_joint.ixy
+ *   theta[14] = FR_calf_joint.iyy
+ *   theta[15] = FR_calf_joint.ixz
+ *   theta[16] = FR_calf_joint.iyz
+ *   theta[17] = FL_hip_joint.mcy + 8.380000e-2 * FL_thigh_joint.m + FL_thigh_joint.mcy + 8.380000e-2 * FL_calf_joint.m + FL_calf_joint.mcy
+ *   theta[18] = FL_hip_joint.mcz
+ *   theta[19] = FL_hip_joint.ixx + 7.022440e-3 * FL_thigh_joint.m + 1.676000e-1 * FL_thigh_joint.mcy + FL_thigh_joint.izz + 7.022440e-3 * FL_calf_joint.m + 1.676000e-1 * FL_calf_joint.mcy + FL_calf_joint.izz + FL_hip_joint.armature
+ *   theta[20] = FL_thigh_joint.mcx
+ *   theta[21] = FL_thigh_joint.mcz - 2.000000e-1 * FL_calf_joint.m
+ *   theta[22] = FL_thigh_joint.ixx - FL_thigh_joint.izz + 4.000000e-2 * FL_calf_joint.m
+ *   theta[23] = FL_thigh_joint.ixy
+ *   theta[24] = FL_thigh_joint.iyy + 4.000000e-2 * FL_calf_joint.m + FL_thigh_joint.armature
+ *   theta[25] = FL_thigh_joint.ixz
+ *   theta[26] = FL_thigh_joint.iyz + 2.000000e-1 * FL_calf_joint.mcy
+ *   theta[27] = FL_calf_joint.mcx
+ *   theta[28] = FL_calf_joint.mcz
+ *   theta[29] = FL_calf_joint.ixx - FL_calf_joint.izz
+ *   theta[30] = FL_calf_joint.ixy
+ *   theta[31] = FL_calf_joint.iyy
+ *   theta[32] = FL_calf_joint.ixz
+ *   theta[33] = FL_calf_joint.iyz
+ *   theta[34] = RR_hip_joint.mcy - 8.380000e-2 * RR_thigh_joint.m + RR_thigh_joint.mcy - 8.380000e-2 * RR_calf_joint.m + RR_calf_joint.mcy
+ *   theta[35] = RR_hip_joint.mcz
+ *   theta[36] = RR_hip_joint.ixx + 7.022440e-3 * RR_thigh_joint.m - 1.676000e-1 * RR_thigh_joint.mcy + RR_thigh_joint.izz + 7.022440e-3 * RR_calf_joint.m - 1.676000e-1 * RR_calf_joint.mcy + RR_calf_joint.izz + RR_hip_joint.armature
+ *   theta[37] = RR_thigh_joint.mcx
+ *   theta[38] = RR_thigh_joint.mcz - 2.000000e-1 * RR_calf_joint.m
+ *   theta[39] = RR_thigh_joint.ixx - RR_thigh_joint.izz + 4.000000e-2 * RR_calf_joint.m
+ *   theta[40] = RR_thigh_joint.ixy
+ *   theta[41] = RR_thigh_joint.iyy + 4.000000e-2 * RR_calf_joint.m + RR_thigh_joint.armature
+ *   theta[42] = RR_thigh_joint.ixz
+ *   theta[43] = RR_thigh_joint.iyz + 2.000000e-1 * RR_calf_joint.mcy
+ *   theta[44] = RR_calf_joint.mcx
+ *   theta[45] = RR_calf_joint.mcz
+ *   theta[46] = RR_calf_joint.ixx - RR_calf_joint.izz
+ *   theta[47] = RR_calf_joint.ixy
+ *   theta[48] = RR_calf_joint.iyy
+ *   theta[49] = RR_calf_joint.ixz
+ *   theta[50] = RR_calf_joint.iyz
+ *   theta[51] = RL_hip_joint.mcy + 8.380000e-2 * RL_thigh_joint.m + RL_thigh_joint.mcy + 8.380000e-2 * RL_calf_joint.m + RL_calf_joint.mcy
+ *   theta[52] = RL_hip_joint.mcz
+ *   theta[53] = RL_hip_joint.ixx + 7.022440e-3 * RL_thigh_joint.m + 1.676000e-1 * RL_thigh_joint.mcy + RL_thigh_joint.izz + 7.022440e-3 * RL_calf_joint.m + 1.676000e-1 * RL_calf_joint.mcy + RL_calf_joint.izz + RL_hip_joint.armature
+ *   theta[54] = RL_thigh_joint.mcx
+ *   theta[55] = RL_thigh_joint.mcz - 2.000000e-1 * RL_calf_joint.m
+ *   theta[56] = RL_thigh_joint.ixx - RL_thigh_joint.izz + 4.000000e-2 * RL_calf_joint.m
+ *   theta[57] = RL_thigh_joint.ixy
+ *   theta[58] = RL_thigh_joint.iyy + 4.000000e-2 * RL_calf_joint.m + RL_thigh_joint.armature
+ *   theta[59] = RL_thigh_joint.ixz
+ *   theta[60] = RL_thigh_joint.iyz + 2.000000e-1 * RL_calf_joint.mcy
+ *   theta[61] = RL_calf_joint.mcx
+ *   theta[62] = RL_calf_joint.mcz
+ *   theta[63] = RL_calf_joint.ixx - RL_calf_joint.izz
+ *   theta[64] = RL_calf_joint.ixy
+ *   theta[65] = RL_calf_joint.iyy
+ *   theta[66] = RL_calf_joint.ixz
+ *   theta[67] = RL_calf_joint.iyz
+ *   theta[68] = FR_hip_joint.viscous
+ *   theta[69] = FR_hip_joint.coulomb
+ *   theta[70] = FR_hip_joint.offset
+ *   theta[71] = FR_thigh_joint.viscous
+ *   theta[72] = FR_thigh_joint.coulomb
+ *   theta[73] = FR_thigh_joint.offset
+ *   theta[74] = FR_calf_joint.armature
+ *   theta[75] = FR_calf_joint.viscous
+ *   theta[76] = FR_calf_joint.coulomb
+ *   theta[77] = FR_calf_joint.offset
+ *   theta[78] = FL_hip_joint.viscous
+ *   theta[79] = FL_hip_joint.coulomb
+ *   theta[80] = FL_hip_joint.offset
+ *   theta[81] = FL_thigh_joint.viscous
+ *   theta[82] = FL_thigh_joint.coulomb
+ *   theta[83] = FL_thigh_joint.offset
+ *   theta[84] = FL_calf_joint.armature
+ *   theta[85] = FL_calf_joint.viscous
+ *   theta[86] = FL_calf_joint.coulomb
+ *   theta[87] = FL_calf_joint.offset
+ *   theta[88] = RR_hip_joint.viscous
+ *   theta[89] = RR_hip_joint.coulomb
+ *   theta[90] = RR_hip_joint.offset
+ *   theta[91] = RR_thigh_joint.viscous
+ *   theta[92] = RR_thigh_joint.coulomb
+ *   theta[93] = RR_thigh_joint.offset
+ *   theta[94] = RR_calf_joint.armature
+ *   theta[95] = RR_calf_joint.viscous
+ *   theta[96] = RR_calf_joint.coulomb
+ *   theta[97] = RR_calf_joint.offset
+ *   theta[98] = RL_hip_joint.viscous
+ *   theta[99] = RL_hip_joint.coulomb
+ *   theta[100] = RL_hip_joint.offset
+ *   theta[101] = RL_thigh_joint.viscous
+ *   theta[102] = RL_thigh_joint.coulomb
+ *   theta[103] = RL_thigh_joint.offset
+ *   theta[104] = RL_calf_joint.armature
+ *   theta[105] = RL_calf_joint.viscous
+ *   theta[106] = RL_calf_joint.coulomb
+ *   theta[107] = RL_calf_joint.offset
+ */
+extern const double a1_base_map[A1_NBASE * A1_NPARAMS];
+
+/**
+ * Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm), with the drive train's armature on the diagonal.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param m [out] mass matrix M(q) (kg m², kg m or kg), symmetric
  */
@@ -52,7 +187,7 @@ void a1_gravity(const double q[A1_DOF], double g[A1_DOF]);
 void a1_mass_coriolis_gravity(const double q[A1_DOF], const double qd[A1_DOF], double m[A1_DOF * A1_DOF], double c[A1_DOF * A1_DOF], double g[A1_DOF]);
 
 /**
- * Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (recursive Newton–Euler).
+ * Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇) (recursive Newton–Euler; τ_f the drive train's friction).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)
@@ -61,13 +196,38 @@ void a1_mass_coriolis_gravity(const double q[A1_DOF], const double qd[A1_DOF], d
 void a1_inverse_dynamics(const double q[A1_DOF], const double qd[A1_DOF], const double qdd[A1_DOF], double tau[A1_DOF]);
 
 /**
- * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)), by a sparse LᵀDL solve (no inverse).
+ * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param tau [in] joint torques/forces (N m or N)
  * @param qdd [out] joint accelerations (rad/s² or m/s²)
  */
 void a1_forward_dynamics(const double q[A1_DOF], const double qd[A1_DOF], const double tau[A1_DOF], double qdd[A1_DOF]);
+
+/**
+ * Drive-train friction τ_f = f_v q̇ + f_c tanh(q̇ / v_c) + f_o per joint (zero without a drive train).
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param tau_f [out] drive-train friction torques (N m or N)
+ */
+void a1_friction(const double qd[A1_DOF], double tau_f[A1_DOF]);
+
+/**
+ * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param qdd [in] joint accelerations (rad/s² or m/s²)
+ * @param y [out] the regressor, row-major DOF × NPARAMS
+ */
+void a1_regressor(const double q[A1_DOF], const double qd[A1_DOF], const double qdd[A1_DOF], double y[A1_DOF * A1_NPARAMS]);
+
+/**
+ * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param qdd [in] joint accelerations (rad/s² or m/s²)
+ * @param yb [out] the base regressor, row-major DOF × NBASE
+ */
+void a1_base_regressor(const double q[A1_DOF], const double qd[A1_DOF], const double qdd[A1_DOF], double yb[A1_DOF * A1_NBASE]);
 
 #ifdef __cplusplus
 }

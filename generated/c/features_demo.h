@@ -19,8 +19,95 @@ extern "C" {
 /** Joint names, in the order of every array. */
 extern const char *const features_demo_joint_names[FEATURES_DEMO_DOF];
 
+/** Number of standard parameters: 10 per moving body, then 4 drive-train parameters per joint. */
+#define FEATURES_DEMO_NPARAMS 98
+
+/** Number of base parameters (independent combinations of the standard ones). */
+#define FEATURES_DEMO_NBASE 60
+
 /**
- * Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm).
+ * The description's standard parameters: per moving body in joint order
+ * [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
+ * origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
+ * then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
+ * Names in order: a_j1.m, a_j1.mcx, a_j1.mcy, a_j1.mcz, a_j1.ixx, a_j1.ixy, a_j1.iyy, a_j1.ixz, a_j1.iyz, a_j1.izz, a_j2.m, a_j2.mcx, a_j2.mcy, a_j2.mcz, a_j2.ixx, a_j2.ixy, a_j2.iyy, a_j2.ixz, a_j2.iyz, a_j2.izz, a_j3.m, a_j3.mcx, a_j3.mcy, a_j3.mcz, a_j3.ixx, a_j3.ixy, a_j3.iyy, a_j3.ixz, a_j3.iyz, a_j3.izz, a_j4.m, a_j4.mcx, a_j4.mcy, a_j4.mcz, a_j4.ixx, a_j4.ixy, a_j4.iyy, a_j4.ixz, a_j4.iyz, a_j4.izz, b_j1.m, b_j1.mcx, b_j1.mcy, b_j1.mcz, b_j1.ixx, b_j1.ixy, b_j1.iyy, b_j1.ixz, b_j1.iyz, b_j1.izz, b_j2.m, b_j2.mcx, b_j2.mcy, b_j2.mcz, b_j2.ixx, b_j2.ixy, b_j2.iyy, b_j2.ixz, b_j2.iyz, b_j2.izz, b_j3.m, b_j3.mcx, b_j3.mcy, b_j3.mcz, b_j3.ixx, b_j3.ixy, b_j3.iyy, b_j3.ixz, b_j3.iyz, b_j3.izz, a_j1.armature, a_j1.viscous, a_j1.coulomb, a_j1.offset, a_j2.armature, a_j2.viscous, a_j2.coulomb, a_j2.offset, a_j3.armature, a_j3.viscous, a_j3.coulomb, a_j3.offset, a_j4.armature, a_j4.viscous, a_j4.coulomb, a_j4.offset, b_j1.armature, b_j1.viscous, b_j1.coulomb, b_j1.offset, b_j2.armature, b_j2.viscous, b_j2.coulomb, b_j2.offset, b_j3.armature, b_j3.viscous, b_j3.coulomb, b_j3.offset.
+ */
+extern const double features_demo_params[FEATURES_DEMO_NPARAMS];
+
+/**
+ * The description's base parameters, base_params = base_map * params (the theta argument of
+ * the run-time-parameter variants).
+ */
+extern const double features_demo_base_params[FEATURES_DEMO_NBASE];
+
+/**
+ * The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.
+ * Each base parameter combines standard ones as follows:
+ *   theta[0] = a_j1.mcx + 5.616570e-1 * a_j2.mcz
+ *   theta[1] = a_j1.mcy + 5.000000e-2 * a_j2.m - 9.064853e-1 * a_j2.mcz
+ *   theta[2] = a_j1.izz + 2.500000e-3 * a_j2.m - 9.064853e-2 * a_j2.mcz + 2.194412e0 * a_j2.izz + 4.603341e-1 * a_j3.ixx - 2.847961e-1 * a_j3.ixy + 4.404887e-2 * a_j3.iyy - 1.764061e0 * a_j3.ixz + 5.456881e-1 * a_j3.iyz + 1.690029e0 * a_j3.izz + 1.425969e-2 * a_j4.m + 2.206208e-1 * a_j4.mcx + 2.052602e0 * a_j4.izz + a_j1.armature
+ *   theta[3] = a_j2.mcx - 3.703704e-1 * a_j2.mcz
+ *   theta[4] = a_j2.mcy + 6.172840e-1 * a_j2.mcz
+ *   theta[5] = a_j2.ixx - 2.665000e0 * a_j2.izz + 2.249450e-1 * a_j3.ixx + 3.194364e-1 * a_j3.ixy - 5.327227e-2 * a_j3.iyy + 2.964969e0 * a_j3.ixz - 6.765778e-1 * a_j3.iyz - 1.836673e0 * a_j3.izz - 1.153955e-2 * a_j4.m - 1.750107e-1 * a_j4.mcx - 1.575896e0 * a_j4.izz
+ *   theta[6] = a_j2.ixy - 4.411765e-1 * a_j2.izz - 2.267564e-2 * a_j3.ixx + 9.324836e-1 * a_j3.ixy - 2.363056e-2 * a_j3.iyy + 2.862901e-1 * a_j3.ixz + 3.518457e-1 * a_j3.iyz - 3.948703e-1 * a_j3.izz - 5.188692e-3 * a_j4.m - 1.219639e-1 * a_j4.mcx - 6.788192e-1 * a_j4.izz
+ *   theta[7] = a_j2.iyy - 2.194412e0 * a_j2.izz - 4.541069e-1 * a_j3.ixx + 4.410123e-1 * a_j3.ixy + 9.356551e-1 * a_j3.iyy + 1.745341e0 * a_j3.ixz - 7.804919e-1 * a_j3.iyz - 1.675960e0 * a_j3.izz - 3.935979e-3 * a_j4.m - 1.425427e-1 * a_j4.mcx - 1.904861e0 * a_j4.izz
+ *   theta[8] = a_j2.ixz + 7.147059e-1 * a_j2.izz - 2.556131e-1 * a_j3.ixx + 3.952902e-2 * a_j3.ixy + 1.223158e-2 * a_j3.iyy - 1.025684e-2 * a_j3.ixz + 2.304408e-1 * a_j3.iyz + 9.580874e-1 * a_j3.izz + 9.793572e-3 * a_j4.m + 1.107229e-1 * a_j4.mcx + 7.418084e-1 * a_j4.izz
+ *   theta[9] = a_j2.iyz - 1.191176e0 * a_j2.izz - 2.860230e-1 * a_j3.ixx - 2.875668e-1 * a_j3.ixy + 1.163241e-1 * a_j3.iyy + 1.081151e0 * a_j3.ixz + 5.556144e-1 * a_j3.iyz - 1.021478e0 * a_j3.izz - 5.575310e-3 * a_j4.m - 4.784315e-2 * a_j4.mcx - 8.795165e-1 * a_j4.izz
+ *   theta[10] = a_j3.m + a_j4.m
+ *   theta[11] = a_j3.mcx + 1.000000e-1 * a_j4.m + 4.445544e-1 * a_j4.mcx
+ *   theta[12] = a_j3.mcy + 2.000000e-2 * a_j4.m + 8.734425e-1 * a_j4.mcx
+ *   theta[13] = a_j3.mcz - 3.000000e-2 * a_j4.m - 1.986693e-1 * a_j4.mcx
+ *   theta[14] = a_j4.mcy
+ *   theta[15] = a_j4.mcz
+ *   theta[16] = a_j4.ixx
+ *   theta[17] = a_j4.ixy
+ *   theta[18] = a_j4.iyy - a_j4.izz
+ *   theta[19] = a_j4.ixz
+ *   theta[20] = a_j4.iyz
+ *   theta[21] = b_j1.mcy
+ *   theta[22] = b_j1.mcz
+ *   theta[23] = b_j1.ixx + b_j2.ixx + 1.090000e-2 * b_j3.m + 1.728487e-1 * b_j3.mcz + 5.960696e-1 * b_j3.izz + b_j1.armature
+ *   theta[24] = b_j2.m + b_j3.m
+ *   theta[25] = b_j2.mcy - 3.000000e-2 * b_j3.m + 1.270939e0 * b_j3.mcz
+ *   theta[26] = b_j2.mcz - 1.000000e-1 * b_j3.m - 1.245525e0 * b_j3.mcz
+ *   theta[27] = b_j3.mcx + 5.000000e-1 * b_j3.mcz
+ *   theta[28] = b_j3.mcy + 2.250000e0 * b_j3.mcz
+ *   theta[29] = b_j3.ixx - 1.141176e0 * b_j3.izz
+ *   theta[30] = b_j3.ixy + 2.117647e-1 * b_j3.izz
+ *   theta[31] = b_j3.iyy - 2.352941e-1 * b_j3.izz
+ *   theta[32] = b_j3.ixz - 9.411765e-2 * b_j3.izz
+ *   theta[33] = b_j3.iyz - 4.235294e-1 * b_j3.izz
+ *   theta[34] = a_j1.viscous
+ *   theta[35] = a_j1.coulomb
+ *   theta[36] = a_j1.offset
+ *   theta[37] = a_j2.armature
+ *   theta[38] = a_j2.viscous
+ *   theta[39] = a_j2.coulomb
+ *   theta[40] = a_j2.offset
+ *   theta[41] = a_j3.armature
+ *   theta[42] = a_j3.viscous
+ *   theta[43] = a_j3.coulomb
+ *   theta[44] = a_j3.offset
+ *   theta[45] = a_j4.armature
+ *   theta[46] = a_j4.viscous
+ *   theta[47] = a_j4.coulomb
+ *   theta[48] = a_j4.offset
+ *   theta[49] = b_j1.viscous
+ *   theta[50] = b_j1.coulomb
+ *   theta[51] = b_j1.offset
+ *   theta[52] = b_j2.armature
+ *   theta[53] = b_j2.viscous
+ *   theta[54] = b_j2.coulomb
+ *   theta[55] = b_j2.offset
+ *   theta[56] = b_j3.armature
+ *   theta[57] = b_j3.viscous
+ *   theta[58] = b_j3.coulomb
+ *   theta[59] = b_j3.offset
+ */
+extern const double features_demo_base_map[FEATURES_DEMO_NBASE * FEATURES_DEMO_NPARAMS];
+
+/**
+ * Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm), with the drive train's armature on the diagonal.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param m [out] mass matrix M(q) (kg m², kg m or kg), symmetric
  */
@@ -52,7 +139,7 @@ void features_demo_gravity(const double q[FEATURES_DEMO_DOF], double g[FEATURES_
 void features_demo_mass_coriolis_gravity(const double q[FEATURES_DEMO_DOF], const double qd[FEATURES_DEMO_DOF], double m[FEATURES_DEMO_DOF * FEATURES_DEMO_DOF], double c[FEATURES_DEMO_DOF * FEATURES_DEMO_DOF], double g[FEATURES_DEMO_DOF]);
 
 /**
- * Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (recursive Newton–Euler).
+ * Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇) (recursive Newton–Euler; τ_f the drive train's friction).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)
@@ -61,13 +148,38 @@ void features_demo_mass_coriolis_gravity(const double q[FEATURES_DEMO_DOF], cons
 void features_demo_inverse_dynamics(const double q[FEATURES_DEMO_DOF], const double qd[FEATURES_DEMO_DOF], const double qdd[FEATURES_DEMO_DOF], double tau[FEATURES_DEMO_DOF]);
 
 /**
- * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)), by a sparse LᵀDL solve (no inverse).
+ * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param tau [in] joint torques/forces (N m or N)
  * @param qdd [out] joint accelerations (rad/s² or m/s²)
  */
 void features_demo_forward_dynamics(const double q[FEATURES_DEMO_DOF], const double qd[FEATURES_DEMO_DOF], const double tau[FEATURES_DEMO_DOF], double qdd[FEATURES_DEMO_DOF]);
+
+/**
+ * Drive-train friction τ_f = f_v q̇ + f_c tanh(q̇ / v_c) + f_o per joint (zero without a drive train).
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param tau_f [out] drive-train friction torques (N m or N)
+ */
+void features_demo_friction(const double qd[FEATURES_DEMO_DOF], double tau_f[FEATURES_DEMO_DOF]);
+
+/**
+ * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param qdd [in] joint accelerations (rad/s² or m/s²)
+ * @param y [out] the regressor, row-major DOF × NPARAMS
+ */
+void features_demo_regressor(const double q[FEATURES_DEMO_DOF], const double qd[FEATURES_DEMO_DOF], const double qdd[FEATURES_DEMO_DOF], double y[FEATURES_DEMO_DOF * FEATURES_DEMO_NPARAMS]);
+
+/**
+ * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param qdd [in] joint accelerations (rad/s² or m/s²)
+ * @param yb [out] the base regressor, row-major DOF × NBASE
+ */
+void features_demo_base_regressor(const double q[FEATURES_DEMO_DOF], const double qd[FEATURES_DEMO_DOF], const double qdd[FEATURES_DEMO_DOF], double yb[FEATURES_DEMO_DOF * FEATURES_DEMO_NBASE]);
 
 #ifdef __cplusplus
 }

@@ -19,8 +19,104 @@ extern "C" {
 /** Joint names, in the order of every array. */
 extern const char *const panda_joint_names[PANDA_DOF];
 
+/** Number of standard parameters: 10 per moving body, then 4 drive-train parameters per joint. */
+#define PANDA_NPARAMS 98
+
+/** Number of base parameters (independent combinations of the standard ones). */
+#define PANDA_NBASE 69
+
 /**
- * Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm).
+ * The description's standard parameters: per moving body in joint order
+ * [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
+ * origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
+ * then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
+ * Names in order: panda_joint1.m, panda_joint1.mcx, panda_joint1.mcy, panda_joint1.mcz, panda_joint1.ixx, panda_joint1.ixy, panda_joint1.iyy, panda_joint1.ixz, panda_joint1.iyz, panda_joint1.izz, panda_joint2.m, panda_joint2.mcx, panda_joint2.mcy, panda_joint2.mcz, panda_joint2.ixx, panda_joint2.ixy, panda_joint2.iyy, panda_joint2.ixz, panda_joint2.iyz, panda_joint2.izz, panda_joint3.m, panda_joint3.mcx, panda_joint3.mcy, panda_joint3.mcz, panda_joint3.ixx, panda_joint3.ixy, panda_joint3.iyy, panda_joint3.ixz, panda_joint3.iyz, panda_joint3.izz, panda_joint4.m, panda_joint4.mcx, panda_joint4.mcy, panda_joint4.mcz, panda_joint4.ixx, panda_joint4.ixy, panda_joint4.iyy, panda_joint4.ixz, panda_joint4.iyz, panda_joint4.izz, panda_joint5.m, panda_joint5.mcx, panda_joint5.mcy, panda_joint5.mcz, panda_joint5.ixx, panda_joint5.ixy, panda_joint5.iyy, panda_joint5.ixz, panda_joint5.iyz, panda_joint5.izz, panda_joint6.m, panda_joint6.mcx, panda_joint6.mcy, panda_joint6.mcz, panda_joint6.ixx, panda_joint6.ixy, panda_joint6.iyy, panda_joint6.ixz, panda_joint6.iyz, panda_joint6.izz, panda_joint7.m, panda_joint7.mcx, panda_joint7.mcy, panda_joint7.mcz, panda_joint7.ixx, panda_joint7.ixy, panda_joint7.iyy, panda_joint7.ixz, panda_joint7.iyz, panda_joint7.izz, panda_joint1.armature, panda_joint1.viscous, panda_joint1.coulomb, panda_joint1.offset, panda_joint2.armature, panda_joint2.viscous, panda_joint2.coulomb, panda_joint2.offset, panda_joint3.armature, panda_joint3.viscous, panda_joint3.coulomb, panda_joint3.offset, panda_joint4.armature, panda_joint4.viscous, panda_joint4.coulomb, panda_joint4.offset, panda_joint5.armature, panda_joint5.viscous, panda_joint5.coulomb, panda_joint5.offset, panda_joint6.armature, panda_joint6.viscous, panda_joint6.coulomb, panda_joint6.offset, panda_joint7.armature, panda_joint7.viscous, panda_joint7.coulomb, panda_joint7.offset.
+ */
+extern const double panda_params[PANDA_NPARAMS];
+
+/**
+ * The description's base parameters, base_params = base_map * params (the theta argument of
+ * the run-time-parameter variants).
+ */
+extern const double panda_base_params[PANDA_NBASE];
+
+/**
+ * The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.
+ * Each base parameter combines standard ones as follows:
+ *   theta[0] = panda_joint1.izz + panda_joint2.iyy + panda_joint1.armature
+ *   theta[1] = panda_joint2.mcx
+ *   theta[2] = panda_joint2.mcy - 3.160000e-1 * panda_joint3.m - panda_joint3.mcz - 3.160000e-1 * panda_joint4.m - 3.160000e-1 * panda_joint5.m - 3.160000e-1 * panda_joint6.m - 3.160000e-1 * panda_joint7.m
+ *   theta[3] = panda_joint2.ixx - panda_joint2.iyy + 9.985600e-2 * panda_joint3.m + 6.320000e-1 * panda_joint3.mcz + panda_joint3.iyy + 1.066622e-1 * panda_joint4.m + 1.066622e-1 * panda_joint5.m + 1.066622e-1 * panda_joint6.m + 1.066622e-1 * panda_joint7.m
+ *   theta[4] = panda_joint2.ixy
+ *   theta[5] = panda_joint2.ixz
+ *   theta[6] = panda_joint2.iyz
+ *   theta[7] = panda_joint2.izz + 9.985600e-2 * panda_joint3.m + 6.320000e-1 * panda_joint3.mcz + panda_joint3.iyy + 1.066622e-1 * panda_joint4.m + 1.066622e-1 * panda_joint5.m + 1.066623e-1 * panda_joint6.m + 1.066623e-1 * panda_joint7.m + panda_joint2.armature
+ *   theta[8] = panda_joint3.mcx + 8.250000e-2 * panda_joint4.m + 8.250000e-2 * panda_joint5.m + 8.250000e-2 * panda_joint6.m + 8.250000e-2 * panda_joint7.m
+ *   theta[9] = panda_joint3.mcy - panda_joint4.mcz
+ *   theta[10] = panda_joint3.ixx - panda_joint3.iyy - 6.806250e-3 * panda_joint4.m + panda_joint4.iyy
+ *   theta[11] = panda_joint3.ixy + 8.250000e-2 * panda_joint4.mcz
+ *   theta[12] = panda_joint3.ixz
+ *   theta[13] = panda_joint3.iyz
+ *   theta[14] = panda_joint3.izz + 6.806250e-3 * panda_joint4.m + panda_joint4.iyy + 1.361250e-2 * panda_joint5.m + 1.361250e-2 * panda_joint6.m + 1.361250e-2 * panda_joint7.m
+ *   theta[15] = panda_joint4.mcx - 8.250000e-2 * panda_joint5.m - 8.250000e-2 * panda_joint6.m - 8.250000e-2 * panda_joint7.m
+ *   theta[16] = panda_joint4.mcy + 3.840000e-1 * panda_joint5.m + panda_joint5.mcz + 3.840000e-1 * panda_joint6.m + 3.840000e-1 * panda_joint7.m
+ *   theta[17] = panda_joint4.ixx - panda_joint4.iyy + 1.406497e-1 * panda_joint5.m + 7.680000e-1 * panda_joint5.mcz + panda_joint5.iyy + 1.406497e-1 * panda_joint6.m + 1.406497e-1 * panda_joint7.m
+ *   theta[18] = panda_joint4.ixy + 3.168000e-2 * panda_joint5.m + 8.250000e-2 * panda_joint5.mcz + 3.168000e-2 * panda_joint6.m + 3.168000e-2 * panda_joint7.m
+ *   theta[19] = panda_joint4.ixz
+ *   theta[20] = panda_joint4.iyz
+ *   theta[21] = panda_joint4.izz + 1.542623e-1 * panda_joint5.m + 7.680000e-1 * panda_joint5.mcz + panda_joint5.iyy + 1.542623e-1 * panda_joint6.m + 1.542623e-1 * panda_joint7.m
+ *   theta[22] = panda_joint5.mcx
+ *   theta[23] = panda_joint5.mcy - panda_joint6.mcz
+ *   theta[24] = panda_joint5.ixx - panda_joint5.iyy + panda_joint6.iyy + 7.744000e-3 * panda_joint7.m
+ *   theta[25] = panda_joint5.ixy
+ *   theta[26] = panda_joint5.ixz
+ *   theta[27] = panda_joint5.iyz
+ *   theta[28] = panda_joint5.izz + panda_joint6.iyy + 7.744000e-3 * panda_joint7.m
+ *   theta[29] = panda_joint6.mcx + 8.800000e-2 * panda_joint7.m
+ *   theta[30] = panda_joint6.mcy - panda_joint7.mcz
+ *   theta[31] = panda_joint6.ixx - panda_joint6.iyy - 7.744000e-3 * panda_joint7.m + panda_joint7.iyy
+ *   theta[32] = panda_joint6.ixy + 8.800000e-2 * panda_joint7.mcz
+ *   theta[33] = panda_joint6.ixz
+ *   theta[34] = panda_joint6.iyz
+ *   theta[35] = panda_joint6.izz + 7.744000e-3 * panda_joint7.m + panda_joint7.iyy
+ *   theta[36] = panda_joint7.mcx
+ *   theta[37] = panda_joint7.mcy
+ *   theta[38] = panda_joint7.ixx - panda_joint7.iyy
+ *   theta[39] = panda_joint7.ixy
+ *   theta[40] = panda_joint7.ixz
+ *   theta[41] = panda_joint7.iyz
+ *   theta[42] = panda_joint7.izz
+ *   theta[43] = panda_joint1.viscous
+ *   theta[44] = panda_joint1.coulomb
+ *   theta[45] = panda_joint1.offset
+ *   theta[46] = panda_joint2.viscous
+ *   theta[47] = panda_joint2.coulomb
+ *   theta[48] = panda_joint2.offset
+ *   theta[49] = panda_joint3.armature
+ *   theta[50] = panda_joint3.viscous
+ *   theta[51] = panda_joint3.coulomb
+ *   theta[52] = panda_joint3.offset
+ *   theta[53] = panda_joint4.armature
+ *   theta[54] = panda_joint4.viscous
+ *   theta[55] = panda_joint4.coulomb
+ *   theta[56] = panda_joint4.offset
+ *   theta[57] = panda_joint5.armature
+ *   theta[58] = panda_joint5.viscous
+ *   theta[59] = panda_joint5.coulomb
+ *   theta[60] = panda_joint5.offset
+ *   theta[61] = panda_joint6.armature
+ *   theta[62] = panda_joint6.viscous
+ *   theta[63] = panda_joint6.coulomb
+ *   theta[64] = panda_joint6.offset
+ *   theta[65] = panda_joint7.armature
+ *   theta[66] = panda_joint7.viscous
+ *   theta[67] = panda_joint7.coulomb
+ *   theta[68] = panda_joint7.offset
+ */
+extern const double panda_base_map[PANDA_NBASE * PANDA_NPARAMS];
+
+/**
+ * Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm), with the drive train's armature on the diagonal.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param m [out] mass matrix M(q) (kg m², kg m or kg), symmetric
  */
@@ -52,7 +148,7 @@ void panda_gravity(const double q[PANDA_DOF], double g[PANDA_DOF]);
 void panda_mass_coriolis_gravity(const double q[PANDA_DOF], const double qd[PANDA_DOF], double m[PANDA_DOF * PANDA_DOF], double c[PANDA_DOF * PANDA_DOF], double g[PANDA_DOF]);
 
 /**
- * Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (recursive Newton–Euler).
+ * Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇) (recursive Newton–Euler; τ_f the drive train's friction).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)
@@ -61,13 +157,38 @@ void panda_mass_coriolis_gravity(const double q[PANDA_DOF], const double qd[PAND
 void panda_inverse_dynamics(const double q[PANDA_DOF], const double qd[PANDA_DOF], const double qdd[PANDA_DOF], double tau[PANDA_DOF]);
 
 /**
- * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)), by a sparse LᵀDL solve (no inverse).
+ * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param tau [in] joint torques/forces (N m or N)
  * @param qdd [out] joint accelerations (rad/s² or m/s²)
  */
 void panda_forward_dynamics(const double q[PANDA_DOF], const double qd[PANDA_DOF], const double tau[PANDA_DOF], double qdd[PANDA_DOF]);
+
+/**
+ * Drive-train friction τ_f = f_v q̇ + f_c tanh(q̇ / v_c) + f_o per joint (zero without a drive train).
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param tau_f [out] drive-train friction torques (N m or N)
+ */
+void panda_friction(const double qd[PANDA_DOF], double tau_f[PANDA_DOF]);
+
+/**
+ * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param qdd [in] joint accelerations (rad/s² or m/s²)
+ * @param y [out] the regressor, row-major DOF × NPARAMS
+ */
+void panda_regressor(const double q[PANDA_DOF], const double qd[PANDA_DOF], const double qdd[PANDA_DOF], double y[PANDA_DOF * PANDA_NPARAMS]);
+
+/**
+ * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param qdd [in] joint accelerations (rad/s² or m/s²)
+ * @param yb [out] the base regressor, row-major DOF × NBASE
+ */
+void panda_base_regressor(const double q[PANDA_DOF], const double qd[PANDA_DOF], const double qdd[PANDA_DOF], double yb[PANDA_DOF * PANDA_NBASE]);
 
 #ifdef __cplusplus
 }

@@ -71,6 +71,420 @@ const char *const planar2_joint_names[PLANAR2_DOF] = {
     "joint2",
 };
 
+const double planar2_params[PLANAR2_NPARAMS] = {
+    2.0,
+    1.0,
+    0.0,
+    0.0,
+    0.01,
+    0.0,
+    0.7,
+    0.0,
+    0.0,
+    0.705,
+    1.5,
+    0.6000000000000001,
+    0.0,
+    0.0,
+    0.005,
+    0.0,
+    0.3400000000000001,
+    0.0,
+    0.0,
+    0.342,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+};
+
+const double planar2_base_params[PLANAR2_NBASE] = {
+    2.5,
+    0.0,
+    2.2,
+    0.6000000000000001,
+    0.0,
+    0.3400000000000001,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+};
+
+const double planar2_base_map[PLANAR2_NBASE * PLANAR2_NPARAMS] = {
+    0.0,
+    1.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    1.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    1.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    1.0,
+    0.0,
+    0.0,
+    0.0,
+    1.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    1.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    1.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    1.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    1.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    1.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    1.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    1.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    1.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    1.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    1.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    1.0,
+};
+
 /* mass_matrix: 2 add/sub, 2 mul, 0 div, 0 neg, 1 sin/cos, 0 sqrt */
 void planar2_mass_matrix(const double q[PLANAR2_DOF], double m[PLANAR2_DOF * PLANAR2_DOF])
 {
@@ -248,4 +662,173 @@ void planar2_forward_dynamics(const double q[PLANAR2_DOF], const double qd[PLANA
     const double t29 = t21 * t27;
     const double t30 = t28 - t29;
     qdd[1] = t30;
+}
+
+/* friction: 0 add/sub, 0 mul, 0 div, 0 neg, 0 sin/cos, 0 sqrt */
+void planar2_friction(const double qd[PLANAR2_DOF], double tau_f[PLANAR2_DOF])
+{
+    (void)qd;
+    tau_f[0] = 0.0;
+    tau_f[1] = 0.0;
+}
+
+/* regressor: 11 add/sub, 16 mul, 0 div, 3 neg, 4 sin/cos, 0 sqrt, 2 tanh */
+void planar2_regressor(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double qdd[PLANAR2_DOF], double y[PLANAR2_DOF * PLANAR2_NPARAMS])
+{
+    y[0] = 0.0;
+    y[2] = 0.0;
+    y[4] = 0.0;
+    y[5] = 0.0;
+    y[6] = qdd[0];
+    y[7] = 0.0;
+    y[8] = 0.0;
+    y[9] = 0.0;
+    y[12] = 0.0;
+    y[14] = 0.0;
+    y[15] = 0.0;
+    y[17] = 0.0;
+    y[18] = 0.0;
+    y[19] = 0.0;
+    y[20] = qdd[0];
+    y[21] = qd[0];
+    y[23] = 1.0;
+    y[24] = 0.0;
+    y[25] = 0.0;
+    y[26] = 0.0;
+    y[27] = 0.0;
+    y[28] = 0.0;
+    y[29] = 0.0;
+    y[30] = 0.0;
+    y[31] = 0.0;
+    y[32] = 0.0;
+    y[33] = 0.0;
+    y[34] = 0.0;
+    y[35] = 0.0;
+    y[36] = 0.0;
+    y[37] = 0.0;
+    y[38] = 0.0;
+    y[40] = 0.0;
+    y[42] = 0.0;
+    y[43] = 0.0;
+    y[45] = 0.0;
+    y[46] = 0.0;
+    y[47] = 0.0;
+    y[48] = 0.0;
+    y[49] = 0.0;
+    y[50] = 0.0;
+    y[51] = 0.0;
+    y[52] = qdd[1];
+    y[53] = qd[1];
+    y[55] = 1.0;
+    double s0, c0;
+    planar2_sincos(q[0], &s0, &c0);
+    double s1, c1;
+    planar2_sincos(q[1], &s1, &c1);
+    const double t0 = 100.0 * qd[0];
+    const double t1 = tanh(t0);
+    y[22] = t1;
+    const double t2 = 100.0 * qd[1];
+    const double t3 = tanh(t2);
+    y[54] = t3;
+    const double t4 = 9.81 * s0;
+    const double t5 = 9.81 * c0;
+    y[1] = t5;
+    const double t6 = qd[0] * qd[0];
+    const double t7 = t4 - t6;
+    const double t8 = qdd[0] + t5;
+    const double t9 = qd[0] + qd[1];
+    const double t10 = qdd[0] + qdd[1];
+    y[16] = t10;
+    y[44] = t10;
+    const double t11 = c1 * t7;
+    const double t12 = s1 * t8;
+    const double t13 = t11 + t12;
+    const double t14 = c1 * t8;
+    const double t15 = s1 * t7;
+    const double t16 = t14 - t15;
+    y[39] = t16;
+    const double t17 = t9 * t9;
+    const double t18 = -t4;
+    y[3] = t18;
+    const double t19 = s1 * t13;
+    const double t20 = c1 * t16;
+    const double t21 = t19 + t20;
+    y[10] = t21;
+    const double t22 = s1 * t17;
+    const double t23 = c1 * t10;
+    const double t24 = t23 - t22;
+    const double t25 = t16 + t24;
+    y[11] = t25;
+    const double t26 = -t13;
+    y[41] = t26;
+    const double t27 = s1 * t10;
+    const double t28 = c1 * t17;
+    const double t29 = t27 + t28;
+    const double t30 = t13 + t29;
+    const double t31 = -t30;
+    y[13] = t31;
+}
+
+/* base_regressor: 10 add/sub, 14 mul, 0 div, 3 neg, 4 sin/cos, 0 sqrt, 2 tanh */
+void planar2_base_regressor(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double qdd[PLANAR2_DOF], double yb[PLANAR2_DOF * PLANAR2_NBASE])
+{
+    yb[2] = qdd[0];
+    yb[6] = qd[0];
+    yb[8] = 1.0;
+    yb[9] = 0.0;
+    yb[10] = 0.0;
+    yb[11] = 0.0;
+    yb[12] = 0.0;
+    yb[13] = 0.0;
+    yb[14] = 0.0;
+    yb[15] = 0.0;
+    yb[19] = 0.0;
+    yb[20] = 0.0;
+    yb[21] = 0.0;
+    yb[22] = qdd[1];
+    yb[23] = qd[1];
+    yb[25] = 1.0;
+    double s0, c0;
+    planar2_sincos(q[0], &s0, &c0);
+    double s1, c1;
+    planar2_sincos(q[1], &s1, &c1);
+    const double t0 = 100.0 * qd[0];
+    const double t1 = tanh(t0);
+    yb[7] = t1;
+    const double t2 = 100.0 * qd[1];
+    const double t3 = tanh(t2);
+    yb[24] = t3;
+    const double t4 = 9.81 * s0;
+    const double t5 = 9.81 * c0;
+    yb[0] = t5;
+    const double t6 = qd[0] * qd[0];
+    const double t7 = t4 - t6;
+    const double t8 = qdd[0] + t5;
+    const double t9 = qd[0] + qd[1];
+    const double t10 = qdd[0] + qdd[1];
+    yb[5] = t10;
+    yb[18] = t10;
+    const double t11 = c1 * t7;
+    const double t12 = s1 * t8;
+    const double t13 = t11 + t12;
+    const double t14 = c1 * t8;
+    const double t15 = s1 * t7;
+    const double t16 = t14 - t15;
+    yb[16] = t16;
+    const double t17 = t9 * t9;
+    const double t18 = -t4;
+    yb[1] = t18;
+    const double t19 = s1 * t17;
+    const double t20 = c1 * t10;
+    const double t21 = t20 - t19;
+    const double t22 = t16 + t21;
+    yb[3] = t22;
+    const double t23 = -t13;
+    yb[17] = t23;
+    const double t24 = s1 * t10;
+    const double t25 = c1 * t17;
+    const double t26 = t24 + t25;
+    const double t27 = t13 + t26;
+    const double t28 = -t27;
+    yb[4] = t28;
 }

@@ -19,8 +19,48 @@ extern "C" {
 /** Joint names, in the order of every array. */
 extern const char *const planar2_joint_names[PLANAR2_DOF];
 
+/** Number of standard parameters: 10 per moving body, then 4 drive-train parameters per joint. */
+#define PLANAR2_NPARAMS 28
+
+/** Number of base parameters (independent combinations of the standard ones). */
+#define PLANAR2_NBASE 13
+
 /**
- * Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm).
+ * The description's standard parameters: per moving body in joint order
+ * [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
+ * origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
+ * then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
+ * Names in order: joint1.m, joint1.mcx, joint1.mcy, joint1.mcz, joint1.ixx, joint1.ixy, joint1.iyy, joint1.ixz, joint1.iyz, joint1.izz, joint2.m, joint2.mcx, joint2.mcy, joint2.mcz, joint2.ixx, joint2.ixy, joint2.iyy, joint2.ixz, joint2.iyz, joint2.izz, joint1.armature, joint1.viscous, joint1.coulomb, joint1.offset, joint2.armature, joint2.viscous, joint2.coulomb, joint2.offset.
+ */
+extern const double planar2_params[PLANAR2_NPARAMS];
+
+/**
+ * The description's base parameters, base_params = base_map * params (the theta argument of
+ * the run-time-parameter variants).
+ */
+extern const double planar2_base_params[PLANAR2_NBASE];
+
+/**
+ * The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.
+ * Each base parameter combines standard ones as follows:
+ *   theta[0] = joint1.mcx + joint2.m
+ *   theta[1] = joint1.mcz
+ *   theta[2] = joint1.iyy + joint2.m + joint1.armature
+ *   theta[3] = joint2.mcx
+ *   theta[4] = joint2.mcz
+ *   theta[5] = joint2.iyy
+ *   theta[6] = joint1.viscous
+ *   theta[7] = joint1.coulomb
+ *   theta[8] = joint1.offset
+ *   theta[9] = joint2.armature
+ *   theta[10] = joint2.viscous
+ *   theta[11] = joint2.coulomb
+ *   theta[12] = joint2.offset
+ */
+extern const double planar2_base_map[PLANAR2_NBASE * PLANAR2_NPARAMS];
+
+/**
+ * Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm), with the drive train's armature on the diagonal.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param m [out] mass matrix M(q) (kg m², kg m or kg), symmetric
  */
@@ -52,7 +92,7 @@ void planar2_gravity(const double q[PLANAR2_DOF], double g[PLANAR2_DOF]);
 void planar2_mass_coriolis_gravity(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], double m[PLANAR2_DOF * PLANAR2_DOF], double c[PLANAR2_DOF * PLANAR2_DOF], double g[PLANAR2_DOF]);
 
 /**
- * Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (recursive Newton–Euler).
+ * Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇) (recursive Newton–Euler; τ_f the drive train's friction).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)
@@ -61,13 +101,38 @@ void planar2_mass_coriolis_gravity(const double q[PLANAR2_DOF], const double qd[
 void planar2_inverse_dynamics(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double qdd[PLANAR2_DOF], double tau[PLANAR2_DOF]);
 
 /**
- * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)), by a sparse LᵀDL solve (no inverse).
+ * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param tau [in] joint torques/forces (N m or N)
  * @param qdd [out] joint accelerations (rad/s² or m/s²)
  */
 void planar2_forward_dynamics(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double tau[PLANAR2_DOF], double qdd[PLANAR2_DOF]);
+
+/**
+ * Drive-train friction τ_f = f_v q̇ + f_c tanh(q̇ / v_c) + f_o per joint (zero without a drive train).
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param tau_f [out] drive-train friction torques (N m or N)
+ */
+void planar2_friction(const double qd[PLANAR2_DOF], double tau_f[PLANAR2_DOF]);
+
+/**
+ * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param qdd [in] joint accelerations (rad/s² or m/s²)
+ * @param y [out] the regressor, row-major DOF × NPARAMS
+ */
+void planar2_regressor(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double qdd[PLANAR2_DOF], double y[PLANAR2_DOF * PLANAR2_NPARAMS]);
+
+/**
+ * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param qdd [in] joint accelerations (rad/s² or m/s²)
+ * @param yb [out] the base regressor, row-major DOF × NBASE
+ */
+void planar2_base_regressor(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double qdd[PLANAR2_DOF], double yb[PLANAR2_DOF * PLANAR2_NBASE]);
 
 #ifdef __cplusplus
 }

@@ -59,6 +59,420 @@ const char *const planar2_f32_joint_names[PLANAR2_F32_DOF] = {
     "joint2",
 };
 
+const float planar2_f32_params[PLANAR2_F32_NPARAMS] = {
+    2.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.01f,
+    0.0f,
+    0.7f,
+    0.0f,
+    0.0f,
+    0.705f,
+    1.5f,
+    0.6f,
+    0.0f,
+    0.0f,
+    0.005f,
+    0.0f,
+    0.34f,
+    0.0f,
+    0.0f,
+    0.342f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+};
+
+const float planar2_f32_base_params[PLANAR2_F32_NBASE] = {
+    2.5f,
+    0.0f,
+    2.2f,
+    0.6f,
+    0.0f,
+    0.34f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+};
+
+const float planar2_f32_base_map[PLANAR2_F32_NBASE * PLANAR2_F32_NPARAMS] = {
+    0.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    1.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    0.0f,
+    1.0f,
+};
+
 /* mass_matrix: 2 add/sub, 2 mul, 0 div, 0 neg, 1 sin/cos, 0 sqrt */
 void planar2_f32_mass_matrix(const float q[PLANAR2_F32_DOF], float m[PLANAR2_F32_DOF * PLANAR2_F32_DOF])
 {
@@ -236,4 +650,173 @@ void planar2_f32_forward_dynamics(const float q[PLANAR2_F32_DOF], const float qd
     const float t29 = t21 * t27;
     const float t30 = t28 - t29;
     qdd[1] = t30;
+}
+
+/* friction: 0 add/sub, 0 mul, 0 div, 0 neg, 0 sin/cos, 0 sqrt */
+void planar2_f32_friction(const float qd[PLANAR2_F32_DOF], float tau_f[PLANAR2_F32_DOF])
+{
+    (void)qd;
+    tau_f[0] = 0.0f;
+    tau_f[1] = 0.0f;
+}
+
+/* regressor: 11 add/sub, 16 mul, 0 div, 3 neg, 4 sin/cos, 0 sqrt, 2 tanh */
+void planar2_f32_regressor(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], const float qdd[PLANAR2_F32_DOF], float y[PLANAR2_F32_DOF * PLANAR2_F32_NPARAMS])
+{
+    y[0] = 0.0f;
+    y[2] = 0.0f;
+    y[4] = 0.0f;
+    y[5] = 0.0f;
+    y[6] = qdd[0];
+    y[7] = 0.0f;
+    y[8] = 0.0f;
+    y[9] = 0.0f;
+    y[12] = 0.0f;
+    y[14] = 0.0f;
+    y[15] = 0.0f;
+    y[17] = 0.0f;
+    y[18] = 0.0f;
+    y[19] = 0.0f;
+    y[20] = qdd[0];
+    y[21] = qd[0];
+    y[23] = 1.0f;
+    y[24] = 0.0f;
+    y[25] = 0.0f;
+    y[26] = 0.0f;
+    y[27] = 0.0f;
+    y[28] = 0.0f;
+    y[29] = 0.0f;
+    y[30] = 0.0f;
+    y[31] = 0.0f;
+    y[32] = 0.0f;
+    y[33] = 0.0f;
+    y[34] = 0.0f;
+    y[35] = 0.0f;
+    y[36] = 0.0f;
+    y[37] = 0.0f;
+    y[38] = 0.0f;
+    y[40] = 0.0f;
+    y[42] = 0.0f;
+    y[43] = 0.0f;
+    y[45] = 0.0f;
+    y[46] = 0.0f;
+    y[47] = 0.0f;
+    y[48] = 0.0f;
+    y[49] = 0.0f;
+    y[50] = 0.0f;
+    y[51] = 0.0f;
+    y[52] = qdd[1];
+    y[53] = qd[1];
+    y[55] = 1.0f;
+    float s0, c0;
+    planar2_f32_sincosf(q[0], &s0, &c0);
+    float s1, c1;
+    planar2_f32_sincosf(q[1], &s1, &c1);
+    const float t0 = 100.0f * qd[0];
+    const float t1 = tanhf(t0);
+    y[22] = t1;
+    const float t2 = 100.0f * qd[1];
+    const float t3 = tanhf(t2);
+    y[54] = t3;
+    const float t4 = 9.81f * s0;
+    const float t5 = 9.81f * c0;
+    y[1] = t5;
+    const float t6 = qd[0] * qd[0];
+    const float t7 = t4 - t6;
+    const float t8 = qdd[0] + t5;
+    const float t9 = qd[0] + qd[1];
+    const float t10 = qdd[0] + qdd[1];
+    y[16] = t10;
+    y[44] = t10;
+    const float t11 = c1 * t7;
+    const float t12 = s1 * t8;
+    const float t13 = t11 + t12;
+    const float t14 = c1 * t8;
+    const float t15 = s1 * t7;
+    const float t16 = t14 - t15;
+    y[39] = t16;
+    const float t17 = t9 * t9;
+    const float t18 = -t4;
+    y[3] = t18;
+    const float t19 = s1 * t13;
+    const float t20 = c1 * t16;
+    const float t21 = t19 + t20;
+    y[10] = t21;
+    const float t22 = s1 * t17;
+    const float t23 = c1 * t10;
+    const float t24 = t23 - t22;
+    const float t25 = t16 + t24;
+    y[11] = t25;
+    const float t26 = -t13;
+    y[41] = t26;
+    const float t27 = s1 * t10;
+    const float t28 = c1 * t17;
+    const float t29 = t27 + t28;
+    const float t30 = t13 + t29;
+    const float t31 = -t30;
+    y[13] = t31;
+}
+
+/* base_regressor: 10 add/sub, 14 mul, 0 div, 3 neg, 4 sin/cos, 0 sqrt, 2 tanh */
+void planar2_f32_base_regressor(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], const float qdd[PLANAR2_F32_DOF], float yb[PLANAR2_F32_DOF * PLANAR2_F32_NBASE])
+{
+    yb[2] = qdd[0];
+    yb[6] = qd[0];
+    yb[8] = 1.0f;
+    yb[9] = 0.0f;
+    yb[10] = 0.0f;
+    yb[11] = 0.0f;
+    yb[12] = 0.0f;
+    yb[13] = 0.0f;
+    yb[14] = 0.0f;
+    yb[15] = 0.0f;
+    yb[19] = 0.0f;
+    yb[20] = 0.0f;
+    yb[21] = 0.0f;
+    yb[22] = qdd[1];
+    yb[23] = qd[1];
+    yb[25] = 1.0f;
+    float s0, c0;
+    planar2_f32_sincosf(q[0], &s0, &c0);
+    float s1, c1;
+    planar2_f32_sincosf(q[1], &s1, &c1);
+    const float t0 = 100.0f * qd[0];
+    const float t1 = tanhf(t0);
+    yb[7] = t1;
+    const float t2 = 100.0f * qd[1];
+    const float t3 = tanhf(t2);
+    yb[24] = t3;
+    const float t4 = 9.81f * s0;
+    const float t5 = 9.81f * c0;
+    yb[0] = t5;
+    const float t6 = qd[0] * qd[0];
+    const float t7 = t4 - t6;
+    const float t8 = qdd[0] + t5;
+    const float t9 = qd[0] + qd[1];
+    const float t10 = qdd[0] + qdd[1];
+    yb[5] = t10;
+    yb[18] = t10;
+    const float t11 = c1 * t7;
+    const float t12 = s1 * t8;
+    const float t13 = t11 + t12;
+    const float t14 = c1 * t8;
+    const float t15 = s1 * t7;
+    const float t16 = t14 - t15;
+    yb[16] = t16;
+    const float t17 = t9 * t9;
+    const float t18 = -t4;
+    yb[1] = t18;
+    const float t19 = s1 * t17;
+    const float t20 = c1 * t10;
+    const float t21 = t20 - t19;
+    const float t22 = t16 + t21;
+    yb[3] = t22;
+    const float t23 = -t13;
+    yb[17] = t23;
+    const float t24 = s1 * t10;
+    const float t25 = c1 * t17;
+    const float t26 = t24 + t25;
+    const float t27 = t13 + t26;
+    const float t28 = -t27;
+    yb[4] = t28;
 }

@@ -19,8 +19,93 @@ extern "C" {
 /** Joint names, in the order of every array. */
 extern const char *const sagittarius_f32_joint_names[SAGITTARIUS_F32_DOF];
 
+/** Number of standard parameters: 10 per moving body, then 4 drive-train parameters per joint. */
+#define SAGITTARIUS_F32_NPARAMS 84
+
+/** Number of base parameters (independent combinations of the standard ones). */
+#define SAGITTARIUS_F32_NBASE 58
+
 /**
- * Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm).
+ * The description's standard parameters: per moving body in joint order
+ * [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
+ * origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
+ * then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
+ * Names in order: joint1.m, joint1.mcx, joint1.mcy, joint1.mcz, joint1.ixx, joint1.ixy, joint1.iyy, joint1.ixz, joint1.iyz, joint1.izz, joint2.m, joint2.mcx, joint2.mcy, joint2.mcz, joint2.ixx, joint2.ixy, joint2.iyy, joint2.ixz, joint2.iyz, joint2.izz, joint3.m, joint3.mcx, joint3.mcy, joint3.mcz, joint3.ixx, joint3.ixy, joint3.iyy, joint3.ixz, joint3.iyz, joint3.izz, joint4.m, joint4.mcx, joint4.mcy, joint4.mcz, joint4.ixx, joint4.ixy, joint4.iyy, joint4.ixz, joint4.iyz, joint4.izz, joint5.m, joint5.mcx, joint5.mcy, joint5.mcz, joint5.ixx, joint5.ixy, joint5.iyy, joint5.ixz, joint5.iyz, joint5.izz, joint6.m, joint6.mcx, joint6.mcy, joint6.mcz, joint6.ixx, joint6.ixy, joint6.iyy, joint6.ixz, joint6.iyz, joint6.izz, joint1.armature, joint1.viscous, joint1.coulomb, joint1.offset, joint2.armature, joint2.viscous, joint2.coulomb, joint2.offset, joint3.armature, joint3.viscous, joint3.coulomb, joint3.offset, joint4.armature, joint4.viscous, joint4.coulomb, joint4.offset, joint5.armature, joint5.viscous, joint5.coulomb, joint5.offset, joint6.armature, joint6.viscous, joint6.coulomb, joint6.offset.
+ */
+extern const float sagittarius_f32_params[SAGITTARIUS_F32_NPARAMS];
+
+/**
+ * The description's base parameters, base_params = base_map * params (the theta argument of
+ * the run-time-parameter variants).
+ */
+extern const float sagittarius_f32_base_params[SAGITTARIUS_F32_NBASE];
+
+/**
+ * The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.
+ * Each base parameter combines standard ones as follows:
+ *   theta[0] = joint1.izz + joint2.iyy + 1.296000e-1 * joint3.m + joint3.iyy + 1.825000e-1 * joint4.m + joint4.iyy + 1.889000e-1 * joint5.m + 1.889000e-1 * joint6.m + joint1.armature
+ *   theta[1] = joint2.mcx + 3.600000e-1 * joint3.m + 3.600000e-1 * joint4.m + 3.600000e-1 * joint5.m + 3.600000e-1 * joint6.m
+ *   theta[2] = joint2.mcy
+ *   theta[3] = joint2.ixx - joint2.iyy - 1.296000e-1 * joint3.m - 1.296000e-1 * joint4.m - 1.296000e-1 * joint5.m - 1.296000e-1 * joint6.m
+ *   theta[4] = joint2.ixy
+ *   theta[5] = joint2.ixz + 3.600000e-1 * joint3.mcz + 3.600000e-1 * joint4.mcz
+ *   theta[6] = joint2.iyz
+ *   theta[7] = joint2.izz + 1.296000e-1 * joint3.m + 1.296000e-1 * joint4.m + 1.296000e-1 * joint5.m + 1.296000e-1 * joint6.m + joint2.armature
+ *   theta[8] = joint3.mcx - 2.300000e-1 * joint4.m - 2.300000e-1 * joint5.m - 2.300000e-1 * joint6.m
+ *   theta[9] = joint3.mcy
+ *   theta[10] = joint3.ixx - joint3.iyy - 5.290000e-2 * joint4.m - 5.290000e-2 * joint5.m - 5.290000e-2 * joint6.m
+ *   theta[11] = joint3.ixy
+ *   theta[12] = joint3.ixz + 2.300000e-1 * joint4.mcz
+ *   theta[13] = joint3.iyz
+ *   theta[14] = joint3.izz + 5.290000e-2 * joint4.m + 5.290000e-2 * joint5.m + 5.290000e-2 * joint6.m
+ *   theta[15] = joint4.mcx - 8.000000e-2 * joint5.m - 8.000000e-2 * joint6.m
+ *   theta[16] = joint4.mcy - joint5.mcz
+ *   theta[17] = joint4.ixx - joint4.iyy - 6.400000e-3 * joint5.m + joint5.iyy - 6.400000e-3 * joint6.m
+ *   theta[18] = joint4.ixy - 8.000000e-2 * joint5.mcz
+ *   theta[19] = joint4.ixz
+ *   theta[20] = joint4.iyz
+ *   theta[21] = joint4.izz + 6.400000e-3 * joint5.m + joint5.iyy + 6.400000e-3 * joint6.m
+ *   theta[22] = joint5.mcx
+ *   theta[23] = joint5.mcy + 5.000000e-2 * joint6.m + joint6.mcz
+ *   theta[24] = joint5.ixx - joint5.iyy + 2.500000e-3 * joint6.m + 1.000000e-1 * joint6.mcz + joint6.iyy
+ *   theta[25] = joint5.ixy
+ *   theta[26] = joint5.ixz
+ *   theta[27] = joint5.iyz
+ *   theta[28] = joint5.izz + 2.500000e-3 * joint6.m + 1.000000e-1 * joint6.mcz + joint6.iyy
+ *   theta[29] = joint6.mcx
+ *   theta[30] = joint6.mcy
+ *   theta[31] = joint6.ixx - joint6.iyy
+ *   theta[32] = joint6.ixy
+ *   theta[33] = joint6.ixz
+ *   theta[34] = joint6.iyz
+ *   theta[35] = joint6.izz
+ *   theta[36] = joint1.viscous
+ *   theta[37] = joint1.coulomb
+ *   theta[38] = joint1.offset
+ *   theta[39] = joint2.viscous
+ *   theta[40] = joint2.coulomb
+ *   theta[41] = joint2.offset
+ *   theta[42] = joint3.armature
+ *   theta[43] = joint3.viscous
+ *   theta[44] = joint3.coulomb
+ *   theta[45] = joint3.offset
+ *   theta[46] = joint4.armature
+ *   theta[47] = joint4.viscous
+ *   theta[48] = joint4.coulomb
+ *   theta[49] = joint4.offset
+ *   theta[50] = joint5.armature
+ *   theta[51] = joint5.viscous
+ *   theta[52] = joint5.coulomb
+ *   theta[53] = joint5.offset
+ *   theta[54] = joint6.armature
+ *   theta[55] = joint6.viscous
+ *   theta[56] = joint6.coulomb
+ *   theta[57] = joint6.offset
+ */
+extern const float sagittarius_f32_base_map[SAGITTARIUS_F32_NBASE * SAGITTARIUS_F32_NPARAMS];
+
+/**
+ * Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm), with the drive train's armature on the diagonal.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param m [out] mass matrix M(q) (kg m², kg m or kg), symmetric
  */
@@ -52,7 +137,7 @@ void sagittarius_f32_gravity(const float q[SAGITTARIUS_F32_DOF], float g[SAGITTA
 void sagittarius_f32_mass_coriolis_gravity(const float q[SAGITTARIUS_F32_DOF], const float qd[SAGITTARIUS_F32_DOF], float m[SAGITTARIUS_F32_DOF * SAGITTARIUS_F32_DOF], float c[SAGITTARIUS_F32_DOF * SAGITTARIUS_F32_DOF], float g[SAGITTARIUS_F32_DOF]);
 
 /**
- * Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (recursive Newton–Euler).
+ * Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇) (recursive Newton–Euler; τ_f the drive train's friction).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)
@@ -61,13 +146,38 @@ void sagittarius_f32_mass_coriolis_gravity(const float q[SAGITTARIUS_F32_DOF], c
 void sagittarius_f32_inverse_dynamics(const float q[SAGITTARIUS_F32_DOF], const float qd[SAGITTARIUS_F32_DOF], const float qdd[SAGITTARIUS_F32_DOF], float tau[SAGITTARIUS_F32_DOF]);
 
 /**
- * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)), by a sparse LᵀDL solve (no inverse).
+ * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param tau [in] joint torques/forces (N m or N)
  * @param qdd [out] joint accelerations (rad/s² or m/s²)
  */
 void sagittarius_f32_forward_dynamics(const float q[SAGITTARIUS_F32_DOF], const float qd[SAGITTARIUS_F32_DOF], const float tau[SAGITTARIUS_F32_DOF], float qdd[SAGITTARIUS_F32_DOF]);
+
+/**
+ * Drive-train friction τ_f = f_v q̇ + f_c tanh(q̇ / v_c) + f_o per joint (zero without a drive train).
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param tau_f [out] drive-train friction torques (N m or N)
+ */
+void sagittarius_f32_friction(const float qd[SAGITTARIUS_F32_DOF], float tau_f[SAGITTARIUS_F32_DOF]);
+
+/**
+ * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param qdd [in] joint accelerations (rad/s² or m/s²)
+ * @param y [out] the regressor, row-major DOF × NPARAMS
+ */
+void sagittarius_f32_regressor(const float q[SAGITTARIUS_F32_DOF], const float qd[SAGITTARIUS_F32_DOF], const float qdd[SAGITTARIUS_F32_DOF], float y[SAGITTARIUS_F32_DOF * SAGITTARIUS_F32_NPARAMS]);
+
+/**
+ * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param qdd [in] joint accelerations (rad/s² or m/s²)
+ * @param yb [out] the base regressor, row-major DOF × NBASE
+ */
+void sagittarius_f32_base_regressor(const float q[SAGITTARIUS_F32_DOF], const float qd[SAGITTARIUS_F32_DOF], const float qdd[SAGITTARIUS_F32_DOF], float yb[SAGITTARIUS_F32_DOF * SAGITTARIUS_F32_NBASE]);
 
 #ifdef __cplusplus
 }

@@ -19,8 +19,93 @@ extern "C" {
 /** Joint names, in the order of every array. */
 extern const char *const ur5_joint_names[UR5_DOF];
 
+/** Number of standard parameters: 10 per moving body, then 4 drive-train parameters per joint. */
+#define UR5_NPARAMS 84
+
+/** Number of base parameters (independent combinations of the standard ones). */
+#define UR5_NBASE 58
+
 /**
- * Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm).
+ * The description's standard parameters: per moving body in joint order
+ * [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
+ * origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
+ * then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
+ * Names in order: shoulder_pan_joint.m, shoulder_pan_joint.mcx, shoulder_pan_joint.mcy, shoulder_pan_joint.mcz, shoulder_pan_joint.ixx, shoulder_pan_joint.ixy, shoulder_pan_joint.iyy, shoulder_pan_joint.ixz, shoulder_pan_joint.iyz, shoulder_pan_joint.izz, shoulder_lift_joint.m, shoulder_lift_joint.mcx, shoulder_lift_joint.mcy, shoulder_lift_joint.mcz, shoulder_lift_joint.ixx, shoulder_lift_joint.ixy, shoulder_lift_joint.iyy, shoulder_lift_joint.ixz, shoulder_lift_joint.iyz, shoulder_lift_joint.izz, elbow_joint.m, elbow_joint.mcx, elbow_joint.mcy, elbow_joint.mcz, elbow_joint.ixx, elbow_joint.ixy, elbow_joint.iyy, elbow_joint.ixz, elbow_joint.iyz, elbow_joint.izz, wrist_1_joint.m, wrist_1_joint.mcx, wrist_1_joint.mcy, wrist_1_joint.mcz, wrist_1_joint.ixx, wrist_1_joint.ixy, wrist_1_joint.iyy, wrist_1_joint.ixz, wrist_1_joint.iyz, wrist_1_joint.izz, wrist_2_joint.m, wrist_2_joint.mcx, wrist_2_joint.mcy, wrist_2_joint.mcz, wrist_2_joint.ixx, wrist_2_joint.ixy, wrist_2_joint.iyy, wrist_2_joint.ixz, wrist_2_joint.iyz, wrist_2_joint.izz, wrist_3_joint.m, wrist_3_joint.mcx, wrist_3_joint.mcy, wrist_3_joint.mcz, wrist_3_joint.ixx, wrist_3_joint.ixy, wrist_3_joint.iyy, wrist_3_joint.ixz, wrist_3_joint.iyz, wrist_3_joint.izz, shoulder_pan_joint.armature, shoulder_pan_joint.viscous, shoulder_pan_joint.coulomb, shoulder_pan_joint.offset, shoulder_lift_joint.armature, shoulder_lift_joint.viscous, shoulder_lift_joint.coulomb, shoulder_lift_joint.offset, elbow_joint.armature, elbow_joint.viscous, elbow_joint.coulomb, elbow_joint.offset, wrist_1_joint.armature, wrist_1_joint.viscous, wrist_1_joint.coulomb, wrist_1_joint.offset, wrist_2_joint.armature, wrist_2_joint.viscous, wrist_2_joint.coulomb, wrist_2_joint.offset, wrist_3_joint.armature, wrist_3_joint.viscous, wrist_3_joint.coulomb, wrist_3_joint.offset.
+ */
+extern const double ur5_params[UR5_NPARAMS];
+
+/**
+ * The description's base parameters, base_params = base_map * params (the theta argument of
+ * the run-time-parameter variants).
+ */
+extern const double ur5_base_params[UR5_NBASE];
+
+/**
+ * The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.
+ * Each base parameter combines standard ones as follows:
+ *   theta[0] = shoulder_pan_joint.izz + 1.845522e-2 * shoulder_lift_joint.m + 2.717000e-1 * shoulder_lift_joint.mcy + shoulder_lift_joint.izz + 2.608225e-4 * elbow_joint.m + 3.230000e-2 * elbow_joint.mcy + elbow_joint.izz + 2.608225e-4 * wrist_1_joint.m + 3.230000e-2 * wrist_1_joint.mcy + wrist_1_joint.izz + 1.191372e-2 * wrist_2_joint.m + 1.191372e-2 * wrist_3_joint.m + shoulder_pan_joint.armature
+ *   theta[1] = shoulder_lift_joint.mcx
+ *   theta[2] = shoulder_lift_joint.mcz + 4.250000e-1 * elbow_joint.m + 4.250000e-1 * wrist_1_joint.m + 4.250000e-1 * wrist_2_joint.m + 4.250000e-1 * wrist_3_joint.m
+ *   theta[3] = shoulder_lift_joint.ixx - shoulder_lift_joint.izz + 1.806250e-1 * elbow_joint.m + 1.806250e-1 * wrist_1_joint.m + 1.806250e-1 * wrist_2_joint.m + 1.806250e-1 * wrist_3_joint.m
+ *   theta[4] = shoulder_lift_joint.ixy
+ *   theta[5] = shoulder_lift_joint.iyy + 1.806250e-1 * elbow_joint.m + 1.806250e-1 * wrist_1_joint.m + 1.806250e-1 * wrist_2_joint.m + 1.806250e-1 * wrist_3_joint.m + shoulder_lift_joint.armature
+ *   theta[6] = shoulder_lift_joint.ixz
+ *   theta[7] = shoulder_lift_joint.iyz + 5.087250e-2 * elbow_joint.m - 4.250000e-1 * elbow_joint.mcy + 5.087250e-2 * wrist_1_joint.m - 4.250000e-1 * wrist_1_joint.mcy + 1.134750e-2 * wrist_2_joint.m + 1.134750e-2 * wrist_3_joint.m
+ *   theta[8] = elbow_joint.mcx
+ *   theta[9] = elbow_joint.mcz + 3.922500e-1 * wrist_1_joint.m + 3.922500e-1 * wrist_2_joint.m + 3.922500e-1 * wrist_3_joint.m
+ *   theta[10] = elbow_joint.ixx - elbow_joint.izz + 1.538601e-1 * wrist_1_joint.m + 1.538601e-1 * wrist_2_joint.m + 1.538601e-1 * wrist_3_joint.m
+ *   theta[11] = elbow_joint.ixy
+ *   theta[12] = elbow_joint.iyy + 1.538601e-1 * wrist_1_joint.m + 1.538601e-1 * wrist_2_joint.m + 1.538601e-1 * wrist_3_joint.m
+ *   theta[13] = elbow_joint.ixz
+ *   theta[14] = elbow_joint.iyz - 3.922500e-1 * wrist_1_joint.mcy - 3.647925e-2 * wrist_2_joint.m - 3.647925e-2 * wrist_3_joint.m
+ *   theta[15] = wrist_1_joint.mcx
+ *   theta[16] = wrist_1_joint.mcz + wrist_2_joint.mcz + 9.465000e-2 * wrist_3_joint.m
+ *   theta[17] = wrist_1_joint.ixx - wrist_1_joint.izz + wrist_2_joint.iyy + 8.958623e-3 * wrist_3_joint.m
+ *   theta[18] = wrist_1_joint.ixy
+ *   theta[19] = wrist_1_joint.iyy + wrist_2_joint.iyy + 8.958623e-3 * wrist_3_joint.m
+ *   theta[20] = wrist_1_joint.ixz
+ *   theta[21] = wrist_1_joint.iyz - 9.300000e-2 * wrist_2_joint.mcz - 8.802450e-3 * wrist_3_joint.m
+ *   theta[22] = wrist_2_joint.mcx
+ *   theta[23] = wrist_2_joint.mcy + wrist_3_joint.mcy
+ *   theta[24] = wrist_2_joint.ixx - wrist_2_joint.iyy + wrist_3_joint.izz
+ *   theta[25] = wrist_2_joint.ixy
+ *   theta[26] = wrist_2_joint.ixz
+ *   theta[27] = wrist_2_joint.iyz - 9.465000e-2 * wrist_3_joint.mcy
+ *   theta[28] = wrist_2_joint.izz + wrist_3_joint.izz
+ *   theta[29] = wrist_3_joint.mcx
+ *   theta[30] = wrist_3_joint.mcz
+ *   theta[31] = wrist_3_joint.ixx - wrist_3_joint.izz
+ *   theta[32] = wrist_3_joint.ixy
+ *   theta[33] = wrist_3_joint.iyy
+ *   theta[34] = wrist_3_joint.ixz
+ *   theta[35] = wrist_3_joint.iyz
+ *   theta[36] = shoulder_pan_joint.viscous
+ *   theta[37] = shoulder_pan_joint.coulomb
+ *   theta[38] = shoulder_pan_joint.offset
+ *   theta[39] = shoulder_lift_joint.viscous
+ *   theta[40] = shoulder_lift_joint.coulomb
+ *   theta[41] = shoulder_lift_joint.offset
+ *   theta[42] = elbow_joint.armature
+ *   theta[43] = elbow_joint.viscous
+ *   theta[44] = elbow_joint.coulomb
+ *   theta[45] = elbow_joint.offset
+ *   theta[46] = wrist_1_joint.armature
+ *   theta[47] = wrist_1_joint.viscous
+ *   theta[48] = wrist_1_joint.coulomb
+ *   theta[49] = wrist_1_joint.offset
+ *   theta[50] = wrist_2_joint.armature
+ *   theta[51] = wrist_2_joint.viscous
+ *   theta[52] = wrist_2_joint.coulomb
+ *   theta[53] = wrist_2_joint.offset
+ *   theta[54] = wrist_3_joint.armature
+ *   theta[55] = wrist_3_joint.viscous
+ *   theta[56] = wrist_3_joint.coulomb
+ *   theta[57] = wrist_3_joint.offset
+ */
+extern const double ur5_base_map[UR5_NBASE * UR5_NPARAMS];
+
+/**
+ * Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm), with the drive train's armature on the diagonal.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param m [out] mass matrix M(q) (kg m², kg m or kg), symmetric
  */
@@ -52,7 +137,7 @@ void ur5_gravity(const double q[UR5_DOF], double g[UR5_DOF]);
 void ur5_mass_coriolis_gravity(const double q[UR5_DOF], const double qd[UR5_DOF], double m[UR5_DOF * UR5_DOF], double c[UR5_DOF * UR5_DOF], double g[UR5_DOF]);
 
 /**
- * Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (recursive Newton–Euler).
+ * Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇) (recursive Newton–Euler; τ_f the drive train's friction).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)
@@ -61,13 +146,38 @@ void ur5_mass_coriolis_gravity(const double q[UR5_DOF], const double qd[UR5_DOF]
 void ur5_inverse_dynamics(const double q[UR5_DOF], const double qd[UR5_DOF], const double qdd[UR5_DOF], double tau[UR5_DOF]);
 
 /**
- * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)), by a sparse LᵀDL solve (no inverse).
+ * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param tau [in] joint torques/forces (N m or N)
  * @param qdd [out] joint accelerations (rad/s² or m/s²)
  */
 void ur5_forward_dynamics(const double q[UR5_DOF], const double qd[UR5_DOF], const double tau[UR5_DOF], double qdd[UR5_DOF]);
+
+/**
+ * Drive-train friction τ_f = f_v q̇ + f_c tanh(q̇ / v_c) + f_o per joint (zero without a drive train).
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param tau_f [out] drive-train friction torques (N m or N)
+ */
+void ur5_friction(const double qd[UR5_DOF], double tau_f[UR5_DOF]);
+
+/**
+ * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param qdd [in] joint accelerations (rad/s² or m/s²)
+ * @param y [out] the regressor, row-major DOF × NPARAMS
+ */
+void ur5_regressor(const double q[UR5_DOF], const double qd[UR5_DOF], const double qdd[UR5_DOF], double y[UR5_DOF * UR5_NPARAMS]);
+
+/**
+ * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param qdd [in] joint accelerations (rad/s² or m/s²)
+ * @param yb [out] the base regressor, row-major DOF × NBASE
+ */
+void ur5_base_regressor(const double q[UR5_DOF], const double qd[UR5_DOF], const double qdd[UR5_DOF], double yb[UR5_DOF * UR5_NBASE]);
 
 #ifdef __cplusplus
 }

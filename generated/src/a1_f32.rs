@@ -23,10 +23,18557 @@ pub mod a1_f32 {
         "RL_thigh_joint",
         "RL_calf_joint",
     ];
+    /// Number of standard parameters: 10 per moving body, then 4 drive-train parameters per joint.
+    pub const NPARAMS: usize = 168;
+    /// Number of base parameters (independent combinations of the standard ones).
+    pub const NBASE: usize = 108;
+    /// The description's standard parameters: per moving body in joint order
+    /// [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
+    /// origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
+    /// then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
+    /// Names in order: FR_hip_joint.m, FR_hip_joint.mcx, FR_hip_joint.mcy, FR_hip_joint.mcz, FR_hip_joint.ixx, FR_hip_joint.ixy, FR_hip_joint.iyy, FR_hip_joint.ixz, FR_hip_joint.iyz, FR_hip_joint.izz, FR_thigh_joint.m, FR_thigh_joint.mcx, FR_thigh_joint.mcy, FR_thigh_joint.mcz, FR_thigh_joint.ixx, FR_thigh_joint.ixy, FR_thigh_joint.iyy, FR_thigh_joint.ixz, FR_thigh_joint.iyz, FR_thigh_joint.izz, FR_calf_joint.m, FR_calf_joint.mcx, FR_calf_joint.mcy, FR_calf_joint.mcz, FR_calf_joint.ixx, FR_calf_joint.ixy, FR_calf_joint.iyy, FR_calf_joint.ixz, FR_calf_joint.iyz, FR_calf_joint.izz, FL_hip_joint.m, FL_hip_joint.mcx, FL_hip_joint.mcy, FL_hip_joint.mcz, FL_hip_joint.ixx, FL_hip_joint.ixy, FL_hip_joint.iyy, FL_hip_joint.ixz, FL_hip_joint.iyz, FL_hip_joint.izz, FL_thigh_joint.m, FL_thigh_joint.mcx, FL_thigh_joint.mcy, FL_thigh_joint.mcz, FL_thigh_joint.ixx, FL_thigh_joint.ixy, FL_thigh_joint.iyy, FL_thigh_joint.ixz, FL_thigh_joint.iyz, FL_thigh_joint.izz, FL_calf_joint.m, FL_calf_joint.mcx, FL_calf_joint.mcy, FL_calf_joint.mcz, FL_calf_joint.ixx, FL_calf_joint.ixy, FL_calf_joint.iyy, FL_calf_joint.ixz, FL_calf_joint.iyz, FL_calf_joint.izz, RR_hip_joint.m, RR_hip_joint.mcx, RR_hip_joint.mcy, RR_hip_joint.mcz, RR_hip_joint.ixx, RR_hip_joint.ixy, RR_hip_joint.iyy, RR_hip_joint.ixz, RR_hip_joint.iyz, RR_hip_joint.izz, RR_thigh_joint.m, RR_thigh_joint.mcx, RR_thigh_joint.mcy, RR_thigh_joint.mcz, RR_thigh_joint.ixx, RR_thigh_joint.ixy, RR_thigh_joint.iyy, RR_thigh_joint.ixz, RR_thigh_joint.iyz, RR_thigh_joint.izz, RR_calf_joint.m, RR_calf_joint.mcx, RR_calf_joint.mcy, RR_calf_joint.mcz, RR_calf_joint.ixx, RR_calf_joint.ixy, RR_calf_joint.iyy, RR_calf_joint.ixz, RR_calf_joint.iyz, RR_calf_joint.izz, RL_hip_joint.m, RL_hip_joint.mcx, RL_hip_joint.mcy, RL_hip_joint.mcz, RL_hip_joint.ixx, RL_hip_joint.ixy, RL_hip_joint.iyy, RL_hip_joint.ixz, RL_hip_joint.iyz, RL_hip_joint.izz, RL_thigh_joint.m, RL_thigh_joint.mcx, RL_thigh_joint.mcy, RL_thigh_joint.mcz, RL_thigh_joint.ixx, RL_thigh_joint.ixy, RL_thigh_joint.iyy, RL_thigh_joint.ixz, RL_thigh_joint.iyz, RL_thigh_joint.izz, RL_calf_joint.m, RL_calf_joint.mcx, RL_calf_joint.mcy, RL_calf_joint.mcz, RL_calf_joint.ixx, RL_calf_joint.ixy, RL_calf_joint.iyy, RL_calf_joint.ixz, RL_calf_joint.iyz, RL_calf_joint.izz, FR_hip_joint.armature, FR_hip_joint.viscous, FR_hip_joint.coulomb, FR_hip_joint.offset, FR_thigh_joint.armature, FR_thigh_joint.viscous, FR_thigh_joint.coulomb, FR_thigh_joint.offset, FR_calf_joint.armature, FR_calf_joint.viscous, FR_calf_joint.coulomb, FR_calf_joint.offset, FL_hip_joint.armature, FL_hip_joint.viscous, FL_hip_joint.coulomb, FL_hip_joint.offset, FL_thigh_joint.armature, FL_thigh_joint.viscous, FL_thigh_joint.coulomb, FL_thigh_joint.offset, FL_calf_joint.armature, FL_calf_joint.viscous, FL_calf_joint.coulomb, FL_calf_joint.offset, RR_hip_joint.armature, RR_hip_joint.viscous, RR_hip_joint.coulomb, RR_hip_joint.offset, RR_thigh_joint.armature, RR_thigh_joint.viscous, RR_thigh_joint.coulomb, RR_thigh_joint.offset, RR_calf_joint.armature, RR_calf_joint.viscous, RR_calf_joint.coulomb, RR_calf_joint.offset, RL_hip_joint.armature, RL_hip_joint.viscous, RL_hip_joint.coulomb, RL_hip_joint.offset, RL_thigh_joint.armature, RL_thigh_joint.viscous, RL_thigh_joint.coulomb, RL_thigh_joint.offset, RL_calf_joint.armature, RL_calf_joint.viscous, RL_calf_joint.coulomb, RL_calf_joint.offset.
+    pub const PARAMS: [f32; NPARAMS] = [
+        0.696,
+        -0.002304456,
+        -0.00044196,
+        2.1576e-5,
+        0.00046952732,
+        7.94567e-6,
+        0.0008151207,
+        -2.7056186e-7,
+        4.7970076e-7,
+        0.0005608397,
+        1.013,
+        -0.003279081,
+        0.02261725,
+        -0.027681237,
+        0.0067904578,
+        6.838704e-5,
+        0.005906371,
+        0.00025426483,
+        0.000595591,
+        0.0018833778,
+        0.226,
+        0.00106821,
+        0.0,
+        -0.029826408,
+        0.007321914,
+        -1.5521997e-20,
+        0.007344838,
+        -2.6450065e-5,
+        -7.080066e-23,
+        4.8899932e-5,
+        0.696,
+        -0.002304456,
+        0.00044196,
+        2.1576e-5,
+        0.00046952732,
+        -7.94567e-6,
+        0.0008151207,
+        -2.7056186e-7,
+        -4.7970076e-7,
+        0.0005608397,
+        1.013,
+        -0.003279081,
+        -0.02261725,
+        -0.027681237,
+        0.0067904578,
+        -6.838704e-5,
+        0.005906371,
+        0.00025426483,
+        -0.000595591,
+        0.0018833778,
+        0.226,
+        0.00106821,
+        0.0,
+        -0.029826408,
+        0.007321914,
+        1.5521997e-20,
+        0.007344838,
+        -2.6450065e-5,
+        7.080066e-23,
+        4.8899932e-5,
+        0.696,
+        0.002304456,
+        -0.00044196,
+        2.1576e-5,
+        0.00046952732,
+        -7.94567e-6,
+        0.0008151207,
+        2.7056186e-7,
+        4.7970076e-7,
+        0.0005608397,
+        1.013,
+        -0.003279081,
+        0.02261725,
+        -0.027681237,
+        0.0067904578,
+        6.838704e-5,
+        0.005906371,
+        0.00025426483,
+        0.000595591,
+        0.0018833778,
+        0.226,
+        0.00106821,
+        0.0,
+        -0.029826408,
+        0.007321914,
+        -1.5521997e-20,
+        0.007344838,
+        -2.6450065e-5,
+        -7.080066e-23,
+        4.8899932e-5,
+        0.696,
+        0.002304456,
+        0.00044196,
+        2.1576e-5,
+        0.00046952732,
+        7.94567e-6,
+        0.0008151207,
+        2.7056186e-7,
+        -4.7970076e-7,
+        0.0005608397,
+        1.013,
+        -0.003279081,
+        -0.02261725,
+        -0.027681237,
+        0.0067904578,
+        -6.838704e-5,
+        0.005906371,
+        0.00025426483,
+        -0.000595591,
+        0.0018833778,
+        0.226,
+        0.00106821,
+        0.0,
+        -0.029826408,
+        0.007321914,
+        1.5521997e-20,
+        0.007344838,
+        -2.6450065e-5,
+        7.080066e-23,
+        4.8899932e-5,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+    ];
+    /// The description's base parameters, base_params = base_map * params (the theta argument of
+    /// the run-time-parameter variants).
+    pub const BASE_PARAMS: [f32; NBASE] = [
+        -0.08165291,
+        2.1576e-5,
+        0.007311957,
+        -0.003279081,
+        -0.07288124,
+        0.01394708,
+        6.838704e-5,
+        0.014946371,
+        0.00025426483,
+        0.000595591,
+        0.00106821,
+        -0.029826408,
+        0.007273014,
+        -1.5521997e-20,
+        0.007344838,
+        -2.6450065e-5,
+        -7.080066e-23,
+        0.08165291,
+        2.1576e-5,
+        0.007311957,
+        -0.003279081,
+        -0.07288124,
+        0.01394708,
+        -6.838704e-5,
+        0.014946371,
+        0.00025426483,
+        -0.000595591,
+        0.00106821,
+        -0.029826408,
+        0.007273014,
+        1.5521997e-20,
+        0.007344838,
+        -2.6450065e-5,
+        7.080066e-23,
+        -0.08165291,
+        2.1576e-5,
+        0.007311957,
+        -0.003279081,
+        -0.07288124,
+        0.01394708,
+        6.838704e-5,
+        0.014946371,
+        0.00025426483,
+        0.000595591,
+        0.00106821,
+        -0.029826408,
+        0.007273014,
+        -1.5521997e-20,
+        0.007344838,
+        -2.6450065e-5,
+        -7.080066e-23,
+        0.08165291,
+        2.1576e-5,
+        0.007311957,
+        -0.003279081,
+        -0.07288124,
+        0.01394708,
+        -6.838704e-5,
+        0.014946371,
+        0.00025426483,
+        -0.000595591,
+        0.00106821,
+        -0.029826408,
+        0.007273014,
+        1.5521997e-20,
+        0.007344838,
+        -2.6450065e-5,
+        7.080066e-23,
+        0.01,
+        0.2,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+        0.0,
+        0.01,
+        0.2,
+        0.0,
+    ];
+    /// The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.
+    /// Each base parameter combines standard ones as follows:
+    ///   theta[0] = FR_hip_joint.mcy - 8.380000e-2 * FR_thigh_joint.m + FR_thigh_joint.mcy - 8.380000e-2 * FR_calf_joint.m + FR_calf_joint.mcy
+    ///   theta[1] = FR_hip_joint.mcz
+    ///   theta[2] = FR_hip_joint.ixx + 7.022440e-3 * FR_thigh_joint.m - 1.676000e-1 * FR_thigh_joint.mcy + FR_thigh_joint.izz + 7.022440e-3 * FR_calf_joint.m - 1.676000e-1 * FR_calf_joint.mcy + FR_calf_joint.izz + FR_hip_joint.armature
+    ///   theta[3] = FR_thigh_joint.mcx
+    ///   theta[4] = FR_thigh_joint.mcz - 2.000000e-1 * FR_calf_joint.m
+    ///   theta[5] = FR_thigh_joint.ixx - FR_thigh_joint.izz + 4.000000e-2 * FR_calf_joint.m
+    ///   theta[6] = FR_thigh_joint.ixy
+    ///   theta[7] = FR_thigh_joint.iyy + 4.000000e-2 * FR_calf_joint.m + FR_thigh_joint.armature
+    ///   theta[8] = FR_thigh_joint.ixz
+    ///   theta[9] = FR_thigh_joint.iyz + 2.000000e-1 * FR_calf_joint.mcy
+    ///   theta[10] = FR_calf_joint.mcx
+    ///   theta[11] = FR_calf_joint.mcz
+    ///   theta[12] = FR_calf_joint.ixx - FR_calf_joint.izz
+    ///   theta[13] = FR_calf_joint.ixy
+    ///   theta[14] = FR_calf_joint.iyy
+    ///   theta[15] = FR_calf_joint.ixz
+    ///   theta[16] = FR_calf_joint.iyz
+    ///   theta[17] = FL_hip_joint.mcy + 8.380000e-2 * FL_thigh_joint.m + FL_thigh_joint.mcy + 8.380000e-2 * FL_calf_joint.m + FL_calf_joint.mcy
+    ///   theta[18] = FL_hip_joint.mcz
+    ///   theta[19] = FL_hip_joint.ixx + 7.022440e-3 * FL_thigh_joint.m + 1.676000e-1 * FL_thigh_joint.mcy + FL_thigh_joint.izz + 7.022440e-3 * FL_calf_joint.m + 1.676000e-1 * FL_calf_joint.mcy + FL_calf_joint.izz + FL_hip_joint.armature
+    ///   theta[20] = FL_thigh_joint.mcx
+    ///   theta[21] = FL_thigh_joint.mcz - 2.000000e-1 * FL_calf_joint.m
+    ///   theta[22] = FL_thigh_joint.ixx - FL_thigh_joint.izz + 4.000000e-2 * FL_calf_joint.m
+    ///   theta[23] = FL_thigh_joint.ixy
+    ///   theta[24] = FL_thigh_joint.iyy + 4.000000e-2 * FL_calf_joint.m + FL_thigh_joint.armature
+    ///   theta[25] = FL_thigh_joint.ixz
+    ///   theta[26] = FL_thigh_joint.iyz + 2.000000e-1 * FL_calf_joint.mcy
+    ///   theta[27] = FL_calf_joint.mcx
+    ///   theta[28] = FL_calf_joint.mcz
+    ///   theta[29] = FL_calf_joint.ixx - FL_calf_joint.izz
+    ///   theta[30] = FL_calf_joint.ixy
+    ///   theta[31] = FL_calf_joint.iyy
+    ///   theta[32] = FL_calf_joint.ixz
+    ///   theta[33] = FL_calf_joint.iyz
+    ///   theta[34] = RR_hip_joint.mcy - 8.380000e-2 * RR_thigh_joint.m + RR_thigh_joint.mcy - 8.380000e-2 * RR_calf_joint.m + RR_calf_joint.mcy
+    ///   theta[35] = RR_hip_joint.mcz
+    ///   theta[36] = RR_hip_joint.ixx + 7.022440e-3 * RR_thigh_joint.m - 1.676000e-1 * RR_thigh_joint.mcy + RR_thigh_joint.izz + 7.022440e-3 * RR_calf_joint.m - 1.676000e-1 * RR_calf_joint.mcy + RR_calf_joint.izz + RR_hip_joint.armature
+    ///   theta[37] = RR_thigh_joint.mcx
+    ///   theta[38] = RR_thigh_joint.mcz - 2.000000e-1 * RR_calf_joint.m
+    ///   theta[39] = RR_thigh_joint.ixx - RR_thigh_joint.izz + 4.000000e-2 * RR_calf_joint.m
+    ///   theta[40] = RR_thigh_joint.ixy
+    ///   theta[41] = RR_thigh_joint.iyy + 4.000000e-2 * RR_calf_joint.m + RR_thigh_joint.armature
+    ///   theta[42] = RR_thigh_joint.ixz
+    ///   theta[43] = RR_thigh_joint.iyz + 2.000000e-1 * RR_calf_joint.mcy
+    ///   theta[44] = RR_calf_joint.mcx
+    ///   theta[45] = RR_calf_joint.mcz
+    ///   theta[46] = RR_calf_joint.ixx - RR_calf_joint.izz
+    ///   theta[47] = RR_calf_joint.ixy
+    ///   theta[48] = RR_calf_joint.iyy
+    ///   theta[49] = RR_calf_joint.ixz
+    ///   theta[50] = RR_calf_joint.iyz
+    ///   theta[51] = RL_hip_joint.mcy + 8.380000e-2 * RL_thigh_joint.m + RL_thigh_joint.mcy + 8.380000e-2 * RL_calf_joint.m + RL_calf_joint.mcy
+    ///   theta[52] = RL_hip_joint.mcz
+    ///   theta[53] = RL_hip_joint.ixx + 7.022440e-3 * RL_thigh_joint.m + 1.676000e-1 * RL_thigh_joint.mcy + RL_thigh_joint.izz + 7.022440e-3 * RL_calf_joint.m + 1.676000e-1 * RL_calf_joint.mcy + RL_calf_joint.izz + RL_hip_joint.armature
+    ///   theta[54] = RL_thigh_joint.mcx
+    ///   theta[55] = RL_thigh_joint.mcz - 2.000000e-1 * RL_calf_joint.m
+    ///   theta[56] = RL_thigh_joint.ixx - RL_thigh_joint.izz + 4.000000e-2 * RL_calf_joint.m
+    ///   theta[57] = RL_thigh_joint.ixy
+    ///   theta[58] = RL_thigh_joint.iyy + 4.000000e-2 * RL_calf_joint.m + RL_thigh_joint.armature
+    ///   theta[59] = RL_thigh_joint.ixz
+    ///   theta[60] = RL_thigh_joint.iyz + 2.000000e-1 * RL_calf_joint.mcy
+    ///   theta[61] = RL_calf_joint.mcx
+    ///   theta[62] = RL_calf_joint.mcz
+    ///   theta[63] = RL_calf_joint.ixx - RL_calf_joint.izz
+    ///   theta[64] = RL_calf_joint.ixy
+    ///   theta[65] = RL_calf_joint.iyy
+    ///   theta[66] = RL_calf_joint.ixz
+    ///   theta[67] = RL_calf_joint.iyz
+    ///   theta[68] = FR_hip_joint.viscous
+    ///   theta[69] = FR_hip_joint.coulomb
+    ///   theta[70] = FR_hip_joint.offset
+    ///   theta[71] = FR_thigh_joint.viscous
+    ///   theta[72] = FR_thigh_joint.coulomb
+    ///   theta[73] = FR_thigh_joint.offset
+    ///   theta[74] = FR_calf_joint.armature
+    ///   theta[75] = FR_calf_joint.viscous
+    ///   theta[76] = FR_calf_joint.coulomb
+    ///   theta[77] = FR_calf_joint.offset
+    ///   theta[78] = FL_hip_joint.viscous
+    ///   theta[79] = FL_hip_joint.coulomb
+    ///   theta[80] = FL_hip_joint.offset
+    ///   theta[81] = FL_thigh_joint.viscous
+    ///   theta[82] = FL_thigh_joint.coulomb
+    ///   theta[83] = FL_thigh_joint.offset
+    ///   theta[84] = FL_calf_joint.armature
+    ///   theta[85] = FL_calf_joint.viscous
+    ///   theta[86] = FL_calf_joint.coulomb
+    ///   theta[87] = FL_calf_joint.offset
+    ///   theta[88] = RR_hip_joint.viscous
+    ///   theta[89] = RR_hip_joint.coulomb
+    ///   theta[90] = RR_hip_joint.offset
+    ///   theta[91] = RR_thigh_joint.viscous
+    ///   theta[92] = RR_thigh_joint.coulomb
+    ///   theta[93] = RR_thigh_joint.offset
+    ///   theta[94] = RR_calf_joint.armature
+    ///   theta[95] = RR_calf_joint.viscous
+    ///   theta[96] = RR_calf_joint.coulomb
+    ///   theta[97] = RR_calf_joint.offset
+    ///   theta[98] = RL_hip_joint.viscous
+    ///   theta[99] = RL_hip_joint.coulomb
+    ///   theta[100] = RL_hip_joint.offset
+    ///   theta[101] = RL_thigh_joint.viscous
+    ///   theta[102] = RL_thigh_joint.coulomb
+    ///   theta[103] = RL_thigh_joint.offset
+    ///   theta[104] = RL_calf_joint.armature
+    ///   theta[105] = RL_calf_joint.viscous
+    ///   theta[106] = RL_calf_joint.coulomb
+    ///   theta[107] = RL_calf_joint.offset
+    pub const BASE_MAP: [f32; NBASE * NPARAMS] = [
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -0.0838,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -0.0838,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.00702244,
+        0.0,
+        -0.1676,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.00702244,
+        0.0,
+        -0.1676,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -0.2,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -1.0,
+        0.04,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.04,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.2,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0838,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0838,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.00702244,
+        0.0,
+        0.1676,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.00702244,
+        0.0,
+        0.1676,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -0.2,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -1.0,
+        0.04,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.04,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.2,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -0.0838,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -0.0838,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.00702244,
+        0.0,
+        -0.1676,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.00702244,
+        0.0,
+        -0.1676,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -0.2,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -1.0,
+        0.04,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.04,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.2,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0838,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0838,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.00702244,
+        0.0,
+        0.1676,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.00702244,
+        0.0,
+        0.1676,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -0.2,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -1.0,
+        0.04,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.04,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.2,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+    ];
     /// This robot, as a type implementing the runtime's traits.
     #[derive(Clone, Copy, Debug, Default)]
     pub struct A1F32;
-    /// Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm).
+    /// Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm), with the drive train's armature on the diagonal.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `m` (out): mass matrix M(q) (kg m², kg m or kg), symmetric
@@ -2624,14 +21171,14 @@ pub mod a1_f32 {
         t0 *= 0.5;
         c[11][10] = t0;
     }
-    /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (recursive Newton–Euler).
+    /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇) (recursive Newton–Euler; τ_f the drive train's friction).
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)
     /// * `qdd`: joint accelerations (rad/s² or m/s²)
     /// * `tau` (out): joint torques/forces (N m or N)
     ///
-    /// Operations: 268 add/sub, 372 mul, 0 div, 0 neg, 24 sin/cos, 0 sqrt.
+    /// Operations: 292 add/sub, 408 mul, 0 div, 0 neg, 24 sin/cos, 0 sqrt, 12 tanh.
     #[allow(clippy::approx_constant, clippy::excessive_precision)]
     pub fn inverse_dynamics(
         q: &[f32; DOF],
@@ -2703,615 +21250,687 @@ pub mod a1_f32 {
         let mut t27 = 0.07288124 * t21;
         let mut t28 = 0.003279081 * t24;
         t27 += t28;
-        t28 = 0.028520843 * qdd[0];
-        t2 = t28 - t2;
-        t28 = qd[0] * s1;
-        let mut t29 = qd[0] * c1;
-        let mut t30 = qdd[0] * s1;
-        let mut t31 = qdd[0] * c1;
-        let mut t32 = qd[1] * t29;
-        let mut t33 = qd[1] * t28;
-        t30 += t32;
-        t31 = t33 - t31;
-        t32 = t29 * t29;
-        let mut t34 = qd[1] * qd[1];
-        let mut t35 = t28 * t29;
-        t32 += t34;
-        t34 = qdd[1] + t35;
-        t33 += t31;
-        t35 = 0.01394708 * t28;
-        let mut t36 = 0.00025426483 * t29;
-        t35 -= t36;
-        t36 = 0.0055118566 * qd[1];
-        t35 += t36;
-        t36 = 0.00025426483 * t28;
-        let mut t37 = 0.00020639994 * qd[1];
-        t36 = t37 - t36;
-        t37 = 0.0055118566 * t28;
-        let mut t38 = 0.00020639994 * t29;
-        t37 += t38;
-        t38 = 0.014946371 * qd[1];
-        t37 = t38 - t37;
-        t38 = 0.01394708 * t30;
-        let mut t39 = 0.00025426483 * t31;
-        t38 += t39;
-        t39 = 0.0055118566 * qdd[1];
-        t38 += t39;
-        t39 = 0.00025426483 * t30;
-        let mut t40 = 0.00020639994 * qdd[1];
-        t39 = t40 - t39;
-        t40 = 0.0055118566 * t30;
-        let mut t41 = 0.00020639994 * t31;
-        t40 = t41 - t40;
-        t41 = 0.014946371 * qdd[1];
-        t40 += t41;
-        t41 = t29 * t37;
-        let mut t42 = qd[1] * t36;
-        t41 += t42;
-        t42 = qd[1] * t35;
-        t37 *= t28;
-        t37 += t42;
-        t36 *= t28;
-        t35 *= t29;
-        t35 -= t36;
-        t36 = t38 - t41;
-        t37 += t39;
-        t35 += t40;
-        t4 += t36;
-        t5 = t37 - t5;
-        t6 += t35;
-        t32 *= 0.2;
-        t34 *= 0.2;
-        t33 *= 0.2;
-        t3 += t32;
-        t0 += t34;
-        t1 -= t33;
-        t32 = ca0 * t28;
-        t33 = sa0 * t29;
-        t32 += t33;
-        t29 *= ca0;
-        t28 *= sa0;
-        t28 -= t29;
-        t29 = qd[1] + qd[2];
-        t33 = ca0 * t30;
-        t34 = sa0 * t31;
-        t33 = t34 - t33;
-        t31 *= ca0;
-        t30 *= sa0;
+        t28 = 100.0 * qd[0];
+        t28 = ::armgen_runtime::math::tanhf(t28);
+        t28 *= 0.2;
+        let mut t29 = 0.01 * qd[0];
+        t28 += t29;
+        t29 = 100.0 * qd[1];
+        t29 = ::armgen_runtime::math::tanhf(t29);
+        t29 *= 0.2;
+        let mut t30 = 0.01 * qd[1];
+        t29 += t30;
+        t30 = 100.0 * qd[2];
+        t30 = ::armgen_runtime::math::tanhf(t30);
+        t30 *= 0.2;
+        let mut t31 = 0.01 * qd[2];
         t30 += t31;
-        t31 = qdd[1] + qdd[2];
-        t34 = qd[2] * t28;
-        t35 = qd[2] * t32;
+        t31 = 100.0 * qd[3];
+        t31 = ::armgen_runtime::math::tanhf(t31);
+        t31 *= 0.2;
+        let mut t32 = 0.01 * qd[3];
+        t31 += t32;
+        t32 = 100.0 * qd[4];
+        t32 = ::armgen_runtime::math::tanhf(t32);
+        t32 *= 0.2;
+        let mut t33 = 0.01 * qd[4];
+        t32 += t33;
+        t33 = 100.0 * qd[5];
+        t33 = ::armgen_runtime::math::tanhf(t33);
+        t33 *= 0.2;
+        let mut t34 = 0.01 * qd[5];
         t33 += t34;
-        t30 += t35;
+        t34 = 100.0 * qd[6];
+        t34 = ::armgen_runtime::math::tanhf(t34);
+        t34 *= 0.2;
+        let mut t35 = 0.01 * qd[6];
+        t34 += t35;
+        t35 = 100.0 * qd[7];
+        t35 = ::armgen_runtime::math::tanhf(t35);
+        t35 *= 0.2;
+        let mut t36 = 0.01 * qd[7];
+        t35 += t36;
+        t36 = 100.0 * qd[8];
+        t36 = ::armgen_runtime::math::tanhf(t36);
+        t36 *= 0.2;
+        let mut t37 = 0.01 * qd[8];
+        t36 += t37;
+        t37 = 100.0 * qd[9];
+        t37 = ::armgen_runtime::math::tanhf(t37);
+        t37 *= 0.2;
+        let mut t38 = 0.01 * qd[9];
+        t37 += t38;
+        t38 = 100.0 * qd[10];
+        t38 = ::armgen_runtime::math::tanhf(t38);
+        t38 *= 0.2;
+        let mut t39 = 0.01 * qd[10];
+        t38 += t39;
+        t39 = 100.0 * qd[11];
+        t39 = ::armgen_runtime::math::tanhf(t39);
+        t39 *= 0.2;
+        let mut t40 = 0.01 * qd[11];
+        t39 += t40;
+        t40 = 0.028520843 * qdd[0];
+        t2 = t40 - t2;
+        t40 = qd[0] * s1;
+        let mut t41 = qd[0] * c1;
+        let mut t42 = qdd[0] * s1;
+        let mut t43 = qdd[0] * c1;
+        let mut t44 = qd[1] * t41;
+        let mut t45 = qd[1] * t40;
+        t42 += t44;
+        t43 = t45 - t43;
+        t44 = t41 * t41;
+        let mut t46 = qd[1] * qd[1];
+        let mut t47 = t40 * t41;
+        t44 += t46;
+        t46 = qdd[1] + t47;
+        t45 += t43;
+        t47 = 0.01394708 * t40;
+        let mut t48 = 0.00025426483 * t41;
+        t47 -= t48;
+        t48 = 0.0055118566 * qd[1];
+        t47 += t48;
+        t48 = 0.00025426483 * t40;
+        let mut t49 = 0.00020639994 * qd[1];
+        t48 = t49 - t48;
+        t49 = 0.0055118566 * t40;
+        let mut t50 = 0.00020639994 * t41;
+        t49 += t50;
+        t50 = 0.014946371 * qd[1];
+        t49 = t50 - t49;
+        t50 = 0.01394708 * t42;
+        let mut t51 = 0.00025426483 * t43;
+        t50 += t51;
+        t51 = 0.0055118566 * qdd[1];
+        t50 += t51;
+        t51 = 0.00025426483 * t42;
+        let mut t52 = 0.00020639994 * qdd[1];
+        t51 = t52 - t51;
+        t52 = 0.0055118566 * t42;
+        let mut t53 = 0.00020639994 * t43;
+        t52 = t53 - t52;
+        t53 = 0.014946371 * qdd[1];
+        t52 += t53;
+        t53 = t41 * t49;
+        let mut t54 = qd[1] * t48;
+        t53 += t54;
+        t54 = qd[1] * t47;
+        t49 *= t40;
+        t49 += t54;
+        t48 *= t40;
+        t47 *= t41;
+        t47 -= t48;
+        t48 = t50 - t53;
+        t49 += t51;
+        t47 += t52;
+        t4 += t48;
+        t5 = t49 - t5;
+        t6 += t47;
+        t44 *= 0.2;
+        t46 *= 0.2;
+        t45 *= 0.2;
+        t3 += t44;
+        t0 += t46;
+        t1 -= t45;
+        t44 = ca0 * t40;
+        t45 = sa0 * t41;
+        t44 += t45;
+        t41 *= ca0;
+        t40 *= sa0;
+        t40 -= t41;
+        t41 = qd[1] + qd[2];
+        t45 = ca0 * t42;
+        t46 = sa0 * t43;
+        t45 = t46 - t45;
+        t43 *= ca0;
+        t42 *= sa0;
+        t42 += t43;
+        t43 = qdd[1] + qdd[2];
+        t46 = qd[2] * t40;
+        t47 = qd[2] * t44;
+        t45 += t46;
+        t42 += t47;
         t0 *= ca0;
         t3 *= sa0;
         t0 += t3;
-        t3 = t28 * t28;
-        t34 = t29 * t29;
-        t35 = t32 * t28;
-        t36 = t32 * t29;
-        t3 += t34;
-        t34 = t31 - t35;
-        t35 = t30 + t36;
+        t3 = t40 * t40;
+        t46 = t41 * t41;
+        t47 = t44 * t40;
+        t48 = t44 * t41;
+        t3 += t46;
+        t46 = t43 - t47;
+        t47 = t42 + t48;
         t3 *= 0.02984553;
-        t34 *= 0.02984553;
-        t36 = 0.0072505963 * t32;
-        t37 = 0.00028652608 * t28;
-        t36 -= t37;
-        t37 = 0.0025010554 * t29;
-        t36 += t37;
-        t37 = 0.00028652608 * t32;
-        t38 = 0.0025010554 * t32;
-        t39 = 0.007344838 * t29;
-        t38 = t39 - t38;
-        t39 = 0.0072505963 * t33;
-        t30 *= 0.00028652608;
-        t30 += t39;
-        t39 = 0.0025010554 * t31;
-        t30 = t39 - t30;
-        t39 = 0.00028652608 * t33;
-        t33 *= 0.0025010554;
-        t31 *= 0.007344838;
-        t31 += t33;
-        t33 = t28 * t38;
-        t40 = t29 * t37;
-        t33 -= t40;
-        t29 *= t36;
-        t38 *= t32;
-        t29 += t38;
-        t32 *= t37;
-        t28 *= t36;
-        t28 += t32;
-        t30 += t33;
-        t29 -= t39;
-        t28 = t31 - t28;
+        t46 *= 0.02984553;
+        t48 = 0.0072505963 * t44;
+        t49 = 0.00028652608 * t40;
+        t48 -= t49;
+        t49 = 0.0025010554 * t41;
+        t48 += t49;
+        t49 = 0.00028652608 * t44;
+        t50 = 0.0025010554 * t44;
+        t51 = 0.007344838 * t41;
+        t50 = t51 - t50;
+        t51 = 0.0072505963 * t45;
+        t42 *= 0.00028652608;
+        t42 += t51;
+        t51 = 0.0025010554 * t43;
+        t42 = t51 - t42;
+        t51 = 0.00028652608 * t45;
+        t45 *= 0.0025010554;
+        t43 *= 0.007344838;
+        t43 += t45;
+        t45 = t40 * t50;
+        t52 = t41 * t49;
+        t45 -= t52;
+        t41 *= t48;
+        t50 *= t44;
+        t41 += t50;
+        t44 *= t49;
+        t40 *= t48;
+        t40 += t44;
+        t42 += t45;
+        t41 -= t51;
+        t40 = t43 - t40;
         t1 *= 0.02984553;
         t0 *= 0.02984553;
-        t1 = t29 - t1;
-        t0 += t28;
-        tau[2] = t0;
-        t28 = 0.028520843 * qdd[3];
-        t9 += t28;
-        t28 = qd[3] * s4;
-        t29 = qd[3] * c4;
-        t31 = qdd[3] * s4;
-        t32 = qdd[3] * c4;
-        t33 = qd[4] * t29;
-        t36 = qd[4] * t28;
-        t31 += t33;
-        t32 = t36 - t32;
-        t33 = t29 * t29;
-        t37 = qd[4] * qd[4];
-        t38 = t28 * t29;
-        t33 += t37;
-        t37 = qdd[4] + t38;
-        t36 += t32;
-        t38 = 0.01394708 * t28;
-        t39 = 0.00025426483 * t29;
-        t38 -= t39;
-        t39 = 0.0055118566 * qd[4];
-        t38 -= t39;
-        t39 = 0.00025426483 * t28;
-        t40 = 0.00020639994 * qd[4];
-        t39 += t40;
-        t40 = 0.0055118566 * t28;
-        t41 = 0.00020639994 * t29;
-        t40 += t41;
-        t41 = 0.014946371 * qd[4];
-        t40 += t41;
-        t41 = 0.01394708 * t31;
-        t42 = 0.00025426483 * t32;
-        t41 += t42;
-        t42 = 0.0055118566 * qdd[4];
-        t41 -= t42;
-        t42 = 0.00025426483 * t31;
-        let mut t43 = 0.00020639994 * qdd[4];
-        t42 += t43;
-        t43 = 0.0055118566 * t31;
-        let mut t44 = 0.00020639994 * t32;
-        t43 -= t44;
-        t44 = 0.014946371 * qdd[4];
+        t1 = t41 - t1;
+        t0 += t40;
+        t40 = 0.028520843 * qdd[3];
+        t9 += t40;
+        t40 = qd[3] * s4;
+        t41 = qd[3] * c4;
+        t43 = qdd[3] * s4;
+        t44 = qdd[3] * c4;
+        t45 = qd[4] * t41;
+        t48 = qd[4] * t40;
+        t43 += t45;
+        t44 = t48 - t44;
+        t45 = t41 * t41;
+        t49 = qd[4] * qd[4];
+        t50 = t40 * t41;
+        t45 += t49;
+        t49 = qdd[4] + t50;
+        t48 += t44;
+        t50 = 0.01394708 * t40;
+        t51 = 0.00025426483 * t41;
+        t50 -= t51;
+        t51 = 0.0055118566 * qd[4];
+        t50 -= t51;
+        t51 = 0.00025426483 * t40;
+        t52 = 0.00020639994 * qd[4];
+        t51 += t52;
+        t52 = 0.0055118566 * t40;
+        t53 = 0.00020639994 * t41;
+        t52 += t53;
+        t53 = 0.014946371 * qd[4];
+        t52 += t53;
+        t53 = 0.01394708 * t43;
+        t54 = 0.00025426483 * t44;
+        t53 += t54;
+        t54 = 0.0055118566 * qdd[4];
+        t53 -= t54;
+        t54 = 0.00025426483 * t43;
+        let mut t55 = 0.00020639994 * qdd[4];
+        t54 += t55;
+        t55 = 0.0055118566 * t43;
+        let mut t56 = 0.00020639994 * t44;
+        t55 -= t56;
+        t56 = 0.014946371 * qdd[4];
+        t55 += t56;
+        t56 = t41 * t52;
+        let mut t57 = qd[4] * t51;
+        t56 = t57 - t56;
+        t57 = qd[4] * t50;
+        t52 *= t40;
+        t52 += t57;
+        t51 *= t40;
+        t50 *= t41;
+        t50 += t51;
+        t51 = t53 + t56;
+        t52 -= t54;
+        t50 += t55;
+        t11 += t51;
+        t12 = t52 - t12;
+        t13 += t50;
+        t45 *= 0.2;
+        t49 *= 0.2;
+        t48 *= 0.2;
+        t10 += t45;
+        t7 += t49;
+        t8 -= t48;
+        t45 = ca1 * t40;
+        t48 = sa1 * t41;
+        t45 += t48;
+        t41 *= ca1;
+        t40 *= sa1;
+        t40 -= t41;
+        t41 = qd[4] + qd[5];
+        t48 = ca1 * t43;
+        t49 = sa1 * t44;
+        t48 = t49 - t48;
+        t44 *= ca1;
+        t43 *= sa1;
         t43 += t44;
-        t44 = t29 * t40;
-        let mut t45 = qd[4] * t39;
-        t44 = t45 - t44;
-        t45 = qd[4] * t38;
-        t40 *= t28;
-        t40 += t45;
-        t39 *= t28;
-        t38 *= t29;
-        t38 += t39;
-        t39 = t41 + t44;
-        t40 -= t42;
-        t38 += t43;
-        t11 += t39;
-        t12 = t40 - t12;
-        t13 += t38;
-        t33 *= 0.2;
-        t37 *= 0.2;
-        t36 *= 0.2;
-        t10 += t33;
-        t7 += t37;
-        t8 -= t36;
-        t33 = ca1 * t28;
-        t36 = sa1 * t29;
-        t33 += t36;
-        t29 *= ca1;
-        t28 *= sa1;
-        t28 -= t29;
-        t29 = qd[4] + qd[5];
-        t36 = ca1 * t31;
-        t37 = sa1 * t32;
-        t36 = t37 - t36;
-        t32 *= ca1;
-        t31 *= sa1;
-        t31 += t32;
-        t32 = qdd[4] + qdd[5];
-        t37 = qd[5] * t28;
-        t38 = qd[5] * t33;
-        t36 += t37;
-        t31 += t38;
+        t44 = qdd[4] + qdd[5];
+        t49 = qd[5] * t40;
+        t50 = qd[5] * t45;
+        t48 += t49;
+        t43 += t50;
         t7 *= ca1;
         t10 *= sa1;
         t7 += t10;
-        t10 = t28 * t28;
-        t37 = t29 * t29;
-        t38 = t33 * t28;
-        t39 = t33 * t29;
-        t10 += t37;
-        t37 = t32 - t38;
-        t38 = t31 + t39;
+        t10 = t40 * t40;
+        t49 = t41 * t41;
+        t50 = t45 * t40;
+        t51 = t45 * t41;
+        t10 += t49;
+        t49 = t44 - t50;
+        t50 = t43 + t51;
         t10 *= 0.02984553;
-        t37 *= 0.02984553;
-        t39 = 0.0072505963 * t33;
-        t40 = 0.00028652608 * t28;
-        t39 -= t40;
-        t40 = 0.0025010554 * t29;
-        t39 -= t40;
-        t40 = 0.00028652608 * t33;
-        t41 = 0.0025010554 * t33;
-        t42 = 0.007344838 * t29;
-        t41 += t42;
-        t42 = 0.0072505963 * t36;
-        t31 *= 0.00028652608;
-        t31 += t42;
-        t42 = 0.0025010554 * t32;
-        t31 += t42;
-        t42 = 0.00028652608 * t36;
-        t36 *= 0.0025010554;
-        t32 *= 0.007344838;
-        t32 -= t36;
-        t36 = t28 * t41;
-        t43 = t29 * t40;
-        t36 -= t43;
-        t29 *= t39;
-        t41 *= t33;
-        t29 += t41;
-        t33 *= t40;
-        t28 *= t39;
-        t28 += t33;
-        t31 = t36 - t31;
-        t29 -= t42;
-        t28 = t32 - t28;
+        t49 *= 0.02984553;
+        t51 = 0.0072505963 * t45;
+        t52 = 0.00028652608 * t40;
+        t51 -= t52;
+        t52 = 0.0025010554 * t41;
+        t51 -= t52;
+        t52 = 0.00028652608 * t45;
+        t53 = 0.0025010554 * t45;
+        t54 = 0.007344838 * t41;
+        t53 += t54;
+        t54 = 0.0072505963 * t48;
+        t43 *= 0.00028652608;
+        t43 += t54;
+        t54 = 0.0025010554 * t44;
+        t43 += t54;
+        t54 = 0.00028652608 * t48;
+        t48 *= 0.0025010554;
+        t44 *= 0.007344838;
+        t44 -= t48;
+        t48 = t40 * t53;
+        t55 = t41 * t52;
+        t48 -= t55;
+        t41 *= t51;
+        t53 *= t45;
+        t41 += t53;
+        t45 *= t52;
+        t40 *= t51;
+        t40 += t45;
+        t43 = t48 - t43;
+        t41 -= t54;
+        t40 = t44 - t40;
         t8 *= 0.02984553;
         t7 *= 0.02984553;
-        t8 = t29 - t8;
-        t7 += t28;
-        tau[5] = t7;
-        t28 = 0.028520843 * qdd[6];
-        t16 = t28 - t16;
-        t28 = qd[6] * s7;
-        t29 = qd[6] * c7;
-        t32 = qdd[6] * s7;
-        t33 = qdd[6] * c7;
-        t36 = qd[7] * t29;
-        t39 = qd[7] * t28;
-        t32 += t36;
-        t33 = t39 - t33;
-        t36 = t29 * t29;
-        t40 = qd[7] * qd[7];
-        t41 = t28 * t29;
-        t36 += t40;
-        t40 = qdd[7] + t41;
-        t39 += t33;
-        t41 = 0.01394708 * t28;
-        t42 = 0.00025426483 * t29;
-        t41 -= t42;
-        t42 = 0.0055118566 * qd[7];
-        t41 += t42;
-        t42 = 0.00025426483 * t28;
-        t43 = 0.00020639994 * qd[7];
-        t42 = t43 - t42;
-        t43 = 0.0055118566 * t28;
-        t44 = 0.00020639994 * t29;
-        t43 += t44;
-        t44 = 0.014946371 * qd[7];
-        t43 = t44 - t43;
-        t44 = 0.01394708 * t32;
-        t45 = 0.00025426483 * t33;
-        t44 += t45;
-        t45 = 0.0055118566 * qdd[7];
-        t44 += t45;
-        t45 = 0.00025426483 * t32;
-        let mut t46 = 0.00020639994 * qdd[7];
-        t45 = t46 - t45;
-        t46 = 0.0055118566 * t32;
-        let mut t47 = 0.00020639994 * t33;
-        t46 = t47 - t46;
-        t47 = 0.014946371 * qdd[7];
-        t46 += t47;
-        t47 = t29 * t43;
-        let mut t48 = qd[7] * t42;
-        t47 += t48;
+        t8 = t41 - t8;
+        t7 += t40;
+        t40 = 0.028520843 * qdd[6];
+        t16 = t40 - t16;
+        t40 = qd[6] * s7;
+        t41 = qd[6] * c7;
+        t44 = qdd[6] * s7;
+        t45 = qdd[6] * c7;
         t48 = qd[7] * t41;
-        t43 *= t28;
-        t43 += t48;
-        t42 *= t28;
-        t41 *= t29;
-        t41 -= t42;
-        t42 = t44 - t47;
-        t43 += t45;
-        t41 += t46;
-        t18 += t42;
-        t19 = t43 - t19;
-        t20 += t41;
-        t36 *= 0.2;
-        t40 *= 0.2;
-        t39 *= 0.2;
-        t17 += t36;
-        t14 += t40;
-        t15 -= t39;
-        t36 = ca2 * t28;
-        t39 = sa2 * t29;
-        t36 += t39;
-        t29 *= ca2;
-        t28 *= sa2;
-        t28 -= t29;
-        t29 = qd[7] + qd[8];
-        t39 = ca2 * t32;
-        t40 = sa2 * t33;
-        t39 = t40 - t39;
-        t33 *= ca2;
-        t32 *= sa2;
-        t32 += t33;
-        t33 = qdd[7] + qdd[8];
-        t40 = qd[8] * t28;
-        t41 = qd[8] * t36;
-        t39 += t40;
-        t32 += t41;
+        t51 = qd[7] * t40;
+        t44 += t48;
+        t45 = t51 - t45;
+        t48 = t41 * t41;
+        t52 = qd[7] * qd[7];
+        t53 = t40 * t41;
+        t48 += t52;
+        t52 = qdd[7] + t53;
+        t51 += t45;
+        t53 = 0.01394708 * t40;
+        t54 = 0.00025426483 * t41;
+        t53 -= t54;
+        t54 = 0.0055118566 * qd[7];
+        t53 += t54;
+        t54 = 0.00025426483 * t40;
+        t55 = 0.00020639994 * qd[7];
+        t54 = t55 - t54;
+        t55 = 0.0055118566 * t40;
+        t56 = 0.00020639994 * t41;
+        t55 += t56;
+        t56 = 0.014946371 * qd[7];
+        t55 = t56 - t55;
+        t56 = 0.01394708 * t44;
+        t57 = 0.00025426483 * t45;
+        t56 += t57;
+        t57 = 0.0055118566 * qdd[7];
+        t56 += t57;
+        t57 = 0.00025426483 * t44;
+        let mut t58 = 0.00020639994 * qdd[7];
+        t57 = t58 - t57;
+        t58 = 0.0055118566 * t44;
+        let mut t59 = 0.00020639994 * t45;
+        t58 = t59 - t58;
+        t59 = 0.014946371 * qdd[7];
+        t58 += t59;
+        t59 = t41 * t55;
+        let mut t60 = qd[7] * t54;
+        t59 += t60;
+        t60 = qd[7] * t53;
+        t55 *= t40;
+        t55 += t60;
+        t54 *= t40;
+        t53 *= t41;
+        t53 -= t54;
+        t54 = t56 - t59;
+        t55 += t57;
+        t53 += t58;
+        t18 += t54;
+        t19 = t55 - t19;
+        t20 += t53;
+        t48 *= 0.2;
+        t52 *= 0.2;
+        t51 *= 0.2;
+        t17 += t48;
+        t14 += t52;
+        t15 -= t51;
+        t48 = ca2 * t40;
+        t51 = sa2 * t41;
+        t48 += t51;
+        t41 *= ca2;
+        t40 *= sa2;
+        t40 -= t41;
+        t41 = qd[7] + qd[8];
+        t51 = ca2 * t44;
+        t52 = sa2 * t45;
+        t51 = t52 - t51;
+        t45 *= ca2;
+        t44 *= sa2;
+        t44 += t45;
+        t45 = qdd[7] + qdd[8];
+        t52 = qd[8] * t40;
+        t53 = qd[8] * t48;
+        t51 += t52;
+        t44 += t53;
         t14 *= ca2;
         t17 *= sa2;
         t14 += t17;
-        t17 = t28 * t28;
-        t40 = t29 * t29;
-        t41 = t36 * t28;
-        t42 = t36 * t29;
-        t17 += t40;
-        t40 = t33 - t41;
-        t41 = t32 + t42;
+        t17 = t40 * t40;
+        t52 = t41 * t41;
+        t53 = t48 * t40;
+        t54 = t48 * t41;
+        t17 += t52;
+        t52 = t45 - t53;
+        t53 = t44 + t54;
         t17 *= 0.02984553;
-        t40 *= 0.02984553;
-        t42 = 0.0072505963 * t36;
-        t43 = 0.00028652608 * t28;
-        t42 -= t43;
-        t43 = 0.0025010554 * t29;
-        t42 += t43;
-        t43 = 0.00028652608 * t36;
-        t44 = 0.0025010554 * t36;
-        t45 = 0.007344838 * t29;
-        t44 = t45 - t44;
-        t45 = 0.0072505963 * t39;
-        t32 *= 0.00028652608;
-        t32 += t45;
-        t45 = 0.0025010554 * t33;
-        t32 = t45 - t32;
-        t45 = 0.00028652608 * t39;
-        t39 *= 0.0025010554;
-        t33 *= 0.007344838;
-        t33 += t39;
-        t39 = t28 * t44;
-        t46 = t29 * t43;
-        t39 -= t46;
-        t29 *= t42;
-        t44 *= t36;
-        t29 += t44;
-        t36 *= t43;
-        t28 *= t42;
-        t28 += t36;
-        t32 += t39;
-        t29 -= t45;
-        t28 = t33 - t28;
+        t52 *= 0.02984553;
+        t54 = 0.0072505963 * t48;
+        t55 = 0.00028652608 * t40;
+        t54 -= t55;
+        t55 = 0.0025010554 * t41;
+        t54 += t55;
+        t55 = 0.00028652608 * t48;
+        t56 = 0.0025010554 * t48;
+        t57 = 0.007344838 * t41;
+        t56 = t57 - t56;
+        t57 = 0.0072505963 * t51;
+        t44 *= 0.00028652608;
+        t44 += t57;
+        t57 = 0.0025010554 * t45;
+        t44 = t57 - t44;
+        t57 = 0.00028652608 * t51;
+        t51 *= 0.0025010554;
+        t45 *= 0.007344838;
+        t45 += t51;
+        t51 = t40 * t56;
+        t58 = t41 * t55;
+        t51 -= t58;
+        t41 *= t54;
+        t56 *= t48;
+        t41 += t56;
+        t48 *= t55;
+        t40 *= t54;
+        t40 += t48;
+        t44 += t51;
+        t41 -= t57;
+        t40 = t45 - t40;
         t15 *= 0.02984553;
         t14 *= 0.02984553;
-        t15 = t29 - t15;
-        t14 += t28;
-        tau[8] = t14;
-        t28 = 0.028520843 * qdd[9];
-        t23 += t28;
-        t28 = qd[9] * s10;
-        t29 = qd[9] * c10;
-        t33 = qdd[9] * s10;
-        t36 = qdd[9] * c10;
-        t39 = qd[10] * t29;
-        t42 = qd[10] * t28;
-        t33 += t39;
-        t36 = t42 - t36;
-        t39 = t29 * t29;
-        t43 = qd[10] * qd[10];
-        t44 = t28 * t29;
-        t39 += t43;
-        t43 = qdd[10] + t44;
-        t42 += t36;
-        t44 = 0.01394708 * t28;
-        t45 = 0.00025426483 * t29;
-        t44 -= t45;
-        t45 = 0.0055118566 * qd[10];
-        t44 -= t45;
-        t45 = 0.00025426483 * t28;
-        t46 = 0.00020639994 * qd[10];
-        t45 += t46;
-        t46 = 0.0055118566 * t28;
-        t47 = 0.00020639994 * t29;
-        t46 += t47;
-        t47 = 0.014946371 * qd[10];
-        t46 += t47;
-        t47 = 0.01394708 * t33;
-        t48 = 0.00025426483 * t36;
-        t47 += t48;
-        t48 = 0.0055118566 * qdd[10];
-        t47 -= t48;
-        t48 = 0.00025426483 * t33;
-        let mut t49 = 0.00020639994 * qdd[10];
-        t48 += t49;
-        t49 = 0.0055118566 * t33;
-        let mut t50 = 0.00020639994 * t36;
-        t49 -= t50;
-        t50 = 0.014946371 * qdd[10];
-        t49 += t50;
-        t50 = t29 * t46;
-        let mut t51 = qd[10] * t45;
-        t50 = t51 - t50;
-        t51 = qd[10] * t44;
-        t46 *= t28;
-        t46 += t51;
-        t45 *= t28;
-        t44 *= t29;
-        t44 += t45;
-        t45 = t47 + t50;
-        t46 -= t48;
-        t44 += t49;
-        t25 += t45;
-        t26 = t46 - t26;
-        t27 += t44;
-        t39 *= 0.2;
-        t43 *= 0.2;
-        t42 *= 0.2;
-        t24 += t39;
-        t21 += t43;
-        t22 -= t42;
-        t39 = ca3 * t28;
-        t42 = sa3 * t29;
-        t39 += t42;
-        t29 *= ca3;
-        t28 *= sa3;
-        t28 -= t29;
-        t29 = qd[10] + qd[11];
-        t42 = ca3 * t33;
-        t43 = sa3 * t36;
-        t42 = t43 - t42;
-        t36 *= ca3;
-        t33 *= sa3;
-        t33 += t36;
-        t36 = qdd[10] + qdd[11];
-        t43 = qd[11] * t28;
-        t44 = qd[11] * t39;
-        t42 += t43;
-        t33 += t44;
+        t15 = t41 - t15;
+        t14 += t40;
+        t40 = 0.028520843 * qdd[9];
+        t23 += t40;
+        t40 = qd[9] * s10;
+        t41 = qd[9] * c10;
+        t45 = qdd[9] * s10;
+        t48 = qdd[9] * c10;
+        t51 = qd[10] * t41;
+        t54 = qd[10] * t40;
+        t45 += t51;
+        t48 = t54 - t48;
+        t51 = t41 * t41;
+        t55 = qd[10] * qd[10];
+        t56 = t40 * t41;
+        t51 += t55;
+        t55 = qdd[10] + t56;
+        t54 += t48;
+        t56 = 0.01394708 * t40;
+        t57 = 0.00025426483 * t41;
+        t56 -= t57;
+        t57 = 0.0055118566 * qd[10];
+        t56 -= t57;
+        t57 = 0.00025426483 * t40;
+        t58 = 0.00020639994 * qd[10];
+        t57 += t58;
+        t58 = 0.0055118566 * t40;
+        t59 = 0.00020639994 * t41;
+        t58 += t59;
+        t59 = 0.014946371 * qd[10];
+        t58 += t59;
+        t59 = 0.01394708 * t45;
+        t60 = 0.00025426483 * t48;
+        t59 += t60;
+        t60 = 0.0055118566 * qdd[10];
+        t59 -= t60;
+        t60 = 0.00025426483 * t45;
+        let mut t61 = 0.00020639994 * qdd[10];
+        t60 += t61;
+        t61 = 0.0055118566 * t45;
+        let mut t62 = 0.00020639994 * t48;
+        t61 -= t62;
+        t62 = 0.014946371 * qdd[10];
+        t61 += t62;
+        t62 = t41 * t58;
+        let mut t63 = qd[10] * t57;
+        t62 = t63 - t62;
+        t63 = qd[10] * t56;
+        t58 *= t40;
+        t58 += t63;
+        t57 *= t40;
+        t56 *= t41;
+        t56 += t57;
+        t57 = t59 + t62;
+        t58 -= t60;
+        t56 += t61;
+        t25 += t57;
+        t26 = t58 - t26;
+        t27 += t56;
+        t51 *= 0.2;
+        t55 *= 0.2;
+        t54 *= 0.2;
+        t24 += t51;
+        t21 += t55;
+        t22 -= t54;
+        t51 = ca3 * t40;
+        t54 = sa3 * t41;
+        t51 += t54;
+        t41 *= ca3;
+        t40 *= sa3;
+        t40 -= t41;
+        t41 = qd[10] + qd[11];
+        t54 = ca3 * t45;
+        t55 = sa3 * t48;
+        t54 = t55 - t54;
+        t48 *= ca3;
+        t45 *= sa3;
+        t45 += t48;
+        t48 = qdd[10] + qdd[11];
+        t55 = qd[11] * t40;
+        t56 = qd[11] * t51;
+        t54 += t55;
+        t45 += t56;
         t21 *= ca3;
         t24 *= sa3;
         t21 += t24;
-        t24 = t28 * t28;
-        t43 = t29 * t29;
-        t44 = t39 * t28;
-        t45 = t39 * t29;
-        t24 += t43;
-        t43 = t36 - t44;
-        t44 = t33 + t45;
+        t24 = t40 * t40;
+        t55 = t41 * t41;
+        t56 = t51 * t40;
+        t57 = t51 * t41;
+        t24 += t55;
+        t55 = t48 - t56;
+        t56 = t45 + t57;
         t24 *= 0.02984553;
-        t43 *= 0.02984553;
-        t45 = 0.0072505963 * t39;
-        t46 = 0.00028652608 * t28;
-        t45 -= t46;
-        t46 = 0.0025010554 * t29;
-        t45 -= t46;
-        t46 = 0.00028652608 * t39;
-        t47 = 0.0025010554 * t39;
-        t48 = 0.007344838 * t29;
-        t47 += t48;
-        t48 = 0.0072505963 * t42;
-        t33 *= 0.00028652608;
-        t33 += t48;
-        t48 = 0.0025010554 * t36;
-        t33 += t48;
-        t48 = 0.00028652608 * t42;
-        t42 *= 0.0025010554;
-        t36 *= 0.007344838;
-        t36 -= t42;
-        t42 = t28 * t47;
-        t49 = t29 * t46;
-        t42 -= t49;
-        t29 *= t45;
-        t47 *= t39;
-        t29 += t47;
-        t39 *= t46;
-        t28 *= t45;
-        t28 += t39;
-        t33 = t42 - t33;
-        t29 -= t48;
-        t28 = t36 - t28;
+        t55 *= 0.02984553;
+        t57 = 0.0072505963 * t51;
+        t58 = 0.00028652608 * t40;
+        t57 -= t58;
+        t58 = 0.0025010554 * t41;
+        t57 -= t58;
+        t58 = 0.00028652608 * t51;
+        t59 = 0.0025010554 * t51;
+        t60 = 0.007344838 * t41;
+        t59 += t60;
+        t60 = 0.0072505963 * t54;
+        t45 *= 0.00028652608;
+        t45 += t60;
+        t60 = 0.0025010554 * t48;
+        t45 += t60;
+        t60 = 0.00028652608 * t54;
+        t54 *= 0.0025010554;
+        t48 *= 0.007344838;
+        t48 -= t54;
+        t54 = t40 * t59;
+        t61 = t41 * t58;
+        t54 -= t61;
+        t41 *= t57;
+        t59 *= t51;
+        t41 += t59;
+        t51 *= t58;
+        t40 *= t57;
+        t40 += t51;
+        t45 = t54 - t45;
+        t41 -= t60;
+        t40 = t48 - t40;
         t22 *= 0.02984553;
         t21 *= 0.02984553;
-        t22 = t29 - t22;
-        t21 += t28;
-        tau[11] = t21;
+        t22 = t41 - t22;
+        t21 += t40;
         t24 *= sa3;
-        t28 = ca3 * t43;
-        t24 = t28 - t24;
-        t28 = ca3 * t33;
-        t29 = sa3 * t22;
-        t28 -= t29;
-        t29 = sa3 * t33;
+        t40 = ca3 * t55;
+        t24 = t40 - t24;
+        t40 = ca3 * t45;
+        t41 = sa3 * t22;
+        t40 -= t41;
+        t41 = sa3 * t45;
         t22 *= ca3;
-        t22 += t29;
-        t29 = 0.005969106 * t44;
+        t22 += t41;
+        t41 = 0.005969106 * t56;
         t24 *= 0.2;
-        t22 += t29;
-        t21 += t24;
-        t24 = t25 + t28;
+        t22 += t41;
+        t24 += t21;
+        t25 += t40;
         t22 += t26;
-        t21 += t27;
-        tau[10] = t21;
-        t21 = s10 * t24;
+        t24 += t27;
+        t25 *= s10;
         t22 *= c10;
-        t21 += t22;
-        t21 = t23 - t21;
-        tau[9] = t21;
+        t22 += t25;
+        t22 = t23 - t22;
         t17 *= sa2;
-        t21 = ca2 * t40;
-        t17 = t21 - t17;
-        t21 = ca2 * t32;
-        t22 = sa2 * t15;
-        t21 -= t22;
-        t22 = sa2 * t32;
+        t23 = ca2 * t52;
+        t17 = t23 - t17;
+        t23 = ca2 * t44;
+        t25 = sa2 * t15;
+        t23 -= t25;
+        t25 = sa2 * t44;
         t15 *= ca2;
-        t15 += t22;
-        t22 = 0.005969106 * t41;
+        t15 += t25;
+        t25 = 0.005969106 * t53;
         t17 *= 0.2;
-        t15 += t22;
-        t14 += t17;
-        t17 = t18 + t21;
+        t15 += t25;
+        t17 += t14;
+        t18 += t23;
         t15 += t19;
-        t14 += t20;
-        tau[7] = t14;
-        t14 = s7 * t17;
+        t17 += t20;
+        t18 *= s7;
         t15 *= c7;
-        t14 += t15;
-        t14 = t16 - t14;
-        tau[6] = t14;
+        t15 += t18;
+        t15 = t16 - t15;
         t10 *= sa1;
-        t14 = ca1 * t37;
-        t10 = t14 - t10;
-        t14 = ca1 * t31;
-        t15 = sa1 * t8;
-        t14 -= t15;
-        t15 = sa1 * t31;
+        t16 = ca1 * t49;
+        t10 = t16 - t10;
+        t16 = ca1 * t43;
+        t18 = sa1 * t8;
+        t16 -= t18;
+        t18 = sa1 * t43;
         t8 *= ca1;
-        t8 += t15;
-        t15 = 0.005969106 * t38;
+        t8 += t18;
+        t18 = 0.005969106 * t50;
         t10 *= 0.2;
-        t8 += t15;
-        t7 += t10;
-        t10 = t11 + t14;
+        t8 += t18;
+        t10 += t7;
+        t11 += t16;
         t8 += t12;
-        t7 += t13;
-        tau[4] = t7;
-        t7 = s4 * t10;
+        t10 += t13;
+        t11 *= s4;
         t8 *= c4;
-        t7 += t8;
-        t7 = t9 - t7;
-        tau[3] = t7;
+        t8 += t11;
+        t8 = t9 - t8;
         t3 *= sa0;
-        t7 = ca0 * t34;
-        t3 = t7 - t3;
-        t7 = ca0 * t30;
-        t8 = sa0 * t1;
-        t7 -= t8;
-        t8 = sa0 * t30;
+        t9 = ca0 * t46;
+        t3 = t9 - t3;
+        t9 = ca0 * t42;
+        t11 = sa0 * t1;
+        t9 -= t11;
+        t11 = sa0 * t42;
         t1 *= ca0;
-        t1 += t8;
-        t8 = 0.005969106 * t35;
+        t1 += t11;
+        t11 = 0.005969106 * t47;
         t3 *= 0.2;
-        t1 += t8;
-        t0 += t3;
-        t3 = t4 + t7;
+        t1 += t11;
+        t3 += t0;
+        t4 += t9;
         t1 += t5;
-        t0 += t6;
-        tau[1] = t0;
-        t0 = s1 * t3;
+        t3 += t6;
+        t4 *= s1;
         t1 *= c1;
-        t0 += t1;
-        t0 = t2 - t0;
-        tau[0] = t0;
+        t1 += t4;
+        t1 = t2 - t1;
+        t1 += t28;
+        tau[0] = t1;
+        t1 = t29 + t3;
+        tau[1] = t1;
+        t0 += t30;
+        tau[2] = t0;
+        t0 = t31 + t8;
+        tau[3] = t0;
+        t0 = t32 + t10;
+        tau[4] = t0;
+        t0 = t33 + t7;
+        tau[5] = t0;
+        t0 = t34 + t15;
+        tau[6] = t0;
+        t0 = t35 + t17;
+        tau[7] = t0;
+        t0 = t36 + t14;
+        tau[8] = t0;
+        t0 = t37 + t22;
+        tau[9] = t0;
+        t0 = t38 + t24;
+        tau[10] = t0;
+        t0 = t39 + t21;
+        tau[11] = t0;
     }
-    /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)), by a sparse LᵀDL solve (no inverse).
+    /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)
     /// * `tau`: joint torques/forces (N m or N)
     /// * `qdd` (out): joint accelerations (rad/s² or m/s²)
     ///
-    /// Operations: 368 add/sub, 492 mul, 8 div, 0 neg, 24 sin/cos, 0 sqrt.
+    /// Operations: 392 add/sub, 528 mul, 8 div, 0 neg, 24 sin/cos, 0 sqrt, 12 tanh.
     #[allow(clippy::approx_constant, clippy::excessive_precision)]
     pub fn forward_dynamics(
         q: &[f32; DOF],
@@ -3563,467 +22182,527 @@ pub mod a1_f32 {
         let mut t47 = 0.07288124 * t41;
         let mut t48 = 0.003279081 * t44;
         t47 += t48;
-        t48 = qd[0] * s1;
-        let mut t49 = qd[0] * c1;
-        let mut t50 = qd[1] * t49;
-        let mut t51 = qd[1] * t48;
-        let mut t52 = t49 * t49;
-        let mut t53 = qd[1] * qd[1];
-        let mut t54 = t48 * t49;
-        t52 += t53;
-        t53 = 0.01394708 * t48;
-        let mut t55 = 0.00025426483 * t49;
-        t53 -= t55;
-        t55 = 0.0055118566 * qd[1];
-        t53 += t55;
-        t55 = 0.00025426483 * t48;
-        let mut t56 = 0.00020639994 * qd[1];
-        t55 = t56 - t55;
-        t56 = 0.0055118566 * t48;
-        let mut t57 = 0.00020639994 * t49;
-        t56 += t57;
-        t57 = 0.014946371 * qd[1];
-        t56 = t57 - t56;
-        t57 = t49 * t56;
-        let mut t58 = qd[1] * t55;
-        t57 += t58;
-        t58 = qd[1] * t53;
-        t56 *= t48;
-        t56 += t58;
-        t55 *= t48;
-        t53 *= t49;
-        t53 -= t55;
-        t52 *= 0.2;
-        t20 += t52;
-        t52 = ca0 * t48;
-        t55 = sa0 * t49;
-        t52 += t55;
-        t49 *= ca0;
-        t48 *= sa0;
-        t48 -= t49;
-        t49 = qd[1] + qd[2];
-        t55 = qd[2] * t48;
-        t58 = qd[2] * t52;
-        t20 *= sa0;
-        let mut t59 = t48 * t48;
-        let mut t60 = t49 * t49;
-        let t61 = t52 * t48;
-        let t62 = t52 * t49;
-        t59 += t60;
-        t59 *= 0.02984553;
-        t60 = 0.0072505963 * t52;
-        let mut t63 = 0.00028652608 * t48;
-        t60 -= t63;
-        t63 = 0.0025010554 * t49;
-        t60 += t63;
-        t63 = 0.00028652608 * t52;
-        let mut t64 = 0.0025010554 * t52;
-        let mut t65 = 0.007344838 * t49;
-        t64 = t65 - t64;
-        t65 = t48 * t64;
-        let mut t66 = t49 * t63;
-        t65 -= t66;
-        t49 *= t60;
-        t64 *= t52;
-        t49 += t64;
-        t52 *= t63;
-        t48 *= t60;
-        t48 += t52;
-        t52 = qd[3] * s4;
-        t60 = qd[3] * c4;
-        t63 = qd[4] * t60;
-        t64 = qd[4] * t52;
-        t66 = t60 * t60;
-        let mut t67 = qd[4] * qd[4];
-        let t68 = t52 * t60;
-        t66 += t67;
-        t67 = 0.01394708 * t52;
-        let mut t69 = 0.00025426483 * t60;
-        t67 -= t69;
-        t69 = 0.0055118566 * qd[4];
-        t67 -= t69;
-        t69 = 0.00025426483 * t52;
-        let mut t70 = 0.00020639994 * qd[4];
-        t69 += t70;
-        t70 = 0.0055118566 * t52;
-        let mut t71 = 0.00020639994 * t60;
-        t70 += t71;
-        t71 = 0.014946371 * qd[4];
-        t70 += t71;
-        t71 = t60 * t70;
-        let mut t72 = qd[4] * t69;
-        t71 = t72 - t71;
-        t72 = qd[4] * t67;
-        t70 *= t52;
-        t70 += t72;
-        t69 *= t52;
-        t67 *= t60;
-        t67 += t69;
-        t66 *= 0.2;
-        t30 += t66;
-        t66 = ca1 * t52;
-        t69 = sa1 * t60;
-        t66 += t69;
-        t60 *= ca1;
-        t52 *= sa1;
-        t52 -= t60;
-        t60 = qd[4] + qd[5];
-        t69 = qd[5] * t52;
-        t72 = qd[5] * t66;
-        t30 *= sa1;
-        let mut t73 = t52 * t52;
-        let mut t74 = t60 * t60;
-        let t75 = t66 * t52;
-        let t76 = t66 * t60;
-        t73 += t74;
-        t73 *= 0.02984553;
-        t74 = 0.0072505963 * t66;
-        let mut t77 = 0.00028652608 * t52;
-        t74 -= t77;
-        t77 = 0.0025010554 * t60;
-        t74 -= t77;
-        t77 = 0.00028652608 * t66;
-        let mut t78 = 0.0025010554 * t66;
-        let mut t79 = 0.007344838 * t60;
-        t78 += t79;
-        t79 = t52 * t78;
-        let mut t80 = t60 * t77;
-        t79 -= t80;
-        t60 *= t74;
-        t78 *= t66;
-        t60 += t78;
-        t66 *= t77;
-        t52 *= t74;
-        t52 += t66;
-        t66 = qd[6] * s7;
-        t74 = qd[6] * c7;
-        t77 = qd[7] * t74;
-        t78 = qd[7] * t66;
-        t80 = t74 * t74;
-        let mut t81 = qd[7] * qd[7];
-        let t82 = t66 * t74;
-        t80 += t81;
-        t81 = 0.01394708 * t66;
-        let mut t83 = 0.00025426483 * t74;
-        t81 -= t83;
-        t83 = 0.0055118566 * qd[7];
-        t81 += t83;
-        t83 = 0.00025426483 * t66;
-        let mut t84 = 0.00020639994 * qd[7];
-        t83 = t84 - t83;
-        t84 = 0.0055118566 * t66;
-        let mut t85 = 0.00020639994 * t74;
-        t84 += t85;
-        t85 = 0.014946371 * qd[7];
-        t84 = t85 - t84;
-        t85 = t74 * t84;
-        let mut t86 = qd[7] * t83;
-        t85 += t86;
-        t86 = qd[7] * t81;
-        t84 *= t66;
-        t84 += t86;
-        t83 *= t66;
-        t81 *= t74;
-        t81 -= t83;
-        t80 *= 0.2;
-        t37 += t80;
-        t80 = ca2 * t66;
-        t83 = sa2 * t74;
-        t80 += t83;
-        t74 *= ca2;
-        t66 *= sa2;
-        t66 -= t74;
-        t74 = qd[7] + qd[8];
-        t83 = qd[8] * t66;
-        t86 = qd[8] * t80;
-        t37 *= sa2;
-        let mut t87 = t66 * t66;
-        let mut t88 = t74 * t74;
-        let t89 = t80 * t66;
-        let t90 = t80 * t74;
-        t87 += t88;
-        t87 *= 0.02984553;
-        t88 = 0.0072505963 * t80;
-        let mut t91 = 0.00028652608 * t66;
-        t88 -= t91;
-        t91 = 0.0025010554 * t74;
-        t88 += t91;
-        t91 = 0.00028652608 * t80;
-        let mut t92 = 0.0025010554 * t80;
-        let mut t93 = 0.007344838 * t74;
-        t92 = t93 - t92;
-        t93 = t66 * t92;
-        let mut t94 = t74 * t91;
-        t93 -= t94;
-        t74 *= t88;
-        t92 *= t80;
-        t74 += t92;
-        t80 *= t91;
-        t66 *= t88;
-        t66 += t80;
-        t80 = qd[9] * s10;
-        t88 = qd[9] * c10;
-        t91 = qd[10] * t88;
-        t92 = qd[10] * t80;
-        t94 = t88 * t88;
-        let mut t95 = qd[10] * qd[10];
-        let t96 = t80 * t88;
-        t94 += t95;
-        t95 = 0.01394708 * t80;
-        let mut t97 = 0.00025426483 * t88;
-        t95 -= t97;
-        t97 = 0.0055118566 * qd[10];
-        t95 -= t97;
-        t97 = 0.00025426483 * t80;
-        let mut t98 = 0.00020639994 * qd[10];
-        t97 += t98;
-        t98 = 0.0055118566 * t80;
-        let mut t99 = 0.00020639994 * t88;
-        t98 += t99;
-        t99 = 0.014946371 * qd[10];
-        t98 += t99;
-        t99 = t88 * t98;
-        let mut t100 = qd[10] * t97;
-        t99 = t100 - t99;
-        t100 = qd[10] * t95;
-        t98 *= t80;
-        t98 += t100;
-        t97 *= t80;
-        t95 *= t88;
-        t95 += t97;
-        t94 *= 0.2;
-        t44 += t94;
-        t94 = ca3 * t80;
-        t97 = sa3 * t88;
-        t94 += t97;
-        t88 *= ca3;
-        t80 *= sa3;
-        t80 -= t88;
-        t88 = qd[10] + qd[11];
-        t97 = qd[11] * t80;
-        t100 = qd[11] * t94;
-        t44 *= sa3;
-        let mut t101 = t80 * t80;
-        let mut t102 = t88 * t88;
-        let t103 = t94 * t80;
-        let t104 = t94 * t88;
-        t101 += t102;
-        t101 *= 0.02984553;
-        t102 = 0.0072505963 * t94;
-        let mut t105 = 0.00028652608 * t80;
-        t102 -= t105;
-        t105 = 0.0025010554 * t88;
-        t102 -= t105;
-        t105 = 0.00028652608 * t94;
-        let mut t106 = 0.0025010554 * t94;
-        let mut t107 = 0.007344838 * t88;
-        t106 += t107;
-        t107 = t80 * t106;
-        let mut t108 = t88 * t105;
-        t107 -= t108;
-        t88 *= t102;
-        t106 *= t94;
-        t88 += t106;
-        t94 *= t105;
-        t80 *= t102;
-        t80 += t94;
-        t94 = sa3 * t101;
-        t87 *= sa2;
-        t73 *= sa1;
-        t59 *= sa0;
-        t101 = t51 + t51;
-        t102 = 0.01394708 * t50;
-        t105 = 0.00025426483 * t51;
-        t102 += t105;
-        t105 = 0.00025426483 * t50;
-        t106 = 0.0055118566 * t50;
-        t108 = 0.00020639994 * t51;
-        t106 = t108 - t106;
-        t57 = t102 - t57;
-        t56 -= t105;
-        t53 += t106;
-        t23 += t57;
-        t25 = t56 - t25;
-        t26 += t53;
-        t53 = 0.2 * t54;
-        t54 = 0.2 * t101;
-        t2 += t53;
-        t8 -= t54;
-        t53 = ca0 * t50;
-        t54 = sa0 * t51;
-        t53 = t54 - t53;
-        t51 *= ca0;
-        t50 *= sa0;
+        t48 = 100.0 * qd[0];
+        t48 = ::armgen_runtime::math::tanhf(t48);
+        t48 *= 0.2;
+        let mut t49 = 0.01 * qd[0];
+        t48 += t49;
+        t49 = 100.0 * qd[1];
+        t49 = ::armgen_runtime::math::tanhf(t49);
+        t49 *= 0.2;
+        let mut t50 = 0.01 * qd[1];
+        t49 += t50;
+        t50 = 100.0 * qd[2];
+        t50 = ::armgen_runtime::math::tanhf(t50);
+        t50 *= 0.2;
+        let mut t51 = 0.01 * qd[2];
         t50 += t51;
-        t51 = t55 + t53;
-        t50 += t58;
+        t51 = 100.0 * qd[3];
+        t51 = ::armgen_runtime::math::tanhf(t51);
+        t51 *= 0.2;
+        let mut t52 = 0.01 * qd[3];
+        t51 += t52;
+        t52 = 100.0 * qd[4];
+        t52 = ::armgen_runtime::math::tanhf(t52);
+        t52 *= 0.2;
+        let mut t53 = 0.01 * qd[4];
+        t52 += t53;
+        t53 = 100.0 * qd[5];
+        t53 = ::armgen_runtime::math::tanhf(t53);
+        t53 *= 0.2;
+        let mut t54 = 0.01 * qd[5];
+        t53 += t54;
+        t54 = 100.0 * qd[6];
+        t54 = ::armgen_runtime::math::tanhf(t54);
+        t54 *= 0.2;
+        let mut t55 = 0.01 * qd[6];
+        t54 += t55;
+        t55 = 100.0 * qd[7];
+        t55 = ::armgen_runtime::math::tanhf(t55);
+        t55 *= 0.2;
+        let mut t56 = 0.01 * qd[7];
+        t55 += t56;
+        t56 = 100.0 * qd[8];
+        t56 = ::armgen_runtime::math::tanhf(t56);
+        t56 *= 0.2;
+        let mut t57 = 0.01 * qd[8];
+        t56 += t57;
+        t57 = 100.0 * qd[9];
+        t57 = ::armgen_runtime::math::tanhf(t57);
+        t57 *= 0.2;
+        let mut t58 = 0.01 * qd[9];
+        t57 += t58;
+        t58 = 100.0 * qd[10];
+        t58 = ::armgen_runtime::math::tanhf(t58);
+        t58 *= 0.2;
+        let mut t59 = 0.01 * qd[10];
+        t58 += t59;
+        t59 = 100.0 * qd[11];
+        t59 = ::armgen_runtime::math::tanhf(t59);
+        t59 *= 0.2;
+        let mut t60 = 0.01 * qd[11];
+        t59 += t60;
+        t60 = qd[0] * s1;
+        let mut t61 = qd[0] * c1;
+        let mut t62 = qd[1] * t61;
+        let mut t63 = qd[1] * t60;
+        let mut t64 = t61 * t61;
+        let mut t65 = qd[1] * qd[1];
+        let mut t66 = t60 * t61;
+        t64 += t65;
+        t65 = 0.01394708 * t60;
+        let mut t67 = 0.00025426483 * t61;
+        t65 -= t67;
+        t67 = 0.0055118566 * qd[1];
+        t65 += t67;
+        t67 = 0.00025426483 * t60;
+        let mut t68 = 0.00020639994 * qd[1];
+        t67 = t68 - t67;
+        t68 = 0.0055118566 * t60;
+        let mut t69 = 0.00020639994 * t61;
+        t68 += t69;
+        t69 = 0.014946371 * qd[1];
+        t68 = t69 - t68;
+        t69 = t61 * t68;
+        let mut t70 = qd[1] * t67;
+        t69 += t70;
+        t70 = qd[1] * t65;
+        t68 *= t60;
+        t68 += t70;
+        t67 *= t60;
+        t65 *= t61;
+        t65 -= t67;
+        t64 *= 0.2;
+        t20 += t64;
+        t64 = ca0 * t60;
+        t67 = sa0 * t61;
+        t64 += t67;
+        t61 *= ca0;
+        t60 *= sa0;
+        t60 -= t61;
+        t61 = qd[1] + qd[2];
+        t67 = qd[2] * t60;
+        t70 = qd[2] * t64;
+        t20 *= sa0;
+        let mut t71 = t60 * t60;
+        let mut t72 = t61 * t61;
+        let t73 = t64 * t60;
+        let t74 = t64 * t61;
+        t71 += t72;
+        t71 *= 0.02984553;
+        t72 = 0.0072505963 * t64;
+        let mut t75 = 0.00028652608 * t60;
+        t72 -= t75;
+        t75 = 0.0025010554 * t61;
+        t72 += t75;
+        t75 = 0.00028652608 * t64;
+        let mut t76 = 0.0025010554 * t64;
+        let mut t77 = 0.007344838 * t61;
+        t76 = t77 - t76;
+        t77 = t60 * t76;
+        let mut t78 = t61 * t75;
+        t77 -= t78;
+        t61 *= t72;
+        t76 *= t64;
+        t61 += t76;
+        t64 *= t75;
+        t60 *= t72;
+        t60 += t64;
+        t64 = qd[3] * s4;
+        t72 = qd[3] * c4;
+        t75 = qd[4] * t72;
+        t76 = qd[4] * t64;
+        t78 = t72 * t72;
+        let mut t79 = qd[4] * qd[4];
+        let t80 = t64 * t72;
+        t78 += t79;
+        t79 = 0.01394708 * t64;
+        let mut t81 = 0.00025426483 * t72;
+        t79 -= t81;
+        t81 = 0.0055118566 * qd[4];
+        t79 -= t81;
+        t81 = 0.00025426483 * t64;
+        let mut t82 = 0.00020639994 * qd[4];
+        t81 += t82;
+        t82 = 0.0055118566 * t64;
+        let mut t83 = 0.00020639994 * t72;
+        t82 += t83;
+        t83 = 0.014946371 * qd[4];
+        t82 += t83;
+        t83 = t72 * t82;
+        let mut t84 = qd[4] * t81;
+        t83 = t84 - t83;
+        t84 = qd[4] * t79;
+        t82 *= t64;
+        t82 += t84;
+        t81 *= t64;
+        t79 *= t72;
+        t79 += t81;
+        t78 *= 0.2;
+        t30 += t78;
+        t78 = ca1 * t64;
+        t81 = sa1 * t72;
+        t78 += t81;
+        t72 *= ca1;
+        t64 *= sa1;
+        t64 -= t72;
+        t72 = qd[4] + qd[5];
+        t81 = qd[5] * t64;
+        t84 = qd[5] * t78;
+        t30 *= sa1;
+        let mut t85 = t64 * t64;
+        let mut t86 = t72 * t72;
+        let t87 = t78 * t64;
+        let t88 = t78 * t72;
+        t85 += t86;
+        t85 *= 0.02984553;
+        t86 = 0.0072505963 * t78;
+        let mut t89 = 0.00028652608 * t64;
+        t86 -= t89;
+        t89 = 0.0025010554 * t72;
+        t86 -= t89;
+        t89 = 0.00028652608 * t78;
+        let mut t90 = 0.0025010554 * t78;
+        let mut t91 = 0.007344838 * t72;
+        t90 += t91;
+        t91 = t64 * t90;
+        let mut t92 = t72 * t89;
+        t91 -= t92;
+        t72 *= t86;
+        t90 *= t78;
+        t72 += t90;
+        t78 *= t89;
+        t64 *= t86;
+        t64 += t78;
+        t78 = qd[6] * s7;
+        t86 = qd[6] * c7;
+        t89 = qd[7] * t86;
+        t90 = qd[7] * t78;
+        t92 = t86 * t86;
+        let mut t93 = qd[7] * qd[7];
+        let t94 = t78 * t86;
+        t92 += t93;
+        t93 = 0.01394708 * t78;
+        let mut t95 = 0.00025426483 * t86;
+        t93 -= t95;
+        t95 = 0.0055118566 * qd[7];
+        t93 += t95;
+        t95 = 0.00025426483 * t78;
+        let mut t96 = 0.00020639994 * qd[7];
+        t95 = t96 - t95;
+        t96 = 0.0055118566 * t78;
+        let mut t97 = 0.00020639994 * t86;
+        t96 += t97;
+        t97 = 0.014946371 * qd[7];
+        t96 = t97 - t96;
+        t97 = t86 * t96;
+        let mut t98 = qd[7] * t95;
+        t97 += t98;
+        t98 = qd[7] * t93;
+        t96 *= t78;
+        t96 += t98;
+        t95 *= t78;
+        t93 *= t86;
+        t93 -= t95;
+        t92 *= 0.2;
+        t37 += t92;
+        t92 = ca2 * t78;
+        t95 = sa2 * t86;
+        t92 += t95;
+        t86 *= ca2;
+        t78 *= sa2;
+        t78 -= t86;
+        t86 = qd[7] + qd[8];
+        t95 = qd[8] * t78;
+        t98 = qd[8] * t92;
+        t37 *= sa2;
+        let mut t99 = t78 * t78;
+        let mut t100 = t86 * t86;
+        let t101 = t92 * t78;
+        let t102 = t92 * t86;
+        t99 += t100;
+        t99 *= 0.02984553;
+        t100 = 0.0072505963 * t92;
+        let mut t103 = 0.00028652608 * t78;
+        t100 -= t103;
+        t103 = 0.0025010554 * t86;
+        t100 += t103;
+        t103 = 0.00028652608 * t92;
+        let mut t104 = 0.0025010554 * t92;
+        let mut t105 = 0.007344838 * t86;
+        t104 = t105 - t104;
+        t105 = t78 * t104;
+        let mut t106 = t86 * t103;
+        t105 -= t106;
+        t86 *= t100;
+        t104 *= t92;
+        t86 += t104;
+        t92 *= t103;
+        t78 *= t100;
+        t78 += t92;
+        t92 = qd[9] * s10;
+        t100 = qd[9] * c10;
+        t103 = qd[10] * t100;
+        t104 = qd[10] * t92;
+        t106 = t100 * t100;
+        let mut t107 = qd[10] * qd[10];
+        let t108 = t92 * t100;
+        t106 += t107;
+        t107 = 0.01394708 * t92;
+        let mut t109 = 0.00025426483 * t100;
+        t107 -= t109;
+        t109 = 0.0055118566 * qd[10];
+        t107 -= t109;
+        t109 = 0.00025426483 * t92;
+        let mut t110 = 0.00020639994 * qd[10];
+        t109 += t110;
+        t110 = 0.0055118566 * t92;
+        let mut t111 = 0.00020639994 * t100;
+        t110 += t111;
+        t111 = 0.014946371 * qd[10];
+        t110 += t111;
+        t111 = t100 * t110;
+        let mut t112 = qd[10] * t109;
+        t111 = t112 - t111;
+        t112 = qd[10] * t107;
+        t110 *= t92;
+        t110 += t112;
+        t109 *= t92;
+        t107 *= t100;
+        t107 += t109;
+        t106 *= 0.2;
+        t44 += t106;
+        t106 = ca3 * t92;
+        t109 = sa3 * t100;
+        t106 += t109;
+        t100 *= ca3;
+        t92 *= sa3;
+        t92 -= t100;
+        t100 = qd[10] + qd[11];
+        t109 = qd[11] * t92;
+        t112 = qd[11] * t106;
+        t44 *= sa3;
+        let mut t113 = t92 * t92;
+        let mut t114 = t100 * t100;
+        let t115 = t106 * t92;
+        let t116 = t106 * t100;
+        t113 += t114;
+        t113 *= 0.02984553;
+        t114 = 0.0072505963 * t106;
+        let mut t117 = 0.00028652608 * t92;
+        t114 -= t117;
+        t117 = 0.0025010554 * t100;
+        t114 -= t117;
+        t117 = 0.00028652608 * t106;
+        let mut t118 = 0.0025010554 * t106;
+        let mut t119 = 0.007344838 * t100;
+        t118 += t119;
+        t119 = t92 * t118;
+        let mut t120 = t100 * t117;
+        t119 -= t120;
+        t100 *= t114;
+        t118 *= t106;
+        t100 += t118;
+        t106 *= t117;
+        t92 *= t114;
+        t92 += t106;
+        t106 = sa3 * t113;
+        t99 *= sa2;
+        t85 *= sa1;
+        t71 *= sa0;
+        t113 = t63 + t63;
+        t114 = 0.01394708 * t62;
+        t117 = 0.00025426483 * t63;
+        t114 += t117;
+        t117 = 0.00025426483 * t62;
+        t118 = 0.0055118566 * t62;
+        t120 = 0.00020639994 * t63;
+        t118 = t120 - t118;
+        t69 = t114 - t69;
+        t68 -= t117;
+        t65 += t118;
+        t23 += t69;
+        t25 = t68 - t25;
+        t26 += t65;
+        t65 = 0.2 * t66;
+        t66 = 0.2 * t113;
+        t2 += t65;
+        t8 -= t66;
+        t65 = ca0 * t62;
+        t66 = sa0 * t63;
+        t65 = t66 - t65;
+        t63 *= ca0;
+        t62 *= sa0;
+        t62 += t63;
+        t63 = t67 + t65;
+        t62 += t70;
         t2 *= ca0;
         t2 += t20;
-        t20 = t62 + t50;
-        t53 = 0.02984553 * t61;
-        t54 = 0.0072505963 * t51;
-        t50 *= 0.00028652608;
-        t50 += t54;
-        t54 = 0.00028652608 * t51;
-        t51 *= 0.0025010554;
-        t50 = t65 - t50;
-        t49 -= t54;
-        t48 = t51 - t48;
+        t20 = t74 + t62;
+        t65 = 0.02984553 * t73;
+        t66 = 0.0072505963 * t63;
+        t62 *= 0.00028652608;
+        t62 += t66;
+        t66 = 0.00028652608 * t63;
+        t63 *= 0.0025010554;
+        t62 = t77 - t62;
+        t61 -= t66;
+        t60 = t63 - t60;
         t8 *= 0.02984553;
         t2 *= 0.02984553;
-        t8 = t49 - t8;
-        t2 += t48;
-        t48 = t64 + t64;
-        t49 = 0.01394708 * t63;
-        t51 = 0.00025426483 * t64;
-        t49 += t51;
-        t51 = 0.00025426483 * t63;
-        t54 = 0.0055118566 * t63;
-        t55 = 0.00020639994 * t64;
-        t54 -= t55;
-        t49 += t71;
-        t51 = t70 - t51;
-        t54 += t67;
-        t31 += t49;
-        t32 = t51 - t32;
-        t33 += t54;
-        t49 = 0.2 * t68;
-        t48 *= 0.2;
-        t27 += t49;
-        t28 -= t48;
-        t48 = ca1 * t63;
-        t49 = sa1 * t64;
-        t48 = t49 - t48;
-        t49 = ca1 * t64;
-        t51 = sa1 * t63;
-        t49 += t51;
-        t48 += t69;
-        t49 += t72;
+        t8 = t61 - t8;
+        t2 += t60;
+        t60 = t76 + t76;
+        t61 = 0.01394708 * t75;
+        t63 = 0.00025426483 * t76;
+        t61 += t63;
+        t63 = 0.00025426483 * t75;
+        t66 = 0.0055118566 * t75;
+        t67 = 0.00020639994 * t76;
+        t66 -= t67;
+        t61 += t83;
+        t63 = t82 - t63;
+        t66 += t79;
+        t31 += t61;
+        t32 = t63 - t32;
+        t33 += t66;
+        t61 = 0.2 * t80;
+        t60 *= 0.2;
+        t27 += t61;
+        t28 -= t60;
+        t60 = ca1 * t75;
+        t61 = sa1 * t76;
+        t60 = t61 - t60;
+        t61 = ca1 * t76;
+        t63 = sa1 * t75;
+        t61 += t63;
+        t60 += t81;
+        t61 += t84;
         t27 *= ca1;
         t27 += t30;
-        t30 = t76 + t49;
-        t51 = 0.02984553 * t75;
-        t54 = 0.0072505963 * t48;
-        t49 *= 0.00028652608;
-        t49 += t54;
-        t54 = 0.00028652608 * t48;
-        t48 *= 0.0025010554;
-        t49 = t79 - t49;
-        t54 = t60 - t54;
-        t48 += t52;
+        t30 = t88 + t61;
+        t63 = 0.02984553 * t87;
+        t66 = 0.0072505963 * t60;
+        t61 *= 0.00028652608;
+        t61 += t66;
+        t66 = 0.00028652608 * t60;
+        t60 *= 0.0025010554;
+        t61 = t91 - t61;
+        t66 = t72 - t66;
+        t60 += t64;
         t28 *= 0.02984553;
         t27 *= 0.02984553;
-        t28 = t54 - t28;
-        t27 -= t48;
-        t48 = t78 + t78;
-        t52 = 0.01394708 * t77;
-        t54 = 0.00025426483 * t78;
-        t52 += t54;
-        t54 = 0.00025426483 * t77;
-        t55 = 0.0055118566 * t77;
-        t56 = 0.00020639994 * t78;
-        t55 = t56 - t55;
-        t52 -= t85;
-        t54 = t84 - t54;
-        t55 += t81;
-        t38 += t52;
-        t39 = t54 - t39;
-        t40 += t55;
-        t52 = 0.2 * t82;
-        t48 *= 0.2;
-        t34 += t52;
-        t35 -= t48;
-        t48 = ca2 * t77;
-        t52 = sa2 * t78;
-        t48 = t52 - t48;
-        t52 = ca2 * t78;
-        t54 = sa2 * t77;
-        t52 += t54;
-        t48 += t83;
-        t52 += t86;
+        t28 = t66 - t28;
+        t27 -= t60;
+        t60 = t90 + t90;
+        t64 = 0.01394708 * t89;
+        t66 = 0.00025426483 * t90;
+        t64 += t66;
+        t66 = 0.00025426483 * t89;
+        t67 = 0.0055118566 * t89;
+        t68 = 0.00020639994 * t90;
+        t67 = t68 - t67;
+        t64 -= t97;
+        t66 = t96 - t66;
+        t67 += t93;
+        t38 += t64;
+        t39 = t66 - t39;
+        t40 += t67;
+        t64 = 0.2 * t94;
+        t60 *= 0.2;
+        t34 += t64;
+        t35 -= t60;
+        t60 = ca2 * t89;
+        t64 = sa2 * t90;
+        t60 = t64 - t60;
+        t64 = ca2 * t90;
+        t66 = sa2 * t89;
+        t64 += t66;
+        t60 += t95;
+        t64 += t98;
         t34 *= ca2;
         t34 += t37;
-        t37 = t90 + t52;
-        t54 = 0.02984553 * t89;
-        t55 = 0.0072505963 * t48;
-        t52 *= 0.00028652608;
-        t52 += t55;
-        t55 = 0.00028652608 * t48;
-        t48 *= 0.0025010554;
-        t52 = t93 - t52;
-        t55 = t74 - t55;
-        t48 -= t66;
+        t37 = t102 + t64;
+        t66 = 0.02984553 * t101;
+        t67 = 0.0072505963 * t60;
+        t64 *= 0.00028652608;
+        t64 += t67;
+        t67 = 0.00028652608 * t60;
+        t60 *= 0.0025010554;
+        t64 = t105 - t64;
+        t67 = t86 - t67;
+        t60 -= t78;
         t35 *= 0.02984553;
         t34 *= 0.02984553;
-        t35 = t55 - t35;
-        t34 += t48;
-        t48 = t92 + t92;
-        t55 = 0.01394708 * t91;
-        t56 = 0.00025426483 * t92;
-        t55 += t56;
-        t56 = 0.00025426483 * t91;
-        t57 = 0.0055118566 * t91;
-        t58 = 0.00020639994 * t92;
-        t57 -= t58;
-        t55 += t99;
-        t56 = t98 - t56;
-        t57 += t95;
-        t45 += t55;
-        t46 = t56 - t46;
-        t47 += t57;
-        t55 = 0.2 * t96;
-        t48 *= 0.2;
-        t41 += t55;
-        t42 -= t48;
-        t48 = ca3 * t91;
-        t55 = sa3 * t92;
-        t48 = t55 - t48;
-        t55 = ca3 * t92;
-        t56 = sa3 * t91;
-        t55 += t56;
-        t48 += t97;
-        t55 += t100;
+        t35 = t67 - t35;
+        t34 += t60;
+        t60 = t104 + t104;
+        t67 = 0.01394708 * t103;
+        t68 = 0.00025426483 * t104;
+        t67 += t68;
+        t68 = 0.00025426483 * t103;
+        t69 = 0.0055118566 * t103;
+        t70 = 0.00020639994 * t104;
+        t69 -= t70;
+        t67 += t111;
+        t68 = t110 - t68;
+        t69 += t107;
+        t45 += t67;
+        t46 = t68 - t46;
+        t47 += t69;
+        t67 = 0.2 * t108;
+        t60 *= 0.2;
+        t41 += t67;
+        t42 -= t60;
+        t60 = ca3 * t103;
+        t67 = sa3 * t104;
+        t60 = t67 - t60;
+        t67 = ca3 * t104;
+        t68 = sa3 * t103;
+        t67 += t68;
+        t60 += t109;
+        t67 += t112;
         t41 *= ca3;
         t41 += t44;
-        t44 = t104 + t55;
-        t56 = 0.02984553 * t103;
-        t57 = 0.0072505963 * t48;
-        t55 *= 0.00028652608;
-        t55 += t57;
-        t57 = 0.00028652608 * t48;
-        t48 *= 0.0025010554;
-        t55 = t107 - t55;
-        t57 = t88 - t57;
-        t48 += t80;
+        t44 = t116 + t67;
+        t68 = 0.02984553 * t115;
+        t69 = 0.0072505963 * t60;
+        t67 *= 0.00028652608;
+        t67 += t69;
+        t69 = 0.00028652608 * t60;
+        t60 *= 0.0025010554;
+        t67 = t119 - t67;
+        t69 = t100 - t69;
+        t60 += t92;
         t42 *= 0.02984553;
         t41 *= 0.02984553;
-        t42 = t57 - t42;
-        t41 -= t48;
-        t48 = ca3 * t56;
-        t48 += t94;
-        t56 = ca3 * t55;
-        t57 = sa3 * t42;
-        t56 -= t57;
-        t55 *= sa3;
+        t42 = t69 - t42;
+        t41 -= t60;
+        t60 = ca3 * t68;
+        t60 += t106;
+        t68 = ca3 * t67;
+        t69 = sa3 * t42;
+        t68 -= t69;
+        t67 *= sa3;
         t42 *= ca3;
-        t42 += t55;
+        t42 += t67;
         t44 *= 0.005969106;
-        t48 *= 0.2;
+        t60 *= 0.2;
         t42 += t44;
-        t44 = t41 - t48;
-        t45 += t56;
+        t44 = t41 - t60;
+        t45 += t68;
         t42 += t46;
         t44 += t47;
         t45 *= s10;
         t42 *= c10;
         t42 += t45;
         t42 = t43 - t42;
-        t43 = ca2 * t54;
-        t43 += t87;
-        t45 = ca2 * t52;
+        t43 = ca2 * t66;
+        t43 += t99;
+        t45 = ca2 * t64;
         t46 = sa2 * t35;
         t45 -= t46;
-        t46 = sa2 * t52;
+        t46 = sa2 * t64;
         t35 *= ca2;
         t35 += t46;
         t37 *= 0.005969106;
@@ -4037,12 +22716,12 @@ pub mod a1_f32 {
         t35 *= c7;
         t35 += t38;
         t35 += t36;
-        t36 = ca1 * t51;
-        t36 += t73;
-        t38 = ca1 * t49;
+        t36 = ca1 * t63;
+        t36 += t85;
+        t38 = ca1 * t61;
         t39 = sa1 * t28;
         t38 -= t39;
-        t39 = sa1 * t49;
+        t39 = sa1 * t61;
         t28 *= ca1;
         t28 += t39;
         t30 *= 0.005969106;
@@ -4056,12 +22735,12 @@ pub mod a1_f32 {
         t28 *= c4;
         t28 += t31;
         t28 = t29 - t28;
-        t29 = ca0 * t53;
-        t29 += t59;
-        t31 = ca0 * t50;
+        t29 = ca0 * t65;
+        t29 += t71;
+        t31 = ca0 * t62;
         t32 = sa0 * t8;
         t31 -= t32;
-        t32 = sa0 * t50;
+        t32 = sa0 * t62;
         t8 *= ca0;
         t8 += t32;
         t20 *= 0.005969106;
@@ -4076,17 +22755,29 @@ pub mod a1_f32 {
         t8 += t23;
         t8 += t14;
         t8 += tau[0];
+        t8 -= t48;
         t14 = tau[1] - t20;
+        t14 -= t49;
         t2 = tau[2] - t2;
+        t2 -= t50;
         t20 = tau[3] - t28;
+        t20 -= t51;
         t23 = tau[4] - t30;
+        t23 -= t52;
         t25 = tau[5] - t27;
+        t25 -= t53;
         t26 = tau[6] + t35;
+        t26 -= t54;
         t27 = tau[7] - t37;
+        t27 -= t55;
         t28 = tau[8] - t34;
+        t28 -= t56;
         t29 = tau[9] - t42;
+        t29 -= t57;
         t30 = tau[10] - t44;
+        t30 -= t58;
         t31 = tau[11] - t41;
+        t31 -= t59;
         t32 = 136.15004 * t5;
         t5 *= t32;
         t5 = t6 - t5;
@@ -4211,5 +22902,7514 @@ pub mod a1_f32 {
         t0 *= t6;
         t0 = t1 - t0;
         qdd[11] = t0;
+    }
+    /// Drive-train friction τ_f = f_v q̇ + f_c tanh(q̇ / v_c) + f_o per joint (zero without a drive train).
+    ///
+    /// * `qd`: joint velocities (rad/s or m/s)
+    /// * `tau_f` (out): drive-train friction torques (N m or N)
+    ///
+    /// Operations: 12 add/sub, 36 mul, 0 div, 0 neg, 0 sin/cos, 0 sqrt, 12 tanh.
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub fn friction(qd: &[f32; DOF], tau_f: &mut [f32; DOF]) {
+        let mut t0 = 100.0 * qd[0];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        t0 *= 0.2;
+        let mut t1 = 0.01 * qd[0];
+        t0 += t1;
+        tau_f[0] = t0;
+        t0 = 100.0 * qd[1];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        t0 *= 0.2;
+        t1 = 0.01 * qd[1];
+        t0 += t1;
+        tau_f[1] = t0;
+        t0 = 100.0 * qd[2];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        t0 *= 0.2;
+        t1 = 0.01 * qd[2];
+        t0 += t1;
+        tau_f[2] = t0;
+        t0 = 100.0 * qd[3];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        t0 *= 0.2;
+        t1 = 0.01 * qd[3];
+        t0 += t1;
+        tau_f[3] = t0;
+        t0 = 100.0 * qd[4];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        t0 *= 0.2;
+        t1 = 0.01 * qd[4];
+        t0 += t1;
+        tau_f[4] = t0;
+        t0 = 100.0 * qd[5];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        t0 *= 0.2;
+        t1 = 0.01 * qd[5];
+        t0 += t1;
+        tau_f[5] = t0;
+        t0 = 100.0 * qd[6];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        t0 *= 0.2;
+        t1 = 0.01 * qd[6];
+        t0 += t1;
+        tau_f[6] = t0;
+        t0 = 100.0 * qd[7];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        t0 *= 0.2;
+        t1 = 0.01 * qd[7];
+        t0 += t1;
+        tau_f[7] = t0;
+        t0 = 100.0 * qd[8];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        t0 *= 0.2;
+        t1 = 0.01 * qd[8];
+        t0 += t1;
+        tau_f[8] = t0;
+        t0 = 100.0 * qd[9];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        t0 *= 0.2;
+        t1 = 0.01 * qd[9];
+        t0 += t1;
+        tau_f[9] = t0;
+        t0 = 100.0 * qd[10];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        t0 *= 0.2;
+        t1 = 0.01 * qd[10];
+        t0 += t1;
+        tau_f[10] = t0;
+        t0 = 100.0 * qd[11];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        t0 *= 0.2;
+        t1 = 0.01 * qd[11];
+        t0 += t1;
+        tau_f[11] = t0;
+    }
+    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+    ///
+    /// * `q`: joint positions (rad for revolute, m for prismatic joints)
+    /// * `qd`: joint velocities (rad/s or m/s)
+    /// * `qdd`: joint accelerations (rad/s² or m/s²)
+    /// * `y` (out): the regressor, row-major DOF × NPARAMS
+    ///
+    /// Operations: 926 add/sub, 1306 mul, 0 div, 82 neg, 24 sin/cos, 0 sqrt, 12 tanh.
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub fn regressor(
+        q: &[f32; DOF],
+        qd: &[f32; DOF],
+        qdd: &[f32; DOF],
+        y: &mut [[f32; 168]; DOF],
+    ) {
+        y[0][0] = 0.0;
+        y[0][1] = 0.0;
+        y[0][4] = qdd[0];
+        y[0][5] = 0.0;
+        y[0][6] = 0.0;
+        y[0][7] = 0.0;
+        y[0][8] = 0.0;
+        y[0][9] = 0.0;
+        y[0][30] = 0.0;
+        y[0][31] = 0.0;
+        y[0][32] = 0.0;
+        y[0][33] = 0.0;
+        y[0][34] = 0.0;
+        y[0][35] = 0.0;
+        y[0][36] = 0.0;
+        y[0][37] = 0.0;
+        y[0][38] = 0.0;
+        y[0][39] = 0.0;
+        y[0][40] = 0.0;
+        y[0][41] = 0.0;
+        y[0][42] = 0.0;
+        y[0][43] = 0.0;
+        y[0][44] = 0.0;
+        y[0][45] = 0.0;
+        y[0][46] = 0.0;
+        y[0][47] = 0.0;
+        y[0][48] = 0.0;
+        y[0][49] = 0.0;
+        y[0][50] = 0.0;
+        y[0][51] = 0.0;
+        y[0][52] = 0.0;
+        y[0][53] = 0.0;
+        y[0][54] = 0.0;
+        y[0][55] = 0.0;
+        y[0][56] = 0.0;
+        y[0][57] = 0.0;
+        y[0][58] = 0.0;
+        y[0][59] = 0.0;
+        y[0][60] = 0.0;
+        y[0][61] = 0.0;
+        y[0][62] = 0.0;
+        y[0][63] = 0.0;
+        y[0][64] = 0.0;
+        y[0][65] = 0.0;
+        y[0][66] = 0.0;
+        y[0][67] = 0.0;
+        y[0][68] = 0.0;
+        y[0][69] = 0.0;
+        y[0][70] = 0.0;
+        y[0][71] = 0.0;
+        y[0][72] = 0.0;
+        y[0][73] = 0.0;
+        y[0][74] = 0.0;
+        y[0][75] = 0.0;
+        y[0][76] = 0.0;
+        y[0][77] = 0.0;
+        y[0][78] = 0.0;
+        y[0][79] = 0.0;
+        y[0][80] = 0.0;
+        y[0][81] = 0.0;
+        y[0][82] = 0.0;
+        y[0][83] = 0.0;
+        y[0][84] = 0.0;
+        y[0][85] = 0.0;
+        y[0][86] = 0.0;
+        y[0][87] = 0.0;
+        y[0][88] = 0.0;
+        y[0][89] = 0.0;
+        y[0][90] = 0.0;
+        y[0][91] = 0.0;
+        y[0][92] = 0.0;
+        y[0][93] = 0.0;
+        y[0][94] = 0.0;
+        y[0][95] = 0.0;
+        y[0][96] = 0.0;
+        y[0][97] = 0.0;
+        y[0][98] = 0.0;
+        y[0][99] = 0.0;
+        y[0][100] = 0.0;
+        y[0][101] = 0.0;
+        y[0][102] = 0.0;
+        y[0][103] = 0.0;
+        y[0][104] = 0.0;
+        y[0][105] = 0.0;
+        y[0][106] = 0.0;
+        y[0][107] = 0.0;
+        y[0][108] = 0.0;
+        y[0][109] = 0.0;
+        y[0][110] = 0.0;
+        y[0][111] = 0.0;
+        y[0][112] = 0.0;
+        y[0][113] = 0.0;
+        y[0][114] = 0.0;
+        y[0][115] = 0.0;
+        y[0][116] = 0.0;
+        y[0][117] = 0.0;
+        y[0][118] = 0.0;
+        y[0][119] = 0.0;
+        y[0][120] = qdd[0];
+        y[0][121] = qd[0];
+        y[0][123] = 1.0;
+        y[0][124] = 0.0;
+        y[0][125] = 0.0;
+        y[0][126] = 0.0;
+        y[0][127] = 0.0;
+        y[0][128] = 0.0;
+        y[0][129] = 0.0;
+        y[0][130] = 0.0;
+        y[0][131] = 0.0;
+        y[0][132] = 0.0;
+        y[0][133] = 0.0;
+        y[0][134] = 0.0;
+        y[0][135] = 0.0;
+        y[0][136] = 0.0;
+        y[0][137] = 0.0;
+        y[0][138] = 0.0;
+        y[0][139] = 0.0;
+        y[0][140] = 0.0;
+        y[0][141] = 0.0;
+        y[0][142] = 0.0;
+        y[0][143] = 0.0;
+        y[0][144] = 0.0;
+        y[0][145] = 0.0;
+        y[0][146] = 0.0;
+        y[0][147] = 0.0;
+        y[0][148] = 0.0;
+        y[0][149] = 0.0;
+        y[0][150] = 0.0;
+        y[0][151] = 0.0;
+        y[0][152] = 0.0;
+        y[0][153] = 0.0;
+        y[0][154] = 0.0;
+        y[0][155] = 0.0;
+        y[0][156] = 0.0;
+        y[0][157] = 0.0;
+        y[0][158] = 0.0;
+        y[0][159] = 0.0;
+        y[0][160] = 0.0;
+        y[0][161] = 0.0;
+        y[0][162] = 0.0;
+        y[0][163] = 0.0;
+        y[0][164] = 0.0;
+        y[0][165] = 0.0;
+        y[0][166] = 0.0;
+        y[0][167] = 0.0;
+        y[1][0] = 0.0;
+        y[1][1] = 0.0;
+        y[1][2] = 0.0;
+        y[1][3] = 0.0;
+        y[1][4] = 0.0;
+        y[1][5] = 0.0;
+        y[1][6] = 0.0;
+        y[1][7] = 0.0;
+        y[1][8] = 0.0;
+        y[1][9] = 0.0;
+        y[1][16] = qdd[1];
+        y[1][30] = 0.0;
+        y[1][31] = 0.0;
+        y[1][32] = 0.0;
+        y[1][33] = 0.0;
+        y[1][34] = 0.0;
+        y[1][35] = 0.0;
+        y[1][36] = 0.0;
+        y[1][37] = 0.0;
+        y[1][38] = 0.0;
+        y[1][39] = 0.0;
+        y[1][40] = 0.0;
+        y[1][41] = 0.0;
+        y[1][42] = 0.0;
+        y[1][43] = 0.0;
+        y[1][44] = 0.0;
+        y[1][45] = 0.0;
+        y[1][46] = 0.0;
+        y[1][47] = 0.0;
+        y[1][48] = 0.0;
+        y[1][49] = 0.0;
+        y[1][50] = 0.0;
+        y[1][51] = 0.0;
+        y[1][52] = 0.0;
+        y[1][53] = 0.0;
+        y[1][54] = 0.0;
+        y[1][55] = 0.0;
+        y[1][56] = 0.0;
+        y[1][57] = 0.0;
+        y[1][58] = 0.0;
+        y[1][59] = 0.0;
+        y[1][60] = 0.0;
+        y[1][61] = 0.0;
+        y[1][62] = 0.0;
+        y[1][63] = 0.0;
+        y[1][64] = 0.0;
+        y[1][65] = 0.0;
+        y[1][66] = 0.0;
+        y[1][67] = 0.0;
+        y[1][68] = 0.0;
+        y[1][69] = 0.0;
+        y[1][70] = 0.0;
+        y[1][71] = 0.0;
+        y[1][72] = 0.0;
+        y[1][73] = 0.0;
+        y[1][74] = 0.0;
+        y[1][75] = 0.0;
+        y[1][76] = 0.0;
+        y[1][77] = 0.0;
+        y[1][78] = 0.0;
+        y[1][79] = 0.0;
+        y[1][80] = 0.0;
+        y[1][81] = 0.0;
+        y[1][82] = 0.0;
+        y[1][83] = 0.0;
+        y[1][84] = 0.0;
+        y[1][85] = 0.0;
+        y[1][86] = 0.0;
+        y[1][87] = 0.0;
+        y[1][88] = 0.0;
+        y[1][89] = 0.0;
+        y[1][90] = 0.0;
+        y[1][91] = 0.0;
+        y[1][92] = 0.0;
+        y[1][93] = 0.0;
+        y[1][94] = 0.0;
+        y[1][95] = 0.0;
+        y[1][96] = 0.0;
+        y[1][97] = 0.0;
+        y[1][98] = 0.0;
+        y[1][99] = 0.0;
+        y[1][100] = 0.0;
+        y[1][101] = 0.0;
+        y[1][102] = 0.0;
+        y[1][103] = 0.0;
+        y[1][104] = 0.0;
+        y[1][105] = 0.0;
+        y[1][106] = 0.0;
+        y[1][107] = 0.0;
+        y[1][108] = 0.0;
+        y[1][109] = 0.0;
+        y[1][110] = 0.0;
+        y[1][111] = 0.0;
+        y[1][112] = 0.0;
+        y[1][113] = 0.0;
+        y[1][114] = 0.0;
+        y[1][115] = 0.0;
+        y[1][116] = 0.0;
+        y[1][117] = 0.0;
+        y[1][118] = 0.0;
+        y[1][119] = 0.0;
+        y[1][120] = 0.0;
+        y[1][121] = 0.0;
+        y[1][122] = 0.0;
+        y[1][123] = 0.0;
+        y[1][124] = qdd[1];
+        y[1][125] = qd[1];
+        y[1][127] = 1.0;
+        y[1][128] = 0.0;
+        y[1][129] = 0.0;
+        y[1][130] = 0.0;
+        y[1][131] = 0.0;
+        y[1][132] = 0.0;
+        y[1][133] = 0.0;
+        y[1][134] = 0.0;
+        y[1][135] = 0.0;
+        y[1][136] = 0.0;
+        y[1][137] = 0.0;
+        y[1][138] = 0.0;
+        y[1][139] = 0.0;
+        y[1][140] = 0.0;
+        y[1][141] = 0.0;
+        y[1][142] = 0.0;
+        y[1][143] = 0.0;
+        y[1][144] = 0.0;
+        y[1][145] = 0.0;
+        y[1][146] = 0.0;
+        y[1][147] = 0.0;
+        y[1][148] = 0.0;
+        y[1][149] = 0.0;
+        y[1][150] = 0.0;
+        y[1][151] = 0.0;
+        y[1][152] = 0.0;
+        y[1][153] = 0.0;
+        y[1][154] = 0.0;
+        y[1][155] = 0.0;
+        y[1][156] = 0.0;
+        y[1][157] = 0.0;
+        y[1][158] = 0.0;
+        y[1][159] = 0.0;
+        y[1][160] = 0.0;
+        y[1][161] = 0.0;
+        y[1][162] = 0.0;
+        y[1][163] = 0.0;
+        y[1][164] = 0.0;
+        y[1][165] = 0.0;
+        y[1][166] = 0.0;
+        y[1][167] = 0.0;
+        y[2][0] = 0.0;
+        y[2][1] = 0.0;
+        y[2][2] = 0.0;
+        y[2][3] = 0.0;
+        y[2][4] = 0.0;
+        y[2][5] = 0.0;
+        y[2][6] = 0.0;
+        y[2][7] = 0.0;
+        y[2][8] = 0.0;
+        y[2][9] = 0.0;
+        y[2][10] = 0.0;
+        y[2][11] = 0.0;
+        y[2][12] = 0.0;
+        y[2][13] = 0.0;
+        y[2][14] = 0.0;
+        y[2][15] = 0.0;
+        y[2][16] = 0.0;
+        y[2][17] = 0.0;
+        y[2][18] = 0.0;
+        y[2][19] = 0.0;
+        y[2][30] = 0.0;
+        y[2][31] = 0.0;
+        y[2][32] = 0.0;
+        y[2][33] = 0.0;
+        y[2][34] = 0.0;
+        y[2][35] = 0.0;
+        y[2][36] = 0.0;
+        y[2][37] = 0.0;
+        y[2][38] = 0.0;
+        y[2][39] = 0.0;
+        y[2][40] = 0.0;
+        y[2][41] = 0.0;
+        y[2][42] = 0.0;
+        y[2][43] = 0.0;
+        y[2][44] = 0.0;
+        y[2][45] = 0.0;
+        y[2][46] = 0.0;
+        y[2][47] = 0.0;
+        y[2][48] = 0.0;
+        y[2][49] = 0.0;
+        y[2][50] = 0.0;
+        y[2][51] = 0.0;
+        y[2][52] = 0.0;
+        y[2][53] = 0.0;
+        y[2][54] = 0.0;
+        y[2][55] = 0.0;
+        y[2][56] = 0.0;
+        y[2][57] = 0.0;
+        y[2][58] = 0.0;
+        y[2][59] = 0.0;
+        y[2][60] = 0.0;
+        y[2][61] = 0.0;
+        y[2][62] = 0.0;
+        y[2][63] = 0.0;
+        y[2][64] = 0.0;
+        y[2][65] = 0.0;
+        y[2][66] = 0.0;
+        y[2][67] = 0.0;
+        y[2][68] = 0.0;
+        y[2][69] = 0.0;
+        y[2][70] = 0.0;
+        y[2][71] = 0.0;
+        y[2][72] = 0.0;
+        y[2][73] = 0.0;
+        y[2][74] = 0.0;
+        y[2][75] = 0.0;
+        y[2][76] = 0.0;
+        y[2][77] = 0.0;
+        y[2][78] = 0.0;
+        y[2][79] = 0.0;
+        y[2][80] = 0.0;
+        y[2][81] = 0.0;
+        y[2][82] = 0.0;
+        y[2][83] = 0.0;
+        y[2][84] = 0.0;
+        y[2][85] = 0.0;
+        y[2][86] = 0.0;
+        y[2][87] = 0.0;
+        y[2][88] = 0.0;
+        y[2][89] = 0.0;
+        y[2][90] = 0.0;
+        y[2][91] = 0.0;
+        y[2][92] = 0.0;
+        y[2][93] = 0.0;
+        y[2][94] = 0.0;
+        y[2][95] = 0.0;
+        y[2][96] = 0.0;
+        y[2][97] = 0.0;
+        y[2][98] = 0.0;
+        y[2][99] = 0.0;
+        y[2][100] = 0.0;
+        y[2][101] = 0.0;
+        y[2][102] = 0.0;
+        y[2][103] = 0.0;
+        y[2][104] = 0.0;
+        y[2][105] = 0.0;
+        y[2][106] = 0.0;
+        y[2][107] = 0.0;
+        y[2][108] = 0.0;
+        y[2][109] = 0.0;
+        y[2][110] = 0.0;
+        y[2][111] = 0.0;
+        y[2][112] = 0.0;
+        y[2][113] = 0.0;
+        y[2][114] = 0.0;
+        y[2][115] = 0.0;
+        y[2][116] = 0.0;
+        y[2][117] = 0.0;
+        y[2][118] = 0.0;
+        y[2][119] = 0.0;
+        y[2][120] = 0.0;
+        y[2][121] = 0.0;
+        y[2][122] = 0.0;
+        y[2][123] = 0.0;
+        y[2][124] = 0.0;
+        y[2][125] = 0.0;
+        y[2][126] = 0.0;
+        y[2][127] = 0.0;
+        y[2][128] = qdd[2];
+        y[2][129] = qd[2];
+        y[2][131] = 1.0;
+        y[2][132] = 0.0;
+        y[2][133] = 0.0;
+        y[2][134] = 0.0;
+        y[2][135] = 0.0;
+        y[2][136] = 0.0;
+        y[2][137] = 0.0;
+        y[2][138] = 0.0;
+        y[2][139] = 0.0;
+        y[2][140] = 0.0;
+        y[2][141] = 0.0;
+        y[2][142] = 0.0;
+        y[2][143] = 0.0;
+        y[2][144] = 0.0;
+        y[2][145] = 0.0;
+        y[2][146] = 0.0;
+        y[2][147] = 0.0;
+        y[2][148] = 0.0;
+        y[2][149] = 0.0;
+        y[2][150] = 0.0;
+        y[2][151] = 0.0;
+        y[2][152] = 0.0;
+        y[2][153] = 0.0;
+        y[2][154] = 0.0;
+        y[2][155] = 0.0;
+        y[2][156] = 0.0;
+        y[2][157] = 0.0;
+        y[2][158] = 0.0;
+        y[2][159] = 0.0;
+        y[2][160] = 0.0;
+        y[2][161] = 0.0;
+        y[2][162] = 0.0;
+        y[2][163] = 0.0;
+        y[2][164] = 0.0;
+        y[2][165] = 0.0;
+        y[2][166] = 0.0;
+        y[2][167] = 0.0;
+        y[3][0] = 0.0;
+        y[3][1] = 0.0;
+        y[3][2] = 0.0;
+        y[3][3] = 0.0;
+        y[3][4] = 0.0;
+        y[3][5] = 0.0;
+        y[3][6] = 0.0;
+        y[3][7] = 0.0;
+        y[3][8] = 0.0;
+        y[3][9] = 0.0;
+        y[3][10] = 0.0;
+        y[3][11] = 0.0;
+        y[3][12] = 0.0;
+        y[3][13] = 0.0;
+        y[3][14] = 0.0;
+        y[3][15] = 0.0;
+        y[3][16] = 0.0;
+        y[3][17] = 0.0;
+        y[3][18] = 0.0;
+        y[3][19] = 0.0;
+        y[3][20] = 0.0;
+        y[3][21] = 0.0;
+        y[3][22] = 0.0;
+        y[3][23] = 0.0;
+        y[3][24] = 0.0;
+        y[3][25] = 0.0;
+        y[3][26] = 0.0;
+        y[3][27] = 0.0;
+        y[3][28] = 0.0;
+        y[3][29] = 0.0;
+        y[3][30] = 0.0;
+        y[3][31] = 0.0;
+        y[3][34] = qdd[3];
+        y[3][35] = 0.0;
+        y[3][36] = 0.0;
+        y[3][37] = 0.0;
+        y[3][38] = 0.0;
+        y[3][39] = 0.0;
+        y[3][60] = 0.0;
+        y[3][61] = 0.0;
+        y[3][62] = 0.0;
+        y[3][63] = 0.0;
+        y[3][64] = 0.0;
+        y[3][65] = 0.0;
+        y[3][66] = 0.0;
+        y[3][67] = 0.0;
+        y[3][68] = 0.0;
+        y[3][69] = 0.0;
+        y[3][70] = 0.0;
+        y[3][71] = 0.0;
+        y[3][72] = 0.0;
+        y[3][73] = 0.0;
+        y[3][74] = 0.0;
+        y[3][75] = 0.0;
+        y[3][76] = 0.0;
+        y[3][77] = 0.0;
+        y[3][78] = 0.0;
+        y[3][79] = 0.0;
+        y[3][80] = 0.0;
+        y[3][81] = 0.0;
+        y[3][82] = 0.0;
+        y[3][83] = 0.0;
+        y[3][84] = 0.0;
+        y[3][85] = 0.0;
+        y[3][86] = 0.0;
+        y[3][87] = 0.0;
+        y[3][88] = 0.0;
+        y[3][89] = 0.0;
+        y[3][90] = 0.0;
+        y[3][91] = 0.0;
+        y[3][92] = 0.0;
+        y[3][93] = 0.0;
+        y[3][94] = 0.0;
+        y[3][95] = 0.0;
+        y[3][96] = 0.0;
+        y[3][97] = 0.0;
+        y[3][98] = 0.0;
+        y[3][99] = 0.0;
+        y[3][100] = 0.0;
+        y[3][101] = 0.0;
+        y[3][102] = 0.0;
+        y[3][103] = 0.0;
+        y[3][104] = 0.0;
+        y[3][105] = 0.0;
+        y[3][106] = 0.0;
+        y[3][107] = 0.0;
+        y[3][108] = 0.0;
+        y[3][109] = 0.0;
+        y[3][110] = 0.0;
+        y[3][111] = 0.0;
+        y[3][112] = 0.0;
+        y[3][113] = 0.0;
+        y[3][114] = 0.0;
+        y[3][115] = 0.0;
+        y[3][116] = 0.0;
+        y[3][117] = 0.0;
+        y[3][118] = 0.0;
+        y[3][119] = 0.0;
+        y[3][120] = 0.0;
+        y[3][121] = 0.0;
+        y[3][122] = 0.0;
+        y[3][123] = 0.0;
+        y[3][124] = 0.0;
+        y[3][125] = 0.0;
+        y[3][126] = 0.0;
+        y[3][127] = 0.0;
+        y[3][128] = 0.0;
+        y[3][129] = 0.0;
+        y[3][130] = 0.0;
+        y[3][131] = 0.0;
+        y[3][132] = qdd[3];
+        y[3][133] = qd[3];
+        y[3][135] = 1.0;
+        y[3][136] = 0.0;
+        y[3][137] = 0.0;
+        y[3][138] = 0.0;
+        y[3][139] = 0.0;
+        y[3][140] = 0.0;
+        y[3][141] = 0.0;
+        y[3][142] = 0.0;
+        y[3][143] = 0.0;
+        y[3][144] = 0.0;
+        y[3][145] = 0.0;
+        y[3][146] = 0.0;
+        y[3][147] = 0.0;
+        y[3][148] = 0.0;
+        y[3][149] = 0.0;
+        y[3][150] = 0.0;
+        y[3][151] = 0.0;
+        y[3][152] = 0.0;
+        y[3][153] = 0.0;
+        y[3][154] = 0.0;
+        y[3][155] = 0.0;
+        y[3][156] = 0.0;
+        y[3][157] = 0.0;
+        y[3][158] = 0.0;
+        y[3][159] = 0.0;
+        y[3][160] = 0.0;
+        y[3][161] = 0.0;
+        y[3][162] = 0.0;
+        y[3][163] = 0.0;
+        y[3][164] = 0.0;
+        y[3][165] = 0.0;
+        y[3][166] = 0.0;
+        y[3][167] = 0.0;
+        y[4][0] = 0.0;
+        y[4][1] = 0.0;
+        y[4][2] = 0.0;
+        y[4][3] = 0.0;
+        y[4][4] = 0.0;
+        y[4][5] = 0.0;
+        y[4][6] = 0.0;
+        y[4][7] = 0.0;
+        y[4][8] = 0.0;
+        y[4][9] = 0.0;
+        y[4][10] = 0.0;
+        y[4][11] = 0.0;
+        y[4][12] = 0.0;
+        y[4][13] = 0.0;
+        y[4][14] = 0.0;
+        y[4][15] = 0.0;
+        y[4][16] = 0.0;
+        y[4][17] = 0.0;
+        y[4][18] = 0.0;
+        y[4][19] = 0.0;
+        y[4][20] = 0.0;
+        y[4][21] = 0.0;
+        y[4][22] = 0.0;
+        y[4][23] = 0.0;
+        y[4][24] = 0.0;
+        y[4][25] = 0.0;
+        y[4][26] = 0.0;
+        y[4][27] = 0.0;
+        y[4][28] = 0.0;
+        y[4][29] = 0.0;
+        y[4][30] = 0.0;
+        y[4][31] = 0.0;
+        y[4][32] = 0.0;
+        y[4][33] = 0.0;
+        y[4][34] = 0.0;
+        y[4][35] = 0.0;
+        y[4][36] = 0.0;
+        y[4][37] = 0.0;
+        y[4][38] = 0.0;
+        y[4][39] = 0.0;
+        y[4][46] = qdd[4];
+        y[4][60] = 0.0;
+        y[4][61] = 0.0;
+        y[4][62] = 0.0;
+        y[4][63] = 0.0;
+        y[4][64] = 0.0;
+        y[4][65] = 0.0;
+        y[4][66] = 0.0;
+        y[4][67] = 0.0;
+        y[4][68] = 0.0;
+        y[4][69] = 0.0;
+        y[4][70] = 0.0;
+        y[4][71] = 0.0;
+        y[4][72] = 0.0;
+        y[4][73] = 0.0;
+        y[4][74] = 0.0;
+        y[4][75] = 0.0;
+        y[4][76] = 0.0;
+        y[4][77] = 0.0;
+        y[4][78] = 0.0;
+        y[4][79] = 0.0;
+        y[4][80] = 0.0;
+        y[4][81] = 0.0;
+        y[4][82] = 0.0;
+        y[4][83] = 0.0;
+        y[4][84] = 0.0;
+        y[4][85] = 0.0;
+        y[4][86] = 0.0;
+        y[4][87] = 0.0;
+        y[4][88] = 0.0;
+        y[4][89] = 0.0;
+        y[4][90] = 0.0;
+        y[4][91] = 0.0;
+        y[4][92] = 0.0;
+        y[4][93] = 0.0;
+        y[4][94] = 0.0;
+        y[4][95] = 0.0;
+        y[4][96] = 0.0;
+        y[4][97] = 0.0;
+        y[4][98] = 0.0;
+        y[4][99] = 0.0;
+        y[4][100] = 0.0;
+        y[4][101] = 0.0;
+        y[4][102] = 0.0;
+        y[4][103] = 0.0;
+        y[4][104] = 0.0;
+        y[4][105] = 0.0;
+        y[4][106] = 0.0;
+        y[4][107] = 0.0;
+        y[4][108] = 0.0;
+        y[4][109] = 0.0;
+        y[4][110] = 0.0;
+        y[4][111] = 0.0;
+        y[4][112] = 0.0;
+        y[4][113] = 0.0;
+        y[4][114] = 0.0;
+        y[4][115] = 0.0;
+        y[4][116] = 0.0;
+        y[4][117] = 0.0;
+        y[4][118] = 0.0;
+        y[4][119] = 0.0;
+        y[4][120] = 0.0;
+        y[4][121] = 0.0;
+        y[4][122] = 0.0;
+        y[4][123] = 0.0;
+        y[4][124] = 0.0;
+        y[4][125] = 0.0;
+        y[4][126] = 0.0;
+        y[4][127] = 0.0;
+        y[4][128] = 0.0;
+        y[4][129] = 0.0;
+        y[4][130] = 0.0;
+        y[4][131] = 0.0;
+        y[4][132] = 0.0;
+        y[4][133] = 0.0;
+        y[4][134] = 0.0;
+        y[4][135] = 0.0;
+        y[4][136] = qdd[4];
+        y[4][137] = qd[4];
+        y[4][139] = 1.0;
+        y[4][140] = 0.0;
+        y[4][141] = 0.0;
+        y[4][142] = 0.0;
+        y[4][143] = 0.0;
+        y[4][144] = 0.0;
+        y[4][145] = 0.0;
+        y[4][146] = 0.0;
+        y[4][147] = 0.0;
+        y[4][148] = 0.0;
+        y[4][149] = 0.0;
+        y[4][150] = 0.0;
+        y[4][151] = 0.0;
+        y[4][152] = 0.0;
+        y[4][153] = 0.0;
+        y[4][154] = 0.0;
+        y[4][155] = 0.0;
+        y[4][156] = 0.0;
+        y[4][157] = 0.0;
+        y[4][158] = 0.0;
+        y[4][159] = 0.0;
+        y[4][160] = 0.0;
+        y[4][161] = 0.0;
+        y[4][162] = 0.0;
+        y[4][163] = 0.0;
+        y[4][164] = 0.0;
+        y[4][165] = 0.0;
+        y[4][166] = 0.0;
+        y[4][167] = 0.0;
+        y[5][0] = 0.0;
+        y[5][1] = 0.0;
+        y[5][2] = 0.0;
+        y[5][3] = 0.0;
+        y[5][4] = 0.0;
+        y[5][5] = 0.0;
+        y[5][6] = 0.0;
+        y[5][7] = 0.0;
+        y[5][8] = 0.0;
+        y[5][9] = 0.0;
+        y[5][10] = 0.0;
+        y[5][11] = 0.0;
+        y[5][12] = 0.0;
+        y[5][13] = 0.0;
+        y[5][14] = 0.0;
+        y[5][15] = 0.0;
+        y[5][16] = 0.0;
+        y[5][17] = 0.0;
+        y[5][18] = 0.0;
+        y[5][19] = 0.0;
+        y[5][20] = 0.0;
+        y[5][21] = 0.0;
+        y[5][22] = 0.0;
+        y[5][23] = 0.0;
+        y[5][24] = 0.0;
+        y[5][25] = 0.0;
+        y[5][26] = 0.0;
+        y[5][27] = 0.0;
+        y[5][28] = 0.0;
+        y[5][29] = 0.0;
+        y[5][30] = 0.0;
+        y[5][31] = 0.0;
+        y[5][32] = 0.0;
+        y[5][33] = 0.0;
+        y[5][34] = 0.0;
+        y[5][35] = 0.0;
+        y[5][36] = 0.0;
+        y[5][37] = 0.0;
+        y[5][38] = 0.0;
+        y[5][39] = 0.0;
+        y[5][40] = 0.0;
+        y[5][41] = 0.0;
+        y[5][42] = 0.0;
+        y[5][43] = 0.0;
+        y[5][44] = 0.0;
+        y[5][45] = 0.0;
+        y[5][46] = 0.0;
+        y[5][47] = 0.0;
+        y[5][48] = 0.0;
+        y[5][49] = 0.0;
+        y[5][60] = 0.0;
+        y[5][61] = 0.0;
+        y[5][62] = 0.0;
+        y[5][63] = 0.0;
+        y[5][64] = 0.0;
+        y[5][65] = 0.0;
+        y[5][66] = 0.0;
+        y[5][67] = 0.0;
+        y[5][68] = 0.0;
+        y[5][69] = 0.0;
+        y[5][70] = 0.0;
+        y[5][71] = 0.0;
+        y[5][72] = 0.0;
+        y[5][73] = 0.0;
+        y[5][74] = 0.0;
+        y[5][75] = 0.0;
+        y[5][76] = 0.0;
+        y[5][77] = 0.0;
+        y[5][78] = 0.0;
+        y[5][79] = 0.0;
+        y[5][80] = 0.0;
+        y[5][81] = 0.0;
+        y[5][82] = 0.0;
+        y[5][83] = 0.0;
+        y[5][84] = 0.0;
+        y[5][85] = 0.0;
+        y[5][86] = 0.0;
+        y[5][87] = 0.0;
+        y[5][88] = 0.0;
+        y[5][89] = 0.0;
+        y[5][90] = 0.0;
+        y[5][91] = 0.0;
+        y[5][92] = 0.0;
+        y[5][93] = 0.0;
+        y[5][94] = 0.0;
+        y[5][95] = 0.0;
+        y[5][96] = 0.0;
+        y[5][97] = 0.0;
+        y[5][98] = 0.0;
+        y[5][99] = 0.0;
+        y[5][100] = 0.0;
+        y[5][101] = 0.0;
+        y[5][102] = 0.0;
+        y[5][103] = 0.0;
+        y[5][104] = 0.0;
+        y[5][105] = 0.0;
+        y[5][106] = 0.0;
+        y[5][107] = 0.0;
+        y[5][108] = 0.0;
+        y[5][109] = 0.0;
+        y[5][110] = 0.0;
+        y[5][111] = 0.0;
+        y[5][112] = 0.0;
+        y[5][113] = 0.0;
+        y[5][114] = 0.0;
+        y[5][115] = 0.0;
+        y[5][116] = 0.0;
+        y[5][117] = 0.0;
+        y[5][118] = 0.0;
+        y[5][119] = 0.0;
+        y[5][120] = 0.0;
+        y[5][121] = 0.0;
+        y[5][122] = 0.0;
+        y[5][123] = 0.0;
+        y[5][124] = 0.0;
+        y[5][125] = 0.0;
+        y[5][126] = 0.0;
+        y[5][127] = 0.0;
+        y[5][128] = 0.0;
+        y[5][129] = 0.0;
+        y[5][130] = 0.0;
+        y[5][131] = 0.0;
+        y[5][132] = 0.0;
+        y[5][133] = 0.0;
+        y[5][134] = 0.0;
+        y[5][135] = 0.0;
+        y[5][136] = 0.0;
+        y[5][137] = 0.0;
+        y[5][138] = 0.0;
+        y[5][139] = 0.0;
+        y[5][140] = qdd[5];
+        y[5][141] = qd[5];
+        y[5][143] = 1.0;
+        y[5][144] = 0.0;
+        y[5][145] = 0.0;
+        y[5][146] = 0.0;
+        y[5][147] = 0.0;
+        y[5][148] = 0.0;
+        y[5][149] = 0.0;
+        y[5][150] = 0.0;
+        y[5][151] = 0.0;
+        y[5][152] = 0.0;
+        y[5][153] = 0.0;
+        y[5][154] = 0.0;
+        y[5][155] = 0.0;
+        y[5][156] = 0.0;
+        y[5][157] = 0.0;
+        y[5][158] = 0.0;
+        y[5][159] = 0.0;
+        y[5][160] = 0.0;
+        y[5][161] = 0.0;
+        y[5][162] = 0.0;
+        y[5][163] = 0.0;
+        y[5][164] = 0.0;
+        y[5][165] = 0.0;
+        y[5][166] = 0.0;
+        y[5][167] = 0.0;
+        y[6][0] = 0.0;
+        y[6][1] = 0.0;
+        y[6][2] = 0.0;
+        y[6][3] = 0.0;
+        y[6][4] = 0.0;
+        y[6][5] = 0.0;
+        y[6][6] = 0.0;
+        y[6][7] = 0.0;
+        y[6][8] = 0.0;
+        y[6][9] = 0.0;
+        y[6][10] = 0.0;
+        y[6][11] = 0.0;
+        y[6][12] = 0.0;
+        y[6][13] = 0.0;
+        y[6][14] = 0.0;
+        y[6][15] = 0.0;
+        y[6][16] = 0.0;
+        y[6][17] = 0.0;
+        y[6][18] = 0.0;
+        y[6][19] = 0.0;
+        y[6][20] = 0.0;
+        y[6][21] = 0.0;
+        y[6][22] = 0.0;
+        y[6][23] = 0.0;
+        y[6][24] = 0.0;
+        y[6][25] = 0.0;
+        y[6][26] = 0.0;
+        y[6][27] = 0.0;
+        y[6][28] = 0.0;
+        y[6][29] = 0.0;
+        y[6][30] = 0.0;
+        y[6][31] = 0.0;
+        y[6][32] = 0.0;
+        y[6][33] = 0.0;
+        y[6][34] = 0.0;
+        y[6][35] = 0.0;
+        y[6][36] = 0.0;
+        y[6][37] = 0.0;
+        y[6][38] = 0.0;
+        y[6][39] = 0.0;
+        y[6][40] = 0.0;
+        y[6][41] = 0.0;
+        y[6][42] = 0.0;
+        y[6][43] = 0.0;
+        y[6][44] = 0.0;
+        y[6][45] = 0.0;
+        y[6][46] = 0.0;
+        y[6][47] = 0.0;
+        y[6][48] = 0.0;
+        y[6][49] = 0.0;
+        y[6][50] = 0.0;
+        y[6][51] = 0.0;
+        y[6][52] = 0.0;
+        y[6][53] = 0.0;
+        y[6][54] = 0.0;
+        y[6][55] = 0.0;
+        y[6][56] = 0.0;
+        y[6][57] = 0.0;
+        y[6][58] = 0.0;
+        y[6][59] = 0.0;
+        y[6][60] = 0.0;
+        y[6][61] = 0.0;
+        y[6][64] = qdd[6];
+        y[6][65] = 0.0;
+        y[6][66] = 0.0;
+        y[6][67] = 0.0;
+        y[6][68] = 0.0;
+        y[6][69] = 0.0;
+        y[6][90] = 0.0;
+        y[6][91] = 0.0;
+        y[6][92] = 0.0;
+        y[6][93] = 0.0;
+        y[6][94] = 0.0;
+        y[6][95] = 0.0;
+        y[6][96] = 0.0;
+        y[6][97] = 0.0;
+        y[6][98] = 0.0;
+        y[6][99] = 0.0;
+        y[6][100] = 0.0;
+        y[6][101] = 0.0;
+        y[6][102] = 0.0;
+        y[6][103] = 0.0;
+        y[6][104] = 0.0;
+        y[6][105] = 0.0;
+        y[6][106] = 0.0;
+        y[6][107] = 0.0;
+        y[6][108] = 0.0;
+        y[6][109] = 0.0;
+        y[6][110] = 0.0;
+        y[6][111] = 0.0;
+        y[6][112] = 0.0;
+        y[6][113] = 0.0;
+        y[6][114] = 0.0;
+        y[6][115] = 0.0;
+        y[6][116] = 0.0;
+        y[6][117] = 0.0;
+        y[6][118] = 0.0;
+        y[6][119] = 0.0;
+        y[6][120] = 0.0;
+        y[6][121] = 0.0;
+        y[6][122] = 0.0;
+        y[6][123] = 0.0;
+        y[6][124] = 0.0;
+        y[6][125] = 0.0;
+        y[6][126] = 0.0;
+        y[6][127] = 0.0;
+        y[6][128] = 0.0;
+        y[6][129] = 0.0;
+        y[6][130] = 0.0;
+        y[6][131] = 0.0;
+        y[6][132] = 0.0;
+        y[6][133] = 0.0;
+        y[6][134] = 0.0;
+        y[6][135] = 0.0;
+        y[6][136] = 0.0;
+        y[6][137] = 0.0;
+        y[6][138] = 0.0;
+        y[6][139] = 0.0;
+        y[6][140] = 0.0;
+        y[6][141] = 0.0;
+        y[6][142] = 0.0;
+        y[6][143] = 0.0;
+        y[6][144] = qdd[6];
+        y[6][145] = qd[6];
+        y[6][147] = 1.0;
+        y[6][148] = 0.0;
+        y[6][149] = 0.0;
+        y[6][150] = 0.0;
+        y[6][151] = 0.0;
+        y[6][152] = 0.0;
+        y[6][153] = 0.0;
+        y[6][154] = 0.0;
+        y[6][155] = 0.0;
+        y[6][156] = 0.0;
+        y[6][157] = 0.0;
+        y[6][158] = 0.0;
+        y[6][159] = 0.0;
+        y[6][160] = 0.0;
+        y[6][161] = 0.0;
+        y[6][162] = 0.0;
+        y[6][163] = 0.0;
+        y[6][164] = 0.0;
+        y[6][165] = 0.0;
+        y[6][166] = 0.0;
+        y[6][167] = 0.0;
+        y[7][0] = 0.0;
+        y[7][1] = 0.0;
+        y[7][2] = 0.0;
+        y[7][3] = 0.0;
+        y[7][4] = 0.0;
+        y[7][5] = 0.0;
+        y[7][6] = 0.0;
+        y[7][7] = 0.0;
+        y[7][8] = 0.0;
+        y[7][9] = 0.0;
+        y[7][10] = 0.0;
+        y[7][11] = 0.0;
+        y[7][12] = 0.0;
+        y[7][13] = 0.0;
+        y[7][14] = 0.0;
+        y[7][15] = 0.0;
+        y[7][16] = 0.0;
+        y[7][17] = 0.0;
+        y[7][18] = 0.0;
+        y[7][19] = 0.0;
+        y[7][20] = 0.0;
+        y[7][21] = 0.0;
+        y[7][22] = 0.0;
+        y[7][23] = 0.0;
+        y[7][24] = 0.0;
+        y[7][25] = 0.0;
+        y[7][26] = 0.0;
+        y[7][27] = 0.0;
+        y[7][28] = 0.0;
+        y[7][29] = 0.0;
+        y[7][30] = 0.0;
+        y[7][31] = 0.0;
+        y[7][32] = 0.0;
+        y[7][33] = 0.0;
+        y[7][34] = 0.0;
+        y[7][35] = 0.0;
+        y[7][36] = 0.0;
+        y[7][37] = 0.0;
+        y[7][38] = 0.0;
+        y[7][39] = 0.0;
+        y[7][40] = 0.0;
+        y[7][41] = 0.0;
+        y[7][42] = 0.0;
+        y[7][43] = 0.0;
+        y[7][44] = 0.0;
+        y[7][45] = 0.0;
+        y[7][46] = 0.0;
+        y[7][47] = 0.0;
+        y[7][48] = 0.0;
+        y[7][49] = 0.0;
+        y[7][50] = 0.0;
+        y[7][51] = 0.0;
+        y[7][52] = 0.0;
+        y[7][53] = 0.0;
+        y[7][54] = 0.0;
+        y[7][55] = 0.0;
+        y[7][56] = 0.0;
+        y[7][57] = 0.0;
+        y[7][58] = 0.0;
+        y[7][59] = 0.0;
+        y[7][60] = 0.0;
+        y[7][61] = 0.0;
+        y[7][62] = 0.0;
+        y[7][63] = 0.0;
+        y[7][64] = 0.0;
+        y[7][65] = 0.0;
+        y[7][66] = 0.0;
+        y[7][67] = 0.0;
+        y[7][68] = 0.0;
+        y[7][69] = 0.0;
+        y[7][76] = qdd[7];
+        y[7][90] = 0.0;
+        y[7][91] = 0.0;
+        y[7][92] = 0.0;
+        y[7][93] = 0.0;
+        y[7][94] = 0.0;
+        y[7][95] = 0.0;
+        y[7][96] = 0.0;
+        y[7][97] = 0.0;
+        y[7][98] = 0.0;
+        y[7][99] = 0.0;
+        y[7][100] = 0.0;
+        y[7][101] = 0.0;
+        y[7][102] = 0.0;
+        y[7][103] = 0.0;
+        y[7][104] = 0.0;
+        y[7][105] = 0.0;
+        y[7][106] = 0.0;
+        y[7][107] = 0.0;
+        y[7][108] = 0.0;
+        y[7][109] = 0.0;
+        y[7][110] = 0.0;
+        y[7][111] = 0.0;
+        y[7][112] = 0.0;
+        y[7][113] = 0.0;
+        y[7][114] = 0.0;
+        y[7][115] = 0.0;
+        y[7][116] = 0.0;
+        y[7][117] = 0.0;
+        y[7][118] = 0.0;
+        y[7][119] = 0.0;
+        y[7][120] = 0.0;
+        y[7][121] = 0.0;
+        y[7][122] = 0.0;
+        y[7][123] = 0.0;
+        y[7][124] = 0.0;
+        y[7][125] = 0.0;
+        y[7][126] = 0.0;
+        y[7][127] = 0.0;
+        y[7][128] = 0.0;
+        y[7][129] = 0.0;
+        y[7][130] = 0.0;
+        y[7][131] = 0.0;
+        y[7][132] = 0.0;
+        y[7][133] = 0.0;
+        y[7][134] = 0.0;
+        y[7][135] = 0.0;
+        y[7][136] = 0.0;
+        y[7][137] = 0.0;
+        y[7][138] = 0.0;
+        y[7][139] = 0.0;
+        y[7][140] = 0.0;
+        y[7][141] = 0.0;
+        y[7][142] = 0.0;
+        y[7][143] = 0.0;
+        y[7][144] = 0.0;
+        y[7][145] = 0.0;
+        y[7][146] = 0.0;
+        y[7][147] = 0.0;
+        y[7][148] = qdd[7];
+        y[7][149] = qd[7];
+        y[7][151] = 1.0;
+        y[7][152] = 0.0;
+        y[7][153] = 0.0;
+        y[7][154] = 0.0;
+        y[7][155] = 0.0;
+        y[7][156] = 0.0;
+        y[7][157] = 0.0;
+        y[7][158] = 0.0;
+        y[7][159] = 0.0;
+        y[7][160] = 0.0;
+        y[7][161] = 0.0;
+        y[7][162] = 0.0;
+        y[7][163] = 0.0;
+        y[7][164] = 0.0;
+        y[7][165] = 0.0;
+        y[7][166] = 0.0;
+        y[7][167] = 0.0;
+        y[8][0] = 0.0;
+        y[8][1] = 0.0;
+        y[8][2] = 0.0;
+        y[8][3] = 0.0;
+        y[8][4] = 0.0;
+        y[8][5] = 0.0;
+        y[8][6] = 0.0;
+        y[8][7] = 0.0;
+        y[8][8] = 0.0;
+        y[8][9] = 0.0;
+        y[8][10] = 0.0;
+        y[8][11] = 0.0;
+        y[8][12] = 0.0;
+        y[8][13] = 0.0;
+        y[8][14] = 0.0;
+        y[8][15] = 0.0;
+        y[8][16] = 0.0;
+        y[8][17] = 0.0;
+        y[8][18] = 0.0;
+        y[8][19] = 0.0;
+        y[8][20] = 0.0;
+        y[8][21] = 0.0;
+        y[8][22] = 0.0;
+        y[8][23] = 0.0;
+        y[8][24] = 0.0;
+        y[8][25] = 0.0;
+        y[8][26] = 0.0;
+        y[8][27] = 0.0;
+        y[8][28] = 0.0;
+        y[8][29] = 0.0;
+        y[8][30] = 0.0;
+        y[8][31] = 0.0;
+        y[8][32] = 0.0;
+        y[8][33] = 0.0;
+        y[8][34] = 0.0;
+        y[8][35] = 0.0;
+        y[8][36] = 0.0;
+        y[8][37] = 0.0;
+        y[8][38] = 0.0;
+        y[8][39] = 0.0;
+        y[8][40] = 0.0;
+        y[8][41] = 0.0;
+        y[8][42] = 0.0;
+        y[8][43] = 0.0;
+        y[8][44] = 0.0;
+        y[8][45] = 0.0;
+        y[8][46] = 0.0;
+        y[8][47] = 0.0;
+        y[8][48] = 0.0;
+        y[8][49] = 0.0;
+        y[8][50] = 0.0;
+        y[8][51] = 0.0;
+        y[8][52] = 0.0;
+        y[8][53] = 0.0;
+        y[8][54] = 0.0;
+        y[8][55] = 0.0;
+        y[8][56] = 0.0;
+        y[8][57] = 0.0;
+        y[8][58] = 0.0;
+        y[8][59] = 0.0;
+        y[8][60] = 0.0;
+        y[8][61] = 0.0;
+        y[8][62] = 0.0;
+        y[8][63] = 0.0;
+        y[8][64] = 0.0;
+        y[8][65] = 0.0;
+        y[8][66] = 0.0;
+        y[8][67] = 0.0;
+        y[8][68] = 0.0;
+        y[8][69] = 0.0;
+        y[8][70] = 0.0;
+        y[8][71] = 0.0;
+        y[8][72] = 0.0;
+        y[8][73] = 0.0;
+        y[8][74] = 0.0;
+        y[8][75] = 0.0;
+        y[8][76] = 0.0;
+        y[8][77] = 0.0;
+        y[8][78] = 0.0;
+        y[8][79] = 0.0;
+        y[8][90] = 0.0;
+        y[8][91] = 0.0;
+        y[8][92] = 0.0;
+        y[8][93] = 0.0;
+        y[8][94] = 0.0;
+        y[8][95] = 0.0;
+        y[8][96] = 0.0;
+        y[8][97] = 0.0;
+        y[8][98] = 0.0;
+        y[8][99] = 0.0;
+        y[8][100] = 0.0;
+        y[8][101] = 0.0;
+        y[8][102] = 0.0;
+        y[8][103] = 0.0;
+        y[8][104] = 0.0;
+        y[8][105] = 0.0;
+        y[8][106] = 0.0;
+        y[8][107] = 0.0;
+        y[8][108] = 0.0;
+        y[8][109] = 0.0;
+        y[8][110] = 0.0;
+        y[8][111] = 0.0;
+        y[8][112] = 0.0;
+        y[8][113] = 0.0;
+        y[8][114] = 0.0;
+        y[8][115] = 0.0;
+        y[8][116] = 0.0;
+        y[8][117] = 0.0;
+        y[8][118] = 0.0;
+        y[8][119] = 0.0;
+        y[8][120] = 0.0;
+        y[8][121] = 0.0;
+        y[8][122] = 0.0;
+        y[8][123] = 0.0;
+        y[8][124] = 0.0;
+        y[8][125] = 0.0;
+        y[8][126] = 0.0;
+        y[8][127] = 0.0;
+        y[8][128] = 0.0;
+        y[8][129] = 0.0;
+        y[8][130] = 0.0;
+        y[8][131] = 0.0;
+        y[8][132] = 0.0;
+        y[8][133] = 0.0;
+        y[8][134] = 0.0;
+        y[8][135] = 0.0;
+        y[8][136] = 0.0;
+        y[8][137] = 0.0;
+        y[8][138] = 0.0;
+        y[8][139] = 0.0;
+        y[8][140] = 0.0;
+        y[8][141] = 0.0;
+        y[8][142] = 0.0;
+        y[8][143] = 0.0;
+        y[8][144] = 0.0;
+        y[8][145] = 0.0;
+        y[8][146] = 0.0;
+        y[8][147] = 0.0;
+        y[8][148] = 0.0;
+        y[8][149] = 0.0;
+        y[8][150] = 0.0;
+        y[8][151] = 0.0;
+        y[8][152] = qdd[8];
+        y[8][153] = qd[8];
+        y[8][155] = 1.0;
+        y[8][156] = 0.0;
+        y[8][157] = 0.0;
+        y[8][158] = 0.0;
+        y[8][159] = 0.0;
+        y[8][160] = 0.0;
+        y[8][161] = 0.0;
+        y[8][162] = 0.0;
+        y[8][163] = 0.0;
+        y[8][164] = 0.0;
+        y[8][165] = 0.0;
+        y[8][166] = 0.0;
+        y[8][167] = 0.0;
+        y[9][0] = 0.0;
+        y[9][1] = 0.0;
+        y[9][2] = 0.0;
+        y[9][3] = 0.0;
+        y[9][4] = 0.0;
+        y[9][5] = 0.0;
+        y[9][6] = 0.0;
+        y[9][7] = 0.0;
+        y[9][8] = 0.0;
+        y[9][9] = 0.0;
+        y[9][10] = 0.0;
+        y[9][11] = 0.0;
+        y[9][12] = 0.0;
+        y[9][13] = 0.0;
+        y[9][14] = 0.0;
+        y[9][15] = 0.0;
+        y[9][16] = 0.0;
+        y[9][17] = 0.0;
+        y[9][18] = 0.0;
+        y[9][19] = 0.0;
+        y[9][20] = 0.0;
+        y[9][21] = 0.0;
+        y[9][22] = 0.0;
+        y[9][23] = 0.0;
+        y[9][24] = 0.0;
+        y[9][25] = 0.0;
+        y[9][26] = 0.0;
+        y[9][27] = 0.0;
+        y[9][28] = 0.0;
+        y[9][29] = 0.0;
+        y[9][30] = 0.0;
+        y[9][31] = 0.0;
+        y[9][32] = 0.0;
+        y[9][33] = 0.0;
+        y[9][34] = 0.0;
+        y[9][35] = 0.0;
+        y[9][36] = 0.0;
+        y[9][37] = 0.0;
+        y[9][38] = 0.0;
+        y[9][39] = 0.0;
+        y[9][40] = 0.0;
+        y[9][41] = 0.0;
+        y[9][42] = 0.0;
+        y[9][43] = 0.0;
+        y[9][44] = 0.0;
+        y[9][45] = 0.0;
+        y[9][46] = 0.0;
+        y[9][47] = 0.0;
+        y[9][48] = 0.0;
+        y[9][49] = 0.0;
+        y[9][50] = 0.0;
+        y[9][51] = 0.0;
+        y[9][52] = 0.0;
+        y[9][53] = 0.0;
+        y[9][54] = 0.0;
+        y[9][55] = 0.0;
+        y[9][56] = 0.0;
+        y[9][57] = 0.0;
+        y[9][58] = 0.0;
+        y[9][59] = 0.0;
+        y[9][60] = 0.0;
+        y[9][61] = 0.0;
+        y[9][62] = 0.0;
+        y[9][63] = 0.0;
+        y[9][64] = 0.0;
+        y[9][65] = 0.0;
+        y[9][66] = 0.0;
+        y[9][67] = 0.0;
+        y[9][68] = 0.0;
+        y[9][69] = 0.0;
+        y[9][70] = 0.0;
+        y[9][71] = 0.0;
+        y[9][72] = 0.0;
+        y[9][73] = 0.0;
+        y[9][74] = 0.0;
+        y[9][75] = 0.0;
+        y[9][76] = 0.0;
+        y[9][77] = 0.0;
+        y[9][78] = 0.0;
+        y[9][79] = 0.0;
+        y[9][80] = 0.0;
+        y[9][81] = 0.0;
+        y[9][82] = 0.0;
+        y[9][83] = 0.0;
+        y[9][84] = 0.0;
+        y[9][85] = 0.0;
+        y[9][86] = 0.0;
+        y[9][87] = 0.0;
+        y[9][88] = 0.0;
+        y[9][89] = 0.0;
+        y[9][90] = 0.0;
+        y[9][91] = 0.0;
+        y[9][94] = qdd[9];
+        y[9][95] = 0.0;
+        y[9][96] = 0.0;
+        y[9][97] = 0.0;
+        y[9][98] = 0.0;
+        y[9][99] = 0.0;
+        y[9][120] = 0.0;
+        y[9][121] = 0.0;
+        y[9][122] = 0.0;
+        y[9][123] = 0.0;
+        y[9][124] = 0.0;
+        y[9][125] = 0.0;
+        y[9][126] = 0.0;
+        y[9][127] = 0.0;
+        y[9][128] = 0.0;
+        y[9][129] = 0.0;
+        y[9][130] = 0.0;
+        y[9][131] = 0.0;
+        y[9][132] = 0.0;
+        y[9][133] = 0.0;
+        y[9][134] = 0.0;
+        y[9][135] = 0.0;
+        y[9][136] = 0.0;
+        y[9][137] = 0.0;
+        y[9][138] = 0.0;
+        y[9][139] = 0.0;
+        y[9][140] = 0.0;
+        y[9][141] = 0.0;
+        y[9][142] = 0.0;
+        y[9][143] = 0.0;
+        y[9][144] = 0.0;
+        y[9][145] = 0.0;
+        y[9][146] = 0.0;
+        y[9][147] = 0.0;
+        y[9][148] = 0.0;
+        y[9][149] = 0.0;
+        y[9][150] = 0.0;
+        y[9][151] = 0.0;
+        y[9][152] = 0.0;
+        y[9][153] = 0.0;
+        y[9][154] = 0.0;
+        y[9][155] = 0.0;
+        y[9][156] = qdd[9];
+        y[9][157] = qd[9];
+        y[9][159] = 1.0;
+        y[9][160] = 0.0;
+        y[9][161] = 0.0;
+        y[9][162] = 0.0;
+        y[9][163] = 0.0;
+        y[9][164] = 0.0;
+        y[9][165] = 0.0;
+        y[9][166] = 0.0;
+        y[9][167] = 0.0;
+        y[10][0] = 0.0;
+        y[10][1] = 0.0;
+        y[10][2] = 0.0;
+        y[10][3] = 0.0;
+        y[10][4] = 0.0;
+        y[10][5] = 0.0;
+        y[10][6] = 0.0;
+        y[10][7] = 0.0;
+        y[10][8] = 0.0;
+        y[10][9] = 0.0;
+        y[10][10] = 0.0;
+        y[10][11] = 0.0;
+        y[10][12] = 0.0;
+        y[10][13] = 0.0;
+        y[10][14] = 0.0;
+        y[10][15] = 0.0;
+        y[10][16] = 0.0;
+        y[10][17] = 0.0;
+        y[10][18] = 0.0;
+        y[10][19] = 0.0;
+        y[10][20] = 0.0;
+        y[10][21] = 0.0;
+        y[10][22] = 0.0;
+        y[10][23] = 0.0;
+        y[10][24] = 0.0;
+        y[10][25] = 0.0;
+        y[10][26] = 0.0;
+        y[10][27] = 0.0;
+        y[10][28] = 0.0;
+        y[10][29] = 0.0;
+        y[10][30] = 0.0;
+        y[10][31] = 0.0;
+        y[10][32] = 0.0;
+        y[10][33] = 0.0;
+        y[10][34] = 0.0;
+        y[10][35] = 0.0;
+        y[10][36] = 0.0;
+        y[10][37] = 0.0;
+        y[10][38] = 0.0;
+        y[10][39] = 0.0;
+        y[10][40] = 0.0;
+        y[10][41] = 0.0;
+        y[10][42] = 0.0;
+        y[10][43] = 0.0;
+        y[10][44] = 0.0;
+        y[10][45] = 0.0;
+        y[10][46] = 0.0;
+        y[10][47] = 0.0;
+        y[10][48] = 0.0;
+        y[10][49] = 0.0;
+        y[10][50] = 0.0;
+        y[10][51] = 0.0;
+        y[10][52] = 0.0;
+        y[10][53] = 0.0;
+        y[10][54] = 0.0;
+        y[10][55] = 0.0;
+        y[10][56] = 0.0;
+        y[10][57] = 0.0;
+        y[10][58] = 0.0;
+        y[10][59] = 0.0;
+        y[10][60] = 0.0;
+        y[10][61] = 0.0;
+        y[10][62] = 0.0;
+        y[10][63] = 0.0;
+        y[10][64] = 0.0;
+        y[10][65] = 0.0;
+        y[10][66] = 0.0;
+        y[10][67] = 0.0;
+        y[10][68] = 0.0;
+        y[10][69] = 0.0;
+        y[10][70] = 0.0;
+        y[10][71] = 0.0;
+        y[10][72] = 0.0;
+        y[10][73] = 0.0;
+        y[10][74] = 0.0;
+        y[10][75] = 0.0;
+        y[10][76] = 0.0;
+        y[10][77] = 0.0;
+        y[10][78] = 0.0;
+        y[10][79] = 0.0;
+        y[10][80] = 0.0;
+        y[10][81] = 0.0;
+        y[10][82] = 0.0;
+        y[10][83] = 0.0;
+        y[10][84] = 0.0;
+        y[10][85] = 0.0;
+        y[10][86] = 0.0;
+        y[10][87] = 0.0;
+        y[10][88] = 0.0;
+        y[10][89] = 0.0;
+        y[10][90] = 0.0;
+        y[10][91] = 0.0;
+        y[10][92] = 0.0;
+        y[10][93] = 0.0;
+        y[10][94] = 0.0;
+        y[10][95] = 0.0;
+        y[10][96] = 0.0;
+        y[10][97] = 0.0;
+        y[10][98] = 0.0;
+        y[10][99] = 0.0;
+        y[10][106] = qdd[10];
+        y[10][120] = 0.0;
+        y[10][121] = 0.0;
+        y[10][122] = 0.0;
+        y[10][123] = 0.0;
+        y[10][124] = 0.0;
+        y[10][125] = 0.0;
+        y[10][126] = 0.0;
+        y[10][127] = 0.0;
+        y[10][128] = 0.0;
+        y[10][129] = 0.0;
+        y[10][130] = 0.0;
+        y[10][131] = 0.0;
+        y[10][132] = 0.0;
+        y[10][133] = 0.0;
+        y[10][134] = 0.0;
+        y[10][135] = 0.0;
+        y[10][136] = 0.0;
+        y[10][137] = 0.0;
+        y[10][138] = 0.0;
+        y[10][139] = 0.0;
+        y[10][140] = 0.0;
+        y[10][141] = 0.0;
+        y[10][142] = 0.0;
+        y[10][143] = 0.0;
+        y[10][144] = 0.0;
+        y[10][145] = 0.0;
+        y[10][146] = 0.0;
+        y[10][147] = 0.0;
+        y[10][148] = 0.0;
+        y[10][149] = 0.0;
+        y[10][150] = 0.0;
+        y[10][151] = 0.0;
+        y[10][152] = 0.0;
+        y[10][153] = 0.0;
+        y[10][154] = 0.0;
+        y[10][155] = 0.0;
+        y[10][156] = 0.0;
+        y[10][157] = 0.0;
+        y[10][158] = 0.0;
+        y[10][159] = 0.0;
+        y[10][160] = qdd[10];
+        y[10][161] = qd[10];
+        y[10][163] = 1.0;
+        y[10][164] = 0.0;
+        y[10][165] = 0.0;
+        y[10][166] = 0.0;
+        y[10][167] = 0.0;
+        y[11][0] = 0.0;
+        y[11][1] = 0.0;
+        y[11][2] = 0.0;
+        y[11][3] = 0.0;
+        y[11][4] = 0.0;
+        y[11][5] = 0.0;
+        y[11][6] = 0.0;
+        y[11][7] = 0.0;
+        y[11][8] = 0.0;
+        y[11][9] = 0.0;
+        y[11][10] = 0.0;
+        y[11][11] = 0.0;
+        y[11][12] = 0.0;
+        y[11][13] = 0.0;
+        y[11][14] = 0.0;
+        y[11][15] = 0.0;
+        y[11][16] = 0.0;
+        y[11][17] = 0.0;
+        y[11][18] = 0.0;
+        y[11][19] = 0.0;
+        y[11][20] = 0.0;
+        y[11][21] = 0.0;
+        y[11][22] = 0.0;
+        y[11][23] = 0.0;
+        y[11][24] = 0.0;
+        y[11][25] = 0.0;
+        y[11][26] = 0.0;
+        y[11][27] = 0.0;
+        y[11][28] = 0.0;
+        y[11][29] = 0.0;
+        y[11][30] = 0.0;
+        y[11][31] = 0.0;
+        y[11][32] = 0.0;
+        y[11][33] = 0.0;
+        y[11][34] = 0.0;
+        y[11][35] = 0.0;
+        y[11][36] = 0.0;
+        y[11][37] = 0.0;
+        y[11][38] = 0.0;
+        y[11][39] = 0.0;
+        y[11][40] = 0.0;
+        y[11][41] = 0.0;
+        y[11][42] = 0.0;
+        y[11][43] = 0.0;
+        y[11][44] = 0.0;
+        y[11][45] = 0.0;
+        y[11][46] = 0.0;
+        y[11][47] = 0.0;
+        y[11][48] = 0.0;
+        y[11][49] = 0.0;
+        y[11][50] = 0.0;
+        y[11][51] = 0.0;
+        y[11][52] = 0.0;
+        y[11][53] = 0.0;
+        y[11][54] = 0.0;
+        y[11][55] = 0.0;
+        y[11][56] = 0.0;
+        y[11][57] = 0.0;
+        y[11][58] = 0.0;
+        y[11][59] = 0.0;
+        y[11][60] = 0.0;
+        y[11][61] = 0.0;
+        y[11][62] = 0.0;
+        y[11][63] = 0.0;
+        y[11][64] = 0.0;
+        y[11][65] = 0.0;
+        y[11][66] = 0.0;
+        y[11][67] = 0.0;
+        y[11][68] = 0.0;
+        y[11][69] = 0.0;
+        y[11][70] = 0.0;
+        y[11][71] = 0.0;
+        y[11][72] = 0.0;
+        y[11][73] = 0.0;
+        y[11][74] = 0.0;
+        y[11][75] = 0.0;
+        y[11][76] = 0.0;
+        y[11][77] = 0.0;
+        y[11][78] = 0.0;
+        y[11][79] = 0.0;
+        y[11][80] = 0.0;
+        y[11][81] = 0.0;
+        y[11][82] = 0.0;
+        y[11][83] = 0.0;
+        y[11][84] = 0.0;
+        y[11][85] = 0.0;
+        y[11][86] = 0.0;
+        y[11][87] = 0.0;
+        y[11][88] = 0.0;
+        y[11][89] = 0.0;
+        y[11][90] = 0.0;
+        y[11][91] = 0.0;
+        y[11][92] = 0.0;
+        y[11][93] = 0.0;
+        y[11][94] = 0.0;
+        y[11][95] = 0.0;
+        y[11][96] = 0.0;
+        y[11][97] = 0.0;
+        y[11][98] = 0.0;
+        y[11][99] = 0.0;
+        y[11][100] = 0.0;
+        y[11][101] = 0.0;
+        y[11][102] = 0.0;
+        y[11][103] = 0.0;
+        y[11][104] = 0.0;
+        y[11][105] = 0.0;
+        y[11][106] = 0.0;
+        y[11][107] = 0.0;
+        y[11][108] = 0.0;
+        y[11][109] = 0.0;
+        y[11][120] = 0.0;
+        y[11][121] = 0.0;
+        y[11][122] = 0.0;
+        y[11][123] = 0.0;
+        y[11][124] = 0.0;
+        y[11][125] = 0.0;
+        y[11][126] = 0.0;
+        y[11][127] = 0.0;
+        y[11][128] = 0.0;
+        y[11][129] = 0.0;
+        y[11][130] = 0.0;
+        y[11][131] = 0.0;
+        y[11][132] = 0.0;
+        y[11][133] = 0.0;
+        y[11][134] = 0.0;
+        y[11][135] = 0.0;
+        y[11][136] = 0.0;
+        y[11][137] = 0.0;
+        y[11][138] = 0.0;
+        y[11][139] = 0.0;
+        y[11][140] = 0.0;
+        y[11][141] = 0.0;
+        y[11][142] = 0.0;
+        y[11][143] = 0.0;
+        y[11][144] = 0.0;
+        y[11][145] = 0.0;
+        y[11][146] = 0.0;
+        y[11][147] = 0.0;
+        y[11][148] = 0.0;
+        y[11][149] = 0.0;
+        y[11][150] = 0.0;
+        y[11][151] = 0.0;
+        y[11][152] = 0.0;
+        y[11][153] = 0.0;
+        y[11][154] = 0.0;
+        y[11][155] = 0.0;
+        y[11][156] = 0.0;
+        y[11][157] = 0.0;
+        y[11][158] = 0.0;
+        y[11][159] = 0.0;
+        y[11][160] = 0.0;
+        y[11][161] = 0.0;
+        y[11][162] = 0.0;
+        y[11][163] = 0.0;
+        y[11][164] = qdd[11];
+        y[11][165] = qd[11];
+        y[11][167] = 1.0;
+        let (s0, c0) = ::armgen_runtime::math::sincosf(q[0]);
+        let (s1, c1) = ::armgen_runtime::math::sincosf(q[1]);
+        let mut t0 = q[2] - 0.035798933;
+        let (sa0, ca0) = ::armgen_runtime::math::sincosf(t0);
+        let (s3, c3) = ::armgen_runtime::math::sincosf(q[3]);
+        let (s4, c4) = ::armgen_runtime::math::sincosf(q[4]);
+        t0 = q[5] - 0.035798933;
+        let (sa1, ca1) = ::armgen_runtime::math::sincosf(t0);
+        let (s6, c6) = ::armgen_runtime::math::sincosf(q[6]);
+        let (s7, c7) = ::armgen_runtime::math::sincosf(q[7]);
+        t0 = q[8] - 0.035798933;
+        let (sa2, ca2) = ::armgen_runtime::math::sincosf(t0);
+        let (s9, c9) = ::armgen_runtime::math::sincosf(q[9]);
+        let (s10, c10) = ::armgen_runtime::math::sincosf(q[10]);
+        t0 = q[11] - 0.035798933;
+        let (sa3, ca3) = ::armgen_runtime::math::sincosf(t0);
+        t0 = 100.0 * qd[0];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        y[0][122] = t0;
+        t0 = 100.0 * qd[1];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        y[1][126] = t0;
+        t0 = 100.0 * qd[2];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        y[2][130] = t0;
+        t0 = 100.0 * qd[3];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        y[3][134] = t0;
+        t0 = 100.0 * qd[4];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        y[4][138] = t0;
+        t0 = 100.0 * qd[5];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        y[5][142] = t0;
+        t0 = 100.0 * qd[6];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        y[6][146] = t0;
+        t0 = 100.0 * qd[7];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        y[7][150] = t0;
+        t0 = 100.0 * qd[8];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        y[8][154] = t0;
+        t0 = 100.0 * qd[9];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        y[9][158] = t0;
+        t0 = 100.0 * qd[10];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        y[10][162] = t0;
+        t0 = 100.0 * qd[11];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        y[11][166] = t0;
+        t0 = 9.81 * c0;
+        let mut t1 = 9.81 * s0;
+        let mut t2 = qd[0] * s1;
+        let mut t3 = qd[0] * c1;
+        let mut t4 = qdd[0] * s1;
+        let mut t5 = qdd[0] * c1;
+        let mut t6 = qd[1] * t3;
+        let mut t7 = qd[1] * t2;
+        t4 += t6;
+        t5 = t7 - t5;
+        let mut t8 = c1 * t0;
+        let mut t9 = s1 * t0;
+        let mut t10 = t3 * t3;
+        let mut t11 = qd[1] * qd[1];
+        let mut t12 = t2 * t3;
+        t10 += t11;
+        t12 += qdd[1];
+        let mut t13 = t7 + t5;
+        t10 *= 0.2;
+        t12 *= 0.2;
+        t13 *= 0.2;
+        t10 += t8;
+        t12 += t9;
+        t13 = t1 - t13;
+        let mut t14 = ca0 * t2;
+        let mut t15 = sa0 * t3;
+        t14 += t15;
+        t15 = ca0 * t3;
+        let mut t16 = sa0 * t2;
+        t15 = t16 - t15;
+        t16 = qd[1] + qd[2];
+        let mut t17 = ca0 * t4;
+        let mut t18 = sa0 * t5;
+        t17 = t18 - t17;
+        t18 = ca0 * t5;
+        let mut t19 = sa0 * t4;
+        t18 += t19;
+        t19 = qdd[1] + qdd[2];
+        y[1][26] = t19;
+        y[2][26] = t19;
+        let mut t20 = qd[2] * t15;
+        let mut t21 = qd[2] * t14;
+        t17 += t20;
+        t18 += t21;
+        t20 = ca0 * t10;
+        t21 = sa0 * t12;
+        t20 = t21 - t20;
+        t12 *= ca0;
+        t10 *= sa0;
+        t10 += t12;
+        t12 = t14 * t14;
+        t21 = t15 * t15;
+        let mut t22 = t16 * t16;
+        let mut t23 = t14 * t15;
+        let t24 = t14 * t16;
+        let t25 = t15 * t16;
+        let t26 = t21 + t22;
+        let t27 = t19 + t23;
+        let t28 = t18 - t24;
+        t23 = t19 - t23;
+        t22 += t12;
+        let t29 = t25 - t17;
+        let t30 = t18 + t24;
+        let t31 = t17 + t25;
+        t12 += t21;
+        t21 = 9.81 * c3;
+        let t32 = 9.81 * s3;
+        let t33 = qd[3] * s4;
+        let t34 = qd[3] * c4;
+        let mut t35 = qdd[3] * s4;
+        let t36 = qdd[3] * c4;
+        let t37 = qd[4] * t34;
+        let t38 = qd[4] * t33;
+        t35 += t37;
+        let t39 = t38 - t36;
+        let t40 = c4 * t21;
+        let t41 = s4 * t21;
+        let mut t42 = t34 * t34;
+        let t43 = qd[4] * qd[4];
+        let mut t44 = t33 * t34;
+        t42 += t43;
+        t44 += qdd[4];
+        let mut t45 = t38 + t39;
+        t42 *= 0.2;
+        t44 *= 0.2;
+        t45 *= 0.2;
+        t42 += t40;
+        t44 += t41;
+        t45 = t32 - t45;
+        let mut t46 = ca1 * t33;
+        let mut t47 = sa1 * t34;
+        t46 += t47;
+        t47 = ca1 * t34;
+        let mut t48 = sa1 * t33;
+        t47 = t48 - t47;
+        t48 = qd[4] + qd[5];
+        let mut t49 = ca1 * t35;
+        let mut t50 = sa1 * t39;
+        t49 = t50 - t49;
+        t50 = ca1 * t39;
+        let mut t51 = sa1 * t35;
+        t50 += t51;
+        t51 = qdd[4] + qdd[5];
+        y[4][56] = t51;
+        y[5][56] = t51;
+        let mut t52 = qd[5] * t47;
+        let mut t53 = qd[5] * t46;
+        t49 += t52;
+        t50 += t53;
+        t52 = ca1 * t42;
+        t53 = sa1 * t44;
+        t52 = t53 - t52;
+        t44 *= ca1;
+        t42 *= sa1;
+        t42 += t44;
+        t44 = t46 * t46;
+        t53 = t47 * t47;
+        let mut t54 = t48 * t48;
+        let mut t55 = t46 * t47;
+        let t56 = t46 * t48;
+        let t57 = t47 * t48;
+        let t58 = t53 + t54;
+        let t59 = t51 + t55;
+        let t60 = t50 - t56;
+        t55 = t51 - t55;
+        t54 += t44;
+        let t61 = t57 - t49;
+        let t62 = t50 + t56;
+        let t63 = t49 + t57;
+        t44 += t53;
+        t53 = 9.81 * c6;
+        let t64 = 9.81 * s6;
+        let t65 = qd[6] * s7;
+        let t66 = qd[6] * c7;
+        let mut t67 = qdd[6] * s7;
+        let mut t68 = qdd[6] * c7;
+        let t69 = qd[7] * t66;
+        let t70 = qd[7] * t65;
+        t67 += t69;
+        t68 = t70 - t68;
+        let t71 = c7 * t53;
+        let t72 = s7 * t53;
+        let mut t73 = t66 * t66;
+        let t74 = qd[7] * qd[7];
+        let mut t75 = t65 * t66;
+        t73 += t74;
+        t75 += qdd[7];
+        let mut t76 = t70 + t68;
+        t73 *= 0.2;
+        t75 *= 0.2;
+        t76 *= 0.2;
+        t73 += t71;
+        t75 += t72;
+        t76 = t64 - t76;
+        let mut t77 = ca2 * t65;
+        let mut t78 = sa2 * t66;
+        t77 += t78;
+        t78 = ca2 * t66;
+        let mut t79 = sa2 * t65;
+        t78 = t79 - t78;
+        t79 = qd[7] + qd[8];
+        let mut t80 = ca2 * t67;
+        let mut t81 = sa2 * t68;
+        t80 = t81 - t80;
+        t81 = ca2 * t68;
+        let mut t82 = sa2 * t67;
+        t81 += t82;
+        t82 = qdd[7] + qdd[8];
+        y[7][86] = t82;
+        y[8][86] = t82;
+        let mut t83 = qd[8] * t78;
+        let mut t84 = qd[8] * t77;
+        t80 += t83;
+        t81 += t84;
+        t83 = ca2 * t73;
+        t84 = sa2 * t75;
+        t83 = t84 - t83;
+        t75 *= ca2;
+        t73 *= sa2;
+        t73 += t75;
+        t75 = t77 * t77;
+        t84 = t78 * t78;
+        let mut t85 = t79 * t79;
+        let mut t86 = t77 * t78;
+        let t87 = t77 * t79;
+        let t88 = t78 * t79;
+        let t89 = t84 + t85;
+        let t90 = t82 + t86;
+        let t91 = t81 - t87;
+        t86 = t82 - t86;
+        t85 += t75;
+        let t92 = t88 - t80;
+        let t93 = t81 + t87;
+        let t94 = t80 + t88;
+        t75 += t84;
+        t84 = 9.81 * c9;
+        let t95 = 9.81 * s9;
+        let t96 = qd[9] * s10;
+        let t97 = qd[9] * c10;
+        let mut t98 = qdd[9] * s10;
+        let t99 = qdd[9] * c10;
+        let t100 = qd[10] * t97;
+        let t101 = qd[10] * t96;
+        t98 += t100;
+        let t102 = t101 - t99;
+        let t103 = c10 * t84;
+        let t104 = s10 * t84;
+        let mut t105 = t97 * t97;
+        let t106 = qd[10] * qd[10];
+        let mut t107 = t96 * t97;
+        t105 += t106;
+        t107 += qdd[10];
+        let mut t108 = t101 + t102;
+        t105 *= 0.2;
+        t107 *= 0.2;
+        t108 *= 0.2;
+        t105 += t103;
+        t107 += t104;
+        t108 = t95 - t108;
+        let mut t109 = ca3 * t96;
+        let mut t110 = sa3 * t97;
+        t109 += t110;
+        t110 = ca3 * t97;
+        let mut t111 = sa3 * t96;
+        t110 = t111 - t110;
+        t111 = qd[10] + qd[11];
+        let mut t112 = ca3 * t98;
+        let mut t113 = sa3 * t102;
+        t112 = t113 - t112;
+        t113 = ca3 * t102;
+        let mut t114 = sa3 * t98;
+        t113 += t114;
+        t114 = qdd[10] + qdd[11];
+        y[10][116] = t114;
+        y[11][116] = t114;
+        let mut t115 = qd[11] * t110;
+        let mut t116 = qd[11] * t109;
+        t112 += t115;
+        t113 += t116;
+        t115 = ca3 * t105;
+        t116 = sa3 * t107;
+        t115 = t116 - t115;
+        t107 *= ca3;
+        t105 *= sa3;
+        t105 += t107;
+        t107 = t109 * t109;
+        t116 = t110 * t110;
+        let mut t117 = t111 * t111;
+        let mut t118 = t109 * t110;
+        let t119 = t109 * t111;
+        let t120 = t110 * t111;
+        let t121 = t116 + t117;
+        let t122 = t114 + t118;
+        let t123 = t113 - t119;
+        t118 = t114 - t118;
+        t117 += t107;
+        let t124 = t120 - t112;
+        let t125 = t113 + t119;
+        let t126 = t112 + t120;
+        t107 += t116;
+        t116 = 1.2013785e-15 * s0;
+        t0 -= t116;
+        y[0][2] = t0;
+        t0 = 1.2013785e-15 * c0;
+        t0 += t1;
+        t0 = -t0;
+        y[0][3] = t0;
+        t0 = 0.00702244 * t2;
+        t116 = 0.00702244 * t3;
+        let mut t127 = 0.00702244 * t4;
+        let mut t128 = 0.00702244 * t5;
+        let mut t129 = qd[1] * t116;
+        let mut t130 = qd[1] * t0;
+        t116 *= t2;
+        t0 *= t3;
+        t0 = t116 - t0;
+        y[1][10] = t0;
+        t0 = t129 - t127;
+        t116 = t128 - t130;
+        t127 = 0.0838 * t9;
+        t128 = 0.0838 * t8;
+        t0 += t127;
+        t116 += t128;
+        t0 *= s1;
+        t116 *= c1;
+        t0 += t116;
+        t0 = -t0;
+        y[0][10] = t0;
+        t0 = 5.13127e-18 * qd[1];
+        t116 = 0.0838 * qd[1];
+        t127 = 5.13127e-18 * t2;
+        t128 = 0.0838 * t3;
+        t127 = t128 - t127;
+        t128 = 5.13127e-18 * qdd[1];
+        t129 = 0.0838 * qdd[1];
+        t130 = 5.13127e-18 * t4;
+        let mut t131 = 0.0838 * t5;
+        t130 += t131;
+        t131 = t3 * t127;
+        let mut t132 = qd[1] * t116;
+        t131 = t132 - t131;
+        let mut t133 = qd[1] * t0;
+        t127 *= t2;
+        t127 += t133;
+        let mut t134 = t2 * t116;
+        let mut t135 = t3 * t0;
+        t134 += t135;
+        t131 += t128;
+        t127 -= t129;
+        t130 = t134 - t130;
+        t134 = 6.0068924e-16 * s0;
+        t135 = 6.123234e-17 * t9;
+        t135 -= t8;
+        t131 -= t1;
+        t127 -= t134;
+        t130 += t135;
+        y[1][11] = t130;
+        t130 = s1 * t131;
+        t127 *= c1;
+        t127 += t130;
+        t127 = -t127;
+        y[0][11] = t127;
+        t127 = 0.1676 * t2;
+        t130 = 0.1676 * t3;
+        t131 = 0.1676 * t4;
+        t135 = 0.1676 * t5;
+        let t136 = qd[1] * t130;
+        let t137 = qd[1] * t127;
+        t130 *= t2;
+        t127 *= t3;
+        t127 -= t130;
+        y[1][12] = t127;
+        t127 = t131 - t136;
+        t130 = t137 - t135;
+        t127 -= t9;
+        t130 -= t8;
+        t127 *= s1;
+        t130 *= c1;
+        t127 += t130;
+        t127 = -t127;
+        y[0][12] = t127;
+        t127 = 0.0838 * t2;
+        t130 = 5.13127e-18 * t3;
+        t127 += t130;
+        t130 = 0.0838 * t4;
+        t131 = 5.13127e-18 * t5;
+        t130 -= t131;
+        t131 = t3 * t127;
+        t131 = t133 - t131;
+        t127 *= t2;
+        t127 -= t132;
+        t0 *= t2;
+        t116 *= t3;
+        t0 -= t116;
+        t116 = t131 - t129;
+        t127 -= t128;
+        t0 += t130;
+        t8 *= 6.123234e-17;
+        t8 += t9;
+        t9 = t116 - t134;
+        t1 += t127;
+        t0 -= t8;
+        y[1][13] = t0;
+        t0 = s1 * t9;
+        t1 *= c1;
+        t0 += t1;
+        t0 = -t0;
+        y[0][13] = t0;
+        t0 = 3.7493994e-33 * t2;
+        t1 = 6.123234e-17 * t3;
+        t0 = t1 - t0;
+        t8 = 6.123234e-17 * t2;
+        t9 = t3 - t8;
+        t116 = 3.7493994e-33 * t4;
+        t127 = 6.123234e-17 * t5;
+        t116 += t127;
+        t128 = 6.123234e-17 * t4;
+        t129 = t5 + t128;
+        t130 = qd[1] * t9;
+        t131 = qd[1] * t0;
+        t132 = t2 * t9;
+        t0 *= t3;
+        t0 += t132;
+        y[1][14] = t0;
+        t0 = t130 - t116;
+        t116 = t129 + t131;
+        t0 *= s1;
+        t116 *= c1;
+        t0 += t116;
+        t0 = -t0;
+        y[0][14] = t0;
+        t0 = 6.123234e-17 * qd[1];
+        t116 = 6.123234e-17 * qdd[1];
+        t9 *= t3;
+        t9 = t11 - t9;
+        t130 = qd[1] * t0;
+        t131 = t132 + t130;
+        t132 = t3 * t0;
+        t132 += t7;
+        t9 += t116;
+        t131 -= qdd[1];
+        t129 = t132 - t129;
+        y[1][15] = t129;
+        t9 *= s1;
+        t129 = c1 * t131;
+        t9 += t129;
+        t9 = -t9;
+        y[0][15] = t9;
+        t9 = s1 * t6;
+        t7 *= c1;
+        t7 = t9 - t7;
+        y[0][16] = t7;
+        t7 = 1.2246469e-16 * t2;
+        t7 -= t3;
+        t9 = 1.2246469e-16 * t3;
+        t9 += t2;
+        t129 = 1.2246469e-16 * t4;
+        t129 += t5;
+        t131 = 1.2246469e-16 * t5;
+        t131 -= t4;
+        t132 = qd[1] * t9;
+        t133 = qd[1] * t7;
+        t9 *= t2;
+        t7 *= t3;
+        t7 += t9;
+        y[1][17] = t7;
+        t7 = t129 + t132;
+        t9 = t131 + t133;
+        t7 *= s1;
+        t9 *= c1;
+        t7 += t9;
+        t7 = -t7;
+        y[0][17] = t7;
+        t1 += t2;
+        t7 = t127 - t4;
+        t4 -= t127;
+        t9 = t3 * t1;
+        t127 = t130 - t9;
+        t129 = t2 * t1;
+        t11 = t129 - t11;
+        t0 *= t2;
+        t0 -= t6;
+        t6 = t127 - qdd[1];
+        t11 -= t116;
+        t0 += t4;
+        y[1][18] = t0;
+        t0 = s1 * t6;
+        t4 = c1 * t11;
+        t0 += t4;
+        t0 = -t0;
+        y[0][18] = t0;
+        t0 = 3.7493994e-33 * t3;
+        t0 += t8;
+        t3 = 3.7493994e-33 * t5;
+        t3 -= t128;
+        t4 = qd[1] * t0;
+        t1 *= qd[1];
+        t0 *= t2;
+        t0 -= t9;
+        y[1][19] = t0;
+        t0 = t7 + t4;
+        t1 = t3 - t1;
+        t0 *= s1;
+        t1 *= c1;
+        t0 += t1;
+        t0 = -t0;
+        y[0][19] = t0;
+        t0 = 0.0838 * t28;
+        t1 = 0.0838 * t29;
+        t2 = 0.0838 * t12;
+        t0 = t20 - t0;
+        t1 = t10 - t1;
+        t2 += t13;
+        t3 = 0.00702244 * t14;
+        t4 = 0.00702244 * t15;
+        t5 = 0.00702244 * t17;
+        t6 = 0.00702244 * t18;
+        t7 = t16 * t4;
+        t8 = t16 * t3;
+        t4 *= t14;
+        t3 *= t15;
+        t5 -= t7;
+        t6 -= t8;
+        t3 -= t4;
+        y[2][20] = t3;
+        t4 = 0.0838 * t10;
+        t7 = 0.0838 * t20;
+        t4 += t5;
+        t5 = t6 - t7;
+        t0 *= sa0;
+        t1 *= ca0;
+        t0 += t1;
+        t1 = ca0 * t4;
+        t6 = sa0 * t5;
+        t1 -= t6;
+        t4 *= sa0;
+        t5 *= ca0;
+        t4 += t5;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 = t4 - t2;
+        t0 += t3;
+        y[1][20] = t0;
+        t0 = s1 * t1;
+        t1 = c1 * t2;
+        t0 += t1;
+        t0 = -t0;
+        y[0][20] = t0;
+        t0 = 0.03579129 * t26;
+        t1 = 0.9993593 * t27;
+        t0 = t1 - t0;
+        t1 = 0.03579129 * t23;
+        t2 = 0.9993593 * t22;
+        t1 += t2;
+        t2 = 0.03579129 * t30;
+        t3 = 0.9993593 * t31;
+        t2 += t3;
+        t3 = 0.00299931 * t16;
+        t4 = 0.08374631 * t16;
+        t5 = 0.00299931 * t14;
+        t6 = 0.08374631 * t15;
+        t5 += t6;
+        t6 = 0.00299931 * t19;
+        t7 = 0.08374631 * t19;
+        t8 = 0.00299931 * t17;
+        t9 = 0.08374631 * t18;
+        t8 -= t9;
+        t9 = t15 * t5;
+        t11 = t16 * t4;
+        t9 = t11 - t9;
+        t116 = t16 * t3;
+        t5 *= t14;
+        t5 = t116 - t5;
+        t127 = t14 * t4;
+        t128 = t15 * t3;
+        t127 = t128 - t127;
+        t9 += t6;
+        t5 -= t7;
+        t8 -= t127;
+        t127 = 0.9993593 * t13;
+        t13 *= 0.03579129;
+        t128 = 0.03579129 * t10;
+        t129 = 0.9993593 * t20;
+        t128 += t129;
+        t9 -= t127;
+        t5 -= t13;
+        t8 += t128;
+        y[2][21] = t8;
+        t0 *= sa0;
+        t1 *= ca0;
+        t0 += t1;
+        t1 = ca0 * t9;
+        t128 = sa0 * t5;
+        t1 -= t128;
+        t9 *= sa0;
+        t5 *= ca0;
+        t5 += t9;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 += t5;
+        t0 += t8;
+        y[1][21] = t0;
+        t0 = s1 * t1;
+        t1 = c1 * t2;
+        t0 += t1;
+        t0 = -t0;
+        y[0][21] = t0;
+        t0 = 0.1676 * t14;
+        t1 = 0.1676 * t15;
+        t2 = 0.1676 * t17;
+        t5 = 0.1676 * t18;
+        t8 = t16 * t1;
+        t9 = t16 * t0;
+        t1 *= t14;
+        t0 *= t15;
+        t2 = t8 - t2;
+        t5 = t9 - t5;
+        t0 = t1 - t0;
+        y[2][22] = t0;
+        t1 = t2 - t10;
+        t2 = t20 + t5;
+        t5 = sa0 * t28;
+        t8 = ca0 * t29;
+        t5 += t8;
+        t8 = ca0 * t1;
+        t9 = sa0 * t2;
+        t8 -= t9;
+        t1 *= sa0;
+        t2 *= ca0;
+        t1 += t2;
+        t2 = 0.2 * t12;
+        t5 *= 0.2;
+        t1 += t2;
+        t0 += t5;
+        y[1][22] = t0;
+        t0 = s1 * t8;
+        t1 *= c1;
+        t0 += t1;
+        t0 = -t0;
+        y[0][22] = t0;
+        t0 = 0.9993593 * t26;
+        t1 = 0.03579129 * t27;
+        t0 += t1;
+        t1 = 0.9993593 * t23;
+        t2 = 0.03579129 * t22;
+        t1 = t2 - t1;
+        t2 = 0.9993593 * t30;
+        t5 = 0.03579129 * t31;
+        t2 -= t5;
+        t5 = 0.08374631 * t14;
+        t8 = 0.00299931 * t15;
+        t5 -= t8;
+        t8 = 0.08374631 * t17;
+        t9 = 0.00299931 * t18;
+        t8 += t9;
+        t9 = t15 * t5;
+        t9 += t116;
+        t5 *= t14;
+        t5 -= t11;
+        t3 *= t14;
+        t4 *= t15;
+        t3 += t4;
+        t4 = t9 - t7;
+        t5 -= t6;
+        t3 -= t8;
+        t6 = 0.9993593 * t10;
+        t7 = 0.03579129 * t20;
+        t6 = t7 - t6;
+        t4 -= t13;
+        t5 += t127;
+        t3 += t6;
+        y[2][23] = t3;
+        t0 *= sa0;
+        t1 *= ca0;
+        t0 += t1;
+        t1 = ca0 * t4;
+        t6 = sa0 * t5;
+        t1 -= t6;
+        t4 *= sa0;
+        t5 *= ca0;
+        t4 += t5;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 = t4 - t2;
+        t0 += t3;
+        y[1][23] = t0;
+        t0 = s1 * t1;
+        t1 = c1 * t2;
+        t0 += t1;
+        t0 = -t0;
+        y[0][23] = t0;
+        t0 = 0.0012810164 * t14;
+        t1 = 0.035768356 * t15;
+        t0 += t1;
+        t2 = 0.035768356 * t14;
+        t3 = 0.998719 * t15;
+        t3 += t2;
+        t4 = 0.0012810164 * t17;
+        t5 = 0.035768356 * t18;
+        t4 -= t5;
+        t6 = 0.035768356 * t17;
+        t7 = 0.998719 * t18;
+        t7 -= t6;
+        t8 = t16 * t3;
+        t9 = t16 * t0;
+        t3 *= t14;
+        t0 *= t15;
+        t4 -= t8;
+        t7 -= t9;
+        t0 -= t3;
+        y[1][24] = t0;
+        y[2][24] = t0;
+        t0 = ca0 * t4;
+        t3 = sa0 * t7;
+        t0 -= t3;
+        t3 = sa0 * t4;
+        t4 = ca0 * t7;
+        t3 += t4;
+        t0 *= s1;
+        t3 *= c1;
+        t0 += t3;
+        t0 = -t0;
+        y[0][24] = t0;
+        t0 = 0.03579129 * t16;
+        t3 = 0.9993593 * t16;
+        t4 = 0.03579129 * t14;
+        t7 = 0.9993593 * t15;
+        t4 += t7;
+        t7 = 0.03579129 * t19;
+        t8 = 0.9993593 * t19;
+        t9 = 0.03579129 * t17;
+        t10 = 0.9993593 * t18;
+        t9 -= t10;
+        t10 = t15 * t4;
+        t11 = t16 * t3;
+        t10 = t11 - t10;
+        t12 = t16 * t0;
+        t4 *= t14;
+        t4 = t12 - t4;
+        t13 = t14 * t3;
+        t19 = t15 * t0;
+        t13 = t19 - t13;
+        t10 += t7;
+        t4 -= t8;
+        t9 -= t13;
+        y[1][25] = t9;
+        y[2][25] = t9;
+        t9 = ca0 * t10;
+        t13 = sa0 * t4;
+        t9 -= t13;
+        t10 *= sa0;
+        t4 *= ca0;
+        t4 += t10;
+        t9 *= s1;
+        t4 *= c1;
+        t4 += t9;
+        t4 = -t4;
+        y[0][25] = t4;
+        t4 = ca0 * t25;
+        t9 = sa0 * t24;
+        t4 -= t9;
+        t9 = sa0 * t25;
+        t10 = ca0 * t24;
+        t9 += t10;
+        t4 *= s1;
+        t9 *= c1;
+        t4 += t9;
+        t4 = -t4;
+        y[0][26] = t4;
+        t4 = 0.07153671 * t14;
+        t9 = 0.99743795 * t15;
+        t4 += t9;
+        t9 = 0.99743795 * t14;
+        t10 = 0.07153671 * t15;
+        t9 = t10 - t9;
+        t10 = 0.07153671 * t17;
+        t13 = 0.99743795 * t18;
+        t10 = t13 - t10;
+        t13 = 0.99743795 * t17;
+        t19 = 0.07153671 * t18;
+        t13 += t19;
+        t19 = t16 * t9;
+        t20 = t16 * t4;
+        t9 *= t14;
+        t4 *= t15;
+        t4 += t9;
+        t9 = t10 - t19;
+        t10 = t13 + t20;
+        t4 = -t4;
+        y[1][27] = t4;
+        y[2][27] = t4;
+        t4 = ca0 * t9;
+        t13 = sa0 * t10;
+        t4 -= t13;
+        t9 *= sa0;
+        t10 *= ca0;
+        t9 += t10;
+        t4 *= s1;
+        t9 *= c1;
+        t4 += t9;
+        t4 = -t4;
+        y[0][27] = t4;
+        t4 = 0.9993593 * t14;
+        t9 = 0.03579129 * t15;
+        t4 -= t9;
+        t9 = 0.9993593 * t17;
+        t10 = 0.03579129 * t18;
+        t9 += t10;
+        t10 = t15 * t4;
+        t10 += t12;
+        t4 *= t14;
+        t4 -= t11;
+        t0 *= t14;
+        t3 *= t15;
+        t0 += t3;
+        t3 = t10 - t8;
+        t4 -= t7;
+        t0 -= t9;
+        y[1][28] = t0;
+        y[2][28] = t0;
+        t0 = ca0 * t3;
+        t7 = sa0 * t4;
+        t0 -= t7;
+        t3 *= sa0;
+        t4 *= ca0;
+        t3 += t4;
+        t0 *= s1;
+        t3 *= c1;
+        t0 += t3;
+        t0 = -t0;
+        y[0][28] = t0;
+        t0 = 0.998719 * t14;
+        t0 = t1 - t0;
+        t1 = 0.0012810164 * t15;
+        t1 -= t2;
+        t2 = 0.998719 * t17;
+        t2 += t5;
+        t3 = 0.0012810164 * t18;
+        t3 += t6;
+        t4 = t16 * t1;
+        t5 = t16 * t0;
+        t1 *= t14;
+        t0 *= t15;
+        t0 += t1;
+        t1 = t2 - t4;
+        t2 = t3 + t5;
+        t0 = -t0;
+        y[1][29] = t0;
+        y[2][29] = t0;
+        t0 = ca0 * t1;
+        t3 = sa0 * t2;
+        t0 -= t3;
+        t1 *= sa0;
+        t2 *= ca0;
+        t1 += t2;
+        t0 *= s1;
+        t1 *= c1;
+        t0 += t1;
+        t0 = -t0;
+        y[0][29] = t0;
+        t0 = 1.2013785e-15 * s3;
+        t0 = t21 - t0;
+        y[3][32] = t0;
+        t0 = 1.2013785e-15 * c3;
+        t0 += t32;
+        t0 = -t0;
+        y[3][33] = t0;
+        t0 = 0.00702244 * t33;
+        t1 = 0.00702244 * t34;
+        t2 = 0.00702244 * t35;
+        t3 = 0.00702244 * t39;
+        t4 = qd[4] * t1;
+        t5 = qd[4] * t0;
+        t1 *= t33;
+        t0 *= t34;
+        t0 = t1 - t0;
+        y[4][40] = t0;
+        t0 = t4 - t2;
+        t1 = t3 - t5;
+        t2 = 0.0838 * t41;
+        t3 = 0.0838 * t40;
+        t0 -= t2;
+        t1 -= t3;
+        t0 *= s4;
+        t1 *= c4;
+        t0 += t1;
+        t0 = -t0;
+        y[3][40] = t0;
+        t0 = 5.13127e-18 * qd[4];
+        t1 = 0.0838 * qd[4];
+        t2 = 5.13127e-18 * t33;
+        t3 = 0.0838 * t34;
+        t2 -= t3;
+        t3 = 5.13127e-18 * qdd[4];
+        t4 = 0.0838 * qdd[4];
+        t5 = 5.13127e-18 * t35;
+        t6 = 0.0838 * t39;
+        t5 += t6;
+        t6 = t34 * t2;
+        t7 = qd[4] * t1;
+        t6 += t7;
+        t8 = qd[4] * t0;
+        t2 *= t33;
+        t2 -= t8;
+        t9 = t33 * t1;
+        t10 = t34 * t0;
+        t9 += t10;
+        t6 += t3;
+        t2 += t4;
+        t5 -= t9;
+        t9 = 6.0068924e-16 * s3;
+        t10 = 6.123234e-17 * t41;
+        t10 -= t40;
+        t6 += t32;
+        t2 -= t9;
+        t5 += t10;
+        y[4][41] = t5;
+        t5 = s4 * t6;
+        t2 *= c4;
+        t2 = t5 - t2;
+        y[3][41] = t2;
+        t2 = 0.1676 * t33;
+        t5 = 0.1676 * t34;
+        t6 = 0.1676 * t35;
+        t10 = 0.1676 * t39;
+        t11 = qd[4] * t5;
+        t12 = qd[4] * t2;
+        t5 *= t33;
+        t2 *= t34;
+        t2 = t5 - t2;
+        y[4][42] = t2;
+        t2 = t11 - t6;
+        t5 = t10 - t12;
+        t2 -= t41;
+        t5 -= t40;
+        t2 *= s4;
+        t5 *= c4;
+        t2 += t5;
+        t2 = -t2;
+        y[3][42] = t2;
+        t2 = 0.0838 * t33;
+        t5 = 5.13127e-18 * t34;
+        t2 += t5;
+        t5 = 0.0838 * t35;
+        t6 = 5.13127e-18 * t39;
+        t5 = t6 - t5;
+        t6 = t34 * t2;
+        t6 = t8 - t6;
+        t2 *= t33;
+        t2 = t7 - t2;
+        t0 *= t33;
+        t1 *= t34;
+        t0 = t1 - t0;
+        t1 = t4 - t6;
+        t2 += t3;
+        t0 += t5;
+        t3 = 6.123234e-17 * t40;
+        t3 += t41;
+        t1 -= t9;
+        t2 += t32;
+        t0 -= t3;
+        y[4][43] = t0;
+        t0 = s4 * t1;
+        t1 = c4 * t2;
+        t0 += t1;
+        t0 = -t0;
+        y[3][43] = t0;
+        t0 = 3.7493994e-33 * t33;
+        t1 = 6.123234e-17 * t34;
+        t0 = t1 - t0;
+        t2 = 6.123234e-17 * t33;
+        t3 = t34 - t2;
+        t4 = t2 - t34;
+        t5 = 3.7493994e-33 * t35;
+        t6 = 6.123234e-17 * t39;
+        t5 += t6;
+        t7 = 6.123234e-17 * t35;
+        t8 = t39 + t7;
+        t9 = qd[4] * t4;
+        t10 = qd[4] * t0;
+        t4 *= t33;
+        t0 *= t34;
+        t0 -= t4;
+        y[4][44] = t0;
+        t0 = t5 + t9;
+        t4 = t8 + t10;
+        t0 *= s4;
+        t4 *= c4;
+        t0 -= t4;
+        y[3][44] = t0;
+        t0 = 6.123234e-17 * qd[4];
+        t4 = 6.123234e-17 * qdd[4];
+        t5 = t36 - t38;
+        t5 -= t7;
+        t8 = t34 * t3;
+        t8 -= t43;
+        t9 = qd[4] * t0;
+        t3 *= t33;
+        t3 += t9;
+        t10 = t34 * t0;
+        t10 += t38;
+        t8 = t4 - t8;
+        t3 -= qdd[4];
+        t5 += t10;
+        y[4][45] = t5;
+        t5 = s4 * t8;
+        t3 *= c4;
+        t3 += t5;
+        t3 = -t3;
+        y[3][45] = t3;
+        t3 = s4 * t37;
+        t5 = c4 * t38;
+        t3 -= t5;
+        y[3][46] = t3;
+        t3 = 1.2246469e-16 * t33;
+        t3 -= t34;
+        t5 = 1.2246469e-16 * t34;
+        t5 += t33;
+        t8 = 1.2246469e-16 * t35;
+        t8 += t39;
+        t10 = 1.2246469e-16 * t39;
+        t10 -= t35;
+        t11 = qd[4] * t5;
+        t12 = qd[4] * t3;
+        t5 *= t33;
+        t3 *= t34;
+        t3 += t5;
+        y[4][47] = t3;
+        t3 = t8 + t11;
+        t5 = t10 + t12;
+        t3 *= s4;
+        t5 *= c4;
+        t3 += t5;
+        t3 = -t3;
+        y[3][47] = t3;
+        t1 += t33;
+        t3 = t35 - t6;
+        t5 = t34 * t1;
+        t8 = t5 - t9;
+        t9 = t33 * t1;
+        t9 -= t43;
+        t0 *= t33;
+        t0 -= t37;
+        t8 += qdd[4];
+        t4 = t9 - t4;
+        t0 += t3;
+        y[4][48] = t0;
+        t0 = s4 * t8;
+        t3 = c4 * t4;
+        t0 -= t3;
+        y[3][48] = t0;
+        t0 = 3.7493994e-33 * t34;
+        t0 += t2;
+        t2 = t6 - t35;
+        t3 = 3.7493994e-33 * t39;
+        t3 -= t7;
+        t4 = qd[4] * t0;
+        t1 *= qd[4];
+        t0 *= t33;
+        t0 -= t5;
+        y[4][49] = t0;
+        t0 = t2 + t4;
+        t1 = t3 - t1;
+        t0 *= s4;
+        t1 *= c4;
+        t0 += t1;
+        t0 = -t0;
+        y[3][49] = t0;
+        t0 = 0.0838 * t60;
+        t1 = 0.0838 * t61;
+        t2 = 0.0838 * t44;
+        t0 += t52;
+        t1 += t42;
+        t2 = t45 - t2;
+        t3 = 0.00702244 * t46;
+        t4 = 0.00702244 * t47;
+        t5 = 0.00702244 * t49;
+        t6 = 0.00702244 * t50;
+        t7 = t48 * t4;
+        t8 = t48 * t3;
+        t4 *= t46;
+        t3 *= t47;
+        t5 -= t7;
+        t6 -= t8;
+        t3 -= t4;
+        y[5][50] = t3;
+        t4 = 0.0838 * t42;
+        t7 = 0.0838 * t52;
+        t4 = t5 - t4;
+        t5 = t6 + t7;
+        t0 *= sa1;
+        t1 *= ca1;
+        t0 += t1;
+        t1 = ca1 * t4;
+        t6 = sa1 * t5;
+        t1 -= t6;
+        t4 *= sa1;
+        t5 *= ca1;
+        t4 += t5;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 = t4 - t2;
+        t0 += t3;
+        y[4][50] = t0;
+        t0 = s4 * t1;
+        t1 = c4 * t2;
+        t0 += t1;
+        t0 = -t0;
+        y[3][50] = t0;
+        t0 = 0.03579129 * t58;
+        t1 = 0.9993593 * t59;
+        t0 = t1 - t0;
+        t1 = 0.03579129 * t55;
+        t2 = 0.9993593 * t54;
+        t1 += t2;
+        t2 = 0.03579129 * t62;
+        t3 = 0.9993593 * t63;
+        t2 += t3;
+        t3 = 0.00299931 * t48;
+        t4 = 0.08374631 * t48;
+        t5 = 0.00299931 * t46;
+        t6 = 0.08374631 * t47;
+        t5 += t6;
+        t6 = 0.00299931 * t51;
+        t7 = 0.08374631 * t51;
+        t8 = 0.00299931 * t49;
+        t9 = 0.08374631 * t50;
+        t8 = t9 - t8;
+        t9 = t47 * t5;
+        t10 = t48 * t4;
+        t9 -= t10;
+        t11 = t48 * t3;
+        t5 *= t46;
+        t5 -= t11;
+        t12 = t46 * t4;
+        t13 = t47 * t3;
+        t12 -= t13;
+        t9 -= t6;
+        t5 += t7;
+        t8 -= t12;
+        t12 = 0.9993593 * t45;
+        t13 = 0.03579129 * t45;
+        t14 = 0.03579129 * t42;
+        t15 = 0.9993593 * t52;
+        t14 += t15;
+        t9 -= t12;
+        t5 -= t13;
+        t8 += t14;
+        y[5][51] = t8;
+        t0 *= sa1;
+        t1 *= ca1;
+        t0 += t1;
+        t1 = ca1 * t9;
+        t14 = sa1 * t5;
+        t1 -= t14;
+        t9 *= sa1;
+        t5 *= ca1;
+        t5 += t9;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 += t5;
+        t0 += t8;
+        y[4][51] = t0;
+        t0 = s4 * t1;
+        t1 = c4 * t2;
+        t0 += t1;
+        t0 = -t0;
+        y[3][51] = t0;
+        t0 = 0.1676 * t46;
+        t1 = 0.1676 * t47;
+        t2 = 0.1676 * t49;
+        t5 = 0.1676 * t50;
+        t8 = t48 * t1;
+        t9 = t48 * t0;
+        t1 *= t46;
+        t0 *= t47;
+        t2 -= t8;
+        t5 -= t9;
+        t0 -= t1;
+        y[5][52] = t0;
+        t1 = t2 - t42;
+        t2 = t52 + t5;
+        t5 = sa1 * t60;
+        t8 = ca1 * t61;
+        t5 += t8;
+        t8 = ca1 * t1;
+        t9 = sa1 * t2;
+        t8 -= t9;
+        t1 *= sa1;
+        t2 *= ca1;
+        t1 += t2;
+        t2 = 0.2 * t44;
+        t5 *= 0.2;
+        t1 += t2;
+        t0 += t5;
+        y[4][52] = t0;
+        t0 = s4 * t8;
+        t1 *= c4;
+        t0 += t1;
+        t0 = -t0;
+        y[3][52] = t0;
+        t0 = 0.9993593 * t58;
+        t1 = 0.03579129 * t59;
+        t0 += t1;
+        t1 = 0.9993593 * t55;
+        t2 = 0.03579129 * t54;
+        t1 = t2 - t1;
+        t2 = 0.9993593 * t62;
+        t5 = 0.03579129 * t63;
+        t2 -= t5;
+        t5 = 0.08374631 * t46;
+        t8 = 0.00299931 * t47;
+        t5 = t8 - t5;
+        t8 = 0.08374631 * t49;
+        t9 = 0.00299931 * t50;
+        t8 += t9;
+        t9 = t47 * t5;
+        t9 -= t11;
+        t5 *= t46;
+        t5 += t10;
+        t3 *= t46;
+        t4 *= t47;
+        t3 += t4;
+        t4 = t7 + t9;
+        t5 += t6;
+        t3 = t8 - t3;
+        t6 = 0.9993593 * t42;
+        t7 = 0.03579129 * t52;
+        t6 = t7 - t6;
+        t4 -= t13;
+        t5 += t12;
+        t3 += t6;
+        y[5][53] = t3;
+        t0 *= sa1;
+        t1 *= ca1;
+        t0 += t1;
+        t1 = ca1 * t4;
+        t6 = sa1 * t5;
+        t1 -= t6;
+        t4 *= sa1;
+        t5 *= ca1;
+        t4 += t5;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 = t4 - t2;
+        t0 += t3;
+        y[4][53] = t0;
+        t0 = s4 * t1;
+        t1 = c4 * t2;
+        t0 += t1;
+        t0 = -t0;
+        y[3][53] = t0;
+        t0 = 0.0012810164 * t46;
+        t1 = 0.035768356 * t47;
+        t0 += t1;
+        t2 = 0.035768356 * t46;
+        t3 = 0.998719 * t47;
+        t3 += t2;
+        t4 = 0.0012810164 * t49;
+        t5 = 0.035768356 * t50;
+        t4 -= t5;
+        t6 = 0.035768356 * t49;
+        t7 = 0.998719 * t50;
+        t7 -= t6;
+        t8 = t48 * t3;
+        t9 = t48 * t0;
+        t3 *= t46;
+        t0 *= t47;
+        t4 -= t8;
+        t7 -= t9;
+        t0 -= t3;
+        y[4][54] = t0;
+        y[5][54] = t0;
+        t0 = ca1 * t4;
+        t3 = sa1 * t7;
+        t0 -= t3;
+        t3 = sa1 * t4;
+        t4 = ca1 * t7;
+        t3 += t4;
+        t0 *= s4;
+        t3 *= c4;
+        t0 += t3;
+        t0 = -t0;
+        y[3][54] = t0;
+        t0 = 0.03579129 * t48;
+        t3 = 0.9993593 * t48;
+        t4 = 0.03579129 * t46;
+        t7 = 0.9993593 * t47;
+        t4 += t7;
+        t7 = 0.03579129 * t51;
+        t8 = 0.9993593 * t51;
+        t9 = 0.03579129 * t49;
+        t10 = 0.9993593 * t50;
+        t9 -= t10;
+        t10 = t47 * t4;
+        t11 = t48 * t3;
+        t10 = t11 - t10;
+        t12 = t48 * t0;
+        t4 *= t46;
+        t4 = t12 - t4;
+        t13 = t46 * t3;
+        t14 = t47 * t0;
+        t13 = t14 - t13;
+        t10 += t7;
+        t4 -= t8;
+        t9 -= t13;
+        y[4][55] = t9;
+        y[5][55] = t9;
+        t9 = ca1 * t10;
+        t13 = sa1 * t4;
+        t9 -= t13;
+        t10 *= sa1;
+        t4 *= ca1;
+        t4 += t10;
+        t9 *= s4;
+        t4 *= c4;
+        t4 += t9;
+        t4 = -t4;
+        y[3][55] = t4;
+        t4 = ca1 * t57;
+        t9 = sa1 * t56;
+        t4 -= t9;
+        t9 = sa1 * t57;
+        t10 = ca1 * t56;
+        t9 += t10;
+        t4 *= s4;
+        t9 *= c4;
+        t4 += t9;
+        t4 = -t4;
+        y[3][56] = t4;
+        t4 = 0.07153671 * t46;
+        t9 = 0.99743795 * t47;
+        t4 += t9;
+        t9 = 0.99743795 * t46;
+        t10 = 0.07153671 * t47;
+        t9 = t10 - t9;
+        t10 = 0.07153671 * t49;
+        t13 = 0.99743795 * t50;
+        t10 = t13 - t10;
+        t13 = 0.99743795 * t49;
+        t14 = 0.07153671 * t50;
+        t13 += t14;
+        t14 = t48 * t9;
+        t15 = t48 * t4;
+        t9 *= t46;
+        t4 *= t47;
+        t4 += t9;
+        t9 = t10 - t14;
+        t10 = t13 + t15;
+        t4 = -t4;
+        y[4][57] = t4;
+        y[5][57] = t4;
+        t4 = ca1 * t9;
+        t13 = sa1 * t10;
+        t4 -= t13;
+        t9 *= sa1;
+        t10 *= ca1;
+        t9 += t10;
+        t4 *= s4;
+        t9 *= c4;
+        t4 += t9;
+        t4 = -t4;
+        y[3][57] = t4;
+        t4 = 0.9993593 * t46;
+        t9 = 0.03579129 * t47;
+        t4 -= t9;
+        t9 = 0.9993593 * t49;
+        t10 = 0.03579129 * t50;
+        t9 += t10;
+        t10 = t47 * t4;
+        t10 += t12;
+        t4 *= t46;
+        t4 -= t11;
+        t0 *= t46;
+        t3 *= t47;
+        t0 += t3;
+        t3 = t10 - t8;
+        t4 -= t7;
+        t0 -= t9;
+        y[4][58] = t0;
+        y[5][58] = t0;
+        t0 = ca1 * t3;
+        t7 = sa1 * t4;
+        t0 -= t7;
+        t3 *= sa1;
+        t4 *= ca1;
+        t3 += t4;
+        t0 *= s4;
+        t3 *= c4;
+        t0 += t3;
+        t0 = -t0;
+        y[3][58] = t0;
+        t0 = 0.998719 * t46;
+        t0 = t1 - t0;
+        t1 = 0.0012810164 * t47;
+        t1 -= t2;
+        t2 = 0.998719 * t49;
+        t2 += t5;
+        t3 = 0.0012810164 * t50;
+        t3 += t6;
+        t4 = t48 * t1;
+        t5 = t48 * t0;
+        t1 *= t46;
+        t0 *= t47;
+        t0 += t1;
+        t1 = t2 - t4;
+        t2 = t3 + t5;
+        t0 = -t0;
+        y[4][59] = t0;
+        y[5][59] = t0;
+        t0 = ca1 * t1;
+        t3 = sa1 * t2;
+        t0 -= t3;
+        t1 *= sa1;
+        t2 *= ca1;
+        t1 += t2;
+        t0 *= s4;
+        t1 *= c4;
+        t0 += t1;
+        t0 = -t0;
+        y[3][59] = t0;
+        t0 = 1.2013785e-15 * s6;
+        t0 = t53 - t0;
+        y[6][62] = t0;
+        t0 = 1.2013785e-15 * c6;
+        t0 += t64;
+        t0 = -t0;
+        y[6][63] = t0;
+        t0 = 0.00702244 * t65;
+        t1 = 0.00702244 * t66;
+        t2 = 0.00702244 * t67;
+        t3 = 0.00702244 * t68;
+        t4 = qd[7] * t1;
+        t5 = qd[7] * t0;
+        t1 *= t65;
+        t0 *= t66;
+        t0 = t1 - t0;
+        y[7][70] = t0;
+        t0 = t4 - t2;
+        t1 = t3 - t5;
+        t2 = 0.0838 * t72;
+        t3 = 0.0838 * t71;
+        t0 += t2;
+        t1 += t3;
+        t0 *= s7;
+        t1 *= c7;
+        t0 += t1;
+        t0 = -t0;
+        y[6][70] = t0;
+        t0 = 5.13127e-18 * qd[7];
+        t1 = 0.0838 * qd[7];
+        t2 = 5.13127e-18 * t65;
+        t3 = 0.0838 * t66;
+        t2 = t3 - t2;
+        t3 = 5.13127e-18 * qdd[7];
+        t4 = 0.0838 * qdd[7];
+        t5 = 5.13127e-18 * t67;
+        t6 = 0.0838 * t68;
+        t5 += t6;
+        t6 = t66 * t2;
+        t7 = qd[7] * t1;
+        t6 = t7 - t6;
+        t8 = qd[7] * t0;
+        t2 *= t65;
+        t2 += t8;
+        t9 = t65 * t1;
+        t10 = t66 * t0;
+        t9 += t10;
+        t6 += t3;
+        t2 -= t4;
+        t5 = t9 - t5;
+        t9 = 6.0068924e-16 * s6;
+        t10 = 6.123234e-17 * t72;
+        t10 -= t71;
+        t6 -= t64;
+        t2 -= t9;
+        t5 += t10;
+        y[7][71] = t5;
+        t5 = s7 * t6;
+        t2 *= c7;
+        t2 += t5;
+        t2 = -t2;
+        y[6][71] = t2;
+        t2 = 0.1676 * t65;
+        t5 = 0.1676 * t66;
+        t6 = 0.1676 * t67;
+        t10 = 0.1676 * t68;
+        t11 = qd[7] * t5;
+        t12 = qd[7] * t2;
+        t5 *= t65;
+        t2 *= t66;
+        t2 -= t5;
+        y[7][72] = t2;
+        t2 = t6 - t11;
+        t5 = t12 - t10;
+        t2 -= t72;
+        t5 -= t71;
+        t2 *= s7;
+        t5 *= c7;
+        t2 += t5;
+        t2 = -t2;
+        y[6][72] = t2;
+        t2 = 0.0838 * t65;
+        t5 = 5.13127e-18 * t66;
+        t2 += t5;
+        t5 = 0.0838 * t67;
+        t6 = 5.13127e-18 * t68;
+        t5 -= t6;
+        t6 = t66 * t2;
+        t6 = t8 - t6;
+        t2 *= t65;
+        t2 -= t7;
+        t0 *= t65;
+        t1 *= t66;
+        t0 -= t1;
+        t1 = t6 - t4;
+        t2 -= t3;
+        t0 += t5;
+        t3 = 6.123234e-17 * t71;
+        t3 += t72;
+        t1 -= t9;
+        t2 += t64;
+        t0 -= t3;
+        y[7][73] = t0;
+        t0 = s7 * t1;
+        t1 = c7 * t2;
+        t0 += t1;
+        t0 = -t0;
+        y[6][73] = t0;
+        t0 = 3.7493994e-33 * t65;
+        t1 = 6.123234e-17 * t66;
+        t0 = t1 - t0;
+        t2 = 6.123234e-17 * t65;
+        t3 = t66 - t2;
+        t4 = 3.7493994e-33 * t67;
+        t5 = 6.123234e-17 * t68;
+        t4 += t5;
+        t6 = 6.123234e-17 * t67;
+        t7 = t68 + t6;
+        t8 = qd[7] * t3;
+        t9 = qd[7] * t0;
+        t10 = t65 * t3;
+        t0 *= t66;
+        t0 += t10;
+        y[7][74] = t0;
+        t0 = t8 - t4;
+        t4 = t7 + t9;
+        t0 *= s7;
+        t4 *= c7;
+        t0 += t4;
+        t0 = -t0;
+        y[6][74] = t0;
+        t0 = 6.123234e-17 * qd[7];
+        t4 = 6.123234e-17 * qdd[7];
+        t3 *= t66;
+        t3 = t74 - t3;
+        t8 = qd[7] * t0;
+        t9 = t10 + t8;
+        t10 = t66 * t0;
+        t10 += t70;
+        t3 += t4;
+        t9 -= qdd[7];
+        t7 = t10 - t7;
+        y[7][75] = t7;
+        t3 *= s7;
+        t7 = c7 * t9;
+        t3 += t7;
+        t3 = -t3;
+        y[6][75] = t3;
+        t3 = s7 * t69;
+        t7 = c7 * t70;
+        t3 -= t7;
+        y[6][76] = t3;
+        t3 = 1.2246469e-16 * t65;
+        t3 -= t66;
+        t7 = 1.2246469e-16 * t66;
+        t7 += t65;
+        t9 = 1.2246469e-16 * t67;
+        t9 += t68;
+        t10 = 1.2246469e-16 * t68;
+        t10 -= t67;
+        t11 = qd[7] * t7;
+        t12 = qd[7] * t3;
+        t7 *= t65;
+        t3 *= t66;
+        t3 += t7;
+        y[7][77] = t3;
+        t3 = t9 + t11;
+        t7 = t10 + t12;
+        t3 *= s7;
+        t7 *= c7;
+        t3 += t7;
+        t3 = -t3;
+        y[6][77] = t3;
+        t1 += t65;
+        t3 = t5 - t67;
+        t5 = t67 - t5;
+        t7 = t66 * t1;
+        t8 -= t7;
+        t9 = t65 * t1;
+        t9 -= t74;
+        t0 *= t65;
+        t0 -= t69;
+        t8 -= qdd[7];
+        t4 = t9 - t4;
+        t0 += t5;
+        y[7][78] = t0;
+        t0 = s7 * t8;
+        t4 *= c7;
+        t0 += t4;
+        t0 = -t0;
+        y[6][78] = t0;
+        t0 = 3.7493994e-33 * t66;
+        t0 += t2;
+        t2 = 3.7493994e-33 * t68;
+        t2 -= t6;
+        t4 = qd[7] * t0;
+        t1 *= qd[7];
+        t0 *= t65;
+        t0 -= t7;
+        y[7][79] = t0;
+        t0 = t3 + t4;
+        t1 = t2 - t1;
+        t0 *= s7;
+        t1 *= c7;
+        t0 += t1;
+        t0 = -t0;
+        y[6][79] = t0;
+        t0 = 0.0838 * t91;
+        t1 = 0.0838 * t92;
+        t2 = 0.0838 * t75;
+        t0 = t83 - t0;
+        t1 = t73 - t1;
+        t2 += t76;
+        t3 = 0.00702244 * t77;
+        t4 = 0.00702244 * t78;
+        t5 = 0.00702244 * t80;
+        t6 = 0.00702244 * t81;
+        t7 = t79 * t4;
+        t8 = t79 * t3;
+        t4 *= t77;
+        t3 *= t78;
+        t5 -= t7;
+        t6 -= t8;
+        t3 -= t4;
+        y[8][80] = t3;
+        t4 = 0.0838 * t73;
+        t7 = 0.0838 * t83;
+        t4 += t5;
+        t5 = t6 - t7;
+        t0 *= sa2;
+        t1 *= ca2;
+        t0 += t1;
+        t1 = ca2 * t4;
+        t6 = sa2 * t5;
+        t1 -= t6;
+        t4 *= sa2;
+        t5 *= ca2;
+        t4 += t5;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 = t4 - t2;
+        t0 += t3;
+        y[7][80] = t0;
+        t0 = s7 * t1;
+        t1 = c7 * t2;
+        t0 += t1;
+        t0 = -t0;
+        y[6][80] = t0;
+        t0 = 0.03579129 * t89;
+        t1 = 0.9993593 * t90;
+        t0 = t1 - t0;
+        t1 = 0.03579129 * t86;
+        t2 = 0.9993593 * t85;
+        t1 += t2;
+        t2 = 0.03579129 * t93;
+        t3 = 0.9993593 * t94;
+        t2 += t3;
+        t3 = 0.00299931 * t79;
+        t4 = 0.08374631 * t79;
+        t5 = 0.00299931 * t77;
+        t6 = 0.08374631 * t78;
+        t5 += t6;
+        t6 = 0.00299931 * t82;
+        t7 = 0.08374631 * t82;
+        t8 = 0.00299931 * t80;
+        t9 = 0.08374631 * t81;
+        t8 -= t9;
+        t9 = t78 * t5;
+        t10 = t79 * t4;
+        t9 = t10 - t9;
+        t11 = t79 * t3;
+        t5 *= t77;
+        t5 = t11 - t5;
+        t12 = t77 * t4;
+        t13 = t78 * t3;
+        t12 = t13 - t12;
+        t9 += t6;
+        t5 -= t7;
+        t8 -= t12;
+        t12 = 0.9993593 * t76;
+        t13 = 0.03579129 * t76;
+        t14 = 0.03579129 * t73;
+        t15 = 0.9993593 * t83;
+        t14 += t15;
+        t9 -= t12;
+        t5 -= t13;
+        t8 += t14;
+        y[8][81] = t8;
+        t0 *= sa2;
+        t1 *= ca2;
+        t0 += t1;
+        t1 = ca2 * t9;
+        t14 = sa2 * t5;
+        t1 -= t14;
+        t9 *= sa2;
+        t5 *= ca2;
+        t5 += t9;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 += t5;
+        t0 += t8;
+        y[7][81] = t0;
+        t0 = s7 * t1;
+        t1 = c7 * t2;
+        t0 += t1;
+        t0 = -t0;
+        y[6][81] = t0;
+        t0 = 0.1676 * t77;
+        t1 = 0.1676 * t78;
+        t2 = 0.1676 * t80;
+        t5 = 0.1676 * t81;
+        t8 = t79 * t1;
+        t9 = t79 * t0;
+        t1 *= t77;
+        t0 *= t78;
+        t2 = t8 - t2;
+        t5 = t9 - t5;
+        t0 = t1 - t0;
+        y[8][82] = t0;
+        t1 = t2 - t73;
+        t2 = t83 + t5;
+        t5 = sa2 * t91;
+        t8 = ca2 * t92;
+        t5 += t8;
+        t8 = ca2 * t1;
+        t9 = sa2 * t2;
+        t8 -= t9;
+        t1 *= sa2;
+        t2 *= ca2;
+        t1 += t2;
+        t2 = 0.2 * t75;
+        t5 *= 0.2;
+        t1 += t2;
+        t0 += t5;
+        y[7][82] = t0;
+        t0 = s7 * t8;
+        t1 *= c7;
+        t0 += t1;
+        t0 = -t0;
+        y[6][82] = t0;
+        t0 = 0.9993593 * t89;
+        t1 = 0.03579129 * t90;
+        t0 += t1;
+        t1 = 0.9993593 * t86;
+        t2 = 0.03579129 * t85;
+        t1 = t2 - t1;
+        t2 = 0.9993593 * t93;
+        t5 = 0.03579129 * t94;
+        t2 -= t5;
+        t5 = 0.08374631 * t77;
+        t8 = 0.00299931 * t78;
+        t5 -= t8;
+        t8 = 0.08374631 * t80;
+        t9 = 0.00299931 * t81;
+        t8 += t9;
+        t9 = t78 * t5;
+        t9 += t11;
+        t5 *= t77;
+        t5 -= t10;
+        t3 *= t77;
+        t4 *= t78;
+        t3 += t4;
+        t4 = t9 - t7;
+        t5 -= t6;
+        t3 -= t8;
+        t6 = 0.9993593 * t73;
+        t7 = 0.03579129 * t83;
+        t6 = t7 - t6;
+        t4 -= t13;
+        t5 += t12;
+        t3 += t6;
+        y[8][83] = t3;
+        t0 *= sa2;
+        t1 *= ca2;
+        t0 += t1;
+        t1 = ca2 * t4;
+        t6 = sa2 * t5;
+        t1 -= t6;
+        t4 *= sa2;
+        t5 *= ca2;
+        t4 += t5;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 = t4 - t2;
+        t0 += t3;
+        y[7][83] = t0;
+        t0 = s7 * t1;
+        t1 = c7 * t2;
+        t0 += t1;
+        t0 = -t0;
+        y[6][83] = t0;
+        t0 = 0.0012810164 * t77;
+        t1 = 0.035768356 * t78;
+        t0 += t1;
+        t2 = 0.035768356 * t77;
+        t3 = 0.998719 * t78;
+        t3 += t2;
+        t4 = 0.0012810164 * t80;
+        t5 = 0.035768356 * t81;
+        t4 -= t5;
+        t6 = 0.035768356 * t80;
+        t7 = 0.998719 * t81;
+        t7 -= t6;
+        t8 = t79 * t3;
+        t9 = t79 * t0;
+        t3 *= t77;
+        t0 *= t78;
+        t4 -= t8;
+        t7 -= t9;
+        t0 -= t3;
+        y[7][84] = t0;
+        y[8][84] = t0;
+        t0 = ca2 * t4;
+        t3 = sa2 * t7;
+        t0 -= t3;
+        t3 = sa2 * t4;
+        t4 = ca2 * t7;
+        t3 += t4;
+        t0 *= s7;
+        t3 *= c7;
+        t0 += t3;
+        t0 = -t0;
+        y[6][84] = t0;
+        t0 = 0.03579129 * t79;
+        t3 = 0.9993593 * t79;
+        t4 = 0.03579129 * t77;
+        t7 = 0.9993593 * t78;
+        t4 += t7;
+        t7 = 0.03579129 * t82;
+        t8 = 0.9993593 * t82;
+        t9 = 0.03579129 * t80;
+        t10 = 0.9993593 * t81;
+        t9 -= t10;
+        t10 = t78 * t4;
+        t11 = t79 * t3;
+        t10 = t11 - t10;
+        t12 = t79 * t0;
+        t4 *= t77;
+        t4 = t12 - t4;
+        t13 = t77 * t3;
+        t14 = t78 * t0;
+        t13 = t14 - t13;
+        t10 += t7;
+        t4 -= t8;
+        t9 -= t13;
+        y[7][85] = t9;
+        y[8][85] = t9;
+        t9 = ca2 * t10;
+        t13 = sa2 * t4;
+        t9 -= t13;
+        t10 *= sa2;
+        t4 *= ca2;
+        t4 += t10;
+        t9 *= s7;
+        t4 *= c7;
+        t4 += t9;
+        t4 = -t4;
+        y[6][85] = t4;
+        t4 = ca2 * t88;
+        t9 = sa2 * t87;
+        t4 -= t9;
+        t9 = sa2 * t88;
+        t10 = ca2 * t87;
+        t9 += t10;
+        t4 *= s7;
+        t9 *= c7;
+        t4 += t9;
+        t4 = -t4;
+        y[6][86] = t4;
+        t4 = 0.07153671 * t77;
+        t9 = 0.99743795 * t78;
+        t4 += t9;
+        t9 = 0.99743795 * t77;
+        t10 = 0.07153671 * t78;
+        t9 = t10 - t9;
+        t10 = 0.07153671 * t80;
+        t13 = 0.99743795 * t81;
+        t10 = t13 - t10;
+        t13 = 0.99743795 * t80;
+        t14 = 0.07153671 * t81;
+        t13 += t14;
+        t14 = t79 * t9;
+        t15 = t79 * t4;
+        t9 *= t77;
+        t4 *= t78;
+        t4 += t9;
+        t9 = t10 - t14;
+        t10 = t13 + t15;
+        t4 = -t4;
+        y[7][87] = t4;
+        y[8][87] = t4;
+        t4 = ca2 * t9;
+        t13 = sa2 * t10;
+        t4 -= t13;
+        t9 *= sa2;
+        t10 *= ca2;
+        t9 += t10;
+        t4 *= s7;
+        t9 *= c7;
+        t4 += t9;
+        t4 = -t4;
+        y[6][87] = t4;
+        t4 = 0.9993593 * t77;
+        t9 = 0.03579129 * t78;
+        t4 -= t9;
+        t9 = 0.9993593 * t80;
+        t10 = 0.03579129 * t81;
+        t9 += t10;
+        t10 = t78 * t4;
+        t10 += t12;
+        t4 *= t77;
+        t4 -= t11;
+        t0 *= t77;
+        t3 *= t78;
+        t0 += t3;
+        t3 = t10 - t8;
+        t4 -= t7;
+        t0 -= t9;
+        y[7][88] = t0;
+        y[8][88] = t0;
+        t0 = ca2 * t3;
+        t7 = sa2 * t4;
+        t0 -= t7;
+        t3 *= sa2;
+        t4 *= ca2;
+        t3 += t4;
+        t0 *= s7;
+        t3 *= c7;
+        t0 += t3;
+        t0 = -t0;
+        y[6][88] = t0;
+        t0 = 0.998719 * t77;
+        t0 = t1 - t0;
+        t1 = 0.0012810164 * t78;
+        t1 -= t2;
+        t2 = 0.998719 * t80;
+        t2 += t5;
+        t3 = 0.0012810164 * t81;
+        t3 += t6;
+        t4 = t79 * t1;
+        t5 = t79 * t0;
+        t1 *= t77;
+        t0 *= t78;
+        t0 += t1;
+        t1 = t2 - t4;
+        t2 = t3 + t5;
+        t0 = -t0;
+        y[7][89] = t0;
+        y[8][89] = t0;
+        t0 = ca2 * t1;
+        t3 = sa2 * t2;
+        t0 -= t3;
+        t1 *= sa2;
+        t2 *= ca2;
+        t1 += t2;
+        t0 *= s7;
+        t1 *= c7;
+        t0 += t1;
+        t0 = -t0;
+        y[6][89] = t0;
+        t0 = 1.2013785e-15 * s9;
+        t0 = t84 - t0;
+        y[9][92] = t0;
+        t0 = 1.2013785e-15 * c9;
+        t0 += t95;
+        t0 = -t0;
+        y[9][93] = t0;
+        t0 = 0.00702244 * t96;
+        t1 = 0.00702244 * t97;
+        t2 = 0.00702244 * t98;
+        t3 = 0.00702244 * t102;
+        t4 = qd[10] * t1;
+        t5 = qd[10] * t0;
+        t1 *= t96;
+        t0 *= t97;
+        t0 = t1 - t0;
+        y[10][100] = t0;
+        t0 = t4 - t2;
+        t1 = t3 - t5;
+        t2 = 0.0838 * t104;
+        t3 = 0.0838 * t103;
+        t0 -= t2;
+        t1 -= t3;
+        t0 *= s10;
+        t1 *= c10;
+        t0 += t1;
+        t0 = -t0;
+        y[9][100] = t0;
+        t0 = 5.13127e-18 * qd[10];
+        t1 = 0.0838 * qd[10];
+        t2 = 5.13127e-18 * t96;
+        t3 = 0.0838 * t97;
+        t2 -= t3;
+        t3 = 5.13127e-18 * qdd[10];
+        t4 = 0.0838 * qdd[10];
+        t5 = 5.13127e-18 * t98;
+        t6 = 0.0838 * t102;
+        t5 += t6;
+        t6 = t97 * t2;
+        t7 = qd[10] * t1;
+        t6 += t7;
+        t8 = qd[10] * t0;
+        t2 *= t96;
+        t2 -= t8;
+        t9 = t96 * t1;
+        t10 = t97 * t0;
+        t9 += t10;
+        t6 += t3;
+        t2 += t4;
+        t5 -= t9;
+        t9 = 6.0068924e-16 * s9;
+        t10 = 6.123234e-17 * t104;
+        t10 -= t103;
+        t6 += t95;
+        t2 -= t9;
+        t5 += t10;
+        y[10][101] = t5;
+        t5 = s10 * t6;
+        t2 *= c10;
+        t2 = t5 - t2;
+        y[9][101] = t2;
+        t2 = 0.1676 * t96;
+        t5 = 0.1676 * t97;
+        t6 = 0.1676 * t98;
+        t10 = 0.1676 * t102;
+        t11 = qd[10] * t5;
+        t12 = qd[10] * t2;
+        t5 *= t96;
+        t2 *= t97;
+        t2 = t5 - t2;
+        y[10][102] = t2;
+        t2 = t11 - t6;
+        t5 = t10 - t12;
+        t2 -= t104;
+        t5 -= t103;
+        t2 *= s10;
+        t5 *= c10;
+        t2 += t5;
+        t2 = -t2;
+        y[9][102] = t2;
+        t2 = 0.0838 * t96;
+        t5 = 5.13127e-18 * t97;
+        t2 += t5;
+        t5 = 0.0838 * t98;
+        t6 = 5.13127e-18 * t102;
+        t5 = t6 - t5;
+        t6 = t97 * t2;
+        t6 = t8 - t6;
+        t2 *= t96;
+        t2 = t7 - t2;
+        t0 *= t96;
+        t1 *= t97;
+        t0 = t1 - t0;
+        t1 = t4 - t6;
+        t2 += t3;
+        t0 += t5;
+        t3 = 6.123234e-17 * t103;
+        t3 += t104;
+        t1 -= t9;
+        t2 += t95;
+        t0 -= t3;
+        y[10][103] = t0;
+        t0 = s10 * t1;
+        t1 = c10 * t2;
+        t0 += t1;
+        t0 = -t0;
+        y[9][103] = t0;
+        t0 = 3.7493994e-33 * t96;
+        t1 = 6.123234e-17 * t97;
+        t0 = t1 - t0;
+        t2 = 6.123234e-17 * t96;
+        t3 = t97 - t2;
+        t4 = t2 - t97;
+        t5 = 3.7493994e-33 * t98;
+        t6 = 6.123234e-17 * t102;
+        t5 += t6;
+        t7 = 6.123234e-17 * t98;
+        t8 = t102 + t7;
+        t9 = qd[10] * t4;
+        t10 = qd[10] * t0;
+        t4 *= t96;
+        t0 *= t97;
+        t0 -= t4;
+        y[10][104] = t0;
+        t0 = t5 + t9;
+        t4 = t8 + t10;
+        t0 *= s10;
+        t4 *= c10;
+        t0 -= t4;
+        y[9][104] = t0;
+        t0 = 6.123234e-17 * qd[10];
+        t4 = 6.123234e-17 * qdd[10];
+        t5 = t99 - t101;
+        t5 -= t7;
+        t8 = t97 * t3;
+        t8 -= t106;
+        t9 = qd[10] * t0;
+        t3 *= t96;
+        t3 += t9;
+        t10 = t97 * t0;
+        t10 += t101;
+        t8 = t4 - t8;
+        t3 -= qdd[10];
+        t5 += t10;
+        y[10][105] = t5;
+        t5 = s10 * t8;
+        t3 *= c10;
+        t3 += t5;
+        t3 = -t3;
+        y[9][105] = t3;
+        t3 = s10 * t100;
+        t5 = c10 * t101;
+        t3 -= t5;
+        y[9][106] = t3;
+        t3 = 1.2246469e-16 * t96;
+        t3 -= t97;
+        t5 = 1.2246469e-16 * t97;
+        t5 += t96;
+        t8 = 1.2246469e-16 * t98;
+        t8 += t102;
+        t10 = 1.2246469e-16 * t102;
+        t10 -= t98;
+        t11 = qd[10] * t5;
+        t12 = qd[10] * t3;
+        t5 *= t96;
+        t3 *= t97;
+        t3 += t5;
+        y[10][107] = t3;
+        t3 = t8 + t11;
+        t5 = t10 + t12;
+        t3 *= s10;
+        t5 *= c10;
+        t3 += t5;
+        t3 = -t3;
+        y[9][107] = t3;
+        t1 += t96;
+        t3 = t98 - t6;
+        t5 = t97 * t1;
+        t8 = t5 - t9;
+        t9 = t96 * t1;
+        t9 -= t106;
+        t0 *= t96;
+        t0 -= t100;
+        t8 += qdd[10];
+        t4 = t9 - t4;
+        t0 += t3;
+        y[10][108] = t0;
+        t0 = s10 * t8;
+        t3 = c10 * t4;
+        t0 -= t3;
+        y[9][108] = t0;
+        t0 = 3.7493994e-33 * t97;
+        t0 += t2;
+        t2 = t6 - t98;
+        t3 = 3.7493994e-33 * t102;
+        t3 -= t7;
+        t4 = qd[10] * t0;
+        t1 *= qd[10];
+        t0 *= t96;
+        t0 -= t5;
+        y[10][109] = t0;
+        t0 = t2 + t4;
+        t1 = t3 - t1;
+        t0 *= s10;
+        t1 *= c10;
+        t0 += t1;
+        t0 = -t0;
+        y[9][109] = t0;
+        t0 = 0.0838 * t123;
+        t1 = 0.0838 * t124;
+        t2 = 0.0838 * t107;
+        t0 += t115;
+        t1 += t105;
+        t2 = t108 - t2;
+        t3 = 0.00702244 * t109;
+        t4 = 0.00702244 * t110;
+        t5 = 0.00702244 * t112;
+        t6 = 0.00702244 * t113;
+        t7 = t111 * t4;
+        t8 = t111 * t3;
+        t4 *= t109;
+        t3 *= t110;
+        t5 -= t7;
+        t6 -= t8;
+        t3 -= t4;
+        y[11][110] = t3;
+        t4 = 0.0838 * t105;
+        t7 = 0.0838 * t115;
+        t4 = t5 - t4;
+        t5 = t6 + t7;
+        t0 *= sa3;
+        t1 *= ca3;
+        t0 += t1;
+        t1 = ca3 * t4;
+        t6 = sa3 * t5;
+        t1 -= t6;
+        t4 *= sa3;
+        t5 *= ca3;
+        t4 += t5;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 = t4 - t2;
+        t0 += t3;
+        y[10][110] = t0;
+        t0 = s10 * t1;
+        t1 = c10 * t2;
+        t0 += t1;
+        t0 = -t0;
+        y[9][110] = t0;
+        t0 = 0.03579129 * t121;
+        t1 = 0.9993593 * t122;
+        t0 = t1 - t0;
+        t1 = 0.03579129 * t118;
+        t2 = 0.9993593 * t117;
+        t1 += t2;
+        t2 = 0.03579129 * t125;
+        t3 = 0.9993593 * t126;
+        t2 += t3;
+        t3 = 0.00299931 * t111;
+        t4 = 0.08374631 * t111;
+        t5 = 0.00299931 * t109;
+        t6 = 0.08374631 * t110;
+        t5 += t6;
+        t6 = 0.00299931 * t114;
+        t7 = 0.08374631 * t114;
+        t8 = 0.00299931 * t112;
+        t9 = 0.08374631 * t113;
+        t8 = t9 - t8;
+        t9 = t110 * t5;
+        t10 = t111 * t4;
+        t9 -= t10;
+        t11 = t111 * t3;
+        t5 *= t109;
+        t5 -= t11;
+        t12 = t109 * t4;
+        t13 = t110 * t3;
+        t12 -= t13;
+        t9 -= t6;
+        t5 += t7;
+        t8 -= t12;
+        t12 = 0.9993593 * t108;
+        t13 = 0.03579129 * t108;
+        t14 = 0.03579129 * t105;
+        t15 = 0.9993593 * t115;
+        t14 += t15;
+        t9 -= t12;
+        t5 -= t13;
+        t8 += t14;
+        y[11][111] = t8;
+        t0 *= sa3;
+        t1 *= ca3;
+        t0 += t1;
+        t1 = ca3 * t9;
+        t14 = sa3 * t5;
+        t1 -= t14;
+        t9 *= sa3;
+        t5 *= ca3;
+        t5 += t9;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 += t5;
+        t0 += t8;
+        y[10][111] = t0;
+        t0 = s10 * t1;
+        t1 = c10 * t2;
+        t0 += t1;
+        t0 = -t0;
+        y[9][111] = t0;
+        t0 = 0.1676 * t109;
+        t1 = 0.1676 * t110;
+        t2 = 0.1676 * t112;
+        t5 = 0.1676 * t113;
+        t8 = t111 * t1;
+        t9 = t111 * t0;
+        t1 *= t109;
+        t0 *= t110;
+        t2 -= t8;
+        t5 -= t9;
+        t0 -= t1;
+        y[11][112] = t0;
+        t1 = t2 - t105;
+        t2 = t115 + t5;
+        t5 = sa3 * t123;
+        t8 = ca3 * t124;
+        t5 += t8;
+        t8 = ca3 * t1;
+        t9 = sa3 * t2;
+        t8 -= t9;
+        t1 *= sa3;
+        t2 *= ca3;
+        t1 += t2;
+        t2 = 0.2 * t107;
+        t5 *= 0.2;
+        t1 += t2;
+        t0 += t5;
+        y[10][112] = t0;
+        t0 = s10 * t8;
+        t1 *= c10;
+        t0 += t1;
+        t0 = -t0;
+        y[9][112] = t0;
+        t0 = 0.9993593 * t121;
+        t1 = 0.03579129 * t122;
+        t0 += t1;
+        t1 = 0.9993593 * t118;
+        t2 = 0.03579129 * t117;
+        t1 = t2 - t1;
+        t2 = 0.9993593 * t125;
+        t5 = 0.03579129 * t126;
+        t2 -= t5;
+        t5 = 0.08374631 * t109;
+        t8 = 0.00299931 * t110;
+        t5 = t8 - t5;
+        t8 = 0.08374631 * t112;
+        t9 = 0.00299931 * t113;
+        t8 += t9;
+        t9 = t110 * t5;
+        t9 -= t11;
+        t5 *= t109;
+        t5 += t10;
+        t3 *= t109;
+        t4 *= t110;
+        t3 += t4;
+        t4 = t7 + t9;
+        t5 += t6;
+        t3 = t8 - t3;
+        t6 = 0.9993593 * t105;
+        t7 = 0.03579129 * t115;
+        t6 = t7 - t6;
+        t4 -= t13;
+        t5 += t12;
+        t3 += t6;
+        y[11][113] = t3;
+        t0 *= sa3;
+        t1 *= ca3;
+        t0 += t1;
+        t1 = ca3 * t4;
+        t6 = sa3 * t5;
+        t1 -= t6;
+        t4 *= sa3;
+        t5 *= ca3;
+        t4 += t5;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 = t4 - t2;
+        t0 += t3;
+        y[10][113] = t0;
+        t0 = s10 * t1;
+        t1 = c10 * t2;
+        t0 += t1;
+        t0 = -t0;
+        y[9][113] = t0;
+        t0 = 0.0012810164 * t109;
+        t1 = 0.035768356 * t110;
+        t0 += t1;
+        t2 = 0.035768356 * t109;
+        t3 = 0.998719 * t110;
+        t3 += t2;
+        t4 = 0.0012810164 * t112;
+        t5 = 0.035768356 * t113;
+        t4 -= t5;
+        t6 = 0.035768356 * t112;
+        t7 = 0.998719 * t113;
+        t7 -= t6;
+        t8 = t111 * t3;
+        t9 = t111 * t0;
+        t3 *= t109;
+        t0 *= t110;
+        t4 -= t8;
+        t7 -= t9;
+        t0 -= t3;
+        y[10][114] = t0;
+        y[11][114] = t0;
+        t0 = ca3 * t4;
+        t3 = sa3 * t7;
+        t0 -= t3;
+        t3 = sa3 * t4;
+        t4 = ca3 * t7;
+        t3 += t4;
+        t0 *= s10;
+        t3 *= c10;
+        t0 += t3;
+        t0 = -t0;
+        y[9][114] = t0;
+        t0 = 0.03579129 * t111;
+        t3 = 0.9993593 * t111;
+        t4 = 0.03579129 * t109;
+        t7 = 0.9993593 * t110;
+        t4 += t7;
+        t7 = 0.03579129 * t114;
+        t8 = 0.9993593 * t114;
+        t9 = 0.03579129 * t112;
+        t10 = 0.9993593 * t113;
+        t9 -= t10;
+        t10 = t110 * t4;
+        t11 = t111 * t3;
+        t10 = t11 - t10;
+        t12 = t111 * t0;
+        t4 *= t109;
+        t4 = t12 - t4;
+        t13 = t109 * t3;
+        t14 = t110 * t0;
+        t13 = t14 - t13;
+        t10 += t7;
+        t4 -= t8;
+        t9 -= t13;
+        y[10][115] = t9;
+        y[11][115] = t9;
+        t9 = ca3 * t10;
+        t13 = sa3 * t4;
+        t9 -= t13;
+        t10 *= sa3;
+        t4 *= ca3;
+        t4 += t10;
+        t9 *= s10;
+        t4 *= c10;
+        t4 += t9;
+        t4 = -t4;
+        y[9][115] = t4;
+        t4 = ca3 * t120;
+        t9 = sa3 * t119;
+        t4 -= t9;
+        t9 = sa3 * t120;
+        t10 = ca3 * t119;
+        t9 += t10;
+        t4 *= s10;
+        t9 *= c10;
+        t4 += t9;
+        t4 = -t4;
+        y[9][116] = t4;
+        t4 = 0.07153671 * t109;
+        t9 = 0.99743795 * t110;
+        t4 += t9;
+        t9 = 0.99743795 * t109;
+        t10 = 0.07153671 * t110;
+        t9 = t10 - t9;
+        t10 = 0.07153671 * t112;
+        t13 = 0.99743795 * t113;
+        t10 = t13 - t10;
+        t13 = 0.99743795 * t112;
+        t14 = 0.07153671 * t113;
+        t13 += t14;
+        t14 = t111 * t9;
+        t15 = t111 * t4;
+        t9 *= t109;
+        t4 *= t110;
+        t4 += t9;
+        t9 = t10 - t14;
+        t10 = t13 + t15;
+        t4 = -t4;
+        y[10][117] = t4;
+        y[11][117] = t4;
+        t4 = ca3 * t9;
+        t13 = sa3 * t10;
+        t4 -= t13;
+        t9 *= sa3;
+        t10 *= ca3;
+        t9 += t10;
+        t4 *= s10;
+        t9 *= c10;
+        t4 += t9;
+        t4 = -t4;
+        y[9][117] = t4;
+        t4 = 0.9993593 * t109;
+        t9 = 0.03579129 * t110;
+        t4 -= t9;
+        t9 = 0.9993593 * t112;
+        t10 = 0.03579129 * t113;
+        t9 += t10;
+        t10 = t110 * t4;
+        t10 += t12;
+        t4 *= t109;
+        t4 -= t11;
+        t0 *= t109;
+        t3 *= t110;
+        t0 += t3;
+        t3 = t10 - t8;
+        t4 -= t7;
+        t0 -= t9;
+        y[10][118] = t0;
+        y[11][118] = t0;
+        t0 = ca3 * t3;
+        t7 = sa3 * t4;
+        t0 -= t7;
+        t3 *= sa3;
+        t4 *= ca3;
+        t3 += t4;
+        t0 *= s10;
+        t3 *= c10;
+        t0 += t3;
+        t0 = -t0;
+        y[9][118] = t0;
+        t0 = 0.998719 * t109;
+        t0 = t1 - t0;
+        t1 = 0.0012810164 * t110;
+        t1 -= t2;
+        t2 = 0.998719 * t112;
+        t2 += t5;
+        t3 = 0.0012810164 * t113;
+        t3 += t6;
+        t4 = t111 * t1;
+        t5 = t111 * t0;
+        t1 *= t109;
+        t0 *= t110;
+        t0 += t1;
+        t1 = t2 - t4;
+        t2 = t3 + t5;
+        t0 = -t0;
+        y[10][119] = t0;
+        y[11][119] = t0;
+        t0 = ca3 * t1;
+        t3 = sa3 * t2;
+        t0 -= t3;
+        t1 *= sa3;
+        t2 *= ca3;
+        t1 += t2;
+        t0 *= s10;
+        t1 *= c10;
+        t0 += t1;
+        t0 = -t0;
+        y[9][119] = t0;
+    }
+    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+    ///
+    /// * `q`: joint positions (rad for revolute, m for prismatic joints)
+    /// * `qd`: joint velocities (rad/s or m/s)
+    /// * `qdd`: joint accelerations (rad/s² or m/s²)
+    /// * `yb` (out): the base regressor, row-major DOF × NBASE
+    ///
+    /// Operations: 698 add/sub, 970 mul, 0 div, 54 neg, 24 sin/cos, 0 sqrt, 12 tanh.
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub fn base_regressor(
+        q: &[f32; DOF],
+        qd: &[f32; DOF],
+        qdd: &[f32; DOF],
+        yb: &mut [[f32; 108]; DOF],
+    ) {
+        yb[0][2] = qdd[0];
+        yb[0][17] = 0.0;
+        yb[0][18] = 0.0;
+        yb[0][19] = 0.0;
+        yb[0][20] = 0.0;
+        yb[0][21] = 0.0;
+        yb[0][22] = 0.0;
+        yb[0][23] = 0.0;
+        yb[0][24] = 0.0;
+        yb[0][25] = 0.0;
+        yb[0][26] = 0.0;
+        yb[0][27] = 0.0;
+        yb[0][28] = 0.0;
+        yb[0][29] = 0.0;
+        yb[0][30] = 0.0;
+        yb[0][31] = 0.0;
+        yb[0][32] = 0.0;
+        yb[0][33] = 0.0;
+        yb[0][34] = 0.0;
+        yb[0][35] = 0.0;
+        yb[0][36] = 0.0;
+        yb[0][37] = 0.0;
+        yb[0][38] = 0.0;
+        yb[0][39] = 0.0;
+        yb[0][40] = 0.0;
+        yb[0][41] = 0.0;
+        yb[0][42] = 0.0;
+        yb[0][43] = 0.0;
+        yb[0][44] = 0.0;
+        yb[0][45] = 0.0;
+        yb[0][46] = 0.0;
+        yb[0][47] = 0.0;
+        yb[0][48] = 0.0;
+        yb[0][49] = 0.0;
+        yb[0][50] = 0.0;
+        yb[0][51] = 0.0;
+        yb[0][52] = 0.0;
+        yb[0][53] = 0.0;
+        yb[0][54] = 0.0;
+        yb[0][55] = 0.0;
+        yb[0][56] = 0.0;
+        yb[0][57] = 0.0;
+        yb[0][58] = 0.0;
+        yb[0][59] = 0.0;
+        yb[0][60] = 0.0;
+        yb[0][61] = 0.0;
+        yb[0][62] = 0.0;
+        yb[0][63] = 0.0;
+        yb[0][64] = 0.0;
+        yb[0][65] = 0.0;
+        yb[0][66] = 0.0;
+        yb[0][67] = 0.0;
+        yb[0][68] = qd[0];
+        yb[0][70] = 1.0;
+        yb[0][71] = 0.0;
+        yb[0][72] = 0.0;
+        yb[0][73] = 0.0;
+        yb[0][74] = 0.0;
+        yb[0][75] = 0.0;
+        yb[0][76] = 0.0;
+        yb[0][77] = 0.0;
+        yb[0][78] = 0.0;
+        yb[0][79] = 0.0;
+        yb[0][80] = 0.0;
+        yb[0][81] = 0.0;
+        yb[0][82] = 0.0;
+        yb[0][83] = 0.0;
+        yb[0][84] = 0.0;
+        yb[0][85] = 0.0;
+        yb[0][86] = 0.0;
+        yb[0][87] = 0.0;
+        yb[0][88] = 0.0;
+        yb[0][89] = 0.0;
+        yb[0][90] = 0.0;
+        yb[0][91] = 0.0;
+        yb[0][92] = 0.0;
+        yb[0][93] = 0.0;
+        yb[0][94] = 0.0;
+        yb[0][95] = 0.0;
+        yb[0][96] = 0.0;
+        yb[0][97] = 0.0;
+        yb[0][98] = 0.0;
+        yb[0][99] = 0.0;
+        yb[0][100] = 0.0;
+        yb[0][101] = 0.0;
+        yb[0][102] = 0.0;
+        yb[0][103] = 0.0;
+        yb[0][104] = 0.0;
+        yb[0][105] = 0.0;
+        yb[0][106] = 0.0;
+        yb[0][107] = 0.0;
+        yb[1][0] = 0.0;
+        yb[1][1] = 0.0;
+        yb[1][2] = 0.0;
+        yb[1][7] = qdd[1];
+        yb[1][17] = 0.0;
+        yb[1][18] = 0.0;
+        yb[1][19] = 0.0;
+        yb[1][20] = 0.0;
+        yb[1][21] = 0.0;
+        yb[1][22] = 0.0;
+        yb[1][23] = 0.0;
+        yb[1][24] = 0.0;
+        yb[1][25] = 0.0;
+        yb[1][26] = 0.0;
+        yb[1][27] = 0.0;
+        yb[1][28] = 0.0;
+        yb[1][29] = 0.0;
+        yb[1][30] = 0.0;
+        yb[1][31] = 0.0;
+        yb[1][32] = 0.0;
+        yb[1][33] = 0.0;
+        yb[1][34] = 0.0;
+        yb[1][35] = 0.0;
+        yb[1][36] = 0.0;
+        yb[1][37] = 0.0;
+        yb[1][38] = 0.0;
+        yb[1][39] = 0.0;
+        yb[1][40] = 0.0;
+        yb[1][41] = 0.0;
+        yb[1][42] = 0.0;
+        yb[1][43] = 0.0;
+        yb[1][44] = 0.0;
+        yb[1][45] = 0.0;
+        yb[1][46] = 0.0;
+        yb[1][47] = 0.0;
+        yb[1][48] = 0.0;
+        yb[1][49] = 0.0;
+        yb[1][50] = 0.0;
+        yb[1][51] = 0.0;
+        yb[1][52] = 0.0;
+        yb[1][53] = 0.0;
+        yb[1][54] = 0.0;
+        yb[1][55] = 0.0;
+        yb[1][56] = 0.0;
+        yb[1][57] = 0.0;
+        yb[1][58] = 0.0;
+        yb[1][59] = 0.0;
+        yb[1][60] = 0.0;
+        yb[1][61] = 0.0;
+        yb[1][62] = 0.0;
+        yb[1][63] = 0.0;
+        yb[1][64] = 0.0;
+        yb[1][65] = 0.0;
+        yb[1][66] = 0.0;
+        yb[1][67] = 0.0;
+        yb[1][68] = 0.0;
+        yb[1][69] = 0.0;
+        yb[1][70] = 0.0;
+        yb[1][71] = qd[1];
+        yb[1][73] = 1.0;
+        yb[1][74] = 0.0;
+        yb[1][75] = 0.0;
+        yb[1][76] = 0.0;
+        yb[1][77] = 0.0;
+        yb[1][78] = 0.0;
+        yb[1][79] = 0.0;
+        yb[1][80] = 0.0;
+        yb[1][81] = 0.0;
+        yb[1][82] = 0.0;
+        yb[1][83] = 0.0;
+        yb[1][84] = 0.0;
+        yb[1][85] = 0.0;
+        yb[1][86] = 0.0;
+        yb[1][87] = 0.0;
+        yb[1][88] = 0.0;
+        yb[1][89] = 0.0;
+        yb[1][90] = 0.0;
+        yb[1][91] = 0.0;
+        yb[1][92] = 0.0;
+        yb[1][93] = 0.0;
+        yb[1][94] = 0.0;
+        yb[1][95] = 0.0;
+        yb[1][96] = 0.0;
+        yb[1][97] = 0.0;
+        yb[1][98] = 0.0;
+        yb[1][99] = 0.0;
+        yb[1][100] = 0.0;
+        yb[1][101] = 0.0;
+        yb[1][102] = 0.0;
+        yb[1][103] = 0.0;
+        yb[1][104] = 0.0;
+        yb[1][105] = 0.0;
+        yb[1][106] = 0.0;
+        yb[1][107] = 0.0;
+        yb[2][0] = 0.0;
+        yb[2][1] = 0.0;
+        yb[2][2] = 0.0;
+        yb[2][3] = 0.0;
+        yb[2][4] = 0.0;
+        yb[2][5] = 0.0;
+        yb[2][6] = 0.0;
+        yb[2][7] = 0.0;
+        yb[2][8] = 0.0;
+        yb[2][9] = 0.0;
+        yb[2][17] = 0.0;
+        yb[2][18] = 0.0;
+        yb[2][19] = 0.0;
+        yb[2][20] = 0.0;
+        yb[2][21] = 0.0;
+        yb[2][22] = 0.0;
+        yb[2][23] = 0.0;
+        yb[2][24] = 0.0;
+        yb[2][25] = 0.0;
+        yb[2][26] = 0.0;
+        yb[2][27] = 0.0;
+        yb[2][28] = 0.0;
+        yb[2][29] = 0.0;
+        yb[2][30] = 0.0;
+        yb[2][31] = 0.0;
+        yb[2][32] = 0.0;
+        yb[2][33] = 0.0;
+        yb[2][34] = 0.0;
+        yb[2][35] = 0.0;
+        yb[2][36] = 0.0;
+        yb[2][37] = 0.0;
+        yb[2][38] = 0.0;
+        yb[2][39] = 0.0;
+        yb[2][40] = 0.0;
+        yb[2][41] = 0.0;
+        yb[2][42] = 0.0;
+        yb[2][43] = 0.0;
+        yb[2][44] = 0.0;
+        yb[2][45] = 0.0;
+        yb[2][46] = 0.0;
+        yb[2][47] = 0.0;
+        yb[2][48] = 0.0;
+        yb[2][49] = 0.0;
+        yb[2][50] = 0.0;
+        yb[2][51] = 0.0;
+        yb[2][52] = 0.0;
+        yb[2][53] = 0.0;
+        yb[2][54] = 0.0;
+        yb[2][55] = 0.0;
+        yb[2][56] = 0.0;
+        yb[2][57] = 0.0;
+        yb[2][58] = 0.0;
+        yb[2][59] = 0.0;
+        yb[2][60] = 0.0;
+        yb[2][61] = 0.0;
+        yb[2][62] = 0.0;
+        yb[2][63] = 0.0;
+        yb[2][64] = 0.0;
+        yb[2][65] = 0.0;
+        yb[2][66] = 0.0;
+        yb[2][67] = 0.0;
+        yb[2][68] = 0.0;
+        yb[2][69] = 0.0;
+        yb[2][70] = 0.0;
+        yb[2][71] = 0.0;
+        yb[2][72] = 0.0;
+        yb[2][73] = 0.0;
+        yb[2][74] = qdd[2];
+        yb[2][75] = qd[2];
+        yb[2][77] = 1.0;
+        yb[2][78] = 0.0;
+        yb[2][79] = 0.0;
+        yb[2][80] = 0.0;
+        yb[2][81] = 0.0;
+        yb[2][82] = 0.0;
+        yb[2][83] = 0.0;
+        yb[2][84] = 0.0;
+        yb[2][85] = 0.0;
+        yb[2][86] = 0.0;
+        yb[2][87] = 0.0;
+        yb[2][88] = 0.0;
+        yb[2][89] = 0.0;
+        yb[2][90] = 0.0;
+        yb[2][91] = 0.0;
+        yb[2][92] = 0.0;
+        yb[2][93] = 0.0;
+        yb[2][94] = 0.0;
+        yb[2][95] = 0.0;
+        yb[2][96] = 0.0;
+        yb[2][97] = 0.0;
+        yb[2][98] = 0.0;
+        yb[2][99] = 0.0;
+        yb[2][100] = 0.0;
+        yb[2][101] = 0.0;
+        yb[2][102] = 0.0;
+        yb[2][103] = 0.0;
+        yb[2][104] = 0.0;
+        yb[2][105] = 0.0;
+        yb[2][106] = 0.0;
+        yb[2][107] = 0.0;
+        yb[3][0] = 0.0;
+        yb[3][1] = 0.0;
+        yb[3][2] = 0.0;
+        yb[3][3] = 0.0;
+        yb[3][4] = 0.0;
+        yb[3][5] = 0.0;
+        yb[3][6] = 0.0;
+        yb[3][7] = 0.0;
+        yb[3][8] = 0.0;
+        yb[3][9] = 0.0;
+        yb[3][10] = 0.0;
+        yb[3][11] = 0.0;
+        yb[3][12] = 0.0;
+        yb[3][13] = 0.0;
+        yb[3][14] = 0.0;
+        yb[3][15] = 0.0;
+        yb[3][16] = 0.0;
+        yb[3][19] = qdd[3];
+        yb[3][34] = 0.0;
+        yb[3][35] = 0.0;
+        yb[3][36] = 0.0;
+        yb[3][37] = 0.0;
+        yb[3][38] = 0.0;
+        yb[3][39] = 0.0;
+        yb[3][40] = 0.0;
+        yb[3][41] = 0.0;
+        yb[3][42] = 0.0;
+        yb[3][43] = 0.0;
+        yb[3][44] = 0.0;
+        yb[3][45] = 0.0;
+        yb[3][46] = 0.0;
+        yb[3][47] = 0.0;
+        yb[3][48] = 0.0;
+        yb[3][49] = 0.0;
+        yb[3][50] = 0.0;
+        yb[3][51] = 0.0;
+        yb[3][52] = 0.0;
+        yb[3][53] = 0.0;
+        yb[3][54] = 0.0;
+        yb[3][55] = 0.0;
+        yb[3][56] = 0.0;
+        yb[3][57] = 0.0;
+        yb[3][58] = 0.0;
+        yb[3][59] = 0.0;
+        yb[3][60] = 0.0;
+        yb[3][61] = 0.0;
+        yb[3][62] = 0.0;
+        yb[3][63] = 0.0;
+        yb[3][64] = 0.0;
+        yb[3][65] = 0.0;
+        yb[3][66] = 0.0;
+        yb[3][67] = 0.0;
+        yb[3][68] = 0.0;
+        yb[3][69] = 0.0;
+        yb[3][70] = 0.0;
+        yb[3][71] = 0.0;
+        yb[3][72] = 0.0;
+        yb[3][73] = 0.0;
+        yb[3][74] = 0.0;
+        yb[3][75] = 0.0;
+        yb[3][76] = 0.0;
+        yb[3][77] = 0.0;
+        yb[3][78] = qd[3];
+        yb[3][80] = 1.0;
+        yb[3][81] = 0.0;
+        yb[3][82] = 0.0;
+        yb[3][83] = 0.0;
+        yb[3][84] = 0.0;
+        yb[3][85] = 0.0;
+        yb[3][86] = 0.0;
+        yb[3][87] = 0.0;
+        yb[3][88] = 0.0;
+        yb[3][89] = 0.0;
+        yb[3][90] = 0.0;
+        yb[3][91] = 0.0;
+        yb[3][92] = 0.0;
+        yb[3][93] = 0.0;
+        yb[3][94] = 0.0;
+        yb[3][95] = 0.0;
+        yb[3][96] = 0.0;
+        yb[3][97] = 0.0;
+        yb[3][98] = 0.0;
+        yb[3][99] = 0.0;
+        yb[3][100] = 0.0;
+        yb[3][101] = 0.0;
+        yb[3][102] = 0.0;
+        yb[3][103] = 0.0;
+        yb[3][104] = 0.0;
+        yb[3][105] = 0.0;
+        yb[3][106] = 0.0;
+        yb[3][107] = 0.0;
+        yb[4][0] = 0.0;
+        yb[4][1] = 0.0;
+        yb[4][2] = 0.0;
+        yb[4][3] = 0.0;
+        yb[4][4] = 0.0;
+        yb[4][5] = 0.0;
+        yb[4][6] = 0.0;
+        yb[4][7] = 0.0;
+        yb[4][8] = 0.0;
+        yb[4][9] = 0.0;
+        yb[4][10] = 0.0;
+        yb[4][11] = 0.0;
+        yb[4][12] = 0.0;
+        yb[4][13] = 0.0;
+        yb[4][14] = 0.0;
+        yb[4][15] = 0.0;
+        yb[4][16] = 0.0;
+        yb[4][17] = 0.0;
+        yb[4][18] = 0.0;
+        yb[4][19] = 0.0;
+        yb[4][24] = qdd[4];
+        yb[4][34] = 0.0;
+        yb[4][35] = 0.0;
+        yb[4][36] = 0.0;
+        yb[4][37] = 0.0;
+        yb[4][38] = 0.0;
+        yb[4][39] = 0.0;
+        yb[4][40] = 0.0;
+        yb[4][41] = 0.0;
+        yb[4][42] = 0.0;
+        yb[4][43] = 0.0;
+        yb[4][44] = 0.0;
+        yb[4][45] = 0.0;
+        yb[4][46] = 0.0;
+        yb[4][47] = 0.0;
+        yb[4][48] = 0.0;
+        yb[4][49] = 0.0;
+        yb[4][50] = 0.0;
+        yb[4][51] = 0.0;
+        yb[4][52] = 0.0;
+        yb[4][53] = 0.0;
+        yb[4][54] = 0.0;
+        yb[4][55] = 0.0;
+        yb[4][56] = 0.0;
+        yb[4][57] = 0.0;
+        yb[4][58] = 0.0;
+        yb[4][59] = 0.0;
+        yb[4][60] = 0.0;
+        yb[4][61] = 0.0;
+        yb[4][62] = 0.0;
+        yb[4][63] = 0.0;
+        yb[4][64] = 0.0;
+        yb[4][65] = 0.0;
+        yb[4][66] = 0.0;
+        yb[4][67] = 0.0;
+        yb[4][68] = 0.0;
+        yb[4][69] = 0.0;
+        yb[4][70] = 0.0;
+        yb[4][71] = 0.0;
+        yb[4][72] = 0.0;
+        yb[4][73] = 0.0;
+        yb[4][74] = 0.0;
+        yb[4][75] = 0.0;
+        yb[4][76] = 0.0;
+        yb[4][77] = 0.0;
+        yb[4][78] = 0.0;
+        yb[4][79] = 0.0;
+        yb[4][80] = 0.0;
+        yb[4][81] = qd[4];
+        yb[4][83] = 1.0;
+        yb[4][84] = 0.0;
+        yb[4][85] = 0.0;
+        yb[4][86] = 0.0;
+        yb[4][87] = 0.0;
+        yb[4][88] = 0.0;
+        yb[4][89] = 0.0;
+        yb[4][90] = 0.0;
+        yb[4][91] = 0.0;
+        yb[4][92] = 0.0;
+        yb[4][93] = 0.0;
+        yb[4][94] = 0.0;
+        yb[4][95] = 0.0;
+        yb[4][96] = 0.0;
+        yb[4][97] = 0.0;
+        yb[4][98] = 0.0;
+        yb[4][99] = 0.0;
+        yb[4][100] = 0.0;
+        yb[4][101] = 0.0;
+        yb[4][102] = 0.0;
+        yb[4][103] = 0.0;
+        yb[4][104] = 0.0;
+        yb[4][105] = 0.0;
+        yb[4][106] = 0.0;
+        yb[4][107] = 0.0;
+        yb[5][0] = 0.0;
+        yb[5][1] = 0.0;
+        yb[5][2] = 0.0;
+        yb[5][3] = 0.0;
+        yb[5][4] = 0.0;
+        yb[5][5] = 0.0;
+        yb[5][6] = 0.0;
+        yb[5][7] = 0.0;
+        yb[5][8] = 0.0;
+        yb[5][9] = 0.0;
+        yb[5][10] = 0.0;
+        yb[5][11] = 0.0;
+        yb[5][12] = 0.0;
+        yb[5][13] = 0.0;
+        yb[5][14] = 0.0;
+        yb[5][15] = 0.0;
+        yb[5][16] = 0.0;
+        yb[5][17] = 0.0;
+        yb[5][18] = 0.0;
+        yb[5][19] = 0.0;
+        yb[5][20] = 0.0;
+        yb[5][21] = 0.0;
+        yb[5][22] = 0.0;
+        yb[5][23] = 0.0;
+        yb[5][24] = 0.0;
+        yb[5][25] = 0.0;
+        yb[5][26] = 0.0;
+        yb[5][34] = 0.0;
+        yb[5][35] = 0.0;
+        yb[5][36] = 0.0;
+        yb[5][37] = 0.0;
+        yb[5][38] = 0.0;
+        yb[5][39] = 0.0;
+        yb[5][40] = 0.0;
+        yb[5][41] = 0.0;
+        yb[5][42] = 0.0;
+        yb[5][43] = 0.0;
+        yb[5][44] = 0.0;
+        yb[5][45] = 0.0;
+        yb[5][46] = 0.0;
+        yb[5][47] = 0.0;
+        yb[5][48] = 0.0;
+        yb[5][49] = 0.0;
+        yb[5][50] = 0.0;
+        yb[5][51] = 0.0;
+        yb[5][52] = 0.0;
+        yb[5][53] = 0.0;
+        yb[5][54] = 0.0;
+        yb[5][55] = 0.0;
+        yb[5][56] = 0.0;
+        yb[5][57] = 0.0;
+        yb[5][58] = 0.0;
+        yb[5][59] = 0.0;
+        yb[5][60] = 0.0;
+        yb[5][61] = 0.0;
+        yb[5][62] = 0.0;
+        yb[5][63] = 0.0;
+        yb[5][64] = 0.0;
+        yb[5][65] = 0.0;
+        yb[5][66] = 0.0;
+        yb[5][67] = 0.0;
+        yb[5][68] = 0.0;
+        yb[5][69] = 0.0;
+        yb[5][70] = 0.0;
+        yb[5][71] = 0.0;
+        yb[5][72] = 0.0;
+        yb[5][73] = 0.0;
+        yb[5][74] = 0.0;
+        yb[5][75] = 0.0;
+        yb[5][76] = 0.0;
+        yb[5][77] = 0.0;
+        yb[5][78] = 0.0;
+        yb[5][79] = 0.0;
+        yb[5][80] = 0.0;
+        yb[5][81] = 0.0;
+        yb[5][82] = 0.0;
+        yb[5][83] = 0.0;
+        yb[5][84] = qdd[5];
+        yb[5][85] = qd[5];
+        yb[5][87] = 1.0;
+        yb[5][88] = 0.0;
+        yb[5][89] = 0.0;
+        yb[5][90] = 0.0;
+        yb[5][91] = 0.0;
+        yb[5][92] = 0.0;
+        yb[5][93] = 0.0;
+        yb[5][94] = 0.0;
+        yb[5][95] = 0.0;
+        yb[5][96] = 0.0;
+        yb[5][97] = 0.0;
+        yb[5][98] = 0.0;
+        yb[5][99] = 0.0;
+        yb[5][100] = 0.0;
+        yb[5][101] = 0.0;
+        yb[5][102] = 0.0;
+        yb[5][103] = 0.0;
+        yb[5][104] = 0.0;
+        yb[5][105] = 0.0;
+        yb[5][106] = 0.0;
+        yb[5][107] = 0.0;
+        yb[6][0] = 0.0;
+        yb[6][1] = 0.0;
+        yb[6][2] = 0.0;
+        yb[6][3] = 0.0;
+        yb[6][4] = 0.0;
+        yb[6][5] = 0.0;
+        yb[6][6] = 0.0;
+        yb[6][7] = 0.0;
+        yb[6][8] = 0.0;
+        yb[6][9] = 0.0;
+        yb[6][10] = 0.0;
+        yb[6][11] = 0.0;
+        yb[6][12] = 0.0;
+        yb[6][13] = 0.0;
+        yb[6][14] = 0.0;
+        yb[6][15] = 0.0;
+        yb[6][16] = 0.0;
+        yb[6][17] = 0.0;
+        yb[6][18] = 0.0;
+        yb[6][19] = 0.0;
+        yb[6][20] = 0.0;
+        yb[6][21] = 0.0;
+        yb[6][22] = 0.0;
+        yb[6][23] = 0.0;
+        yb[6][24] = 0.0;
+        yb[6][25] = 0.0;
+        yb[6][26] = 0.0;
+        yb[6][27] = 0.0;
+        yb[6][28] = 0.0;
+        yb[6][29] = 0.0;
+        yb[6][30] = 0.0;
+        yb[6][31] = 0.0;
+        yb[6][32] = 0.0;
+        yb[6][33] = 0.0;
+        yb[6][36] = qdd[6];
+        yb[6][51] = 0.0;
+        yb[6][52] = 0.0;
+        yb[6][53] = 0.0;
+        yb[6][54] = 0.0;
+        yb[6][55] = 0.0;
+        yb[6][56] = 0.0;
+        yb[6][57] = 0.0;
+        yb[6][58] = 0.0;
+        yb[6][59] = 0.0;
+        yb[6][60] = 0.0;
+        yb[6][61] = 0.0;
+        yb[6][62] = 0.0;
+        yb[6][63] = 0.0;
+        yb[6][64] = 0.0;
+        yb[6][65] = 0.0;
+        yb[6][66] = 0.0;
+        yb[6][67] = 0.0;
+        yb[6][68] = 0.0;
+        yb[6][69] = 0.0;
+        yb[6][70] = 0.0;
+        yb[6][71] = 0.0;
+        yb[6][72] = 0.0;
+        yb[6][73] = 0.0;
+        yb[6][74] = 0.0;
+        yb[6][75] = 0.0;
+        yb[6][76] = 0.0;
+        yb[6][77] = 0.0;
+        yb[6][78] = 0.0;
+        yb[6][79] = 0.0;
+        yb[6][80] = 0.0;
+        yb[6][81] = 0.0;
+        yb[6][82] = 0.0;
+        yb[6][83] = 0.0;
+        yb[6][84] = 0.0;
+        yb[6][85] = 0.0;
+        yb[6][86] = 0.0;
+        yb[6][87] = 0.0;
+        yb[6][88] = qd[6];
+        yb[6][90] = 1.0;
+        yb[6][91] = 0.0;
+        yb[6][92] = 0.0;
+        yb[6][93] = 0.0;
+        yb[6][94] = 0.0;
+        yb[6][95] = 0.0;
+        yb[6][96] = 0.0;
+        yb[6][97] = 0.0;
+        yb[6][98] = 0.0;
+        yb[6][99] = 0.0;
+        yb[6][100] = 0.0;
+        yb[6][101] = 0.0;
+        yb[6][102] = 0.0;
+        yb[6][103] = 0.0;
+        yb[6][104] = 0.0;
+        yb[6][105] = 0.0;
+        yb[6][106] = 0.0;
+        yb[6][107] = 0.0;
+        yb[7][0] = 0.0;
+        yb[7][1] = 0.0;
+        yb[7][2] = 0.0;
+        yb[7][3] = 0.0;
+        yb[7][4] = 0.0;
+        yb[7][5] = 0.0;
+        yb[7][6] = 0.0;
+        yb[7][7] = 0.0;
+        yb[7][8] = 0.0;
+        yb[7][9] = 0.0;
+        yb[7][10] = 0.0;
+        yb[7][11] = 0.0;
+        yb[7][12] = 0.0;
+        yb[7][13] = 0.0;
+        yb[7][14] = 0.0;
+        yb[7][15] = 0.0;
+        yb[7][16] = 0.0;
+        yb[7][17] = 0.0;
+        yb[7][18] = 0.0;
+        yb[7][19] = 0.0;
+        yb[7][20] = 0.0;
+        yb[7][21] = 0.0;
+        yb[7][22] = 0.0;
+        yb[7][23] = 0.0;
+        yb[7][24] = 0.0;
+        yb[7][25] = 0.0;
+        yb[7][26] = 0.0;
+        yb[7][27] = 0.0;
+        yb[7][28] = 0.0;
+        yb[7][29] = 0.0;
+        yb[7][30] = 0.0;
+        yb[7][31] = 0.0;
+        yb[7][32] = 0.0;
+        yb[7][33] = 0.0;
+        yb[7][34] = 0.0;
+        yb[7][35] = 0.0;
+        yb[7][36] = 0.0;
+        yb[7][41] = qdd[7];
+        yb[7][51] = 0.0;
+        yb[7][52] = 0.0;
+        yb[7][53] = 0.0;
+        yb[7][54] = 0.0;
+        yb[7][55] = 0.0;
+        yb[7][56] = 0.0;
+        yb[7][57] = 0.0;
+        yb[7][58] = 0.0;
+        yb[7][59] = 0.0;
+        yb[7][60] = 0.0;
+        yb[7][61] = 0.0;
+        yb[7][62] = 0.0;
+        yb[7][63] = 0.0;
+        yb[7][64] = 0.0;
+        yb[7][65] = 0.0;
+        yb[7][66] = 0.0;
+        yb[7][67] = 0.0;
+        yb[7][68] = 0.0;
+        yb[7][69] = 0.0;
+        yb[7][70] = 0.0;
+        yb[7][71] = 0.0;
+        yb[7][72] = 0.0;
+        yb[7][73] = 0.0;
+        yb[7][74] = 0.0;
+        yb[7][75] = 0.0;
+        yb[7][76] = 0.0;
+        yb[7][77] = 0.0;
+        yb[7][78] = 0.0;
+        yb[7][79] = 0.0;
+        yb[7][80] = 0.0;
+        yb[7][81] = 0.0;
+        yb[7][82] = 0.0;
+        yb[7][83] = 0.0;
+        yb[7][84] = 0.0;
+        yb[7][85] = 0.0;
+        yb[7][86] = 0.0;
+        yb[7][87] = 0.0;
+        yb[7][88] = 0.0;
+        yb[7][89] = 0.0;
+        yb[7][90] = 0.0;
+        yb[7][91] = qd[7];
+        yb[7][93] = 1.0;
+        yb[7][94] = 0.0;
+        yb[7][95] = 0.0;
+        yb[7][96] = 0.0;
+        yb[7][97] = 0.0;
+        yb[7][98] = 0.0;
+        yb[7][99] = 0.0;
+        yb[7][100] = 0.0;
+        yb[7][101] = 0.0;
+        yb[7][102] = 0.0;
+        yb[7][103] = 0.0;
+        yb[7][104] = 0.0;
+        yb[7][105] = 0.0;
+        yb[7][106] = 0.0;
+        yb[7][107] = 0.0;
+        yb[8][0] = 0.0;
+        yb[8][1] = 0.0;
+        yb[8][2] = 0.0;
+        yb[8][3] = 0.0;
+        yb[8][4] = 0.0;
+        yb[8][5] = 0.0;
+        yb[8][6] = 0.0;
+        yb[8][7] = 0.0;
+        yb[8][8] = 0.0;
+        yb[8][9] = 0.0;
+        yb[8][10] = 0.0;
+        yb[8][11] = 0.0;
+        yb[8][12] = 0.0;
+        yb[8][13] = 0.0;
+        yb[8][14] = 0.0;
+        yb[8][15] = 0.0;
+        yb[8][16] = 0.0;
+        yb[8][17] = 0.0;
+        yb[8][18] = 0.0;
+        yb[8][19] = 0.0;
+        yb[8][20] = 0.0;
+        yb[8][21] = 0.0;
+        yb[8][22] = 0.0;
+        yb[8][23] = 0.0;
+        yb[8][24] = 0.0;
+        yb[8][25] = 0.0;
+        yb[8][26] = 0.0;
+        yb[8][27] = 0.0;
+        yb[8][28] = 0.0;
+        yb[8][29] = 0.0;
+        yb[8][30] = 0.0;
+        yb[8][31] = 0.0;
+        yb[8][32] = 0.0;
+        yb[8][33] = 0.0;
+        yb[8][34] = 0.0;
+        yb[8][35] = 0.0;
+        yb[8][36] = 0.0;
+        yb[8][37] = 0.0;
+        yb[8][38] = 0.0;
+        yb[8][39] = 0.0;
+        yb[8][40] = 0.0;
+        yb[8][41] = 0.0;
+        yb[8][42] = 0.0;
+        yb[8][43] = 0.0;
+        yb[8][51] = 0.0;
+        yb[8][52] = 0.0;
+        yb[8][53] = 0.0;
+        yb[8][54] = 0.0;
+        yb[8][55] = 0.0;
+        yb[8][56] = 0.0;
+        yb[8][57] = 0.0;
+        yb[8][58] = 0.0;
+        yb[8][59] = 0.0;
+        yb[8][60] = 0.0;
+        yb[8][61] = 0.0;
+        yb[8][62] = 0.0;
+        yb[8][63] = 0.0;
+        yb[8][64] = 0.0;
+        yb[8][65] = 0.0;
+        yb[8][66] = 0.0;
+        yb[8][67] = 0.0;
+        yb[8][68] = 0.0;
+        yb[8][69] = 0.0;
+        yb[8][70] = 0.0;
+        yb[8][71] = 0.0;
+        yb[8][72] = 0.0;
+        yb[8][73] = 0.0;
+        yb[8][74] = 0.0;
+        yb[8][75] = 0.0;
+        yb[8][76] = 0.0;
+        yb[8][77] = 0.0;
+        yb[8][78] = 0.0;
+        yb[8][79] = 0.0;
+        yb[8][80] = 0.0;
+        yb[8][81] = 0.0;
+        yb[8][82] = 0.0;
+        yb[8][83] = 0.0;
+        yb[8][84] = 0.0;
+        yb[8][85] = 0.0;
+        yb[8][86] = 0.0;
+        yb[8][87] = 0.0;
+        yb[8][88] = 0.0;
+        yb[8][89] = 0.0;
+        yb[8][90] = 0.0;
+        yb[8][91] = 0.0;
+        yb[8][92] = 0.0;
+        yb[8][93] = 0.0;
+        yb[8][94] = qdd[8];
+        yb[8][95] = qd[8];
+        yb[8][97] = 1.0;
+        yb[8][98] = 0.0;
+        yb[8][99] = 0.0;
+        yb[8][100] = 0.0;
+        yb[8][101] = 0.0;
+        yb[8][102] = 0.0;
+        yb[8][103] = 0.0;
+        yb[8][104] = 0.0;
+        yb[8][105] = 0.0;
+        yb[8][106] = 0.0;
+        yb[8][107] = 0.0;
+        yb[9][0] = 0.0;
+        yb[9][1] = 0.0;
+        yb[9][2] = 0.0;
+        yb[9][3] = 0.0;
+        yb[9][4] = 0.0;
+        yb[9][5] = 0.0;
+        yb[9][6] = 0.0;
+        yb[9][7] = 0.0;
+        yb[9][8] = 0.0;
+        yb[9][9] = 0.0;
+        yb[9][10] = 0.0;
+        yb[9][11] = 0.0;
+        yb[9][12] = 0.0;
+        yb[9][13] = 0.0;
+        yb[9][14] = 0.0;
+        yb[9][15] = 0.0;
+        yb[9][16] = 0.0;
+        yb[9][17] = 0.0;
+        yb[9][18] = 0.0;
+        yb[9][19] = 0.0;
+        yb[9][20] = 0.0;
+        yb[9][21] = 0.0;
+        yb[9][22] = 0.0;
+        yb[9][23] = 0.0;
+        yb[9][24] = 0.0;
+        yb[9][25] = 0.0;
+        yb[9][26] = 0.0;
+        yb[9][27] = 0.0;
+        yb[9][28] = 0.0;
+        yb[9][29] = 0.0;
+        yb[9][30] = 0.0;
+        yb[9][31] = 0.0;
+        yb[9][32] = 0.0;
+        yb[9][33] = 0.0;
+        yb[9][34] = 0.0;
+        yb[9][35] = 0.0;
+        yb[9][36] = 0.0;
+        yb[9][37] = 0.0;
+        yb[9][38] = 0.0;
+        yb[9][39] = 0.0;
+        yb[9][40] = 0.0;
+        yb[9][41] = 0.0;
+        yb[9][42] = 0.0;
+        yb[9][43] = 0.0;
+        yb[9][44] = 0.0;
+        yb[9][45] = 0.0;
+        yb[9][46] = 0.0;
+        yb[9][47] = 0.0;
+        yb[9][48] = 0.0;
+        yb[9][49] = 0.0;
+        yb[9][50] = 0.0;
+        yb[9][53] = qdd[9];
+        yb[9][68] = 0.0;
+        yb[9][69] = 0.0;
+        yb[9][70] = 0.0;
+        yb[9][71] = 0.0;
+        yb[9][72] = 0.0;
+        yb[9][73] = 0.0;
+        yb[9][74] = 0.0;
+        yb[9][75] = 0.0;
+        yb[9][76] = 0.0;
+        yb[9][77] = 0.0;
+        yb[9][78] = 0.0;
+        yb[9][79] = 0.0;
+        yb[9][80] = 0.0;
+        yb[9][81] = 0.0;
+        yb[9][82] = 0.0;
+        yb[9][83] = 0.0;
+        yb[9][84] = 0.0;
+        yb[9][85] = 0.0;
+        yb[9][86] = 0.0;
+        yb[9][87] = 0.0;
+        yb[9][88] = 0.0;
+        yb[9][89] = 0.0;
+        yb[9][90] = 0.0;
+        yb[9][91] = 0.0;
+        yb[9][92] = 0.0;
+        yb[9][93] = 0.0;
+        yb[9][94] = 0.0;
+        yb[9][95] = 0.0;
+        yb[9][96] = 0.0;
+        yb[9][97] = 0.0;
+        yb[9][98] = qd[9];
+        yb[9][100] = 1.0;
+        yb[9][101] = 0.0;
+        yb[9][102] = 0.0;
+        yb[9][103] = 0.0;
+        yb[9][104] = 0.0;
+        yb[9][105] = 0.0;
+        yb[9][106] = 0.0;
+        yb[9][107] = 0.0;
+        yb[10][0] = 0.0;
+        yb[10][1] = 0.0;
+        yb[10][2] = 0.0;
+        yb[10][3] = 0.0;
+        yb[10][4] = 0.0;
+        yb[10][5] = 0.0;
+        yb[10][6] = 0.0;
+        yb[10][7] = 0.0;
+        yb[10][8] = 0.0;
+        yb[10][9] = 0.0;
+        yb[10][10] = 0.0;
+        yb[10][11] = 0.0;
+        yb[10][12] = 0.0;
+        yb[10][13] = 0.0;
+        yb[10][14] = 0.0;
+        yb[10][15] = 0.0;
+        yb[10][16] = 0.0;
+        yb[10][17] = 0.0;
+        yb[10][18] = 0.0;
+        yb[10][19] = 0.0;
+        yb[10][20] = 0.0;
+        yb[10][21] = 0.0;
+        yb[10][22] = 0.0;
+        yb[10][23] = 0.0;
+        yb[10][24] = 0.0;
+        yb[10][25] = 0.0;
+        yb[10][26] = 0.0;
+        yb[10][27] = 0.0;
+        yb[10][28] = 0.0;
+        yb[10][29] = 0.0;
+        yb[10][30] = 0.0;
+        yb[10][31] = 0.0;
+        yb[10][32] = 0.0;
+        yb[10][33] = 0.0;
+        yb[10][34] = 0.0;
+        yb[10][35] = 0.0;
+        yb[10][36] = 0.0;
+        yb[10][37] = 0.0;
+        yb[10][38] = 0.0;
+        yb[10][39] = 0.0;
+        yb[10][40] = 0.0;
+        yb[10][41] = 0.0;
+        yb[10][42] = 0.0;
+        yb[10][43] = 0.0;
+        yb[10][44] = 0.0;
+        yb[10][45] = 0.0;
+        yb[10][46] = 0.0;
+        yb[10][47] = 0.0;
+        yb[10][48] = 0.0;
+        yb[10][49] = 0.0;
+        yb[10][50] = 0.0;
+        yb[10][51] = 0.0;
+        yb[10][52] = 0.0;
+        yb[10][53] = 0.0;
+        yb[10][58] = qdd[10];
+        yb[10][68] = 0.0;
+        yb[10][69] = 0.0;
+        yb[10][70] = 0.0;
+        yb[10][71] = 0.0;
+        yb[10][72] = 0.0;
+        yb[10][73] = 0.0;
+        yb[10][74] = 0.0;
+        yb[10][75] = 0.0;
+        yb[10][76] = 0.0;
+        yb[10][77] = 0.0;
+        yb[10][78] = 0.0;
+        yb[10][79] = 0.0;
+        yb[10][80] = 0.0;
+        yb[10][81] = 0.0;
+        yb[10][82] = 0.0;
+        yb[10][83] = 0.0;
+        yb[10][84] = 0.0;
+        yb[10][85] = 0.0;
+        yb[10][86] = 0.0;
+        yb[10][87] = 0.0;
+        yb[10][88] = 0.0;
+        yb[10][89] = 0.0;
+        yb[10][90] = 0.0;
+        yb[10][91] = 0.0;
+        yb[10][92] = 0.0;
+        yb[10][93] = 0.0;
+        yb[10][94] = 0.0;
+        yb[10][95] = 0.0;
+        yb[10][96] = 0.0;
+        yb[10][97] = 0.0;
+        yb[10][98] = 0.0;
+        yb[10][99] = 0.0;
+        yb[10][100] = 0.0;
+        yb[10][101] = qd[10];
+        yb[10][103] = 1.0;
+        yb[10][104] = 0.0;
+        yb[10][105] = 0.0;
+        yb[10][106] = 0.0;
+        yb[10][107] = 0.0;
+        yb[11][0] = 0.0;
+        yb[11][1] = 0.0;
+        yb[11][2] = 0.0;
+        yb[11][3] = 0.0;
+        yb[11][4] = 0.0;
+        yb[11][5] = 0.0;
+        yb[11][6] = 0.0;
+        yb[11][7] = 0.0;
+        yb[11][8] = 0.0;
+        yb[11][9] = 0.0;
+        yb[11][10] = 0.0;
+        yb[11][11] = 0.0;
+        yb[11][12] = 0.0;
+        yb[11][13] = 0.0;
+        yb[11][14] = 0.0;
+        yb[11][15] = 0.0;
+        yb[11][16] = 0.0;
+        yb[11][17] = 0.0;
+        yb[11][18] = 0.0;
+        yb[11][19] = 0.0;
+        yb[11][20] = 0.0;
+        yb[11][21] = 0.0;
+        yb[11][22] = 0.0;
+        yb[11][23] = 0.0;
+        yb[11][24] = 0.0;
+        yb[11][25] = 0.0;
+        yb[11][26] = 0.0;
+        yb[11][27] = 0.0;
+        yb[11][28] = 0.0;
+        yb[11][29] = 0.0;
+        yb[11][30] = 0.0;
+        yb[11][31] = 0.0;
+        yb[11][32] = 0.0;
+        yb[11][33] = 0.0;
+        yb[11][34] = 0.0;
+        yb[11][35] = 0.0;
+        yb[11][36] = 0.0;
+        yb[11][37] = 0.0;
+        yb[11][38] = 0.0;
+        yb[11][39] = 0.0;
+        yb[11][40] = 0.0;
+        yb[11][41] = 0.0;
+        yb[11][42] = 0.0;
+        yb[11][43] = 0.0;
+        yb[11][44] = 0.0;
+        yb[11][45] = 0.0;
+        yb[11][46] = 0.0;
+        yb[11][47] = 0.0;
+        yb[11][48] = 0.0;
+        yb[11][49] = 0.0;
+        yb[11][50] = 0.0;
+        yb[11][51] = 0.0;
+        yb[11][52] = 0.0;
+        yb[11][53] = 0.0;
+        yb[11][54] = 0.0;
+        yb[11][55] = 0.0;
+        yb[11][56] = 0.0;
+        yb[11][57] = 0.0;
+        yb[11][58] = 0.0;
+        yb[11][59] = 0.0;
+        yb[11][60] = 0.0;
+        yb[11][68] = 0.0;
+        yb[11][69] = 0.0;
+        yb[11][70] = 0.0;
+        yb[11][71] = 0.0;
+        yb[11][72] = 0.0;
+        yb[11][73] = 0.0;
+        yb[11][74] = 0.0;
+        yb[11][75] = 0.0;
+        yb[11][76] = 0.0;
+        yb[11][77] = 0.0;
+        yb[11][78] = 0.0;
+        yb[11][79] = 0.0;
+        yb[11][80] = 0.0;
+        yb[11][81] = 0.0;
+        yb[11][82] = 0.0;
+        yb[11][83] = 0.0;
+        yb[11][84] = 0.0;
+        yb[11][85] = 0.0;
+        yb[11][86] = 0.0;
+        yb[11][87] = 0.0;
+        yb[11][88] = 0.0;
+        yb[11][89] = 0.0;
+        yb[11][90] = 0.0;
+        yb[11][91] = 0.0;
+        yb[11][92] = 0.0;
+        yb[11][93] = 0.0;
+        yb[11][94] = 0.0;
+        yb[11][95] = 0.0;
+        yb[11][96] = 0.0;
+        yb[11][97] = 0.0;
+        yb[11][98] = 0.0;
+        yb[11][99] = 0.0;
+        yb[11][100] = 0.0;
+        yb[11][101] = 0.0;
+        yb[11][102] = 0.0;
+        yb[11][103] = 0.0;
+        yb[11][104] = qdd[11];
+        yb[11][105] = qd[11];
+        yb[11][107] = 1.0;
+        let (s0, c0) = ::armgen_runtime::math::sincosf(q[0]);
+        let (s1, c1) = ::armgen_runtime::math::sincosf(q[1]);
+        let mut t0 = q[2] - 0.035798933;
+        let (sa0, ca0) = ::armgen_runtime::math::sincosf(t0);
+        let (s3, c3) = ::armgen_runtime::math::sincosf(q[3]);
+        let (s4, c4) = ::armgen_runtime::math::sincosf(q[4]);
+        t0 = q[5] - 0.035798933;
+        let (sa1, ca1) = ::armgen_runtime::math::sincosf(t0);
+        let (s6, c6) = ::armgen_runtime::math::sincosf(q[6]);
+        let (s7, c7) = ::armgen_runtime::math::sincosf(q[7]);
+        t0 = q[8] - 0.035798933;
+        let (sa2, ca2) = ::armgen_runtime::math::sincosf(t0);
+        let (s9, c9) = ::armgen_runtime::math::sincosf(q[9]);
+        let (s10, c10) = ::armgen_runtime::math::sincosf(q[10]);
+        t0 = q[11] - 0.035798933;
+        let (sa3, ca3) = ::armgen_runtime::math::sincosf(t0);
+        t0 = 100.0 * qd[0];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        yb[0][69] = t0;
+        t0 = 100.0 * qd[1];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        yb[1][72] = t0;
+        t0 = 100.0 * qd[2];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        yb[2][76] = t0;
+        t0 = 100.0 * qd[3];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        yb[3][79] = t0;
+        t0 = 100.0 * qd[4];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        yb[4][82] = t0;
+        t0 = 100.0 * qd[5];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        yb[5][86] = t0;
+        t0 = 100.0 * qd[6];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        yb[6][89] = t0;
+        t0 = 100.0 * qd[7];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        yb[7][92] = t0;
+        t0 = 100.0 * qd[8];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        yb[8][96] = t0;
+        t0 = 100.0 * qd[9];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        yb[9][99] = t0;
+        t0 = 100.0 * qd[10];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        yb[10][102] = t0;
+        t0 = 100.0 * qd[11];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        yb[11][106] = t0;
+        t0 = 9.81 * c0;
+        let mut t1 = 9.81 * s0;
+        let mut t2 = qd[0] * s1;
+        let mut t3 = qd[0] * c1;
+        let mut t4 = qdd[0] * s1;
+        let mut t5 = qdd[0] * c1;
+        let mut t6 = qd[1] * t3;
+        let mut t7 = qd[1] * t2;
+        t4 += t6;
+        t5 = t7 - t5;
+        let mut t8 = c1 * t0;
+        let mut t9 = s1 * t0;
+        let mut t10 = t3 * t3;
+        let mut t11 = qd[1] * qd[1];
+        let mut t12 = t2 * t3;
+        t10 += t11;
+        t12 += qdd[1];
+        let mut t13 = t7 + t5;
+        t10 *= 0.2;
+        t12 *= 0.2;
+        t13 *= 0.2;
+        t10 += t8;
+        t12 += t9;
+        t13 = t1 - t13;
+        let mut t14 = ca0 * t2;
+        let mut t15 = sa0 * t3;
+        t14 += t15;
+        t15 = ca0 * t3;
+        let mut t16 = sa0 * t2;
+        t15 = t16 - t15;
+        t16 = qd[1] + qd[2];
+        let mut t17 = ca0 * t4;
+        let mut t18 = sa0 * t5;
+        t17 = t18 - t17;
+        t18 = ca0 * t5;
+        let mut t19 = sa0 * t4;
+        t18 += t19;
+        t19 = qdd[1] + qdd[2];
+        yb[1][14] = t19;
+        yb[2][14] = t19;
+        let mut t20 = qd[2] * t15;
+        let mut t21 = qd[2] * t14;
+        t17 += t20;
+        t18 += t21;
+        t20 = ca0 * t10;
+        t21 = sa0 * t12;
+        t20 = t21 - t20;
+        t12 *= ca0;
+        t10 *= sa0;
+        t10 += t12;
+        t12 = t14 * t14;
+        t21 = t15 * t15;
+        let mut t22 = t16 * t16;
+        let mut t23 = t14 * t15;
+        let t24 = t14 * t16;
+        let t25 = t15 * t16;
+        t21 += t22;
+        let t26 = t19 + t23;
+        t23 = t19 - t23;
+        t12 += t22;
+        t22 = t18 + t24;
+        let t27 = t17 + t25;
+        let t28 = 9.81 * c3;
+        let t29 = 9.81 * s3;
+        let t30 = qd[3] * s4;
+        let t31 = qd[3] * c4;
+        let mut t32 = qdd[3] * s4;
+        let t33 = qdd[3] * c4;
+        let t34 = qd[4] * t31;
+        let t35 = qd[4] * t30;
+        t32 += t34;
+        let t36 = t35 - t33;
+        let t37 = c4 * t28;
+        let t38 = s4 * t28;
+        let mut t39 = t31 * t31;
+        let t40 = qd[4] * qd[4];
+        let mut t41 = t30 * t31;
+        t39 += t40;
+        t41 += qdd[4];
+        let mut t42 = t35 + t36;
+        t39 *= 0.2;
+        t41 *= 0.2;
+        t42 *= 0.2;
+        t39 += t37;
+        t41 += t38;
+        t42 = t29 - t42;
+        let mut t43 = ca1 * t30;
+        let mut t44 = sa1 * t31;
+        t43 += t44;
+        t44 = ca1 * t31;
+        let mut t45 = sa1 * t30;
+        t44 = t45 - t44;
+        t45 = qd[4] + qd[5];
+        let mut t46 = ca1 * t32;
+        let mut t47 = sa1 * t36;
+        t46 = t47 - t46;
+        t47 = ca1 * t36;
+        let mut t48 = sa1 * t32;
+        t47 += t48;
+        t48 = qdd[4] + qdd[5];
+        yb[4][31] = t48;
+        yb[5][31] = t48;
+        let mut t49 = qd[5] * t44;
+        let mut t50 = qd[5] * t43;
+        t46 += t49;
+        t47 += t50;
+        t49 = ca1 * t39;
+        t50 = sa1 * t41;
+        t49 = t50 - t49;
+        t41 *= ca1;
+        t39 *= sa1;
+        t39 += t41;
+        t41 = t43 * t43;
+        t50 = t44 * t44;
+        let mut t51 = t45 * t45;
+        let mut t52 = t43 * t44;
+        let t53 = t43 * t45;
+        let t54 = t44 * t45;
+        t50 += t51;
+        let t55 = t48 + t52;
+        t52 = t48 - t52;
+        t41 += t51;
+        t51 = t47 + t53;
+        let t56 = t46 + t54;
+        let t57 = 9.81 * c6;
+        let t58 = 9.81 * s6;
+        let t59 = qd[6] * s7;
+        let t60 = qd[6] * c7;
+        let mut t61 = qdd[6] * s7;
+        let mut t62 = qdd[6] * c7;
+        let t63 = qd[7] * t60;
+        let t64 = qd[7] * t59;
+        t61 += t63;
+        t62 = t64 - t62;
+        let t65 = c7 * t57;
+        let t66 = s7 * t57;
+        let mut t67 = t60 * t60;
+        let t68 = qd[7] * qd[7];
+        let mut t69 = t59 * t60;
+        t67 += t68;
+        t69 += qdd[7];
+        let mut t70 = t64 + t62;
+        t67 *= 0.2;
+        t69 *= 0.2;
+        t70 *= 0.2;
+        t67 += t65;
+        t69 += t66;
+        t70 = t58 - t70;
+        let mut t71 = ca2 * t59;
+        let mut t72 = sa2 * t60;
+        t71 += t72;
+        t72 = ca2 * t60;
+        let mut t73 = sa2 * t59;
+        t72 = t73 - t72;
+        t73 = qd[7] + qd[8];
+        let mut t74 = ca2 * t61;
+        let mut t75 = sa2 * t62;
+        t74 = t75 - t74;
+        t75 = ca2 * t62;
+        let mut t76 = sa2 * t61;
+        t75 += t76;
+        t76 = qdd[7] + qdd[8];
+        yb[7][48] = t76;
+        yb[8][48] = t76;
+        let mut t77 = qd[8] * t72;
+        let mut t78 = qd[8] * t71;
+        t74 += t77;
+        t75 += t78;
+        t77 = ca2 * t67;
+        t78 = sa2 * t69;
+        t77 = t78 - t77;
+        t69 *= ca2;
+        t67 *= sa2;
+        t67 += t69;
+        t69 = t71 * t71;
+        t78 = t72 * t72;
+        let mut t79 = t73 * t73;
+        let mut t80 = t71 * t72;
+        let t81 = t71 * t73;
+        let t82 = t72 * t73;
+        t78 += t79;
+        let t83 = t76 + t80;
+        t80 = t76 - t80;
+        t69 += t79;
+        t79 = t75 + t81;
+        let t84 = t74 + t82;
+        let t85 = 9.81 * c9;
+        let t86 = 9.81 * s9;
+        let t87 = qd[9] * s10;
+        let t88 = qd[9] * c10;
+        let mut t89 = qdd[9] * s10;
+        let t90 = qdd[9] * c10;
+        let t91 = qd[10] * t88;
+        let t92 = qd[10] * t87;
+        t89 += t91;
+        let t93 = t92 - t90;
+        let t94 = c10 * t85;
+        let t95 = s10 * t85;
+        let mut t96 = t88 * t88;
+        let t97 = qd[10] * qd[10];
+        let mut t98 = t87 * t88;
+        t96 += t97;
+        t98 += qdd[10];
+        let mut t99 = t92 + t93;
+        t96 *= 0.2;
+        t98 *= 0.2;
+        t99 *= 0.2;
+        t96 += t94;
+        t98 += t95;
+        t99 = t86 - t99;
+        let mut t100 = ca3 * t87;
+        let mut t101 = sa3 * t88;
+        t100 += t101;
+        t101 = ca3 * t88;
+        let mut t102 = sa3 * t87;
+        t101 = t102 - t101;
+        t102 = qd[10] + qd[11];
+        let mut t103 = ca3 * t89;
+        let mut t104 = sa3 * t93;
+        t103 = t104 - t103;
+        t104 = ca3 * t93;
+        let mut t105 = sa3 * t89;
+        t104 += t105;
+        t105 = qdd[10] + qdd[11];
+        yb[10][65] = t105;
+        yb[11][65] = t105;
+        let mut t106 = qd[11] * t101;
+        let mut t107 = qd[11] * t100;
+        t103 += t106;
+        t104 += t107;
+        t106 = ca3 * t96;
+        t107 = sa3 * t98;
+        t106 = t107 - t106;
+        t98 *= ca3;
+        t96 *= sa3;
+        t96 += t98;
+        t98 = t100 * t100;
+        t107 = t101 * t101;
+        let mut t108 = t102 * t102;
+        let mut t109 = t100 * t101;
+        let t110 = t100 * t102;
+        let t111 = t101 * t102;
+        t107 += t108;
+        let t112 = t105 + t109;
+        t109 = t105 - t109;
+        t98 += t108;
+        t108 = t104 + t110;
+        let t113 = t103 + t111;
+        let mut t114 = 1.2013785e-15 * s0;
+        t0 -= t114;
+        yb[0][0] = t0;
+        t0 = 1.2013785e-15 * c0;
+        t0 += t1;
+        t0 = -t0;
+        yb[0][1] = t0;
+        t0 = 5.13127e-18 * qd[1];
+        t114 = 0.0838 * qd[1];
+        let mut t115 = 5.13127e-18 * t2;
+        let mut t116 = 0.0838 * t3;
+        t115 = t116 - t115;
+        t116 = 5.13127e-18 * qdd[1];
+        let mut t117 = 0.0838 * qdd[1];
+        let mut t118 = 5.13127e-18 * t4;
+        let mut t119 = 0.0838 * t5;
+        t118 += t119;
+        t119 = t3 * t115;
+        let t120 = qd[1] * t114;
+        t119 = t120 - t119;
+        let t121 = qd[1] * t0;
+        t115 *= t2;
+        t115 += t121;
+        let mut t122 = t2 * t114;
+        let mut t123 = t3 * t0;
+        t122 += t123;
+        t119 += t116;
+        t115 -= t117;
+        t118 = t122 - t118;
+        t122 = 6.0068924e-16 * s0;
+        t123 = 6.123234e-17 * t9;
+        t123 -= t8;
+        t119 -= t1;
+        t115 -= t122;
+        t118 += t123;
+        yb[1][3] = t118;
+        t118 = s1 * t119;
+        t115 *= c1;
+        t115 += t118;
+        t115 = -t115;
+        yb[0][3] = t115;
+        t115 = 0.0838 * t2;
+        t118 = 5.13127e-18 * t3;
+        t115 += t118;
+        t118 = 0.0838 * t4;
+        t119 = 5.13127e-18 * t5;
+        t118 -= t119;
+        t119 = t3 * t115;
+        t119 = t121 - t119;
+        t115 *= t2;
+        t115 -= t120;
+        t0 *= t2;
+        t114 *= t3;
+        t0 -= t114;
+        t114 = t119 - t117;
+        t115 -= t116;
+        t0 += t118;
+        t8 *= 6.123234e-17;
+        t8 += t9;
+        t9 = t114 - t122;
+        t1 += t115;
+        t0 -= t8;
+        yb[1][4] = t0;
+        t0 = s1 * t9;
+        t1 *= c1;
+        t0 += t1;
+        t0 = -t0;
+        yb[0][4] = t0;
+        t0 = 3.7493994e-33 * t2;
+        t1 = 6.123234e-17 * t3;
+        t0 = t1 - t0;
+        t8 = 6.123234e-17 * t2;
+        t8 = t3 - t8;
+        t9 = 3.7493994e-33 * t4;
+        t114 = 6.123234e-17 * t5;
+        t9 += t114;
+        t115 = 6.123234e-17 * t4;
+        t115 += t5;
+        t116 = qd[1] * t8;
+        t117 = qd[1] * t0;
+        t118 = t2 * t8;
+        t0 *= t3;
+        t0 += t118;
+        yb[1][5] = t0;
+        t0 = t116 - t9;
+        t9 = t115 + t117;
+        t0 *= s1;
+        t9 *= c1;
+        t0 += t9;
+        t0 = -t0;
+        yb[0][5] = t0;
+        t0 = 6.123234e-17 * qd[1];
+        t9 = 6.123234e-17 * qdd[1];
+        t8 *= t3;
+        t8 = t11 - t8;
+        t116 = qd[1] * t0;
+        t117 = t118 + t116;
+        t118 = t3 * t0;
+        t118 += t7;
+        t8 += t9;
+        t117 -= qdd[1];
+        t115 = t118 - t115;
+        yb[1][6] = t115;
+        t8 *= s1;
+        t115 = c1 * t117;
+        t8 += t115;
+        t8 = -t8;
+        yb[0][6] = t8;
+        t8 = s1 * t6;
+        t7 *= c1;
+        t7 = t8 - t7;
+        yb[0][7] = t7;
+        t7 = 1.2246469e-16 * t2;
+        t7 -= t3;
+        t8 = 1.2246469e-16 * t3;
+        t8 += t2;
+        t115 = 1.2246469e-16 * t4;
+        t115 += t5;
+        t5 *= 1.2246469e-16;
+        t5 -= t4;
+        t117 = qd[1] * t8;
+        t118 = qd[1] * t7;
+        t8 *= t2;
+        t7 *= t3;
+        t7 += t8;
+        yb[1][8] = t7;
+        t7 = t115 + t117;
+        t5 += t118;
+        t7 *= s1;
+        t5 *= c1;
+        t5 += t7;
+        t5 = -t5;
+        yb[0][8] = t5;
+        t1 += t2;
+        t4 -= t114;
+        t3 *= t1;
+        t3 = t116 - t3;
+        t1 *= t2;
+        t1 -= t11;
+        t0 *= t2;
+        t0 -= t6;
+        t2 = t3 - qdd[1];
+        t1 -= t9;
+        t0 += t4;
+        yb[1][9] = t0;
+        t0 = s1 * t2;
+        t1 *= c1;
+        t0 += t1;
+        t0 = -t0;
+        yb[0][9] = t0;
+        t0 = 0.03579129 * t21;
+        t1 = 0.9993593 * t26;
+        t0 = t1 - t0;
+        t1 = 0.03579129 * t23;
+        t2 = 0.9993593 * t12;
+        t1 += t2;
+        t2 = 0.03579129 * t22;
+        t3 = 0.9993593 * t27;
+        t2 += t3;
+        t3 = 0.00299931 * t16;
+        t4 = 0.08374631 * t16;
+        t5 = 0.00299931 * t14;
+        t6 = 0.08374631 * t15;
+        t5 += t6;
+        t6 = 0.00299931 * t19;
+        t7 = 0.08374631 * t19;
+        t8 = 0.00299931 * t17;
+        t9 = 0.08374631 * t18;
+        t8 -= t9;
+        t9 = t15 * t5;
+        t11 = t16 * t4;
+        t9 = t11 - t9;
+        t114 = t16 * t3;
+        t5 *= t14;
+        t5 = t114 - t5;
+        t115 = t14 * t4;
+        t116 = t15 * t3;
+        t115 = t116 - t115;
+        t9 += t6;
+        t5 -= t7;
+        t8 -= t115;
+        t115 = 0.9993593 * t13;
+        t13 *= 0.03579129;
+        t116 = 0.03579129 * t10;
+        t117 = 0.9993593 * t20;
+        t116 += t117;
+        t9 -= t115;
+        t5 -= t13;
+        t8 += t116;
+        yb[2][10] = t8;
+        t0 *= sa0;
+        t1 *= ca0;
+        t0 += t1;
+        t1 = ca0 * t9;
+        t116 = sa0 * t5;
+        t1 -= t116;
+        t9 *= sa0;
+        t5 *= ca0;
+        t5 += t9;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 += t5;
+        t0 += t8;
+        yb[1][10] = t0;
+        t0 = s1 * t1;
+        t1 = c1 * t2;
+        t0 += t1;
+        t0 = -t0;
+        yb[0][10] = t0;
+        t0 = 0.9993593 * t21;
+        t1 = 0.03579129 * t26;
+        t0 += t1;
+        t1 = 0.9993593 * t23;
+        t2 = 0.03579129 * t12;
+        t1 = t2 - t1;
+        t2 = 0.9993593 * t22;
+        t5 = 0.03579129 * t27;
+        t2 -= t5;
+        t5 = 0.08374631 * t14;
+        t8 = 0.00299931 * t15;
+        t5 -= t8;
+        t8 = 0.08374631 * t17;
+        t9 = 0.00299931 * t18;
+        t8 += t9;
+        t9 = t15 * t5;
+        t9 += t114;
+        t5 *= t14;
+        t5 -= t11;
+        t3 *= t14;
+        t4 *= t15;
+        t3 += t4;
+        t4 = t9 - t7;
+        t5 -= t6;
+        t3 -= t8;
+        t6 = 0.9993593 * t10;
+        t7 = 0.03579129 * t20;
+        t6 = t7 - t6;
+        t4 -= t13;
+        t5 += t115;
+        t3 += t6;
+        yb[2][11] = t3;
+        t0 *= sa0;
+        t1 *= ca0;
+        t0 += t1;
+        t1 = ca0 * t4;
+        t6 = sa0 * t5;
+        t1 -= t6;
+        t4 *= sa0;
+        t5 *= ca0;
+        t4 += t5;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 = t4 - t2;
+        t0 += t3;
+        yb[1][11] = t0;
+        t0 = s1 * t1;
+        t1 = c1 * t2;
+        t0 += t1;
+        t0 = -t0;
+        yb[0][11] = t0;
+        t0 = 0.0012810164 * t14;
+        t1 = 0.035768356 * t15;
+        t0 += t1;
+        t1 = 0.035768356 * t14;
+        t2 = 0.998719 * t15;
+        t1 += t2;
+        t2 = 0.0012810164 * t17;
+        t3 = 0.035768356 * t18;
+        t2 -= t3;
+        t3 = 0.035768356 * t17;
+        t4 = 0.998719 * t18;
+        t3 = t4 - t3;
+        t4 = t16 * t1;
+        t5 = t16 * t0;
+        t1 *= t14;
+        t0 *= t15;
+        t2 -= t4;
+        t3 -= t5;
+        t0 -= t1;
+        yb[1][12] = t0;
+        yb[2][12] = t0;
+        t0 = ca0 * t2;
+        t1 = sa0 * t3;
+        t0 -= t1;
+        t1 = sa0 * t2;
+        t2 = ca0 * t3;
+        t1 += t2;
+        t0 *= s1;
+        t1 *= c1;
+        t0 += t1;
+        t0 = -t0;
+        yb[0][12] = t0;
+        t0 = 0.03579129 * t16;
+        t1 = 0.9993593 * t16;
+        t2 = 0.03579129 * t14;
+        t3 = 0.9993593 * t15;
+        t2 += t3;
+        t3 = 0.03579129 * t19;
+        t4 = 0.9993593 * t19;
+        t5 = 0.03579129 * t17;
+        t6 = 0.9993593 * t18;
+        t5 -= t6;
+        t6 = t15 * t2;
+        t7 = t16 * t1;
+        t6 = t7 - t6;
+        t8 = t16 * t0;
+        t2 *= t14;
+        t2 = t8 - t2;
+        t9 = t14 * t1;
+        t10 = t15 * t0;
+        t9 = t10 - t9;
+        t6 += t3;
+        t2 -= t4;
+        t5 -= t9;
+        yb[1][13] = t5;
+        yb[2][13] = t5;
+        t5 = ca0 * t6;
+        t9 = sa0 * t2;
+        t5 -= t9;
+        t6 *= sa0;
+        t2 *= ca0;
+        t2 += t6;
+        t5 *= s1;
+        t2 *= c1;
+        t2 += t5;
+        t2 = -t2;
+        yb[0][13] = t2;
+        t2 = ca0 * t25;
+        t5 = sa0 * t24;
+        t2 -= t5;
+        t5 = sa0 * t25;
+        t6 = ca0 * t24;
+        t5 += t6;
+        t2 *= s1;
+        t5 *= c1;
+        t2 += t5;
+        t2 = -t2;
+        yb[0][14] = t2;
+        t2 = 0.07153671 * t14;
+        t5 = 0.99743795 * t15;
+        t2 += t5;
+        t5 = 0.99743795 * t14;
+        t6 = 0.07153671 * t15;
+        t5 = t6 - t5;
+        t6 = 0.07153671 * t17;
+        t9 = 0.99743795 * t18;
+        t6 = t9 - t6;
+        t9 = 0.99743795 * t17;
+        t10 = 0.07153671 * t18;
+        t9 += t10;
+        t10 = t16 * t5;
+        t11 = t16 * t2;
+        t5 *= t14;
+        t2 *= t15;
+        t2 += t5;
+        t5 = t6 - t10;
+        t6 = t9 + t11;
+        t2 = -t2;
+        yb[1][15] = t2;
+        yb[2][15] = t2;
+        t2 = ca0 * t5;
+        t9 = sa0 * t6;
+        t2 -= t9;
+        t5 *= sa0;
+        t6 *= ca0;
+        t5 += t6;
+        t2 *= s1;
+        t5 *= c1;
+        t2 += t5;
+        t2 = -t2;
+        yb[0][15] = t2;
+        t2 = 0.9993593 * t14;
+        t5 = 0.03579129 * t15;
+        t2 -= t5;
+        t5 = 0.9993593 * t17;
+        t6 = 0.03579129 * t18;
+        t5 += t6;
+        t6 = t15 * t2;
+        t6 += t8;
+        t2 *= t14;
+        t2 -= t7;
+        t0 *= t14;
+        t1 *= t15;
+        t0 += t1;
+        t1 = t6 - t4;
+        t2 -= t3;
+        t0 -= t5;
+        yb[1][16] = t0;
+        yb[2][16] = t0;
+        t0 = ca0 * t1;
+        t3 = sa0 * t2;
+        t0 -= t3;
+        t1 *= sa0;
+        t2 *= ca0;
+        t1 += t2;
+        t0 *= s1;
+        t1 *= c1;
+        t0 += t1;
+        t0 = -t0;
+        yb[0][16] = t0;
+        t0 = 1.2013785e-15 * s3;
+        t0 = t28 - t0;
+        yb[3][17] = t0;
+        t0 = 1.2013785e-15 * c3;
+        t0 += t29;
+        t0 = -t0;
+        yb[3][18] = t0;
+        t0 = 5.13127e-18 * qd[4];
+        t1 = 0.0838 * qd[4];
+        t2 = 5.13127e-18 * t30;
+        t3 = 0.0838 * t31;
+        t2 -= t3;
+        t3 = 5.13127e-18 * qdd[4];
+        t4 = 0.0838 * qdd[4];
+        t5 = 5.13127e-18 * t32;
+        t6 = 0.0838 * t36;
+        t5 += t6;
+        t6 = t31 * t2;
+        t7 = qd[4] * t1;
+        t6 += t7;
+        t8 = qd[4] * t0;
+        t2 *= t30;
+        t2 -= t8;
+        t9 = t30 * t1;
+        t10 = t31 * t0;
+        t9 += t10;
+        t6 += t3;
+        t2 += t4;
+        t5 -= t9;
+        t9 = 6.0068924e-16 * s3;
+        t10 = 6.123234e-17 * t38;
+        t10 -= t37;
+        t6 += t29;
+        t2 -= t9;
+        t5 += t10;
+        yb[4][20] = t5;
+        t5 = s4 * t6;
+        t2 *= c4;
+        t2 = t5 - t2;
+        yb[3][20] = t2;
+        t2 = 0.0838 * t30;
+        t5 = 5.13127e-18 * t31;
+        t2 += t5;
+        t5 = 0.0838 * t32;
+        t6 = 5.13127e-18 * t36;
+        t5 = t6 - t5;
+        t6 = t31 * t2;
+        t6 = t8 - t6;
+        t2 *= t30;
+        t2 = t7 - t2;
+        t0 *= t30;
+        t1 *= t31;
+        t0 = t1 - t0;
+        t1 = t4 - t6;
+        t2 += t3;
+        t0 += t5;
+        t3 = 6.123234e-17 * t37;
+        t3 += t38;
+        t1 -= t9;
+        t2 += t29;
+        t0 -= t3;
+        yb[4][21] = t0;
+        t0 = s4 * t1;
+        t1 = c4 * t2;
+        t0 += t1;
+        t0 = -t0;
+        yb[3][21] = t0;
+        t0 = 3.7493994e-33 * t30;
+        t1 = 6.123234e-17 * t31;
+        t0 = t1 - t0;
+        t2 = 6.123234e-17 * t30;
+        t3 = t31 - t2;
+        t2 -= t31;
+        t4 = 3.7493994e-33 * t32;
+        t5 = 6.123234e-17 * t36;
+        t4 += t5;
+        t6 = 6.123234e-17 * t32;
+        t7 = t36 + t6;
+        t8 = qd[4] * t2;
+        t9 = qd[4] * t0;
+        t2 *= t30;
+        t0 *= t31;
+        t0 -= t2;
+        yb[4][22] = t0;
+        t0 = t4 + t8;
+        t2 = t7 + t9;
+        t0 *= s4;
+        t2 *= c4;
+        t0 -= t2;
+        yb[3][22] = t0;
+        t0 = 6.123234e-17 * qd[4];
+        t2 = 6.123234e-17 * qdd[4];
+        t4 = t33 - t35;
+        t4 -= t6;
+        t6 = t31 * t3;
+        t6 -= t40;
+        t7 = qd[4] * t0;
+        t3 *= t30;
+        t3 += t7;
+        t8 = t31 * t0;
+        t8 += t35;
+        t6 = t2 - t6;
+        t3 -= qdd[4];
+        t4 += t8;
+        yb[4][23] = t4;
+        t4 = s4 * t6;
+        t3 *= c4;
+        t3 += t4;
+        t3 = -t3;
+        yb[3][23] = t3;
+        t3 = s4 * t34;
+        t4 = c4 * t35;
+        t3 -= t4;
+        yb[3][24] = t3;
+        t3 = 1.2246469e-16 * t30;
+        t3 -= t31;
+        t4 = 1.2246469e-16 * t31;
+        t4 += t30;
+        t6 = 1.2246469e-16 * t32;
+        t6 += t36;
+        t8 = 1.2246469e-16 * t36;
+        t8 -= t32;
+        t9 = qd[4] * t4;
+        t10 = qd[4] * t3;
+        t4 *= t30;
+        t3 *= t31;
+        t3 += t4;
+        yb[4][25] = t3;
+        t3 = t6 + t9;
+        t4 = t8 + t10;
+        t3 *= s4;
+        t4 *= c4;
+        t3 += t4;
+        t3 = -t3;
+        yb[3][25] = t3;
+        t1 += t30;
+        t3 = t32 - t5;
+        t4 = t31 * t1;
+        t4 -= t7;
+        t1 *= t30;
+        t1 -= t40;
+        t0 *= t30;
+        t0 -= t34;
+        t4 += qdd[4];
+        t1 -= t2;
+        t0 += t3;
+        yb[4][26] = t0;
+        t0 = s4 * t4;
+        t1 *= c4;
+        t0 -= t1;
+        yb[3][26] = t0;
+        t0 = 0.03579129 * t50;
+        t1 = 0.9993593 * t55;
+        t0 = t1 - t0;
+        t1 = 0.03579129 * t52;
+        t2 = 0.9993593 * t41;
+        t1 += t2;
+        t2 = 0.03579129 * t51;
+        t3 = 0.9993593 * t56;
+        t2 += t3;
+        t3 = 0.00299931 * t45;
+        t4 = 0.08374631 * t45;
+        t5 = 0.00299931 * t43;
+        t6 = 0.08374631 * t44;
+        t5 += t6;
+        t6 = 0.00299931 * t48;
+        t7 = 0.08374631 * t48;
+        t8 = 0.00299931 * t46;
+        t9 = 0.08374631 * t47;
+        t8 = t9 - t8;
+        t9 = t44 * t5;
+        t10 = t45 * t4;
+        t9 -= t10;
+        t11 = t45 * t3;
+        t5 *= t43;
+        t5 -= t11;
+        t12 = t43 * t4;
+        t13 = t44 * t3;
+        t12 -= t13;
+        t9 -= t6;
+        t5 += t7;
+        t8 -= t12;
+        t12 = 0.9993593 * t42;
+        t13 = 0.03579129 * t42;
+        t14 = 0.03579129 * t39;
+        t15 = 0.9993593 * t49;
+        t14 += t15;
+        t9 -= t12;
+        t5 -= t13;
+        t8 += t14;
+        yb[5][27] = t8;
+        t0 *= sa1;
+        t1 *= ca1;
+        t0 += t1;
+        t1 = ca1 * t9;
+        t14 = sa1 * t5;
+        t1 -= t14;
+        t9 *= sa1;
+        t5 *= ca1;
+        t5 += t9;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 += t5;
+        t0 += t8;
+        yb[4][27] = t0;
+        t0 = s4 * t1;
+        t1 = c4 * t2;
+        t0 += t1;
+        t0 = -t0;
+        yb[3][27] = t0;
+        t0 = 0.9993593 * t50;
+        t1 = 0.03579129 * t55;
+        t0 += t1;
+        t1 = 0.9993593 * t52;
+        t2 = 0.03579129 * t41;
+        t1 = t2 - t1;
+        t2 = 0.9993593 * t51;
+        t5 = 0.03579129 * t56;
+        t2 -= t5;
+        t5 = 0.08374631 * t43;
+        t8 = 0.00299931 * t44;
+        t5 = t8 - t5;
+        t8 = 0.08374631 * t46;
+        t9 = 0.00299931 * t47;
+        t8 += t9;
+        t9 = t44 * t5;
+        t9 -= t11;
+        t5 *= t43;
+        t5 += t10;
+        t3 *= t43;
+        t4 *= t44;
+        t3 += t4;
+        t4 = t7 + t9;
+        t5 += t6;
+        t3 = t8 - t3;
+        t6 = 0.9993593 * t39;
+        t7 = 0.03579129 * t49;
+        t6 = t7 - t6;
+        t4 -= t13;
+        t5 += t12;
+        t3 += t6;
+        yb[5][28] = t3;
+        t0 *= sa1;
+        t1 *= ca1;
+        t0 += t1;
+        t1 = ca1 * t4;
+        t6 = sa1 * t5;
+        t1 -= t6;
+        t4 *= sa1;
+        t5 *= ca1;
+        t4 += t5;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 = t4 - t2;
+        t0 += t3;
+        yb[4][28] = t0;
+        t0 = s4 * t1;
+        t1 = c4 * t2;
+        t0 += t1;
+        t0 = -t0;
+        yb[3][28] = t0;
+        t0 = 0.0012810164 * t43;
+        t1 = 0.035768356 * t44;
+        t0 += t1;
+        t1 = 0.035768356 * t43;
+        t2 = 0.998719 * t44;
+        t1 += t2;
+        t2 = 0.0012810164 * t46;
+        t3 = 0.035768356 * t47;
+        t2 -= t3;
+        t3 = 0.035768356 * t46;
+        t4 = 0.998719 * t47;
+        t3 = t4 - t3;
+        t4 = t45 * t1;
+        t5 = t45 * t0;
+        t1 *= t43;
+        t0 *= t44;
+        t2 -= t4;
+        t3 -= t5;
+        t0 -= t1;
+        yb[4][29] = t0;
+        yb[5][29] = t0;
+        t0 = ca1 * t2;
+        t1 = sa1 * t3;
+        t0 -= t1;
+        t1 = sa1 * t2;
+        t2 = ca1 * t3;
+        t1 += t2;
+        t0 *= s4;
+        t1 *= c4;
+        t0 += t1;
+        t0 = -t0;
+        yb[3][29] = t0;
+        t0 = 0.03579129 * t45;
+        t1 = 0.9993593 * t45;
+        t2 = 0.03579129 * t43;
+        t3 = 0.9993593 * t44;
+        t2 += t3;
+        t3 = 0.03579129 * t48;
+        t4 = 0.9993593 * t48;
+        t5 = 0.03579129 * t46;
+        t6 = 0.9993593 * t47;
+        t5 -= t6;
+        t6 = t44 * t2;
+        t7 = t45 * t1;
+        t6 = t7 - t6;
+        t8 = t45 * t0;
+        t2 *= t43;
+        t2 = t8 - t2;
+        t9 = t43 * t1;
+        t10 = t44 * t0;
+        t9 = t10 - t9;
+        t6 += t3;
+        t2 -= t4;
+        t5 -= t9;
+        yb[4][30] = t5;
+        yb[5][30] = t5;
+        t5 = ca1 * t6;
+        t9 = sa1 * t2;
+        t5 -= t9;
+        t6 *= sa1;
+        t2 *= ca1;
+        t2 += t6;
+        t5 *= s4;
+        t2 *= c4;
+        t2 += t5;
+        t2 = -t2;
+        yb[3][30] = t2;
+        t2 = ca1 * t54;
+        t5 = sa1 * t53;
+        t2 -= t5;
+        t5 = sa1 * t54;
+        t6 = ca1 * t53;
+        t5 += t6;
+        t2 *= s4;
+        t5 *= c4;
+        t2 += t5;
+        t2 = -t2;
+        yb[3][31] = t2;
+        t2 = 0.07153671 * t43;
+        t5 = 0.99743795 * t44;
+        t2 += t5;
+        t5 = 0.99743795 * t43;
+        t6 = 0.07153671 * t44;
+        t5 = t6 - t5;
+        t6 = 0.07153671 * t46;
+        t9 = 0.99743795 * t47;
+        t6 = t9 - t6;
+        t9 = 0.99743795 * t46;
+        t10 = 0.07153671 * t47;
+        t9 += t10;
+        t10 = t45 * t5;
+        t11 = t45 * t2;
+        t5 *= t43;
+        t2 *= t44;
+        t2 += t5;
+        t5 = t6 - t10;
+        t6 = t9 + t11;
+        t2 = -t2;
+        yb[4][32] = t2;
+        yb[5][32] = t2;
+        t2 = ca1 * t5;
+        t9 = sa1 * t6;
+        t2 -= t9;
+        t5 *= sa1;
+        t6 *= ca1;
+        t5 += t6;
+        t2 *= s4;
+        t5 *= c4;
+        t2 += t5;
+        t2 = -t2;
+        yb[3][32] = t2;
+        t2 = 0.9993593 * t43;
+        t5 = 0.03579129 * t44;
+        t2 -= t5;
+        t5 = 0.9993593 * t46;
+        t6 = 0.03579129 * t47;
+        t5 += t6;
+        t6 = t44 * t2;
+        t6 += t8;
+        t2 *= t43;
+        t2 -= t7;
+        t0 *= t43;
+        t1 *= t44;
+        t0 += t1;
+        t1 = t6 - t4;
+        t2 -= t3;
+        t0 -= t5;
+        yb[4][33] = t0;
+        yb[5][33] = t0;
+        t0 = ca1 * t1;
+        t3 = sa1 * t2;
+        t0 -= t3;
+        t1 *= sa1;
+        t2 *= ca1;
+        t1 += t2;
+        t0 *= s4;
+        t1 *= c4;
+        t0 += t1;
+        t0 = -t0;
+        yb[3][33] = t0;
+        t0 = 1.2013785e-15 * s6;
+        t0 = t57 - t0;
+        yb[6][34] = t0;
+        t0 = 1.2013785e-15 * c6;
+        t0 += t58;
+        t0 = -t0;
+        yb[6][35] = t0;
+        t0 = 5.13127e-18 * qd[7];
+        t1 = 0.0838 * qd[7];
+        t2 = 5.13127e-18 * t59;
+        t3 = 0.0838 * t60;
+        t2 = t3 - t2;
+        t3 = 5.13127e-18 * qdd[7];
+        t4 = 0.0838 * qdd[7];
+        t5 = 5.13127e-18 * t61;
+        t6 = 0.0838 * t62;
+        t5 += t6;
+        t6 = t60 * t2;
+        t7 = qd[7] * t1;
+        t6 = t7 - t6;
+        t8 = qd[7] * t0;
+        t2 *= t59;
+        t2 += t8;
+        t9 = t59 * t1;
+        t10 = t60 * t0;
+        t9 += t10;
+        t6 += t3;
+        t2 -= t4;
+        t5 = t9 - t5;
+        t9 = 6.0068924e-16 * s6;
+        t10 = 6.123234e-17 * t66;
+        t10 -= t65;
+        t6 -= t58;
+        t2 -= t9;
+        t5 += t10;
+        yb[7][37] = t5;
+        t5 = s7 * t6;
+        t2 *= c7;
+        t2 += t5;
+        t2 = -t2;
+        yb[6][37] = t2;
+        t2 = 0.0838 * t59;
+        t5 = 5.13127e-18 * t60;
+        t2 += t5;
+        t5 = 0.0838 * t61;
+        t6 = 5.13127e-18 * t62;
+        t5 -= t6;
+        t6 = t60 * t2;
+        t6 = t8 - t6;
+        t2 *= t59;
+        t2 -= t7;
+        t0 *= t59;
+        t1 *= t60;
+        t0 -= t1;
+        t1 = t6 - t4;
+        t2 -= t3;
+        t0 += t5;
+        t3 = 6.123234e-17 * t65;
+        t3 += t66;
+        t1 -= t9;
+        t2 += t58;
+        t0 -= t3;
+        yb[7][38] = t0;
+        t0 = s7 * t1;
+        t1 = c7 * t2;
+        t0 += t1;
+        t0 = -t0;
+        yb[6][38] = t0;
+        t0 = 3.7493994e-33 * t59;
+        t1 = 6.123234e-17 * t60;
+        t0 = t1 - t0;
+        t2 = 6.123234e-17 * t59;
+        t2 = t60 - t2;
+        t3 = 3.7493994e-33 * t61;
+        t4 = 6.123234e-17 * t62;
+        t3 += t4;
+        t5 = 6.123234e-17 * t61;
+        t5 += t62;
+        t6 = qd[7] * t2;
+        t7 = qd[7] * t0;
+        t8 = t59 * t2;
+        t0 *= t60;
+        t0 += t8;
+        yb[7][39] = t0;
+        t0 = t6 - t3;
+        t3 = t5 + t7;
+        t0 *= s7;
+        t3 *= c7;
+        t0 += t3;
+        t0 = -t0;
+        yb[6][39] = t0;
+        t0 = 6.123234e-17 * qd[7];
+        t3 = 6.123234e-17 * qdd[7];
+        t2 *= t60;
+        t2 = t68 - t2;
+        t6 = qd[7] * t0;
+        t7 = t8 + t6;
+        t8 = t60 * t0;
+        t8 += t64;
+        t2 += t3;
+        t7 -= qdd[7];
+        t5 = t8 - t5;
+        yb[7][40] = t5;
+        t2 *= s7;
+        t5 = c7 * t7;
+        t2 += t5;
+        t2 = -t2;
+        yb[6][40] = t2;
+        t2 = s7 * t63;
+        t5 = c7 * t64;
+        t2 -= t5;
+        yb[6][41] = t2;
+        t2 = 1.2246469e-16 * t59;
+        t2 -= t60;
+        t5 = 1.2246469e-16 * t60;
+        t5 += t59;
+        t7 = 1.2246469e-16 * t61;
+        t7 += t62;
+        t8 = 1.2246469e-16 * t62;
+        t8 -= t61;
+        t9 = qd[7] * t5;
+        t10 = qd[7] * t2;
+        t5 *= t59;
+        t2 *= t60;
+        t2 += t5;
+        yb[7][42] = t2;
+        t2 = t7 + t9;
+        t5 = t8 + t10;
+        t2 *= s7;
+        t5 *= c7;
+        t2 += t5;
+        t2 = -t2;
+        yb[6][42] = t2;
+        t1 += t59;
+        t2 = t61 - t4;
+        t4 = t60 * t1;
+        t4 = t6 - t4;
+        t1 *= t59;
+        t1 -= t68;
+        t0 *= t59;
+        t0 -= t63;
+        t4 -= qdd[7];
+        t1 -= t3;
+        t0 += t2;
+        yb[7][43] = t0;
+        t0 = s7 * t4;
+        t1 *= c7;
+        t0 += t1;
+        t0 = -t0;
+        yb[6][43] = t0;
+        t0 = 0.03579129 * t78;
+        t1 = 0.9993593 * t83;
+        t0 = t1 - t0;
+        t1 = 0.03579129 * t80;
+        t2 = 0.9993593 * t69;
+        t1 += t2;
+        t2 = 0.03579129 * t79;
+        t3 = 0.9993593 * t84;
+        t2 += t3;
+        t3 = 0.00299931 * t73;
+        t4 = 0.08374631 * t73;
+        t5 = 0.00299931 * t71;
+        t6 = 0.08374631 * t72;
+        t5 += t6;
+        t6 = 0.00299931 * t76;
+        t7 = 0.08374631 * t76;
+        t8 = 0.00299931 * t74;
+        t9 = 0.08374631 * t75;
+        t8 -= t9;
+        t9 = t72 * t5;
+        t10 = t73 * t4;
+        t9 = t10 - t9;
+        t11 = t73 * t3;
+        t5 *= t71;
+        t5 = t11 - t5;
+        t12 = t71 * t4;
+        t13 = t72 * t3;
+        t12 = t13 - t12;
+        t9 += t6;
+        t5 -= t7;
+        t8 -= t12;
+        t12 = 0.9993593 * t70;
+        t13 = 0.03579129 * t70;
+        t14 = 0.03579129 * t67;
+        t15 = 0.9993593 * t77;
+        t14 += t15;
+        t9 -= t12;
+        t5 -= t13;
+        t8 += t14;
+        yb[8][44] = t8;
+        t0 *= sa2;
+        t1 *= ca2;
+        t0 += t1;
+        t1 = ca2 * t9;
+        t14 = sa2 * t5;
+        t1 -= t14;
+        t9 *= sa2;
+        t5 *= ca2;
+        t5 += t9;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 += t5;
+        t0 += t8;
+        yb[7][44] = t0;
+        t0 = s7 * t1;
+        t1 = c7 * t2;
+        t0 += t1;
+        t0 = -t0;
+        yb[6][44] = t0;
+        t0 = 0.9993593 * t78;
+        t1 = 0.03579129 * t83;
+        t0 += t1;
+        t1 = 0.9993593 * t80;
+        t2 = 0.03579129 * t69;
+        t1 = t2 - t1;
+        t2 = 0.9993593 * t79;
+        t5 = 0.03579129 * t84;
+        t2 -= t5;
+        t5 = 0.08374631 * t71;
+        t8 = 0.00299931 * t72;
+        t5 -= t8;
+        t8 = 0.08374631 * t74;
+        t9 = 0.00299931 * t75;
+        t8 += t9;
+        t9 = t72 * t5;
+        t9 += t11;
+        t5 *= t71;
+        t5 -= t10;
+        t3 *= t71;
+        t4 *= t72;
+        t3 += t4;
+        t4 = t9 - t7;
+        t5 -= t6;
+        t3 -= t8;
+        t6 = 0.9993593 * t67;
+        t7 = 0.03579129 * t77;
+        t6 = t7 - t6;
+        t4 -= t13;
+        t5 += t12;
+        t3 += t6;
+        yb[8][45] = t3;
+        t0 *= sa2;
+        t1 *= ca2;
+        t0 += t1;
+        t1 = ca2 * t4;
+        t6 = sa2 * t5;
+        t1 -= t6;
+        t4 *= sa2;
+        t5 *= ca2;
+        t4 += t5;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 = t4 - t2;
+        t0 += t3;
+        yb[7][45] = t0;
+        t0 = s7 * t1;
+        t1 = c7 * t2;
+        t0 += t1;
+        t0 = -t0;
+        yb[6][45] = t0;
+        t0 = 0.0012810164 * t71;
+        t1 = 0.035768356 * t72;
+        t0 += t1;
+        t1 = 0.035768356 * t71;
+        t2 = 0.998719 * t72;
+        t1 += t2;
+        t2 = 0.0012810164 * t74;
+        t3 = 0.035768356 * t75;
+        t2 -= t3;
+        t3 = 0.035768356 * t74;
+        t4 = 0.998719 * t75;
+        t3 = t4 - t3;
+        t4 = t73 * t1;
+        t5 = t73 * t0;
+        t1 *= t71;
+        t0 *= t72;
+        t2 -= t4;
+        t3 -= t5;
+        t0 -= t1;
+        yb[7][46] = t0;
+        yb[8][46] = t0;
+        t0 = ca2 * t2;
+        t1 = sa2 * t3;
+        t0 -= t1;
+        t1 = sa2 * t2;
+        t2 = ca2 * t3;
+        t1 += t2;
+        t0 *= s7;
+        t1 *= c7;
+        t0 += t1;
+        t0 = -t0;
+        yb[6][46] = t0;
+        t0 = 0.03579129 * t73;
+        t1 = 0.9993593 * t73;
+        t2 = 0.03579129 * t71;
+        t3 = 0.9993593 * t72;
+        t2 += t3;
+        t3 = 0.03579129 * t76;
+        t4 = 0.9993593 * t76;
+        t5 = 0.03579129 * t74;
+        t6 = 0.9993593 * t75;
+        t5 -= t6;
+        t6 = t72 * t2;
+        t7 = t73 * t1;
+        t6 = t7 - t6;
+        t8 = t73 * t0;
+        t2 *= t71;
+        t2 = t8 - t2;
+        t9 = t71 * t1;
+        t10 = t72 * t0;
+        t9 = t10 - t9;
+        t6 += t3;
+        t2 -= t4;
+        t5 -= t9;
+        yb[7][47] = t5;
+        yb[8][47] = t5;
+        t5 = ca2 * t6;
+        t9 = sa2 * t2;
+        t5 -= t9;
+        t6 *= sa2;
+        t2 *= ca2;
+        t2 += t6;
+        t5 *= s7;
+        t2 *= c7;
+        t2 += t5;
+        t2 = -t2;
+        yb[6][47] = t2;
+        t2 = ca2 * t82;
+        t5 = sa2 * t81;
+        t2 -= t5;
+        t5 = sa2 * t82;
+        t6 = ca2 * t81;
+        t5 += t6;
+        t2 *= s7;
+        t5 *= c7;
+        t2 += t5;
+        t2 = -t2;
+        yb[6][48] = t2;
+        t2 = 0.07153671 * t71;
+        t5 = 0.99743795 * t72;
+        t2 += t5;
+        t5 = 0.99743795 * t71;
+        t6 = 0.07153671 * t72;
+        t5 = t6 - t5;
+        t6 = 0.07153671 * t74;
+        t9 = 0.99743795 * t75;
+        t6 = t9 - t6;
+        t9 = 0.99743795 * t74;
+        t10 = 0.07153671 * t75;
+        t9 += t10;
+        t10 = t73 * t5;
+        t11 = t73 * t2;
+        t5 *= t71;
+        t2 *= t72;
+        t2 += t5;
+        t5 = t6 - t10;
+        t6 = t9 + t11;
+        t2 = -t2;
+        yb[7][49] = t2;
+        yb[8][49] = t2;
+        t2 = ca2 * t5;
+        t9 = sa2 * t6;
+        t2 -= t9;
+        t5 *= sa2;
+        t6 *= ca2;
+        t5 += t6;
+        t2 *= s7;
+        t5 *= c7;
+        t2 += t5;
+        t2 = -t2;
+        yb[6][49] = t2;
+        t2 = 0.9993593 * t71;
+        t5 = 0.03579129 * t72;
+        t2 -= t5;
+        t5 = 0.9993593 * t74;
+        t6 = 0.03579129 * t75;
+        t5 += t6;
+        t6 = t72 * t2;
+        t6 += t8;
+        t2 *= t71;
+        t2 -= t7;
+        t0 *= t71;
+        t1 *= t72;
+        t0 += t1;
+        t1 = t6 - t4;
+        t2 -= t3;
+        t0 -= t5;
+        yb[7][50] = t0;
+        yb[8][50] = t0;
+        t0 = ca2 * t1;
+        t3 = sa2 * t2;
+        t0 -= t3;
+        t1 *= sa2;
+        t2 *= ca2;
+        t1 += t2;
+        t0 *= s7;
+        t1 *= c7;
+        t0 += t1;
+        t0 = -t0;
+        yb[6][50] = t0;
+        t0 = 1.2013785e-15 * s9;
+        t0 = t85 - t0;
+        yb[9][51] = t0;
+        t0 = 1.2013785e-15 * c9;
+        t0 += t86;
+        t0 = -t0;
+        yb[9][52] = t0;
+        t0 = 5.13127e-18 * qd[10];
+        t1 = 0.0838 * qd[10];
+        t2 = 5.13127e-18 * t87;
+        t3 = 0.0838 * t88;
+        t2 -= t3;
+        t3 = 5.13127e-18 * qdd[10];
+        t4 = 0.0838 * qdd[10];
+        t5 = 5.13127e-18 * t89;
+        t6 = 0.0838 * t93;
+        t5 += t6;
+        t6 = t88 * t2;
+        t7 = qd[10] * t1;
+        t6 += t7;
+        t8 = qd[10] * t0;
+        t2 *= t87;
+        t2 -= t8;
+        t9 = t87 * t1;
+        t10 = t88 * t0;
+        t9 += t10;
+        t6 += t3;
+        t2 += t4;
+        t5 -= t9;
+        t9 = 6.0068924e-16 * s9;
+        t10 = 6.123234e-17 * t95;
+        t10 -= t94;
+        t6 += t86;
+        t2 -= t9;
+        t5 += t10;
+        yb[10][54] = t5;
+        t5 = s10 * t6;
+        t2 *= c10;
+        t2 = t5 - t2;
+        yb[9][54] = t2;
+        t2 = 0.0838 * t87;
+        t5 = 5.13127e-18 * t88;
+        t2 += t5;
+        t5 = 0.0838 * t89;
+        t6 = 5.13127e-18 * t93;
+        t5 = t6 - t5;
+        t6 = t88 * t2;
+        t6 = t8 - t6;
+        t2 *= t87;
+        t2 = t7 - t2;
+        t0 *= t87;
+        t1 *= t88;
+        t0 = t1 - t0;
+        t1 = t4 - t6;
+        t2 += t3;
+        t0 += t5;
+        t3 = 6.123234e-17 * t94;
+        t3 += t95;
+        t1 -= t9;
+        t2 += t86;
+        t0 -= t3;
+        yb[10][55] = t0;
+        t0 = s10 * t1;
+        t1 = c10 * t2;
+        t0 += t1;
+        t0 = -t0;
+        yb[9][55] = t0;
+        t0 = 3.7493994e-33 * t87;
+        t1 = 6.123234e-17 * t88;
+        t0 = t1 - t0;
+        t2 = 6.123234e-17 * t87;
+        t3 = t88 - t2;
+        t2 -= t88;
+        t4 = 3.7493994e-33 * t89;
+        t5 = 6.123234e-17 * t93;
+        t4 += t5;
+        t6 = 6.123234e-17 * t89;
+        t7 = t93 + t6;
+        t8 = qd[10] * t2;
+        t9 = qd[10] * t0;
+        t2 *= t87;
+        t0 *= t88;
+        t0 -= t2;
+        yb[10][56] = t0;
+        t0 = t4 + t8;
+        t2 = t7 + t9;
+        t0 *= s10;
+        t2 *= c10;
+        t0 -= t2;
+        yb[9][56] = t0;
+        t0 = 6.123234e-17 * qd[10];
+        t2 = 6.123234e-17 * qdd[10];
+        t4 = t90 - t92;
+        t4 -= t6;
+        t6 = t88 * t3;
+        t6 -= t97;
+        t7 = qd[10] * t0;
+        t3 *= t87;
+        t3 += t7;
+        t8 = t88 * t0;
+        t8 += t92;
+        t6 = t2 - t6;
+        t3 -= qdd[10];
+        t4 += t8;
+        yb[10][57] = t4;
+        t4 = s10 * t6;
+        t3 *= c10;
+        t3 += t4;
+        t3 = -t3;
+        yb[9][57] = t3;
+        t3 = s10 * t91;
+        t4 = c10 * t92;
+        t3 -= t4;
+        yb[9][58] = t3;
+        t3 = 1.2246469e-16 * t87;
+        t3 -= t88;
+        t4 = 1.2246469e-16 * t88;
+        t4 += t87;
+        t6 = 1.2246469e-16 * t89;
+        t6 += t93;
+        t8 = 1.2246469e-16 * t93;
+        t8 -= t89;
+        t9 = qd[10] * t4;
+        t10 = qd[10] * t3;
+        t4 *= t87;
+        t3 *= t88;
+        t3 += t4;
+        yb[10][59] = t3;
+        t3 = t6 + t9;
+        t4 = t8 + t10;
+        t3 *= s10;
+        t4 *= c10;
+        t3 += t4;
+        t3 = -t3;
+        yb[9][59] = t3;
+        t1 += t87;
+        t3 = t89 - t5;
+        t4 = t88 * t1;
+        t4 -= t7;
+        t1 *= t87;
+        t1 -= t97;
+        t0 *= t87;
+        t0 -= t91;
+        t4 += qdd[10];
+        t1 -= t2;
+        t0 += t3;
+        yb[10][60] = t0;
+        t0 = s10 * t4;
+        t1 *= c10;
+        t0 -= t1;
+        yb[9][60] = t0;
+        t0 = 0.03579129 * t107;
+        t1 = 0.9993593 * t112;
+        t0 = t1 - t0;
+        t1 = 0.03579129 * t109;
+        t2 = 0.9993593 * t98;
+        t1 += t2;
+        t2 = 0.03579129 * t108;
+        t3 = 0.9993593 * t113;
+        t2 += t3;
+        t3 = 0.00299931 * t102;
+        t4 = 0.08374631 * t102;
+        t5 = 0.00299931 * t100;
+        t6 = 0.08374631 * t101;
+        t5 += t6;
+        t6 = 0.00299931 * t105;
+        t7 = 0.08374631 * t105;
+        t8 = 0.00299931 * t103;
+        t9 = 0.08374631 * t104;
+        t8 = t9 - t8;
+        t9 = t101 * t5;
+        t10 = t102 * t4;
+        t9 -= t10;
+        t11 = t102 * t3;
+        t5 *= t100;
+        t5 -= t11;
+        t12 = t100 * t4;
+        t13 = t101 * t3;
+        t12 -= t13;
+        t9 -= t6;
+        t5 += t7;
+        t8 -= t12;
+        t12 = 0.9993593 * t99;
+        t13 = 0.03579129 * t99;
+        t14 = 0.03579129 * t96;
+        t15 = 0.9993593 * t106;
+        t14 += t15;
+        t9 -= t12;
+        t5 -= t13;
+        t8 += t14;
+        yb[11][61] = t8;
+        t0 *= sa3;
+        t1 *= ca3;
+        t0 += t1;
+        t1 = ca3 * t9;
+        t14 = sa3 * t5;
+        t1 -= t14;
+        t9 *= sa3;
+        t5 *= ca3;
+        t5 += t9;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 += t5;
+        t0 += t8;
+        yb[10][61] = t0;
+        t0 = s10 * t1;
+        t1 = c10 * t2;
+        t0 += t1;
+        t0 = -t0;
+        yb[9][61] = t0;
+        t0 = 0.9993593 * t107;
+        t1 = 0.03579129 * t112;
+        t0 += t1;
+        t1 = 0.9993593 * t109;
+        t2 = 0.03579129 * t98;
+        t1 = t2 - t1;
+        t2 = 0.9993593 * t108;
+        t5 = 0.03579129 * t113;
+        t2 -= t5;
+        t5 = 0.08374631 * t100;
+        t8 = 0.00299931 * t101;
+        t5 = t8 - t5;
+        t8 = 0.08374631 * t103;
+        t9 = 0.00299931 * t104;
+        t8 += t9;
+        t9 = t101 * t5;
+        t9 -= t11;
+        t5 *= t100;
+        t5 += t10;
+        t3 *= t100;
+        t4 *= t101;
+        t3 += t4;
+        t4 = t7 + t9;
+        t5 += t6;
+        t3 = t8 - t3;
+        t6 = 0.9993593 * t96;
+        t7 = 0.03579129 * t106;
+        t6 = t7 - t6;
+        t4 -= t13;
+        t5 += t12;
+        t3 += t6;
+        yb[11][62] = t3;
+        t0 *= sa3;
+        t1 *= ca3;
+        t0 += t1;
+        t1 = ca3 * t4;
+        t6 = sa3 * t5;
+        t1 -= t6;
+        t4 *= sa3;
+        t5 *= ca3;
+        t4 += t5;
+        t2 *= 0.2;
+        t0 *= 0.2;
+        t2 = t4 - t2;
+        t0 += t3;
+        yb[10][62] = t0;
+        t0 = s10 * t1;
+        t1 = c10 * t2;
+        t0 += t1;
+        t0 = -t0;
+        yb[9][62] = t0;
+        t0 = 0.0012810164 * t100;
+        t1 = 0.035768356 * t101;
+        t0 += t1;
+        t1 = 0.035768356 * t100;
+        t2 = 0.998719 * t101;
+        t1 += t2;
+        t2 = 0.0012810164 * t103;
+        t3 = 0.035768356 * t104;
+        t2 -= t3;
+        t3 = 0.035768356 * t103;
+        t4 = 0.998719 * t104;
+        t3 = t4 - t3;
+        t4 = t102 * t1;
+        t5 = t102 * t0;
+        t1 *= t100;
+        t0 *= t101;
+        t2 -= t4;
+        t3 -= t5;
+        t0 -= t1;
+        yb[10][63] = t0;
+        yb[11][63] = t0;
+        t0 = ca3 * t2;
+        t1 = sa3 * t3;
+        t0 -= t1;
+        t1 = sa3 * t2;
+        t2 = ca3 * t3;
+        t1 += t2;
+        t0 *= s10;
+        t1 *= c10;
+        t0 += t1;
+        t0 = -t0;
+        yb[9][63] = t0;
+        t0 = 0.03579129 * t102;
+        t1 = 0.9993593 * t102;
+        t2 = 0.03579129 * t100;
+        t3 = 0.9993593 * t101;
+        t2 += t3;
+        t3 = 0.03579129 * t105;
+        t4 = 0.9993593 * t105;
+        t5 = 0.03579129 * t103;
+        t6 = 0.9993593 * t104;
+        t5 -= t6;
+        t6 = t101 * t2;
+        t7 = t102 * t1;
+        t6 = t7 - t6;
+        t8 = t102 * t0;
+        t2 *= t100;
+        t2 = t8 - t2;
+        t9 = t100 * t1;
+        t10 = t101 * t0;
+        t9 = t10 - t9;
+        t6 += t3;
+        t2 -= t4;
+        t5 -= t9;
+        yb[10][64] = t5;
+        yb[11][64] = t5;
+        t5 = ca3 * t6;
+        t9 = sa3 * t2;
+        t5 -= t9;
+        t6 *= sa3;
+        t2 *= ca3;
+        t2 += t6;
+        t5 *= s10;
+        t2 *= c10;
+        t2 += t5;
+        t2 = -t2;
+        yb[9][64] = t2;
+        t2 = ca3 * t111;
+        t5 = sa3 * t110;
+        t2 -= t5;
+        t5 = sa3 * t111;
+        t6 = ca3 * t110;
+        t5 += t6;
+        t2 *= s10;
+        t5 *= c10;
+        t2 += t5;
+        t2 = -t2;
+        yb[9][65] = t2;
+        t2 = 0.07153671 * t100;
+        t5 = 0.99743795 * t101;
+        t2 += t5;
+        t5 = 0.99743795 * t100;
+        t6 = 0.07153671 * t101;
+        t5 = t6 - t5;
+        t6 = 0.07153671 * t103;
+        t9 = 0.99743795 * t104;
+        t6 = t9 - t6;
+        t9 = 0.99743795 * t103;
+        t10 = 0.07153671 * t104;
+        t9 += t10;
+        t10 = t102 * t5;
+        t11 = t102 * t2;
+        t5 *= t100;
+        t2 *= t101;
+        t2 += t5;
+        t5 = t6 - t10;
+        t6 = t9 + t11;
+        t2 = -t2;
+        yb[10][66] = t2;
+        yb[11][66] = t2;
+        t2 = ca3 * t5;
+        t9 = sa3 * t6;
+        t2 -= t9;
+        t5 *= sa3;
+        t6 *= ca3;
+        t5 += t6;
+        t2 *= s10;
+        t5 *= c10;
+        t2 += t5;
+        t2 = -t2;
+        yb[9][66] = t2;
+        t2 = 0.9993593 * t100;
+        t5 = 0.03579129 * t101;
+        t2 -= t5;
+        t5 = 0.9993593 * t103;
+        t6 = 0.03579129 * t104;
+        t5 += t6;
+        t6 = t101 * t2;
+        t6 += t8;
+        t2 *= t100;
+        t2 -= t7;
+        t0 *= t100;
+        t1 *= t101;
+        t0 += t1;
+        t1 = t6 - t4;
+        t2 -= t3;
+        t0 -= t5;
+        yb[10][67] = t0;
+        yb[11][67] = t0;
+        t0 = ca3 * t1;
+        t3 = sa3 * t2;
+        t0 -= t3;
+        t1 *= sa3;
+        t2 *= ca3;
+        t1 += t2;
+        t0 *= s10;
+        t1 *= c10;
+        t0 += t1;
+        t0 = -t0;
+        yb[9][67] = t0;
     }
 }

@@ -10,10 +10,447 @@ pub mod planar2_f32 {
     pub const DOF: usize = 2;
     /// Joint names, in the order of every array.
     pub const JOINT_NAMES: [&str; DOF] = ["joint1", "joint2"];
+    /// Number of standard parameters: 10 per moving body, then 4 drive-train parameters per joint.
+    pub const NPARAMS: usize = 28;
+    /// Number of base parameters (independent combinations of the standard ones).
+    pub const NBASE: usize = 13;
+    /// The description's standard parameters: per moving body in joint order
+    /// [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
+    /// origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
+    /// then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
+    /// Names in order: joint1.m, joint1.mcx, joint1.mcy, joint1.mcz, joint1.ixx, joint1.ixy, joint1.iyy, joint1.ixz, joint1.iyz, joint1.izz, joint2.m, joint2.mcx, joint2.mcy, joint2.mcz, joint2.ixx, joint2.ixy, joint2.iyy, joint2.ixz, joint2.iyz, joint2.izz, joint1.armature, joint1.viscous, joint1.coulomb, joint1.offset, joint2.armature, joint2.viscous, joint2.coulomb, joint2.offset.
+    pub const PARAMS: [f32; NPARAMS] = [
+        2.0,
+        1.0,
+        0.0,
+        0.0,
+        0.01,
+        0.0,
+        0.7,
+        0.0,
+        0.0,
+        0.705,
+        1.5,
+        0.6,
+        0.0,
+        0.0,
+        0.005,
+        0.0,
+        0.34,
+        0.0,
+        0.0,
+        0.342,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    /// The description's base parameters, base_params = base_map * params (the theta argument of
+    /// the run-time-parameter variants).
+    pub const BASE_PARAMS: [f32; NBASE] = [
+        2.5,
+        0.0,
+        2.2,
+        0.6,
+        0.0,
+        0.34,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    /// The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.
+    /// Each base parameter combines standard ones as follows:
+    ///   theta[0] = joint1.mcx + joint2.m
+    ///   theta[1] = joint1.mcz
+    ///   theta[2] = joint1.iyy + joint2.m + joint1.armature
+    ///   theta[3] = joint2.mcx
+    ///   theta[4] = joint2.mcz
+    ///   theta[5] = joint2.iyy
+    ///   theta[6] = joint1.viscous
+    ///   theta[7] = joint1.coulomb
+    ///   theta[8] = joint1.offset
+    ///   theta[9] = joint2.armature
+    ///   theta[10] = joint2.viscous
+    ///   theta[11] = joint2.coulomb
+    ///   theta[12] = joint2.offset
+    pub const BASE_MAP: [f32; NBASE * NPARAMS] = [
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+    ];
     /// This robot, as a type implementing the runtime's traits.
     #[derive(Clone, Copy, Debug, Default)]
     pub struct Planar2F32;
-    /// Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm).
+    /// Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm), with the drive train's armature on the diagonal.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `m` (out): mass matrix M(q) (kg m², kg m or kg), symmetric
@@ -137,7 +574,7 @@ pub mod planar2_f32 {
         t0 *= 0.5;
         c[1][0] = t0;
     }
-    /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) (recursive Newton–Euler).
+    /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇) (recursive Newton–Euler; τ_f the drive train's friction).
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)
@@ -181,7 +618,7 @@ pub mod planar2_f32 {
         t0 += t2;
         tau[0] = t0;
     }
-    /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q)), by a sparse LᵀDL solve (no inverse).
+    /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)
@@ -231,5 +668,195 @@ pub mod planar2_f32 {
         t0 *= t4;
         t0 = t1 - t0;
         qdd[1] = t0;
+    }
+    /// Drive-train friction τ_f = f_v q̇ + f_c tanh(q̇ / v_c) + f_o per joint (zero without a drive train).
+    ///
+    /// * `qd`: joint velocities (rad/s or m/s)
+    /// * `tau_f` (out): drive-train friction torques (N m or N)
+    ///
+    /// Operations: 0 add/sub, 0 mul, 0 div, 0 neg, 0 sin/cos, 0 sqrt.
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub fn friction(_qd: &[f32; DOF], tau_f: &mut [f32; DOF]) {
+        tau_f[0] = 0.0;
+        tau_f[1] = 0.0;
+    }
+    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+    ///
+    /// * `q`: joint positions (rad for revolute, m for prismatic joints)
+    /// * `qd`: joint velocities (rad/s or m/s)
+    /// * `qdd`: joint accelerations (rad/s² or m/s²)
+    /// * `y` (out): the regressor, row-major DOF × NPARAMS
+    ///
+    /// Operations: 11 add/sub, 16 mul, 0 div, 3 neg, 4 sin/cos, 0 sqrt, 2 tanh.
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub fn regressor(
+        q: &[f32; DOF],
+        qd: &[f32; DOF],
+        qdd: &[f32; DOF],
+        y: &mut [[f32; 28]; DOF],
+    ) {
+        y[0][0] = 0.0;
+        y[0][2] = 0.0;
+        y[0][4] = 0.0;
+        y[0][5] = 0.0;
+        y[0][6] = qdd[0];
+        y[0][7] = 0.0;
+        y[0][8] = 0.0;
+        y[0][9] = 0.0;
+        y[0][12] = 0.0;
+        y[0][14] = 0.0;
+        y[0][15] = 0.0;
+        y[0][17] = 0.0;
+        y[0][18] = 0.0;
+        y[0][19] = 0.0;
+        y[0][20] = qdd[0];
+        y[0][21] = qd[0];
+        y[0][23] = 1.0;
+        y[0][24] = 0.0;
+        y[0][25] = 0.0;
+        y[0][26] = 0.0;
+        y[0][27] = 0.0;
+        y[1][0] = 0.0;
+        y[1][1] = 0.0;
+        y[1][2] = 0.0;
+        y[1][3] = 0.0;
+        y[1][4] = 0.0;
+        y[1][5] = 0.0;
+        y[1][6] = 0.0;
+        y[1][7] = 0.0;
+        y[1][8] = 0.0;
+        y[1][9] = 0.0;
+        y[1][10] = 0.0;
+        y[1][12] = 0.0;
+        y[1][14] = 0.0;
+        y[1][15] = 0.0;
+        y[1][17] = 0.0;
+        y[1][18] = 0.0;
+        y[1][19] = 0.0;
+        y[1][20] = 0.0;
+        y[1][21] = 0.0;
+        y[1][22] = 0.0;
+        y[1][23] = 0.0;
+        y[1][24] = qdd[1];
+        y[1][25] = qd[1];
+        y[1][27] = 1.0;
+        let (s0, c0) = ::armgen_runtime::math::sincosf(q[0]);
+        let (s1, c1) = ::armgen_runtime::math::sincosf(q[1]);
+        let mut t0 = 100.0 * qd[0];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        y[0][22] = t0;
+        t0 = 100.0 * qd[1];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        y[1][26] = t0;
+        t0 = 9.81 * s0;
+        let mut t1 = 9.81 * c0;
+        y[0][1] = t1;
+        let mut t2 = qd[0] * qd[0];
+        t2 = t0 - t2;
+        t1 += qdd[0];
+        let mut t3 = qd[0] + qd[1];
+        let t4 = qdd[0] + qdd[1];
+        y[0][16] = t4;
+        y[1][16] = t4;
+        let mut t5 = c1 * t2;
+        let t6 = s1 * t1;
+        t5 += t6;
+        t1 *= c1;
+        t2 *= s1;
+        t1 -= t2;
+        y[1][11] = t1;
+        t2 = t3 * t3;
+        t0 = -t0;
+        y[0][3] = t0;
+        t0 = s1 * t5;
+        t3 = c1 * t1;
+        t0 += t3;
+        y[0][10] = t0;
+        t0 = s1 * t2;
+        t3 = c1 * t4;
+        t0 = t3 - t0;
+        t0 += t1;
+        y[0][11] = t0;
+        t0 = -t5;
+        y[1][13] = t0;
+        t0 = s1 * t4;
+        t1 = c1 * t2;
+        t0 += t1;
+        t0 += t5;
+        t0 = -t0;
+        y[0][13] = t0;
+    }
+    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+    ///
+    /// * `q`: joint positions (rad for revolute, m for prismatic joints)
+    /// * `qd`: joint velocities (rad/s or m/s)
+    /// * `qdd`: joint accelerations (rad/s² or m/s²)
+    /// * `yb` (out): the base regressor, row-major DOF × NBASE
+    ///
+    /// Operations: 10 add/sub, 14 mul, 0 div, 3 neg, 4 sin/cos, 0 sqrt, 2 tanh.
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub fn base_regressor(
+        q: &[f32; DOF],
+        qd: &[f32; DOF],
+        qdd: &[f32; DOF],
+        yb: &mut [[f32; 13]; DOF],
+    ) {
+        yb[0][2] = qdd[0];
+        yb[0][6] = qd[0];
+        yb[0][8] = 1.0;
+        yb[0][9] = 0.0;
+        yb[0][10] = 0.0;
+        yb[0][11] = 0.0;
+        yb[0][12] = 0.0;
+        yb[1][0] = 0.0;
+        yb[1][1] = 0.0;
+        yb[1][2] = 0.0;
+        yb[1][6] = 0.0;
+        yb[1][7] = 0.0;
+        yb[1][8] = 0.0;
+        yb[1][9] = qdd[1];
+        yb[1][10] = qd[1];
+        yb[1][12] = 1.0;
+        let (s0, c0) = ::armgen_runtime::math::sincosf(q[0]);
+        let (s1, c1) = ::armgen_runtime::math::sincosf(q[1]);
+        let mut t0 = 100.0 * qd[0];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        yb[0][7] = t0;
+        t0 = 100.0 * qd[1];
+        t0 = ::armgen_runtime::math::tanhf(t0);
+        yb[1][11] = t0;
+        t0 = 9.81 * s0;
+        let mut t1 = 9.81 * c0;
+        yb[0][0] = t1;
+        let mut t2 = qd[0] * qd[0];
+        t2 = t0 - t2;
+        t1 += qdd[0];
+        let mut t3 = qd[0] + qd[1];
+        let t4 = qdd[0] + qdd[1];
+        yb[0][5] = t4;
+        yb[1][5] = t4;
+        let mut t5 = c1 * t2;
+        let t6 = s1 * t1;
+        t5 += t6;
+        t1 *= c1;
+        t2 *= s1;
+        t1 -= t2;
+        yb[1][3] = t1;
+        t2 = t3 * t3;
+        t0 = -t0;
+        yb[0][1] = t0;
+        t0 = s1 * t2;
+        t3 = c1 * t4;
+        t0 = t3 - t0;
+        t0 += t1;
+        yb[0][3] = t0;
+        t0 = -t5;
+        yb[1][4] = t0;
+        t0 = s1 * t4;
+        t1 = c1 * t2;
+        t0 += t1;
+        t0 += t5;
+        t0 = -t0;
+        yb[0][4] = t0;
     }
 }
