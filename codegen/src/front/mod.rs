@@ -6,6 +6,7 @@
 //! done: [`LoadOptions::max_dof`] refuses robots with more degrees of freedom than the limit.
 
 pub mod dh;
+pub mod mjcf;
 pub mod urdf;
 
 use crate::desc::Description;
@@ -102,6 +103,7 @@ pub fn parse_with(path: &Path, text: &str, opts: &LoadOptions) -> Result<Descrip
 #[derive(Clone, Copy)]
 enum Kind {
     Urdf,
+    Xml,
     Dh,
 }
 
@@ -109,13 +111,15 @@ impl Kind {
     fn of(path: &Path) -> Result<Kind> {
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
         match ext.as_str() {
-            "urdf" | "xml" => Ok(Kind::Urdf),
+            "urdf" => Ok(Kind::Urdf),
+            // MJCF when the root element is <mujoco>, else URDF (decided on the text).
+            "xml" => Ok(Kind::Xml),
             "toml" => Ok(Kind::Dh),
             _ => Err(Error::robot(
                 path,
                 "file name",
                 format!("unknown robot file type \".{ext}\""),
-                "give a .urdf file or a DH table as .toml (xacro files must be expanded to .urdf first: `xacro robot.urdf.xacro > robot.urdf`)",
+                "give a .urdf file, an MJCF model as .xml or a DH table as .toml (xacro files must be expanded to .urdf first: `xacro robot.urdf.xacro > robot.urdf`)",
             )),
         }
     }
@@ -124,6 +128,8 @@ impl Kind {
         match self {
             // (the URDF front end runs the tree checks itself, to give their errors line numbers)
             Kind::Urdf => urdf::parse_with(path, text, opts),
+            Kind::Xml if mjcf::looks_like_mjcf(text) => mjcf::parse_with(path, text, opts),
+            Kind::Xml => urdf::parse_with(path, text, opts),
             Kind::Dh => {
                 let desc = dh::parse_with(path, text, opts)?;
                 crate::model::Model::from_description(&desc)?;
