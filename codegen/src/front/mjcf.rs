@@ -554,7 +554,11 @@ impl<'e> Builder<'e> {
         };
         if !self.classes.contains_key(class) {
             let at = el.attr("class").map_or(el.at, |a| a.at);
-            return Err(self.err(at, format!("<{}>", el.tag), format!("class \"{class}\" is not defined"), "define it in <default> (<default class=\"...\">) or correct the name"));
+            let element = match el.value("name") {
+                Some(n) => format!("{} \"{n}\"", el.tag),
+                None => format!("<{}>", el.tag),
+            };
+            return Err(self.err(at, element, format!("class \"{class}\" is not defined"), "define it in <default> (<default class=\"...\">) or correct the name"));
         }
         Ok(Item { el, class })
     }
@@ -920,7 +924,12 @@ impl<'e> Builder<'e> {
         match kind {
             "hinge" | "slide" => {}
             "free" | "ball" => {
-                return Err(self.err(j.at, shown, format!("{kind} joints are not supported"), "armgen models fixed-base trees of 1-DOF joints: remove the free joint (the root body is then fixed to the world) or replace a ball joint by three hinges in one body"));
+                let fix = if kind == "free" {
+                    "armgen models fixed-base trees of hinge and slide joints: remove the free joint (the body is then fixed to the world)"
+                } else {
+                    "armgen models trees of hinge and slide joints: replace the ball joint by three hinges in one body (e.g. axes x, y, z)"
+                };
+                return Err(self.err(j.at, shown, format!("{kind} joints are not supported"), fix));
             }
             other => {
                 let at = self.get(item, "type").map_or(j.at, |a| a.at);
