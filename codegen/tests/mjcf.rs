@@ -1,0 +1,282 @@
+//! The MJCF front end on the feature fixtures (`tests/fixtures/mjcf/`) and the Menagerie arms
+//! (`mjcf/`): units, default classes, several joints in one body, `ref` and joint `pos`,
+//! includes, effort limits, snapping, warnings, and errors with file and line:column. The
+//! dynamics are checked against MuJoCo itself in `tests/mujoco.rs`.
+
+use armgen::desc::{Description, JointKind};
+use armgen::front::{self, mjcf, LoadOptions};
+use armgen_runtime::reference::Model as Reference;
+use nalgebra::{DVector, Matrix3, Vector3};
+use std::path::{Path, PathBuf};
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/mjcf").join(name)
+}
+
+fn arm(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../mjcf").join(name)
+}
+
+fn load(path: &Path) -> Description {
+    front::load_with(path, &LoadOptions::default().exact(true)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn joint<'a>(d: &'a Description, name: &str) -> &'a armgen::desc::JointDesc {
+    d.joints.iter().find(|j| j.name == name).unwrap_or_else(|| panic!("no joint {name}"))
+}
+
+/// Parses MJCF text written to a scratch folder (so that includes and line numbers are real).
+fn parse(text: &str) -> Result<Description, String> {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let p = dir.path().join("model.xml");
+    std::fs::write(&p, text).expect("write");
+    front::load(&p).map_err(|e| e.to_string().replace(&p.display().to_string(), "model.xml"))
+}
+
+fn wrap(body: &str) -> String {
+    format!("<mujoco model=\"t\">\n<compiler angle=\"radian\"/>\n<worldbody>\n{body}\n</worldbody>\n</mujoco>\n")
+}
+
+const INERTIAL: &str = r#"<inertial pos="0.1 0 0" mass="1" diaginertia="0.01 0.02 0.03"/>"#;
+
+/// Largest relative difference of M, G and the bias of two references on a few states.
+fn dynamics_diff(a: &Description, b: &Description) -> f64 {
+    let (ra, rb) = (Reference::new(&a.to_reference()).unwrap(), Reference::new(&b.to_reference()).unwrap());
+    let n = ra.dof();
+    assert_eq!(rb.dof(), n);
+    let mut worst = 0.0f64;
+    for s in [0.0, 0.3, -1.1, 2.0] {
+        let q = DVector::from_fn(n, |i, _| s * (1.0 + 0.4 * i as f64));
+        let qd = DVector::from_fn(n, |i, _| 0.5 - 0.3 * i as f64);
+        let pairs = [
+            (ra.mass_matrix(&q).as_slice().to_vec(), rb.mass_matrix(&q).as_slice().to_vec()),
+            (ra.gravity_torque(&q).as_slice().to_vec(), rb.gravity_torque(&q).as_slice().to_vec()),
+            (ra.bias_torque(&q, &qd).as_slice().to_vec(), rb.bias_torque(&q, &qd).as_slice().to_vec()),
+        ];
+        for (x, y) in pairs {
+            worst = armgen_runtime::compare::nan_max(worst, armgen_runtime::compare::rel_err(&x, &y, 1e-12));
+        }
+    }
+    worst
+}
+
+#[test]
+fn dispatch_by_root_element() {
+    // .xml with a <mujoco> root is MJCF; with a <robot> root it is still read as URDF.
+    assert_eq!(load(&fixture("classes.xml")).name, "classes");
+    let urdf = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf/planar2.urdf")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("planar2.xml");
+    std::fs::write(&p, urdf).unwrap();
+    assert_eq!(front::load(&p).unwrap().joints.iter().filter(|j| j.kind.is_actuated()).count(), 2);
+}
+
+#[test]
+fn degrees_are_the_default_unit() {
+    let (deg, rad) = (load(&fixture("degrees.xml")), load(&fixture("radians.xml")));
+    let d = dynamics_diff(&deg, &rad);
+    assert!(d < 1e-12, "degrees and radians differ by {d:e}");
+    let j = joint(&deg, "shoulder");
+    assert!((j.limits.lower.unwrap() + std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+    assert!((j.limits.upper.unwrap() - 120f64.to_radians()).abs() < 1e-15);
+    // A hinge without range has no limits (continuous).
+    assert_eq!(joint(&deg, "wrist").kind, JointKind::Continuous);
+    assert_eq!(joint(&deg, "elbow").kind, JointKind::Revolute);
+}
+
+#[test]
+fn default_classes_nest_and_childclass_applies() {
+    let d = load(&fixture("classes.xml"));
+    let lift = joint(&d, "lift");
+    assert_eq!(lift.kind, JointKind::Prismatic);
+    assert_eq!((lift.drive.armature, lift.drive.viscous), (1.5, 20.0));
+    assert_eq!((lift.limits.lower, lift.limits.upper), (Some(-0.1), Some(0.3)));
+    // j1: class arm (childclass), damping inherited from main, own axis.
+    let j1 = joint(&d, "j1");
+    assert_eq!((j1.drive.armature, j1.drive.viscous, j1.drive.coulomb), (0.02, 0.5, 0.3));
+    assert_eq!(j1.axis, Vector3::z());
+    // j2: axis from main (arm does not set one).
+    assert_eq!(joint(&d, "j2").axis, Vector3::y());
+    // j3: class wrist overrides the childclass; frictionloss inherited from arm.
+    let j3 = joint(&d, "j3");
+    assert_eq!((j3.drive.armature, j3.drive.viscous, j3.drive.coulomb), (0.005, 0.1, 0.3));
+    assert_eq!(j3.axis, Vector3::x());
+    // carriage: a main-class box (density 500) of half-sizes 0.1 0.1 0.05.
+    let carriage = d.links.iter().find(|l| l.name == "carriage").unwrap();
+    assert!((carriage.mass - 500.0 * 8.0 * 0.1 * 0.1 * 0.05).abs() < 1e-12);
+}
+
+#[test]
+fn several_joints_in_one_body_become_a_chain_of_massless_links() {
+    let d = load(&fixture("multijoint.xml"));
+    let names: Vec<&str> = d.joints.iter().filter(|j| j.kind.is_actuated()).map(|j| j.name.as_str()).collect();
+    assert_eq!(names, ["yaw", "pitch", "extend", "tip_joint", "tip_joint2"]);
+    for l in ["arm/yaw", "arm/pitch", "tip/tip_joint"] {
+        let link = d.links.iter().find(|k| k.name == l).unwrap_or_else(|| panic!("no link {l}"));
+        assert_eq!(link.mass, 0.0, "{l}");
+    }
+    assert_eq!(d.links.iter().find(|k| k.name == "arm").unwrap().mass, 2.0);
+    assert_eq!(joint(&d, "extend").kind, JointKind::Prismatic);
+}
+
+/// MuJoCo's qpos is armgen's q: at q = ref the body is where the file puts it (the joint pos is
+/// the point the hinge turns about).
+#[test]
+fn q_is_qpos_and_the_body_is_as_written_at_ref() {
+    let text = wrap(&format!(
+        r#"<body name="a" pos="0.1 0.2 0.3" euler="0.2 0.4 0.6">
+             <joint name="h" axis="0 1 1" pos="0.05 0 0" ref="0.7"/>
+             {INERTIAL}
+           </body>"#
+    ));
+    let d = parse(&text).unwrap();
+    let r = Reference::new(&d.to_reference()).unwrap();
+    let (rot, p) = r.link_pose(&DVector::from_element(1, 0.7), "a").unwrap();
+    // The link frame is the body frame moved to the joint's pos.
+    let rx = nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), 0.2);
+    let ry = nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), 0.4);
+    let rz = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), 0.6);
+    let want: Matrix3<f64> = (rx * ry * rz).into_inner(); // eulerseq "xyz": axes move with the frame
+    assert!((rot - want).abs().max() < 1e-14, "{rot} vs {want}");
+    let want_p = Vector3::new(0.1, 0.2, 0.3) + want * Vector3::new(0.05, 0.0, 0.0);
+    assert!((p - want_p).norm() < 1e-14, "{p} vs {want_p}");
+    // The hinge turns about its pos: the joint point does not move with q.
+    let (_, p2) = r.link_pose(&DVector::from_element(1, -1.3), "a").unwrap();
+    assert!((p2 - want_p).norm() < 1e-14);
+}
+
+#[test]
+fn includes_are_spliced_relative_to_the_including_file() {
+    let d = load(&fixture("include.xml"));
+    let names: Vec<&str> = d.joints.iter().filter(|j| j.kind.is_actuated()).map(|j| j.name.as_str()).collect();
+    assert_eq!(names, ["shoulder", "elbow", "wrist"]);
+    // The childclass of the including body reaches the included bodies.
+    assert_eq!(joint(&d, "elbow").drive.armature, 0.01);
+    assert_eq!(joint(&d, "wrist").axis, Vector3::x());
+}
+
+#[test]
+fn include_chains_are_bounded_and_errors_name_the_included_file() {
+    let dir = tempfile::tempdir().unwrap();
+    // A chain of includes deeper than the limit.
+    for k in 0..=mjcf::MAX_INCLUDE_DEPTH + 1 {
+        std::fs::write(dir.path().join(format!("f{k}.xml")), format!("<mujoco><include file=\"f{}.xml\"/></mujoco>", k + 1)).unwrap();
+    }
+    let e = front::load(&dir.path().join("f0.xml")).unwrap_err().to_string();
+    assert!(e.contains("includes nested more than"), "{e}");
+    // A bad number in an included file: the error names that file and its line.
+    std::fs::write(dir.path().join("part.xml"), "<mujoco>\n  <body name=\"b\" pos=\"0 x 0\"/>\n</mujoco>\n").unwrap();
+    std::fs::write(dir.path().join("main.xml"), "<mujoco>\n<worldbody>\n<include file=\"part.xml\"/>\n</worldbody>\n</mujoco>\n").unwrap();
+    let e = front::load(&dir.path().join("main.xml")).unwrap_err().to_string();
+    assert!(e.contains(&format!("{}:2:23: body \"b\"", dir.path().join("part.xml").display())), "{e}");
+    // An included file must be MJCF too.
+    std::fs::write(dir.path().join("main.xml"), "<mujoco>\n<include file=\"robot.xml\"/>\n</mujoco>\n").unwrap();
+    std::fs::write(dir.path().join("robot.xml"), "<robot name=\"r\"/>\n").unwrap();
+    let e = front::load(&dir.path().join("main.xml")).unwrap_err().to_string();
+    assert!(e.contains("not <mujoco>"), "{e}");
+}
+
+#[test]
+fn the_input_budget_counts_every_included_file() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("big.xml"), format!("<mujoco><!-- {} --></mujoco>", "x".repeat(4000))).unwrap();
+    let main = dir.path().join("main.xml");
+    std::fs::write(&main, "<mujoco><include file=\"big.xml\"/></mujoco>").unwrap();
+    let opts = LoadOptions { max_input_bytes: 2000, ..LoadOptions::default() };
+    let e = front::load_with(&main, &opts).unwrap_err().to_string();
+    assert!(e.contains("larger than the input limit"), "{e}");
+}
+
+#[test]
+fn deep_nesting_is_an_error_not_a_stack_overflow() {
+    let n = mjcf::MAX_DEPTH + 10;
+    let body = format!("{}{}", "<body>".repeat(n), "</body>".repeat(n));
+    let e = parse(&wrap(&body)).unwrap_err();
+    assert!(e.contains("nested more than"), "{e}");
+}
+
+#[test]
+fn effort_limits_come_from_actuators_and_actuatorfrcrange() {
+    let p = load(&arm("panda.xml"));
+    let efforts: Vec<f64> = p.joints.iter().filter(|j| j.kind.is_actuated()).map(|j| j.limits.effort.unwrap()).collect();
+    assert_eq!(efforts, [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]);
+    let u = load(&arm("ur5e.xml"));
+    assert_eq!(joint(&u, "elbow_joint").limits.effort, Some(150.0));
+    assert_eq!(joint(&u, "wrist_3_joint").limits.effort, Some(28.0));
+    // actuatorfrcrange on the joint wins; gear scales an actuator's force range.
+    let text = wrap(&format!(
+        r#"<body name="a"><joint name="j" actuatorfrcrange="-5 4"/>{INERTIAL}
+             <body name="b" pos="0.2 0 0"><joint name="k" axis="0 1 0"/>{INERTIAL}</body></body>"#
+    ))
+    .replace("</mujoco>", "<actuator><motor joint=\"j\" forcerange=\"-1 1\"/><motor joint=\"k\" gear=\"50\" forcerange=\"-2 2\"/></actuator></mujoco>");
+    let d = parse(&text).unwrap();
+    assert_eq!(joint(&d, "j").limits.effort, Some(5.0));
+    assert_eq!(joint(&d, "k").limits.effort, Some(100.0));
+    assert!(d.warnings.iter().any(|w| w.contains("<actuator>")), "{:?}", d.warnings);
+}
+
+#[test]
+fn menagerie_drive_trains_are_read() {
+    let x = load(&arm("xarm7.xml"));
+    let j = joint(&x, "joint1");
+    assert_eq!((j.drive.viscous, j.drive.coulomb), (10.0, 1.0));
+    let u = load(&arm("ur5e.xml"));
+    let j = joint(&u, "shoulder_pan_joint");
+    assert_eq!((j.drive.armature, j.drive.viscous), (0.1, 200.0));
+    assert_eq!(x.name, "xarm7 nohand");
+}
+
+#[test]
+fn rounded_quaternions_are_snapped_unless_exact() {
+    // (A quaternion is normalised, so equal rounded components are exact; unequal ones are not.)
+    let text = wrap(&format!(r#"<body name="a" quat="0.707107 0 0 0.707106"><joint name="j"/>{INERTIAL}</body>"#));
+    let d = parse(&text).unwrap();
+    assert_eq!(d.snapped.angles, 1);
+    assert!(d.warnings.iter().any(|w| w.contains("snapped")), "{:?}", d.warnings);
+    let j = joint(&d, "j");
+    assert_eq!(j.rotation, Matrix3::new(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0));
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("m.xml");
+    std::fs::write(&p, &text).unwrap();
+    let exact = front::load_with(&p, &LoadOptions::default().exact(true)).unwrap();
+    assert!(exact.snapped.is_empty());
+    assert!(joint(&exact, "j").rotation[(0, 0)].abs() > 0.0);
+}
+
+#[test]
+fn ignored_parts_are_reported() {
+    let text = wrap(&format!(r#"<body name="a" gravcomp="1"><joint name="j" stiffness="10"/>{INERTIAL}</body>"#))
+        .replace("</mujoco>", "<equality><weld body1=\"a\"/></equality><tendon><fixed><joint joint=\"j\" coef=\"1\"/></fixed></tendon></mujoco>");
+    let d = parse(&text).unwrap();
+    for what in ["gravcomp", "stiffness", "<equality>", "<tendon>"] {
+        assert!(d.warnings.iter().any(|w| w.contains(what)), "no warning about {what}: {:?}", d.warnings);
+    }
+}
+
+#[test]
+fn errors_name_file_line_column_element_and_fix() {
+    let cases: &[(&str, &str)] = &[
+        (r#"<body name="a"><joint name="j" type="ball"/></body>"#, "model.xml:4:16: joint \"j\": ball joints are not supported"),
+        (r#"<body name="a"><joint name="j" type="screw"/></body>"#, "model.xml:4:38: joint \"j\": unknown joint type \"screw\""),
+        (r#"<body name="a" quat="0 0 0 0"><joint/></body>"#, "model.xml:4:22: body \"a\": quat=\"0 0 0 0\" has zero length"),
+        (r#"<body name="a" quat="1 0 0 0" euler="0 0 1"><joint/></body>"#, "model.xml:4:38: body \"a\": both quat and euler"),
+        (r#"<body name="a"><joint name="j" axis="0 0 0"/></body>"#, "model.xml:4:38: joint \"j\" <axis>: axis [0.0, 0.0, 0.0] has zero length"),
+        (r#"<body name="a"><joint/><inertial mass="1" diaginertia="1 1 1"/></body>"#, "model.xml:4:24: body \"a\" <inertial>: <inertial> has no pos attribute"),
+        (r#"<body name="a"><joint/><inertial pos="0 0 0" mass="1" diaginertia="1 1 3"/></body>"#, "model.xml:4:24: link \"a\": inertia violates the triangle inequality"),
+        (r#"<body name="a"><joint/><geom type="box" size="0.1 0.1"/></body>"#, "model.xml:4:47: body \"a\" <geom>: a box geom needs 3 size numbers here, found 2"),
+        (r#"<body name="a"><joint name="j" limited="true"/></body>"#, "model.xml:4:16: joint \"j\": limited=\"true\" without a range"),
+        (r#"<body name="a"><body name="a"/></body>"#, "model.xml:4:16: body \"a\": duplicate body name"),
+        (r#"<joint name="j"/>"#, "model.xml:4:1: <joint>: a joint directly in <worldbody>"),
+        (r#"<body name="a"><joint damping="-1"/></body>"#, "model.xml:4:32: joint \"a_joint\": damping=\"-1\" is negative"),
+    ];
+    for (body, want) in cases {
+        let e = parse(&wrap(body)).unwrap_err();
+        assert!(e.starts_with(want), "{body}\n  expected: {want}\n  got:      {e}");
+        assert!(e.contains("\n  fix: "), "{e}");
+    }
+    // Compiler settings armgen does not implement are refused, not ignored.
+    let e = parse("<mujoco>\n<compiler settotalmass=\"5\"/>\n</mujoco>").unwrap_err();
+    assert!(e.starts_with("model.xml:2:25: <compiler>: settotalmass=\"5\" is not supported"), "{e}");
+    let e = parse("<mujoco>\n<compiler angle=\"grad\"/>\n</mujoco>").unwrap_err();
+    assert!(e.starts_with("model.xml:2:18: <compiler>: angle=\"grad\" is not one of radian degree"), "{e}");
+}
