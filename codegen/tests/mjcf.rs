@@ -280,3 +280,26 @@ fn errors_name_file_line_column_element_and_fix() {
     let e = parse("<mujoco>\n<compiler angle=\"grad\"/>\n</mujoco>").unwrap_err();
     assert!(e.starts_with("model.xml:2:18: <compiler>: angle=\"grad\" is not one of radian degree"), "{e}");
 }
+
+/// What `fuzz/fuzz_targets/mjcf.rs` does, on its seeds and every finding kept in
+/// `fuzz/regressions/mjcf/`, on the bad fixtures and on the fixtures: Ok or Err, never a panic.
+#[test]
+fn fuzz_seeds_and_findings_do_not_panic() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut seen = 0;
+    let mut accepted = 0;
+    for dir in ["fuzz/corpus/mjcf", "fuzz/regressions/mjcf", "tests/fixtures/mjcf", "tests/fixtures/mjcf/bad", "../mjcf"] {
+        for e in std::fs::read_dir(root.join(dir)).expect("seed folder") {
+            let p = e.expect("entry").path();
+            if !p.is_file() || p.file_name().is_some_and(|n| n == ".gitkeep") {
+                continue;
+            }
+            let bytes = std::fs::read(&p).unwrap();
+            seen += 1;
+            if let Ok(text) = std::str::from_utf8(&bytes) {
+                accepted += usize::from(mjcf::parse(Path::new("fuzz.xml"), text).is_ok());
+            }
+        }
+    }
+    assert!(seen >= 20 && accepted >= 8, "{seen} seeds, {accepted} accepted");
+}

@@ -382,6 +382,8 @@ struct Builder<'e> {
     /// Effort limits from actuators, by joint name.
     actuator_effort: HashMap<String, f64>,
     bodies: usize,
+    /// Attributes ignored with a warning: (what, element, where); one warning per kind.
+    ignored: Vec<(&'static str, String, Pos)>,
 }
 
 fn is_angle_free_joint(t: &str) -> bool {
@@ -408,6 +410,7 @@ impl<'e> Builder<'e> {
             joint_names: HashSet::new(),
             actuator_effort: HashMap::new(),
             bodies: 0,
+            ignored: Vec::new(),
         }
     }
 
@@ -463,6 +466,20 @@ impl<'e> Builder<'e> {
         self.body_names.insert("world".into());
         for w in root.elements("worldbody") {
             self.children(w, 0, Pose::identity(), Pose::identity(), None, true)?;
+        }
+        // One warning per kind of ignored attribute (locating each would cost a scan per element).
+        let mut kinds: Vec<&'static str> = self.ignored.iter().map(|i| i.0).collect();
+        kinds.sort_unstable();
+        kinds.dedup();
+        for kind in kinds {
+            let all: Vec<&(&str, String, Pos)> = self.ignored.iter().filter(|i| i.0 == kind).collect();
+            const SHOWN: usize = 6;
+            let mut names = all.iter().take(SHOWN).map(|i| i.1.as_str()).collect::<Vec<_>>().join(", ");
+            if all.len() > SHOWN {
+                names.push_str(&format!(" and {} more", all.len() - SHOWN));
+            }
+            let at = all[0].2;
+            self.warn(at, format!("{names}: {kind}"));
         }
         if self.joints.is_empty() {
             return Err(self.err(root.at, "<worldbody>", "the model has no body", "add <body> elements with joints to <worldbody>"));
@@ -835,7 +852,7 @@ impl<'e> Builder<'e> {
         let rot = self.orientation(own, &el)?;
         if let Some(g) = b.attr("gravcomp") {
             if self.number(g, &el)? != 0.0 {
-                self.warn(g.at, format!("{el}: gravcomp (MuJoCo's gravity compensation force) is ignored"));
+                self.ignored.push(("gravcomp (MuJoCo's gravity compensation force) is ignored", el.clone(), g.at));
             }
         }
         let to_body = to_body_parent.then(&Pose::new(rot, pos));
@@ -993,8 +1010,7 @@ impl<'e> Builder<'e> {
         }
         if let Some(s) = self.get(item, "stiffness") {
             if self.number(s, &el)? != 0.0 {
-                let at = s.at;
-                self.warn(at, format!("{el}: stiffness (a joint spring) is ignored"));
+                self.ignored.push(("stiffness (a joint spring) is ignored", el.clone(), s.at));
             }
         }
         Ok(JointSpec { name, slide, pos, axis, reference, limits, drive })
