@@ -303,3 +303,45 @@ fn fuzz_seeds_and_findings_do_not_panic() {
     }
     assert!(seen >= 20 && accepted >= 8, "{seen} seeds, {accepted} accepted");
 }
+
+/// The MJCF and URDF descriptions of the arms bundled in both forms (the README's comparison):
+/// moving mass, drive train, effort limits, and how far M and G are apart on random states.
+/// Run with `--nocapture` for the table; the assertions pin the numbers the README states.
+#[test]
+fn mjcf_and_urdf_arms_compared() {
+    use rand::{Rng, SeedableRng};
+    let urdf = |name: &str| Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf").join(name);
+    let moving_mass = |d: &Description| -> f64 {
+        d.links.iter().zip(d.fixed_to_world()).filter(|(_, f)| !*f).map(|(l, _)| l.mass).sum()
+    };
+    let mut rows = Vec::new();
+    for (mj, ur) in [("panda.xml", "panda.urdf"), ("ur5e.xml", "ur5.urdf")] {
+        let (a, b) = (load(&arm(mj)), load(&urdf(ur)));
+        let (ra, rb) = (Reference::new(&a.to_reference()).unwrap(), Reference::new(&b.to_reference()).unwrap());
+        assert_eq!(ra.dof(), rb.dof());
+        let n = ra.dof();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (mut dm, mut dg) = (0.0f64, 0.0f64);
+        for _ in 0..200 {
+            let q = DVector::from_fn(n, |_, _| rng.random_range(-std::f64::consts::PI..std::f64::consts::PI));
+            let rel = |x: &[f64], y: &[f64]| armgen_runtime::compare::rel_err(x, y, 1e-12);
+            dm = armgen_runtime::compare::nan_max(dm, rel(ra.mass_matrix(&q).as_slice(), rb.mass_matrix(&q).as_slice()));
+            dg = armgen_runtime::compare::nan_max(dg, rel(ra.gravity_torque(&q).as_slice(), rb.gravity_torque(&q).as_slice()));
+        }
+        let drive = |d: &Description| {
+            let j: Vec<_> = d.joints.iter().filter(|j| j.kind.is_actuated()).collect();
+            let list = |f: &dyn Fn(&armgen::desc::JointDesc) -> f64| j.iter().map(|j| format!("{}", f(j))).collect::<Vec<_>>().join("/");
+            (list(&|j| j.drive.armature), list(&|j| j.drive.viscous), list(&|j| j.drive.coulomb), list(&|j| j.limits.effort.unwrap_or(0.0)))
+        };
+        let (da, db) = (drive(&a), drive(&b));
+        println!("{mj} vs {ur}: moving mass {:.4} vs {:.4} kg; max rel diff M {dm:.3e}, G {dg:.3e}", moving_mass(&a), moving_mass(&b));
+        println!("  armature {} vs {}\n  damping {} vs {}\n  frictionloss {} vs {}\n  effort {} vs {}", da.0, db.0, da.1, db.1, da.2, db.2, da.3, db.3);
+        rows.push((moving_mass(&a), moving_mass(&b), dm, dg));
+    }
+    // Panda: the same inertials (both from Franka's inertial.yaml) and kinematics.
+    let (ma, mb, dm, dg) = rows[0];
+    assert!((ma - mb).abs() < 1e-12 && dm < 1e-9 && dg < 1e-9, "Panda MJCF and URDF differ: {rows:?}");
+    // UR5e (MJCF) and UR5 (URDF) are different arms: other link lengths and inertias.
+    let (ma, mb, dm, dg) = rows[1];
+    assert!((ma - 16.9949).abs() < 1e-9 && (mb - 16.9939).abs() < 1e-9 && dm > 0.1 && dg > 0.1, "{rows:?}");
+}
