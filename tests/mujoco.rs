@@ -182,13 +182,26 @@ struct Errors {
 
 impl Errors {
     fn new() -> Self {
-        Errors { rows: [("M", MaxError::new()), ("bias", MaxError::new()), ("gravity", MaxError::new()), ("ID", MaxError::new())] }
+        Errors {
+            rows: [
+                ("M", MaxError::new()),
+                ("bias", MaxError::new()),
+                ("gravity", MaxError::new()),
+                ("ID", MaxError::new()),
+            ],
+        }
     }
     fn assert(&self, what: &str, file: &Path) {
         let line: Vec<String> = self.rows.iter().map(|(n, e)| format!("{n} {:.1e}", e.rel)).collect();
         println!("{:<18} {what:<10} {}", file.file_name().unwrap().to_string_lossy(), line.join("  "));
         for (n, e) in &self.rows {
-            assert!(e.within(TOL), "{}: {what} {n} differs from MuJoCo by {:.3e} relative (abs {:.3e})", file.display(), e.rel, e.abs);
+            assert!(
+                e.within(TOL),
+                "{}: {what} {n} differs from MuJoCo by {:.3e} relative (abs {:.3e})",
+                file.display(),
+                e.rel,
+                e.abs
+            );
         }
     }
 }
@@ -216,16 +229,23 @@ fn reference_and_generated_functions_match_mujoco() {
         }
         let fixed = desc.fixed_to_world();
         let mass: f64 = desc.links.iter().zip(&fixed).filter(|(_, f)| !**f).map(|(l, _)| l.mass).sum();
-        assert!((mass - mj.mass).abs() <= 1e-12 * mj.mass, "{}: moving mass {mass} against MuJoCo's {}", path.display(), mj.mass);
+        assert!(
+            (mass - mj.mass).abs() <= 1e-12 * mj.mass,
+            "{}: moving mass {mass} against MuJoCo's {}",
+            path.display(),
+            mj.mass
+        );
 
         // The numeric reference of what armgen read (drive zeroed: the armature is added here).
         let mut e = Errors::new();
         for (s, i) in st.iter().zip(0..) {
-            let (q, qd, qdd) = (DVector::from_vec(s.q.clone()), DVector::from_vec(s.qd.clone()), DVector::from_vec(s.qdd.clone()));
+            let (q, qd, qdd) =
+                (DVector::from_vec(s.q.clone()), DVector::from_vec(s.qd.clone()), DVector::from_vec(s.qdd.clone()));
             e.rows[0].1.add(&plus_armature(&row_major(&reference.mass_matrix(&q)), &arm), &mj.m[i]);
             e.rows[1].1.add(reference.bias_torque(&q, &qd).as_slice(), &mj.bias[i]);
             e.rows[2].1.add(reference.gravity_torque(&q).as_slice(), &mj.gravity[i]);
-            let tau = reference.inverse_dynamics(&q, &qd, &qdd) + DVector::from_iterator(arm.len(), arm.iter().zip(&s.qdd).map(|(a, x)| a * x));
+            let tau = reference.inverse_dynamics(&q, &qd, &qdd)
+                + DVector::from_iterator(arm.len(), arm.iter().zip(&s.qdd).map(|(a, x)| a * x));
             e.rows[3].1.add(tau.as_slice(), &mj.id[i]);
         }
         e.assert("reference", path);
@@ -233,8 +253,12 @@ fn reference_and_generated_functions_match_mujoco() {
         // The generated functions (from the drive-free description, so the armature is added
         // once, here, whatever the generator does with the drive train).
         let out = armgen::Config::from_description(bare).exact(true).generate().expect("generate");
-        let (fm, fc, fg, fid) =
-            (function(&out, "mass_matrix"), function(&out, "coriolis_matrix"), function(&out, "gravity"), function(&out, "inverse_dynamics"));
+        let (fm, fc, fg, fid) = (
+            function(&out, "mass_matrix"),
+            function(&out, "coriolis_matrix"),
+            function(&out, "gravity"),
+            function(&out, "inverse_dynamics"),
+        );
         let n = arm.len();
         let mut e = Errors::new();
         for (s, i) in st.iter().zip(0..) {
@@ -243,7 +267,11 @@ fn reference_and_generated_functions_match_mujoco() {
             let g = DVector::from_vec(fg.run(&[&s.q])[0].clone());
             e.rows[1].1.add((c * DVector::from_vec(s.qd.clone()) + &g).as_slice(), &mj.bias[i]);
             e.rows[2].1.add(g.as_slice(), &mj.gravity[i]);
-            let tau: Vec<f64> = fid.run(&[&s.q, &s.qd, &s.qdd])[0].iter().zip(arm.iter().zip(&s.qdd)).map(|(t, (a, x))| t + a * x).collect();
+            let tau: Vec<f64> = fid.run(&[&s.q, &s.qd, &s.qdd])[0]
+                .iter()
+                .zip(arm.iter().zip(&s.qdd))
+                .map(|(t, (a, x))| t + a * x)
+                .collect();
             e.rows[3].1.add(&tau, &mj.id[i]);
         }
         e.assert("generated", path);
@@ -283,7 +311,13 @@ fn armature_in_generated_functions() {
             eid.add(&fid.run(&[&s.q, &s.qd, &s.qdd])[0], &mj.id[i]);
             erm.add(&row_major(&reference.mass_matrix(&DVector::from_vec(s.q.clone()))), &mj.m[i]);
         }
-        println!("{}: generated M {:.1e}, ID at rest {:.1e}, reference M {:.1e}", path.display(), em.rel, eid.rel, erm.rel);
+        println!(
+            "{}: generated M {:.1e}, ID at rest {:.1e}, reference M {:.1e}",
+            path.display(),
+            em.rel,
+            eid.rel,
+            erm.rel
+        );
         assert!(em.within(TOL) && eid.within(TOL) && erm.within(TOL), "{}: armature not in M", path.display());
     }
 }

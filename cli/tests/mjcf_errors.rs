@@ -35,7 +35,11 @@ fn rejects(name: &str, at: (u32, u32), element: &str, problem: &[&str]) {
     assert!(!r.success, "{name}: armgen accepted the bad input");
     assert!(!r.stderr.contains("panicked"), "{name}: armgen panicked:\n{}", r.stderr);
     let prefix = format!("error: {}:{}:{}: {element}: ", file.display(), at.0, at.1);
-    assert!(r.stderr.starts_with(&prefix), "{name}: expected the message to start with\n  {prefix}\ngot\n  {}", r.stderr);
+    assert!(
+        r.stderr.starts_with(&prefix),
+        "{name}: expected the message to start with\n  {prefix}\ngot\n  {}",
+        r.stderr
+    );
     for p in problem {
         assert!(r.stderr.contains(p), "{name}: message lacks {p:?}:\n{}", r.stderr);
     }
@@ -80,7 +84,12 @@ fn mjcf_include_cycle() {
 
 #[test]
 fn mjcf_include_missing() {
-    rejects("include_missing.xml", (2, 18), "<include file=\"no_such_file.xml\">", &["cannot read", "no_such_file.xml"]);
+    rejects(
+        "include_missing.xml",
+        (2, 18),
+        "<include file=\"no_such_file.xml\">",
+        &["cannot read", "no_such_file.xml"],
+    );
 }
 
 #[test]
@@ -90,7 +99,12 @@ fn mjcf_negative_mass() {
 
 #[test]
 fn mjcf_bad_range() {
-    rejects("bad_range.xml", (4, 37), "joint \"shoulder\"", &["range=\"90 -90\"", "lower limit is not below the upper"]);
+    rejects(
+        "bad_range.xml",
+        (4, 37),
+        "joint \"shoulder\"",
+        &["range=\"90 -90\"", "lower limit is not below the upper"],
+    );
 }
 
 #[test]
@@ -119,7 +133,11 @@ fn mjcf_arms_generate_check_and_stats() {
         let r = armgen(&["generate".as_ref(), path.as_os_str(), "--out".as_ref(), out.as_os_str()]);
         assert!(r.success, "{file}: generate failed:\n{}", r.stderr);
         for ext in ["h", "c", "rs"] {
-            assert!(out.join(format!("{name}.{ext}")).is_file(), "{file}: no {name}.{ext} in {:?}", std::fs::read_dir(&out).map(|d| d.count()));
+            assert!(
+                out.join(format!("{name}.{ext}")).is_file(),
+                "{file}: no {name}.{ext} in {:?}",
+                std::fs::read_dir(&out).map(|d| d.count())
+            );
         }
         let r = armgen(&["check".as_ref(), path.as_os_str(), "--states".as_ref(), "100".as_ref()]);
         assert!(r.success, "{file}: check failed:\n{}\n{}", r.stdout, r.stderr);

@@ -160,13 +160,21 @@ fn include_chains_are_bounded_and_errors_name_the_included_file() {
     let dir = tempfile::tempdir().unwrap();
     // A chain of includes deeper than the limit.
     for k in 0..=mjcf::MAX_INCLUDE_DEPTH + 1 {
-        std::fs::write(dir.path().join(format!("f{k}.xml")), format!("<mujoco><include file=\"f{}.xml\"/></mujoco>", k + 1)).unwrap();
+        std::fs::write(
+            dir.path().join(format!("f{k}.xml")),
+            format!("<mujoco><include file=\"f{}.xml\"/></mujoco>", k + 1),
+        )
+        .unwrap();
     }
     let e = front::load(&dir.path().join("f0.xml")).unwrap_err().to_string();
     assert!(e.contains("includes nested more than"), "{e}");
     // A bad number in an included file: the error names that file and its line.
     std::fs::write(dir.path().join("part.xml"), "<mujoco>\n  <body name=\"b\" pos=\"0 x 0\"/>\n</mujoco>\n").unwrap();
-    std::fs::write(dir.path().join("main.xml"), "<mujoco>\n<worldbody>\n<include file=\"part.xml\"/>\n</worldbody>\n</mujoco>\n").unwrap();
+    std::fs::write(
+        dir.path().join("main.xml"),
+        "<mujoco>\n<worldbody>\n<include file=\"part.xml\"/>\n</worldbody>\n</mujoco>\n",
+    )
+    .unwrap();
     let e = front::load(&dir.path().join("main.xml")).unwrap_err().to_string();
     assert!(e.contains(&format!("{}:2:23: body \"b\"", dir.path().join("part.xml").display())), "{e}");
     // An included file must be MJCF too.
@@ -198,7 +206,8 @@ fn deep_nesting_is_an_error_not_a_stack_overflow() {
 #[test]
 fn effort_limits_come_from_actuators_and_actuatorfrcrange() {
     let p = load(&arm("panda.xml"));
-    let efforts: Vec<f64> = p.joints.iter().filter(|j| j.kind.is_actuated()).map(|j| j.limits.effort.unwrap()).collect();
+    let efforts: Vec<f64> =
+        p.joints.iter().filter(|j| j.kind.is_actuated()).map(|j| j.limits.effort.unwrap()).collect();
     assert_eq!(efforts, [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]);
     let u = load(&arm("ur5e.xml"));
     assert_eq!(joint(&u, "elbow_joint").limits.effort, Some(150.0));
@@ -256,18 +265,48 @@ fn ignored_parts_are_reported() {
 #[test]
 fn errors_name_file_line_column_element_and_fix() {
     let cases: &[(&str, &str)] = &[
-        (r#"<body name="a"><joint name="j" type="ball"/></body>"#, "model.xml:4:16: joint \"j\": ball joints are not supported"),
-        (r#"<body name="a"><joint name="j" type="screw"/></body>"#, "model.xml:4:38: joint \"j\": unknown joint type \"screw\""),
-        (r#"<body name="a" quat="0 0 0 0"><joint/></body>"#, "model.xml:4:22: body \"a\": quat=\"0 0 0 0\" has zero length"),
-        (r#"<body name="a" quat="1 0 0 0" euler="0 0 1"><joint/></body>"#, "model.xml:4:38: body \"a\": both quat and euler"),
-        (r#"<body name="a"><joint name="j" axis="0 0 0"/></body>"#, "model.xml:4:38: joint \"j\" <axis>: axis [0.0, 0.0, 0.0] has zero length"),
-        (r#"<body name="a"><joint/><inertial mass="1" diaginertia="1 1 1"/></body>"#, "model.xml:4:24: body \"a\" <inertial>: <inertial> has no pos attribute"),
-        (r#"<body name="a"><joint/><inertial pos="0 0 0" mass="1" diaginertia="1 1 3"/></body>"#, "model.xml:4:24: link \"a\": inertia violates the triangle inequality"),
-        (r#"<body name="a"><joint/><geom type="box" size="0.1 0.1"/></body>"#, "model.xml:4:47: body \"a\" <geom>: a box geom needs 3 size numbers here, found 2"),
-        (r#"<body name="a"><joint name="j" limited="true"/></body>"#, "model.xml:4:16: joint \"j\": limited=\"true\" without a range"),
+        (
+            r#"<body name="a"><joint name="j" type="ball"/></body>"#,
+            "model.xml:4:16: joint \"j\": ball joints are not supported",
+        ),
+        (
+            r#"<body name="a"><joint name="j" type="screw"/></body>"#,
+            "model.xml:4:38: joint \"j\": unknown joint type \"screw\"",
+        ),
+        (
+            r#"<body name="a" quat="0 0 0 0"><joint/></body>"#,
+            "model.xml:4:22: body \"a\": quat=\"0 0 0 0\" has zero length",
+        ),
+        (
+            r#"<body name="a" quat="1 0 0 0" euler="0 0 1"><joint/></body>"#,
+            "model.xml:4:38: body \"a\": both quat and euler",
+        ),
+        (
+            r#"<body name="a"><joint name="j" axis="0 0 0"/></body>"#,
+            "model.xml:4:38: joint \"j\" <axis>: axis [0.0, 0.0, 0.0] has zero length",
+        ),
+        (
+            r#"<body name="a"><joint/><inertial mass="1" diaginertia="1 1 1"/></body>"#,
+            "model.xml:4:24: body \"a\" <inertial>: <inertial> has no pos attribute",
+        ),
+        (
+            r#"<body name="a"><joint/><inertial pos="0 0 0" mass="1" diaginertia="1 1 3"/></body>"#,
+            "model.xml:4:24: link \"a\": inertia violates the triangle inequality",
+        ),
+        (
+            r#"<body name="a"><joint/><geom type="box" size="0.1 0.1"/></body>"#,
+            "model.xml:4:47: body \"a\" <geom>: a box geom needs 3 size numbers here, found 2",
+        ),
+        (
+            r#"<body name="a"><joint name="j" limited="true"/></body>"#,
+            "model.xml:4:16: joint \"j\": limited=\"true\" without a range",
+        ),
         (r#"<body name="a"><body name="a"/></body>"#, "model.xml:4:16: body \"a\": duplicate body name"),
         (r#"<joint name="j"/>"#, "model.xml:4:1: <joint>: a joint directly in <worldbody>"),
-        (r#"<body name="a"><joint damping="-1"/></body>"#, "model.xml:4:32: joint \"a_joint\": damping=\"-1\" is negative"),
+        (
+            r#"<body name="a"><joint damping="-1"/></body>"#,
+            "model.xml:4:32: joint \"a_joint\": damping=\"-1\" is negative",
+        ),
     ];
     for (body, want) in cases {
         let e = parse(&wrap(body)).unwrap_err();
@@ -288,7 +327,9 @@ fn fuzz_seeds_and_findings_do_not_panic() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut seen = 0;
     let mut accepted = 0;
-    for dir in ["fuzz/corpus/mjcf", "fuzz/regressions/mjcf", "tests/fixtures/mjcf", "tests/fixtures/mjcf/bad", "../mjcf"] {
+    for dir in
+        ["fuzz/corpus/mjcf", "fuzz/regressions/mjcf", "tests/fixtures/mjcf", "tests/fixtures/mjcf/bad", "../mjcf"]
+    {
         for e in std::fs::read_dir(root.join(dir)).expect("seed folder") {
             let p = e.expect("entry").path();
             if !p.is_file() || p.file_name().is_some_and(|n| n == ".gitkeep") {
@@ -325,17 +366,35 @@ fn mjcf_and_urdf_arms_compared() {
         for _ in 0..200 {
             let q = DVector::from_fn(n, |_, _| rng.random_range(-std::f64::consts::PI..std::f64::consts::PI));
             let rel = |x: &[f64], y: &[f64]| armgen_runtime::compare::rel_err(x, y, 1e-12);
-            dm = armgen_runtime::compare::nan_max(dm, rel(ra.mass_matrix(&q).as_slice(), rb.mass_matrix(&q).as_slice()));
-            dg = armgen_runtime::compare::nan_max(dg, rel(ra.gravity_torque(&q).as_slice(), rb.gravity_torque(&q).as_slice()));
+            dm =
+                armgen_runtime::compare::nan_max(dm, rel(ra.mass_matrix(&q).as_slice(), rb.mass_matrix(&q).as_slice()));
+            dg = armgen_runtime::compare::nan_max(
+                dg,
+                rel(ra.gravity_torque(&q).as_slice(), rb.gravity_torque(&q).as_slice()),
+            );
         }
         let drive = |d: &Description| {
             let j: Vec<_> = d.joints.iter().filter(|j| j.kind.is_actuated()).collect();
-            let list = |f: &dyn Fn(&armgen::desc::JointDesc) -> f64| j.iter().map(|j| format!("{}", f(j))).collect::<Vec<_>>().join("/");
-            (list(&|j| j.drive.armature), list(&|j| j.drive.viscous), list(&|j| j.drive.coulomb), list(&|j| j.limits.effort.unwrap_or(0.0)))
+            let list = |f: &dyn Fn(&armgen::desc::JointDesc) -> f64| {
+                j.iter().map(|j| format!("{}", f(j))).collect::<Vec<_>>().join("/")
+            };
+            (
+                list(&|j| j.drive.armature),
+                list(&|j| j.drive.viscous),
+                list(&|j| j.drive.coulomb),
+                list(&|j| j.limits.effort.unwrap_or(0.0)),
+            )
         };
         let (da, db) = (drive(&a), drive(&b));
-        println!("{mj} vs {ur}: moving mass {:.4} vs {:.4} kg; max rel diff M {dm:.3e}, G {dg:.3e}", moving_mass(&a), moving_mass(&b));
-        println!("  armature {} vs {}\n  damping {} vs {}\n  frictionloss {} vs {}\n  effort {} vs {}", da.0, db.0, da.1, db.1, da.2, db.2, da.3, db.3);
+        println!(
+            "{mj} vs {ur}: moving mass {:.4} vs {:.4} kg; max rel diff M {dm:.3e}, G {dg:.3e}",
+            moving_mass(&a),
+            moving_mass(&b)
+        );
+        println!(
+            "  armature {} vs {}\n  damping {} vs {}\n  frictionloss {} vs {}\n  effort {} vs {}",
+            da.0, db.0, da.1, db.1, da.2, db.2, da.3, db.3
+        );
         rows.push((moving_mass(&a), moving_mass(&b), dm, dg));
     }
     // Panda: the same inertials (both from Franka's inertial.yaml) and kinematics.

@@ -78,7 +78,8 @@ pub fn looks_like_mjcf(text: &str) -> bool {
             skip_to(rest, ">")
         } else {
             let tail = rest.strip_prefix("<mujoco");
-            return tail.is_some_and(|t| t.is_empty() || t.starts_with(|c: char| c.is_whitespace() || c == '>' || c == '/'));
+            return tail
+                .is_some_and(|t| t.is_empty() || t.starts_with(|c: char| c.is_whitespace() || c == '>' || c == '/'));
         };
         match next {
             Some(i) => rest = &rest[i..],
@@ -187,7 +188,13 @@ struct Loader<'o> {
     stack: Vec<PathBuf>,
 }
 
-fn robot_err(path: &Path, loc: Option<Location>, element: impl Into<String>, problem: impl Into<String>, fix: impl Into<String>) -> Error {
+fn robot_err(
+    path: &Path,
+    loc: Option<Location>,
+    element: impl Into<String>,
+    problem: impl Into<String>,
+    fix: impl Into<String>,
+) -> Error {
     Error::robot(path, element, problem, fix).at(loc)
 }
 
@@ -239,7 +246,11 @@ impl Loader<'_> {
         }
         let attrs = node
             .attributes()
-            .map(|a| Attr { name: a.name().to_string(), value: a.value().to_string(), at: Pos { file, offset: a.range_value().start } })
+            .map(|a| Attr {
+                name: a.name().to_string(),
+                value: a.value().to_string(),
+                at: Pos { file, offset: a.range_value().start },
+            })
             .collect();
         let mut children = Vec::new();
         for c in node.children().filter(|n| n.is_element()) {
@@ -257,20 +268,44 @@ impl Loader<'_> {
         let here = |offset: usize| Some(LineIndex::new(text).locate(offset));
         let path = self.files[file].path.clone();
         let Some(name) = node.attribute("file") else {
-            return Err(robot_err(&path, here(node.range().start), "<include>", "<include> has no file attribute", "write <include file=\"other.xml\"/> (relative to this file)"));
+            return Err(robot_err(
+                &path,
+                here(node.range().start),
+                "<include>",
+                "<include> has no file attribute",
+                "write <include file=\"other.xml\"/> (relative to this file)",
+            ));
         };
         let at = here(node.attribute_node("file").map_or(node.range().start, |a| a.range_value().start));
         let el = format!("<include file=\"{name}\">");
         if include_depth + 1 > MAX_INCLUDE_DEPTH {
-            return Err(robot_err(&path, at, el, format!("includes nested more than {MAX_INCLUDE_DEPTH} deep"), "include the files from fewer levels"));
+            return Err(robot_err(
+                &path,
+                at,
+                el,
+                format!("includes nested more than {MAX_INCLUDE_DEPTH} deep"),
+                "include the files from fewer levels",
+            ));
         }
         if self.files.len() >= MAX_FILES {
-            return Err(robot_err(&path, at, el, format!("more than {MAX_FILES} files included"), "merge the included files"));
+            return Err(robot_err(
+                &path,
+                at,
+                el,
+                format!("more than {MAX_FILES} files included"),
+                "merge the included files",
+            ));
         }
         let target = path.parent().unwrap_or(Path::new("")).join(name);
         let canonical = std::fs::canonicalize(&target).unwrap_or_else(|_| target.clone());
         if self.stack.contains(&canonical) {
-            return Err(robot_err(&path, at, el, "the file includes itself (directly or through other includes)", "remove the <include> that closes the cycle"));
+            return Err(robot_err(
+                &path,
+                at,
+                el,
+                "the file includes itself (directly or through other includes)",
+                "remove the <include> that closes the cycle",
+            ));
         }
         let remaining = self.opts.max_input_bytes.saturating_sub(self.used);
         let body = crate::front::read_input_limited(&target, "included MJCF file", remaining).map_err(|e| match e {
@@ -304,7 +339,8 @@ fn xml_error(path: &Path, e: roxmltree::Error) -> Error {
     } else {
         "correct the XML at this position (every tag closed, attributes quoted, one root element)"
     };
-    Error::robot(path, "XML", format!("not well-formed: {message}"), fix).at(Some(Location { line: pos.row, column: pos.col }))
+    Error::robot(path, "XML", format!("not well-formed: {message}"), fix)
+        .at(Some(Location { line: pos.row, column: pos.col }))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -419,7 +455,13 @@ impl<'e> Builder<'e> {
     }
 
     fn err(&self, at: Pos, element: impl Into<String>, problem: impl Into<String>, fix: impl Into<String>) -> Error {
-        robot_err(self.path(at), Some(LineIndex::new(&self.files[at.file].text).locate(at.offset)), element, problem, fix)
+        robot_err(
+            self.path(at),
+            Some(LineIndex::new(&self.files[at.file].text).locate(at.offset)),
+            element,
+            problem,
+            fix,
+        )
     }
 
     fn warn(&mut self, at: Pos, text: String) {
@@ -482,7 +524,12 @@ impl<'e> Builder<'e> {
             self.warn(at, format!("{names}: {kind}"));
         }
         if self.joints.is_empty() {
-            return Err(self.err(root.at, "<worldbody>", "the model has no body", "add <body> elements with joints to <worldbody>"));
+            return Err(self.err(
+                root.at,
+                "<worldbody>",
+                "the model has no body",
+                "add <body> elements with joints to <worldbody>",
+            ));
         }
         Ok(Description {
             name,
@@ -498,7 +545,12 @@ impl<'e> Builder<'e> {
     fn compiler(&mut self, c: &'e El) -> Result<()> {
         for a in &c.attrs {
             let bad = |allowed: &str| {
-                self.err(a.at, "<compiler>", format!("{}=\"{}\" is not one of {allowed}", a.name, a.value), format!("write {}=\"{}\"", a.name, allowed.split(' ').next().unwrap_or("")))
+                self.err(
+                    a.at,
+                    "<compiler>",
+                    format!("{}=\"{}\" is not one of {allowed}", a.name, a.value),
+                    format!("write {}=\"{}\"", a.name, allowed.split(' ').next().unwrap_or("")),
+                )
             };
             match a.name.as_str() {
                 "angle" => {
@@ -520,7 +572,12 @@ impl<'e> Builder<'e> {
                 "eulerseq" => {
                     let s = a.value.as_bytes();
                     if s.len() != 3 || !s.iter().all(|c| b"xyzXYZ".contains(c)) {
-                        return Err(self.err(a.at, "<compiler>", format!("eulerseq=\"{}\" is not three of x, y, z, X, Y, Z", a.value), "write e.g. eulerseq=\"xyz\" (lower case: axes that move with the frame)"));
+                        return Err(self.err(
+                            a.at,
+                            "<compiler>",
+                            format!("eulerseq=\"{}\" is not three of x, y, z, X, Y, Z", a.value),
+                            "write e.g. eulerseq=\"xyz\" (lower case: axes that move with the frame)",
+                        ));
                     }
                     self.eulerseq = [s[0], s[1], s[2]];
                 }
@@ -544,14 +601,27 @@ impl<'e> Builder<'e> {
         let name = match (parent, d.value("class")) {
             (None, _) => "main".to_string(),
             (Some(_), Some(c)) => c.to_string(),
-            (Some(_), None) => return Err(self.err(d.at, "<default>", "a nested <default> has no class attribute", "give it one: <default class=\"arm\">")),
+            (Some(_), None) => {
+                return Err(self.err(
+                    d.at,
+                    "<default>",
+                    "a nested <default> has no class attribute",
+                    "give it one: <default class=\"arm\">",
+                ))
+            }
         };
         if parent.is_some() {
             if let Some(first) = self.classes.get(&name) {
                 let line = LineIndex::new(&self.files[first.at.file].text).locate(first.at.offset).line;
-                return Err(self.err(d.at, format!("<default class=\"{name}\">"), format!("class \"{name}\" is defined twice (first at line {line})"), "give every default class a unique name"));
+                return Err(self.err(
+                    d.at,
+                    format!("<default class=\"{name}\">"),
+                    format!("class \"{name}\" is defined twice (first at line {line})"),
+                    "give every default class a unique name",
+                ));
             }
-            self.classes.insert(name.clone(), Class { parent: parent.map(str::to_string), elems: HashMap::new(), at: d.at });
+            self.classes
+                .insert(name.clone(), Class { parent: parent.map(str::to_string), elems: HashMap::new(), at: d.at });
         }
         for c in &d.children {
             if c.tag == "default" {
@@ -575,7 +645,12 @@ impl<'e> Builder<'e> {
                 Some(n) => format!("{} \"{n}\"", el.tag),
                 None => format!("<{}>", el.tag),
             };
-            return Err(self.err(at, element, format!("class \"{class}\" is not defined"), "define it in <default> (<default class=\"...\">) or correct the name"));
+            return Err(self.err(
+                at,
+                element,
+                format!("class \"{class}\" is not defined"),
+                "define it in <default> (<default class=\"...\">) or correct the name",
+            ));
         }
         Ok(Item { el, class })
     }
@@ -605,7 +680,12 @@ impl<'e> Builder<'e> {
         let v = self.numbers_any(a, el)?;
         if v.len() != count {
             let n = v.len();
-            return Err(self.err(a.at, el, format!("{}=\"{}\" has {n} number{}, expected {count}", a.name, a.value, if n == 1 { "" } else { "s" }), format!("write {count} numbers separated by spaces")));
+            return Err(self.err(
+                a.at,
+                el,
+                format!("{}=\"{}\" has {n} number{}, expected {count}", a.name, a.value, if n == 1 { "" } else { "s" }),
+                format!("write {count} numbers separated by spaces"),
+            ));
         }
         Ok(v)
     }
@@ -615,8 +695,22 @@ impl<'e> Builder<'e> {
         for t in a.value.split_whitespace() {
             match t.parse::<f64>() {
                 Ok(x) if x.is_finite() => v.push(x),
-                Ok(_) => return Err(self.err(a.at, el, format!("{}=\"{}\" contains {t}: not a finite number", a.name, a.value), "write finite numbers")),
-                Err(_) => return Err(self.err(a.at, el, format!("{}=\"{}\": \"{t}\" is not a number", a.name, a.value), "write numbers separated by spaces, e.g. \"0 0 1\"")),
+                Ok(_) => {
+                    return Err(self.err(
+                        a.at,
+                        el,
+                        format!("{}=\"{}\" contains {t}: not a finite number", a.name, a.value),
+                        "write finite numbers",
+                    ))
+                }
+                Err(_) => {
+                    return Err(self.err(
+                        a.at,
+                        el,
+                        format!("{}=\"{}\": \"{t}\" is not a number", a.name, a.value),
+                        "write numbers separated by spaces, e.g. \"0 0 1\"",
+                    ))
+                }
             }
         }
         Ok(v)
@@ -630,7 +724,12 @@ impl<'e> Builder<'e> {
         match a.value.as_str() {
             "true" => Ok(true),
             "false" => Ok(false),
-            _ => Err(self.err(a.at, el, format!("{}=\"{}\" is not true or false", a.name, a.value), format!("write {}=\"true\" or \"false\"", a.name))),
+            _ => Err(self.err(
+                a.at,
+                el,
+                format!("{}=\"{}\" is not true or false", a.name, a.value),
+                format!("write {}=\"true\" or \"false\"", a.name),
+            )),
         }
     }
 
@@ -656,7 +755,12 @@ impl<'e> Builder<'e> {
         const FORMS: [&str; 5] = ["quat", "axisangle", "euler", "xyaxes", "zaxis"];
         let own: Vec<&Attr> = FORMS.iter().filter_map(|f| item.el.attr(f)).collect();
         if own.len() > 1 {
-            return Err(self.err(own[1].at, el, format!("both {} and {} give the orientation", own[0].name, own[1].name), "give one of quat, axisangle, euler, xyaxes, zaxis"));
+            return Err(self.err(
+                own[1].at,
+                el,
+                format!("both {} and {} give the orientation", own[0].name, own[1].name),
+                "give one of quat, axisangle, euler, xyaxes, zaxis",
+            ));
         }
         let a = match own.first() {
             Some(a) => *a,
@@ -670,15 +774,27 @@ impl<'e> Builder<'e> {
                 let q = self.numbers(a, el, 4)?;
                 let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
                 if n < 1e-12 {
-                    return Err(self.err(a.at, el, format!("quat=\"{}\" has zero length", a.value), "give a unit quaternion w x y z, e.g. quat=\"1 0 0 0\""));
+                    return Err(self.err(
+                        a.at,
+                        el,
+                        format!("quat=\"{}\" has zero length", a.value),
+                        "give a unit quaternion w x y z, e.g. quat=\"1 0 0 0\"",
+                    ));
                 }
-                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3])).to_rotation_matrix().into_inner()
+                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]))
+                    .to_rotation_matrix()
+                    .into_inner()
             }
             "axisangle" => {
                 let v = self.numbers(a, el, 4)?;
                 let axis = Vector3::new(v[0], v[1], v[2]);
                 if axis.norm() < 1e-12 {
-                    return Err(self.err(a.at, el, format!("axisangle=\"{}\" has a zero axis", a.value), "give a nonzero axis and an angle, e.g. axisangle=\"0 0 1 90\""));
+                    return Err(self.err(
+                        a.at,
+                        el,
+                        format!("axisangle=\"{}\" has a zero axis", a.value),
+                        "give a nonzero axis and an angle, e.g. axisangle=\"0 0 1 90\"",
+                    ));
                 }
                 let angle = self.angle(v[3]);
                 let (s, c) = self.snap.sin_cos(el, angle);
@@ -707,7 +823,12 @@ impl<'e> Builder<'e> {
                 let xn = x.norm();
                 let y = if xn > 1e-12 { y - x * (x.dot(&y) / (xn * xn)) } else { y };
                 if xn < 1e-12 || y.norm() < 1e-12 {
-                    return Err(self.err(a.at, el, format!("xyaxes=\"{}\" does not give two independent axes", a.value), "give a nonzero x axis and a y axis not parallel to it"));
+                    return Err(self.err(
+                        a.at,
+                        el,
+                        format!("xyaxes=\"{}\" does not give two independent axes", a.value),
+                        "give a nonzero x axis and a y axis not parallel to it",
+                    ));
                 }
                 let (x, y) = (x / xn, y.normalize());
                 Matrix3::from_columns(&[x, y, x.cross(&y)])
@@ -716,7 +837,12 @@ impl<'e> Builder<'e> {
                 let v = self.numbers(a, el, 3)?;
                 let z = Vector3::new(v[0], v[1], v[2]);
                 if z.norm() < 1e-12 {
-                    return Err(self.err(a.at, el, format!("zaxis=\"{}\" has zero length", a.value), "give a nonzero direction"));
+                    return Err(self.err(
+                        a.at,
+                        el,
+                        format!("zaxis=\"{}\" has zero length", a.value),
+                        "give a nonzero direction",
+                    ));
                 }
                 z_to(&z)
             }
@@ -767,7 +893,8 @@ impl<'e> Builder<'e> {
             let item = self.item(act, None)?;
             let el = format!("<{}> on joint \"{joint}\"", act.tag);
             let range = self.get(item, "forcerange");
-            let limited = self.tristate(self.get(item, "forcelimited"), &el)?.unwrap_or(self.autolimits && range.is_some());
+            let limited =
+                self.tristate(self.get(item, "forcelimited"), &el)?.unwrap_or(self.autolimits && range.is_some());
             let Some(range) = range.filter(|_| limited) else { continue };
             let r = self.numbers(range, &el, 2)?;
             let gear = match self.get(item, "gear") {
@@ -794,7 +921,15 @@ impl<'e> Builder<'e> {
     /// The bodies (and geoms, for the inertia of `link`'s body) among the children of `parent`,
     /// descending into `<frame>`s. `offset` is the pose of the parent body's frame in its link
     /// frame; `frame` the pose of the current `<frame>` in the parent body's frame.
-    fn children(&mut self, parent: &'e El, link: usize, offset: Pose, frame: Pose, childclass: Option<&'e str>, world: bool) -> Result<()> {
+    fn children(
+        &mut self,
+        parent: &'e El,
+        link: usize,
+        offset: Pose,
+        frame: Pose,
+        childclass: Option<&'e str>,
+        world: bool,
+    ) -> Result<()> {
         for c in &parent.children {
             match c.tag.as_str() {
                 "body" => self.body(c, link, offset.then(&frame), childclass)?,
@@ -806,16 +941,31 @@ impl<'e> Builder<'e> {
                     let inner = c.value("childclass").or(childclass);
                     if let Some(cc) = c.attr("childclass") {
                         if !self.classes.contains_key(&cc.value) {
-                            return Err(self.err(cc.at, el, format!("childclass \"{}\" is not defined", cc.value), "define it in <default> or correct the name"));
+                            return Err(self.err(
+                                cc.at,
+                                el,
+                                format!("childclass \"{}\" is not defined", cc.value),
+                                "define it in <default> or correct the name",
+                            ));
                         }
                     }
                     self.children(c, link, offset, frame.then(&Pose::new(rot, pos)), inner, world)?;
                 }
                 "joint" | "freejoint" if world => {
-                    return Err(self.err(c.at, format!("<{}>", c.tag), "a joint directly in <worldbody>", "put joints inside the <body> they move"));
+                    return Err(self.err(
+                        c.at,
+                        format!("<{}>", c.tag),
+                        "a joint directly in <worldbody>",
+                        "put joints inside the <body> they move",
+                    ));
                 }
                 "attach" | "replicate" | "composite" | "flexcomp" => {
-                    return Err(self.err(c.at, format!("<{}>", c.tag), format!("<{}> is not supported", c.tag), "expand it into plain bodies first (MuJoCo's compiled model, mj_saveLastXML, has them)"));
+                    return Err(self.err(
+                        c.at,
+                        format!("<{}>", c.tag),
+                        format!("<{}> is not supported", c.tag),
+                        "expand it into plain bodies first (MuJoCo's compiled model, mj_saveLastXML, has them)",
+                    ));
                 }
                 _ => {}
             }
@@ -837,7 +987,12 @@ impl<'e> Builder<'e> {
         let inner = match b.attr("childclass") {
             Some(cc) => {
                 if !self.classes.contains_key(&cc.value) {
-                    return Err(self.err(cc.at, el, format!("childclass \"{}\" is not defined", cc.value), "define it in <default> (<default class=\"...\">) or correct the name"));
+                    return Err(self.err(
+                        cc.at,
+                        el,
+                        format!("childclass \"{}\" is not defined", cc.value),
+                        "define it in <default> (<default class=\"...\">) or correct the name",
+                    ));
                 }
                 Some(cc.value.as_str())
             }
@@ -866,18 +1021,25 @@ impl<'e> Builder<'e> {
         let mut link = parent_link;
         let mut prefix = to_body;
         let mut last_pos = Vector3::zeros();
-        let n = specs.len();
         let body_link_name = self.unique_link(name.clone());
-        let fixed = specs.is_empty();
-        let specs_len = n.max(1);
-        for k in 0..specs_len {
-            let last = k + 1 == specs_len;
-            let link_name = if last { body_link_name.clone() } else { self.unique_link(format!("{name}/{}", specs[k].name)) };
-            self.links.push(LinkDesc { name: link_name.clone(), mass: 0.0, com: Vector3::zeros(), inertia: Matrix3::zeros() });
+        // One step per joint, or one weld for a body without joints.
+        let steps: Vec<Option<&JointSpec>> =
+            if specs.is_empty() { vec![None] } else { specs.iter().map(Some).collect() };
+        for (k, step) in steps.iter().enumerate() {
+            let link_name = match step {
+                Some(s) if k + 1 < steps.len() => self.unique_link(format!("{name}/{}", s.name)),
+                _ => body_link_name.clone(),
+            };
+            self.links.push(LinkDesc {
+                name: link_name.clone(),
+                mass: 0.0,
+                com: Vector3::zeros(),
+                inertia: Matrix3::zeros(),
+            });
             let child = self.links.len() - 1;
             self.places.insert(format!("link \"{link_name}\""), b.at);
-            let joint = if fixed {
-                JointDesc {
+            let joint = match step {
+                None => JointDesc {
                     name: self.unique_joint(format!("{name}_weld")),
                     kind: JointKind::Fixed,
                     parent: link,
@@ -887,24 +1049,37 @@ impl<'e> Builder<'e> {
                     axis: Vector3::z(),
                     limits: Limits::default(),
                     drive: Drive::default(),
+                },
+                Some(s) => {
+                    // Origin: up to the joint's pos, then the constant −ref part of the motion.
+                    let reference = if s.slide {
+                        Pose::trans(-s.axis * s.reference)
+                    } else {
+                        let r = Rotation3::from_axis_angle(&Unit::new_unchecked(s.axis), -s.reference);
+                        Pose::new(r.into_inner(), Vector3::zeros())
+                    };
+                    let origin = prefix.then(&Pose::trans(s.pos)).then(&reference);
+                    // The next joint (or the body frame) starts from this joint's pos.
+                    prefix = Pose::trans(-s.pos);
+                    last_pos = s.pos;
+                    let kind = match (s.slide, s.limits.lower.is_some()) {
+                        (true, _) => JointKind::Prismatic,
+                        (false, true) => JointKind::Revolute,
+                        (false, false) => JointKind::Continuous,
+                    };
+                    JointDesc {
+                        name: s.name.clone(),
+                        kind,
+                        parent: link,
+                        child,
+                        rotation: origin.r,
+                        translation: origin.p,
+                        axis: s.axis,
+                        limits: s.limits,
+                        drive: s.drive,
+                    }
                 }
-            } else {
-                let s = &specs[k];
-                // Origin: up to the joint's pos, then the constant −ref part of the motion.
-                let reference = if s.slide { Pose::trans(-s.axis * s.reference) } else { Pose::new(Rotation3::from_axis_angle(&Unit::new_unchecked(s.axis), -s.reference).into_inner(), Vector3::zeros()) };
-                let origin = prefix.then(&Pose::trans(s.pos)).then(&reference);
-                last_pos = s.pos;
-                let kind = match (s.slide, s.limits.lower.is_some()) {
-                    (true, _) => JointKind::Prismatic,
-                    (false, true) => JointKind::Revolute,
-                    (false, false) => JointKind::Continuous,
-                };
-                JointDesc { name: s.name.clone(), kind, parent: link, child, rotation: origin.r, translation: origin.p, axis: s.axis, limits: s.limits, drive: s.drive }
             };
-            if !fixed {
-                self.places.insert(format!("joint \"{}\"", joint.name), b.at);
-                prefix = Pose::trans(-specs[k].pos);
-            }
             self.joints.push(joint);
             link = child;
         }
@@ -937,7 +1112,8 @@ impl<'e> Builder<'e> {
         let item = self.item(j, childclass)?;
         let name_attr = j.value("name").filter(|n| !n.is_empty());
         let shown = name_attr.map_or_else(|| format!("<joint> in body \"{body}\""), |n| format!("joint \"{n}\""));
-        let kind = if j.tag == "freejoint" { "free" } else { self.get(item, "type").map_or("hinge", |a| a.value.as_str()) };
+        let kind =
+            if j.tag == "freejoint" { "free" } else { self.get(item, "type").map_or("hinge", |a| a.value.as_str()) };
         match kind {
             "hinge" | "slide" => {}
             "free" | "ball" => {
@@ -950,7 +1126,12 @@ impl<'e> Builder<'e> {
             }
             other => {
                 let at = self.get(item, "type").map_or(j.at, |a| a.at);
-                return Err(self.err(at, shown, format!("unknown joint type \"{other}\""), "use type=\"hinge\" or \"slide\""));
+                return Err(self.err(
+                    at,
+                    shown,
+                    format!("unknown joint type \"{other}\""),
+                    "use type=\"hinge\" or \"slide\"",
+                ));
             }
         }
         let slide = is_angle_free_joint(kind);
@@ -972,7 +1153,10 @@ impl<'e> Builder<'e> {
         let pos = self.vector(item, "pos", &el, Vector3::zeros())?;
         let axis_raw = self.vector(item, "axis", &el, Vector3::z())?;
         let axis_at = self.get(item, "axis").map_or(j.at, |a| a.at);
-        let axis = self.snap.axis(self.path(axis_at), &name, [axis_raw.x, axis_raw.y, axis_raw.z]).map_err(|e| relocate(e, self.files, axis_at))?;
+        let axis = self
+            .snap
+            .axis(self.path(axis_at), &name, [axis_raw.x, axis_raw.y, axis_raw.z])
+            .map_err(|e| relocate(e, self.files, axis_at))?;
         let to_q = |b: &Self, v: f64| if slide { v } else { b.angle(v) };
         let reference = to_q(self, self.scalar(item, "ref", &el, 0.0)?);
         let range = self.get(item, "range");
@@ -980,17 +1164,28 @@ impl<'e> Builder<'e> {
         let mut limits = Limits::default();
         if limited {
             let Some(range) = range else {
-                return Err(self.err(j.at, el, "limited=\"true\" without a range", "give range=\"lower upper\" or remove limited"));
+                return Err(self.err(
+                    j.at,
+                    el,
+                    "limited=\"true\" without a range",
+                    "give range=\"lower upper\" or remove limited",
+                ));
             };
             let r = self.numbers(range, &el, 2)?;
             if r[0] >= r[1] {
-                return Err(self.err(range.at, el, format!("range=\"{}\": the lower limit is not below the upper", range.value), "give range=\"lower upper\" with lower < upper"));
+                return Err(self.err(
+                    range.at,
+                    el,
+                    format!("range=\"{}\": the lower limit is not below the upper", range.value),
+                    "give range=\"lower upper\" with lower < upper",
+                ));
             }
             limits.lower = Some(to_q(self, r[0]));
             limits.upper = Some(to_q(self, r[1]));
         }
         let frc = self.get(item, "actuatorfrcrange");
-        let frc_limited = self.tristate(self.get(item, "actuatorfrclimited"), &el)?.unwrap_or(self.autolimits && frc.is_some());
+        let frc_limited =
+            self.tristate(self.get(item, "actuatorfrclimited"), &el)?.unwrap_or(self.autolimits && frc.is_some());
         limits.effort = match frc.filter(|_| frc_limited) {
             Some(a) => {
                 let r = self.numbers(a, &el, 2)?;
@@ -999,11 +1194,18 @@ impl<'e> Builder<'e> {
             None => self.actuator_effort.get(&name).copied().filter(|v| *v > 0.0),
         };
         let mut drive = Drive::default();
-        for (attr, slot) in [("armature", &mut drive.armature), ("damping", &mut drive.viscous), ("frictionloss", &mut drive.coulomb)] {
+        for (attr, slot) in
+            [("armature", &mut drive.armature), ("damping", &mut drive.viscous), ("frictionloss", &mut drive.coulomb)]
+        {
             if let Some(a) = self.get(item, attr) {
                 let v = self.number(a, &el)?;
                 if v < 0.0 {
-                    return Err(self.err(a.at, el, format!("{attr}=\"{}\" is negative", a.value), format!("give {attr} >= 0")));
+                    return Err(self.err(
+                        a.at,
+                        el,
+                        format!("{attr}=\"{}\" is negative", a.value),
+                        format!("give {attr} >= 0"),
+                    ));
                 }
                 *slot = v;
             }
@@ -1018,7 +1220,12 @@ impl<'e> Builder<'e> {
 
     /// Mass, centre of mass and inertia about it (body-frame axes) of a body: its `<inertial>`,
     /// or its geoms as `inertiafromgeom` says.
-    fn inertia(&mut self, b: &'e El, childclass: Option<&'e str>, el: &str) -> Result<(f64, Vector3<f64>, Matrix3<f64>)> {
+    fn inertia(
+        &mut self,
+        b: &'e El,
+        childclass: Option<&'e str>,
+        el: &str,
+    ) -> Result<(f64, Vector3<f64>, Matrix3<f64>)> {
         let inertials: Vec<&El> = b.elements("inertial").collect();
         if inertials.len() > 1 {
             return Err(self.err(inertials[1].at, format!("{el} <inertial>"), "more than one <inertial>", "keep one"));
@@ -1032,7 +1239,16 @@ impl<'e> Builder<'e> {
             let i = inertials[0];
             let iel = format!("{el} <inertial>");
             let own = Item { el: i, class: "main" };
-            let need = |name: &str| i.attr(name).ok_or_else(|| self.err(i.at, iel.clone(), format!("<inertial> has no {name} attribute"), "an <inertial> needs pos, mass and diaginertia (or fullinertia)"));
+            let need = |name: &str| {
+                i.attr(name).ok_or_else(|| {
+                    self.err(
+                        i.at,
+                        iel.clone(),
+                        format!("<inertial> has no {name} attribute"),
+                        "an <inertial> needs pos, mass and diaginertia (or fullinertia)",
+                    )
+                })
+            };
             let pos = Vector3::from_column_slice(&self.numbers(need("pos")?, &iel, 3)?);
             let mass = self.number(need("mass")?, &iel)?;
             let inertia = match (i.attr("diaginertia"), i.attr("fullinertia")) {
@@ -1069,7 +1285,14 @@ impl<'e> Builder<'e> {
 
     /// The geoms of a body (inside its frames too): (mass, centre, inertia about the centre in
     /// body axes).
-    fn geoms(&mut self, parent: &'e El, childclass: Option<&'e str>, frame: Pose, el: &str, out: &mut Vec<(f64, Vector3<f64>, Matrix3<f64>)>) -> Result<()> {
+    fn geoms(
+        &mut self,
+        parent: &'e El,
+        childclass: Option<&'e str>,
+        frame: Pose,
+        el: &str,
+        out: &mut Vec<(f64, Vector3<f64>, Matrix3<f64>)>,
+    ) -> Result<()> {
         for g in &parent.children {
             if g.tag == "frame" {
                 let item = self.item(g, childclass)?;
@@ -1106,7 +1329,12 @@ impl<'e> Builder<'e> {
             }
             if let Some(s) = self.get(item, "shellinertia") {
                 if s.value == "true" {
-                    return Err(self.err(s.at, gel, "shellinertia is not supported", "give the body an <inertial> instead"));
+                    return Err(self.err(
+                        s.at,
+                        gel,
+                        "shellinertia is not supported",
+                        "give the body an <inertial> instead",
+                    ));
                 }
             }
             let fromto = match self.get(item, "fromto") {
@@ -1130,12 +1358,26 @@ impl<'e> Builder<'e> {
                 }
                 (other, _) => {
                     let at = self.get(item, "type").map_or(g.at, |a| a.at);
-                    return Err(self.err(at, gel, format!("unknown geom type \"{other}\""), "use sphere, capsule, cylinder, ellipsoid, box or mesh"));
+                    return Err(self.err(
+                        at,
+                        gel,
+                        format!("unknown geom type \"{other}\""),
+                        "use sphere, capsule, cylinder, ellipsoid, box or mesh",
+                    ));
                 }
             };
             if size.len() < need {
                 let at = size_attr.map_or(g.at, |a| a.at);
-                return Err(self.err(at, gel, format!("a {kind} geom needs {need} size number{} here, found {}", if need == 1 { "" } else { "s" }, size.len()), "give its size (half-sizes and radii in m, as MuJoCo's size attribute)"));
+                return Err(self.err(
+                    at,
+                    gel,
+                    format!(
+                        "a {kind} geom needs {need} size number{} here, found {}",
+                        if need == 1 { "" } else { "s" },
+                        size.len()
+                    ),
+                    "give its size (half-sizes and radii in m, as MuJoCo's size attribute)",
+                ));
             }
             if let Some(bad) = size.iter().take(need).find(|s| **s <= 0.0) {
                 let at = size_attr.map_or(g.at, |a| a.at);
@@ -1261,7 +1503,12 @@ mod tests {
 
     #[test]
     fn z_to_maps_z_onto_the_direction() {
-        for v in [Vector3::new(1.0, 2.0, 3.0), Vector3::new(0.0, 0.0, -2.0), Vector3::new(0.0, 0.0, 5.0), Vector3::new(-1.0, 0.0, 0.0)] {
+        for v in [
+            Vector3::new(1.0, 2.0, 3.0),
+            Vector3::new(0.0, 0.0, -2.0),
+            Vector3::new(0.0, 0.0, 5.0),
+            Vector3::new(-1.0, 0.0, 0.0),
+        ] {
             let r = z_to(&v);
             assert!((r * Vector3::z() - v.normalize()).norm() < 1e-12);
             assert!((r.determinant() - 1.0).abs() < 1e-12);
