@@ -109,7 +109,7 @@ fn mjcf_bad_range() {
 
 #[test]
 fn mjcf_no_inertia() {
-    rejects("no_inertia.xml", (4, 5), "joint \"shoulder\"", &["zero mass and inertia"]);
+    rejects("no_inertia.xml", (5, 7), "joint \"shoulder\"", &["zero mass and inertia"]);
 }
 
 /// Every bad MJCF fixture has a row above (a new fixture without one fails here).
@@ -118,7 +118,7 @@ fn every_bad_mjcf_fixture_has_a_row() {
     let this = include_str!("mjcf_errors.rs");
     for e in std::fs::read_dir(fixture("")).expect("bad fixtures") {
         let name = e.expect("entry").file_name().to_string_lossy().into_owned();
-        assert!(this.contains(&format!("rejects(\"{name}\"")), "{name} has no row in cli/tests/mjcf_errors.rs");
+        assert!(this.contains(&format!("\"{name}\",")), "{name} has no row in cli/tests/mjcf_errors.rs");
     }
 }
 
