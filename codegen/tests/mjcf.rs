@@ -404,3 +404,11 @@ fn mjcf_and_urdf_arms_compared() {
     let (ma, mb, dm, dg) = rows[1];
     assert!((ma - 16.9949).abs() < 1e-9 && (mb - 16.9939).abs() < 1e-9 && dm > 0.1 && dg > 0.1, "{rows:?}");
 }
+
+#[test]
+fn files_lists_the_model_and_its_includes() {
+    let files = mjcf::files(&fixture("include.xml"), &LoadOptions::default()).unwrap();
+    let names: Vec<String> = files.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, ["include.xml", "defaults.xml", "forearm.xml", "hand.xml"]);
+    assert!(files.iter().all(|p| p.is_file()), "{files:?}");
+}

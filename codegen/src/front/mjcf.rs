@@ -119,6 +119,17 @@ pub fn parse_with(path: &Path, text: &str, opts: &LoadOptions) -> Result<Descrip
     Ok(desc)
 }
 
+/// Every file a model at `path` reads: the model and, in the order met, the files its
+/// `<include>`s name (directly or through other includes). For build scripts, which print a
+/// `cargo:rerun-if-changed` line for each input.
+pub fn files(path: &Path, opts: &LoadOptions) -> Result<Vec<PathBuf>> {
+    let text = crate::front::read_input_limited(path, "robot file", opts.max_input_bytes)?;
+    let mut loader = Loader { opts, files: Vec::new(), used: text.len() as u64, stack: Vec::new() };
+    loader.files.push(Source { path: path.to_path_buf(), text });
+    loader.load(0, 0, 1)?;
+    Ok(loader.files.into_iter().map(|f| f.path).collect())
+}
+
 /// An error about an element found at `at`: its file and position (the description checks name
 /// the model file; an element may sit in an included one).
 fn relocate(e: Error, files: &[Source], at: Pos) -> Error {
