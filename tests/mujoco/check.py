@@ -11,8 +11,8 @@ and per state:
   M <nv*nv, row-major>   mj_fullM after mj_forward: the joint-space inertia, armature included
   bias <nv>              qfrc_bias after mj_forward: C(q, qdot) qdot + G(q)
   gravity <nv>           qfrc_bias with qvel = 0: G(q)
-  id <nv>                qfrc_inverse of mj_inverse with constraints and passive forces
-                         (damping, frictionloss, springs) disabled: M qddot + C qdot + G, with M
+  id <nv>                qfrc_inverse of mj_inverse with constraints (so frictionloss and
+                         limits), springs and dampers disabled: M qddot + C qdot + G, with M
                          including the armature
 Exits 2 with a message when the model has a joint that is not a hinge or slide.
 """
