@@ -550,6 +550,7 @@ impl<'e> Builder<'e> {
             gravity,
             warnings: std::mem::take(&mut self.warnings),
             snapped: std::mem::take(&mut self.snap.record),
+            drive_source: None,
         })
     }
 
