@@ -284,7 +284,7 @@ struct TableCtx {
     name: String,
     doc: Vec<String>,
     len: String,
-    values: Vec<String>,
+    lines: Vec<String>,
 }
 
 fn real_type(p: Precision) -> &'static str {
@@ -338,7 +338,7 @@ pub fn emit_with(unit: &Unit, options: &COptions, limits: SplitLimits) -> Result
             name: t.name.clone(),
             doc: t.doc.iter().map(|l| super::names::comment_text(l)).collect(),
             len: t.dims.iter().map(|d| format!("{upper}_{d}")).collect::<Vec<_>>().join(" * "),
-            values: t.values.iter().map(|&v| c_literal(v, options.precision)).collect(),
+            lines: super::wrap_list(&t.values.iter().map(|&v| c_literal(v, options.precision)).collect::<Vec<_>>(), 96),
         })
         .collect();
     ctx.insert("tables", &tables);

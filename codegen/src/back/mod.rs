@@ -62,6 +62,27 @@ pub struct Table {
     pub values: Vec<f64>,
 }
 
+/// `items` as lines of at most about `width` characters, each item followed by a comma (table
+/// initializers: thousands of entries stay a few hundred lines).
+pub fn wrap_list(items: &[String], width: usize) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut line = String::new();
+    for it in items {
+        if !line.is_empty() && line.len() + it.len() + 2 > width {
+            lines.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(it);
+        line.push(',');
+    }
+    if !line.is_empty() {
+        lines.push(line);
+    }
+    lines
+}
+
 /// One-line operation summary used in comments.
 pub fn ops_comment(c: &OpCount) -> String {
     let tanh = if c.tanh > 0 { format!(", {} tanh", c.tanh) } else { String::new() };

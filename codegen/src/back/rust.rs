@@ -412,6 +412,38 @@ fn splice_bodies(formatted: &str, bodies: &[Vec<String>]) -> String {
     out
 }
 
+/// Replaces every `= armgen_table!(k);` line end by the array of table `k`, a few values per line.
+fn splice_tables(formatted: &str, tables: &[Vec<String>]) -> String {
+    let mut out = String::with_capacity(formatted.len());
+    for line in formatted.lines() {
+        let spliced = line.trim_end().strip_suffix(");").and_then(|head| {
+            let (before, k) = head.rsplit_once("= armgen_table!(")?;
+            let k: usize = k.parse().ok()?;
+            Some((before, k))
+        });
+        match spliced {
+            Some((before, k)) if k < tables.len() => {
+                let indent = &line[..line.len() - line.trim_start().len()];
+                out.push_str(before);
+                out.push_str("= [\n");
+                for l in &tables[k] {
+                    out.push_str(indent);
+                    out.push_str("    ");
+                    out.push_str(l);
+                    out.push('\n');
+                }
+                out.push_str(indent);
+                out.push_str("];\n");
+            }
+            _ => {
+                out.push_str(line);
+                out.push('\n');
+            }
+        }
+    }
+    out
+}
+
 /// Prints `<name>.rs`; returns `(file name, contents)`.
 pub fn emit(unit: &Unit, options: &RustOptions) -> Result<Vec<(String, String)>> {
     emit_with(unit, options, false)
@@ -490,15 +522,12 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
             .join(" * ")
             .parse()
             .map_err(|e| Error::Backend { backend: "Rust", message: format!("bad table size: {e}") })?;
-        let text: Vec<String> = t.values.iter().map(|&v| super::float_literal(v, options.precision)).collect();
-        let values: TokenStream = text
-            .join(", ")
-            .parse()
-            .map_err(|e| Error::Backend { backend: "Rust", message: format!("bad table literal: {e}") })?;
+        // The values are spliced in after formatting ([`splice_tables`]), a few per line.
+        let k = Literal::usize_unsuffixed(tables.len());
         let docs: Vec<String> = t.doc.iter().map(|l| format!(" {}", names::comment_text(l))).collect();
         tables.push(quote! {
             #(#[doc = #docs])*
-            pub const #id: [#real; #dims] = [#values];
+            pub const #id: [#real; #dims] = armgen_table!(#k);
         });
     }
     let mod_doc = format!(" {}", unit.title);
@@ -534,6 +563,17 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
         let file: syn::File = syn::parse2(tokens).map_err(bad)?;
         splice_bodies(&prettyplease::unparse(&file), &bodies)
     };
+    let table_lines: Vec<Vec<String>> = unit
+        .tables
+        .iter()
+        .map(|t| {
+            super::wrap_list(
+                &t.values.iter().map(|&v| super::float_literal(v, options.precision)).collect::<Vec<_>>(),
+                88,
+            )
+        })
+        .collect();
+    let body = splice_tables(&body, &table_lines);
     let text = format!("// {}\n// Do not edit: regenerate with armgen instead.\n\n{body}", unit.banner);
     Ok(vec![(format!("{}.rs", unit.name), text)])
 }

@@ -282,7 +282,13 @@ pub fn drive_torque<S: Scalar>(model: &Model, params: &Params<S>, qd: &[S], qdd:
 
 /// Inverse dynamics with the drive train, on the model's parameters: [`rnea`] plus
 /// [`drive_torque`] (armature and friction), what a model-based controller compensates.
-pub fn inverse_dynamics<S: Scalar>(model: &Model, jt: &[JointTrig<S>], qd: &[S], qdd: &[S], with_gravity: bool) -> Vec<S> {
+pub fn inverse_dynamics<S: Scalar>(
+    model: &Model,
+    jt: &[JointTrig<S>],
+    qd: &[S],
+    qdd: &[S],
+    with_gravity: bool,
+) -> Vec<S> {
     let params = Params::folded(model, &jt[0].q);
     let drive = drive_torque(model, &params, qd, qdd);
     rnea_with(model, &params, jt, qd, qdd, with_gravity).into_iter().zip(drive).map(|(r, d)| r + d).collect()
