@@ -73,9 +73,12 @@ struct MuJoCo {
 }
 
 fn mujoco(model: &Path, states: &[State]) -> MuJoCo {
+    // One file per call: the tests run in parallel threads on the same models.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let file = std::env::temp_dir().join(format!(
-        "armgen-mujoco-{}-{}.txt",
+        "armgen-mujoco-{}-{}-{}.txt",
         std::process::id(),
+        CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         model.file_stem().and_then(|s| s.to_str()).unwrap_or("model")
     ));
     let text: String = states
@@ -293,7 +296,6 @@ fn armgen_check_passes_on_every_mjcf_fixture() {
 /// M (which includes it), and the inverse dynamics at zero velocity (where no friction model
 /// acts): M(q) q̈ + G(q) with the armature in M.
 #[test]
-#[ignore = "enable when the generated functions and the reference include the armature (drive-train integration)"]
 fn armature_in_generated_functions() {
     for (k, path) in fixtures().iter().enumerate() {
         let desc = load(path);

@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
-# Coverage-guided fuzzing of the URDF and DH front ends and the controller-spec parser: libFuzzer (libfuzzer-sys) built on
+# Coverage-guided fuzzing of the URDF, DH and MJCF front ends and the controller-spec parser: libFuzzer (libfuzzer-sys) built on
 # STABLE Rust with the SanitizerCoverage flags that cargo-fuzz passes (cargo-fuzz itself is only
 # a wrapper; what needs nightly is -Zsanitizer=address, which safe Rust code does not need).
-# FUZZ_SECONDS per target (default 60). Properties: no panic (a panic aborts = crash), no hang
+# FUZZ_SECONDS per target (default 45). Properties: no panic (a panic aborts = crash), no hang
 # (-timeout), bounded memory (-rss_limit_mb). A crash fails the step and prints
 # the input; add it to codegen/fuzz/regressions/<target>/ (tests/fuzz_regressions.rs replays it).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-secs=${FUZZ_SECONDS:-60}
+secs=${FUZZ_SECONDS:-45}
 fuzz=codegen/fuzz
 triple=$(rustc -vV | sed -n 's/^host: //p')
 export CARGO_TARGET_DIR="$PWD/target/fuzz"
@@ -20,10 +20,11 @@ cargo build --release --quiet --manifest-path "$fuzz/Cargo.toml" --target "$trip
 echo "fuzzers built in $(( $(date +%s) - t0 )) s"
 bin="$CARGO_TARGET_DIR/$triple/release"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
-for t in urdf dh control; do
+for t in urdf dh control mjcf; do
   mkdir -p "$work/$t" "$work/$t-artifacts"
   # Seeds: the bundled robots, the bad-input fixtures, the fuzz corpus and past crashes.
   seeds=(urdf codegen/tests/fixtures/bad "$fuzz/corpus/$t" "$fuzz/regressions/$t")
+  [ "$t" = mjcf ] && seeds+=(mjcf codegen/tests/fixtures/mjcf)
   dict=(); [ -f "$fuzz/$t.dict" ] && dict=(-dict="$fuzz/$t.dict")
   if ! "$bin/$t" "$work/$t" "${seeds[@]}" "${dict[@]}" -max_total_time="$secs" -timeout=5 \
       -rss_limit_mb=2048 -artifact_prefix="$work/$t-artifacts/" -print_final_stats=1 \

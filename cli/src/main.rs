@@ -262,7 +262,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             config.precision(parse_precision(&precision)?);
             let chosen =
                 if no_controller { None } else { select_controller(&mut config, &robot, controller.as_deref()) };
-            let output = config.generate()?;
+            let mut output = config.generate()?;
+            // The parameter table for scripts (identification), beside the code that holds it.
+            let json = output.params.to_json(&output.robot.desc.name);
+            output.files.insert(
+                0,
+                armgen::generate::File { name: format!("{}_params.json", output.unit.name), contents: json },
+            );
             if let Some(line) = chosen {
                 println!("{line}");
             }

@@ -193,10 +193,7 @@ impl Config {
                 )
             })?,
         };
-        let mut output = self.generate()?;
-        // The parameter table is in the generated module (PARAMS, BASE_PARAMS, BASE_MAP); its
-        // JSON copy is for scripts run on `armgen generate` output, not for a build.
-        output.files.retain(|f| !f.name.ends_with("_params.json"));
+        let output = self.generate()?;
         // Anything else the generator read (none today; e.g. included files later).
         for p in &output.inputs {
             if !inputs.contains(p) {

@@ -316,8 +316,9 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         min_eig_ratio = if (lo / hi).is_nan() { f64::NAN } else { min_eig_ratio.min(lo / hi) };
         let cc = DMatrix::from_row_slice(n, n, c);
         let mut sum = &mm * &vqdd + &cc * &vqd;
+        let tau_f = &out.call(ffr, &[&qd])[0];
         for i in 0..n {
-            sum[i] += g[i];
+            sum[i] += g[i] + tau_f[i];
         }
         acc[6].add(sum.as_slice(), tau);
         let fd_on_generated = reference.forward_dynamics(&vq, &vqd, &DVector::from_vec(tau.clone()));
@@ -384,7 +385,7 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         REFERENCE_ROWS.iter().zip(&acc).map(|((_, label), e)| Row::new(label, e, TOL_DIRECT)).collect();
     rows.extend([
         Row::new("M symmetric", &acc[5], TOL_DIRECT),
-        Row::new("ID = M qdd + C qd + G", &acc[6], TOL_DIRECT),
+        Row::new("ID = M qdd + C qd + G + tau_f", &acc[6], TOL_DIRECT),
         Row::new("FD vs reference ABA on generated tau", &acc[7], TOL_DIRECT),
         Row::new("Mdot = C + C^T (finite differences)", &acc[8], TOL_FINITE_DIFF),
         Row::new("G = grad V (finite differences)", &acc[9], TOL_FINITE_DIFF),

@@ -393,7 +393,10 @@ impl Config {
             ));
         }
         let name = names::snake(self.name.as_deref().unwrap_or(&desc.name));
-        let source = names::file_label(&desc.source);
+        let source = match &desc.drive_source {
+            Some(d) => format!("{} and the drive file {}", names::file_label(&desc.source), names::file_label(d)),
+            None => names::file_label(&desc.source),
+        };
         let regressor = regressor_function(model);
         let params = crate::params::base_parameters(model, &regressor);
         let base_regressor = base_regressor_function(model, &params.base);
@@ -487,7 +490,7 @@ impl Config {
             }
         };
         let rust_options = RustOptions { precision: self.precision, runtime_path: self.runtime_path.clone() };
-        let mut files = vec![File { name: format!("{name}_params.json"), contents: params.to_json(&desc.name) }];
+        let mut files = Vec::new();
         for lang in &self.langs {
             let printed = match lang {
                 Lang::C => back::c::emit(&unit, &COptions { precision: self.precision })?,
@@ -503,6 +506,16 @@ impl Config {
             }
         }
         let mut inputs = self.inputs();
+        // An MJCF file's <include>d files are inputs too (build.rs reruns when one changes).
+        if let Robot::File(path) = &self.robot {
+            if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("xml")) {
+                // (a URDF saved as .xml is no MJCF: files() refuses it, and it has no includes)
+                if let Ok(files) = crate::front::mjcf::files(path, &self.load) {
+                    let new: Vec<PathBuf> = files.into_iter().skip(1).filter(|f| !inputs.contains(f)).collect();
+                    inputs.extend(new);
+                }
+            }
+        }
         if let Robot::Description(_) = self.robot {
             inputs.retain(|p| p != &desc.source);
         }

@@ -265,6 +265,21 @@ impl Parameters {
             "standard": standard,
             "base": base,
         });
-        serde_json::to_string_pretty(&doc).expect("JSON of numbers and strings") + "\n"
+        // Names from the robot file may hold any character: everything outside printable ASCII is
+        // written as a \u escape (valid JSON, and no bidi or invisible character in the file).
+        let text = serde_json::to_string_pretty(&doc).expect("JSON of numbers and strings");
+        let mut out = String::with_capacity(text.len() + 1);
+        for c in text.chars() {
+            if c == '\n' || (' '..='~').contains(&c) {
+                out.push(c);
+            } else {
+                let mut units = [0u16; 2];
+                for u in c.encode_utf16(&mut units) {
+                    out.push_str(&format!("\\u{:04x}", u));
+                }
+            }
+        }
+        out.push('\n');
+        out
     }
 }

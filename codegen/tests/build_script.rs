@@ -71,7 +71,8 @@ fn prints_rerun_if_changed_for_every_input_and_writes_the_rust_module() {
     assert_eq!(names, ["planar2.rs"], "nothing else (no temporary file) is left in OUT_DIR");
     // The same bytes as the library's generator with the same options.
     let direct = Config::new(&robot).generate().unwrap();
-    assert_eq!(std::fs::read_to_string(&rs).unwrap(), direct.files[0].contents);
+    let direct_rs = direct.files.iter().find(|f| f.name == "planar2.rs").unwrap();
+    assert_eq!(std::fs::read_to_string(&rs).unwrap(), direct_rs.contents);
 }
 
 #[test]

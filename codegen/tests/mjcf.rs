@@ -346,7 +346,8 @@ fn fuzz_seeds_and_findings_do_not_panic() {
 }
 
 /// The MJCF and URDF descriptions of the arms bundled in both forms (the README's comparison):
-/// moving mass, drive train, effort limits, and how far M and G are apart on random states.
+/// moving mass, drive train, effort limits, and how far the rigid-body M and G are apart on random
+/// states.
 /// Run with `--nocapture` for the table; the assertions pin the numbers the README states.
 #[test]
 fn mjcf_and_urdf_arms_compared() {
@@ -358,7 +359,14 @@ fn mjcf_and_urdf_arms_compared() {
     let mut rows = Vec::new();
     for (mj, ur) in [("panda.xml", "panda.urdf"), ("ur5e.xml", "ur5.urdf")] {
         let (a, b) = (load(&arm(mj)), load(&urdf(ur)));
-        let (ra, rb) = (Reference::new(&a.to_reference()).unwrap(), Reference::new(&b.to_reference()).unwrap());
+        // The rigid bodies are compared: the drive trains (armature) are listed separately below.
+        let rigid = |d: &Description| {
+            let mut r = Reference::new(&d.to_reference()).unwrap();
+            let n = r.dof();
+            r.set_drives(&vec![Default::default(); n]);
+            r
+        };
+        let (ra, rb) = (rigid(&a), rigid(&b));
         assert_eq!(ra.dof(), rb.dof());
         let n = ra.dof();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
