@@ -58,6 +58,10 @@ enum Command {
         /// than the square of the DOF).
         #[arg(long, value_name = "N", default_value_t = armgen::front::DEFAULT_MAX_DOF)]
         max_dof: usize,
+        /// Links that get task-space functions (pose, Jacobian, Jdot qd), comma-separated
+        /// (default: every leaf link of the tree).
+        #[arg(long, value_name = "LINK,LINK", value_delimiter = ',')]
+        frames: Vec<String>,
     },
     /// Regenerate every robot of a bundle manifest (e.g. generated/bundled.toml).
     Bundle {
@@ -83,6 +87,10 @@ enum Command {
         /// than the square of the DOF).
         #[arg(long, value_name = "N", default_value_t = armgen::front::DEFAULT_MAX_DOF)]
         max_dof: usize,
+        /// Links that get task-space functions (pose, Jacobian, Jdot qd), comma-separated
+        /// (default: every leaf link of the tree).
+        #[arg(long, value_name = "LINK,LINK", value_delimiter = ',')]
+        frames: Vec<String>,
     },
     /// Validate the generated expressions against the independent numeric reference.
     Check {
@@ -115,6 +123,10 @@ enum Command {
         /// than the square of the DOF).
         #[arg(long, value_name = "N", default_value_t = armgen::front::DEFAULT_MAX_DOF)]
         max_dof: usize,
+        /// Links that get task-space functions (pose, Jacobian, Jdot qd), comma-separated
+        /// (default: every leaf link of the tree).
+        #[arg(long, value_name = "LINK,LINK", value_delimiter = ',')]
+        frames: Vec<String>,
     },
     #[cfg(feature = "simulate")]
     /// Simulate the generated controllers of the bundled sagittarius arm in closed loop with the
@@ -181,9 +193,12 @@ fn parse_precision(s: &str) -> anyhow::Result<Precision> {
 }
 
 /// The `Config` every command starts from: the robot, C and Rust, the loading options.
-fn base_config(robot: &Path, exact: bool, max_dof: usize) -> Config {
+fn base_config(robot: &Path, exact: bool, max_dof: usize, frames: &[String]) -> Config {
     let mut config = Config::new(robot);
     config.exact(exact).max_dof(max_dof).langs(&[Lang::C, Lang::Rust]);
+    if !frames.is_empty() {
+        config.frames(frames);
+    }
     config
 }
 
@@ -218,9 +233,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             no_controller,
             exact,
             max_dof,
+            frames,
         } => {
             let t0 = std::time::Instant::now();
-            let mut config = base_config(&robot, exact, max_dof);
+            let mut config = base_config(&robot, exact, max_dof, &frames);
             if let Some(n) = &name {
                 config.name(n);
             }
@@ -284,8 +300,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Stats { robot, controller, json, exact, max_dof } => {
-            let mut config = base_config(&robot, exact, max_dof);
+        Command::Stats { robot, controller, json, exact, max_dof, frames } => {
+            let mut config = base_config(&robot, exact, max_dof, &frames);
             if let Some(spec) = &controller {
                 config.controller(spec);
             }
@@ -299,8 +315,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Check { robot, states, gravity, controller, cc, no_c, exact, max_dof } => {
-            let mut config = base_config(&robot, exact, max_dof);
+        Command::Check { robot, states, gravity, controller, cc, no_c, exact, max_dof, frames } => {
+            let mut config = base_config(&robot, exact, max_dof, &frames);
             if let Some(g) = &gravity {
                 config.gravity(parse_gravity(g)?);
             }

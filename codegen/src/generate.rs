@@ -67,6 +67,7 @@ pub struct Config {
     runtime_path: Option<String>,
     pub(crate) out_dir: Option<PathBuf>,
     load: LoadOptions,
+    frames: Option<Vec<String>>,
 }
 
 /// Where the robot comes from.
@@ -184,6 +185,7 @@ impl Config {
             runtime_path: None,
             out_dir: None,
             load: LoadOptions::default(),
+            frames: None,
         }
     }
 
@@ -255,6 +257,14 @@ impl Config {
     /// a warning says what was snapped).
     pub fn exact(&mut self, exact: bool) -> &mut Self {
         self.load.exact = exact;
+        self
+    }
+
+    /// The links that get task-space functions (pose, Jacobian, J̇ q̇; see
+    /// [`crate::derive::task`]), in this order; default: every leaf link. A name that is not a
+    /// link of the robot is an error listing the links.
+    pub fn frames<S: AsRef<str>>(&mut self, links: &[S]) -> &mut Self {
+        self.frames = Some(links.iter().map(|l| l.as_ref().to_string()).collect());
         self
     }
 
@@ -348,6 +358,9 @@ impl Config {
         let desc = &robot.desc;
         let name = names::snake(self.name.as_deref().unwrap_or(&desc.name));
         let source = names::file_label(&desc.source);
+        let frames = crate::derive::task::select_frames(model, self.frames.as_deref())?;
+        let mut functions = dynamics_functions(model);
+        functions.extend(crate::derive::task::task_functions(model, &frames));
         let unit = Unit {
             name: name.clone(),
             title: names::comment_text(&format!("Rigid-body dynamics of \"{}\" ({} DOF).", desc.name, model.dof())),
@@ -357,7 +370,8 @@ impl Config {
                 [model.gravity[0], model.gravity[1], model.gravity[2]],
             )),
             joints: model.joint_names(),
-            functions: dynamics_functions(model),
+            frames,
+            functions,
         };
         let mut warnings = desc.warnings.clone();
         let control = match &design {

@@ -109,6 +109,24 @@ impl Body {
     }
 }
 
+/// Where one link of the description sits: its frame in the frame of the body it is welded to
+/// (or of the fixed root), after the frame pass. Every link has one, including links merged into
+/// a body by fixed joints and links fixed to the root; they are the frames of the task-space
+/// functions ([`crate::derive::task`]).
+#[derive(Clone, Debug)]
+pub struct LinkPlacement {
+    /// Link name, as written in the description.
+    pub name: String,
+    /// The body the link moves with (`None`: welded to the fixed root link).
+    pub body: Option<usize>,
+    /// The link frame's axes in body (or root) coordinates (columns).
+    pub rot: [[f64; 3]; 3],
+    /// The link frame's origin in body (or root) coordinates (m).
+    pub pos: [f64; 3],
+    /// True when no joint has this link as its parent (an end effector).
+    pub leaf: bool,
+}
+
 /// The model the algorithms are traced on.
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -118,6 +136,8 @@ pub struct Model {
     pub gravity: [f64; 3],
     /// Bodies in joint order; a parent always precedes its children.
     pub bodies: Vec<Body>,
+    /// Every link's placement, in depth-first order from the root (the root link first).
+    pub links: Vec<LinkPlacement>,
 }
 
 impl Model {
@@ -132,6 +152,10 @@ impl Model {
     /// `parent(i)` for the tree-sparse algorithms.
     pub fn parent(&self, i: usize) -> Option<usize> {
         self.bodies[i].parent
+    }
+    /// The placement of the link named `name`.
+    pub fn link(&self, name: &str) -> Option<&LinkPlacement> {
+        self.links.iter().find(|l| l.name == name)
     }
 }
 
@@ -224,7 +248,7 @@ fn from_arr3(m: &[[f64; 3]; 3]) -> Matrix3<f64> {
 /// The origin acceleration `a_p + W_p pos` and the wrench transfer `pos × f` then cost two
 /// products per component pair instead of three. Sines and cosines of the folded angles are
 /// computed once per joint (`q + offset`); the inertias are re-expressed in the new frames.
-fn optimise_frames(bodies: &mut [Body], inertias: &mut [Inertia]) {
+fn optimise_frames(bodies: &mut [Body], inertias: &mut [Inertia], links: &mut [LinkPlacement]) {
     let n = bodies.len();
     for i in 0..n {
         // 1. Fold the z rotation on the joint side into the joint angle (revolute only).
@@ -250,7 +274,7 @@ fn optimise_frames(bodies: &mut [Body], inertias: &mut [Inertia]) {
             // instead (h = (h_x, 0, h_z): the force W h needs one column of W, not two).
             let h = inertias[i].h;
             if bodies[i].motion == Motion::Revolute && h.x.hypot(h.y) > 1e-12 * h.norm() {
-                move_frame(bodies, inertias, i, f64::atan2(h.y, h.x), 0.0);
+                move_frame(bodies, inertias, links, i, f64::atan2(h.y, h.x), 0.0);
             }
             continue;
         };
@@ -278,20 +302,33 @@ fn optimise_frames(bodies: &mut [Body], inertias: &mut [Inertia]) {
             (f64::atan2(x.y, x.x), if self_slide { s } else { 0.0 }, t)
         };
         if beta != 0.0 || delta != 0.0 {
-            move_frame(bodies, inertias, i, beta, delta);
+            move_frame(bodies, inertias, links, i, beta, delta);
         }
         if t.abs() > 1e-13 * (1.0 + p.norm()) {
-            move_frame(bodies, inertias, c, 0.0, t);
+            move_frame(bodies, inertias, links, c, 0.0, t);
         }
     }
 }
 
 /// Re-expresses body `i` in the frame `B · Tz(δ) · Rz(β)`: its joint origin (and, for prismatic
 /// joints, its joint rotation; for revolute joints, its angle offset), its inertia, and its
-/// children's joint transforms.
-fn move_frame(bodies: &mut [Body], inertias: &mut [Inertia], i: usize, beta: f64, delta: f64) {
+/// children's joint transforms, and the placements of the links welded to it.
+fn move_frame(
+    bodies: &mut [Body],
+    inertias: &mut [Inertia],
+    links: &mut [LinkPlacement],
+    i: usize,
+    beta: f64,
+    delta: f64,
+) {
     let r = rz(beta);
     let shift = Vector3::new(0.0, 0.0, delta);
+    for l in links.iter_mut().filter(|l| l.body == Some(i)) {
+        let lr = r.transpose() * from_arr3(&l.rot);
+        let lp = r.transpose() * (Vector3::from(l.pos) - shift);
+        l.rot = to_arr3(&lr);
+        l.pos = [lp.x, lp.y, lp.z];
+    }
     {
         let b = &mut bodies[i];
         let rot = from_arr3(&b.rot);
@@ -475,6 +512,7 @@ impl Model {
         let mut bodies: Vec<Body> = Vec::new();
         let mut inertias: Vec<Inertia> = Vec::new();
         let mut visited = vec![false; nl];
+        let mut links: Vec<LinkPlacement> = Vec::with_capacity(nl);
         let mut stack = vec![(root, Attach::Fixed { body: None, r: Matrix3::identity(), p: Vector3::zeros() })];
         while let Some((link, attach)) = stack.pop() {
             visited[link] = true;
@@ -511,6 +549,13 @@ impl Model {
                     (Some(bodies.len() - 1), q.transpose(), Vector3::zeros())
                 }
             };
+            links.push(LinkPlacement {
+                name: l.name.clone(),
+                body,
+                rot: to_arr3(&r),
+                pos: [p.x, p.y, p.z],
+                leaf: children[link].is_empty(),
+            });
             if let Some(b) = body {
                 inertias[b].add(&Inertia::of_link(l.mass, l.com, &l.inertia, &r, &p));
             }
@@ -542,7 +587,7 @@ impl Model {
                 "add at least one moving joint",
             ));
         }
-        optimise_frames(&mut bodies, &mut inertias);
+        optimise_frames(&mut bodies, &mut inertias, &mut links);
         normalise_offsets(&mut bodies);
         for (b, inertia) in bodies.iter_mut().zip(&inertias) {
             b.set_inertia(inertia.m, inertia.h, inertia.i);
@@ -567,7 +612,7 @@ impl Model {
             ));
         }
         regroup_inertia(&mut bodies);
-        Ok(Model { name: desc.name.clone(), gravity: [desc.gravity.x, desc.gravity.y, desc.gravity.z], bodies })
+        Ok(Model { name: desc.name.clone(), gravity: [desc.gravity.x, desc.gravity.y, desc.gravity.z], bodies, links })
     }
 }
 

@@ -108,11 +108,17 @@ impl Printer<'_> {
     }
 }
 
-fn signature(f: &Function, real: &str, upper: &str) -> String {
-    let dim = |s: &Shape| match *s {
-        Shape::Vector(n) if n > 0 => format!("{upper}_DOF"),
-        Shape::Matrix(..) => format!("{upper}_DOF * {upper}_DOF"),
-        Shape::Vector(n) => n.to_string(),
+/// The C parameter list of `f`. With the robot's `dof` known, a dimension equal to it prints as
+/// `<NAME>_DOF` and any other as its number (`pose[16]`, `jac[6 * <NAME>_DOF]`); without it every
+/// vector and matrix is taken to be of the robot's size.
+fn signature(f: &Function, real: &str, upper: &str, dof: Option<usize>) -> String {
+    let side = |n: usize| if Some(n) == dof { format!("{upper}_DOF") } else { n.to_string() };
+    let dim = |s: &Shape| match (*s, dof) {
+        (Shape::Vector(n), None) if n > 0 => format!("{upper}_DOF"),
+        (Shape::Matrix(..), None) => format!("{upper}_DOF * {upper}_DOF"),
+        (Shape::Vector(n), _) => side(n),
+        (Shape::Matrix(r, c), Some(d)) if r != d && c != d => (r * c).to_string(),
+        (Shape::Matrix(r, c), Some(_)) => format!("{} * {}", side(r), side(c)),
     };
     let mut parts = Vec::new();
     for p in &f.inputs {
@@ -184,10 +190,17 @@ fn statements(pr: &Printer<'_>, range: std::ops::Range<usize>, leading: &[usize]
 }
 
 pub(crate) fn function_ctx(f: &Function, prefix: &str, upper: &str, precision: Precision) -> FnCtx {
-    function_ctx_with(f, prefix, upper, precision, SplitLimits::default())
+    function_ctx_with(f, prefix, upper, precision, SplitLimits::default(), None)
 }
 
-fn function_ctx_with(f: &Function, prefix: &str, upper: &str, precision: Precision, limits: SplitLimits) -> FnCtx {
+fn function_ctx_with(
+    f: &Function,
+    prefix: &str,
+    upper: &str,
+    precision: Precision,
+    limits: SplitLimits,
+    dof: Option<usize>,
+) -> FnCtx {
     let real = match precision {
         Precision::F64 => "double",
         Precision::F32 => "float",
@@ -199,7 +212,7 @@ fn function_ctx_with(f: &Function, prefix: &str, upper: &str, precision: Precisi
     let names_of = |used: &[bool]| -> Vec<String> {
         f.inputs.iter().zip(used).filter(|(_, u)| !**u).map(|(p, _)| p.name.clone()).collect()
     };
-    let sig = signature(f, real, upper);
+    let sig = signature(f, real, upper, dof);
     let (unused, body, parts) = match &split {
         None => {
             let used = used_inputs(f, 0..f.body.len(), &all_stores);
@@ -279,8 +292,14 @@ pub fn emit_with(unit: &Unit, options: &COptions, limits: SplitLimits) -> Result
     ctx.insert("dof", &unit.joints.len());
     ctx.insert("joints", &unit.joints.iter().map(|j| super::names::c_string(j)).collect::<Vec<_>>());
     ctx.insert("joint_list", &super::names::comment_text(&unit.joints.join(", ")));
-    let fns: Vec<FnCtx> =
-        unit.functions.iter().map(|f| function_ctx_with(f, &unit.name, &upper, options.precision, limits)).collect();
+    ctx.insert("frame_count", &unit.frames.len());
+    ctx.insert("frames", &unit.frames.iter().map(|j| super::names::c_string(j)).collect::<Vec<_>>());
+    let dof = Some(unit.joints.len());
+    let fns: Vec<FnCtx> = unit
+        .functions
+        .iter()
+        .map(|f| function_ctx_with(f, &unit.name, &upper, options.precision, limits, dof))
+        .collect();
     let sincos = unit.functions.iter().any(|f| f.body.iter().any(|s| matches!(s.op, Op::SinCos(_))));
     ctx.insert("uses_sincos", &(sincos && options.precision == Precision::F64));
     ctx.insert("uses_sincos_f32", &(sincos && options.precision == Precision::F32));

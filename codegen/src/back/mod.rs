@@ -29,6 +29,8 @@ pub struct Unit {
     pub banner: String,
     /// Joint names in order.
     pub joints: Vec<String>,
+    /// Link names of the task-space frames, in the order of their functions.
+    pub frames: Vec<String>,
     /// The functions.
     pub functions: Vec<Function>,
 }

@@ -430,6 +430,22 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
         .iter()
         .map(|j| super::names::rust_string(j).parse().expect("rust_string is a string literal"))
         .collect();
+    let frame_consts = if unit.frames.is_empty() {
+        quote!()
+    } else {
+        let count = Literal::usize_unsuffixed(unit.frames.len());
+        let frames: Vec<Literal> = unit
+            .frames
+            .iter()
+            .map(|j| super::names::rust_string(j).parse().expect("rust_string is a string literal"))
+            .collect();
+        quote! {
+            /// Number of task-space frames (links with pose, Jacobian and Jdot qd functions).
+            pub const FRAMES: usize = #count;
+            /// Link names of the task-space frames, in the order of their functions.
+            pub const FRAME_NAMES: [&str; FRAMES] = [#(#frames),*];
+        }
+    };
     let mut bodies: Vec<Vec<String>> = Vec::new();
     let fns: Vec<TokenStream> = unit
         .functions
@@ -475,6 +491,7 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
             pub const DOF: usize = #dof;
             /// Joint names, in the order of every array.
             pub const JOINT_NAMES: [&str; DOF] = [#(#joints),*];
+            #frame_consts
             /// This robot, as a type implementing the runtime's traits.
             #[derive(Clone, Copy, Debug, Default)]
             pub struct #ty;

@@ -15,7 +15,9 @@
 //! * [`linear`] — the dense LDLᵀ solve and C(q, q̇) v by polarisation (used by the controllers).
 
 pub mod functions;
+pub mod kinematics;
 pub mod linear;
+pub mod task;
 
 pub use linear::{coriolis_times, ldlt_solve};
 

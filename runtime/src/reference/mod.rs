@@ -21,6 +21,7 @@
 //! take no slot. See [`Model::joint_names`].
 
 pub mod control;
+pub mod kinematics;
 pub mod model;
 mod multibody;
 pub mod spatial;
