@@ -261,7 +261,9 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
     );
     // Every other emitted function (e.g. the fused mass_coriolis_gravity) is compared output by
     // output with the reference; one the check cannot feed or compare is named in a note.
-    let standard = |f: &&Function| REFERENCE_ROWS.iter().any(|(n, _)| *n == f.name);
+    let task_names = task_function_names(out);
+    let standard =
+        |f: &&Function| REFERENCE_ROWS.iter().any(|(n, _)| *n == f.name) || task_names.contains(&f.name);
     let others: Vec<&Function> = out.unit.functions.iter().filter(|f| !standard(f)).collect();
     let mut other_acc = vec![MaxError::new(); others.len()];
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed);
@@ -384,6 +386,7 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
             notes.push(format!("{}: not compared with the reference (no reference for its inputs or outputs)", f.name));
         }
     }
+    rows.extend(task_rows(out, &reference, &samples)?);
     let pd_failed = min_eig_ratio.is_nan() || min_eig_ratio <= 0.0;
     rows.push(Row {
         name: format!("M positive definite (min eig/max eig {min_eig_ratio:.1e})"),
@@ -393,6 +396,123 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
     });
     let report = Report { robot: desc.name.clone(), dof: n, states, rows, notes };
     Ok((report, samples))
+}
+
+/// Names of the task-space functions of `out` ([`crate::derive::task`]): per frame, pose,
+/// Jacobian and J̇ q̇; the two derivative functions.
+fn task_function_names(out: &Output) -> Vec<String> {
+    let mut v: Vec<String> = crate::derive::task::frame_identifiers(&out.unit.frames)
+        .iter()
+        .flat_map(|id| [format!("{id}_pose"), format!("{id}_jacobian"), format!("{id}_jdot_qd")])
+        .collect();
+    v.extend(["inverse_dynamics_derivatives".to_string(), "forward_dynamics_derivatives".to_string()]);
+    v
+}
+
+/// Rows of the task-space functions, on the states of [`check`]: poses and Jacobians against
+/// the reference's own forward walk and velocity recursion ([`armgen_runtime::reference::kinematics`]),
+/// `J q̈ + J̇ q̇` against the reference's classical frame acceleration, the derivatives of ID and FD
+/// against central differences of the reference (beyond the differences' own error, estimated
+/// from two steps as in [`central`]), and two identities on the generated functions:
+/// `M ∂q̈/∂q = −∂τ/∂q` at q̈ = FD and `M⁻¹ M = 1`. Functions absent from the unit give no row.
+fn task_rows(out: &Output, reference: &Reference, samples: &[Sample]) -> Result<Vec<Row>> {
+    use armgen_runtime::reference::kinematics::{fd_derivatives, id_derivatives, Frames};
+    let n = out.robot.model.dof();
+    let frames = Frames::new(&out.robot.desc.to_reference())
+        .map_err(|e| Error::robot(&out.robot.desc.source, "kinematic tree", e.to_string(), "see the reference's message"))?;
+    let ids = crate::derive::task::frame_identifiers(&out.unit.frames);
+    let get = |name: &str| out.unit.functions.iter().find(|f| f.name == name);
+    let row_major = |a: &DMatrix<f64>| a.transpose().as_slice().to_vec();
+    let (mut pose, mut jac, mut vel, mut acc) = (MaxError::new(), MaxError::new(), MaxError::new(), MaxError::new());
+    let (mut did, mut dfd, mut ident, mut inv) = (MaxError::new(), MaxError::new(), MaxError::new(), MaxError::new());
+    let fid = get("inverse_dynamics_derivatives");
+    let ffd = get("forward_dynamics_derivatives");
+    let fm = get("mass_matrix");
+    let h = 1e-6;
+    for s in samples {
+        let (q, qd, qdd) =
+            (DVector::from_vec(s.q.clone()), DVector::from_vec(s.qd.clone()), DVector::from_vec(s.qdd.clone()));
+        let states = frames.states(&q, &qd, &qdd);
+        let names = frames.link_names();
+        for (link, id) in out.unit.frames.iter().zip(&ids) {
+            let Some(k) = names.iter().position(|l| l == link) else { continue };
+            let st = &states[k];
+            if let Some(f) = get(&format!("{id}_pose")) {
+                let got = &f.run(&[&s.q])[0];
+                let mut want = Vec::with_capacity(16);
+                for r in 0..3 {
+                    want.extend([st.rot[(r, 0)], st.rot[(r, 1)], st.rot[(r, 2)], st.pos[r]]);
+                }
+                want.extend([0.0, 0.0, 0.0, 1.0]);
+                pose.add(got, &want);
+            }
+            let Some(fj) = get(&format!("{id}_jacobian")) else { continue };
+            let j = &fj.run(&[&s.q])[0];
+            let rj = frames.jacobian(&q, link).expect("a frame of the walk");
+            jac.add(j, &row_major(&rj));
+            let jm = DMatrix::from_row_slice(6, n, j);
+            let want_v: Vec<f64> = st.v.iter().chain(st.w.iter()).copied().collect();
+            vel.add((&jm * &qd).as_slice(), &want_v);
+            if let Some(fa) = get(&format!("{id}_jdot_qd")) {
+                let jdot_qd = DVector::from_vec(fa.run(&[&s.q, &s.qd])[0].clone());
+                let want_a: Vec<f64> = st.a.iter().chain(st.wd.iter()).copied().collect();
+                acc.add((&jm * &qdd + jdot_qd).as_slice(), &want_a);
+            }
+        }
+        if let Some(f) = fid {
+            let got = f.run(&[&s.q, &s.qd, &s.qdd]);
+            let (a1, b1) = id_derivatives(reference, &q, &qd, &qdd, h);
+            let (a2, b2) = id_derivatives(reference, &q, &qd, &qdd, 2.0 * h);
+            for (g, (d1, d2)) in got.iter().zip([(a1, a2), (b1, b2)]) {
+                let (d1, d2) = (row_major(&d1), row_major(&d2));
+                let err: Vec<f64> = d1.iter().zip(&d2).map(|(a, b)| (a - b).abs()).collect();
+                add_beyond(&mut did, g, &d1, &err, armgen_runtime::compare::max_abs(&d1));
+            }
+        }
+        if let Some(f) = ffd {
+            let tau = DVector::from_vec(s.tau.clone());
+            let got = f.run(&[&s.q, &s.qd, &s.tau]);
+            let (a1, b1, c1) = fd_derivatives(reference, &q, &qd, &tau, h);
+            let (a2, b2, c2) = fd_derivatives(reference, &q, &qd, &tau, 2.0 * h);
+            for (g, (d1, d2)) in got.iter().zip([(a1, a2), (b1, b2), (c1, c2)]) {
+                let (d1, d2) = (row_major(&d1), row_major(&d2));
+                let err: Vec<f64> = d1.iter().zip(&d2).map(|(a, b)| (a - b).abs()).collect();
+                add_beyond(&mut dfd, g, &d1, &err, armgen_runtime::compare::max_abs(&d1));
+            }
+            if let (Some(fid), Some(fm)) = (fid, fm) {
+                // M ∂q̈/∂x = −∂τ/∂x at q̈ = FD(q, q̇, τ), all generated.
+                let m = DMatrix::from_row_slice(n, n, &fm.run(&[&s.q])[0]);
+                let dtau = fid.run(&[&s.q, &s.qd, &s.fd]);
+                for (k, dq) in got.iter().take(2).enumerate() {
+                    let lhs = &m * DMatrix::from_row_slice(n, n, dq);
+                    let want: Vec<f64> = dtau[k].iter().map(|x| -x).collect();
+                    ident.add(&row_major(&lhs), &want);
+                }
+                let prod = DMatrix::from_row_slice(n, n, &got[2]) * &m;
+                inv.add(&row_major(&prod), &row_major(&DMatrix::identity(n, n)));
+            }
+        }
+    }
+    let mut rows = Vec::new();
+    if !out.unit.frames.is_empty() {
+        rows.extend([
+            Row::new("frame poses vs reference forward walk", &pose, TOL_DIRECT),
+            Row::new("frame Jacobians vs reference velocity recursion", &jac, TOL_DIRECT),
+            Row::new("J qd = reference frame velocity", &vel, TOL_DIRECT),
+            Row::new("J qdd + Jdot qd = reference frame acceleration", &acc, TOL_DIRECT),
+        ]);
+    }
+    if fid.is_some() {
+        rows.push(Row::new("inverse_dynamics_derivatives vs central differences", &did, TOL_FINITE_DIFF));
+    }
+    if ffd.is_some() {
+        rows.push(Row::new("forward_dynamics_derivatives vs central differences", &dfd, TOL_FINITE_DIFF));
+        if fid.is_some() && fm.is_some() {
+            rows.push(Row::new("M dqdd/dx = -dtau/dx at qdd = FD", &ident, TOL_DIRECT));
+            rows.push(Row::new("minv M = I", &inv, TOL_DIRECT));
+        }
+    }
+    Ok(rows)
 }
 
 #[cfg(test)]
