@@ -172,7 +172,8 @@ fn emitted_c_compiles_strictly_and_matches() {
         let mut config = Config::new(root().join(file));
         config.langs(&[armgen::Lang::C]);
         let report =
-            armgen_cli::check_c::check_with(&config, 20, &armgen_cli::check_c::CCompiler::Command("cc".into())).unwrap();
+            armgen_cli::check_c::check_with(&config, 20, &armgen_cli::check_c::CCompiler::Command("cc".into()))
+                .unwrap();
         let row = report.rows.iter().find(|r| r.name.starts_with("C = interpreter")).expect("a C row");
         assert!(row.passed() && report.passed(), "{file}:\n{report}");
         let out = config.generate().unwrap();

@@ -34,6 +34,9 @@ pub enum Group {
     Dynamics,
     /// A controller kernel (`<name>_control.c` / `<name>_control.rs`).
     Controller,
+    /// A task-space function (frame pose, Jacobian, J̇ q̇) or a derivative of the dynamics, in
+    /// `<name>.c` / `<name>.rs` ([`armgen::derive::task`]).
+    Task,
 }
 
 /// Measurements of one generated function.
@@ -124,8 +127,9 @@ pub struct Stats {
     pub functions: Vec<FunctionStats>,
     /// Featherstone's counts for n = dof.
     pub featherstone: Featherstone,
-    /// `inverse_dynamics / RNEA`, `mass_matrix / CRBA` and, with a controller, `hofa_kernel /
-    /// inverse_dynamics` (the target: ≤ 3).
+    /// `inverse_dynamics / RNEA`, `mass_matrix / CRBA`, the derivative functions over the
+    /// function they differentiate (`inverse_dynamics_derivatives / inverse_dynamics`, …) and, with
+    /// a controller, `hofa_kernel / inverse_dynamics` (the target: ≤ 3).
     pub ratios: Vec<Ratio>,
 }
 
@@ -160,6 +164,11 @@ impl Stats {
                 rust_lines: lines(&rust_files, &rust),
             }
         };
+        let mut task_names: Vec<String> = armgen::derive::task::frame_identifiers(&unit.frames)
+            .iter()
+            .flat_map(|id| [format!("{id}_pose"), format!("{id}_jacobian"), format!("{id}_jdot_qd")])
+            .collect();
+        task_names.extend(["inverse_dynamics_derivatives".into(), "forward_dynamics_derivatives".into()]);
         let mut functions: Vec<FunctionStats> = unit
             .functions
             .iter()
@@ -167,7 +176,7 @@ impl Stats {
                 measure(
                     f,
                     f.name.clone(),
-                    Group::Dynamics,
+                    if task_names.contains(&f.name) { Group::Task } else { Group::Dynamics },
                     vec![format!("void {}_{}(", unit.name, f.name)],
                     vec![format!("pub mod {} {{", unit.name), format!("pub fn {}(", f.name)],
                 )
@@ -217,6 +226,18 @@ impl Stats {
                     total: ratio(f.total, count.total),
                     mul: Some(ratio(f.ops.mul, count.mul)),
                     add: Some(ratio(f.ops.add + f.ops.neg, count.add)),
+                });
+            }
+        }
+        for (d, base) in
+            [("inverse_dynamics_derivatives", "inverse_dynamics"), ("forward_dynamics_derivatives", "forward_dynamics")]
+        {
+            if let (Some(d), Some(b)) = (find(d), find(base)) {
+                ratios.push(Ratio {
+                    what: format!("{} / {}", d.name, b.name),
+                    total: ratio(d.total, b.total as i64),
+                    mul: None,
+                    add: None,
                 });
             }
         }
@@ -362,5 +383,9 @@ mod tests {
         }
         let md = stats.markdown();
         assert!(md.contains("| inverse_dynamics |") && md.contains("inverse_dynamics / RNEA"));
+        assert!(md.contains("| inverse_dynamics_derivatives |") && md.contains("| link2_jacobian |"), "{md}");
+        assert!(md.contains("forward_dynamics_derivatives / forward_dynamics"));
+        let task = stats.functions.iter().filter(|f| f.group == Group::Task).count();
+        assert_eq!(task, 3 * out.unit.frames.len() + 2);
     }
 }

@@ -262,8 +262,7 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
     // Every other emitted function (e.g. the fused mass_coriolis_gravity) is compared output by
     // output with the reference; one the check cannot feed or compare is named in a note.
     let task_names = task_function_names(out);
-    let standard =
-        |f: &&Function| REFERENCE_ROWS.iter().any(|(n, _)| *n == f.name) || task_names.contains(&f.name);
+    let standard = |f: &&Function| REFERENCE_ROWS.iter().any(|(n, _)| *n == f.name) || task_names.contains(&f.name);
     let others: Vec<&Function> = out.unit.functions.iter().filter(|f| !standard(f)).collect();
     let mut other_acc = vec![MaxError::new(); others.len()];
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed);
@@ -418,8 +417,9 @@ fn task_function_names(out: &Output) -> Vec<String> {
 fn task_rows(out: &Output, reference: &Reference, samples: &[Sample]) -> Result<Vec<Row>> {
     use armgen_runtime::reference::kinematics::{fd_derivatives, id_derivatives, Frames};
     let n = out.robot.model.dof();
-    let frames = Frames::new(&out.robot.desc.to_reference())
-        .map_err(|e| Error::robot(&out.robot.desc.source, "kinematic tree", e.to_string(), "see the reference's message"))?;
+    let frames = Frames::new(&out.robot.desc.to_reference()).map_err(|e| {
+        Error::robot(&out.robot.desc.source, "kinematic tree", e.to_string(), "see the reference's message")
+    })?;
     let ids = crate::derive::task::frame_identifiers(&out.unit.frames);
     let get = |name: &str| out.unit.functions.iter().find(|f| f.name == name);
     let row_major = |a: &DMatrix<f64>| a.transpose().as_slice().to_vec();

@@ -95,7 +95,8 @@ pub fn jacobian<S: Scalar>(model: &Model, bodies: &[Pose<S>], link: &LinkPlaceme
         let z = bodies[b].axis(2);
         let (lin, ang) = match model.bodies[b].motion {
             Motion::Revolute => {
-                let r = [frame.pos[0] - bodies[b].pos[0], frame.pos[1] - bodies[b].pos[1], frame.pos[2] - bodies[b].pos[2]];
+                let r =
+                    [frame.pos[0] - bodies[b].pos[0], frame.pos[1] - bodies[b].pos[1], frame.pos[2] - bodies[b].pos[2]];
                 (cross(&z, &r), z)
             }
             Motion::Prismatic => (z, [ctx.zero(); 3]),
