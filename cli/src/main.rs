@@ -59,7 +59,7 @@ enum Command {
         #[arg(long, value_name = "N", default_value_t = armgen::front::DEFAULT_MAX_DOF)]
         max_dof: usize,
         /// Links that get task-space functions (pose, Jacobian, Jdot qd), comma-separated
-        /// (default: every leaf link of the tree).
+        /// (default: every leaf link that a joint moves).
         #[arg(long, value_name = "LINK,LINK", value_delimiter = ',')]
         frames: Vec<String>,
     },
@@ -88,7 +88,7 @@ enum Command {
         #[arg(long, value_name = "N", default_value_t = armgen::front::DEFAULT_MAX_DOF)]
         max_dof: usize,
         /// Links that get task-space functions (pose, Jacobian, Jdot qd), comma-separated
-        /// (default: every leaf link of the tree).
+        /// (default: every leaf link that a joint moves).
         #[arg(long, value_name = "LINK,LINK", value_delimiter = ',')]
         frames: Vec<String>,
     },
@@ -124,7 +124,7 @@ enum Command {
         #[arg(long, value_name = "N", default_value_t = armgen::front::DEFAULT_MAX_DOF)]
         max_dof: usize,
         /// Links that get task-space functions (pose, Jacobian, Jdot qd), comma-separated
-        /// (default: every leaf link of the tree).
+        /// (default: every leaf link that a joint moves).
         #[arg(long, value_name = "LINK,LINK", value_delimiter = ',')]
         frames: Vec<String>,
     },

@@ -218,7 +218,17 @@ fn hostile_names_and_paths_cannot_inject_code() {
     let plain_path = dir.path().join("plain.urdf");
     std::fs::write(&plain_path, urdf("plainbot", ["base_link", "link1", "link2"], ["joint1", "joint2"])).unwrap();
     let plain = generate(&plain_path, &dir.path().join("plain")).unwrap().expect("the plain robot generates");
-    let plain_c: Vec<String> = plain.c.iter().map(|s| s.replacen("plainbot", "@", 1)).collect();
+    // Frame functions are named after their link (escaped): compared by kind, not by name.
+    let frame_kind = |s: &String| -> String {
+        ["_pose", "_jacobian", "_jdot_qd"].iter().find(|k| s.ends_with(*k)).map_or(s.clone(), |k| format!("<frame>{k}"))
+    };
+    let kinds = |v: &[String]| -> Vec<String> {
+        let mut k: Vec<String> = v.iter().map(frame_kind).collect();
+        k.sort();
+        k
+    };
+    let plain_c: Vec<String> = kinds(&plain.c.iter().map(|s| s.replacen("plainbot", "@", 1)).collect::<Vec<_>>());
+    let plain_rust = kinds(&plain.rust);
 
     let mut runner = TestRunner::new_with_rng(
         PtConfig { cases: 24, failure_persistence: None, ..PtConfig::default() },
@@ -242,9 +252,9 @@ fn hostile_names_and_paths_cannot_inject_code() {
                 Some(g) => {
                     accepted.set(accepted.get() + 1);
                     let prefix = armgen::back::names::snake(&robot);
-                    let c: Vec<String> = g.c.iter().map(|s| s.replacen(&prefix, "@", 1)).collect();
+                    let c = kinds(&g.c.iter().map(|s| s.replacen(&prefix, "@", 1)).collect::<Vec<_>>());
                     prop_assert_eq!(&c, &plain_c, "C symbols of robot {:?}", robot);
-                    prop_assert_eq!(&g.rust, &plain.rust, "Rust items of robot {:?}", robot);
+                    prop_assert_eq!(&kinds(&g.rust), &plain_rust, "Rust items of robot {:?}", robot);
                 }
             }
             Ok(())

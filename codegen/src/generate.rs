@@ -261,8 +261,8 @@ impl Config {
     }
 
     /// The links that get task-space functions (pose, Jacobian, J̇ q̇; see
-    /// [`crate::derive::task`]), in this order; default: every leaf link. A name that is not a
-    /// link of the robot is an error listing the links.
+    /// [`crate::derive::task`]), in this order; default: every leaf link that a joint moves. A
+    /// name that is not a link of the robot is an error listing the links.
     pub fn frames<S: AsRef<str>>(&mut self, links: &[S]) -> &mut Self {
         self.frames = Some(links.iter().map(|l| l.as_ref().to_string()).collect());
         self

@@ -191,7 +191,13 @@ fn statement_lines(ctx: &Ctx<'_>, range: std::ops::Range<usize>, leading: &[usiz
             Shape::Vector(_) => format!("{}[{}]", p.name, s.index),
             Shape::Matrix(_, c) => format!("{}[{}][{}]", p.name, s.index / c, s.index % c),
         };
-        format!("{target} = {};", ctx.operand(s.value))
+        // A negative constant stored directly (e.g. a Jacobian entry of -1) needs no parentheses
+        // (rustc's unused_parens lint); in an expression it does.
+        let value = match s.value {
+            Operand::Const(v) if v < 0.0 => format!("-{}", ctx.lit(-v)),
+            o => ctx.operand(o),
+        };
+        format!("{target} = {value};")
     };
     let carry_out = |t: usize| -> Option<String> {
         let (split, _) = ctx.part?;

@@ -35,11 +35,12 @@ use crate::model::Model;
 const QDD_FREE: u16 = 4;
 
 /// The frames of [`task_functions`]: the requested link names in order (duplicates dropped), or
-/// every leaf link of the tree when `requested` is `None`. An unknown name is an error that
-/// lists the links.
+/// every leaf link of the tree that a joint moves (the end effectors; a leaf welded to the fixed
+/// root has a constant pose) when `requested` is `None`. An unknown name is an error that lists
+/// the links.
 pub fn select_frames(model: &Model, requested: Option<&[String]>) -> Result<Vec<String>> {
     let Some(requested) = requested else {
-        return Ok(model.links.iter().filter(|l| l.leaf).map(|l| l.name.clone()).collect());
+        return Ok(model.links.iter().filter(|l| l.leaf && l.body.is_some()).map(|l| l.name.clone()).collect());
     };
     let mut out: Vec<String> = Vec::new();
     for name in requested {

@@ -669,7 +669,8 @@ mod tests {
     #[test]
     fn split_parts_compute_the_same_as_the_whole() {
         let robot = concat!(env!("CARGO_MANIFEST_DIR"), "/../urdf/quadruped_a1.urdf");
-        let out = crate::Config::new(robot).generate().unwrap();
+        // No frame functions: some are shorter than the limits below and would not split.
+        let out = crate::Config::new(robot).frames(&[] as &[&str]).generate().unwrap();
         let limits = SplitLimits { above: 100, part: 150 };
         let mut checked = 0;
         for f in &out.unit.functions {
