@@ -292,3 +292,124 @@ fn pinocchio_agrees_on_ur5_and_panda() {
         }
     }
 }
+
+mod f32_bound;
+
+/// The f32 C of the task-space functions, compiled with the strict flags and run, within the
+/// running error bound of the same program (tests/f32_bound.rs, as for the dynamics in
+/// tests/f32.rs) of the f64 value at the f32-rounded inputs, plus 1e-10 of the scale for the f64
+/// program's own error; and the bound stays below 1e-3 of the scale (f32 stays useful). The
+/// forward-dynamics derivatives solve with M twice (q̈ = FD inside ∂τ/∂x, then −M⁻¹ ∂τ/∂x), so
+/// their bound is held, per state, to 2000 κ₂(M)² u, the square of tests/f32.rs's bound for
+/// forward dynamics.
+#[test]
+fn f32_c_of_the_task_functions_is_within_its_error_bound() {
+    let dir = tempfile_dir("f32_task");
+    for file in ["urdf/panda.urdf", "urdf/quadruped_a1.urdf"] {
+        let mut config = Config::new(root().join(file));
+        config.langs(&[armgen::Lang::C]).precision(armgen::back::Precision::F32);
+        let out = config.generate().unwrap();
+        let name = &out.unit.name;
+        let n = out.robot.model.dof();
+        for f in &out.files {
+            std::fs::write(dir.join(&f.name), &f.contents).unwrap();
+        }
+        let task = armgen::check::task_function_names(&out);
+        let fs: Vec<&Function> = task.iter().map(|t| func(&out, t)).collect();
+        // A harness: reads q, qd, x (qdd or tau) per line, prints every output of every function.
+        let mut c = format!(
+            "#include <stdio.h>\n#include \"{name}.h\"\nint main(void) {{\n    float q[{n}], qd[{n}], x[{n}];\n"
+        );
+        c.push_str("    float o0[4096], o1[4096], o2[4096];\n");
+        c.push_str(&format!(
+            "    for (;;) {{\n        for (int i = 0; i < {n}; ++i) if (scanf(\"%f\", &q[i]) != 1) return 0;\n        for (int i = 0; i < {n}; ++i) if (scanf(\"%f\", &qd[i]) != 1) return 1;\n        for (int i = 0; i < {n}; ++i) if (scanf(\"%f\", &x[i]) != 1) return 1;\n"
+        ));
+        for f in &fs {
+            let args: Vec<&str> = ["q", "qd", "x"][..f.inputs.len()].to_vec();
+            let outs: Vec<&str> = ["o0", "o1", "o2"][..f.outputs.len()].to_vec();
+            c.push_str(&format!("        {name}_{}({}, {});\n", f.name, args.join(", "), outs.join(", ")));
+            for (o, p) in outs.iter().zip(&f.outputs) {
+                c.push_str(&format!(
+                    "        for (int i = 0; i < {}; ++i) printf(\"%.17g \", (double){o}[i]);\n",
+                    p.shape.len()
+                ));
+            }
+        }
+        c.push_str("        printf(\"\\n\");\n    }\n}\n");
+        std::fs::write(dir.join("harness.c"), c).unwrap();
+        let exe = dir.join(format!("{name}_harness"));
+        let status = std::process::Command::new("cc")
+            .args(armgen_cli::check_c::strict_c_flags())
+            .arg("-O2")
+            .arg(dir.join("harness.c"))
+            .arg(dir.join(format!("{name}.c")))
+            .arg("-o")
+            .arg(&exe)
+            .arg("-lm")
+            .output()
+            .expect("a C compiler named cc");
+        assert!(status.status.success(), "{file}: {}", String::from_utf8_lossy(&status.stderr));
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let states: Vec<[Vec<f64>; 3]> = (0..100)
+            .map(|_| {
+                let (q, qd, qdd) = random_state(&mut rng, n);
+                let r = |v: Vec<f64>| v.iter().map(|x| *x as f32 as f64).collect::<Vec<f64>>();
+                [r(q), r(qd), r(qdd)]
+            })
+            .collect();
+        let input: String = states
+            .iter()
+            .map(|s| s.iter().flatten().map(|x| format!("{:.9e}", x)).collect::<Vec<_>>().join(" ") + "\n")
+            .collect();
+        let mut child = std::process::Command::new(&exe)
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::io::Write::write_all(child.stdin.as_mut().unwrap(), input.as_bytes()).unwrap();
+        let result = child.wait_with_output().unwrap();
+        assert!(result.status.success(), "{file}: the f32 harness failed");
+        let text = String::from_utf8(result.stdout).unwrap();
+        let mut worst = vec![(0.0f64, 0.0f64); fs.len()];
+        let fm = func(&out, "mass_matrix");
+        for (s, line) in states.iter().zip(text.lines()) {
+            let eig = DMatrix::from_row_slice(n, n, &fm.run(&[&s[0]])[0]).symmetric_eigenvalues();
+            let kappa = eig.max() / eig.min();
+            let got: Vec<f64> = line.split_whitespace().map(|t| t.parse().unwrap()).collect();
+            let mut at = 0;
+            for (k, f) in fs.iter().enumerate() {
+                let inputs: Vec<&[f64]> = s[..f.inputs.len()].iter().map(|v| v.as_slice()).collect();
+                let (values, bounds) = f32_bound::running_error(f, &inputs);
+                let scale = values.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-30);
+                for (i, (v, e)) in values.iter().zip(&bounds).enumerate() {
+                    let g = got[at + i];
+                    assert!(
+                        (g - v).abs() <= e + 1e-10 * scale,
+                        "{file} {}: element {i}: f32 {g} vs {v} beyond the bound {e:e}",
+                        f.name
+                    );
+                    worst[k].0 = worst[k].0.max((g - v).abs() / scale);
+                    let limit = if f.name == "forward_dynamics_derivatives" { 2000.0 * kappa * kappa } else { 1.0 };
+                    worst[k].1 = worst[k].1.max(e / scale / limit);
+                }
+                at += values.len();
+            }
+            assert_eq!(at, got.len(), "{file}: output count");
+        }
+        for (f, (err, bound)) in fs.iter().zip(&worst) {
+            let per = if f.name == "forward_dynamics_derivatives" { " / (2000 kappa^2)" } else { "" };
+            println!("{file} {}: f32 error {err:.1e}, bound{per} {bound:.1e} (relative to the scale)", f.name);
+            let max = if f.name == "forward_dynamics_derivatives" { f32_bound::U } else { 1e-3 };
+            assert!(*bound < max, "{file} {}: bound{per} {bound:e} is not informative", f.name);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A fresh temporary folder of this test (removed by the test when it passes).
+fn tempfile_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("armgen-task-space-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}

@@ -399,7 +399,7 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
 
 /// Names of the task-space functions of `out` ([`crate::derive::task`]): per frame, pose,
 /// Jacobian and J̇ q̇; the two derivative functions.
-fn task_function_names(out: &Output) -> Vec<String> {
+pub fn task_function_names(out: &Output) -> Vec<String> {
     let mut v: Vec<String> = crate::derive::task::frame_identifiers(&out.unit.frames)
         .iter()
         .flat_map(|id| [format!("{id}_pose"), format!("{id}_jacobian"), format!("{id}_jdot_qd")])
