@@ -222,6 +222,9 @@ fn hostile_link_names_are_escaped() {
     assert!(report.passed(), "{report}");
 }
 
+/// q, q̇, q̈ and τ = ID(q, q̇, q̈).
+type State = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
 /// Pinocchio on the same URDF (taken exactly as written): poses, LOCAL_WORLD_ALIGNED Jacobians,
 /// classical accelerations at q̈ = 0 (J̇ q̇), computeRNEADerivatives and computeABADerivatives.
 #[test]
@@ -233,7 +236,7 @@ fn pinocchio_agrees_on_ur5_and_panda() {
         let out = config.generate().unwrap();
         let n = out.robot.model.dof();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let states: Vec<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)> = (0..30)
+        let states: Vec<State> = (0..30)
             .map(|_| {
                 let (q, qd, qdd) = random_state(&mut rng, n);
                 let tau = func(&out, "inverse_dynamics").run(&[&q, &qd, &qdd])[0].clone();

@@ -649,14 +649,8 @@ mod tests {
                 io[(1, 2)],
                 io[(2, 2)],
             ];
-            for k in 0..10 {
-                assert!(
-                    (b.standard[k] - want[k]).abs() < 1e-12,
-                    "{} param {k}: {} vs {}",
-                    b.joint,
-                    b.standard[k],
-                    want[k]
-                );
+            for (k, (got, want)) in b.standard.iter().zip(&want).enumerate() {
+                assert!((got - want).abs() < 1e-12, "{} param {k}: {got} vs {want}", b.joint);
             }
             checked += 1;
         }

@@ -150,9 +150,9 @@ mod tests {
             qp[k] += h;
             qm[k] -= h;
             let (a, b) = (pose_at(&qp, &link.name), pose_at(&qm, &link.name));
-            for r in 0..3 {
+            for (r, row) in jac.iter().take(3).enumerate() {
                 let d = (a.pos[r] - b.pos[r]) / (2.0 * h);
-                assert!((d - jac[r][k]).abs() < 1e-8, "column {k} row {r}: {d} vs {}", jac[r][k]);
+                assert!((d - row[k]).abs() < 1e-8, "column {k} row {r}: {d} vs {}", row[k]);
             }
         }
     }
