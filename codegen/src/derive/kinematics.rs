@@ -110,6 +110,55 @@ pub fn jacobian<S: Scalar>(model: &Model, bodies: &[Pose<S>], link: &LinkPlaceme
     jac
 }
 
+/// J̇ q̇ of the frame at `frame` (moving with body `link.body`): the classical acceleration of the
+/// frame origin (rows 0–2) and the angular acceleration (rows 3–5) at q̈ = 0, root-frame axes,
+/// by the outward recursion along the frame's chain (ω, ω̇ and the origin acceleration a of each
+/// body; r the body origin relative to its parent's):
+/// revolute `ω̇ = ω̇_p + ω_p × z q̇`, `a = a_p + ω̇_p × r + ω_p × (ω_p × r)`; prismatic
+/// `ω̇ = ω̇_p`, `a = a_p + ω̇_p × r + ω_p × (ω_p × r) + 2 ω_p × z q̇`; then the frame origin
+/// moves rigidly with its body.
+pub fn jdot_qd<S: Scalar>(
+    model: &Model,
+    bodies: &[Pose<S>],
+    link: &LinkPlacement,
+    frame: &Pose<S>,
+    qd: &[S],
+) -> [S; 6] {
+    let ctx = frame.pos[0];
+    let zero = [ctx.zero(); 3];
+    let mut chain = Vec::new();
+    let mut k = link.body;
+    while let Some(b) = k {
+        chain.push(b);
+        k = model.bodies[b].parent;
+    }
+    chain.reverse();
+    let sub = |a: &V3<S>, b: &V3<S>| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    // Angular velocity, angular acceleration and origin acceleration of the previous body, and
+    // its origin (the root's: zero).
+    let (mut w, mut wd, mut acc, mut origin_p) = (zero, zero, zero, zero);
+    for &b in &chain {
+        let z = bodies[b].axis(2);
+        let zq = [z[0] * qd[b], z[1] * qd[b], z[2] * qd[b]];
+        let r = sub(&bodies[b].pos, &origin_p);
+        acc = add(&add(&acc, &cross(&wd, &r)), &cross(&w, &cross(&w, &r)));
+        match model.bodies[b].motion {
+            Motion::Revolute => {
+                wd = add(&wd, &cross(&w, &zq));
+                w = add(&w, &zq);
+            }
+            Motion::Prismatic => {
+                let c = cross(&w, &zq);
+                acc = add(&acc, &add(&c, &c));
+            }
+        }
+        origin_p = bodies[b].pos;
+    }
+    let r = sub(&frame.pos, &origin_p);
+    let a = add(&add(&acc, &cross(&wd, &r)), &cross(&w, &cross(&w, &r)));
+    [a[0], a[1], a[2], wd[0], wd[1], wd[2]]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -8,8 +8,9 @@
 //! * `<F>_jdot_qd(q, qd, acc)`: J̇ q̇, the classical linear acceleration of the origin and the
 //!   angular acceleration at q̈ = 0, root-frame axes. Since `J q̇ = (ṗ, ω)` in root axes,
 //!   `d/dt (J q̇) = J q̈ + J̇ q̇` is the classical acceleration `(p̈, ω̇)` (centripetal terms such as
-//!   ω × v included), and J̇ q̇ is the directional derivative of `J(q) q̇` along q̇ with q̇ held:
-//!   one forward-mode pass ([`jvp`]) over the traced `J q̇`.
+//!   ω × v included), and J̇ q̇ is that acceleration at q̈ = 0: an outward recursion along the
+//!   frame's chain ([`kinematics::jdot_qd`]), cheaper than forward-mode differentiation of the
+//!   traced `J q̇` along q̇.
 //!
 //! And for the whole robot:
 //! * `inverse_dynamics_derivatives(q, qd, qdd, dtau_dq, dtau_dqd)`: ∂τ/∂q and ∂τ/∂q̇ of the traced
@@ -22,7 +23,7 @@
 //!   through hash-consing). No general inverse.
 
 use super::functions::{arg, param};
-use super::kinematics::{body_poses, jacobian, link_pose};
+use super::kinematics::{self, body_poses, jacobian, link_pose};
 use super::{crba, joint_trig, ltdl_solve, rnea};
 use crate::back::names;
 use crate::error::{Error, Result};
@@ -179,18 +180,7 @@ pub fn task_functions(model: &Model, frames: &[String]) -> Vec<Function> {
             vec![pq()],
             vec![(out_param("jac", Shape::Matrix(6, n), "Jacobian, row-major 6 x DOF (linear rows, then angular)"), jac_flat)],
         ));
-        // J q̇, then its derivative along q̇ with q̇ held: J̇ q̇.
-        let v: Vec<Id> = jac
-            .iter()
-            .map(|row| {
-                let mut acc = zero;
-                for (j, &x) in row.iter().enumerate() {
-                    acc += x * qd[j];
-                }
-                acc.id()
-            })
-            .collect();
-        let jdot_qd = jvp(&g, &v, |a, i| (a == arg::Q).then(|| g.input(arg::QD, i)));
+        let jdot_qd = ids(&kinematics::jdot_qd(model, &bodies, placement, &pose, &qd));
         out.push(Function::build(
             &g,
             &format!("{ident}_jdot_qd"),
