@@ -68,6 +68,10 @@ enum Command {
         /// next to the robot file if it exists.
         #[arg(long, value_name = "FILE")]
         drive: Option<PathBuf>,
+        /// Links that get task-space functions (pose, Jacobian, Jdot qd), comma-separated
+        /// (default: every leaf link that a joint moves).
+        #[arg(long, value_name = "LINK,LINK", value_delimiter = ',')]
+        frames: Vec<String>,
     },
     /// Regenerate every robot of a bundle manifest (e.g. generated/bundled.toml).
     Bundle {
@@ -100,6 +104,10 @@ enum Command {
         /// next to the robot file if it exists.
         #[arg(long, value_name = "FILE")]
         drive: Option<PathBuf>,
+        /// Links that get task-space functions (pose, Jacobian, Jdot qd), comma-separated
+        /// (default: every leaf link that a joint moves).
+        #[arg(long, value_name = "LINK,LINK", value_delimiter = ',')]
+        frames: Vec<String>,
     },
     /// Validate the generated expressions against the independent numeric reference.
     Check {
@@ -136,6 +144,10 @@ enum Command {
         /// next to the robot file if it exists.
         #[arg(long, value_name = "FILE")]
         drive: Option<PathBuf>,
+        /// Links that get task-space functions (pose, Jacobian, Jdot qd), comma-separated
+        /// (default: every leaf link that a joint moves).
+        #[arg(long, value_name = "LINK,LINK", value_delimiter = ',')]
+        frames: Vec<String>,
     },
     #[cfg(feature = "simulate")]
     /// Simulate the generated controllers of the bundled sagittarius arm in closed loop with the
@@ -202,11 +214,14 @@ fn parse_precision(s: &str) -> anyhow::Result<Precision> {
 }
 
 /// The `Config` every command starts from: the robot, C and Rust, the loading options.
-fn base_config(robot: &Path, exact: bool, max_dof: usize, drive: Option<&Path>) -> Config {
+fn base_config(robot: &Path, exact: bool, max_dof: usize, drive: Option<&Path>, frames: &[String]) -> Config {
     let mut config = Config::new(robot);
     config.exact(exact).max_dof(max_dof).langs(&[Lang::C, Lang::Rust]);
     if let Some(d) = drive {
         config.drive(d);
+    }
+    if !frames.is_empty() {
+        config.frames(frames);
     }
     config
 }
@@ -244,9 +259,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             exact,
             max_dof,
             drive,
+            frames,
         } => {
             let t0 = std::time::Instant::now();
-            let mut config = base_config(&robot, exact, max_dof, drive.as_deref());
+            let mut config = base_config(&robot, exact, max_dof, drive.as_deref(), &frames);
             config.runtime_params(runtime_params);
             let no_controller = no_controller || runtime_params;
             if let Some(n) = &name {
@@ -318,8 +334,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Stats { robot, controller, json, runtime_params, exact, max_dof, drive } => {
-            let mut config = base_config(&robot, exact, max_dof, drive.as_deref());
+        Command::Stats { robot, controller, json, runtime_params, exact, max_dof, drive, frames } => {
+            let mut config = base_config(&robot, exact, max_dof, drive.as_deref(), &frames);
             config.runtime_params(runtime_params);
             if let Some(spec) = &controller {
                 config.controller(spec);
@@ -334,8 +350,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Check { robot, states, gravity, controller, cc, no_c, exact, max_dof, drive } => {
-            let mut config = base_config(&robot, exact, max_dof, drive.as_deref());
+        Command::Check { robot, states, gravity, controller, cc, no_c, exact, max_dof, drive, frames } => {
+            let mut config = base_config(&robot, exact, max_dof, drive.as_deref(), &frames);
             if let Some(g) = &gravity {
                 config.gravity(parse_gravity(g)?);
             }

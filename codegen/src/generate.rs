@@ -72,6 +72,7 @@ pub struct Config {
     pub(crate) out_dir: Option<PathBuf>,
     load: LoadOptions,
     runtime_params: bool,
+    frames: Option<Vec<String>>,
 }
 
 /// Where the robot comes from.
@@ -192,6 +193,7 @@ impl Config {
             out_dir: None,
             load: LoadOptions::default(),
             runtime_params: false,
+            frames: None,
         }
     }
 
@@ -271,6 +273,14 @@ impl Config {
     /// parameters into the code, so identified parameters drop in without regenerating.
     pub fn runtime_params(&mut self, on: bool) -> &mut Self {
         self.runtime_params = on;
+        self
+    }
+
+    /// The links that get task-space functions (pose, Jacobian, J̇ q̇; see
+    /// [`crate::derive::task`]), in this order; default: every leaf link that a joint moves. A
+    /// name that is not a link of the robot is an error listing the links.
+    pub fn frames<S: AsRef<str>>(&mut self, links: &[S]) -> &mut Self {
+        self.frames = Some(links.iter().map(|l| l.as_ref().to_string()).collect());
         self
     }
 
@@ -454,6 +464,13 @@ impl Config {
                 values: params.map.clone(),
             },
         ];
+        let frames = crate::derive::task::select_frames(model, self.frames.as_deref())?;
+        let mut task = crate::derive::task::task_functions(model, &frames);
+        if self.runtime_params {
+            // The derivatives are traced on the folded parameters: not offered with θ.
+            task.retain(|f| !f.name.ends_with("_derivatives"));
+        }
+        functions.extend(task);
         let unit = Unit {
             name: name.clone(),
             title: names::comment_text(&format!("Rigid-body dynamics of \"{}\" ({} DOF).", desc.name, model.dof())),
@@ -466,6 +483,7 @@ impl Config {
             functions,
             sizes,
             tables,
+            frames,
         };
         let mut warnings = desc.warnings.clone();
         let control = match &design {

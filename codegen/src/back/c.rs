@@ -109,18 +109,25 @@ impl Printer<'_> {
     }
 }
 
-/// The C parameter list, array lengths named by the DOF or by one of `sizes` (value, name) where
-/// one matches, else a literal.
-fn sized_signature(f: &Function, real: &str, upper: &str, sizes: &[(usize, String)]) -> String {
-    let name =
-        |n: usize| sizes.iter().find(|(v, _)| *v == n).map_or(n.to_string(), |(_, name)| format!("{upper}_{name}"));
-    let dof = f.inputs.iter().find(|p| p.name == "q" || p.name == "qd").map(|p| p.shape.len());
-    let dim = |s: &Shape| match *s {
-        Shape::Vector(n) if Some(n) == dof || (dof.is_none() && n > 0) => format!("{upper}_DOF"),
-        Shape::Matrix(r, c) if Some(r) == dof && Some(c) == dof => format!("{upper}_DOF * {upper}_DOF"),
-        Shape::Matrix(r, c) if Some(r) == dof => format!("{upper}_DOF * {}", name(c)),
-        Shape::Matrix(r, c) => format!("{} * {}", name(r), name(c)),
-        Shape::Vector(n) => name(n),
+/// The C parameter list of `f`. With the robot's `dof` known, a dimension equal to it prints as
+/// `<NAME>_DOF`, one equal to a named size of the unit (`sizes`: value, name) as `<NAME>_<size>`,
+/// and any other as its number (`pose[16]`, `jac[6 * <NAME>_DOF]`); without it every vector and
+/// matrix is taken to be of the robot's size.
+fn signature(f: &Function, real: &str, upper: &str, dof: Option<usize>, sizes: &[(usize, String)]) -> String {
+    let named = |n: usize| {
+        if Some(n) == dof {
+            Some(format!("{upper}_DOF"))
+        } else {
+            sizes.iter().find(|(v, _)| *v == n).map(|(_, name)| format!("{upper}_{name}"))
+        }
+    };
+    let side = |n: usize| named(n).unwrap_or_else(|| n.to_string());
+    let dim = |s: &Shape| match (*s, dof) {
+        (Shape::Vector(n), None) if n > 0 => format!("{upper}_DOF"),
+        (Shape::Matrix(..), None) => format!("{upper}_DOF * {upper}_DOF"),
+        (Shape::Vector(n), _) => side(n),
+        (Shape::Matrix(r, c), Some(_)) if named(r).is_none() && named(c).is_none() => (r * c).to_string(),
+        (Shape::Matrix(r, c), Some(_)) => format!("{} * {}", side(r), side(c)),
     };
     let mut parts = Vec::new();
     for p in &f.inputs {
@@ -192,7 +199,7 @@ fn statements(pr: &Printer<'_>, range: std::ops::Range<usize>, leading: &[usize]
 }
 
 pub(crate) fn function_ctx(f: &Function, prefix: &str, upper: &str, precision: Precision) -> FnCtx {
-    function_ctx_with(f, prefix, upper, precision, SplitLimits::default(), &[])
+    function_ctx_with(f, prefix, upper, precision, SplitLimits::default(), None, &[])
 }
 
 fn function_ctx_with(
@@ -201,6 +208,7 @@ fn function_ctx_with(
     upper: &str,
     precision: Precision,
     limits: SplitLimits,
+    dof: Option<usize>,
     sizes: &[(usize, String)],
 ) -> FnCtx {
     let real = match precision {
@@ -214,7 +222,7 @@ fn function_ctx_with(
     let names_of = |used: &[bool]| -> Vec<String> {
         f.inputs.iter().zip(used).filter(|(_, u)| !**u).map(|(p, _)| p.name.clone()).collect()
     };
-    let sig = sized_signature(f, real, upper, sizes);
+    let sig = signature(f, real, upper, dof, sizes);
     let (unused, body, parts) = match &split {
         None => {
             let used = used_inputs(f, 0..f.body.len(), &all_stores);
@@ -344,10 +352,13 @@ pub fn emit_with(unit: &Unit, options: &COptions, limits: SplitLimits) -> Result
     ctx.insert("tables", &tables);
     ctx.insert("real", real_type(options.precision));
     let named: Vec<(usize, String)> = unit.sizes.iter().map(|z| (z.value, z.name.clone())).collect();
+    ctx.insert("frame_count", &unit.frames.len());
+    ctx.insert("frames", &unit.frames.iter().map(|j| super::names::c_string(j)).collect::<Vec<_>>());
+    let dof = Some(unit.joints.len());
     let fns: Vec<FnCtx> = unit
         .functions
         .iter()
-        .map(|f| function_ctx_with(f, &unit.name, &upper, options.precision, limits, &named))
+        .map(|f| function_ctx_with(f, &unit.name, &upper, options.precision, limits, dof, &named))
         .collect();
     let sincos = unit.functions.iter().any(|f| f.body.iter().any(|s| matches!(s.op, Op::SinCos(_))));
     ctx.insert("uses_sincos", &(sincos && options.precision == Precision::F64));

@@ -196,7 +196,13 @@ fn statement_lines(ctx: &Ctx<'_>, range: std::ops::Range<usize>, leading: &[usiz
             Shape::Vector(_) => format!("{}[{}]", p.name, s.index),
             Shape::Matrix(_, c) => format!("{}[{}][{}]", p.name, s.index / c, s.index % c),
         };
-        format!("{target} = {};", ctx.operand(s.value))
+        // A negative constant stored directly (e.g. a Jacobian entry of -1) needs no parentheses
+        // (rustc's unused_parens lint); in an expression it does.
+        let value = match s.value {
+            Operand::Const(v) if v < 0.0 => format!("-{}", ctx.lit(-v)),
+            o => ctx.operand(o),
+        };
+        format!("{target} = {value};")
     };
     let carry_out = |t: usize| -> Option<String> {
         let (split, _) = ctx.part?;
@@ -467,6 +473,22 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
         .iter()
         .map(|j| super::names::rust_string(j).parse().expect("rust_string is a string literal"))
         .collect();
+    let frame_consts = if unit.frames.is_empty() {
+        quote!()
+    } else {
+        let count = Literal::usize_unsuffixed(unit.frames.len());
+        let frames: Vec<Literal> = unit
+            .frames
+            .iter()
+            .map(|j| super::names::rust_string(j).parse().expect("rust_string is a string literal"))
+            .collect();
+        quote! {
+            /// Number of task-space frames (links with pose, Jacobian and Jdot qd functions).
+            pub const FRAMES: usize = #count;
+            /// Link names of the task-space frames, in the order of their functions.
+            pub const FRAME_NAMES: [&str; FRAMES] = [#(#frames),*];
+        }
+    };
     let mut bodies: Vec<Vec<String>> = Vec::new();
     let fns: Vec<TokenStream> = unit
         .functions
@@ -544,6 +566,7 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
             pub const JOINT_NAMES: [&str; DOF] = [#(#joints),*];
             #(#sizes)*
             #(#tables)*
+            #frame_consts
             /// This robot, as a type implementing the runtime's traits.
             #[derive(Clone, Copy, Debug, Default)]
             pub struct #ty;
