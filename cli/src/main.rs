@@ -117,36 +117,56 @@ enum Command {
         max_dof: usize,
     },
     #[cfg(feature = "simulate")]
-    /// Simulate the generated controllers of the bundled sagittarius arm in closed loop with the
-    /// numeric reference dynamics (default: the seed experiment, 5 s at 1 ms) and write a CSV of
-    /// every time series, plots (SVG + PNG) and a comparison table.
+    /// Simulate the controllers armgen generates for a robot (default: the bundled sagittarius arm
+    /// with its seed spec, on the seed experiment, 5 s at 1 ms) in closed loop with the numeric
+    /// reference dynamics, and write a CSV of every time series, simulate.json, plots (SVG + PNG)
+    /// and a comparison table. The controllers are generated at run time from the spec and run
+    /// through the IR interpreter (the operations the emitted code performs).
     Simulate {
-        /// Robot description; only the bundled arm (urdf/sagittarius.toml) is linked in this version.
+        /// Robot description (URDF or DH TOML); default the bundled urdf/sagittarius.toml.
+        #[arg(long = "robot", value_name = "FILE")]
+        robot_flag: Option<PathBuf>,
+        /// The robot as a positional argument (same as --robot).
         robot: Option<PathBuf>,
-        /// Controllers to run, comma-separated: hofa, ct, pd, backstepping (default all).
+        /// Controller spec (TOML); default ROBOT.control.toml beside the robot file, else armgen's
+        /// default spec. A comma-separated list of law names is also accepted (as --laws).
         #[arg(long, value_name = "SPEC")]
         controller: Option<String>,
+        /// Controllers to run, comma-separated: hofa, ct, pd, backstepping (default every one the
+        /// spec designs).
+        #[arg(long, value_name = "LIST")]
+        laws: Option<String>,
         /// Simulated time (s).
         #[arg(long, default_value_t = 5.0)]
         duration: f64,
-        /// Controller sample time (s); the generated controllers were designed for 0.001.
+        /// Controller sample time (s); default the spec's dt (another value is a sample-period
+        /// mismatch experiment).
         #[arg(long)]
         dt: Option<f64>,
         /// Output folder.
         #[arg(long, default_value = "out/simulate")]
         out: PathBuf,
-        /// Plant masses and inertias = nominal × F (the controllers keep the nominal model).
-        #[arg(long, value_name = "F", default_value_t = 1.0)]
-        mismatch: f64,
+        /// Plant link masses and inertias = nominal × S (the controllers keep the nominal model).
+        /// `--mismatch S` is the older name of the same option.
+        #[arg(long, visible_alias = "mismatch", value_name = "S", default_value_t = 1.0)]
+        mass_scale: f64,
+        /// Samples of actuation delay: the command of sample k is applied over sample k + K.
+        #[arg(long, value_name = "K", default_value_t = 0)]
+        delay: usize,
         /// Gaussian measurement noise on q (rad) and q̇ (rad/s), standard deviation.
         #[arg(long, value_name = "SIGMA", default_value_t = 0.0)]
         noise: f64,
-        /// Run without the seed disturbance d(t).
+        /// Run without the disturbance d(t).
         #[arg(long)]
         no_disturbance: bool,
-        /// Clip the applied torque at the robot file's efforts (at the actuator).
+        /// Generate the controllers with the robot file's efforts as torque limits (they clip
+        /// and feed the applied torque to their observer) and clip the plant input there.
         #[arg(long)]
         torque_limits: bool,
+        /// Rate-limit the reference the controllers see at the robot file's velocity limits,
+        /// starting from the measured q(0) (a prefilter against large initial errors).
+        #[arg(long)]
+        velocity_limit: bool,
         /// Constant reference q_ref(0) instead of the sinusoids.
         #[arg(long)]
         setpoint: bool,
@@ -326,28 +346,44 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         #[cfg(feature = "simulate")]
         Command::Simulate {
+            robot_flag,
             robot,
             controller,
+            laws,
             duration,
             dt,
             out,
-            mismatch,
+            mass_scale,
+            delay,
             noise,
             no_disturbance,
             torque_limits,
+            velocity_limit,
             setpoint,
-        } => armgen_cli::simulate::cli::run(&armgen_cli::simulate::cli::Options {
-            robot,
-            controller,
-            duration,
-            dt,
-            out,
-            mismatch,
-            noise,
-            disturbance: !no_disturbance,
-            torque_limits,
-            setpoint,
-        }),
+        } => {
+            if robot_flag.is_some() && robot.is_some() {
+                anyhow::bail!(armgen::error::Error::Option {
+                    option: "--robot".into(),
+                    problem: "the robot is given twice (as --robot and as an argument)".into(),
+                    fix: "give it once".into(),
+                });
+            }
+            armgen_cli::simulate::cli::run(&armgen_cli::simulate::cli::Options {
+                robot: robot_flag.or(robot),
+                controller,
+                laws,
+                duration,
+                dt,
+                out,
+                mass_scale,
+                delay,
+                noise,
+                disturbance: !no_disturbance,
+                torque_limits,
+                velocity_limit,
+                setpoint,
+            })
+        }
     }
 }
 

@@ -2,14 +2,17 @@
 //! the error dynamics the eigenvalues of F prescribe (closed form), the observer's effect, and
 //! energy conservation of the plant integrator.
 
-use armgen_cli::simulate::{run, Law, Metrics, Plant, Scenario, DOF};
-use armgen_runtime::reference::Tree;
+use armgen_cli::simulate::{run, Law, Metrics, Plant, Scenario, Setup, DOF};
 use nalgebra::DVector;
 use std::path::Path;
 
-fn tree() -> Tree {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf/sagittarius.toml");
-    armgen::front::load(&path).expect("bundled robot loads").to_reference()
+/// The bundled arm with its seed spec, controllers generated at run time (no torque limits).
+fn setup() -> Setup {
+    Setup::bundled(false).expect("bundled robot and spec design")
+}
+
+fn tree() -> armgen_runtime::reference::Tree {
+    setup().tree
 }
 
 /// F's eigenvalues per joint (urdf/sagittarius.control.toml): joint i has P_i and P_{i+6}.
@@ -29,9 +32,9 @@ fn analytic(a: f64, b: f64, e0: f64, v0: f64, t: f64) -> f64 {
 #[test]
 fn hofa_error_decays_at_the_rate_of_f() {
     let mut sc = Scenario::seed();
-    sc.disturbance = false;
+    sc.no_disturbance();
     sc.duration = 2.0;
-    let trace = run(&tree(), &sc, Law::Hofa, &mut |_| {}).unwrap();
+    let trace = run(&setup(), &sc, Law::Hofa, &mut |_| {}).unwrap();
     let (_, qd_ref0, _) = sc.reference(0.0);
     let e_max0 = armgen_runtime::compare::max_abs(&trace.samples[0].e);
     for i in 0..DOF {
@@ -72,10 +75,10 @@ fn hofa_error_decays_at_the_rate_of_f() {
 /// about half the deviation (first-order hold error).
 #[test]
 fn deviation_is_discretisation() {
-    let t = tree();
+    let t = setup();
     let deviation = |dt: f64| {
         let mut sc = Scenario::seed();
-        sc.disturbance = false;
+        sc.no_disturbance();
         sc.duration = 1.0;
         sc.dt = dt;
         let trace = run(&t, &sc, Law::Ct, &mut |_| {}).unwrap();
@@ -99,7 +102,7 @@ fn deviation_is_discretisation() {
 #[test]
 fn observer_reduces_steady_error_tenfold() {
     let sc = Scenario::seed();
-    let t = tree();
+    let t = setup();
     let hofa = Metrics::of(&run(&t, &sc, Law::Hofa, &mut |_| {}).unwrap());
     let ct = Metrics::of(&run(&t, &sc, Law::Ct, &mut |_| {}).unwrap());
     assert!(
@@ -150,14 +153,14 @@ fn settling_time_definition() {
     use armgen_cli::simulate::{settling_time, Sample};
     let mk = |t: f64, e: f64| Sample {
         t,
-        q: [0.0; DOF],
-        q_ref: [0.0; DOF],
-        e: [e; DOF],
-        d: [0.0; DOF],
-        d_hat: [0.0; DOF],
+        q: vec![0.0; DOF],
+        q_ref: vec![0.0; DOF],
+        e: vec![e; DOF],
+        d: vec![0.0; DOF],
+        d_hat: vec![0.0; DOF],
         u_c: None,
         u_f: None,
-        u: [0.0; DOF],
+        u: vec![0.0; DOF],
     };
     let s = vec![mk(0.0, 1.0), mk(0.1, 0.5), mk(0.2, 0.01), mk(0.3, -0.03), mk(0.4, 0.019), mk(0.5, 0.0)];
     assert_eq!(settling_time(&s, 0), Some(0.4));
@@ -190,21 +193,21 @@ fn reference_hofa_rms_2s(p: &[f64; 12], c: f64) -> f64 {
     let ctl = Controller::new(&model, common, RLaw::Hofa { abar, y });
     let mut state = ctl.init();
     let mut plant = Plant::new(&t, 1.0, None).unwrap();
-    plant.q = DVector::from_row_slice(&sc.q0);
-    plant.qd = DVector::from_row_slice(&sc.qd0);
+    plant.q = DVector::from_column_slice(&sc.q0);
+    plant.qd = DVector::from_column_slice(&sc.qd0);
     let (mut sum, mut n) = (0.0, 0);
     let h = sc.dt / sc.substeps as f64;
     for k in 0..=sc.steps() {
         let tk = k as f64 * sc.dt;
         let (qr, qdr, qddr) = sc.reference(tk);
-        let v = |a: [f64; DOF]| DVector::from_row_slice(&a);
-        let out = ctl.step(&mut state, &plant.q, &plant.qd, &v(qr), &v(qdr), &v(qddr));
+        let v = |a: Vec<f64>| DVector::from_vec(a);
+        let out = ctl.step(&mut state, &plant.q, &plant.qd, &v(qr.clone()), &v(qdr), &v(qddr));
         if tk >= 2.0 - 1e-9 {
             sum += (0..DOF).map(|i| (plant.q[i] - qr[i]).powi(2)).sum::<f64>();
             n += 1;
         }
         for j in 0..sc.substeps {
-            plant.rk4(tk + j as f64 * h, h, &out.tau, &|t| DVector::from_row_slice(&sc.disturbance(t)));
+            plant.rk4(tk + j as f64 * h, h, &out.tau, &|t| DVector::from_vec(sc.disturbance(t)));
         }
     }
     (sum / n as f64).sqrt()
@@ -219,9 +222,9 @@ fn reference_hofa_rms_2s(p: &[f64; 12], c: f64) -> f64 {
 #[test]
 fn steady_error_is_set_by_observer_bandwidth() {
     let seed = reference_hofa_rms_2s(&P, 1.0);
-    let generated = Metrics::of(&run(&tree(), &Scenario::seed(), Law::Hofa, &mut |_| {}).unwrap()).rms_e_2s;
+    let generated = Metrics::of(&run(&setup(), &Scenario::seed(), Law::Hofa, &mut |_| {}).unwrap()).rms_e_2s;
     let fast = reference_hofa_rms_2s(&P, 10.0);
-    let pd = Metrics::of(&run(&tree(), &Scenario::seed(), Law::Pd, &mut |_| {}).unwrap()).rms_e_2s;
+    let pd = Metrics::of(&run(&setup(), &Scenario::seed(), Law::Pd, &mut |_| {}).unwrap()).rms_e_2s;
     eprintln!(
         "RMS ‖e‖ t ≥ 2 s: generated {generated:.3e}, reference c=1 {seed:.3e}, reference c=10 {fast:.3e}, PD {pd:.3e}"
     );
@@ -254,4 +257,252 @@ fn other_dt_is_reported_as_a_sample_period_mismatch() {
     assert!(!String::from_utf8_lossy(&same.stderr).contains("mismatch"));
     let md = std::fs::read_to_string(dir.path().join("simulate.md")).unwrap();
     assert!(!md.contains("Sample-period mismatch"), "{md}");
+}
+
+/// The interpreted controllers `simulate` generates at run time are the committed generated Rust
+/// of the bundled arm (same spec), step for step: along the seed run of each law, the committed
+/// `step` fed the same measurements and references gives the same torque to 1e-9 relative (the
+/// two differ only in sin/cos: libm in the generated code, std in the interpreter).
+#[test]
+fn interpreted_controllers_are_the_generated_code() {
+    use armgen::control::run::Stepper;
+    use armgen_generated::sagittarius_control as sc;
+    use armgen_runtime::control::Controller;
+    let setup = setup();
+    let mut scen = Scenario::seed();
+    scen.duration = 1.0;
+    for law in Law::ALL {
+        let trace = run(&setup, &scen, law, &mut |_| {}).unwrap();
+        let mut ours = Stepper::new(&setup.unit, setup.law(law).unwrap());
+        let (mut hofa, mut ct, mut pd, mut bs) =
+            (sc::hofa::init(), sc::ct::init(), sc::pd::init(), sc::backstepping::init());
+        let mut worst: f64 = 0.0;
+        for s in &trace.samples {
+            let a = |v: &[f64]| -> [f64; DOF] { v.try_into().unwrap() };
+            let (qr, qdr, qddr) = scen.reference(s.t);
+            let mut qd = [0.0; DOF];
+            // The sample keeps q; recover q̇ from a second, independent source: the reference run's
+            // next sample is not needed — any q̇ exercises the law, so use q̇_ref + 0.1 e.
+            for i in 0..DOF {
+                qd[i] = qdr[i] + 0.1 * s.e[i];
+            }
+            let (tau, _) = ours.step(&s.q, &qd, &qr, &qdr, &qddr);
+            let mut want = [0.0; DOF];
+            let _ = match law {
+                Law::Hofa => {
+                    sc::hofa::step(&mut hofa, &a(&s.q), &qd, &a(&qr), &a(&qdr), &a(&qddr), &mut want, &mut [0.0; DOF])
+                }
+                Law::Ct => sc::ct::Ct::step(&mut ct, &a(&s.q), &qd, &a(&qr), &a(&qdr), &a(&qddr), &mut want),
+                Law::Pd => sc::pd::Pd::step(&mut pd, &a(&s.q), &qd, &a(&qr), &a(&qdr), &a(&qddr), &mut want),
+                Law::Backstepping => sc::backstepping::Backstepping::step(
+                    &mut bs,
+                    &a(&s.q),
+                    &qd,
+                    &a(&qr),
+                    &a(&qdr),
+                    &a(&qddr),
+                    &mut want,
+                ),
+            };
+            for i in 0..DOF {
+                let err = (tau[i] - want[i]).abs() / want[i].abs().max(1.0);
+                worst = armgen_runtime::compare::nan_max(worst, err);
+            }
+        }
+        eprintln!("{}: interpreter vs committed generated step, worst relative difference {worst:.2e}", law.label());
+        assert!(worst < 1e-9, "{}: interpreter vs generated {worst:.3e}", law.label());
+    }
+}
+
+/// Anti-windup (issue 17, part 3). The plant input saturates at the robot file's efforts. A HOFA
+/// controller generated *without* the limits (its observer believes its own unclipped command
+/// was applied) winds up: d̂ absorbs the torque the actuator never gave and the command runs
+/// away. Generated *with* the limits (what `simulate --torque-limits` does), the observer is fed
+/// the applied torque and d̂ stays of the order of the true disturbance and the model torques.
+#[test]
+fn observer_knows_the_saturation() {
+    let lim_setup = Setup::bundled(true).unwrap();
+    let limits = lim_setup.design.limits.clone();
+    assert!(limits.iter().all(|l| l.is_finite()), "{limits:?}");
+    let mut sc = Scenario::seed();
+    sc.duration = 2.0;
+    sc.torque_limits = Some(limits.clone());
+    let peak_d_hat = |t: &armgen_cli::simulate::Trace| {
+        t.samples.iter().flat_map(|s| s.d_hat.iter().map(|x| x.abs())).fold(0.0, armgen_runtime::compare::nan_max)
+    };
+    let old = run(&setup(), &sc, Law::Hofa, &mut |_| {}).unwrap();
+    let new = run(&lim_setup, &sc, Law::Hofa, &mut |_| {}).unwrap();
+    let (mo, mn) = (Metrics::of(&old), Metrics::of(&new));
+    eprintln!(
+        "saturated seed run, 2 s: unaware observer peak |u| {:.3e} N m, peak |d̂| {:.3e}; aware peak |u| {:.3e}, peak |d̂| {:.3e}; saturated steps {}",
+        mo.peak_u,
+        peak_d_hat(&old),
+        mn.peak_u,
+        peak_d_hat(&new),
+        new.saturated_steps
+    );
+    assert!(mo.peak_u > 1e4, "the unaware design should wind up: peak |u| {:.3e}", mo.peak_u);
+    assert!(new.saturated_steps > 100, "the aware run must actually saturate: {} steps", new.saturated_steps);
+    let lmax = limits.iter().copied().fold(0.0, f64::max);
+    assert!(mn.peak_u <= lmax * (1.0 + 1e-12), "aware command {:.3e} above the largest limit {lmax}", mn.peak_u);
+    // Bounded estimate: below the seed disturbance's peak (40 N m) plus the largest model torque
+    // the arm can demand at these states (gravity + inertia, well below 100 N m here).
+    assert!(peak_d_hat(&new) < 200.0, "aware observer estimate {:.3e}", peak_d_hat(&new));
+    assert!(peak_d_hat(&old) > 10.0 * peak_d_hat(&new), "old {:.3e} new {:.3e}", peak_d_hat(&old), peak_d_hat(&new));
+}
+
+fn armgen(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_armgen"))
+        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn json(dir: &Path) -> Vec<serde_json::Value> {
+    let text = std::fs::read_to_string(dir.join("simulate.json")).unwrap();
+    serde_json::from_str::<serde_json::Value>(&text).unwrap().as_array().unwrap().clone()
+}
+
+/// A plant 10× lighter than the model: every seed controller diverges (HOFA within 10 ms), the run
+/// does not abort, every row says when, and simulate.json says `diverged` with the time.
+#[test]
+fn divergence_is_a_row_not_an_abort() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = armgen(&["simulate", "--mass-scale", "0.1", "--duration", "1", "--out", dir.path().to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}{}", out, String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("| HOFA+NDO | diverged at t = "), "{out}");
+    let rows = json(dir.path());
+    assert_eq!(rows.len(), 4);
+    let hofa = rows.iter().find(|r| r["controller"] == "hofa").unwrap();
+    assert_eq!(hofa["diverged"], true);
+    let t = hofa["diverged_at_s"].as_f64().unwrap();
+    assert!(t > 0.0 && t < 0.01, "HOFA diverged at {t}");
+    // --mismatch is the documented alias of --mass-scale.
+    let o2 = armgen(&[
+        "simulate",
+        "--mismatch",
+        "0.1",
+        "--laws",
+        "hofa",
+        "--duration",
+        "0.1",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(o2.status.success());
+    assert_eq!(json(dir.path())[0]["diverged_at_s"].as_f64(), Some(t));
+}
+
+/// simulate.json carries the fields the issue lists, finite, for a run that converges; they
+/// agree with the Markdown table.
+#[test]
+fn json_has_the_listed_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = armgen(&["simulate", "--laws", "hofa,pd", "--duration", "1.5", "--out", dir.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = json(dir.path());
+    assert_eq!(rows.iter().map(|r| r["controller"].as_str().unwrap()).collect::<Vec<_>>(), ["hofa", "pd"]);
+    for r in &rows {
+        for k in ["rms_error", "rms_error_after_1s", "max_error_after_1s", "peak_torque"] {
+            let v = r[k].as_f64().unwrap_or(f64::NAN);
+            assert!(v.is_finite() && v > 0.0, "{k} = {v}");
+        }
+        assert!(r.get("settling_s").is_some());
+        assert_eq!(r["diverged"], false);
+    }
+    let md = std::fs::read_to_string(dir.path().join("simulate.md")).unwrap();
+    let rms = rows[0]["rms_error"].as_f64().unwrap();
+    assert!(md.contains(&format!("| HOFA+NDO | {rms:.3e} |")), "{md}");
+}
+
+/// Any arm: planar2 (URDF). With no spec given, the spec beside the robot file
+/// (urdf/planar2.control.toml) is used. With a spec of our own (no limits, PD with gravity
+/// compensation), generated at run time: without disturbance the exact-model HOFA and
+/// computed-torque loops converge (RMS error after 1 s far below the initial 0.2 rad offset),
+/// on the generic reference (a sinusoid per joint).
+#[test]
+fn simulate_any_robot() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let o = armgen(&["simulate", "--robot", "urdf/planar2.urdf", "--duration", "0.5", "--out", out]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("planar2.control.toml"), "{err}");
+    assert_eq!(json(dir.path()).len(), 4);
+    let spec = dir.path().join("mine.control.toml");
+    std::fs::write(&spec, "dt = 0.001\ntorque_limits = false\n[pd]\nkp = [400.0, 400.0]\nkd = [40.0, 40.0]\ngravity_compensation = true\n").unwrap();
+    let o = armgen(&[
+        "simulate",
+        "--robot",
+        "urdf/planar2.urdf",
+        "--controller",
+        spec.to_str().unwrap(),
+        "--no-disturbance",
+        "--duration",
+        "3",
+        "--out",
+        out,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = json(dir.path());
+    assert_eq!(rows.iter().map(|r| r["controller"].as_str().unwrap()).collect::<Vec<_>>(), ["hofa", "ct", "pd"]);
+    for r in &rows {
+        let e = r["rms_error_after_1s"].as_f64().unwrap_or(f64::NAN);
+        eprintln!("planar2 {}: RMS ‖e‖ after 1 s {e:.3e}", r["controller"]);
+        assert_eq!(r["diverged"], false);
+        let bound = if r["controller"] == "pd" { 0.1 } else { 1e-3 };
+        assert!(e < bound, "{}: {e}", r["controller"]);
+    }
+    // A spec that does not exist, and a law the spec does not design: clear errors.
+    let bad = armgen(&["simulate", "--robot", "urdf/planar2.urdf", "--controller", "nonexistent.toml", "--out", out]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("nonexistent.toml"));
+    let bad = armgen(&[
+        "simulate",
+        "--robot",
+        "urdf/planar2.urdf",
+        "--controller",
+        spec.to_str().unwrap(),
+        "--laws",
+        "backstepping",
+        "--out",
+        out,
+    ]);
+    let msg = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(1), "{msg}");
+    assert!(msg.contains("designs no backstepping") && msg.contains("fix:"), "{msg}");
+}
+
+/// Actuation delay: K samples of delay shift the applied torque; with the exact model and no
+/// disturbance, computed torque still converges at one sample, and the first command reaches the
+/// plant K samples late (so the first K samples are unforced: the error grows by gravity alone).
+#[test]
+fn delay_shifts_the_actuation() {
+    let setup = setup();
+    let mut sc = Scenario::seed();
+    sc.no_disturbance();
+    sc.duration = 2.0;
+    let base = run(&setup, &sc, Law::Ct, &mut |_| {}).unwrap();
+    sc.delay = 1;
+    let late = run(&setup, &sc, Law::Ct, &mut |_| {}).unwrap();
+    let (mb, ml) = (Metrics::of(&base), Metrics::of(&late));
+    eprintln!(
+        "computed torque, no disturbance: RMS ‖e‖ t≥1 s {:.3e} (no delay) {:.3e} (1 sample)",
+        mb.rms_e_1s, ml.rms_e_1s
+    );
+    assert!(ml.diverged.is_none() && ml.rms_e_1s < 0.05, "{ml:?}");
+    assert!(late.samples[1].q != base.samples[1].q, "a delay must change the run");
+    // Unforced over the first sample: the plant at t = dt equals a plant given zero torque.
+    let mut plant = Plant::new(&setup.tree, 1.0, None).unwrap();
+    plant.q = DVector::from_column_slice(&sc.q0);
+    plant.qd = DVector::from_column_slice(&sc.qd0);
+    let h = sc.dt / sc.substeps as f64;
+    for j in 0..sc.substeps {
+        plant.rk4(j as f64 * h, h, &DVector::zeros(DOF), &|_| DVector::zeros(DOF));
+    }
+    for i in 0..DOF {
+        assert!((late.samples[1].q[i] - plant.q[i]).abs() < 1e-15, "joint {i}");
+    }
 }

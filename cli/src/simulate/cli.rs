@@ -1,36 +1,50 @@
-//! The `armgen simulate` command: options → scenario → runs → files and the printed table.
+//! The `armgen simulate` command: options → robot, spec and controllers (generated at run time)
+//! → scenario → runs → files and the printed table.
 
-use super::{output, Law, Metrics, Scenario, Trace, DOF};
+use super::{output, Law, Metrics, Scenario, Setup, Trace};
+use armgen::control::spec::Spec;
 use armgen::error::Error;
+use armgen::generate::Checked;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-/// The bundled arm's DH table, as committed (the plant of the default run).
+/// The bundled arm's DH table, as committed (the default robot).
 const BUNDLED: &str = include_str!("../../../urdf/sagittarius.toml");
 /// Where [`BUNDLED`] lives in the repository (for messages).
 const BUNDLED_PATH: &str = "urdf/sagittarius.toml";
+/// The bundled arm's controller spec (the seed's gains).
+const BUNDLED_SPEC: &str = include_str!("../../../urdf/sagittarius.control.toml");
+/// Where [`BUNDLED_SPEC`] lives in the repository.
+const BUNDLED_SPEC_PATH: &str = "urdf/sagittarius.control.toml";
 
 /// The command-line options of `armgen simulate`.
 #[derive(Clone, Debug)]
 pub struct Options {
     /// Robot file; `None` = the bundled arm.
     pub robot: Option<PathBuf>,
-    /// Comma-separated law names; `None` = all.
+    /// Controller spec file (`*.toml`, or an existing file), or a comma-separated list of law
+    /// names (the older form, same as `laws`); `None` = the robot's spec.
     pub controller: Option<String>,
+    /// Comma-separated law names; `None` = every law the spec designs.
+    pub laws: Option<String>,
     /// Simulated time (s).
     pub duration: f64,
-    /// Controller sample time (s); `None` = the generated controllers' DT.
+    /// Controller sample time (s); `None` = the spec's dt.
     pub dt: Option<f64>,
     /// Output folder.
     pub out: PathBuf,
     /// Plant mass/inertia scale.
-    pub mismatch: f64,
+    pub mass_scale: f64,
+    /// Samples of actuation delay.
+    pub delay: usize,
     /// Measurement noise σ.
     pub noise: f64,
-    /// Seed disturbance on.
+    /// Disturbance on.
     pub disturbance: bool,
-    /// Clip at the robot file's efforts.
+    /// Generate the controllers with the robot file's efforts as limits and clip the plant there.
     pub torque_limits: bool,
+    /// Rate-limit the reference at the robot file's velocity limits.
+    pub velocity_limit: bool,
     /// Constant reference.
     pub setpoint: bool,
 }
@@ -39,22 +53,15 @@ fn option_error(option: &str, problem: String, fix: &str) -> anyhow::Error {
     Error::Option { option: option.into(), problem, fix: fix.into() }.into()
 }
 
-fn parse_laws(spec: Option<&str>) -> anyhow::Result<Vec<Law>> {
-    let Some(spec) = spec else { return Ok(Law::ALL.to_vec()) };
-    if spec.ends_with(".toml") {
-        return Err(option_error(
-            "--controller",
-            format!("\"{spec}\" is a controller spec file, but simulate runs the generated controllers compiled into armgen (from urdf/sagittarius.control.toml)"),
-            "give law names instead (--controller hofa,ct,pd,backstepping); to simulate another spec, regenerate with `armgen bundle generated/bundled.toml` and rebuild armgen",
-        ));
-    }
+fn parse_laws(spec: Option<&str>, option: &str) -> anyhow::Result<Option<Vec<Law>>> {
+    let Some(spec) = spec else { return Ok(None) };
     let mut laws = Vec::new();
     for part in spec.split(',').filter(|p| !p.trim().is_empty()) {
         let law = Law::parse(part).ok_or_else(|| {
             option_error(
-                "--controller",
-                format!("unknown controller \"{}\"", part.trim()),
-                "use a comma-separated list of hofa, ct, pd, backstepping",
+                option,
+                format!("unknown controller \"{}\" (and no such spec file)", part.trim()),
+                "use a comma-separated list of hofa, ct, pd, backstepping, or a controller spec file (.toml)",
             )
         })?;
         if !laws.contains(&law) {
@@ -62,42 +69,57 @@ fn parse_laws(spec: Option<&str>) -> anyhow::Result<Vec<Law>> {
         }
     }
     if laws.is_empty() {
-        return Err(option_error("--controller", "no controller named".into(), "e.g. --controller hofa,backstepping"));
+        return Err(option_error(option, "no controller named".into(), "e.g. --laws hofa,backstepping"));
     }
-    Ok(laws)
+    Ok(Some(laws))
 }
 
-/// The plant's description: the bundled arm, or a robot file with the bundled arm's kinematics
-/// (its inertial parameters may differ: a mismatched plant).
-fn plant_description(robot: Option<&Path>) -> anyhow::Result<armgen::desc::Description> {
-    let bundled = armgen::front::dh::parse(Path::new(BUNDLED_PATH), BUNDLED)?;
-    let Some(path) = robot else { return Ok(bundled) };
-    let desc = armgen::front::load(path)?;
-    let same_kinematics = desc.joints.len() == bundled.joints.len()
-        && desc.joints.iter().zip(&bundled.joints).all(|(a, b)| {
-            a.kind == b.kind
-                && a.parent == b.parent
-                && a.child == b.child
-                && (a.rotation - b.rotation).abs().max() < 1e-9
-                && (a.translation - b.translation).abs().max() < 1e-9
-                && (a.axis - b.axis).abs().max() < 1e-9
-        });
-    if !same_kinematics {
-        return Err(Error::robot(
-            path,
-            "robot",
-            "this version of armgen links only the bundled sagittarius arm's generated controller (generated/src/sagittarius_control.rs) into the CLI, and this robot's kinematics differ from urdf/sagittarius.toml".to_string(),
-            "for another robot, generate its controller at build time (README, \"build.rs\": armgen::build_script::Config::new(\"robot.urdf\").controller(\"robot.control.toml\").compile()), then step it in your own loop against armgen_runtime::reference::Model (see codegen/src/simulate/mod.rs for the loop); or pass a variant of urdf/sagittarius.toml with other masses as the plant",
-        )
-        .into());
+/// The bundled arm and its committed spec.
+pub fn bundled() -> anyhow::Result<(Checked, Spec)> {
+    let desc = armgen::front::dh::parse(Path::new(BUNDLED_PATH), BUNDLED)?;
+    let robot = Checked::new(desc)?;
+    let spec = Spec::parse(BUNDLED_SPEC, Path::new(BUNDLED_SPEC_PATH), &robot.model)?;
+    Ok((robot, spec))
+}
+
+/// `ROBOT.control.toml` beside `ROBOT.{urdf,toml}`, if it exists.
+fn spec_beside(robot: &Path) -> Option<PathBuf> {
+    let stem = robot.file_stem()?.to_str()?;
+    let p = robot.with_file_name(format!("{stem}.control.toml"));
+    p.is_file().then_some(p)
+}
+
+/// The robot and spec the options name: `--robot` (default the bundled arm) and `--controller
+/// SPEC` (default the robot's `NAME.control.toml` beside it, else armgen's default spec).
+fn robot_and_spec(o: &Options, spec_file: Option<&Path>) -> anyhow::Result<(Checked, Spec, String)> {
+    match (&o.robot, spec_file) {
+        (None, None) => {
+            let (r, s) = bundled()?;
+            Ok((r, s, BUNDLED_SPEC_PATH.into()))
+        }
+        (robot, spec) => {
+            let robot = match robot {
+                Some(p) => armgen::Config::new(p).load()?,
+                None => bundled()?.0,
+            };
+            let spec_path = spec.map(Path::to_path_buf).or_else(|| o.robot.as_deref().and_then(spec_beside));
+            match spec_path {
+                Some(p) => {
+                    let s = Spec::load(&p, &robot.model)?;
+                    Ok((robot, s, p.display().to_string()))
+                }
+                None => Ok((robot, Spec::default_spec(), "armgen's default spec".into())),
+            }
+        }
     }
-    Ok(desc)
 }
 
 /// Smallest accepted controller sample time (s).
 pub const MIN_DT: f64 = 1e-6;
 /// Most samples simulated per controller (each is kept for the CSV and the plots).
 pub const MAX_STEPS: usize = 200_000;
+/// Largest accepted actuation delay (samples).
+pub const MAX_DELAY: usize = 1000;
 
 fn validate(o: &Options) -> anyhow::Result<()> {
     if !(o.duration.is_finite() && o.duration > 0.0 && o.duration <= 600.0) {
@@ -120,11 +142,18 @@ fn validate(o: &Options) -> anyhow::Result<()> {
             "shorten --duration or raise --dt",
         ));
     }
-    if !(o.mismatch.is_finite() && o.mismatch > 0.0) {
+    if !(o.mass_scale.is_finite() && o.mass_scale > 0.0) {
         return Err(option_error(
-            "--mismatch",
-            format!("{} is not a positive factor", o.mismatch),
-            "e.g. --mismatch 1.1",
+            "--mass-scale",
+            format!("{} is not a positive factor", o.mass_scale),
+            "e.g. --mass-scale 0.5 (plant masses and inertias halved)",
+        ));
+    }
+    if o.delay > MAX_DELAY {
+        return Err(option_error(
+            "--delay",
+            format!("{} samples is more than {MAX_DELAY}", o.delay),
+            "give the actuation delay in samples, e.g. --delay 1",
         ));
     }
     if !(o.noise.is_finite() && o.noise >= 0.0) {
@@ -144,48 +173,94 @@ fn write(path: &Path, text: &str) -> anyhow::Result<()> {
 /// Runs the command.
 pub fn run(o: &Options) -> anyhow::Result<()> {
     validate(o)?;
-    let laws = parse_laws(o.controller.as_deref())?;
-    let desc = plant_description(o.robot.as_deref())?;
-    let mut scenario = Scenario::seed();
+    // --controller: a spec file, or (the older form) law names.
+    let (spec_file, mut laws) = match o.controller.as_deref() {
+        Some(c) if c.ends_with(".toml") || Path::new(c).is_file() => (Some(PathBuf::from(c)), None),
+        Some(c) => (None, parse_laws(Some(c), "--controller")?),
+        None => (None, None),
+    };
+    if let Some(l) = parse_laws(o.laws.as_deref(), "--laws")? {
+        laws = Some(l);
+    }
+    let (robot, spec, spec_label) = robot_and_spec(o, spec_file.as_deref())?;
+    let robot_label = o.robot.as_ref().map_or(BUNDLED_PATH.to_string(), |p| p.display().to_string());
+    let n = robot.model.dof();
+    let velocity = if o.velocity_limit {
+        let mut v = Vec::with_capacity(n);
+        for b in &robot.model.bodies {
+            match b.limits.velocity {
+                Some(x) if x.is_finite() && x > 0.0 => v.push(x),
+                _ => {
+                    return Err(option_error(
+                        "--velocity-limit",
+                        format!("joint \"{}\" of {robot_label} has no velocity limit", b.joint),
+                        "give every joint a velocity limit in the robot file, or drop --velocity-limit",
+                    ))
+                }
+            }
+        }
+        Some(v)
+    } else {
+        None
+    };
+    if o.torque_limits {
+        if let Some(b) = robot.model.bodies.iter().find(|b| !b.limits.effort.is_some_and(|e| e.is_finite() && e > 0.0))
+        {
+            return Err(option_error(
+                "--torque-limits",
+                format!("joint \"{}\" of {robot_label} has no effort limit", b.joint),
+                "give every joint an effort in the robot file, or drop --torque-limits",
+            ));
+        }
+    }
+    let setup = Setup::new(robot, spec, o.torque_limits)?;
+    eprintln!(
+        "generated the controllers of {robot_label} from {spec_label} in {:.2} s (run through the IR interpreter)",
+        setup.generation_s
+    );
+    let laws: Vec<Law> = match laws {
+        Some(l) => {
+            if let Some(missing) = l.iter().find(|l| setup.law(**l).is_none()) {
+                return Err(option_error(
+                    "--laws",
+                    format!("{spec_label} designs no {} controller", missing.label()),
+                    &format!("add its [{}] section to the spec, or leave it out", missing.kind().law().spec_key()),
+                ));
+            }
+            l
+        }
+        None => Law::ALL.iter().copied().filter(|l| setup.law(*l).is_some()).collect(),
+    };
+    let design_dt = setup.design.dt;
+    let mut scenario = Scenario::for_robot(&setup.robot, design_dt);
     scenario.duration = o.duration;
     if let Some(dt) = o.dt {
         scenario.dt = dt;
     }
-    let design_dt = armgen_generated::sagittarius_control::DT;
-    // The generated controllers' observer discretisation and gain ramps assume their design
-    // period: another --dt is a sample-period mismatch experiment, and says so up front (a law
-    // that diverges because of it then fails with this explanation already printed).
+    // The controllers' observer discretisation and gain ramps assume their design period:
+    // another --dt is a sample-period mismatch experiment, and says so up front.
     let mismatch_note = ((scenario.dt - design_dt).abs() > 1e-12 * design_dt).then(|| {
         let note = format!(
-            "Sample-period mismatch: the generated controllers were designed for dt = {design_dt} s \
-             (urdf/sagittarius.control.toml; their observer step and gain ramps assume it) and run here every {} s. \
-             To study another rate, set dt in the spec and regenerate.\n\n",
+            "Sample-period mismatch: the controllers were designed for dt = {design_dt} s \
+             ({spec_label}; their observer step and gain ramps assume it) and run here every {} s. \
+             To study another rate, set dt in the spec.\n\n",
             scenario.dt
         );
         eprintln!("note: {}", note.trim_end());
         note
     });
-    scenario.mismatch = o.mismatch;
+    scenario.mass_scale = o.mass_scale;
+    scenario.delay = o.delay;
     scenario.noise = o.noise;
-    scenario.disturbance = o.disturbance;
+    if !o.disturbance {
+        scenario.no_disturbance();
+    }
     scenario.setpoint = o.setpoint;
-    if o.torque_limits {
-        let efforts: Vec<Option<f64>> =
-            desc.joints.iter().filter(|j| j.kind.is_actuated()).map(|j| j.limits.effort).collect();
-        let mut lim = [0.0; DOF];
-        for (i, (l, e)) in lim.iter_mut().zip(&efforts).enumerate() {
-            *l = e.ok_or_else(|| {
-                option_error(
-                    "--torque-limits",
-                    format!("joint {} of the robot file has no effort limit", i + 1),
-                    "give every joint an effort in the robot file, or drop --torque-limits",
-                )
-            })?;
-        }
-        scenario.torque_limits = Some(lim);
+    scenario.velocity_limit = velocity;
+    if setup.design.limits.iter().any(|l| l.is_finite()) {
+        scenario.torque_limits = Some(setup.design.limits.clone());
     }
     std::fs::create_dir_all(&o.out).map_err(|source| Error::Write { path: o.out.clone(), source })?;
-    let tree = desc.to_reference();
 
     let steps = scenario.steps() + 1;
     let bar = std::io::stderr().is_terminal().then(|| {
@@ -196,12 +271,13 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
         );
         b
     });
+    let t0 = std::time::Instant::now();
     let mut traces: Vec<Trace> = Vec::new();
     for &law in &laws {
         if let Some(b) = &bar {
             b.set_message(law.label());
         }
-        let trace = super::run(&tree, &scenario, law, &mut |k| {
+        let trace = super::run(&setup, &scenario, law, &mut |k| {
             if let Some(b) = &bar {
                 if k % 100 == 0 {
                     b.set_position((traces.len() * steps + k) as u64);
@@ -213,23 +289,31 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    eprintln!("simulated {} controllers in {:.2} s", laws.len(), t0.elapsed().as_secs_f64());
 
     let metrics: Vec<Metrics> = traces.iter().map(Metrics::of).collect();
+    let limits = if scenario.torque_limits.is_some() {
+        "on (the controllers are generated with these limits: their observers see the applied torque)"
+    } else {
+        "off"
+    };
     let mut table = format!(
-        "Scenario: {} s at dt = {} s (plant RK4 at {} s), {}, mismatch ×{}, noise σ = {}, torque limits {}, {}.\n\n",
+        "Scenario: {robot_label} with {spec_label}; {} s at dt = {} s (plant RK4 at {} s), {}{}, plant mass ×{}, \
+         actuation delay {} samples, noise σ = {}, torque limits {limits}, {}.\n\n",
         scenario.duration,
         scenario.dt,
         scenario.dt / scenario.substeps as f64,
         if scenario.setpoint { "set-point q_ref(0)" } else { "sinusoid references" },
-        scenario.mismatch,
+        if scenario.velocity_limit.is_some() { " rate-limited at the robot file's velocities" } else { "" },
+        scenario.mass_scale,
+        scenario.delay,
         scenario.noise,
-        if scenario.torque_limits.is_some() { "on (robot file efforts, at the actuator)" } else { "off" },
-        if scenario.disturbance { "seed disturbance on" } else { "no disturbance" },
+        if scenario.disturbance.iter().any(|d| *d != 0.0) { "disturbance on" } else { "no disturbance" },
     );
     if let Some(note) = &mismatch_note {
         table.push_str(note);
     }
-    table.push_str(&output::table(&metrics, scenario.duration));
+    table.push_str(&output::table(&metrics, scenario.duration, scenario.dt));
     for t in &traces {
         if t.bad_steps > 0 {
             table.push_str(&format!("\n{}: {} steps fell back to the safe torque.\n", t.law.label(), t.bad_steps));
@@ -240,7 +324,9 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
     write(&csv_path, &output::csv(&traces))?;
     let md_path = o.out.join("simulate.md");
     write(&md_path, &table)?;
-    println!("\nwrote {}\nwrote {}", csv_path.display(), md_path.display());
+    let json_path = o.out.join("simulate.json");
+    write(&json_path, &output::json(&metrics))?;
+    println!("\nwrote {}\nwrote {}\nwrote {}", csv_path.display(), md_path.display(), json_path.display());
     if output::register_font() {
         let files = output::plots(&traces, &o.out)
             .map_err(|e| anyhow::anyhow!("{}: cannot draw the plots: {e}", o.out.display()))?;

@@ -1,50 +1,64 @@
-//! `armgen simulate`: the generated controllers of the bundled sagittarius arm in closed loop with
-//! the numeric reference dynamics, on the seed experiment (`EXPERIMENT.md`: references, initial
-//! state, disturbance, 1 ms, 5 s) or a variant of it.
+//! `armgen simulate`: the controllers armgen generates, in closed loop with the numeric reference
+//! dynamics of the same robot — the bundled sagittarius arm on the seed experiment
+//! (`EXPERIMENT.md`: references, initial state, disturbance, 1 ms, 5 s) by default, or any robot
+//! file and controller spec.
 //!
-//! Pure core: [`Scenario`] says what to simulate, [`run`] returns a [`Trace`] per controller,
-//! [`Metrics::of`] condenses a trace into numbers. Writing files (CSV, Markdown, plots) is in
-//! [`output`].
+//! Pure core: [`Setup`] generates the controllers at run time (the robot's spec, designed and
+//! traced exactly as `armgen generate` does), [`Scenario`] says what to simulate, [`run`]
+//! returns a [`Trace`] per controller, [`Metrics::of`] condenses a trace into numbers. Writing
+//! files (CSV, JSON, Markdown, plots) is in [`output`].
+//!
+//! # Controller
+//! Each law is stepped through [`armgen::control::run::Stepper`]: the generated kernel and its
+//! step plan interpreted as scheduled, i.e. the operations the emitted C and Rust perform, in
+//! their order (`tests/simulate.rs` checks it against the committed generated Rust of the
+//! bundled arm). It is stepped once per `dt` with the (optionally noisy) measured state at the
+//! sample instant; its torque is applied `delay` samples later and held for one sample.
 //!
 //! # Plant and integrator
 //! The plant is the reference articulated-body forward dynamics
 //! ([`armgen_runtime::reference::Model::forward_dynamics`]) of the robot file, optionally with
-//! masses and inertias scaled by `mismatch` (the controller keeps its nominal model), driven by
-//! `u + d(t)`. It is integrated with classic fixed-step RK4 at `dt / substeps` (default 0.1 ms).
-//! A fixed step is chosen over an adaptive one because the input is a zero-order hold, constant
-//! over each controller sample: the right-hand side is smooth inside a sample and only changes
-//! at the sample instants, which a fixed step aligned to the samples never straddles. RK4's
-//! local error at 0.1 ms is O(h⁵) ≈ 1e-20 s⁵ × the fifth derivative, orders of magnitude below
-//! the controller's own 1 ms discretisation effects; the energy test (`tests/simulate.rs`)
-//! measures it (relative energy drift ≈ 1e-13 over 2 s unforced).
+//! masses and inertias scaled by `mass_scale` (the controller keeps its nominal model), driven by
+//! `u + d(t)`, with `u` clipped at the limits the controllers were generated with. It is
+//! integrated with classic fixed-step RK4 at `dt / substeps` (default 0.1 ms). A fixed step is
+//! chosen over an adaptive one because the input is a zero-order hold, constant over each
+//! controller sample: the right-hand side is smooth inside a sample and only changes at the
+//! sample instants, which a fixed step aligned to the samples never straddles. The energy test
+//! (`tests/simulate.rs`) measures the integrator's error.
 //!
-//! # Controller
-//! Each law is the committed generated code (`armgen_generated::sagittarius_control`), stepped
-//! once per `dt` with the (optionally noisy) measured state at the sample instant; its torque is
-//! held until the next sample.
+//! # Divergence
+//! A run stops when the plant state is non-finite or leaves [`DIVERGED_ERROR`] /
+//! [`DIVERGED_VELOCITY`]; its trace records when, and the other controllers still run.
 
 pub mod cli;
 pub mod output;
 
-use armgen_generated::sagittarius_control as sc;
-use armgen_runtime::control::Controller;
+use armgen::control::run::Stepper;
+use armgen::control::{design::Design, ControlUnit, Kind};
+use armgen::generate::Checked;
 use armgen_runtime::reference::{Model, Tree};
 use nalgebra::{DVector, Vector3};
 use rand::{Rng, SeedableRng};
+use std::collections::VecDeque;
 
-/// Degrees of freedom of the bundled arm.
-pub const DOF: usize = sc::DOF;
+/// Degrees of freedom of the bundled arm (sagittarius).
+pub const DOF: usize = 6;
 
-/// A control law of the generated module.
+/// A run is taken as diverged once any |e_i| exceeds this (rad or m).
+pub const DIVERGED_ERROR: f64 = 1e3;
+/// A run is taken as diverged once any |q̇_i| exceeds this (rad/s or m/s).
+pub const DIVERGED_VELOCITY: f64 = 1e4;
+
+/// A control law.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Law {
     /// Fully-actuated state feedback with the nonlinear disturbance observer.
     Hofa,
     /// Computed torque: HOFA's feedback without the observer.
     Ct,
-    /// The seed's PD baseline (ramped gains, no model).
+    /// The PD baseline.
     Pd,
-    /// The seed's backstepping baseline.
+    /// The backstepping baseline.
     Backstepping,
 }
 
@@ -52,14 +66,19 @@ impl Law {
     /// Every law, in table order.
     pub const ALL: [Law; 4] = [Law::Hofa, Law::Ct, Law::Pd, Law::Backstepping];
 
+    /// The generator's name of the law.
+    pub fn kind(self) -> Kind {
+        match self {
+            Law::Hofa => Kind::Hofa,
+            Law::Ct => Kind::Ct,
+            Law::Pd => Kind::Pd,
+            Law::Backstepping => Kind::Backstepping,
+        }
+    }
+
     /// The generated module's name (`hofa`, `ct`, `pd`, `backstepping`).
     pub fn name(self) -> &'static str {
-        match self {
-            Law::Hofa => sc::hofa::Hofa::NAME,
-            Law::Ct => sc::ct::Ct::NAME,
-            Law::Pd => sc::pd::Pd::NAME,
-            Law::Backstepping => sc::backstepping::Backstepping::NAME,
-        }
+        self.kind().id()
     }
 
     /// A label for tables and legends.
@@ -84,34 +103,102 @@ impl Law {
     }
 }
 
+/// The robot, its plant tree and its controllers generated at run time.
+pub struct Setup {
+    /// The checked robot (description and derivation model).
+    pub robot: Checked,
+    /// The plant's reference tree (nominal).
+    pub tree: Tree,
+    /// The controller design.
+    pub design: Design,
+    /// The traced controllers.
+    pub unit: ControlUnit,
+    /// Wall time the design and tracing took (s).
+    pub generation_s: f64,
+}
+
+impl Setup {
+    /// Designs and traces the controllers of `spec` for `robot`. With `torque_limits`, the spec's
+    /// limits are replaced by the robot file's efforts, so the controllers clip (and their
+    /// observer sees) exactly what the plant is given.
+    pub fn new(robot: Checked, mut spec: armgen::control::spec::Spec, torque_limits: bool) -> anyhow::Result<Setup> {
+        let t0 = std::time::Instant::now();
+        if torque_limits {
+            spec.torque_limits = armgen::control::spec::TorqueLimits::Robot;
+        }
+        let reference = robot.reference()?;
+        let design = armgen::control::design::design(&spec, &robot.model, &reference, &robot.desc.source)?;
+        let unit = ControlUnit::new(&robot.model, &design, "simulate", String::new());
+        let tree = robot.desc.to_reference();
+        Ok(Setup { robot, tree, design, unit, generation_s: t0.elapsed().as_secs_f64() })
+    }
+
+    /// The bundled sagittarius arm with its committed spec (`urdf/sagittarius.control.toml`).
+    pub fn bundled(torque_limits: bool) -> anyhow::Result<Setup> {
+        let (robot, spec) = cli::bundled()?;
+        Setup::new(robot, spec, torque_limits)
+    }
+
+    /// Degrees of freedom.
+    pub fn dof(&self) -> usize {
+        self.robot.model.dof()
+    }
+
+    /// The generated law, if the spec designs it.
+    pub fn law(&self, law: Law) -> Option<&armgen::control::Law> {
+        self.unit.laws.iter().find(|l| l.kind == law.kind())
+    }
+}
+
+/// The reference trajectory: q_ref,i(t) = offset_i + amp_i cos(w t) for even i, sin for odd i.
+#[derive(Clone, Debug)]
+pub struct Reference {
+    /// Offset per joint.
+    pub offset: Vec<f64>,
+    /// Amplitude per joint.
+    pub amp: Vec<f64>,
+    /// Angular frequency (rad/s).
+    pub w: f64,
+}
+
 /// What to simulate. [`Scenario::seed`] is the seed experiment.
 #[derive(Clone, Debug)]
 pub struct Scenario {
     /// Simulated time (s).
     pub duration: f64,
-    /// Controller sample time (s); the generated controllers were designed for [`sc::DT`].
+    /// Controller sample time (s); the controllers were designed for the spec's dt.
     pub dt: f64,
     /// RK4 steps per controller sample.
     pub substeps: usize,
     /// Plant masses and inertias = nominal × this factor (1 = exact model).
-    pub mismatch: f64,
+    pub mass_scale: f64,
+    /// Samples of actuation delay: the command of sample k is applied over sample k + delay
+    /// (zero torque before the first one arrives).
+    pub delay: usize,
     /// Standard deviation of the Gaussian noise added to measured q (rad) and q̇ (rad/s).
     pub noise: f64,
     /// Seed of the noise generator (runs are deterministic).
     pub noise_seed: u64,
-    /// Apply the seed disturbance d(t).
-    pub disturbance: bool,
-    /// Clip the applied torque at the robot file's efforts (at the actuator: the generated
-    /// controllers were generated without limits, so their observer sees the unclipped command).
-    pub torque_limits: Option<[f64; DOF]>,
+    /// Disturbance d_i(t) = amp_i sin(6 t) (first `cos_from` joints) or amp_i cos(6 t) (the rest).
+    pub disturbance: Vec<f64>,
+    /// Joints from this index on have a cosine disturbance.
+    pub cos_from: usize,
+    /// Clip the applied torque at these limits (the controllers' own limits).
+    pub torque_limits: Option<Vec<f64>>,
     /// Hold the reference at q_ref(0) with zero velocity (set-point regulation).
     pub setpoint: bool,
+    /// Rate-limit the reference the controller sees to these speeds (rad/s or m/s per joint),
+    /// starting from the measured q(0): a reference prefilter against the torque spike of a large
+    /// initial error. `None`: the reference as is.
+    pub velocity_limit: Option<Vec<f64>>,
     /// Plant gravity (root frame, m/s²); `None` keeps the robot file's.
     pub gravity: Option<[f64; 3]>,
-    /// Initial joint positions (rad).
-    pub q0: [f64; DOF],
-    /// Initial joint velocities (rad/s).
-    pub qd0: [f64; DOF],
+    /// The reference.
+    pub reference: Reference,
+    /// Initial joint positions.
+    pub q0: Vec<f64>,
+    /// Initial joint velocities.
+    pub qd0: Vec<f64>,
 }
 
 impl Scenario {
@@ -120,47 +207,99 @@ impl Scenario {
     pub fn seed() -> Scenario {
         Scenario {
             duration: 5.0,
-            dt: sc::DT,
+            dt: 1e-3,
             substeps: 10,
-            mismatch: 1.0,
+            mass_scale: 1.0,
+            delay: 0,
             noise: 0.0,
             noise_seed: 1,
-            disturbance: true,
+            disturbance: vec![20.0, 40.0, 10.0, 2.0, 0.5, 0.1],
+            cos_from: 3,
             torque_limits: None,
             setpoint: false,
+            velocity_limit: None,
             gravity: None,
-            q0: [0.2, -2.0, -1.5, 2.5, 3.0, -1.0],
-            qd0: [0.0; DOF],
+            reference: Reference { offset: vec![0.0; DOF], amp: vec![0.1, 0.3, 0.5, 0.7, 0.9, 1.5], w: 0.6 },
+            q0: vec![0.2, -2.0, -1.5, 2.5, 3.0, -1.0],
+            qd0: vec![0.0; DOF],
         }
     }
 
-    /// The reference (q_ref, q̇_ref, q̈_ref) at time `t`.
-    pub fn reference(&self, t: f64) -> ([f64; DOF], [f64; DOF], [f64; DOF]) {
+    /// The scenario for `robot`: the seed experiment for the bundled arm (a 6-DOF robot named
+    /// sagittarius), else a generic one of the same shape — per joint a sinusoid of amplitude
+    /// 0.3 (or a quarter of the joint's range, if smaller) about the middle of its range (0
+    /// without limits), q(0) = q_ref(0) + 0.2 (alternating sign, within the limits), and a
+    /// disturbance of 5% of the joint's effort limit (1 N m without one) at 6 rad/s.
+    pub fn for_robot(robot: &Checked, dt: f64) -> Scenario {
+        let mut sc = Scenario::seed();
+        sc.dt = dt;
+        let n = robot.model.dof();
+        if n == DOF && robot.desc.name == "sagittarius" {
+            return sc;
+        }
+        let mut offset = vec![0.0; n];
+        let mut amp = vec![0.3f64; n];
+        let mut q0 = vec![0.0; n];
+        let mut dist = vec![1.0; n];
+        for (i, b) in robot.model.bodies.iter().enumerate() {
+            let l = &b.limits;
+            if let (Some(lo), Some(hi)) = (l.lower, l.upper) {
+                if lo.is_finite() && hi.is_finite() && hi > lo {
+                    offset[i] = 0.5 * (lo + hi);
+                    amp[i] = amp[i].min(0.25 * (hi - lo));
+                }
+            }
+            let r0 = offset[i] + if i % 2 == 0 { amp[i] } else { 0.0 };
+            let step = if i % 2 == 0 { 0.2 } else { -0.2 };
+            q0[i] = match (l.lower, l.upper) {
+                (Some(lo), Some(hi)) if lo.is_finite() && hi.is_finite() => (r0 + step).clamp(lo, hi),
+                _ => r0 + step,
+            };
+            if let Some(e) = l.effort.filter(|e| e.is_finite() && *e > 0.0) {
+                dist[i] = 0.05 * e;
+            }
+        }
+        sc.reference = Reference { offset, amp, w: 0.6 };
+        sc.q0 = q0;
+        sc.qd0 = vec![0.0; n];
+        sc.disturbance = dist;
+        sc.cos_from = n;
+        sc
+    }
+
+    /// Degrees of freedom.
+    pub fn dof(&self) -> usize {
+        self.q0.len()
+    }
+
+    /// The reference (q_ref, q̇_ref, q̈_ref) at time `t` (before any velocity limiting).
+    pub fn reference(&self, t: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let n = self.dof();
         let t = if self.setpoint { 0.0 } else { t };
-        let (w, amp) = (0.6, [0.1, 0.3, 0.5, 0.7, 0.9, 1.5]);
-        let (s, c) = (w * t).sin_cos();
-        let mut q = [0.0; DOF];
-        let mut qd = [0.0; DOF];
-        let mut qdd = [0.0; DOF];
-        for i in 0..DOF {
-            // Joints 1, 3, 5 follow a cosine, 2, 4, 6 a sine.
-            let (p, v, a) = if i % 2 == 0 { (c, -w * s, -w * w * c) } else { (s, w * c, -w * w * s) };
-            q[i] = amp[i] * p;
+        let r = &self.reference;
+        let (s, c) = (r.w * t).sin_cos();
+        let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for i in 0..n {
+            // Joints 1, 3, 5, … follow a cosine, 2, 4, 6, … a sine.
+            let (p, v, a) = if i % 2 == 0 { (c, -r.w * s, -r.w * r.w * c) } else { (s, r.w * c, -r.w * r.w * s) };
+            q[i] = r.offset[i] + r.amp[i] * p;
             if !self.setpoint {
-                qd[i] = amp[i] * v;
-                qdd[i] = amp[i] * a;
+                qd[i] = r.amp[i] * v;
+                qdd[i] = r.amp[i] * a;
             }
         }
         (q, qd, qdd)
     }
 
-    /// The disturbance d(t) (N m); zero when [`Scenario::disturbance`] is off.
-    pub fn disturbance(&self, t: f64) -> [f64; DOF] {
-        if !self.disturbance {
-            return [0.0; DOF];
-        }
+    /// The disturbance d(t) (N m).
+    pub fn disturbance(&self, t: f64) -> Vec<f64> {
         let (s, c) = (6.0 * t).sin_cos();
-        [20.0 * s, 40.0 * s, 10.0 * s, 2.0 * c, 0.5 * c, 0.1 * c]
+        self.disturbance.iter().enumerate().map(|(i, a)| a * if i < self.cos_from { s } else { c }).collect()
+    }
+
+    /// Turns the disturbance off.
+    pub fn no_disturbance(&mut self) {
+        self.disturbance.iter_mut().for_each(|d| *d = 0.0);
     }
 
     /// Number of controller samples after t = 0.
@@ -180,12 +319,12 @@ pub struct Plant {
 }
 
 impl Plant {
-    /// A plant from a reference tree, masses and inertias scaled by `mismatch`.
-    pub fn new(tree: &Tree, mismatch: f64, gravity: Option<[f64; 3]>) -> anyhow::Result<Plant> {
+    /// A plant from a reference tree, masses and inertias scaled by `mass_scale`.
+    pub fn new(tree: &Tree, mass_scale: f64, gravity: Option<[f64; 3]>) -> anyhow::Result<Plant> {
         let mut tree = tree.clone();
         for l in &mut tree.links {
-            l.mass *= mismatch;
-            l.inertia *= mismatch;
+            l.mass *= mass_scale;
+            l.inertia *= mass_scale;
         }
         let mut model = Model::new(&tree)?;
         if let Some(g) = gravity {
@@ -225,21 +364,21 @@ pub struct Sample {
     /// Time (s).
     pub t: f64,
     /// True joint positions.
-    pub q: [f64; DOF],
-    /// Reference positions.
-    pub q_ref: [f64; DOF],
-    /// Tracking error e = q − q_ref (true state).
-    pub e: [f64; DOF],
+    pub q: Vec<f64>,
+    /// Reference positions (as the controller saw them).
+    pub q_ref: Vec<f64>,
+    /// Tracking error e = q − q_ref (true state, against the unfiltered reference).
+    pub e: Vec<f64>,
     /// True disturbance d(t_k).
-    pub d: [f64; DOF],
+    pub d: Vec<f64>,
     /// The controller's disturbance estimate (zero for laws without an observer).
-    pub d_hat: [f64; DOF],
+    pub d_hat: Vec<f64>,
     /// HOFA's split: compensation and feed-forward u_c (HOFA only).
-    pub u_c: Option<[f64; DOF]>,
+    pub u_c: Option<Vec<f64>>,
     /// HOFA's split: state feedback u_f (HOFA only).
-    pub u_f: Option<[f64; DOF]>,
+    pub u_f: Option<Vec<f64>>,
     /// The command u the controller returned.
-    pub u: [f64; DOF],
+    pub u: Vec<f64>,
 }
 
 /// The samples of one law's run.
@@ -247,32 +386,32 @@ pub struct Sample {
 pub struct Trace {
     /// The law.
     pub law: Law,
-    /// One sample per controller step, t = 0, dt, …, duration.
+    /// One sample per controller step, t = 0, dt, …, duration (fewer if it diverged).
     pub samples: Vec<Sample>,
     /// Number of steps whose status was not OK (non-finite input/result).
     pub bad_steps: usize,
+    /// Number of steps that clipped a command.
+    pub saturated_steps: usize,
+    /// Time at which the closed loop diverged (see the module docs), if it did.
+    pub diverged: Option<f64>,
 }
 
-enum LawState {
-    Hofa(sc::hofa::State),
-    Ct(sc::ct::State),
-    Pd(sc::pd::State),
-    Bs(sc::backstepping::State),
-}
-
-/// Runs one law on the scenario, from the robot's reference tree. `progress` is called after
-/// each controller sample with the sample index.
-pub fn run(tree: &Tree, scenario: &Scenario, law: Law, progress: &mut dyn FnMut(usize)) -> anyhow::Result<Trace> {
-    let mut plant = Plant::new(tree, scenario.mismatch, scenario.gravity)?;
-    anyhow::ensure!(plant.model.dof() == DOF, "the plant has {} joints, the controller {DOF}", plant.model.dof());
-    plant.q = DVector::from_row_slice(&scenario.q0);
-    plant.qd = DVector::from_row_slice(&scenario.qd0);
-    let mut state = match law {
-        Law::Hofa => LawState::Hofa(sc::hofa::init()),
-        Law::Ct => LawState::Ct(sc::ct::init()),
-        Law::Pd => LawState::Pd(sc::pd::init()),
-        Law::Backstepping => LawState::Bs(sc::backstepping::init()),
-    };
+/// Runs one law on the scenario. `progress` is called after each controller sample with the
+/// sample index. Errors if the spec does not design the law or the scenario does not fit the robot.
+pub fn run(setup: &Setup, scenario: &Scenario, law: Law, progress: &mut dyn FnMut(usize)) -> anyhow::Result<Trace> {
+    let n = setup.dof();
+    anyhow::ensure!(scenario.dof() == n, "the scenario has {} joints, the robot {n}", scenario.dof());
+    let generated = setup.law(law).ok_or_else(|| {
+        anyhow::anyhow!(
+            "the controller spec designs no {} controller (add its [{}] section)",
+            law.label(),
+            law.kind().law().spec_key()
+        )
+    })?;
+    let mut plant = Plant::new(&setup.tree, scenario.mass_scale, scenario.gravity)?;
+    plant.q = DVector::from_column_slice(&scenario.q0);
+    plant.qd = DVector::from_column_slice(&scenario.qd0);
+    let mut ctl = Stepper::new(&setup.unit, generated);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(scenario.noise_seed);
     let mut gauss = || {
         // Box–Muller.
@@ -280,73 +419,87 @@ pub fn run(tree: &Tree, scenario: &Scenario, law: Law, progress: &mut dyn FnMut(
         let u2: f64 = rng.random::<f64>();
         (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
     };
-    let n = scenario.steps();
+    let steps = scenario.steps();
     let h = scenario.dt / scenario.substeps as f64;
-    let dist = |t: f64| DVector::from_row_slice(&scenario.disturbance(t));
-    let mut samples = Vec::with_capacity(n + 1);
-    let mut bad_steps = 0;
-    for k in 0..=n {
+    let dist = |t: f64| DVector::from_vec(scenario.disturbance(t));
+    let mut samples = Vec::with_capacity(steps + 1);
+    let (mut bad_steps, mut saturated_steps) = (0, 0);
+    let mut pipeline: VecDeque<DVector<f64>> = (0..scenario.delay).map(|_| DVector::zeros(n)).collect();
+    let mut filtered: Option<Vec<f64>> = None;
+    let mut caught = vec![false; n];
+    let mut diverged = None;
+    for k in 0..=steps {
         let t = k as f64 * scenario.dt;
-        let (qr, qdr, qddr) = scenario.reference(t);
-        let mut q = [0.0; DOF];
-        let mut qd = [0.0; DOF];
-        let mut qm = [0.0; DOF];
-        let mut qdm = [0.0; DOF];
-        for i in 0..DOF {
-            q[i] = plant.q[i];
-            qd[i] = plant.qd[i];
-            qm[i] = q[i];
-            qdm[i] = qd[i];
-            if scenario.noise > 0.0 {
+        let (mut qr, mut qdr, mut qddr) = scenario.reference(t);
+        let qr_true = qr.clone();
+        let q: Vec<f64> = plant.q.iter().copied().collect();
+        let qd: Vec<f64> = plant.qd.iter().copied().collect();
+        let (mut qm, mut qdm) = (q.clone(), qd.clone());
+        if scenario.noise > 0.0 {
+            for i in 0..n {
                 qm[i] += scenario.noise * gauss();
                 qdm[i] += scenario.noise * gauss();
             }
         }
-        let mut u = [0.0; DOF];
-        let mut d_hat = [0.0; DOF];
-        let (mut u_c, mut u_f) = (None, None);
-        let status = match &mut state {
-            LawState::Hofa(s) => {
-                let st = sc::hofa::step(s, &qm, &qdm, &qr, &qdr, &qddr, &mut u, &mut d_hat);
-                let (mut c, mut f) = ([0.0; DOF], [0.0; DOF]);
-                sc::hofa::split(&qm, &qdm, &qr, &qdr, &qddr, &d_hat, &mut c, &mut f);
-                u_c = Some(c);
-                u_f = Some(f);
-                st
+        if let Some(vmax) = &scenario.velocity_limit {
+            // The prefiltered reference starts at the measured q(0) and moves toward q_ref at
+            // vmax; a joint that has caught up follows q_ref from then on.
+            let r = filtered.get_or_insert_with(|| qm.clone());
+            for i in 0..n {
+                if caught[i] {
+                    continue;
+                }
+                let gap = qr[i] - r[i];
+                let reach = vmax[i] * scenario.dt;
+                if k > 0 && gap.abs() <= reach {
+                    caught[i] = true;
+                    continue;
+                }
+                if k > 0 {
+                    r[i] += reach * gap.signum();
+                }
+                qr[i] = r[i];
+                qdr[i] = if k > 0 { vmax[i] * gap.signum() } else { 0.0 };
+                qddr[i] = 0.0;
             }
-            LawState::Ct(s) => sc::ct::Ct::step(s, &qm, &qdm, &qr, &qdr, &qddr, &mut u),
-            LawState::Pd(s) => sc::pd::Pd::step(s, &qm, &qdm, &qr, &qdr, &qddr, &mut u),
-            LawState::Bs(s) => sc::backstepping::Backstepping::step(s, &qm, &qdm, &qr, &qdr, &qddr, &mut u),
-        };
+        }
+        let (u, status) = ctl.step(&qm, &qdm, &qr, &qdr, &qddr);
         if status.nonfinite() {
             bad_steps += 1;
         }
-        let mut e = [0.0; DOF];
-        for i in 0..DOF {
-            e[i] = q[i] - qr[i];
+        if status.saturated() {
+            saturated_steps += 1;
         }
-        samples.push(Sample { t, q, q_ref: qr, e, d: scenario.disturbance(t), d_hat, u_c, u_f, u });
+        let d_hat = ctl.estimate().map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
+        let split = ctl.split([&qm, &qdm, &qr, &qdr, &qddr], &d_hat);
+        let (u_c, u_f) = match split {
+            Some((c, f)) => (Some(c), Some(f)),
+            None => (None, None),
+        };
+        let e: Vec<f64> = (0..n).map(|i| q[i] - qr_true[i]).collect();
+        let out_of = |v: &[f64], bound: f64| v.iter().any(|x| !x.is_finite() || x.abs() > bound);
+        let gone = out_of(&e, DIVERGED_ERROR) || out_of(&qd, DIVERGED_VELOCITY);
+        samples.push(Sample { t, q, q_ref: qr, e, d: scenario.disturbance(t), d_hat, u_c, u_f, u: u.clone() });
         progress(k);
-        if k == n {
+        if gone {
+            diverged = Some(t);
             break;
         }
-        let mut applied = DVector::from_row_slice(&u);
+        if k == steps {
+            break;
+        }
+        pipeline.push_back(DVector::from_vec(u));
+        let mut applied = pipeline.pop_front().unwrap_or_else(|| DVector::zeros(n));
         if let Some(lim) = &scenario.torque_limits {
-            for i in 0..DOF {
+            for i in 0..n {
                 applied[i] = applied[i].clamp(-lim[i], lim[i]);
             }
         }
         for j in 0..scenario.substeps {
             plant.rk4(t + j as f64 * h, h, &applied, &dist);
         }
-        anyhow::ensure!(
-            plant.q.iter().chain(plant.qd.iter()).all(|x| x.is_finite()),
-            "{}: the closed loop diverged (non-finite state) at t = {:.3} s",
-            law.label(),
-            t
-        );
     }
-    Ok(Trace { law, samples, bad_steps })
+    Ok(Trace { law, samples, bad_steps, saturated_steps, diverged })
 }
 
 /// Summary numbers of one trace. "After 1 s" means samples with t ≥ 1 s.
@@ -367,21 +520,24 @@ pub struct Metrics {
     /// 2% settling time per joint: the first sample time after which |e_i| stays within
     /// 2% of |e_i(0)| to the end of the run; `None` if it is outside the band at the last sample
     /// (or e_i(0) = 0).
-    pub settling: [Option<f64>; DOF],
+    pub settling: Vec<Option<f64>>,
     /// Peak |u_i| over all joints and samples (N m).
     pub peak_u: f64,
     /// RMS of ‖d − d̂‖ for t ≥ 1 s (N m); `None` for laws without an observer.
     pub rms_obs_1s: Option<f64>,
+    /// When the run diverged.
+    pub diverged: Option<f64>,
 }
 
-fn norm(v: &[f64; DOF]) -> f64 {
+/// Euclidean norm.
+pub fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 fn rms(it: impl Iterator<Item = f64>) -> f64 {
     let (s, n) = it.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
     if n == 0 {
-        0.0
+        f64::NAN
     } else {
         (s / n as f64).sqrt()
     }
@@ -398,19 +554,18 @@ pub fn settling_time(samples: &[Sample], i: usize) -> Option<f64> {
 }
 
 impl Metrics {
-    /// The metrics of a trace.
+    /// The metrics of a trace (of a diverged trace: over the samples before divergence, no
+    /// settling).
     pub fn of(trace: &Trace) -> Metrics {
         let s = &trace.samples;
+        let n = s.first().map_or(0, |x| x.e.len());
         let after = |t0: f64| s.iter().filter(move |x| x.t >= t0 - 1e-9);
         let en = |x: &Sample| norm(&x.e);
         let max = |it: &mut dyn Iterator<Item = f64>| it.fold(0.0f64, armgen_runtime::compare::nan_max);
-        let mut settling = [None; DOF];
-        for (i, st) in settling.iter_mut().enumerate() {
-            *st = settling_time(s, i);
-        }
+        let settling = (0..n).map(|i| if trace.diverged.is_some() { None } else { settling_time(s, i) }).collect();
         let rms_obs_1s = (trace.law == Law::Hofa).then(|| {
             rms(after(1.0).map(|x| {
-                let err: [f64; DOF] = std::array::from_fn(|i| x.d[i] - x.d_hat[i]);
+                let err: Vec<f64> = (0..n).map(|i| x.d[i] - x.d_hat[i]).collect();
                 norm(&err)
             }))
         });
@@ -424,6 +579,12 @@ impl Metrics {
             settling,
             peak_u: max(&mut s.iter().flat_map(|x| x.u.iter().map(|u| u.abs()))),
             rms_obs_1s,
+            diverged: trace.diverged,
         }
+    }
+
+    /// The slowest joint's settling time (`None` if a joint did not settle).
+    pub fn settling_all(&self) -> Option<f64> {
+        self.settling.iter().try_fold(0.0f64, |acc, s| s.map(|v| acc.max(v)))
     }
 }

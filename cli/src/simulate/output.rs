@@ -1,7 +1,7 @@
 //! Writers of `armgen simulate`: the CSV of every time series, the Markdown table, the plots
 //! (SVG and PNG, plotters).
 
-use super::{Law, Metrics, Trace, DOF};
+use super::{Law, Metrics, Trace};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -10,17 +10,18 @@ use std::path::{Path, PathBuf};
 /// The CSV of all traces: one row per law and sample; `u_c`, `u_f` are empty for laws that do
 /// not split their torque.
 pub fn csv(traces: &[Trace]) -> String {
+    let n = traces.iter().flat_map(|t| t.samples.first()).next().map_or(0, |s| s.q.len());
     let mut out = String::from("controller,t");
     for col in ["q", "q_ref", "e", "d", "d_hat", "u_f", "u_c", "u"] {
-        for i in 1..=DOF {
+        for i in 1..=n {
             let _ = write!(out, ",{col}{i}");
         }
     }
     out.push('\n');
+    let none = vec![f64::NAN; n];
     for tr in traces {
         for s in &tr.samples {
             let _ = write!(out, "{},{}", tr.law.name(), s.t);
-            let none = [f64::NAN; DOF];
             for (v, present) in [
                 (&s.q, true),
                 (&s.q_ref, true),
@@ -45,17 +46,54 @@ pub fn csv(traces: &[Trace]) -> String {
     out
 }
 
+/// A number for JSON (`null` when not finite).
+fn jnum(x: f64) -> serde_json::Value {
+    serde_json::Number::from_f64(x).map_or(serde_json::Value::Null, serde_json::Value::Number)
+}
+
+/// `simulate.json`: one object per controller with `controller`, `rms_error`,
+/// `rms_error_after_1s`, `max_error_after_1s` (rad, of ‖e‖), `settling_s` (the slowest joint's
+/// 2% settling time, `null` if one did not settle), `settling_s_per_joint`, `peak_torque` (N m),
+/// `diverged` (bool) and `diverged_at_s` (`null` unless diverged).
+pub fn json(metrics: &[Metrics]) -> String {
+    let rows: Vec<serde_json::Value> = metrics
+        .iter()
+        .map(|m| {
+            serde_json::json!({
+                "controller": m.law.name(),
+                "rms_error": jnum(m.rms_e),
+                "rms_error_after_1s": jnum(m.rms_e_1s),
+                "max_error_after_1s": jnum(m.max_e_1s),
+                "settling_s": m.settling_all().map_or(serde_json::Value::Null, jnum),
+                "settling_s_per_joint": m.settling.iter().map(|s| s.map_or(serde_json::Value::Null, jnum)).collect::<Vec<_>>(),
+                "peak_torque": jnum(m.peak_u),
+                "diverged": m.diverged.is_some(),
+                "diverged_at_s": m.diverged.map_or(serde_json::Value::Null, jnum),
+            })
+        })
+        .collect();
+    let mut text = serde_json::to_string_pretty(&serde_json::Value::Array(rows)).unwrap_or_default();
+    text.push('\n');
+    text
+}
+
 fn fmt_opt(x: Option<f64>, digits: usize) -> String {
     x.map_or_else(|| "not settled".to_string(), |v| format!("{v:.digits$}"))
 }
 
-/// The Markdown comparison table (settling times in s, errors in rad, torques in N m).
-pub fn table(metrics: &[Metrics], duration: f64) -> String {
-    let mut out = String::from(
-        "| controller | RMS ‖e‖ | max ‖e‖ | RMS ‖e‖ t≥1 s | max ‖e‖ t≥1 s | 2% settling J1–J6 (s) | peak \\|u\\| (N m) | RMS ‖d−d̂‖ t≥1 s (N m) |\n\
+/// The Markdown comparison table (settling times in s, errors in rad, torques in N m); a
+/// diverged run's row says when it diverged.
+pub fn table(metrics: &[Metrics], duration: f64, dt: f64) -> String {
+    let n = metrics.first().map_or(0, |m| m.settling.len());
+    let mut out = format!(
+        "| controller | RMS ‖e‖ | max ‖e‖ | RMS ‖e‖ t≥1 s | max ‖e‖ t≥1 s | 2% settling J1–J{n} (s) | peak \\|u\\| (N m) | RMS ‖d−d̂‖ t≥1 s (N m) |\n\
          |---|---:|---:|---:|---:|---|---:|---:|\n",
     );
     for m in metrics {
+        if let Some(t) = m.diverged {
+            let _ = writeln!(out, "| {} | diverged at t = {t:.3} s | | | | | | |", m.law.label());
+            continue;
+        }
         let settle: Vec<String> = m.settling.iter().map(|s| fmt_opt(*s, 3)).collect();
         let _ = writeln!(
             out,
@@ -72,7 +110,7 @@ pub fn table(metrics: &[Metrics], duration: f64) -> String {
     }
     let _ = write!(
         out,
-        "\n‖e‖: Euclidean norm of the 6 joint errors (rad) at each 1 ms sample, over {duration} s. \
+        "\n‖e‖: Euclidean norm of the {n} joint errors (rad) at each {dt} s sample, over {duration} s. \
          Settling: first time after which |e_i| stays within 2% of |e_i(0)| until the end of the run.\n"
     );
     out
@@ -169,8 +207,9 @@ fn series(tr: &Trace, f: impl Fn(&super::Sample) -> f64) -> Vec<(f64, f64)> {
 
 fn figures(traces: &[Trace]) -> Vec<(&'static str, String, Vec<Panel>)> {
     let mut figs = Vec::new();
+    let dof = traces.iter().flat_map(|t| t.samples.first()).next().map_or(0, |s| s.q.len());
     let joint_fig = |title: &str, y: &str, f: &dyn Fn(&super::Sample, usize) -> f64, with_ref: bool| {
-        (0..DOF)
+        (0..dof)
             .map(|i| {
                 let mut lines: Vec<Line> = traces
                     .iter()
@@ -214,7 +253,7 @@ fn figures(traces: &[Trace]) -> Vec<(&'static str, String, Vec<Panel>)> {
     ));
     if let Some(h) = traces.iter().find(|t| t.law == Law::Hofa) {
         let per_joint = |f: &dyn Fn(usize) -> Vec<Line>, title: &str, y: &str| {
-            (0..DOF)
+            (0..dof)
                 .map(|i| Panel { title: format!("{title}, joint {}", i + 1), y_label: y.into(), lines: f(i) })
                 .collect::<Vec<_>>()
         };
@@ -256,12 +295,12 @@ fn figures(traces: &[Trace]) -> Vec<(&'static str, String, Vec<Panel>)> {
                         Line {
                             name: "u_f".into(),
                             color: PURPLE,
-                            points: series(h, |s| s.u_f.map_or(f64::NAN, |v| v[i])),
+                            points: series(h, |s| s.u_f.as_ref().map_or(f64::NAN, |v| v[i])),
                         },
                         Line {
                             name: "u_c".into(),
                             color: GREY,
-                            points: series(h, |s| s.u_c.map_or(f64::NAN, |v| v[i])),
+                            points: series(h, |s| s.u_c.as_ref().map_or(f64::NAN, |v| v[i])),
                         },
                         Line { name: "u".into(), color: color(Law::Hofa), points: series(h, |s| s.u[i]) },
                     ]

@@ -75,6 +75,7 @@ pub mod design;
 pub mod eig;
 pub mod law;
 pub mod plan;
+pub mod run;
 pub mod spec;
 pub mod trace;
 pub mod verify;
