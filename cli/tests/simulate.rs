@@ -506,3 +506,33 @@ fn delay_shifts_the_actuation() {
         assert!((late.samples[1].q[i] - plant.q[i]).abs() < 1e-15, "joint {i}");
     }
 }
+
+/// The margins armgen computes (linearised sampled loop) against the nonlinear simulation: at
+/// states along the seed run (the start, at rest, where the lightest-plant instability sets in),
+/// HOFA+NDO's lower inertia-scale bound predicts the seed run: 10% inside it the run survives,
+/// 10% outside it diverges. The generation-time margin (random configurations within the
+/// limits) is at least as conservative.
+#[test]
+fn margins_predict_the_simulation() {
+    use armgen::control::margins::compute_at;
+    let setup = setup();
+    let sc = Scenario::seed();
+    let reference = setup.robot.reference().unwrap();
+    let at = vec![(DVector::from_column_slice(&sc.q0), DVector::from_column_slice(&sc.qd0))];
+    let m = compute_at(&setup.design, &reference, armgen::control::Kind::Hofa, &at).unwrap();
+    let (lo, _) = m.inertia_scale.unwrap();
+    let general = setup.design.margins.iter().find(|m| m.kind == armgen::control::Kind::Hofa).unwrap();
+    eprintln!(
+        "HOFA lower inertia scale: {lo:.4} at q(0) of the seed run, {:?} at the generation-time states",
+        general.inertia_scale
+    );
+    assert!(general.inertia_scale.unwrap().0 >= lo * 0.999);
+    let mut sc = sc;
+    sc.duration = 1.0;
+    for (scale, diverges) in [(lo * 1.1, false), (lo * 0.9, true)] {
+        sc.mass_scale = scale;
+        let t = run(&setup, &sc, Law::Hofa, &mut |_| {}).unwrap();
+        eprintln!("mass scale {scale:.4}: diverged {:?}", t.diverged);
+        assert_eq!(t.diverged.is_some(), diverges, "mass scale {scale:.4} (bound {lo:.4}): diverged {:?}", t.diverged);
+    }
+}

@@ -128,6 +128,8 @@ pub struct Design {
     pub backstepping: Option<BacksteppingDesign>,
     /// What was checked and measured, and which defaults were used (one line each).
     pub notes: Vec<String>,
+    /// Robustness margins of every designed controller ([`super::margins`]).
+    pub margins: Vec<super::margins::Margins>,
 }
 
 /// Eigenvalues of a real square matrix, sorted by real part, then imaginary part (NaN if the
@@ -308,8 +310,15 @@ pub fn design(spec: &Spec, model: &Model, reference: &Reference, robot: &Path) -
         pd,
         backstepping,
         notes: ck.notes,
+        margins: Vec::new(),
     };
     check_finite(&design, model, &ck.cx)?;
+    let mut design = design;
+    design.margins = super::margins::all(&design, model, reference);
+    for m in &design.margins {
+        design.notes.push(m.note());
+    }
+    super::margins::require(&design, &spec.margins, &ck.cx)?;
     Ok(design)
 }
 

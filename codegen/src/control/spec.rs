@@ -35,6 +35,11 @@
 //! kd_ramp = { a = 0.01, b = 0.99, rho = 0.2 }
 //! gravity_compensation = false  # add G(q) (default false, as the seed's PD)
 //!
+//! [margins]                     # optional: robustness every controller must have, else an error
+//! inertia_scale = [0.5, 2.0]    # plant/model inertia scales the linearised sampled loop must be
+//!                               # stable over (plant masses and inertias × s)
+//! delay_samples = 1             # samples of actuation delay it must tolerate
+//!
 //! [backstepping]                # optional: emits the backstepping baseline
 //! c0 = [1e4, 4e3]
 //! c1 = [1200.0, 300.0]
@@ -64,6 +69,24 @@ struct Raw {
     computed_torque: Option<ct::RawCt>,
     pd: Option<pd::RawPd>,
     backstepping: Option<backstepping::RawBackstepping>,
+    margins: Option<RawMargins>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMargins {
+    inertia_scale: Option<[f64; 2]>,
+    delay_samples: Option<u32>,
+}
+
+/// The `[margins]` section: robustness every generated controller must have (checked at
+/// generation time, [`super::margins`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MarginSpec {
+    /// Plant/model inertia scales [lo, hi] the linearised sampled loop must be stable over.
+    pub inertia_scale: Option<(f64, f64)>,
+    /// Samples of actuation delay the loop must tolerate.
+    pub delay_samples: Option<usize>,
 }
 
 #[derive(Deserialize)]
@@ -172,6 +195,8 @@ pub struct Spec {
     pub pd: Option<pd::PdSpec>,
     /// `[backstepping]`.
     pub backstepping: Option<backstepping::BacksteppingSpec>,
+    /// `[margins]` (required robustness; default none).
+    pub margins: MarginSpec,
 }
 
 /// Builds spec errors that name the file and the key.
@@ -357,6 +382,7 @@ impl Spec {
             computed_torque: None,
             pd: None,
             backstepping: None,
+            margins: MarginSpec::default(),
         }
     }
 
@@ -484,6 +510,29 @@ impl Spec {
         let computed_torque = raw.computed_torque.map(|r| ct::parse(&cx, r, n)).transpose()?;
         let pd = raw.pd.map(|r| pd::parse(&cx, r, n)).transpose()?;
         let backstepping = raw.backstepping.map(|r| backstepping::parse(&cx, r, n)).transpose()?;
+        let mut margins = MarginSpec::default();
+        if let Some(m) = raw.margins {
+            if let Some([lo, hi]) = m.inertia_scale {
+                if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= 1.0 && hi >= 1.0) {
+                    return Err(cx.err(
+                        "margins.inertia_scale",
+                        format!("[{lo}, {hi}] is not a range of positive plant/model inertia scales around 1"),
+                        "give [lo, hi] with 0 < lo <= 1 <= hi, e.g. [0.5, 2.0]",
+                    ));
+                }
+                margins.inertia_scale = Some((lo, hi));
+            }
+            if let Some(k) = m.delay_samples {
+                if k as usize > super::margins::MAX_DELAY {
+                    return Err(cx.err(
+                        "margins.delay_samples",
+                        format!("{k} samples is more than the {} the margin search covers", super::margins::MAX_DELAY),
+                        format!("give at most {}", super::margins::MAX_DELAY),
+                    ));
+                }
+                margins.delay_samples = Some(k as usize);
+            }
+        }
         Ok(Spec {
             path: Some(path.to_path_buf()),
             dt: raw.dt,
@@ -495,6 +544,7 @@ impl Spec {
             computed_torque,
             pd,
             backstepping,
+            margins,
         })
     }
 }
