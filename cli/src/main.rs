@@ -170,6 +170,11 @@ enum Command {
         /// Constant reference q_ref(0) instead of the sinusoids.
         #[arg(long)]
         setpoint: bool,
+        /// Run the scenario table instead (the robot's scenario as given, no disturbance, noise
+        /// σ = 1e-3, plant mass ×0.5 and ×2, one sample of delay; every controller) and write
+        /// scenarios.md and scenarios.json.
+        #[arg(long)]
+        scenarios: bool,
     },
 }
 
@@ -360,6 +365,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             torque_limits,
             velocity_limit,
             setpoint,
+            scenarios,
         } => {
             if robot_flag.is_some() && robot.is_some() {
                 anyhow::bail!(armgen::error::Error::Option {
@@ -382,6 +388,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 torque_limits,
                 velocity_limit,
                 setpoint,
+                scenarios,
             })
         }
     }

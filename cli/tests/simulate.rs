@@ -536,3 +536,95 @@ fn margins_predict_the_simulation() {
         assert_eq!(t.diverged.is_some(), diverges, "mass scale {scale:.4} (bound {lo:.4}): diverged {:?}", t.diverged);
     }
 }
+
+/// `simulate --scenarios`: six scenarios × the chosen controllers, in scenarios.md and
+/// scenarios.json; PD with the seed gains diverges at plant mass ×0.5 (issue 17), HOFA+NDO does not.
+#[test]
+fn scenario_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = armgen(&[
+        "simulate",
+        "--scenarios",
+        "--laws",
+        "hofa,pd",
+        "--duration",
+        "1.5",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(dir.path().join("scenarios.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 6);
+    let half = rows.iter().find(|r| r["scenario"] == "plant mass ×0.5").unwrap();
+    let res = half["results"].as_array().unwrap();
+    assert_eq!(res[0]["controller"], "hofa");
+    assert_eq!(res[0]["diverged"], false);
+    assert_eq!(res[1]["diverged"], true);
+    assert!(out.contains("| plant mass ×0.5 | PD | diverged at t = "), "{out}");
+    assert!(std::fs::read_to_string(dir.path().join("scenarios.md"))
+        .unwrap()
+        .contains("| one sample delay | HOFA+NDO |"));
+}
+
+/// The tuned spec (urdf/sagittarius.tuned.control.toml: F = (−7, −35) per joint, c = 10) wins
+/// the seed experiment honestly: HOFA+NDO's RMS ‖e‖ after 1 s is below PD's and backstepping's
+/// (measured over 5 s: 1.49e-2 vs 3.22e-2 and 7.06e-2), and it survives half the plant mass and
+/// one sample of delay, where both baselines diverge.
+#[test]
+fn tuned_spec_beats_the_baselines() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let (robot, _) = armgen_cli::simulate::cli::bundled().unwrap();
+    let spec =
+        armgen::control::spec::Spec::load(&root.join("urdf/sagittarius.tuned.control.toml"), &robot.model).unwrap();
+    let tuned = Setup::new(robot, spec, false).unwrap();
+    let mut sc = Scenario::seed();
+    sc.duration = 3.0;
+    let m = |setup: &Setup, sc: &Scenario, law| Metrics::of(&run(setup, sc, law, &mut |_| {}).unwrap());
+    let hofa = m(&tuned, &sc, Law::Hofa);
+    let pd = m(&tuned, &sc, Law::Pd);
+    let bs = m(&tuned, &sc, Law::Backstepping);
+    eprintln!("tuned, 3 s: HOFA {:.3e}, PD {:.3e}, backstepping {:.3e}", hofa.rms_e_1s, pd.rms_e_1s, bs.rms_e_1s);
+    assert!(hofa.rms_e_1s < 0.6 * pd.rms_e_1s && hofa.rms_e_1s < 0.3 * bs.rms_e_1s);
+    for (what, f) in [
+        ("mass ×0.5", &(|s: &mut Scenario| s.mass_scale = 0.5) as &dyn Fn(&mut Scenario)),
+        ("delay 1", &|s| s.delay = 1),
+    ] {
+        let mut v = sc.clone();
+        v.duration = 1.5;
+        f(&mut v);
+        assert!(m(&tuned, &v, Law::Hofa).diverged.is_none(), "{what}: tuned HOFA diverged");
+        assert!(m(&tuned, &v, Law::Pd).diverged.is_some(), "{what}: seed PD should diverge");
+    }
+}
+
+/// `--velocity-limit`: the reference the controller sees starts at q(0) and approaches q_ref at no
+/// more than the robot file's speeds, so the large initial error of the seed run no longer
+/// commands HOFA's full initial torque spike.
+#[test]
+fn velocity_limited_reference_lowers_the_initial_spike() {
+    let setup = setup();
+    let mut sc = Scenario::seed();
+    sc.duration = 1.0;
+    let plain = Metrics::of(&run(&setup, &sc, Law::Hofa, &mut |_| {}).unwrap());
+    let vmax: Vec<f64> = setup.robot.model.bodies.iter().map(|b| b.limits.velocity.unwrap()).collect();
+    sc.velocity_limit = Some(vmax.clone());
+    let trace = run(&setup, &sc, Law::Hofa, &mut |_| {}).unwrap();
+    let limited = Metrics::of(&trace);
+    eprintln!(
+        "HOFA peak |u| over 1 s: {:.1} N m plain, {:.1} N m velocity-limited reference",
+        plain.peak_u, limited.peak_u
+    );
+    // Measured 45 N m against 79 N m: what remains is gravity and the seed disturbance.
+    assert!(limited.peak_u < 0.7 * plain.peak_u);
+    // The filtered reference moves by at most vmax dt per sample (the seed reference's own
+    // speed, at most 0.9 rad/s, is below every vmax).
+    for w in trace.samples.windows(2) {
+        for (i, v) in vmax.iter().enumerate() {
+            let step = (w[1].q_ref[i] - w[0].q_ref[i]).abs();
+            assert!(step <= v * sc.dt * (1.0 + 1e-9), "joint {i} at t = {}: {step}", w[1].t);
+        }
+    }
+}

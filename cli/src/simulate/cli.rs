@@ -47,6 +47,8 @@ pub struct Options {
     pub velocity_limit: bool,
     /// Constant reference.
     pub setpoint: bool,
+    /// Run the scenario table ([`super::scenarios`]) instead of one scenario.
+    pub scenarios: bool,
 }
 
 fn option_error(option: &str, problem: String, fix: &str) -> anyhow::Error {
@@ -232,6 +234,28 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
         None => Law::ALL.iter().copied().filter(|l| setup.law(*l).is_some()).collect(),
     };
     let design_dt = setup.design.dt;
+    if o.scenarios {
+        std::fs::create_dir_all(&o.out).map_err(|source| Error::Write { path: o.out.clone(), source })?;
+        let mut base = Scenario::for_robot(&setup.robot, design_dt);
+        base.duration = o.duration;
+        base.velocity_limit = velocity;
+        let t0 = std::time::Instant::now();
+        let rows = super::scenarios(&setup, &base, &laws)?;
+        eprintln!("simulated {} runs in {:.2} s", rows.len() * laws.len(), t0.elapsed().as_secs_f64());
+        let md = format!(
+            "Scenarios: {robot_label} with {spec_label}, {} s at dt = {} s each.\n\n{}",
+            base.duration,
+            base.dt,
+            output::scenario_table(&rows)
+        );
+        print!("{md}");
+        let md_path = o.out.join("scenarios.md");
+        write(&md_path, &md)?;
+        let json_path = o.out.join("scenarios.json");
+        write(&json_path, &output::scenario_json(&rows))?;
+        println!("\nwrote {}\nwrote {}", md_path.display(), json_path.display());
+        return Ok(());
+    }
     let mut scenario = Scenario::for_robot(&setup.robot, design_dt);
     scenario.duration = o.duration;
     if let Some(dt) = o.dt {

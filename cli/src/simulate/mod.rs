@@ -588,3 +588,37 @@ impl Metrics {
         self.settling.iter().try_fold(0.0f64, |acc, s| s.map(|v| acc.max(v)))
     }
 }
+
+/// Standard deviation of the measurement noise of the "noise" scenario (rad, rad/s).
+pub const SCENARIO_NOISE: f64 = 1e-3;
+
+/// The scenario table's variants of `base`: (name, scenario) — as given, no disturbance,
+/// measurement noise σ = [`SCENARIO_NOISE`], plant mass ×0.5 and ×2, one sample of actuation delay.
+pub fn scenario_variants(base: &Scenario) -> Vec<(&'static str, Scenario)> {
+    let v = |f: &dyn Fn(&mut Scenario)| {
+        let mut s = base.clone();
+        f(&mut s);
+        s
+    };
+    vec![
+        ("seed experiment", base.clone()),
+        ("no disturbance", v(&|s| s.no_disturbance())),
+        ("noise σ = 1e-3", v(&|s| s.noise = SCENARIO_NOISE)),
+        ("plant mass ×0.5", v(&|s| s.mass_scale = 0.5)),
+        ("plant mass ×2", v(&|s| s.mass_scale = 2.0)),
+        ("one sample delay", v(&|s| s.delay = 1)),
+    ]
+}
+
+/// Runs every law on every [`scenario_variants`] of `base`: one (scenario name, metrics) row each.
+pub fn scenarios(setup: &Setup, base: &Scenario, laws: &[Law]) -> anyhow::Result<Vec<(String, Vec<Metrics>)>> {
+    let mut rows = Vec::new();
+    for (name, sc) in scenario_variants(base) {
+        let mut ms = Vec::new();
+        for &law in laws {
+            ms.push(Metrics::of(&run(setup, &sc, law, &mut |_| {})?));
+        }
+        rows.push((name.to_string(), ms));
+    }
+    Ok(rows)
+}

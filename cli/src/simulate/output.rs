@@ -116,6 +116,49 @@ pub fn table(metrics: &[Metrics], duration: f64, dt: f64) -> String {
     out
 }
 
+/// The scenario table: per scenario and controller, RMS ‖e‖ after 1 s, the slowest joint's 2%
+/// settling time and the peak |u| (or when it diverged).
+pub fn scenario_table(rows: &[(String, Vec<Metrics>)]) -> String {
+    let mut out = String::from(
+        "| scenario | controller | RMS ‖e‖ t≥1 s (rad) | settling, slowest joint (s) | peak \\|u\\| (N m) |\n|---|---|---:|---:|---:|\n",
+    );
+    for (name, ms) in rows {
+        for m in ms {
+            if let Some(t) = m.diverged {
+                let _ = writeln!(out, "| {name} | {} | diverged at t = {t:.3} s | | |", m.law.label());
+            } else {
+                let _ = writeln!(
+                    out,
+                    "| {name} | {} | {:.3e} | {} | {:.1} |",
+                    m.law.label(),
+                    m.rms_e_1s,
+                    fmt_opt(m.settling_all(), 3),
+                    m.peak_u
+                );
+            }
+        }
+    }
+    out.push_str(
+        "\nSettling: the last joint to stay within 2% of its initial error (\"not settled\": a joint never does \
+         within the run, e.g. under a persistent disturbance).\n",
+    );
+    out
+}
+
+/// `scenarios.json`: one object per scenario, `{"scenario", "results": [simulate.json rows]}`.
+pub fn scenario_json(rows: &[(String, Vec<Metrics>)]) -> String {
+    let v: Vec<serde_json::Value> = rows
+        .iter()
+        .map(|(name, ms)| {
+            let results: serde_json::Value = serde_json::from_str(&json(ms)).unwrap_or(serde_json::Value::Null);
+            serde_json::json!({ "scenario": name, "results": results })
+        })
+        .collect();
+    let mut text = serde_json::to_string_pretty(&serde_json::Value::Array(v)).unwrap_or_default();
+    text.push('\n');
+    text
+}
+
 /// One line of a panel.
 struct Line {
     name: String,
