@@ -628,3 +628,92 @@ fn velocity_limited_reference_lowers_the_initial_spike() {
         }
     }
 }
+
+/// The momentum observer's kernel against the reference dynamics: after the priming sample at
+/// (q_0, q̇_0), one more sample gives r_1 = K (p_1 − p_0 − dt (τ_0 + C(q_1, q̇_1)ᵀ q̇_1 − G(q_1))),
+/// with M, C, G the reference's dense matrices (the kernel uses p = M q̇ by an O(n) pass,
+/// Ṁ q̇ − C q̇ for Cᵀ q̇, Newton–Euler for G).
+#[test]
+fn momentum_observer_kernel_matches_the_reference() {
+    use armgen::control::momentum::Observer;
+    let setup = setup();
+    let reference = setup.robot.reference().unwrap();
+    let (k, dt) = (vec![30.0; DOF], 1e-3);
+    let mut obs = Observer::new(&setup.robot.model, &k, dt).unwrap();
+    let q0 = [0.3, -1.1, 0.7, 2.0, -0.4, 1.2];
+    let qd0 = [0.5, -0.2, 0.9, -1.5, 2.0, 0.3];
+    let q1 = [0.31, -1.12, 0.72, 1.98, -0.38, 1.21];
+    let qd1 = [0.4, -0.1, 1.0, -1.2, 1.8, 0.5];
+    let tau0 = [1.0, -2.0, 0.5, 0.3, -0.1, 0.05];
+    assert_eq!(obs.step(&q0, &qd0, &[0.0; DOF]), &[0.0; DOF]);
+    let r = obs.step(&q1, &qd1, &tau0).to_vec();
+    let v = |a: &[f64]| DVector::from_column_slice(a);
+    let p = |q: &[f64], qd: &[f64]| reference.mass_matrix(&v(q)) * v(qd);
+    let beta = reference.coriolis_matrix(&v(&q1), &v(&qd1)).transpose() * v(&qd1) - reference.gravity_torque(&v(&q1));
+    let want = (p(&q1, &qd1) - p(&q0, &qd0) - (v(&tau0) + beta) * dt) * k[0];
+    let err = (DVector::from_vec(r) - &want).amax();
+    eprintln!("momentum observer vs reference: max |Δr| = {err:.2e} N m (|r| ~ {:.2e})", want.amax());
+    assert!(err < 1e-9 * want.amax().max(1.0), "{err:e}");
+    assert!(armgen::control::momentum::check_gain(&[600.0; DOF], dt, DOF).is_err());
+}
+
+/// Collision detection: the seed arm tracks the seed reference under HOFA+NDO (no disturbance);
+/// from t = 0.5 s a contact pushes on joint 2 with 5 N m. The momentum observer (K_o = 50 1/s,
+/// fed the measured q, q̇ and the applied torque only) estimates it with the first-order lag
+/// r_2 = 5 (1 − e^{−K_o (t − 0.5)}) to within 3% of the contact torque, the other joints stay
+/// below 2% of it, and a threshold of 1 N m fires within ln(5/4) / K_o + 2 dt ≈ 6.5 ms of the
+/// contact (the lag's time to 1 N m, plus the sample that first sees it).
+#[test]
+fn momentum_observer_detects_a_contact() {
+    use armgen::control::momentum::Observer;
+    let setup = setup();
+    let (k_o, t_contact, tau_c, threshold) = (50.0, 0.5, 5.0, 1.0);
+    let mut sc = Scenario::seed();
+    sc.no_disturbance();
+    let mut plant = Plant::new(&setup.tree, 1.0, None).unwrap();
+    plant.q = DVector::from_column_slice(&sc.q0);
+    plant.qd = DVector::from_column_slice(&sc.qd0);
+    let mut ctl = armgen::control::run::Stepper::new(&setup.unit, setup.law(Law::Hofa).unwrap());
+    let mut obs = Observer::new(&setup.robot.model, &[k_o; DOF], sc.dt).unwrap();
+    let h = sc.dt / sc.substeps as f64;
+    let mut applied = vec![0.0; DOF];
+    let (mut worst_lag, mut worst_other, mut fired) = (0.0f64, 0.0f64, None);
+    for step in 0..1000 {
+        let t = step as f64 * sc.dt;
+        let q: Vec<f64> = plant.q.iter().copied().collect();
+        let qd: Vec<f64> = plant.qd.iter().copied().collect();
+        let r = obs.step(&q, &qd, &applied).to_vec();
+        let (qr, qdr, qddr) = sc.reference(t);
+        let (u, _) = ctl.step(&q, &qd, &qr, &qdr, &qddr);
+        if t > t_contact {
+            worst_lag = worst_lag.max((r[1] - tau_c * (1.0 - (-k_o * (t - t_contact)).exp())).abs());
+            for (_, ri) in r.iter().enumerate().filter(|(i, _)| *i != 1) {
+                worst_other = worst_other.max(ri.abs());
+            }
+            if fired.is_none() && r.iter().any(|x| x.abs() > threshold) {
+                fired = Some(t - t_contact);
+            }
+        } else if t > 0.2 {
+            // Past the tracking loop's start-up (its large torques are not external, but the
+            // rectangle rule's error on them is of the order of the threshold).
+            assert!(r.iter().all(|x| x.abs() < threshold), "false alarm at t = {t}: {r:?}");
+        }
+        let ext = DVector::from_fn(DOF, |i, _| if i == 1 && t >= t_contact { tau_c } else { 0.0 });
+        let u_vec = DVector::from_vec(u.clone());
+        for j in 0..sc.substeps {
+            plant.rk4(t + j as f64 * h, h, &u_vec, &|_| ext.clone());
+        }
+        applied = u;
+    }
+    let fired = fired.expect("the detector must fire");
+    let bound = (tau_c / (tau_c - threshold)).ln() / k_o + 2.0 * sc.dt;
+    eprintln!(
+        "contact {tau_c} N m on joint 2: max |r_2 − lag| = {worst_lag:.3e} N m, max |r_other| = {worst_other:.3e} N m, \
+         detected after {:.1} ms (bound {:.1} ms)",
+        fired * 1e3,
+        bound * 1e3
+    );
+    assert!(worst_lag < 0.03 * tau_c, "lag error {worst_lag}");
+    assert!(worst_other < 0.02 * tau_c, "other joints {worst_other}");
+    assert!(fired <= bound, "detected after {fired} s, bound {bound} s");
+}

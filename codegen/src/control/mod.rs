@@ -75,6 +75,7 @@ pub mod design;
 pub mod eig;
 pub mod law;
 pub mod margins;
+pub mod momentum;
 pub mod plan;
 pub mod run;
 pub mod spec;
