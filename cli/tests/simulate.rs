@@ -717,3 +717,45 @@ fn momentum_observer_detects_a_contact() {
     assert!(worst_other < 0.02 * tau_c, "other joints {worst_other}");
     assert!(fired <= bound, "detected after {fired} s, bound {bound} s");
 }
+
+/// Design from specifications: `[hofa] settling_time` and `damping` choose the eigenvalues
+/// (slow −ln 50 / t_s, fast × (ζ + √(ζ²−1)) / (ζ − √(ζ²−1))), `[observer] bandwidth` chooses c.
+/// On planar2 with a set-point, the computed-torque loop (the same feedback, exact model) settles
+/// each joint at the closed form's 2% time of e0 (λf e^{λs t} − λs e^{λf t}) / (λf − λs) (≈ 0.52 s
+/// for t_s = 0.5 s, ζ = 1.5), and the observer's slowest mode over the design states is the
+/// bandwidth asked for.
+#[test]
+fn design_from_settling_time_and_bandwidth() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let robot = armgen::Config::new(root.join("urdf/planar2.urdf")).load().unwrap();
+    let text =
+        "dt = 0.001\ntorque_limits = false\n[hofa]\nsettling_time = 0.5\ndamping = 1.5\n[observer]\nbandwidth = 80.0\n";
+    let spec = armgen::control::spec::Spec::parse(text, Path::new("t.control.toml"), &robot.model).unwrap();
+    let setup = Setup::new(robot, spec, false).unwrap();
+    let d = &setup.design;
+    assert!(d.notes.iter().any(|n| n.contains("chosen from settling_time")), "{:?}", d.notes);
+    assert!(d.notes.iter().any(|n| n.contains("chosen for bandwidth 80")), "{:?}", d.notes);
+    let lmin = d.observer.l_range.0;
+    assert!((lmin - 80.0).abs() < 1e-6 * 80.0, "slowest observer mode {lmin}");
+    let mut sc = Scenario::for_robot(&setup.robot, d.dt);
+    sc.setpoint = true;
+    sc.no_disturbance();
+    sc.duration = 2.0;
+    let m = Metrics::of(&run(&setup, &sc, Law::Ct, &mut |_| {}).unwrap());
+    let (zeta, ts) = (1.5f64, 0.5f64);
+    let ratio = (zeta + (zeta * zeta - 1.0).sqrt()) / (zeta - (zeta * zeta - 1.0).sqrt());
+    let want = (50.0 * ratio / (ratio - 1.0)).ln() / (50.0f64.ln() / ts);
+    for (i, s) in m.settling.iter().enumerate() {
+        let s = s.expect("settles");
+        eprintln!("joint {}: settling {s:.3} s, closed form {want:.3} s", i + 1);
+        assert!((s - want).abs() < 0.03, "joint {}: {s} vs {want}", i + 1);
+    }
+    let bad = armgen::control::spec::Spec::parse(
+        "dt = 0.001\n[hofa]\nsettling_time = 0.5\ndamping = 0.7\n",
+        Path::new("t.control.toml"),
+        &setup.robot.model,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(bad.contains("hofa.damping") && bad.contains("2×2 block"), "{bad}");
+}

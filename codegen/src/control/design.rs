@@ -482,6 +482,9 @@ impl Checker<'_> {
         let dt = spec.dt;
         let h = &spec.hofa;
         let f_key = if h.f.is_some() && !h.from_eigenvalues { "hofa.F" } else { "hofa.eigenvalues" };
+        if let Some(chosen) = &h.chosen {
+            self.notes.push(chosen.clone());
+        }
         let f = match &h.f {
             Some(f) => f.clone(),
             None => {
@@ -639,7 +642,7 @@ impl Checker<'_> {
                 ));
             }
         }
-        let c = o.c.unwrap_or(1.0);
+        let mut c = o.c.unwrap_or(1.0);
         let mut mp = match &o.mp {
             Some(m) => m.clone(),
             None => {
@@ -647,6 +650,26 @@ impl Checker<'_> {
                 DMatrix::from_diagonal(&(m0.diagonal() * DEFAULT_OBSERVER_BANDWIDTH))
             }
         };
+        if let Some(b) = o.bandwidth {
+            // The slowest mode of L = c m_p M⁻¹ over the sampled states is c × min eig(m_p M⁻¹).
+            let slowest = masses
+                .iter()
+                .filter_map(|m| m.clone().try_inverse())
+                .flat_map(|minv| super::eig::eigenvalues(&(&mp * minv)).into_iter().map(|z| z.re))
+                .fold(f64::INFINITY, f64::min);
+            if !(slowest.is_finite() && slowest > 0.0) {
+                return Err(self.cx.err(
+                    "observer.bandwidth",
+                    format!("the slowest mode of m_p M⁻¹ is {slowest}: no c reaches the bandwidth"),
+                    "give observer.c instead",
+                ));
+            }
+            c = b / slowest;
+            self.notes.push(format!(
+                "observer: c = {c:.6} chosen for bandwidth {b} 1/s (slowest mode of m_p M⁻¹ over {} states: {slowest:.6} 1/s)",
+                states.len()
+            ));
+        }
         // m_p symmetric positive definite.
         let asym = (&mp - mp.transpose()).abs().max();
         if !le(asym, 1e-12 * mp.abs().max()) {

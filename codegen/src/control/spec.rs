@@ -16,12 +16,16 @@
 //! # F = [[...], ...]            # … or a full real 2n×2n F (e.g. complex pairs as 2×2 blocks)
 //! Z = [[2, 0, 1, 0], [0, 2, 0, 1]]  # n×2n, default [2I I]
 //! max_condition = 1e8           # refuse V = [Z; Z F] with a larger 2-norm condition number
+//! # settling_time = 0.6         # instead of eigenvalues/F: 2% settling time (s), scalar or per
+//! # damping = 1.2               # joint, and damping >= 1 (default 1): see [`settling_design`]
 //!
 //! [observer]                    # optional; default: c = 1, m_p = 100 s⁻¹ · diag M(0)
 //! c = 1.0                       # > 0
 //! mp = [25.0, 20.0]             # diagonal list, or n×n rows (symmetric positive definite)
 //! max_velocity = 3.14           # |q̇| bound for the stability check, scalar or list
 //!                               # (default: the robot file's <limit velocity>)
+//! # bandwidth = 50.0            # instead of c: the slowest observer mode (1/s) over the
+//!                               # sampled states, c = bandwidth / min eig(m_p M⁻¹)
 //!
 //! [computed_torque]             # optional; default Kp, Kd = −Ā, i.e. HOFA without observer
 //! kp = [100.0, 100.0]           # diagonal list or n×n rows
@@ -98,6 +102,8 @@ struct RawHofa {
     #[serde(rename = "Z")]
     z: Option<toml::Value>,
     max_condition: Option<f64>,
+    settling_time: Option<toml::Value>,
+    damping: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -106,6 +112,7 @@ struct RawObserver {
     c: Option<f64>,
     mp: Option<toml::Value>,
     max_velocity: Option<toml::Value>,
+    bandwidth: Option<f64>,
 }
 
 /// A ramp as written: `{ a = .., b = .., rho = .. }`.
@@ -159,6 +166,8 @@ pub struct HofaSpec {
     pub z: Option<DMatrix<f64>>,
     /// Largest accepted condition number of V.
     pub max_condition: Option<f64>,
+    /// What the design from `settling_time` / `damping` chose, for the notes.
+    pub chosen: Option<String>,
 }
 
 /// The `[observer]` section.
@@ -170,6 +179,8 @@ pub struct ObserverSpec {
     pub mp: Option<DMatrix<f64>>,
     /// Velocity bound per joint for the stability check.
     pub max_velocity: Option<Vec<f64>>,
+    /// Required slowest observer mode (1/s): sets c ([`super::design`]).
+    pub bandwidth: Option<f64>,
 }
 
 /// A parsed, shape-checked controller specification.
@@ -466,6 +477,41 @@ impl Spec {
                 (None, Some(f)) => hofa.f = Some(cx.matrix("hofa.F", f, 2 * n, 2 * n, false)?.0),
                 (None, None) => {}
             }
+            if let Some(ts) = &h.settling_time {
+                if h.eigenvalues.is_some() || h.f.is_some() {
+                    return Err(cx.err(
+                        "hofa.settling_time",
+                        "settling_time is given together with hofa.eigenvalues or hofa.F",
+                        "give either the settling times (armgen chooses the eigenvalues) or the eigenvalues",
+                    ));
+                }
+                let list = match ts {
+                    toml::Value::Array(_) => cx.list("hofa.settling_time", ts)?,
+                    other => vec![cx.number("hofa.settling_time", other)?; n],
+                };
+                let list = cx.vector("hofa.settling_time", &list, n, "DOF")?;
+                if let Some((i, t)) = list.iter().enumerate().find(|(_, &t)| t <= 0.0) {
+                    return Err(cx.err(
+                        "hofa.settling_time",
+                        format!("entry {i} is {t}"),
+                        "give settling times > 0 in s",
+                    ));
+                }
+                let zeta = h.damping.unwrap_or(1.0);
+                if !(zeta.is_finite() && zeta >= 1.0) {
+                    return Err(cx.err(
+                        "hofa.damping",
+                        format!("damping {zeta} is below 1 (or not finite): complex poles need a full F"),
+                        "give damping >= 1 (1: critically damped), or write the complex pair as a 2×2 block of hofa.F",
+                    ));
+                }
+                let (ev, chosen) = settling_design(&list, zeta);
+                hofa.f = Some(DMatrix::from_diagonal(&nalgebra::DVector::from_vec(ev)));
+                hofa.from_eigenvalues = true;
+                hofa.chosen = Some(chosen);
+            } else if h.damping.is_some() {
+                return Err(cx.err("hofa.damping", "damping without settling_time", "give hofa.settling_time too"));
+            }
             if let Some(z) = &h.z {
                 hofa.z = Some(cx.matrix("hofa.Z", z, n, 2 * n, false)?.0);
             }
@@ -505,6 +551,23 @@ impl Spec {
                     return Err(cx.err("observer.max_velocity", format!("entry {i} is {x}"), "give speeds >= 0"));
                 }
                 observer.max_velocity = Some(list);
+            }
+            if let Some(b) = o.bandwidth {
+                if observer.c.is_some() {
+                    return Err(cx.err(
+                        "observer.bandwidth",
+                        "both observer.c and observer.bandwidth are given",
+                        "give either c or the bandwidth (armgen then chooses c)",
+                    ));
+                }
+                if !(b.is_finite() && b > 0.0) {
+                    return Err(cx.err(
+                        "observer.bandwidth",
+                        format!("{b} is not a rate > 0"),
+                        "give it in 1/s, e.g. 50",
+                    ));
+                }
+                observer.bandwidth = Some(b);
             }
         }
         let computed_torque = raw.computed_torque.map(|r| ct::parse(&cx, r, n)).transpose()?;
@@ -547,4 +610,27 @@ impl Spec {
             margins,
         })
     }
+}
+
+/// Eigenvalues for per-joint 2% settling times `ts` and damping `zeta` ≥ 1: joint i's slow
+/// eigenvalue is −ln(50) / ts_i (the slow mode has decayed to 2% at ts_i) and its fast one
+/// the slow one × (ζ + √(ζ² − 1)) / (ζ − √(ζ² − 1)), so that e'' + 2ζω ė + ω² e = 0 with
+/// ω² their product. Returns F's 2n diagonal entries (slow ones first, the layout of
+/// `hofa.eigenvalues`) and a note saying what was chosen.
+pub fn settling_design(ts: &[f64], zeta: f64) -> (Vec<f64>, String) {
+    let n = ts.len();
+    let root = (zeta * zeta - 1.0).sqrt();
+    let ratio = (zeta + root) / (zeta - root);
+    let mut ev = vec![0.0; 2 * n];
+    for (i, t) in ts.iter().enumerate() {
+        let slow = -(50.0f64).ln() / t;
+        ev[i] = slow;
+        ev[i + n] = slow * ratio;
+    }
+    let note = format!(
+        "hofa: eigenvalues chosen from settling_time {ts:?} s and damping {zeta}: slow −ln(50)/t_s, fast × {ratio:.4} \
+         (ζ = {zeta}) → {:?}",
+        ev.iter().map(|x| (x * 1e4).round() / 1e4).collect::<Vec<_>>()
+    );
+    (ev, note)
 }
