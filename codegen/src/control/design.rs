@@ -130,6 +130,8 @@ pub struct Design {
     pub notes: Vec<String>,
     /// Robustness margins of every designed controller ([`super::margins`]).
     pub margins: Vec<super::margins::Margins>,
+    /// Gains K_o of the momentum observer (`None`: not generated).
+    pub momentum_gain: Option<Vec<f64>>,
 }
 
 /// Eigenvalues of a real square matrix, sorted by real part, then imaginary part (NaN if the
@@ -311,6 +313,7 @@ pub fn design(spec: &Spec, model: &Model, reference: &Reference, robot: &Path) -
         backstepping,
         notes: ck.notes,
         margins: Vec::new(),
+        momentum_gain: spec.momentum_observer.clone(),
     };
     check_finite(&design, model, &ck.cx)?;
     let mut design = design;
@@ -319,6 +322,12 @@ pub fn design(spec: &Spec, model: &Model, reference: &Reference, robot: &Path) -
         design.notes.push(m.note());
     }
     super::margins::require(&design, &spec.margins, &ck.cx)?;
+    if let Some(k) = &design.momentum_gain {
+        design.notes.push(format!(
+            "momentum observer: K_o = {k:?} 1/s: r follows an external torque with the lag 1/K_o (K_o dt <= {:.3})",
+            k.iter().copied().fold(0.0, f64::max) * dt
+        ));
+    }
     Ok(design)
 }
 

@@ -183,6 +183,8 @@ pub struct ControlUnit {
     pub laws: Vec<Law>,
     /// Design summary lines for the file header.
     pub summary: Vec<String>,
+    /// The momentum observer's kernel ([`momentum`]), when the spec asks for it.
+    pub momentum: Option<Function>,
 }
 
 impl ControlUnit {
@@ -240,6 +242,7 @@ impl ControlUnit {
             safe: trace::safe_torque(model, design),
             laws,
             summary,
+            momentum: design.momentum_gain.as_ref().and_then(|k| momentum::kernel(model, k, design.dt).ok()),
         }
     }
 }

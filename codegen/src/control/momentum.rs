@@ -23,8 +23,9 @@
 //! Friction: when the description has a drive train, its friction torque belongs with τ (the
 //! torque that reaches the joint); this kernel takes τ as given.
 //!
-//! Not yet printed as C or Rust: the kernel is an IR function like every controller kernel, run
-//! here through the interpreter ([`Observer`]) and checked against the reference dynamics.
+//! A spec's `[momentum_observer] gain = …` (1/s, a number or one per joint) adds the unit to the
+//! generated Rust (`<name>_control::momentum_observer::{State, init, step}`); [`Observer`] runs
+//! the same kernel through the interpreter. Not yet printed in C.
 
 use crate::derive::{joint_trig, momentum, momentum_jacobian, rnea};
 use crate::error::{Error, Result};
@@ -87,7 +88,7 @@ pub fn kernel(model: &Model, gain: &[f64], dt: f64) -> Result<Function> {
     let ids = |v: &[Sym<'_>]| v.iter().map(|s| s.id()).collect();
     Ok(Function::build(
         &g,
-        "momentum_observer",
+        "kernel",
         "One sample of the generalized-momentum observer: r = K_o (p − p_0 − ∫(τ + Cᵀ q̇ − G + r)), the \
          estimated external joint torques.",
         vec![

@@ -39,6 +39,9 @@
 //! kd_ramp = { a = 0.01, b = 0.99, rho = 0.2 }
 //! gravity_compensation = false  # add G(q) (default false, as the seed's PD)
 //!
+//! [momentum_observer]           # optional: the external-torque (collision) observer
+//! gain = 50.0                   # K_o (1/s), scalar or per joint, K_o dt <= 0.5
+//!
 //! [margins]                     # optional: robustness every controller must have, else an error
 //! inertia_scale = [0.5, 2.0]    # plant/model inertia scales the linearised sampled loop must be
 //!                               # stable over (plant masses and inertias × s)
@@ -74,6 +77,13 @@ struct Raw {
     pd: Option<pd::RawPd>,
     backstepping: Option<backstepping::RawBackstepping>,
     margins: Option<RawMargins>,
+    momentum_observer: Option<RawMomentum>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMomentum {
+    gain: toml::Value,
 }
 
 #[derive(Deserialize)]
@@ -208,6 +218,8 @@ pub struct Spec {
     pub backstepping: Option<backstepping::BacksteppingSpec>,
     /// `[margins]` (required robustness; default none).
     pub margins: MarginSpec,
+    /// `[momentum_observer] gain`: K_o per joint (1/s), when the unit is requested.
+    pub momentum_observer: Option<Vec<f64>>,
 }
 
 /// Builds spec errors that name the file and the key.
@@ -394,6 +406,7 @@ impl Spec {
             pd: None,
             backstepping: None,
             margins: MarginSpec::default(),
+            momentum_observer: None,
         }
     }
 
@@ -596,6 +609,28 @@ impl Spec {
                 margins.delay_samples = Some(k as usize);
             }
         }
+        let momentum_observer = match raw.momentum_observer {
+            None => None,
+            Some(m) => {
+                let list = match &m.gain {
+                    toml::Value::Array(_) => cx.list("momentum_observer.gain", &m.gain)?,
+                    other => vec![cx.number("momentum_observer.gain", other)?; n],
+                };
+                let list = cx.vector("momentum_observer.gain", &list, n, "DOF")?;
+                if let Err(e) = super::momentum::check_gain(&list, raw.dt, n) {
+                    let problem = match e {
+                        Error::Option { problem, .. } => problem,
+                        other => other.to_string(),
+                    };
+                    return Err(cx.err(
+                        "momentum_observer.gain",
+                        problem,
+                        "give gains K_o > 0 (1/s) with K_o dt <= 0.5 (the estimate lags the external torque by 1/K_o)",
+                    ));
+                }
+                Some(list)
+            }
+        };
         Ok(Spec {
             path: Some(path.to_path_buf()),
             dt: raw.dt,
@@ -608,6 +643,7 @@ impl Spec {
             pd,
             backstepping,
             margins,
+            momentum_observer,
         })
     }
 }

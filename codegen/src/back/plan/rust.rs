@@ -347,6 +347,69 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize) -> TokenStream {
     }
 }
 
+/// The `momentum_observer` module: state, `init`, `step` around the traced kernel.
+fn momentum_module(kernel: &crate::ir::schedule::Function, runtime: &TokenStream, dof: usize) -> TokenStream {
+    let kernel = function(kernel, Precision::F64, runtime, dof);
+    quote! {
+        #[doc = " The generalized-momentum observer: r estimates the external joint torques, with the"]
+        #[doc = " first-order lag 1/K_o (see the file header for K_o)."]
+        pub mod momentum_observer {
+            use super::{all_finite, DOF};
+            #[doc = " The observer's state."]
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            pub struct State {
+                #[doc = " The integral of τ + Cᵀ q̇ − G + r since the first sample (N m s)."]
+                pub integral: [f64; DOF],
+                #[doc = " The latest estimate r (N m)."]
+                pub r: [f64; DOF],
+                #[doc = " The generalized momentum at the first sample."]
+                pub p0: [f64; DOF],
+                #[doc = " True after the first accepted sample."]
+                pub primed: bool,
+            }
+            impl State {
+                #[doc = " The initial state (the first step primes the observer; its r is zero)."]
+                pub const fn new() -> State {
+                    State { integral: [0.0; DOF], r: [0.0; DOF], p0: [0.0; DOF], primed: false }
+                }
+            }
+            impl Default for State {
+                fn default() -> State {
+                    State::new()
+                }
+            }
+            #[doc = " The initial state."]
+            pub const fn init() -> State {
+                State::new()
+            }
+            #[doc = " One sample: call once per [`DT`](super::DT) with the measured `q`, `qd` and the joint"]
+            #[doc = " torque `tau` applied over the last sample; writes the estimate `r` (N m). On a"]
+            #[doc = " non-finite input or result the state is kept, `r` is the last estimate and the"]
+            #[doc = " return value is false."]
+            pub fn step(state: &mut State, q: &[f64; DOF], qd: &[f64; DOF], tau: &[f64; DOF], r: &mut [f64; DOF]) -> bool {
+                *r = state.r;
+                if !(all_finite(q) && all_finite(qd) && all_finite(tau)) {
+                    return false;
+                }
+                let primed = [if state.primed { 1.0 } else { 0.0 }];
+                let (mut r_new, mut integral, mut p0) = ([0.0; DOF], [0.0; DOF], [0.0; DOF]);
+                kernel(q, qd, tau, &state.integral, &state.r, &state.p0, &primed, &mut r_new, &mut integral, &mut p0);
+                if !(all_finite(&r_new) && all_finite(&integral) && all_finite(&p0)) {
+                    return false;
+                }
+                state.r = r_new;
+                state.integral = integral;
+                state.p0 = p0;
+                state.primed = true;
+                *r = r_new;
+                true
+            }
+            #[allow(clippy::too_many_arguments)]
+            #kernel
+        }
+    }
+}
+
 /// Prints `<name>_control.rs`.
 pub fn emit(unit: &ControlUnit, options: &RustOptions) -> Result<Vec<(String, String)>> {
     let runtime: TokenStream = options
@@ -360,6 +423,7 @@ pub fn emit(unit: &ControlUnit, options: &RustOptions) -> Result<Vec<(String, St
     let dof_lit = Literal::usize_unsuffixed(dof);
     let dt = lit(unit.dt);
     let laws = unit.laws.iter().map(|l| law_module(l, &runtime, dof));
+    let momentum = unit.momentum.as_ref().map(|k| momentum_module(k, &runtime, dof));
     let safe_fn = unit.safe.as_ref().map(|f| function(f, Precision::F64, &runtime, dof));
     let safe_body = if unit.safe.is_some() {
         quote! {
@@ -427,6 +491,7 @@ pub fn emit(unit: &ControlUnit, options: &RustOptions) -> Result<Vec<(String, St
                 }
             }
             #(#laws)*
+            #momentum
         }
     };
     let file: syn::File = syn::parse2(tokens).map_err(|e| Error::Backend {
