@@ -1073,10 +1073,13 @@ fn check_limits_gains_ramps_and_syntax() {
     );
     expect(&spec_error(&t), &["key `computed_torque.kp`", "not in the open left half plane"]);
     // Unknown keys are errors (serde, with the position).
-    let t = with_line(&seed_spec(), "[observer]", "[observer]\nbandwidth = 3.0");
+    let t = with_line(&seed_spec(), "[observer]", "[observer]\nbandwith = 3.0");
     let msg = spec_error(&t);
     println!("{msg}");
-    assert!(msg.contains("bad.control.toml") && msg.contains("unknown field `bandwidth`"), "{msg}");
+    assert!(msg.contains("bad.control.toml") && msg.contains("unknown field `bandwith`"), "{msg}");
+    // c and the bandwidth it would be chosen from are exclusive.
+    let t = with_line(&seed_spec(), "[observer]", "[observer]\nbandwidth = 3.0");
+    expect(&spec_error(&t), &["key `observer.bandwidth`", "both observer.c and observer.bandwidth"]);
 }
 
 /// A robot without a spec gets a documented default that passes every check, and says so.
