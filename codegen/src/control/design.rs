@@ -128,6 +128,10 @@ pub struct Design {
     pub backstepping: Option<BacksteppingDesign>,
     /// What was checked and measured, and which defaults were used (one line each).
     pub notes: Vec<String>,
+    /// Robustness margins of every designed controller ([`super::margins`]).
+    pub margins: Vec<super::margins::Margins>,
+    /// Gains K_o of the momentum observer (`None`: not generated).
+    pub momentum_gain: Option<Vec<f64>>,
 }
 
 /// Eigenvalues of a real square matrix, sorted by real part, then imaginary part (NaN if the
@@ -308,8 +312,22 @@ pub fn design(spec: &Spec, model: &Model, reference: &Reference, robot: &Path) -
         pd,
         backstepping,
         notes: ck.notes,
+        margins: Vec::new(),
+        momentum_gain: spec.momentum_observer.clone(),
     };
     check_finite(&design, model, &ck.cx)?;
+    let mut design = design;
+    design.margins = super::margins::all(&design, model, reference);
+    for m in &design.margins {
+        design.notes.push(m.note());
+    }
+    super::margins::require(&design, &spec.margins, &ck.cx)?;
+    if let Some(k) = &design.momentum_gain {
+        design.notes.push(format!(
+            "momentum observer: K_o = {k:?} 1/s: r follows an external torque with the lag 1/K_o (K_o dt <= {:.3})",
+            k.iter().copied().fold(0.0, f64::max) * dt
+        ));
+    }
     Ok(design)
 }
 
@@ -473,6 +491,9 @@ impl Checker<'_> {
         let dt = spec.dt;
         let h = &spec.hofa;
         let f_key = if h.f.is_some() && !h.from_eigenvalues { "hofa.F" } else { "hofa.eigenvalues" };
+        if let Some(chosen) = &h.chosen {
+            self.notes.push(chosen.clone());
+        }
         let f = match &h.f {
             Some(f) => f.clone(),
             None => {
@@ -630,7 +651,7 @@ impl Checker<'_> {
                 ));
             }
         }
-        let c = o.c.unwrap_or(1.0);
+        let mut c = o.c.unwrap_or(1.0);
         let mut mp = match &o.mp {
             Some(m) => m.clone(),
             None => {
@@ -638,6 +659,26 @@ impl Checker<'_> {
                 DMatrix::from_diagonal(&(m0.diagonal() * DEFAULT_OBSERVER_BANDWIDTH))
             }
         };
+        if let Some(b) = o.bandwidth {
+            // The slowest mode of L = c m_p M⁻¹ over the sampled states is c × min eig(m_p M⁻¹).
+            let slowest = masses
+                .iter()
+                .filter_map(|m| m.clone().try_inverse())
+                .flat_map(|minv| super::eig::eigenvalues(&(&mp * minv)).into_iter().map(|z| z.re))
+                .fold(f64::INFINITY, f64::min);
+            if !(slowest.is_finite() && slowest > 0.0) {
+                return Err(self.cx.err(
+                    "observer.bandwidth",
+                    format!("the slowest mode of m_p M⁻¹ is {slowest}: no c reaches the bandwidth"),
+                    "give observer.c instead",
+                ));
+            }
+            c = b / slowest;
+            self.notes.push(format!(
+                "observer: c = {c:.6} chosen for bandwidth {b} 1/s (slowest mode of m_p M⁻¹ over {} states: {slowest:.6} 1/s)",
+                states.len()
+            ));
+        }
         // m_p symmetric positive definite.
         let asym = (&mp - mp.transpose()).abs().max();
         if !le(asym, 1e-12 * mp.abs().max()) {

@@ -16,12 +16,16 @@
 //! # F = [[...], ...]            # … or a full real 2n×2n F (e.g. complex pairs as 2×2 blocks)
 //! Z = [[2, 0, 1, 0], [0, 2, 0, 1]]  # n×2n, default [2I I]
 //! max_condition = 1e8           # refuse V = [Z; Z F] with a larger 2-norm condition number
+//! # settling_time = 0.6         # instead of eigenvalues/F: 2% settling time (s), scalar or per
+//! # damping = 1.2               # joint, and damping >= 1 (default 1): see [`settling_design`]
 //!
 //! [observer]                    # optional; default: c = 1, m_p = 100 s⁻¹ · diag M(0)
 //! c = 1.0                       # > 0
 //! mp = [25.0, 20.0]             # diagonal list, or n×n rows (symmetric positive definite)
 //! max_velocity = 3.14           # |q̇| bound for the stability check, scalar or list
 //!                               # (default: the robot file's <limit velocity>)
+//! # bandwidth = 50.0            # instead of c: the slowest observer mode (1/s) over the
+//!                               # sampled states, c = bandwidth / min eig(m_p M⁻¹)
 //!
 //! [computed_torque]             # optional; default Kp, Kd = −Ā, i.e. HOFA without observer
 //! kp = [100.0, 100.0]           # diagonal list or n×n rows
@@ -34,6 +38,14 @@
 //! kp_ramp = { a = 0.01, b = 0.99, rho = 0.2 }   # K(t) = K (a + b (1 − ρ^t)), optional
 //! kd_ramp = { a = 0.01, b = 0.99, rho = 0.2 }
 //! gravity_compensation = false  # add G(q) (default false, as the seed's PD)
+//!
+//! [momentum_observer]           # optional: the external-torque (collision) observer
+//! gain = 50.0                   # K_o (1/s), scalar or per joint, K_o dt <= 0.5
+//!
+//! [margins]                     # optional: robustness every controller must have, else an error
+//! inertia_scale = [0.5, 2.0]    # plant/model inertia scales the linearised sampled loop must be
+//!                               # stable over (plant masses and inertias × s)
+//! delay_samples = 1             # samples of actuation delay it must tolerate
 //!
 //! [backstepping]                # optional: emits the backstepping baseline
 //! c0 = [1e4, 4e3]
@@ -64,6 +76,31 @@ struct Raw {
     computed_torque: Option<ct::RawCt>,
     pd: Option<pd::RawPd>,
     backstepping: Option<backstepping::RawBackstepping>,
+    margins: Option<RawMargins>,
+    momentum_observer: Option<RawMomentum>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMomentum {
+    gain: toml::Value,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMargins {
+    inertia_scale: Option<[f64; 2]>,
+    delay_samples: Option<u32>,
+}
+
+/// The `[margins]` section: robustness every generated controller must have (checked at
+/// generation time, [`super::margins`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MarginSpec {
+    /// Plant/model inertia scales [lo, hi] the linearised sampled loop must be stable over.
+    pub inertia_scale: Option<(f64, f64)>,
+    /// Samples of actuation delay the loop must tolerate.
+    pub delay_samples: Option<usize>,
 }
 
 #[derive(Deserialize)]
@@ -75,6 +112,8 @@ struct RawHofa {
     #[serde(rename = "Z")]
     z: Option<toml::Value>,
     max_condition: Option<f64>,
+    settling_time: Option<toml::Value>,
+    damping: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -83,6 +122,7 @@ struct RawObserver {
     c: Option<f64>,
     mp: Option<toml::Value>,
     max_velocity: Option<toml::Value>,
+    bandwidth: Option<f64>,
 }
 
 /// A ramp as written: `{ a = .., b = .., rho = .. }`.
@@ -136,6 +176,8 @@ pub struct HofaSpec {
     pub z: Option<DMatrix<f64>>,
     /// Largest accepted condition number of V.
     pub max_condition: Option<f64>,
+    /// What the design from `settling_time` / `damping` chose, for the notes.
+    pub chosen: Option<String>,
 }
 
 /// The `[observer]` section.
@@ -147,6 +189,8 @@ pub struct ObserverSpec {
     pub mp: Option<DMatrix<f64>>,
     /// Velocity bound per joint for the stability check.
     pub max_velocity: Option<Vec<f64>>,
+    /// Required slowest observer mode (1/s): sets c ([`super::design`]).
+    pub bandwidth: Option<f64>,
 }
 
 /// A parsed, shape-checked controller specification.
@@ -172,6 +216,10 @@ pub struct Spec {
     pub pd: Option<pd::PdSpec>,
     /// `[backstepping]`.
     pub backstepping: Option<backstepping::BacksteppingSpec>,
+    /// `[margins]` (required robustness; default none).
+    pub margins: MarginSpec,
+    /// `[momentum_observer] gain`: K_o per joint (1/s), when the unit is requested.
+    pub momentum_observer: Option<Vec<f64>>,
 }
 
 /// Builds spec errors that name the file and the key.
@@ -357,6 +405,8 @@ impl Spec {
             computed_torque: None,
             pd: None,
             backstepping: None,
+            margins: MarginSpec::default(),
+            momentum_observer: None,
         }
     }
 
@@ -440,6 +490,41 @@ impl Spec {
                 (None, Some(f)) => hofa.f = Some(cx.matrix("hofa.F", f, 2 * n, 2 * n, false)?.0),
                 (None, None) => {}
             }
+            if let Some(ts) = &h.settling_time {
+                if h.eigenvalues.is_some() || h.f.is_some() {
+                    return Err(cx.err(
+                        "hofa.settling_time",
+                        "settling_time is given together with hofa.eigenvalues or hofa.F",
+                        "give either the settling times (armgen chooses the eigenvalues) or the eigenvalues",
+                    ));
+                }
+                let list = match ts {
+                    toml::Value::Array(_) => cx.list("hofa.settling_time", ts)?,
+                    other => vec![cx.number("hofa.settling_time", other)?; n],
+                };
+                let list = cx.vector("hofa.settling_time", &list, n, "DOF")?;
+                if let Some((i, t)) = list.iter().enumerate().find(|(_, &t)| t <= 0.0) {
+                    return Err(cx.err(
+                        "hofa.settling_time",
+                        format!("entry {i} is {t}"),
+                        "give settling times > 0 in s",
+                    ));
+                }
+                let zeta = h.damping.unwrap_or(1.0);
+                if !(zeta.is_finite() && zeta >= 1.0) {
+                    return Err(cx.err(
+                        "hofa.damping",
+                        format!("damping {zeta} is below 1 (or not finite): complex poles need a full F"),
+                        "give damping >= 1 (1: critically damped), or write the complex pair as a 2×2 block of hofa.F",
+                    ));
+                }
+                let (ev, chosen) = settling_design(&list, zeta);
+                hofa.f = Some(DMatrix::from_diagonal(&nalgebra::DVector::from_vec(ev)));
+                hofa.from_eigenvalues = true;
+                hofa.chosen = Some(chosen);
+            } else if h.damping.is_some() {
+                return Err(cx.err("hofa.damping", "damping without settling_time", "give hofa.settling_time too"));
+            }
             if let Some(z) = &h.z {
                 hofa.z = Some(cx.matrix("hofa.Z", z, n, 2 * n, false)?.0);
             }
@@ -480,10 +565,72 @@ impl Spec {
                 }
                 observer.max_velocity = Some(list);
             }
+            if let Some(b) = o.bandwidth {
+                if observer.c.is_some() {
+                    return Err(cx.err(
+                        "observer.bandwidth",
+                        "both observer.c and observer.bandwidth are given",
+                        "give either c or the bandwidth (armgen then chooses c)",
+                    ));
+                }
+                if !(b.is_finite() && b > 0.0) {
+                    return Err(cx.err(
+                        "observer.bandwidth",
+                        format!("{b} is not a rate > 0"),
+                        "give it in 1/s, e.g. 50",
+                    ));
+                }
+                observer.bandwidth = Some(b);
+            }
         }
         let computed_torque = raw.computed_torque.map(|r| ct::parse(&cx, r, n)).transpose()?;
         let pd = raw.pd.map(|r| pd::parse(&cx, r, n)).transpose()?;
         let backstepping = raw.backstepping.map(|r| backstepping::parse(&cx, r, n)).transpose()?;
+        let mut margins = MarginSpec::default();
+        if let Some(m) = raw.margins {
+            if let Some([lo, hi]) = m.inertia_scale {
+                if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= 1.0 && hi >= 1.0) {
+                    return Err(cx.err(
+                        "margins.inertia_scale",
+                        format!("[{lo}, {hi}] is not a range of positive plant/model inertia scales around 1"),
+                        "give [lo, hi] with 0 < lo <= 1 <= hi, e.g. [0.5, 2.0]",
+                    ));
+                }
+                margins.inertia_scale = Some((lo, hi));
+            }
+            if let Some(k) = m.delay_samples {
+                if k as usize > super::margins::MAX_DELAY {
+                    return Err(cx.err(
+                        "margins.delay_samples",
+                        format!("{k} samples is more than the {} the margin search covers", super::margins::MAX_DELAY),
+                        format!("give at most {}", super::margins::MAX_DELAY),
+                    ));
+                }
+                margins.delay_samples = Some(k as usize);
+            }
+        }
+        let momentum_observer = match raw.momentum_observer {
+            None => None,
+            Some(m) => {
+                let list = match &m.gain {
+                    toml::Value::Array(_) => cx.list("momentum_observer.gain", &m.gain)?,
+                    other => vec![cx.number("momentum_observer.gain", other)?; n],
+                };
+                let list = cx.vector("momentum_observer.gain", &list, n, "DOF")?;
+                if let Err(e) = super::momentum::check_gain(&list, raw.dt, n) {
+                    let problem = match e {
+                        Error::Option { problem, .. } => problem,
+                        other => other.to_string(),
+                    };
+                    return Err(cx.err(
+                        "momentum_observer.gain",
+                        problem,
+                        "give gains K_o > 0 (1/s) with K_o dt <= 0.5 (the estimate lags the external torque by 1/K_o)",
+                    ));
+                }
+                Some(list)
+            }
+        };
         Ok(Spec {
             path: Some(path.to_path_buf()),
             dt: raw.dt,
@@ -495,6 +642,31 @@ impl Spec {
             computed_torque,
             pd,
             backstepping,
+            margins,
+            momentum_observer,
         })
     }
+}
+
+/// Eigenvalues for per-joint 2% settling times `ts` and damping `zeta` ≥ 1: joint i's slow
+/// eigenvalue is −ln(50) / ts_i (the slow mode has decayed to 2% at ts_i) and its fast one
+/// the slow one × (ζ + √(ζ² − 1)) / (ζ − √(ζ² − 1)), so that e'' + 2ζω ė + ω² e = 0 with
+/// ω² their product. Returns F's 2n diagonal entries (slow ones first, the layout of
+/// `hofa.eigenvalues`) and a note saying what was chosen.
+pub fn settling_design(ts: &[f64], zeta: f64) -> (Vec<f64>, String) {
+    let n = ts.len();
+    let root = (zeta * zeta - 1.0).sqrt();
+    let ratio = (zeta + root) / (zeta - root);
+    let mut ev = vec![0.0; 2 * n];
+    for (i, t) in ts.iter().enumerate() {
+        let slow = -(50.0f64).ln() / t;
+        ev[i] = slow;
+        ev[i + n] = slow * ratio;
+    }
+    let note = format!(
+        "hofa: eigenvalues chosen from settling_time {ts:?} s and damping {zeta}: slow −ln(50)/t_s, fast × {ratio:.4} \
+         (ζ = {zeta}) → {:?}",
+        ev.iter().map(|x| (x * 1e4).round() / 1e4).collect::<Vec<_>>()
+    );
+    (ev, note)
 }
