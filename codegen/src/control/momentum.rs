@@ -27,7 +27,7 @@
 //! generated Rust (`<name>_control::momentum_observer::{State, init, step}`); [`Observer`] runs
 //! the same kernel through the interpreter. Not yet printed in C.
 
-use crate::derive::{joint_trig, momentum, momentum_jacobian, rnea};
+use crate::derive::{friction, joint_trig, momentum, momentum_jacobian, rnea};
 use crate::error::{Error, Result};
 use crate::ir::schedule::{Function, Param, Shape};
 use crate::ir::{Graph, Sym};
@@ -66,7 +66,15 @@ pub fn kernel(model: &Model, gain: &[f64], dt: f64) -> Result<Function> {
     let primed = input(6, 1)[0];
     let jt = joint_trig(model, &q);
     let zeros = vec![lit(0.0); n];
-    let p = momentum(model, &jt, &qd);
+    // p = M q̇ with the drive train's armature; the friction τ_f(q̇) is taken off the applied
+    // torque (so a drive file's friction is not reported as an external torque).
+    let p: Vec<Sym> = momentum(model, &jt, &qd)
+        .into_iter()
+        .zip(&model.bodies)
+        .zip(&qd)
+        .map(|((p, b), &v)| p + v * lit(b.drive.armature))
+        .collect();
+    let tau_f = friction(model, &qd);
     let dp = momentum_jacobian(model, &jt, &qd);
     let cqd = rnea(model, &jt, &qd, &zeros, false);
     let grav = rnea(model, &jt, &zeros, &zeros, true);
@@ -78,7 +86,7 @@ pub fn kernel(model: &Model, gain: &[f64], dt: f64) -> Result<Function> {
             mdot_qd += dp[i][j] * v;
         }
         let beta = mdot_qd - cqd[i] - grav[i];
-        let ii = primed * (int[i] + lit(dt) * (tau[i] + beta + r_prev[i]));
+        let ii = primed * (int[i] + lit(dt) * (tau[i] - tau_f[i] + beta + r_prev[i]));
         let pp = primed * p0[i] + one_minus * p[i];
         r.push(lit(gain[i]) * (p[i] - pp - ii));
         int_next.push(ii);

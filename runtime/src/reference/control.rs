@@ -250,10 +250,12 @@ impl<'a> Controller<'a> {
         let mass = m.mass_matrix(q);
         let cor = m.coriolis_matrix(q, qd);
         let g = m.gravity_torque(q);
+        // The model-based laws compensate the drive train's friction with gravity (PD: gravity only).
+        let g_f = &g + m.friction_torque(qd);
         match &self.law {
             Law::Hofa { abar, y } => {
                 let p = y * qd;
-                let nle = &cor * qd + &g;
+                let nle = &cor * qd + &g_f;
                 let dt = self.common.dt;
                 let z = if state.primed {
                     let z0 = &state.z;
@@ -266,14 +268,14 @@ impl<'a> Controller<'a> {
                 };
                 let d_hat = &z + &p;
                 let acc = qdd_ref + abar * &x;
-                let tau = &mass * acc + &cor * qd + &g - &d_hat;
+                let tau = &mass * acc + &cor * qd + &g_f - &d_hat;
                 (tau, Some((z, d_hat)))
             }
             Law::ComputedTorque { abar, kp_ramp, kd_ramp } => {
                 let f = factors(&[*kp_ramp, *kd_ramp], &state.ramp);
                 let fb = abar.columns(0, n) * &e * f[0] + abar.columns(n, n) * &ed * f[1];
                 let acc = qdd_ref + fb;
-                (&mass * acc + &cor * qd + &g, None)
+                (&mass * acc + &cor * qd + &g_f, None)
             }
             Law::Pd { kp, kd, kp_ramp, kd_ramp, gravity_compensation } => {
                 let f = factors(&[*kp_ramp, *kd_ramp], &state.ramp);
@@ -293,7 +295,7 @@ impl<'a> Controller<'a> {
                 let tau = -c2.component_mul(&z2) - c0.component_mul(&z1)
                     + &mass * (qdd_ref + alpha_d)
                     + &cor * (qd_ref + alpha)
-                    + &g;
+                    + &g_f;
                 (tau, None)
             }
         }
@@ -390,7 +392,7 @@ impl<'a> Controller<'a> {
         let mass = m.mass_matrix(q);
         let cor = m.coriolis_matrix(q, qd);
         let u_f = &mass * (abar * x) + &cor * &ed;
-        let u_c = &mass * qdd_ref + &cor * qd_ref + m.gravity_torque(q) - d_hat;
+        let u_c = &mass * qdd_ref + &cor * qd_ref + m.gravity_torque(q) + m.friction_torque(qd) - d_hat;
         (u_c, u_f)
     }
 }

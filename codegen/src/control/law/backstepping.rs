@@ -6,7 +6,7 @@ use super::{ControlLaw, KernelCx};
 use crate::control::design::ramp_design;
 use crate::control::design::{Design, RampDesign};
 use crate::control::spec::{Ctx, Ramp, RawRamp};
-use crate::derive::{coriolis_times, rnea};
+use crate::derive::{coriolis_times, friction, mass_times, rnea};
 use crate::error::Result;
 use crate::ir::Sym;
 use armgen_runtime::reference::control as rc;
@@ -74,7 +74,11 @@ impl ControlLaw for Backstepping {
         let alpha_d: Vec<Sym> = (0..n).map(|i| -(c1[i] * (z2[i] - c1[i] * z1[i]))).collect();
         // M (q̈_ref + α̇) + G in one pass at zero velocity; C(q, q̇)(q̇_ref + α) by polarisation.
         let acc: Vec<Sym> = (0..n).map(|i| k.qdd_ref[i] + alpha_d[i]).collect();
-        let mg = rnea(t.model, &k.jt, &t.zeros(), &acc, true);
+        // M (with the armature) times the acceleration, G, and the drive train's friction.
+        let ma = mass_times(t.model, &k.jt, &acc);
+        let grav = rnea(t.model, &k.jt, &t.zeros(), &t.zeros(), true);
+        let fr = friction(t.model, &k.qd);
+        let mg: Vec<Sym> = (0..n).map(|i| ma[i] + grav[i] + fr[i]).collect();
         let v: Vec<Sym> = (0..n).map(|i| k.qd_ref[i] + alpha[i]).collect();
         let cv = coriolis_times(t.model, &k.jt, &k.qd, &v);
         Some((0..n).map(|i| -(c2[i] * z2[i]) - c0[i] * z1[i] + mg[i] + cv[i]).collect())

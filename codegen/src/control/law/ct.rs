@@ -7,7 +7,7 @@ use super::{ControlLaw, KernelCx};
 use crate::control::design::{closed_loop, complex_eigs, fmt_c, lt, spectral_radius, zoh_matrix};
 use crate::control::design::{ramp_design, Design, RampDesign};
 use crate::control::spec::{Ctx, Ramp, RawRamp};
-use crate::derive::rnea;
+use crate::derive::inverse_dynamics;
 use crate::error::Result;
 use crate::ir::Sym;
 use armgen_runtime::reference::control as rc;
@@ -81,7 +81,7 @@ impl ControlLaw for Ct {
             (0..n).map(|i| f[0] * fp[i] + f[1] * fd[i]).collect()
         };
         let acc: Vec<Sym> = (0..t.n).map(|i| k.qdd_ref[i] + fb[i]).collect();
-        Some(rnea(t.model, &k.jt, &k.qd, &acc, true))
+        Some(inverse_dynamics(t.model, &k.jt, &k.qd, &acc, true))
     }
 
     fn reference(&self, design: &Design) -> Option<rc::Law> {

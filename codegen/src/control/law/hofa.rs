@@ -8,7 +8,7 @@ use super::{ControlLaw, KernelCx};
 use crate::control::design::Design;
 use crate::control::plan::{Field, FieldType, Signal};
 use crate::control::trace::Tracer;
-use crate::derive::{coriolis_times, crba, joint_trig, ldlt_solve, ltdl_solve, rnea};
+use crate::derive::{coriolis_times, inverse_dynamics, joint_trig, ldlt_solve, ltdl_solve, mass_matrix, mass_times};
 use crate::ir::schedule::{Function, Param, Shape};
 use crate::ir::{Graph, Scalar, Sym};
 use crate::model::Model;
@@ -81,8 +81,9 @@ impl ControlLaw for Hofa {
         let (jt, qd, x, qddr) = (&k.jt, &k.qd, &k.x, &k.qdd_ref);
         let obs = &design.observer;
         let dt = design.dt;
-        let mass = crba(model, jt);
-        let nle = rnea(model, jt, qd, &t.zeros(), true);
+        // With the drive train: M with the armature, and C q̇ + G + τ_f(q̇).
+        let mass = mass_matrix(model, jt);
+        let nle = inverse_dynamics(model, jt, qd, &t.zeros(), true);
         let p = t.cmul(&obs.y, qd);
         let one = t.lit(1.0);
         // z_base = z when running, d_hold − p when (re)starting (so that d̂ = d_hold).
@@ -159,9 +160,9 @@ pub fn split(model: &Model, design: &Design) -> Function {
     let x = t.error_state(q, qd, qr, qdr);
     let ced = coriolis_times(model, &jt, qd, &x[n..]);
     let fb = t.cmul(&design.hofa.abar, &x);
-    let m_fb = rnea(model, &jt, &t.zeros(), &fb, false);
+    let m_fb = mass_times(model, &jt, &fb);
     let u_f: Vec<Sym> = (0..n).map(|i| m_fb[i] + ced[i]).collect();
-    let id = rnea(model, &jt, qd, qddr, true);
+    let id = inverse_dynamics(model, &jt, qd, qddr, true);
     let u_c: Vec<Sym> = (0..n).map(|i| id[i] - ced[i] - d_hat[i]).collect();
     let vec = |name: &str, doc: &str| Param { name: name.into(), shape: Shape::Vector(n), doc: doc.into() };
     let ids = |v: &[Sym<'_>]| v.iter().map(|s| s.id()).collect();
