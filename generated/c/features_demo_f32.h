@@ -106,6 +106,12 @@ extern const float features_demo_f32_base_params[FEATURES_DEMO_F32_NBASE];
  */
 extern const float features_demo_f32_base_map[FEATURES_DEMO_F32_NBASE * FEATURES_DEMO_F32_NPARAMS];
 
+/** Number of task-space frames (links with pose, Jacobian and Jdot qd functions). */
+#define FEATURES_DEMO_F32_FRAMES 2
+
+/** Link names of the task-space frames, in the order of their functions. */
+extern const char *const features_demo_f32_frame_names[FEATURES_DEMO_F32_FRAMES];
+
 /**
  * Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm), with the drive train's armature on the diagonal.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
@@ -180,6 +186,71 @@ void features_demo_f32_regressor(const float q[FEATURES_DEMO_F32_DOF], const flo
  * @param yb [out] the base regressor, row-major DOF × NBASE
  */
 void features_demo_f32_base_regressor(const float q[FEATURES_DEMO_F32_DOF], const float qd[FEATURES_DEMO_F32_DOF], const float qdd[FEATURES_DEMO_F32_DOF], float yb[FEATURES_DEMO_F32_DOF * FEATURES_DEMO_F32_NBASE]);
+
+/**
+ * Pose of link "tool" in the root link frame: row-major 4 x 4 homogeneous transform [R p; 0 1], R's columns the link axes, p the origin (m).
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param pose [out] link pose, row-major 4 x 4 (rotation, translation in m)
+ */
+void features_demo_f32_tool_pose(const float q[FEATURES_DEMO_F32_DOF], float pose[16]);
+
+/**
+ * Geometric Jacobian of link "tool", row-major 6 x DOF: rows 0-2 the linear velocity of the link origin (m/s), rows 3-5 the angular velocity (rad/s), root-frame axes (Pinocchio's LOCAL_WORLD_ALIGNED).
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param jac [out] Jacobian, row-major 6 x DOF (linear rows, then angular)
+ */
+void features_demo_f32_tool_jacobian(const float q[FEATURES_DEMO_F32_DOF], float jac[6 * FEATURES_DEMO_F32_DOF]);
+
+/**
+ * Jdot qd of link "tool": the classical acceleration of the link origin (m/s^2, rows 0-2) and the angular acceleration (rad/s^2, rows 3-5) at qdd = 0, root-frame axes, so that the frame's acceleration is J qdd + Jdot qd.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param acc [out] Jdot qd: linear (m/s^2) then angular (rad/s^2), root-frame axes
+ */
+void features_demo_f32_tool_jdot_qd(const float q[FEATURES_DEMO_F32_DOF], const float qd[FEATURES_DEMO_F32_DOF], float acc[6]);
+
+/**
+ * Pose of link "b_camera" in the root link frame: row-major 4 x 4 homogeneous transform [R p; 0 1], R's columns the link axes, p the origin (m).
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param pose [out] link pose, row-major 4 x 4 (rotation, translation in m)
+ */
+void features_demo_f32_b_camera_pose(const float q[FEATURES_DEMO_F32_DOF], float pose[16]);
+
+/**
+ * Geometric Jacobian of link "b_camera", row-major 6 x DOF: rows 0-2 the linear velocity of the link origin (m/s), rows 3-5 the angular velocity (rad/s), root-frame axes (Pinocchio's LOCAL_WORLD_ALIGNED).
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param jac [out] Jacobian, row-major 6 x DOF (linear rows, then angular)
+ */
+void features_demo_f32_b_camera_jacobian(const float q[FEATURES_DEMO_F32_DOF], float jac[6 * FEATURES_DEMO_F32_DOF]);
+
+/**
+ * Jdot qd of link "b_camera": the classical acceleration of the link origin (m/s^2, rows 0-2) and the angular acceleration (rad/s^2, rows 3-5) at qdd = 0, root-frame axes, so that the frame's acceleration is J qdd + Jdot qd.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param acc [out] Jdot qd: linear (m/s^2) then angular (rad/s^2), root-frame axes
+ */
+void features_demo_f32_b_camera_jdot_qd(const float q[FEATURES_DEMO_F32_DOF], const float qd[FEATURES_DEMO_F32_DOF], float acc[6]);
+
+/**
+ * Partial derivatives of the inverse dynamics tau(q, qd, qdd): row-major, entry (i, j) = d tau_i / d x_j (d tau / d qdd is the mass matrix).
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param qdd [in] joint accelerations (rad/s² or m/s²)
+ * @param dtau_dq [out] d tau / d q, row-major DOF x DOF (N m/rad, N/m, ...)
+ * @param dtau_dqd [out] d tau / d qd, row-major DOF x DOF (N m s/rad, N s/m, ...)
+ */
+void features_demo_f32_inverse_dynamics_derivatives(const float q[FEATURES_DEMO_F32_DOF], const float qd[FEATURES_DEMO_F32_DOF], const float qdd[FEATURES_DEMO_F32_DOF], float dtau_dq[FEATURES_DEMO_F32_DOF * FEATURES_DEMO_F32_DOF], float dtau_dqd[FEATURES_DEMO_F32_DOF * FEATURES_DEMO_F32_DOF]);
+
+/**
+ * Partial derivatives of the forward dynamics qdd(q, qd, tau): row-major, entry (i, j) = d qdd_i / d x_j, from -M^-1 d tau / d x at qdd = FD; d qdd / d tau = M^-1 (sparse LtDL solves, no general inverse).
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param tau [in] joint torques/forces (N m or N)
+ * @param dqdd_dq [out] d qdd / d q, row-major DOF x DOF
+ * @param dqdd_dqd [out] d qdd / d qd, row-major DOF x DOF
+ * @param minv [out] d qdd / d tau = M(q)^-1, row-major DOF x DOF, symmetric
+ */
+void features_demo_f32_forward_dynamics_derivatives(const float q[FEATURES_DEMO_F32_DOF], const float qd[FEATURES_DEMO_F32_DOF], const float tau[FEATURES_DEMO_F32_DOF], float dqdd_dq[FEATURES_DEMO_F32_DOF * FEATURES_DEMO_F32_DOF], float dqdd_dqd[FEATURES_DEMO_F32_DOF * FEATURES_DEMO_F32_DOF], float minv[FEATURES_DEMO_F32_DOF * FEATURES_DEMO_F32_DOF]);
 
 #ifdef __cplusplus
 }

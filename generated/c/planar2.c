@@ -103,6 +103,10 @@ const double planar2_base_map[PLANAR2_NBASE * PLANAR2_NPARAMS] = {
     0.0, 0.0, 1.0,
 };
 
+const char *const planar2_frame_names[PLANAR2_FRAMES] = {
+    "link2",
+};
+
 /* mass_matrix: 2 add/sub, 2 mul, 0 div, 0 neg, 1 sin/cos, 0 sqrt */
 void planar2_mass_matrix(const double q[PLANAR2_DOF], double m[PLANAR2_DOF * PLANAR2_DOF])
 {
@@ -449,4 +453,230 @@ void planar2_base_regressor(const double q[PLANAR2_DOF], const double qd[PLANAR2
     const double t27 = t13 + t26;
     const double t28 = -t27;
     yb[4] = t28;
+}
+
+/* link2_pose: 2 add/sub, 4 mul, 0 div, 1 neg, 4 sin/cos, 0 sqrt */
+void planar2_link2_pose(const double q[PLANAR2_DOF], double pose[16])
+{
+    pose[1] = 0.0;
+    pose[4] = 0.0;
+    pose[5] = 1.0;
+    pose[6] = 0.0;
+    pose[7] = 0.0;
+    pose[9] = 0.0;
+    pose[12] = 0.0;
+    pose[13] = 0.0;
+    pose[14] = 0.0;
+    pose[15] = 1.0;
+    double s0, c0;
+    planar2_sincos(q[0], &s0, &c0);
+    pose[11] = s0;
+    pose[3] = c0;
+    double s1, c1;
+    planar2_sincos(q[1], &s1, &c1);
+    const double t0 = c0 * c1;
+    const double t1 = s0 * s1;
+    const double t2 = t0 - t1;
+    pose[0] = t2;
+    pose[10] = t2;
+    const double t3 = s0 * c1;
+    const double t4 = c0 * s1;
+    const double t5 = t3 + t4;
+    pose[8] = t5;
+    const double t6 = -t5;
+    pose[2] = t6;
+}
+
+/* link2_jacobian: 0 add/sub, 0 mul, 0 div, 1 neg, 2 sin/cos, 0 sqrt */
+void planar2_link2_jacobian(const double q[PLANAR2_DOF], double jac[6 * PLANAR2_DOF])
+{
+    jac[1] = 0.0;
+    jac[2] = 0.0;
+    jac[3] = 0.0;
+    jac[5] = 0.0;
+    jac[6] = 0.0;
+    jac[7] = 0.0;
+    jac[8] = (-1.0);
+    jac[9] = (-1.0);
+    jac[10] = 0.0;
+    jac[11] = 0.0;
+    double s0, c0;
+    planar2_sincos(q[0], &s0, &c0);
+    jac[4] = c0;
+    const double t0 = -s0;
+    jac[0] = t0;
+}
+
+/* link2_jdot_qd: 0 add/sub, 4 mul, 0 div, 2 neg, 2 sin/cos, 0 sqrt */
+void planar2_link2_jdot_qd(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], double acc[6])
+{
+    acc[1] = 0.0;
+    acc[3] = 0.0;
+    acc[4] = 0.0;
+    acc[5] = 0.0;
+    double s0, c0;
+    planar2_sincos(q[0], &s0, &c0);
+    const double t0 = qd[0] * s0;
+    const double t1 = qd[0] * c0;
+    const double t2 = qd[0] * t1;
+    const double t3 = -t2;
+    acc[0] = t3;
+    const double t4 = qd[0] * t0;
+    const double t5 = -t4;
+    acc[2] = t5;
+}
+
+/* inverse_dynamics_derivatives: 12 add/sub, 19 mul, 0 div, 5 neg, 4 sin/cos, 0 sqrt */
+void planar2_inverse_dynamics_derivatives(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double qdd[PLANAR2_DOF], double dtau_dq[PLANAR2_DOF * PLANAR2_DOF], double dtau_dqd[PLANAR2_DOF * PLANAR2_DOF])
+{
+    dtau_dqd[3] = 0.0;
+    double s0, c0;
+    planar2_sincos(q[0], &s0, &c0);
+    double s1, c1;
+    planar2_sincos(q[1], &s1, &c1);
+    const double t0 = qd[0] + qd[1];
+    const double t1 = 9.81 * s0;
+    const double t2 = 9.81 * c0;
+    const double t3 = qd[0] * qd[0];
+    const double t4 = t1 - t3;
+    const double t5 = qdd[0] + t2;
+    const double t6 = qdd[0] + qdd[1];
+    const double t7 = c1 * t4;
+    const double t8 = s1 * t5;
+    const double t9 = t7 + t8;
+    const double t10 = t0 * t0;
+    const double t11 = 0.6000000000000001 * t10;
+    const double t12 = 0.6000000000000001 * t6;
+    const double t13 = c1 * t11;
+    const double t14 = s1 * t12;
+    const double t15 = t13 + t14;
+    const double t16 = 24.525000000000002 * s0;
+    const double t17 = c1 * t1;
+    const double t18 = s1 * t2;
+    const double t19 = t17 + t18;
+    const double t20 = 0.6000000000000001 * t19;
+    const double t21 = -t20;
+    dtau_dq[2] = t21;
+    const double t22 = t16 + t20;
+    const double t23 = -t22;
+    dtau_dq[0] = t23;
+    const double t24 = 0.6000000000000001 * t9;
+    const double t25 = -t24;
+    dtau_dq[3] = t25;
+    const double t26 = t15 + t24;
+    const double t27 = -t26;
+    dtau_dq[1] = t27;
+    const double t28 = qd[0] + qd[0];
+    const double t29 = s1 * t28;
+    const double t30 = t0 + t0;
+    const double t31 = 0.6000000000000001 * t30;
+    const double t32 = 0.6000000000000001 * t29;
+    dtau_dqd[2] = t32;
+    const double t33 = s1 * t31;
+    const double t34 = -t33;
+    dtau_dqd[1] = t34;
+    const double t35 = t32 - t33;
+    dtau_dqd[0] = t35;
+}
+
+/* forward_dynamics_derivatives: 29 add/sub, 48 mul, 1 div, 3 neg, 4 sin/cos, 0 sqrt */
+void planar2_forward_dynamics_derivatives(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double tau[PLANAR2_DOF], double dqdd_dq[PLANAR2_DOF * PLANAR2_DOF], double dqdd_dqd[PLANAR2_DOF * PLANAR2_DOF], double minv[PLANAR2_DOF * PLANAR2_DOF])
+{
+    double s0, c0;
+    planar2_sincos(q[0], &s0, &c0);
+    double s1, c1;
+    planar2_sincos(q[1], &s1, &c1);
+    const double t0 = qd[0] + qd[1];
+    const double t1 = 9.81 * s0;
+    const double t2 = 9.81 * c0;
+    const double t3 = qd[0] * qd[0];
+    const double t4 = 24.525000000000002 * c0;
+    const double t5 = t1 - t3;
+    const double t6 = c1 * t5;
+    const double t7 = s1 * t5;
+    const double t8 = t0 * t0;
+    const double t9 = 0.6000000000000001 * t8;
+    const double t10 = c1 * t9;
+    const double t11 = s1 * t9;
+    const double t12 = 24.525000000000002 * s0;
+    const double t13 = c1 * t1;
+    const double t14 = s1 * t2;
+    const double t15 = t13 + t14;
+    const double t16 = 0.6000000000000001 * t15;
+    const double t17 = t12 + t16;
+    const double t18 = qd[0] + qd[0];
+    const double t19 = s1 * t18;
+    const double t20 = t0 + t0;
+    const double t21 = 0.6000000000000001 * t20;
+    const double t22 = 0.6000000000000001 * t19;
+    const double t23 = s1 * t21;
+    const double t24 = 0.6000000000000001 * c1;
+    const double t25 = 1.2000000000000002 * c1;
+    const double t26 = t25 + 2.54;
+    const double t27 = 0.3400000000000001 + t24;
+    const double t28 = c1 * t2;
+    const double t29 = t28 - t7;
+    const double t30 = 0.6000000000000001 * t29;
+    const double t31 = t30 - t11;
+    const double t32 = t4 + t31;
+    const double t33 = tau[0] - t32;
+    const double t34 = tau[1] - t30;
+    const double t35 = 2.9411764705882346 * t27;
+    const double t36 = t27 * t35;
+    const double t37 = t26 - t36;
+    const double t38 = 1.0 / t37;
+    minv[0] = t38;
+    const double t39 = t34 * t35;
+    const double t40 = t33 - t39;
+    const double t41 = t38 * t40;
+    const double t42 = 2.9411764705882346 * t34;
+    const double t43 = t35 * t41;
+    const double t44 = t42 - t43;
+    const double t45 = t2 + t41;
+    const double t46 = t41 + t44;
+    const double t47 = s1 * t45;
+    const double t48 = t6 + t47;
+    const double t49 = 0.6000000000000001 * t46;
+    const double t50 = s1 * t49;
+    const double t51 = t10 + t50;
+    const double t52 = 0.6000000000000001 * t48;
+    const double t53 = t51 + t52;
+    const double t54 = t16 * t35;
+    const double t55 = t17 - t54;
+    const double t56 = t38 * t55;
+    dqdd_dq[0] = t56;
+    const double t57 = 1.7647058823529411 * t15;
+    const double t58 = t35 * t56;
+    const double t59 = t57 - t58;
+    dqdd_dq[2] = t59;
+    const double t60 = t35 * t52;
+    const double t61 = t53 - t60;
+    const double t62 = t38 * t61;
+    dqdd_dq[1] = t62;
+    const double t63 = 1.7647058823529411 * t48;
+    const double t64 = t35 * t62;
+    const double t65 = t63 - t64;
+    dqdd_dq[3] = t65;
+    const double t66 = t23 - t22;
+    const double t67 = t22 * t35;
+    const double t68 = t66 + t67;
+    const double t69 = t38 * t68;
+    dqdd_dqd[0] = t69;
+    const double t70 = 1.7647058823529411 * t19;
+    const double t71 = t35 * t69;
+    const double t72 = t70 + t71;
+    const double t73 = -t72;
+    dqdd_dqd[2] = t73;
+    const double t74 = t23 * t38;
+    dqdd_dqd[1] = t74;
+    const double t75 = t35 * t74;
+    const double t76 = -t75;
+    dqdd_dqd[3] = t76;
+    const double t77 = t35 * t38;
+    const double t78 = -t77;
+    minv[1] = t78;
+    minv[2] = t78;
+    const double t79 = t35 * t77;
+    const double t80 = 2.9411764705882346 + t79;
+    minv[3] = t80;
 }

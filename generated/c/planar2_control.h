@@ -37,6 +37,14 @@
  *     explicit Euler needs < 2, the generated backward-Euler step is stable for any dt)
  *   observer: 2 c m_p − Ṁ(q, q̇) ≻ 0 for |q̇| <= [5.0, 5.0]: min λ_min / λ_max(2 c m_p) = 3.731e-1;
  *     (M + dt c m_p) w = r solved by the sparse LᵀDL of the tree
+ *   hofa margins (linearised sampled loop at 6 operating points): stable for plant/model inertia
+ *     scale 0.1016 to 6.8919, delay margin 6 samples; nominal spectral radius 0.992052
+ *   ct margins (linearised sampled loop at 6 operating points): stable for plant/model inertia scale
+ *     0.0216 to 5.1350, delay margin >= 10 samples; nominal spectral radius 0.982412
+ *   pd margins (linearised sampled loop at 6 operating points): stable for plant/model inertia scale
+ *     0.0320 to 2.6113, delay margin >= 10 samples; nominal spectral radius 0.998803
+ *   backstepping margins (linearised sampled loop at 6 operating points): stable for plant/model
+ *     inertia scale 0.1939 to 1.6716, delay margin >= 10 samples; nominal spectral radius 0.997688
  *   hofa: closed-loop error dynamics ë = Ā [e; ė], Ā = Z F² V⁻¹:
  *     ë0 = -82.6086956521739 e0 + 57.60869565217392 e1 - 24.130434782608695 ė0 + 2.3043478260869565
  *       ė1

@@ -94,6 +94,10 @@ const float planar2_f32_base_map[PLANAR2_F32_NBASE * PLANAR2_F32_NPARAMS] = {
     0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 1.0f,
 };
 
+const char *const planar2_f32_frame_names[PLANAR2_F32_FRAMES] = {
+    "link2",
+};
+
 /* mass_matrix: 2 add/sub, 2 mul, 0 div, 0 neg, 1 sin/cos, 0 sqrt */
 void planar2_f32_mass_matrix(const float q[PLANAR2_F32_DOF], float m[PLANAR2_F32_DOF * PLANAR2_F32_DOF])
 {
@@ -440,4 +444,230 @@ void planar2_f32_base_regressor(const float q[PLANAR2_F32_DOF], const float qd[P
     const float t27 = t13 + t26;
     const float t28 = -t27;
     yb[4] = t28;
+}
+
+/* link2_pose: 2 add/sub, 4 mul, 0 div, 1 neg, 4 sin/cos, 0 sqrt */
+void planar2_f32_link2_pose(const float q[PLANAR2_F32_DOF], float pose[16])
+{
+    pose[1] = 0.0f;
+    pose[4] = 0.0f;
+    pose[5] = 1.0f;
+    pose[6] = 0.0f;
+    pose[7] = 0.0f;
+    pose[9] = 0.0f;
+    pose[12] = 0.0f;
+    pose[13] = 0.0f;
+    pose[14] = 0.0f;
+    pose[15] = 1.0f;
+    float s0, c0;
+    planar2_f32_sincosf(q[0], &s0, &c0);
+    pose[11] = s0;
+    pose[3] = c0;
+    float s1, c1;
+    planar2_f32_sincosf(q[1], &s1, &c1);
+    const float t0 = c0 * c1;
+    const float t1 = s0 * s1;
+    const float t2 = t0 - t1;
+    pose[0] = t2;
+    pose[10] = t2;
+    const float t3 = s0 * c1;
+    const float t4 = c0 * s1;
+    const float t5 = t3 + t4;
+    pose[8] = t5;
+    const float t6 = -t5;
+    pose[2] = t6;
+}
+
+/* link2_jacobian: 0 add/sub, 0 mul, 0 div, 1 neg, 2 sin/cos, 0 sqrt */
+void planar2_f32_link2_jacobian(const float q[PLANAR2_F32_DOF], float jac[6 * PLANAR2_F32_DOF])
+{
+    jac[1] = 0.0f;
+    jac[2] = 0.0f;
+    jac[3] = 0.0f;
+    jac[5] = 0.0f;
+    jac[6] = 0.0f;
+    jac[7] = 0.0f;
+    jac[8] = (-1.0f);
+    jac[9] = (-1.0f);
+    jac[10] = 0.0f;
+    jac[11] = 0.0f;
+    float s0, c0;
+    planar2_f32_sincosf(q[0], &s0, &c0);
+    jac[4] = c0;
+    const float t0 = -s0;
+    jac[0] = t0;
+}
+
+/* link2_jdot_qd: 0 add/sub, 4 mul, 0 div, 2 neg, 2 sin/cos, 0 sqrt */
+void planar2_f32_link2_jdot_qd(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], float acc[6])
+{
+    acc[1] = 0.0f;
+    acc[3] = 0.0f;
+    acc[4] = 0.0f;
+    acc[5] = 0.0f;
+    float s0, c0;
+    planar2_f32_sincosf(q[0], &s0, &c0);
+    const float t0 = qd[0] * s0;
+    const float t1 = qd[0] * c0;
+    const float t2 = qd[0] * t1;
+    const float t3 = -t2;
+    acc[0] = t3;
+    const float t4 = qd[0] * t0;
+    const float t5 = -t4;
+    acc[2] = t5;
+}
+
+/* inverse_dynamics_derivatives: 12 add/sub, 19 mul, 0 div, 5 neg, 4 sin/cos, 0 sqrt */
+void planar2_f32_inverse_dynamics_derivatives(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], const float qdd[PLANAR2_F32_DOF], float dtau_dq[PLANAR2_F32_DOF * PLANAR2_F32_DOF], float dtau_dqd[PLANAR2_F32_DOF * PLANAR2_F32_DOF])
+{
+    dtau_dqd[3] = 0.0f;
+    float s0, c0;
+    planar2_f32_sincosf(q[0], &s0, &c0);
+    float s1, c1;
+    planar2_f32_sincosf(q[1], &s1, &c1);
+    const float t0 = qd[0] + qd[1];
+    const float t1 = 9.81f * s0;
+    const float t2 = 9.81f * c0;
+    const float t3 = qd[0] * qd[0];
+    const float t4 = t1 - t3;
+    const float t5 = qdd[0] + t2;
+    const float t6 = qdd[0] + qdd[1];
+    const float t7 = c1 * t4;
+    const float t8 = s1 * t5;
+    const float t9 = t7 + t8;
+    const float t10 = t0 * t0;
+    const float t11 = 0.6f * t10;
+    const float t12 = 0.6f * t6;
+    const float t13 = c1 * t11;
+    const float t14 = s1 * t12;
+    const float t15 = t13 + t14;
+    const float t16 = 24.525f * s0;
+    const float t17 = c1 * t1;
+    const float t18 = s1 * t2;
+    const float t19 = t17 + t18;
+    const float t20 = 0.6f * t19;
+    const float t21 = -t20;
+    dtau_dq[2] = t21;
+    const float t22 = t16 + t20;
+    const float t23 = -t22;
+    dtau_dq[0] = t23;
+    const float t24 = 0.6f * t9;
+    const float t25 = -t24;
+    dtau_dq[3] = t25;
+    const float t26 = t15 + t24;
+    const float t27 = -t26;
+    dtau_dq[1] = t27;
+    const float t28 = qd[0] + qd[0];
+    const float t29 = s1 * t28;
+    const float t30 = t0 + t0;
+    const float t31 = 0.6f * t30;
+    const float t32 = 0.6f * t29;
+    dtau_dqd[2] = t32;
+    const float t33 = s1 * t31;
+    const float t34 = -t33;
+    dtau_dqd[1] = t34;
+    const float t35 = t32 - t33;
+    dtau_dqd[0] = t35;
+}
+
+/* forward_dynamics_derivatives: 29 add/sub, 48 mul, 1 div, 3 neg, 4 sin/cos, 0 sqrt */
+void planar2_f32_forward_dynamics_derivatives(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], const float tau[PLANAR2_F32_DOF], float dqdd_dq[PLANAR2_F32_DOF * PLANAR2_F32_DOF], float dqdd_dqd[PLANAR2_F32_DOF * PLANAR2_F32_DOF], float minv[PLANAR2_F32_DOF * PLANAR2_F32_DOF])
+{
+    float s0, c0;
+    planar2_f32_sincosf(q[0], &s0, &c0);
+    float s1, c1;
+    planar2_f32_sincosf(q[1], &s1, &c1);
+    const float t0 = qd[0] + qd[1];
+    const float t1 = 9.81f * s0;
+    const float t2 = 9.81f * c0;
+    const float t3 = qd[0] * qd[0];
+    const float t4 = 24.525f * c0;
+    const float t5 = t1 - t3;
+    const float t6 = c1 * t5;
+    const float t7 = s1 * t5;
+    const float t8 = t0 * t0;
+    const float t9 = 0.6f * t8;
+    const float t10 = c1 * t9;
+    const float t11 = s1 * t9;
+    const float t12 = 24.525f * s0;
+    const float t13 = c1 * t1;
+    const float t14 = s1 * t2;
+    const float t15 = t13 + t14;
+    const float t16 = 0.6f * t15;
+    const float t17 = t12 + t16;
+    const float t18 = qd[0] + qd[0];
+    const float t19 = s1 * t18;
+    const float t20 = t0 + t0;
+    const float t21 = 0.6f * t20;
+    const float t22 = 0.6f * t19;
+    const float t23 = s1 * t21;
+    const float t24 = 0.6f * c1;
+    const float t25 = 1.2f * c1;
+    const float t26 = t25 + 2.54f;
+    const float t27 = 0.34f + t24;
+    const float t28 = c1 * t2;
+    const float t29 = t28 - t7;
+    const float t30 = 0.6f * t29;
+    const float t31 = t30 - t11;
+    const float t32 = t4 + t31;
+    const float t33 = tau[0] - t32;
+    const float t34 = tau[1] - t30;
+    const float t35 = 2.9411764f * t27;
+    const float t36 = t27 * t35;
+    const float t37 = t26 - t36;
+    const float t38 = 1.0f / t37;
+    minv[0] = t38;
+    const float t39 = t34 * t35;
+    const float t40 = t33 - t39;
+    const float t41 = t38 * t40;
+    const float t42 = 2.9411764f * t34;
+    const float t43 = t35 * t41;
+    const float t44 = t42 - t43;
+    const float t45 = t2 + t41;
+    const float t46 = t41 + t44;
+    const float t47 = s1 * t45;
+    const float t48 = t6 + t47;
+    const float t49 = 0.6f * t46;
+    const float t50 = s1 * t49;
+    const float t51 = t10 + t50;
+    const float t52 = 0.6f * t48;
+    const float t53 = t51 + t52;
+    const float t54 = t16 * t35;
+    const float t55 = t17 - t54;
+    const float t56 = t38 * t55;
+    dqdd_dq[0] = t56;
+    const float t57 = 1.7647059f * t15;
+    const float t58 = t35 * t56;
+    const float t59 = t57 - t58;
+    dqdd_dq[2] = t59;
+    const float t60 = t35 * t52;
+    const float t61 = t53 - t60;
+    const float t62 = t38 * t61;
+    dqdd_dq[1] = t62;
+    const float t63 = 1.7647059f * t48;
+    const float t64 = t35 * t62;
+    const float t65 = t63 - t64;
+    dqdd_dq[3] = t65;
+    const float t66 = t23 - t22;
+    const float t67 = t22 * t35;
+    const float t68 = t66 + t67;
+    const float t69 = t38 * t68;
+    dqdd_dqd[0] = t69;
+    const float t70 = 1.7647059f * t19;
+    const float t71 = t35 * t69;
+    const float t72 = t70 + t71;
+    const float t73 = -t72;
+    dqdd_dqd[2] = t73;
+    const float t74 = t23 * t38;
+    dqdd_dqd[1] = t74;
+    const float t75 = t35 * t74;
+    const float t76 = -t75;
+    dqdd_dqd[3] = t76;
+    const float t77 = t35 * t38;
+    const float t78 = -t77;
+    minv[1] = t78;
+    minv[2] = t78;
+    const float t79 = t35 * t77;
+    const float t80 = 2.9411764f + t79;
+    minv[3] = t80;
 }

@@ -104,6 +104,12 @@ extern const double sagittarius_base_params[SAGITTARIUS_NBASE];
  */
 extern const double sagittarius_base_map[SAGITTARIUS_NBASE * SAGITTARIUS_NPARAMS];
 
+/** Number of task-space frames (links with pose, Jacobian and Jdot qd functions). */
+#define SAGITTARIUS_FRAMES 1
+
+/** Link names of the task-space frames, in the order of their functions. */
+extern const char *const sagittarius_frame_names[SAGITTARIUS_FRAMES];
+
 /**
  * Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm), with the drive train's armature on the diagonal.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
@@ -178,6 +184,49 @@ void sagittarius_regressor(const double q[SAGITTARIUS_DOF], const double qd[SAGI
  * @param yb [out] the base regressor, row-major DOF × NBASE
  */
 void sagittarius_base_regressor(const double q[SAGITTARIUS_DOF], const double qd[SAGITTARIUS_DOF], const double qdd[SAGITTARIUS_DOF], double yb[SAGITTARIUS_DOF * SAGITTARIUS_NBASE]);
+
+/**
+ * Pose of link "link6" in the root link frame: row-major 4 x 4 homogeneous transform [R p; 0 1], R's columns the link axes, p the origin (m).
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param pose [out] link pose, row-major 4 x 4 (rotation, translation in m)
+ */
+void sagittarius_link6_pose(const double q[SAGITTARIUS_DOF], double pose[16]);
+
+/**
+ * Geometric Jacobian of link "link6", row-major 6 x DOF: rows 0-2 the linear velocity of the link origin (m/s), rows 3-5 the angular velocity (rad/s), root-frame axes (Pinocchio's LOCAL_WORLD_ALIGNED).
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param jac [out] Jacobian, row-major 6 x DOF (linear rows, then angular)
+ */
+void sagittarius_link6_jacobian(const double q[SAGITTARIUS_DOF], double jac[SAGITTARIUS_DOF * SAGITTARIUS_DOF]);
+
+/**
+ * Jdot qd of link "link6": the classical acceleration of the link origin (m/s^2, rows 0-2) and the angular acceleration (rad/s^2, rows 3-5) at qdd = 0, root-frame axes, so that the frame's acceleration is J qdd + Jdot qd.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param acc [out] Jdot qd: linear (m/s^2) then angular (rad/s^2), root-frame axes
+ */
+void sagittarius_link6_jdot_qd(const double q[SAGITTARIUS_DOF], const double qd[SAGITTARIUS_DOF], double acc[SAGITTARIUS_DOF]);
+
+/**
+ * Partial derivatives of the inverse dynamics tau(q, qd, qdd): row-major, entry (i, j) = d tau_i / d x_j (d tau / d qdd is the mass matrix).
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param qdd [in] joint accelerations (rad/s² or m/s²)
+ * @param dtau_dq [out] d tau / d q, row-major DOF x DOF (N m/rad, N/m, ...)
+ * @param dtau_dqd [out] d tau / d qd, row-major DOF x DOF (N m s/rad, N s/m, ...)
+ */
+void sagittarius_inverse_dynamics_derivatives(const double q[SAGITTARIUS_DOF], const double qd[SAGITTARIUS_DOF], const double qdd[SAGITTARIUS_DOF], double dtau_dq[SAGITTARIUS_DOF * SAGITTARIUS_DOF], double dtau_dqd[SAGITTARIUS_DOF * SAGITTARIUS_DOF]);
+
+/**
+ * Partial derivatives of the forward dynamics qdd(q, qd, tau): row-major, entry (i, j) = d qdd_i / d x_j, from -M^-1 d tau / d x at qdd = FD; d qdd / d tau = M^-1 (sparse LtDL solves, no general inverse).
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param tau [in] joint torques/forces (N m or N)
+ * @param dqdd_dq [out] d qdd / d q, row-major DOF x DOF
+ * @param dqdd_dqd [out] d qdd / d qd, row-major DOF x DOF
+ * @param minv [out] d qdd / d tau = M(q)^-1, row-major DOF x DOF, symmetric
+ */
+void sagittarius_forward_dynamics_derivatives(const double q[SAGITTARIUS_DOF], const double qd[SAGITTARIUS_DOF], const double tau[SAGITTARIUS_DOF], double dqdd_dq[SAGITTARIUS_DOF * SAGITTARIUS_DOF], double dqdd_dqd[SAGITTARIUS_DOF * SAGITTARIUS_DOF], double minv[SAGITTARIUS_DOF * SAGITTARIUS_DOF]);
 
 #ifdef __cplusplus
 }

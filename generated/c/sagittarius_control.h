@@ -36,6 +36,14 @@
  *     explicit Euler needs < 2, the generated backward-Euler step is stable for any dt)
  *   observer: 2 c m_p − Ṁ(q, q̇) ≻ 0 for |q̇| <= [3.14, 3.14, 3.14, 3.14, 3.14, 3.14]: min λ_min /
  *     λ_max(2 c m_p) = 4.000e-3; (M + dt c m_p) w = r solved by the sparse LᵀDL of the tree
+ *   hofa margins (linearised sampled loop at 6 operating points): stable for plant/model inertia
+ *     scale 0.3825 to 19.5396, delay margin 1 samples; nominal spectral radius 0.995138
+ *   ct margins (linearised sampled loop at 6 operating points): stable for plant/model inertia scale
+ *     0.0210 to 4.3304, delay margin >= 10 samples; nominal spectral radius 0.995079
+ *   pd margins: the linearised sampled loop is NOT stable at the nominal model (spectral radius
+ *     1.940951)
+ *   backstepping margins: the linearised sampled loop is NOT stable at the nominal model (spectral
+ *     radius 1.569128)
  *   hofa: closed-loop error dynamics ë = Ā [e; ė], Ā = Z F² V⁻¹:
  *     ë0 = -150 e0 - 35 ė0
  *     ë1 = -150 e1 - 35 ė1

@@ -19,6 +19,14 @@
 ///   explicit Euler needs \< 2, the generated backward-Euler step is stable for any dt)
 /// * observer: 2 c m_p − Ṁ(q, q̇) ≻ 0 for |q̇| \<= \[5.0, 5.0\]: min λ_min / λ_max(2 c m_p) =
 ///   3.731e-1; (M + dt c m_p) w = r solved by the sparse LᵀDL of the tree
+/// * hofa margins (linearised sampled loop at 6 operating points): stable for plant/model inertia
+///   scale 0.1016 to 6.8919, delay margin 6 samples; nominal spectral radius 0.992052
+/// * ct margins (linearised sampled loop at 6 operating points): stable for plant/model inertia
+///   scale 0.0216 to 5.1350, delay margin \>= 10 samples; nominal spectral radius 0.982412
+/// * pd margins (linearised sampled loop at 6 operating points): stable for plant/model inertia
+///   scale 0.0320 to 2.6113, delay margin \>= 10 samples; nominal spectral radius 0.998803
+/// * backstepping margins (linearised sampled loop at 6 operating points): stable for plant/model
+///   inertia scale 0.1939 to 1.6716, delay margin \>= 10 samples; nominal spectral radius 0.997688
 /// * hofa: closed-loop error dynamics ë = Ā \[e; ė\], Ā = Z F² V⁻¹:
 ///   - ë0 = -82.6086956521739 e0 + 57.60869565217392 e1 - 24.130434782608695 ė0 +
 ///     2.3043478260869565 ė1
@@ -1044,7 +1052,7 @@ pub mod planar2_control {
         /// * `tau` (out): command u, clipped to the torque limits
         /// * `tau_raw` (out): command before clipping
         ///
-        /// Operations: 38 add/sub, 36 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt.
+        /// Operations: 39 add/sub, 38 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt.
         #[allow(clippy::approx_constant, clippy::excessive_precision)]
         pub fn kernel(
             q: &[f64; DOF],
@@ -1076,23 +1084,26 @@ pub mod planar2_control {
             t8 *= 5.0;
             t7 = qdd_ref[0] - t7;
             t8 = qdd_ref[1] - t8;
-            let mut t9 = 9.81 * s0;
-            let mut t10 = 9.81 * c0;
-            let mut t11 = 2.2 * t7;
-            let t12 = 24.525000000000002 * c0;
-            t11 += t12;
-            t10 += t7;
+            let mut t9 = 2.2 * t7;
+            t8 += t7;
+            t7 *= c1;
+            let mut t10 = 0.6000000000000001 * t8;
+            t8 *= 0.3400000000000001;
+            t7 *= 0.6000000000000001;
             t7 += t8;
             t8 = c1 * t10;
-            t9 *= s1;
-            t8 -= t9;
-            t9 = 0.6000000000000001 * t7;
-            t7 *= 0.3400000000000001;
-            t8 *= 0.6000000000000001;
-            t7 += t8;
-            t8 = c1 * t9;
             t8 += t7;
-            t8 += t11;
+            t8 += t9;
+            t9 = 9.81 * s0;
+            t10 = 9.81 * c0;
+            let mut t11 = 24.525000000000002 * c0;
+            t10 *= c1;
+            t9 *= s1;
+            t9 = t10 - t9;
+            t9 *= 0.6000000000000001;
+            t10 = t11 + t9;
+            t8 += t10;
+            t7 += t9;
             t5 = qd_ref[0] - t5;
             t6 = qd_ref[1] - t6;
             t9 = qd[0] + t5;

@@ -67,6 +67,10 @@ pub mod planar2_f32 {
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
     ];
+    /// Number of task-space frames (links with pose, Jacobian and Jdot qd functions).
+    pub const FRAMES: usize = 1;
+    /// Link names of the task-space frames, in the order of their functions.
+    pub const FRAME_NAMES: [&str; FRAMES] = ["link2"];
     /// This robot, as a type implementing the runtime's traits.
     #[derive(Clone, Copy, Debug, Default)]
     pub struct Planar2F32;
@@ -478,5 +482,264 @@ pub mod planar2_f32 {
         t0 += t5;
         t0 = -t0;
         yb[0][4] = t0;
+    }
+    /// Pose of link "link2" in the root link frame: row-major 4 x 4 homogeneous transform [R p; 0 1], R's columns the link axes, p the origin (m).
+    ///
+    /// * `q`: joint positions (rad for revolute, m for prismatic joints)
+    /// * `pose` (out): link pose, row-major 4 x 4 (rotation, translation in m)
+    ///
+    /// Operations: 2 add/sub, 4 mul, 0 div, 1 neg, 4 sin/cos, 0 sqrt.
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub fn link2_pose(q: &[f32; DOF], pose: &mut [[f32; 4]; 4]) {
+        pose[0][1] = 0.0;
+        pose[1][0] = 0.0;
+        pose[1][1] = 1.0;
+        pose[1][2] = 0.0;
+        pose[1][3] = 0.0;
+        pose[2][1] = 0.0;
+        pose[3][0] = 0.0;
+        pose[3][1] = 0.0;
+        pose[3][2] = 0.0;
+        pose[3][3] = 1.0;
+        let (s0, c0) = ::armgen_runtime::math::sincosf(q[0]);
+        pose[2][3] = s0;
+        pose[0][3] = c0;
+        let (s1, c1) = ::armgen_runtime::math::sincosf(q[1]);
+        let mut t0 = c0 * c1;
+        let mut t1 = s0 * s1;
+        t0 -= t1;
+        pose[0][0] = t0;
+        pose[2][2] = t0;
+        t0 = s0 * c1;
+        t1 = c0 * s1;
+        t0 += t1;
+        pose[2][0] = t0;
+        t0 = -t0;
+        pose[0][2] = t0;
+    }
+    /// Geometric Jacobian of link "link2", row-major 6 x DOF: rows 0-2 the linear velocity of the link origin (m/s), rows 3-5 the angular velocity (rad/s), root-frame axes (Pinocchio's LOCAL_WORLD_ALIGNED).
+    ///
+    /// * `q`: joint positions (rad for revolute, m for prismatic joints)
+    /// * `jac` (out): Jacobian, row-major 6 x DOF (linear rows, then angular)
+    ///
+    /// Operations: 0 add/sub, 0 mul, 0 div, 1 neg, 2 sin/cos, 0 sqrt.
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub fn link2_jacobian(q: &[f32; DOF], jac: &mut [[f32; DOF]; 6]) {
+        jac[0][1] = 0.0;
+        jac[1][0] = 0.0;
+        jac[1][1] = 0.0;
+        jac[2][1] = 0.0;
+        jac[3][0] = 0.0;
+        jac[3][1] = 0.0;
+        jac[4][0] = -1.0;
+        jac[4][1] = -1.0;
+        jac[5][0] = 0.0;
+        jac[5][1] = 0.0;
+        let (s0, c0) = ::armgen_runtime::math::sincosf(q[0]);
+        jac[2][0] = c0;
+        let t0 = -s0;
+        jac[0][0] = t0;
+    }
+    /// Jdot qd of link "link2": the classical acceleration of the link origin (m/s^2, rows 0-2) and the angular acceleration (rad/s^2, rows 3-5) at qdd = 0, root-frame axes, so that the frame's acceleration is J qdd + Jdot qd.
+    ///
+    /// * `q`: joint positions (rad for revolute, m for prismatic joints)
+    /// * `qd`: joint velocities (rad/s or m/s)
+    /// * `acc` (out): Jdot qd: linear (m/s^2) then angular (rad/s^2), root-frame axes
+    ///
+    /// Operations: 0 add/sub, 4 mul, 0 div, 2 neg, 2 sin/cos, 0 sqrt.
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub fn link2_jdot_qd(q: &[f32; DOF], qd: &[f32; DOF], acc: &mut [f32; 6]) {
+        acc[1] = 0.0;
+        acc[3] = 0.0;
+        acc[4] = 0.0;
+        acc[5] = 0.0;
+        let (s0, c0) = ::armgen_runtime::math::sincosf(q[0]);
+        let mut t0 = qd[0] * s0;
+        let mut t1 = qd[0] * c0;
+        t1 *= qd[0];
+        t1 = -t1;
+        acc[0] = t1;
+        t0 *= qd[0];
+        t0 = -t0;
+        acc[2] = t0;
+    }
+    /// Partial derivatives of the inverse dynamics tau(q, qd, qdd): row-major, entry (i, j) = d tau_i / d x_j (d tau / d qdd is the mass matrix).
+    ///
+    /// * `q`: joint positions (rad for revolute, m for prismatic joints)
+    /// * `qd`: joint velocities (rad/s or m/s)
+    /// * `qdd`: joint accelerations (rad/s² or m/s²)
+    /// * `dtau_dq` (out): d tau / d q, row-major DOF x DOF (N m/rad, N/m, ...)
+    /// * `dtau_dqd` (out): d tau / d qd, row-major DOF x DOF (N m s/rad, N s/m, ...)
+    ///
+    /// Operations: 12 add/sub, 19 mul, 0 div, 5 neg, 4 sin/cos, 0 sqrt.
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub fn inverse_dynamics_derivatives(
+        q: &[f32; DOF],
+        qd: &[f32; DOF],
+        qdd: &[f32; DOF],
+        dtau_dq: &mut [[f32; DOF]; DOF],
+        dtau_dqd: &mut [[f32; DOF]; DOF],
+    ) {
+        dtau_dqd[1][1] = 0.0;
+        let (s0, c0) = ::armgen_runtime::math::sincosf(q[0]);
+        let (s1, c1) = ::armgen_runtime::math::sincosf(q[1]);
+        let mut t0 = qd[0] + qd[1];
+        let mut t1 = 9.81 * s0;
+        let mut t2 = 9.81 * c0;
+        let mut t3 = qd[0] * qd[0];
+        t3 = t1 - t3;
+        let mut t4 = qdd[0] + t2;
+        let mut t5 = qdd[0] + qdd[1];
+        t3 *= c1;
+        t4 *= s1;
+        t3 += t4;
+        t4 = t0 * t0;
+        t4 *= 0.6;
+        t5 *= 0.6;
+        t4 *= c1;
+        t5 *= s1;
+        t4 += t5;
+        t5 = 24.525 * s0;
+        t1 *= c1;
+        t2 *= s1;
+        t1 += t2;
+        t1 *= 0.6;
+        t2 = -t1;
+        dtau_dq[1][0] = t2;
+        t1 += t5;
+        t1 = -t1;
+        dtau_dq[0][0] = t1;
+        t1 = 0.6 * t3;
+        t2 = -t1;
+        dtau_dq[1][1] = t2;
+        t1 += t4;
+        t1 = -t1;
+        dtau_dq[0][1] = t1;
+        t1 = qd[0] + qd[0];
+        t1 *= s1;
+        t0 += t0;
+        t0 *= 0.6;
+        t1 *= 0.6;
+        dtau_dqd[1][0] = t1;
+        t0 *= s1;
+        t2 = -t0;
+        dtau_dqd[0][1] = t2;
+        t0 = t1 - t0;
+        dtau_dqd[0][0] = t0;
+    }
+    /// Partial derivatives of the forward dynamics qdd(q, qd, tau): row-major, entry (i, j) = d qdd_i / d x_j, from -M^-1 d tau / d x at qdd = FD; d qdd / d tau = M^-1 (sparse LtDL solves, no general inverse).
+    ///
+    /// * `q`: joint positions (rad for revolute, m for prismatic joints)
+    /// * `qd`: joint velocities (rad/s or m/s)
+    /// * `tau`: joint torques/forces (N m or N)
+    /// * `dqdd_dq` (out): d qdd / d q, row-major DOF x DOF
+    /// * `dqdd_dqd` (out): d qdd / d qd, row-major DOF x DOF
+    /// * `minv` (out): d qdd / d tau = M(q)^-1, row-major DOF x DOF, symmetric
+    ///
+    /// Operations: 29 add/sub, 48 mul, 1 div, 3 neg, 4 sin/cos, 0 sqrt.
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub fn forward_dynamics_derivatives(
+        q: &[f32; DOF],
+        qd: &[f32; DOF],
+        tau: &[f32; DOF],
+        dqdd_dq: &mut [[f32; DOF]; DOF],
+        dqdd_dqd: &mut [[f32; DOF]; DOF],
+        minv: &mut [[f32; DOF]; DOF],
+    ) {
+        let (s0, c0) = ::armgen_runtime::math::sincosf(q[0]);
+        let (s1, c1) = ::armgen_runtime::math::sincosf(q[1]);
+        let mut t0 = qd[0] + qd[1];
+        let mut t1 = 9.81 * s0;
+        let mut t2 = 9.81 * c0;
+        let mut t3 = qd[0] * qd[0];
+        let mut t4 = 24.525 * c0;
+        t3 = t1 - t3;
+        let mut t5 = c1 * t3;
+        t3 *= s1;
+        let mut t6 = t0 * t0;
+        t6 *= 0.6;
+        let t7 = c1 * t6;
+        t6 *= s1;
+        let mut t8 = 24.525 * s0;
+        t1 *= c1;
+        let mut t9 = s1 * t2;
+        t1 += t9;
+        t9 = 0.6 * t1;
+        t8 += t9;
+        let mut t10 = qd[0] + qd[0];
+        t10 *= s1;
+        t0 += t0;
+        t0 *= 0.6;
+        let t11 = 0.6 * t10;
+        t0 *= s1;
+        let mut t12 = 0.6 * c1;
+        let mut t13 = 1.2 * c1;
+        t13 += 2.54;
+        t12 += 0.34;
+        let t14 = c1 * t2;
+        t3 = t14 - t3;
+        t3 *= 0.6;
+        t6 = t3 - t6;
+        t4 += t6;
+        t4 = tau[0] - t4;
+        t3 = tau[1] - t3;
+        t6 = 2.9411764 * t12;
+        t12 *= t6;
+        t12 = t13 - t12;
+        t12 = 1.0 / t12;
+        minv[0][0] = t12;
+        t13 = t3 * t6;
+        t4 -= t13;
+        t4 *= t12;
+        t3 *= 2.9411764;
+        t13 = t6 * t4;
+        t3 -= t13;
+        t2 += t4;
+        t3 += t4;
+        t2 *= s1;
+        t2 += t5;
+        t3 *= 0.6;
+        t3 *= s1;
+        t3 += t7;
+        t4 = 0.6 * t2;
+        t3 += t4;
+        t5 = t9 * t6;
+        t5 = t8 - t5;
+        t5 *= t12;
+        dqdd_dq[0][0] = t5;
+        t1 *= 1.7647059;
+        t5 *= t6;
+        t1 -= t5;
+        dqdd_dq[1][0] = t1;
+        t1 = t6 * t4;
+        t1 = t3 - t1;
+        t1 *= t12;
+        dqdd_dq[0][1] = t1;
+        t2 *= 1.7647059;
+        t1 *= t6;
+        t1 = t2 - t1;
+        dqdd_dq[1][1] = t1;
+        t1 = t0 - t11;
+        t2 = t11 * t6;
+        t1 += t2;
+        t1 *= t12;
+        dqdd_dqd[0][0] = t1;
+        t2 = 1.7647059 * t10;
+        t1 *= t6;
+        t1 += t2;
+        t1 = -t1;
+        dqdd_dqd[1][0] = t1;
+        t0 *= t12;
+        dqdd_dqd[0][1] = t0;
+        t0 *= t6;
+        t0 = -t0;
+        dqdd_dqd[1][1] = t0;
+        t0 = t6 * t12;
+        t1 = -t0;
+        minv[0][1] = t1;
+        minv[1][0] = t1;
+        t0 *= t6;
+        t0 += 2.9411764;
+        minv[1][1] = t0;
     }
 }
