@@ -275,7 +275,7 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
     };
     let (fy, fyb, ffr) = (find(out, "regressor")?, find(out, "base_regressor")?, find(out, "friction")?);
     let params = &out.params;
-    let mut param_acc = vec![MaxError::new(); 3];
+    let mut param_acc = [MaxError::new(); 3];
 
     let others: Vec<&Function> = out.unit.functions.iter().filter(|f| !standard(f)).collect();
     let mut other_acc = vec![MaxError::new(); others.len()];

@@ -550,7 +550,7 @@ impl Config {
 }
 
 impl Output {
-    /// Runs `f` as printed ([`Function::run`]) on `inputs`; a run-time-parameter function
+    /// Runs `f` as printed ([`crate::ir::schedule::Function::run`]) on `inputs`; a run-time-parameter function
     /// ([`Config::runtime_params`]) gets the description's base parameters as its `theta`.
     pub fn call(&self, f: &crate::ir::schedule::Function, inputs: &[&[f64]]) -> Vec<Vec<f64>> {
         if f.inputs.first().is_some_and(|p| p.name == "theta") {

@@ -114,8 +114,8 @@ pub fn base_parameters(model: &Model, regressor: &Function) -> Parameters {
     // Gram–Schmidt in the order of π (twice, for orthogonality to working precision).
     let mut basis: Vec<nalgebra::DVector<f64>> = Vec::new();
     let mut base = Vec::new();
-    for j in 0..np {
-        if norms[j] <= 1e-13 * largest {
+    for (j, &norm) in norms.iter().enumerate() {
+        if norm <= 1e-13 * largest {
             continue;
         }
         let mut v = w.column(j).into_owned();
@@ -126,7 +126,7 @@ pub fn base_parameters(model: &Model, regressor: &Function) -> Parameters {
             }
         }
         let r = v.norm();
-        if r > RANK_TOL * norms[j] {
+        if r > RANK_TOL * norm {
             basis.push(v / r);
             base.push(j);
         }

@@ -170,7 +170,7 @@ void features_demo_forward_dynamics(const double q[FEATURES_DEMO_DOF], const dou
 void features_demo_friction(const double qd[FEATURES_DEMO_DOF], double tau_f[FEATURES_DEMO_DOF]);
 
 /**
- * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+ * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of the params table), row-major DOF × NPARAMS.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)
@@ -179,7 +179,7 @@ void features_demo_friction(const double qd[FEATURES_DEMO_DOF], double tau_f[FEA
 void features_demo_regressor(const double q[FEATURES_DEMO_DOF], const double qd[FEATURES_DEMO_DOF], const double qdd[FEATURES_DEMO_DOF], double y[FEATURES_DEMO_DOF * FEATURES_DEMO_NPARAMS]);
 
 /**
- * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+ * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)

@@ -179,7 +179,7 @@ void panda_forward_dynamics(const double q[PANDA_DOF], const double qd[PANDA_DOF
 void panda_friction(const double qd[PANDA_DOF], double tau_f[PANDA_DOF]);
 
 /**
- * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+ * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of the params table), row-major DOF × NPARAMS.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)
@@ -188,7 +188,7 @@ void panda_friction(const double qd[PANDA_DOF], double tau_f[PANDA_DOF]);
 void panda_regressor(const double q[PANDA_DOF], const double qd[PANDA_DOF], const double qdd[PANDA_DOF], double y[PANDA_DOF * PANDA_NPARAMS]);
 
 /**
- * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+ * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)

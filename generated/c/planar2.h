@@ -123,7 +123,7 @@ void planar2_forward_dynamics(const double q[PLANAR2_DOF], const double qd[PLANA
 void planar2_friction(const double qd[PLANAR2_DOF], double tau_f[PLANAR2_DOF]);
 
 /**
- * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+ * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of the params table), row-major DOF × NPARAMS.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)
@@ -132,7 +132,7 @@ void planar2_friction(const double qd[PLANAR2_DOF], double tau_f[PLANAR2_DOF]);
 void planar2_regressor(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double qdd[PLANAR2_DOF], double y[PLANAR2_DOF * PLANAR2_NPARAMS]);
 
 /**
- * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+ * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)

@@ -168,7 +168,7 @@ void sagittarius_urdf_forward_dynamics(const double q[SAGITTARIUS_URDF_DOF], con
 void sagittarius_urdf_friction(const double qd[SAGITTARIUS_URDF_DOF], double tau_f[SAGITTARIUS_URDF_DOF]);
 
 /**
- * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+ * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of the params table), row-major DOF × NPARAMS.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)
@@ -177,7 +177,7 @@ void sagittarius_urdf_friction(const double qd[SAGITTARIUS_URDF_DOF], double tau
 void sagittarius_urdf_regressor(const double q[SAGITTARIUS_URDF_DOF], const double qd[SAGITTARIUS_URDF_DOF], const double qdd[SAGITTARIUS_URDF_DOF], double y[SAGITTARIUS_URDF_DOF * SAGITTARIUS_URDF_NPARAMS]);
 
 /**
- * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+ * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)

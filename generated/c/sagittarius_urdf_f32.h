@@ -168,7 +168,7 @@ void sagittarius_urdf_f32_forward_dynamics(const float q[SAGITTARIUS_URDF_F32_DO
 void sagittarius_urdf_f32_friction(const float qd[SAGITTARIUS_URDF_F32_DOF], float tau_f[SAGITTARIUS_URDF_F32_DOF]);
 
 /**
- * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+ * Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of the params table), row-major DOF × NPARAMS.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)
@@ -177,7 +177,7 @@ void sagittarius_urdf_f32_friction(const float qd[SAGITTARIUS_URDF_F32_DOF], flo
 void sagittarius_urdf_f32_regressor(const float q[SAGITTARIUS_URDF_F32_DOF], const float qd[SAGITTARIUS_URDF_F32_DOF], const float qdd[SAGITTARIUS_URDF_F32_DOF], float y[SAGITTARIUS_URDF_F32_DOF * SAGITTARIUS_URDF_F32_NPARAMS]);
 
 /**
- * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+ * Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)
  * @param qdd [in] joint accelerations (rad/s² or m/s²)

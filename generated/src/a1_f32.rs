@@ -27,12 +27,14 @@ pub mod a1_f32 {
     pub const NPARAMS: usize = 168;
     /// Number of base parameters (independent combinations of the standard ones).
     pub const NBASE: usize = 108;
+    /// ```text
     /// The description's standard parameters: per moving body in joint order
     /// [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
     /// origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
     /// then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
     /// Names in order: FR_hip_joint.m, FR_hip_joint.mcx, FR_hip_joint.mcy, FR_hip_joint.mcz, FR_hip_joint.ixx, FR_hip_joint.ixy, FR_hip_joint.iyy, FR_hip_joint.ixz, FR_hip_joint.iyz, FR_hip_joint.izz, FR_thigh_joint.m, FR_thigh_joint.mcx, FR_thigh_joint.mcy, FR_thigh_joint.mcz, FR_thigh_joint.ixx, FR_thigh_joint.ixy, FR_thigh_joint.iyy, FR_thigh_joint.ixz, FR_thigh_joint.iyz, FR_thigh_joint.izz, FR_calf_joint.m, FR_calf_joint.mcx, FR_calf_joint.mcy, FR_calf_joint.mcz, FR_calf_joint.ixx, FR_calf_joint.ixy, FR_calf_joint.iyy, FR_calf_joint.ixz, FR_calf_joint.iyz, FR_calf_joint.izz, FL_hip_joint.m, FL_hip_joint.mcx, FL_hip_joint.mcy, FL_hip_joint.mcz, FL_hip_joint.ixx, FL_hip_joint.ixy, FL_hip_joint.iyy, FL_hip_joint.ixz, FL_hip_joint.iyz, FL_hip_joint.izz, FL_thigh_joint.m, FL_thigh_joint.mcx, FL_thigh_joint.mcy, FL_thigh_joint.mcz, FL_thigh_joint.ixx, FL_thigh_joint.ixy, FL_thigh_joint.iyy, FL_thigh_joint.ixz, FL_thigh_joint.iyz, FL_thigh_joint.izz, FL_calf_joint.m, FL_calf_joint.mcx, FL_calf_joint.mcy, FL_calf_joint.mcz, FL_calf_joint.ixx, FL_calf_joint.ixy, FL_calf_joint.iyy, FL_calf_joint.ixz, FL_calf_joint.iyz, FL_calf_joint.izz, RR_hip_joint.m, RR_hip_joint.mcx, RR_hip_joint.mcy, RR_hip_joint.mcz, RR_hip_joint.ixx, RR_hip_joint.ixy, RR_hip_joint.iyy, RR_hip_joint.ixz, RR_hip_joint.iyz, RR_hip_joint.izz, RR_thigh_joint.m, RR_thigh_joint.mcx, RR_thigh_joint.mcy, RR_thigh_joint.mcz, RR_thigh_joint.ixx, RR_thigh_joint.ixy, RR_thigh_joint.iyy, RR_thigh_joint.ixz, RR_thigh_joint.iyz, RR_thigh_joint.izz, RR_calf_joint.m, RR_calf_joint.mcx, RR_calf_joint.mcy, RR_calf_joint.mcz, RR_calf_joint.ixx, RR_calf_joint.ixy, RR_calf_joint.iyy, RR_calf_joint.ixz, RR_calf_joint.iyz, RR_calf_joint.izz, RL_hip_joint.m, RL_hip_joint.mcx, RL_hip_joint.mcy, RL_hip_joint.mcz, RL_hip_joint.ixx, RL_hip_joint.ixy, RL_hip_joint.iyy, RL_hip_joint.ixz, RL_hip_joint.iyz, RL_hip_joint.izz, RL_thigh_joint.m, RL_thigh_joint.mcx, RL_thigh_joint.mcy, RL_thigh_joint.mcz, RL_thigh_joint.ixx, RL_thigh_joint.ixy, RL_thigh_joint.iyy, RL_thigh_joint.ixz, RL_thigh_joint.iyz, RL_thigh_joint.izz, RL_calf_joint.m, RL_calf_joint.mcx, RL_calf_joint.mcy, RL_calf_joint.mcz, RL_calf_joint.ixx, RL_calf_joint.ixy, RL_calf_joint.iyy, RL_calf_joint.ixz, RL_calf_joint.iyz, RL_calf_joint.izz, FR_hip_joint.armature, FR_hip_joint.viscous, FR_hip_joint.coulomb, FR_hip_joint.offset, FR_thigh_joint.armature, FR_thigh_joint.viscous, FR_thigh_joint.coulomb, FR_thigh_joint.offset, FR_calf_joint.armature, FR_calf_joint.viscous, FR_calf_joint.coulomb, FR_calf_joint.offset, FL_hip_joint.armature, FL_hip_joint.viscous, FL_hip_joint.coulomb, FL_hip_joint.offset, FL_thigh_joint.armature, FL_thigh_joint.viscous, FL_thigh_joint.coulomb, FL_thigh_joint.offset, FL_calf_joint.armature, FL_calf_joint.viscous, FL_calf_joint.coulomb, FL_calf_joint.offset, RR_hip_joint.armature, RR_hip_joint.viscous, RR_hip_joint.coulomb, RR_hip_joint.offset, RR_thigh_joint.armature, RR_thigh_joint.viscous, RR_thigh_joint.coulomb, RR_thigh_joint.offset, RR_calf_joint.armature, RR_calf_joint.viscous, RR_calf_joint.coulomb, RR_calf_joint.offset, RL_hip_joint.armature, RL_hip_joint.viscous, RL_hip_joint.coulomb, RL_hip_joint.offset, RL_thigh_joint.armature, RL_thigh_joint.viscous, RL_thigh_joint.coulomb, RL_thigh_joint.offset, RL_calf_joint.armature, RL_calf_joint.viscous, RL_calf_joint.coulomb, RL_calf_joint.offset.
-    pub const PARAMS: [f32; NPARAMS] = [
+    /// ```
+    pub static PARAMS: [f32; NPARAMS] = [
         0.696, -0.002304456, -0.00044196, 2.1576e-5, 0.00046952732, 7.94567e-6, 0.0008151207,
         -2.7056186e-7, 4.7970076e-7, 0.0005608397, 1.013, -0.003279081, 0.02261725,
         -0.027681237, 0.0067904578, 6.838704e-5, 0.005906371, 0.00025426483, 0.000595591,
@@ -56,9 +58,11 @@ pub mod a1_f32 {
         0.0, 0.0, 0.01, 0.2, 0.0, 0.0, 0.01, 0.2, 0.0, 0.0, 0.01, 0.2, 0.0, 0.0, 0.01, 0.2, 0.0,
         0.0, 0.01, 0.2, 0.0, 0.0, 0.01, 0.2, 0.0,
     ];
+    /// ```text
     /// The description's base parameters, base_params = base_map * params (the theta argument of
     /// the run-time-parameter variants).
-    pub const BASE_PARAMS: [f32; NBASE] = [
+    /// ```
+    pub static BASE_PARAMS: [f32; NBASE] = [
         -0.08165291, 2.1576e-5, 0.007311957, -0.003279081, -0.07288124, 0.01394708, 6.838704e-5,
         0.014946371, 0.00025426483, 0.000595591, 0.00106821, -0.029826408, 0.007273014,
         -1.5521997e-20, 0.007344838, -2.6450065e-5, -7.080066e-23, 0.08165291, 2.1576e-5,
@@ -74,6 +78,7 @@ pub mod a1_f32 {
         0.2, 0.0, 0.0, 0.01, 0.2, 0.0, 0.01, 0.2, 0.0, 0.01, 0.2, 0.0, 0.0, 0.01, 0.2, 0.0,
         0.01, 0.2, 0.0, 0.01, 0.2, 0.0, 0.0, 0.01, 0.2, 0.0,
     ];
+    /// ```text
     /// The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.
     /// Each base parameter combines standard ones as follows:
     ///   theta[0] = FR_hip_joint.mcy - 8.380000e-2 * FR_thigh_joint.m + FR_thigh_joint.mcy - 8.380000e-2 * FR_calf_joint.m + FR_calf_joint.mcy
@@ -184,7 +189,8 @@ pub mod a1_f32 {
     ///   theta[105] = RL_calf_joint.viscous
     ///   theta[106] = RL_calf_joint.coulomb
     ///   theta[107] = RL_calf_joint.offset
-    pub const BASE_MAP: [f32; NBASE * NPARAMS] = [
+    /// ```
+    pub static BASE_MAP: [f32; NBASE * NPARAMS] = [
         0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -0.0838, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0,
         0.0, 0.0, 0.0, -0.0838, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
@@ -5682,7 +5688,7 @@ pub mod a1_f32 {
         t0 += t1;
         tau_f[11] = t0;
     }
-    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of the params table), row-major DOF × NPARAMS.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)
@@ -10052,7 +10058,7 @@ pub mod a1_f32 {
         t0 = -t0;
         y[9][119] = t0;
     }
-    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)

@@ -22,12 +22,14 @@ pub mod features_demo {
     pub const NPARAMS: usize = 98;
     /// Number of base parameters (independent combinations of the standard ones).
     pub const NBASE: usize = 60;
+    /// ```text
     /// The description's standard parameters: per moving body in joint order
     /// [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
     /// origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
     /// then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
     /// Names in order: a_j1.m, a_j1.mcx, a_j1.mcy, a_j1.mcz, a_j1.ixx, a_j1.ixy, a_j1.iyy, a_j1.ixz, a_j1.iyz, a_j1.izz, a_j2.m, a_j2.mcx, a_j2.mcy, a_j2.mcz, a_j2.ixx, a_j2.ixy, a_j2.iyy, a_j2.ixz, a_j2.iyz, a_j2.izz, a_j3.m, a_j3.mcx, a_j3.mcy, a_j3.mcz, a_j3.ixx, a_j3.ixy, a_j3.iyy, a_j3.ixz, a_j3.iyz, a_j3.izz, a_j4.m, a_j4.mcx, a_j4.mcy, a_j4.mcz, a_j4.ixx, a_j4.ixy, a_j4.iyy, a_j4.ixz, a_j4.iyz, a_j4.izz, b_j1.m, b_j1.mcx, b_j1.mcy, b_j1.mcz, b_j1.ixx, b_j1.ixy, b_j1.iyy, b_j1.ixz, b_j1.iyz, b_j1.izz, b_j2.m, b_j2.mcx, b_j2.mcy, b_j2.mcz, b_j2.ixx, b_j2.ixy, b_j2.iyy, b_j2.ixz, b_j2.iyz, b_j2.izz, b_j3.m, b_j3.mcx, b_j3.mcy, b_j3.mcz, b_j3.ixx, b_j3.ixy, b_j3.iyy, b_j3.ixz, b_j3.iyz, b_j3.izz, a_j1.armature, a_j1.viscous, a_j1.coulomb, a_j1.offset, a_j2.armature, a_j2.viscous, a_j2.coulomb, a_j2.offset, a_j3.armature, a_j3.viscous, a_j3.coulomb, a_j3.offset, a_j4.armature, a_j4.viscous, a_j4.coulomb, a_j4.offset, b_j1.armature, b_j1.viscous, b_j1.coulomb, b_j1.offset, b_j2.armature, b_j2.viscous, b_j2.coulomb, b_j2.offset, b_j3.armature, b_j3.viscous, b_j3.coulomb, b_j3.offset.
-    pub const PARAMS: [f64; NPARAMS] = [
+    /// ```
+    pub static PARAMS: [f64; NPARAMS] = [
         2.3, 0.046, 0.023, 0.276, 0.04560902949366641, -0.0019744749976775035,
         0.055704862820129986, -0.0046887736322888725, -0.0055286030007973865,
         0.02122620768620362, 2.3, 0.4380568875916833, 0.002315703521335935,
@@ -49,9 +51,11 @@ pub mod features_demo {
         0.0, 0.0, 0.05, 0.0, 0.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.2, 0.1, 0.0,
         0.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     ];
+    /// ```text
     /// The description's base parameters, base_params = base_map * params (the theta argument of
     /// the run-time-parameter variants).
-    pub const BASE_PARAMS: [f64; NBASE] = [
+    /// ```
+    pub static BASE_PARAMS: [f64; NBASE] = [
         0.0768113497865664, 0.0882720710450168, 0.32930193978545397, 0.4177391278150046,
         0.036178636482467164, -0.3215638459387099, -0.07670692621361869, -0.15773887078858878,
         0.1118348540506365, -0.1535240920364627, 2.6, 0.2428813777644501, 0.09746304313534118,
@@ -63,6 +67,7 @@ pub mod features_demo {
         -0.0006112520245572738, 0.1, 0.05, 0.0, 0.0, 0.05, 0.0, 0.0, 0.0, 2.0, 1.0, 0.0, 0.0,
         0.0, 0.0, 0.0, 0.2, 0.1, 0.0, 0.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     ];
+    /// ```text
     /// The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.
     /// Each base parameter combines standard ones as follows:
     ///   theta[0] = a_j1.mcx + 5.616570e-1 * a_j2.mcz
@@ -125,7 +130,8 @@ pub mod features_demo {
     ///   theta[57] = b_j3.viscous
     ///   theta[58] = b_j3.coulomb
     ///   theta[59] = b_j3.offset
-    pub const BASE_MAP: [f64; NBASE * NPARAMS] = [
+    /// ```
+    pub static BASE_MAP: [f64; NBASE * NPARAMS] = [
         0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5616569522177438,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
@@ -6320,7 +6326,7 @@ pub mod features_demo {
         t0 = 5.0 * qd[5];
         tau_f[5] = t0;
     }
-    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of the params table), row-major DOF × NPARAMS.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)
@@ -10144,7 +10150,7 @@ pub mod features_demo {
         t0 -= t1;
         y[4][69] = t0;
     }
-    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)

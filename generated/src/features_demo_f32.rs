@@ -22,12 +22,14 @@ pub mod features_demo_f32 {
     pub const NPARAMS: usize = 98;
     /// Number of base parameters (independent combinations of the standard ones).
     pub const NBASE: usize = 60;
+    /// ```text
     /// The description's standard parameters: per moving body in joint order
     /// [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
     /// origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
     /// then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
     /// Names in order: a_j1.m, a_j1.mcx, a_j1.mcy, a_j1.mcz, a_j1.ixx, a_j1.ixy, a_j1.iyy, a_j1.ixz, a_j1.iyz, a_j1.izz, a_j2.m, a_j2.mcx, a_j2.mcy, a_j2.mcz, a_j2.ixx, a_j2.ixy, a_j2.iyy, a_j2.ixz, a_j2.iyz, a_j2.izz, a_j3.m, a_j3.mcx, a_j3.mcy, a_j3.mcz, a_j3.ixx, a_j3.ixy, a_j3.iyy, a_j3.ixz, a_j3.iyz, a_j3.izz, a_j4.m, a_j4.mcx, a_j4.mcy, a_j4.mcz, a_j4.ixx, a_j4.ixy, a_j4.iyy, a_j4.ixz, a_j4.iyz, a_j4.izz, b_j1.m, b_j1.mcx, b_j1.mcy, b_j1.mcz, b_j1.ixx, b_j1.ixy, b_j1.iyy, b_j1.ixz, b_j1.iyz, b_j1.izz, b_j2.m, b_j2.mcx, b_j2.mcy, b_j2.mcz, b_j2.ixx, b_j2.ixy, b_j2.iyy, b_j2.ixz, b_j2.iyz, b_j2.izz, b_j3.m, b_j3.mcx, b_j3.mcy, b_j3.mcz, b_j3.ixx, b_j3.ixy, b_j3.iyy, b_j3.ixz, b_j3.iyz, b_j3.izz, a_j1.armature, a_j1.viscous, a_j1.coulomb, a_j1.offset, a_j2.armature, a_j2.viscous, a_j2.coulomb, a_j2.offset, a_j3.armature, a_j3.viscous, a_j3.coulomb, a_j3.offset, a_j4.armature, a_j4.viscous, a_j4.coulomb, a_j4.offset, b_j1.armature, b_j1.viscous, b_j1.coulomb, b_j1.offset, b_j2.armature, b_j2.viscous, b_j2.coulomb, b_j2.offset, b_j3.armature, b_j3.viscous, b_j3.coulomb, b_j3.offset.
-    pub const PARAMS: [f32; NPARAMS] = [
+    /// ```
+    pub static PARAMS: [f32; NPARAMS] = [
         2.3, 0.046, 0.023, 0.276, 0.04560903, -0.001974475, 0.055704862, -0.004688774,
         -0.005528603, 0.021226207, 2.3, 0.4380569, 0.0023157035, 0.05485795, 0.0208966,
         -0.0009009629, 0.11773041, -0.0018487811, 0.0013460111, 0.10539991, 0.9, 0.036, -0.009,
@@ -41,9 +43,11 @@ pub mod features_demo_f32 {
         0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.2, 0.1, 0.0, 0.0, 5.0, 0.0, 0.0, 0.0,
         0.0, 0.0, 0.0,
     ];
+    /// ```text
     /// The description's base parameters, base_params = base_map * params (the theta argument of
     /// the run-time-parameter variants).
-    pub const BASE_PARAMS: [f32; NBASE] = [
+    /// ```
+    pub static BASE_PARAMS: [f32; NBASE] = [
         0.07681135, 0.08827207, 0.32930195, 0.41773912, 0.036178637, -0.32156384, -0.07670692,
         -0.15773886, 0.111834854, -0.15352409, 2.6, 0.24288137, 0.09746304, -0.06748212,
         -0.0047933995, 0.16186643, 0.02639406, 0.0014971562, 0.020357668, -0.008792358,
@@ -52,6 +56,7 @@ pub mod features_demo_f32 {
         0.0, 0.0, 0.05, 0.0, 0.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.2, 0.1, 0.0, 0.0,
         5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     ];
+    /// ```text
     /// The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.
     /// Each base parameter combines standard ones as follows:
     ///   theta[0] = a_j1.mcx + 5.616570e-1 * a_j2.mcz
@@ -114,7 +119,8 @@ pub mod features_demo_f32 {
     ///   theta[57] = b_j3.viscous
     ///   theta[58] = b_j3.coulomb
     ///   theta[59] = b_j3.offset
-    pub const BASE_MAP: [f32; NBASE * NPARAMS] = [
+    /// ```
+    pub static BASE_MAP: [f32; NBASE * NPARAMS] = [
         0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.56165695, 0.0, 0.0,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
@@ -6261,7 +6267,7 @@ pub mod features_demo_f32 {
         t0 = 5.0 * qd[5];
         tau_f[5] = t0;
     }
-    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of the params table), row-major DOF × NPARAMS.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)
@@ -10085,7 +10091,7 @@ pub mod features_demo_f32 {
         t0 -= t1;
         y[4][69] = t0;
     }
-    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)

@@ -22,12 +22,14 @@ pub mod panda {
     pub const NPARAMS: usize = 98;
     /// Number of base parameters (independent combinations of the standard ones).
     pub const NBASE: usize = 69;
+    /// ```text
     /// The description's standard parameters: per moving body in joint order
     /// [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
     /// origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
     /// then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
     /// Names in order: panda_joint1.m, panda_joint1.mcx, panda_joint1.mcy, panda_joint1.mcz, panda_joint1.ixx, panda_joint1.ixy, panda_joint1.iyy, panda_joint1.ixz, panda_joint1.iyz, panda_joint1.izz, panda_joint2.m, panda_joint2.mcx, panda_joint2.mcy, panda_joint2.mcz, panda_joint2.ixx, panda_joint2.ixy, panda_joint2.iyy, panda_joint2.ixz, panda_joint2.iyz, panda_joint2.izz, panda_joint3.m, panda_joint3.mcx, panda_joint3.mcy, panda_joint3.mcz, panda_joint3.ixx, panda_joint3.ixy, panda_joint3.iyy, panda_joint3.ixz, panda_joint3.iyz, panda_joint3.izz, panda_joint4.m, panda_joint4.mcx, panda_joint4.mcy, panda_joint4.mcz, panda_joint4.ixx, panda_joint4.ixy, panda_joint4.iyy, panda_joint4.ixz, panda_joint4.iyz, panda_joint4.izz, panda_joint5.m, panda_joint5.mcx, panda_joint5.mcy, panda_joint5.mcz, panda_joint5.ixx, panda_joint5.ixy, panda_joint5.iyy, panda_joint5.ixz, panda_joint5.iyz, panda_joint5.izz, panda_joint6.m, panda_joint6.mcx, panda_joint6.mcy, panda_joint6.mcz, panda_joint6.ixx, panda_joint6.ixy, panda_joint6.iyy, panda_joint6.ixz, panda_joint6.iyz, panda_joint6.izz, panda_joint7.m, panda_joint7.mcx, panda_joint7.mcy, panda_joint7.mcz, panda_joint7.ixx, panda_joint7.ixy, panda_joint7.iyy, panda_joint7.ixz, panda_joint7.iyz, panda_joint7.izz, panda_joint1.armature, panda_joint1.viscous, panda_joint1.coulomb, panda_joint1.offset, panda_joint2.armature, panda_joint2.viscous, panda_joint2.coulomb, panda_joint2.offset, panda_joint3.armature, panda_joint3.viscous, panda_joint3.coulomb, panda_joint3.offset, panda_joint4.armature, panda_joint4.viscous, panda_joint4.coulomb, panda_joint4.offset, panda_joint5.armature, panda_joint5.viscous, panda_joint5.coulomb, panda_joint5.offset, panda_joint6.armature, panda_joint6.viscous, panda_joint6.coulomb, panda_joint6.offset, panda_joint7.armature, panda_joint7.viscous, panda_joint7.coulomb, panda_joint7.offset.
-    pub const PARAMS: [f64; NPARAMS] = [
+    /// ```
+    pub static PARAMS: [f64; NPARAMS] = [
         4.970684, 0.019261400499999998, 0.010343993404000001, 0.0, 0.7033915258502738,
         -0.0001790829744405, 0.7066846379269375, 0.006772, 0.019169, 0.009213163777211224,
         0.646926, -0.002031994566, -0.018579714719999998, 0.0022610063699999997,
@@ -48,9 +50,11 @@ pub mod panda {
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     ];
+    /// ```text
     /// The description's base parameters, base_params = base_map * params (the theta argument of
     /// the run-time-parameter variants).
-    pub const BASE_PARAMS: [f64; NBASE] = [
+    /// ```
+    pub static BASE_PARAMS: [f64; NBASE] = [
         0.03733744848940618, -0.002031994566, -3.1043400435120025, 0.989623289763471,
         -0.00398335888393552, 0.01026110182100817, 0.0007689361029464, 1.03577905475334,
         0.6841579598719992, 0.028227094878000014, 0.011595864095167066, -0.00012191242095077083,
@@ -65,6 +69,7 @@ pub mod panda {
         0.004909651967360946, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     ];
+    /// ```text
     /// The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.
     /// Each base parameter combines standard ones as follows:
     ///   theta[0] = panda_joint1.izz + panda_joint2.iyy + panda_joint1.armature
@@ -136,7 +141,8 @@ pub mod panda {
     ///   theta[66] = panda_joint7.viscous
     ///   theta[67] = panda_joint7.coulomb
     ///   theta[68] = panda_joint7.offset
-    pub const BASE_MAP: [f64; NBASE * NPARAMS] = [
+    /// ```
+    pub static BASE_MAP: [f64; NBASE * NPARAMS] = [
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
@@ -6981,7 +6987,7 @@ pub mod panda {
         tau_f[5] = 0.0;
         tau_f[6] = 0.0;
     }
-    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of the params table), row-major DOF × NPARAMS.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)
@@ -9866,7 +9872,7 @@ pub mod panda {
         t0 = -t0;
         y[0][69] = t0;
     }
-    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)

@@ -14,21 +14,26 @@ pub mod planar2 {
     pub const NPARAMS: usize = 28;
     /// Number of base parameters (independent combinations of the standard ones).
     pub const NBASE: usize = 13;
+    /// ```text
     /// The description's standard parameters: per moving body in joint order
     /// [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
     /// origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
     /// then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
     /// Names in order: joint1.m, joint1.mcx, joint1.mcy, joint1.mcz, joint1.ixx, joint1.ixy, joint1.iyy, joint1.ixz, joint1.iyz, joint1.izz, joint2.m, joint2.mcx, joint2.mcy, joint2.mcz, joint2.ixx, joint2.ixy, joint2.iyy, joint2.ixz, joint2.iyz, joint2.izz, joint1.armature, joint1.viscous, joint1.coulomb, joint1.offset, joint2.armature, joint2.viscous, joint2.coulomb, joint2.offset.
-    pub const PARAMS: [f64; NPARAMS] = [
+    /// ```
+    pub static PARAMS: [f64; NPARAMS] = [
         2.0, 1.0, 0.0, 0.0, 0.01, 0.0, 0.7, 0.0, 0.0, 0.705, 1.5, 0.6000000000000001, 0.0, 0.0,
         0.005, 0.0, 0.3400000000000001, 0.0, 0.0, 0.342, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     ];
+    /// ```text
     /// The description's base parameters, base_params = base_map * params (the theta argument of
     /// the run-time-parameter variants).
-    pub const BASE_PARAMS: [f64; NBASE] = [
+    /// ```
+    pub static BASE_PARAMS: [f64; NBASE] = [
         2.5, 0.0, 2.2, 0.6000000000000001, 0.0, 0.3400000000000001, 0.0, 0.0, 0.0, 0.0, 0.0,
         0.0, 0.0,
     ];
+    /// ```text
     /// The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.
     /// Each base parameter combines standard ones as follows:
     ///   theta[0] = joint1.mcx + joint2.m
@@ -44,7 +49,8 @@ pub mod planar2 {
     ///   theta[10] = joint2.viscous
     ///   theta[11] = joint2.coulomb
     ///   theta[12] = joint2.offset
-    pub const BASE_MAP: [f64; NBASE * NPARAMS] = [
+    /// ```
+    pub static BASE_MAP: [f64; NBASE * NPARAMS] = [
         0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
@@ -342,7 +348,7 @@ pub mod planar2 {
         tau_f[0] = 0.0;
         tau_f[1] = 0.0;
     }
-    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of the params table), row-major DOF × NPARAMS.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)
@@ -448,7 +454,7 @@ pub mod planar2 {
         t0 = -t0;
         y[0][13] = t0;
     }
-    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)

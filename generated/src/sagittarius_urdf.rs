@@ -21,12 +21,14 @@ pub mod sagittarius_urdf {
     pub const NPARAMS: usize = 84;
     /// Number of base parameters (independent combinations of the standard ones).
     pub const NBASE: usize = 58;
+    /// ```text
     /// The description's standard parameters: per moving body in joint order
     /// [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
     /// origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
     /// then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
     /// Names in order: joint1.m, joint1.mcx, joint1.mcy, joint1.mcz, joint1.ixx, joint1.ixy, joint1.iyy, joint1.ixz, joint1.iyz, joint1.izz, joint2.m, joint2.mcx, joint2.mcy, joint2.mcz, joint2.ixx, joint2.ixy, joint2.iyy, joint2.ixz, joint2.iyz, joint2.izz, joint3.m, joint3.mcx, joint3.mcy, joint3.mcz, joint3.ixx, joint3.ixy, joint3.iyy, joint3.ixz, joint3.iyz, joint3.izz, joint4.m, joint4.mcx, joint4.mcy, joint4.mcz, joint4.ixx, joint4.ixy, joint4.iyy, joint4.ixz, joint4.iyz, joint4.izz, joint5.m, joint5.mcx, joint5.mcy, joint5.mcz, joint5.ixx, joint5.ixy, joint5.iyy, joint5.ixz, joint5.iyz, joint5.izz, joint6.m, joint6.mcx, joint6.mcy, joint6.mcz, joint6.ixx, joint6.ixy, joint6.iyy, joint6.ixz, joint6.iyz, joint6.izz, joint1.armature, joint1.viscous, joint1.coulomb, joint1.offset, joint2.armature, joint2.viscous, joint2.coulomb, joint2.offset, joint3.armature, joint3.viscous, joint3.coulomb, joint3.offset, joint4.armature, joint4.viscous, joint4.coulomb, joint4.offset, joint5.armature, joint5.viscous, joint5.coulomb, joint5.offset, joint6.armature, joint6.viscous, joint6.coulomb, joint6.offset.
-    pub const PARAMS: [f64; NPARAMS] = [
+    /// ```
+    pub static PARAMS: [f64; NPARAMS] = [
         0.67, 0.0, 0.0, -0.01675, 0.00170203, 0.0, 0.0012581100000000002, 0.0, 0.0, 0.00071931,
         1.19, 0.21419999999999997, 0.0, 0.0, 0.00102138, 0.0, 0.06321713999999999, 0.0, 0.0,
         0.06285057, 0.84, -0.0966, 1.5407439555097887e-33, 0.0, 0.00108061,
@@ -37,9 +39,11 @@ pub mod sagittarius_urdf {
         0.00032804999999999987, 0.0, 0.0, 0.00018328, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     ];
+    /// ```text
     /// The description's base parameters, base_params = base_map * params (the theta argument of
     /// the run-time-parameter variants).
-    pub const BASE_PARAMS: [f64; NBASE] = [
+    /// ```
+    pub static BASE_PARAMS: [f64; NBASE] = [
         0.4252536199999991, 0.9630000000000004, 0.0, -0.3317637599999999, 0.0, 0.0, 0.0,
         0.33241857000000047, -0.3817999999999998, 1.5407439555097887e-33, -0.08449059999999955,
         1.2037062152420224e-34, 0.0, 0.0, 0.08624738000000017, -0.0768000000000001, 0.0,
@@ -48,6 +52,7 @@ pub mod sagittarius_urdf {
         0.0, 7.000000000001796e-7, 0.0, 0.0, 0.0, 0.00018328, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     ];
+    /// ```text
     /// The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.
     /// Each base parameter combines standard ones as follows:
     ///   theta[0] = joint1.izz + joint2.iyy + 1.296000e-1 * joint3.m + joint3.iyy + 1.825000e-1 * joint4.m + joint4.iyy + 1.889000e-1 * joint5.m + 1.889000e-1 * joint6.m + joint1.armature
@@ -108,7 +113,8 @@ pub mod sagittarius_urdf {
     ///   theta[55] = joint6.viscous
     ///   theta[56] = joint6.coulomb
     ///   theta[57] = joint6.offset
-    pub const BASE_MAP: [f64; NBASE * NPARAMS] = [
+    /// ```
+    pub static BASE_MAP: [f64; NBASE * NPARAMS] = [
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
         0.0, 0.0, 0.0, 0.1295999999999997, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0,
         0.18249999999999958, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.18889999999999937,
@@ -3679,7 +3685,7 @@ pub mod sagittarius_urdf {
         tau_f[4] = 0.0;
         tau_f[5] = 0.0;
     }
-    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of the params table), row-major DOF × NPARAMS.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)
@@ -5795,7 +5801,7 @@ pub mod sagittarius_urdf {
         t0 += t1;
         y[0][59] = t0;
     }
-    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)

@@ -21,12 +21,14 @@ pub mod ur5 {
     pub const NPARAMS: usize = 84;
     /// Number of base parameters (independent combinations of the standard ones).
     pub const NBASE: usize = 58;
+    /// ```text
     /// The description's standard parameters: per moving body in joint order
     /// [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
     /// origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
     /// then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
     /// Names in order: shoulder_pan_joint.m, shoulder_pan_joint.mcx, shoulder_pan_joint.mcy, shoulder_pan_joint.mcz, shoulder_pan_joint.ixx, shoulder_pan_joint.ixy, shoulder_pan_joint.iyy, shoulder_pan_joint.ixz, shoulder_pan_joint.iyz, shoulder_pan_joint.izz, shoulder_lift_joint.m, shoulder_lift_joint.mcx, shoulder_lift_joint.mcy, shoulder_lift_joint.mcz, shoulder_lift_joint.ixx, shoulder_lift_joint.ixy, shoulder_lift_joint.iyy, shoulder_lift_joint.ixz, shoulder_lift_joint.iyz, shoulder_lift_joint.izz, elbow_joint.m, elbow_joint.mcx, elbow_joint.mcy, elbow_joint.mcz, elbow_joint.ixx, elbow_joint.ixy, elbow_joint.iyy, elbow_joint.ixz, elbow_joint.iyz, elbow_joint.izz, wrist_1_joint.m, wrist_1_joint.mcx, wrist_1_joint.mcy, wrist_1_joint.mcz, wrist_1_joint.ixx, wrist_1_joint.ixy, wrist_1_joint.iyy, wrist_1_joint.ixz, wrist_1_joint.iyz, wrist_1_joint.izz, wrist_2_joint.m, wrist_2_joint.mcx, wrist_2_joint.mcy, wrist_2_joint.mcz, wrist_2_joint.ixx, wrist_2_joint.ixy, wrist_2_joint.iyy, wrist_2_joint.ixz, wrist_2_joint.iyz, wrist_2_joint.izz, wrist_3_joint.m, wrist_3_joint.mcx, wrist_3_joint.mcy, wrist_3_joint.mcz, wrist_3_joint.ixx, wrist_3_joint.ixy, wrist_3_joint.iyy, wrist_3_joint.ixz, wrist_3_joint.iyz, wrist_3_joint.izz, shoulder_pan_joint.armature, shoulder_pan_joint.viscous, shoulder_pan_joint.coulomb, shoulder_pan_joint.offset, shoulder_lift_joint.armature, shoulder_lift_joint.viscous, shoulder_lift_joint.coulomb, shoulder_lift_joint.offset, elbow_joint.armature, elbow_joint.viscous, elbow_joint.coulomb, elbow_joint.offset, wrist_1_joint.armature, wrist_1_joint.viscous, wrist_1_joint.coulomb, wrist_1_joint.offset, wrist_2_joint.armature, wrist_2_joint.viscous, wrist_2_joint.coulomb, wrist_2_joint.offset, wrist_3_joint.armature, wrist_3_joint.viscous, wrist_3_joint.coulomb, wrist_3_joint.offset.
-    pub const PARAMS: [f64; NPARAMS] = [
+    /// ```
+    pub static PARAMS: [f64; NPARAMS] = [
         3.7, 0.0, 0.0, 0.0, 0.010267495893, 0.0, 0.010267495893, 0.0, 0.0, 0.00666, 8.393, 0.0,
         0.0, 2.3500400000000004, 0.8849018759100001, -3.0814879110195774e-33,
         0.8849018759100001, 6.162975822039155e-33, 0.0, 0.015107399999999993, 2.275, 0.0, 0.0,
@@ -37,9 +39,11 @@ pub mod ur5 {
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         0.0,
     ];
+    /// ```text
     /// The description's base parameters, base_params = base_map * params (the theta argument of
     /// the run-time-parameter variants).
-    pub const BASE_PARAMS: [f64; NBASE] = [
+    /// ```
+    pub static BASE_PARAMS: [f64; NBASE] = [
         0.4178498124427503, 0.0, 4.432922500000002, 1.7550195384100018, -3.0814879110195774e-33,
         1.7701269384100002, 6.162975822039155e-33, 0.19371331274999812, 0.0, 1.5987592750000001,
         0.5915569516747489, 0.0, 0.595651951674751, 0.0, -0.051322656824999896, 0.0,
@@ -48,6 +52,7 @@ pub mod ur5 {
         -0.016685526854599998, 0.0, 0.0171364731454, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     ];
+    /// ```text
     /// The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.
     /// Each base parameter combines standard ones as follows:
     ///   theta[0] = shoulder_pan_joint.izz + 1.845522e-2 * shoulder_lift_joint.m + 2.717000e-1 * shoulder_lift_joint.mcy + shoulder_lift_joint.izz + 2.608225e-4 * elbow_joint.m + 3.230000e-2 * elbow_joint.mcy + elbow_joint.izz + 2.608225e-4 * wrist_1_joint.m + 3.230000e-2 * wrist_1_joint.mcy + wrist_1_joint.izz + 1.191372e-2 * wrist_2_joint.m + 1.191372e-2 * wrist_3_joint.m + shoulder_pan_joint.armature
@@ -108,7 +113,8 @@ pub mod ur5 {
     ///   theta[55] = wrist_3_joint.viscous
     ///   theta[56] = wrist_3_joint.coulomb
     ///   theta[57] = wrist_3_joint.offset
-    pub const BASE_MAP: [f64; NBASE * NPARAMS] = [
+    /// ```
+    pub static BASE_MAP: [f64; NBASE * NPARAMS] = [
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0184552225, 0.0, 0.2717000000000001,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0002608225000001541, 0.0, 0.032299999999999926,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.00026082250000003147, 0.0, 0.032299999999999954,
@@ -3243,7 +3249,7 @@ pub mod ur5 {
         tau_f[4] = 0.0;
         tau_f[5] = 0.0;
     }
-    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.
+    /// Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of the params table), row-major DOF × NPARAMS.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)
@@ -5560,7 +5566,7 @@ pub mod ur5 {
         t0 = -t0;
         y[0][59] = t0;
     }
-    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.
+    /// Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
     /// * `qd`: joint velocities (rad/s or m/s)

@@ -546,10 +546,14 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
             .map_err(|e| Error::Backend { backend: "Rust", message: format!("bad table size: {e}") })?;
         // The values are spliced in after formatting ([`splice_tables`]), a few per line.
         let k = Literal::usize_unsuffixed(tables.len());
-        let docs: Vec<String> = t.doc.iter().map(|l| format!(" {}", names::comment_text(l))).collect();
+        // As plain text: `theta[0]` and `[m, m*cx, …]` are not intra-doc links.
+        let docs: Vec<String> = std::iter::once(" ```text".to_string())
+            .chain(t.doc.iter().map(|l| format!(" {}", names::comment_text(l))))
+            .chain(std::iter::once(" ```".to_string()))
+            .collect();
         tables.push(quote! {
             #(#[doc = #docs])*
-            pub const #id: [#real; #dims] = armgen_table!(#k);
+            pub static #id: [#real; #dims] = armgen_table!(#k);
         });
     }
     let mod_doc = format!(" {}", unit.title);

@@ -1,5 +1,5 @@
 //! Running a generated controller without compiling it: [`Stepper`] executes one law's
-//! [`StepPlan`] exactly as the back ends print it (module docs of [`super::plan`], steps 1–5),
+//! [`StepPlan`](super::plan::StepPlan) exactly as the back ends print it (module docs of [`super::plan`], steps 1–5),
 //! with the traced kernel and safe-torque kernel interpreted as scheduled
 //! ([`Function::run`](crate::ir::schedule::Function::run)). `armgen simulate` uses it to close
 //! the loop around the controllers of *any* robot and spec, generated at run time; a test checks

@@ -72,7 +72,7 @@ pub fn theta_param(nbase: usize) -> Param {
     Param {
         name: "theta".into(),
         shape: Shape::Vector(nbase),
-        doc: "base parameters, in the order and units of <name>_base_params".into(),
+        doc: "base parameters, in the order and units of the base_params table".into(),
     }
 }
 
@@ -209,7 +209,7 @@ pub fn regressor_function(model: &Model) -> Function {
     Function::build(
         &g,
         "regressor",
-        "Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of <name>_params), row-major DOF × NPARAMS.",
+        "Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of the params table), row-major DOF × NPARAMS.",
         vec![(arg::Q, param("q", n)), (arg::QD, param("qd", n)), (arg::QDD, param("qdd", n))],
         vec![(
             Param { name: "y".into(), shape: Shape::Matrix(n, np), doc: "the regressor, row-major DOF × NPARAMS".into() },
@@ -242,7 +242,7 @@ pub fn base_regressor_function(model: &Model, base: &[usize]) -> Function {
     Function::build(
         &g,
         "base_regressor",
-        "Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of <name>_base_params), row-major DOF × NBASE, full column rank.",
+        "Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.",
         vec![(arg::Q, param("q", n)), (arg::QD, param("qd", n)), (arg::QDD, param("qdd", n))],
         vec![(
             Param { name: "yb".into(), shape: Shape::Matrix(n, nb), doc: "the base regressor, row-major DOF × NBASE".into() },

@@ -211,7 +211,7 @@ impl<S: Scalar> Params<S> {
 
     /// Parameters from a vector of standard parameters `pi` (length
     /// [`crate::model::BODY_PARAMS`] · n + [`crate::model::DRIVE_PARAMS`] · n, the order of
-    /// [`crate::regressor`]): per body 10 values in its child link frame, mapped linearly into the
+    /// [`crate::params`]): per body 10 values in its child link frame, mapped linearly into the
     /// body frame ([`crate::model::link_to_body`], symbolically), then per joint the drive train.
     pub fn from_standard(model: &Model, pi: &[S]) -> Self {
         use crate::model::{BODY_PARAMS, DRIVE_PARAMS};
