@@ -543,7 +543,8 @@ fn run_robot(e: &Entry, work: &Path) -> Report {
         assert!(archive == "libm.a" || archive == "libgcc.a", "{}: the image links {archive}({member})", e.name);
     }
     let symbols = run(Command::new("arm-none-eabi-nm").current_dir(&dir).arg("image.elf"));
-    for bad in ["malloc", "_malloc_r", "free", "calloc", "realloc", "_sbrk", "printf", "__errno"] {
+    // (`__errno` is startup.c's own errno cell, for libm's tanhf: not a C library.)
+    for bad in ["malloc", "_malloc_r", "free", "calloc", "realloc", "_sbrk", "printf"] {
         assert!(!symbols.split_whitespace().any(|s| s == bad), "{}: the image contains {bad}", e.name);
     }
     let (graph, indirect) = call_graph(&dir, "image.elf");

@@ -17,7 +17,10 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 log=$(mktemp); trap 'rm -f "$log"' EXIT
 n=0
-for robot in urdf/*.urdf urdf/*.toml; do
+# A chain (planar2, ur5, panda), the DH table of the seed arm, and the URDF with every feature
+# (branches, prismatic and fixed joints, friction): the other bundled files add compile time,
+# not code paths.
+for robot in urdf/planar2.urdf urdf/ur5.urdf urdf/panda.urdf urdf/sagittarius.toml urdf/features.urdf; do
   case "$robot" in *.control.toml) continue ;; esac
   # With SANITIZE_CONTROLLERS=1, a robot's bundled controller spec (urdf/NAME.control.toml) is
   # checked with it (its emitted C included).

@@ -9,6 +9,15 @@
 extern uint32_t _data_load, _data_start, _data_end, _bss_start, _bss_end, _stack_top;
 int main(void);
 void reset_handler(void);
+int *__errno(void);
+
+/* newlib's tanhf (the drive train's smooth Coulomb friction) reports range errors through errno;
+ * without a C library the image provides the one errno cell itself. */
+int *__errno(void)
+{
+    static int errno_cell;
+    return &errno_cell;
+}
 static void fault_handler(void);
 
 /* Cortex-M vector table: initial stack pointer, then the exception handlers. */
