@@ -190,37 +190,31 @@ fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Functi
 /// and differentiated along each parameter (τ is linear in π, so the result holds no π).
 pub fn regressor_function(model: &Model) -> Function {
     use crate::model::{BODY_PARAMS, DRIVE_PARAMS};
-    let n = model.dof();
-    let np = (BODY_PARAMS + DRIVE_PARAMS) * n;
-    let g = Graph::new();
-    let q = inputs(&g, arg::Q, n);
-    let qd = inputs(&g, arg::QD, n);
-    let qdd = inputs(&g, arg::QDD, n);
-    let pi = inputs(&g, arg::PI, np);
-    let jt = joint_trig(model, &q);
-    let params = Params::from_standard(model, &pi);
-    let drive = drive_torque(model, &params, &qd, &qdd);
-    let tau: Vec<Id> =
-        rnea_with(model, &params, &jt, &qd, &qdd, true).iter().zip(&drive).map(|(&r, &d)| (r + d).id()).collect();
-    let one = g.constant(1.0);
-    let columns: Vec<Vec<Id>> =
-        (0..np).map(|j| jvp(&g, &tau, |a, i| (a == arg::PI && i as usize == j).then_some(one))).collect();
-    let y: Vec<Id> = (0..n).flat_map(|i| columns.iter().map(move |c| c[i])).collect();
-    Function::build(
-        &g,
+    let all: Vec<usize> = (0..(BODY_PARAMS + DRIVE_PARAMS) * model.dof()).collect();
+    regressor_columns(
+        model,
+        &all,
         "regressor",
         "Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of the params table), row-major DOF × NPARAMS.",
-        vec![(arg::Q, param("q", n)), (arg::QD, param("qd", n)), (arg::QDD, param("qdd", n))],
-        vec![(
-            Param { name: "y".into(), shape: Shape::Matrix(n, np), doc: "the regressor, row-major DOF × NPARAMS".into() },
-            y,
-        )],
+        ("y", "the regressor, row-major DOF × NPARAMS"),
     )
 }
 
 /// The base regressor Y_b (row-major DOF × NBASE, full column rank): the columns `base` of
 /// [`regressor_function`], so that τ = Y_b θ.
 pub fn base_regressor_function(model: &Model, base: &[usize]) -> Function {
+    regressor_columns(
+        model,
+        base,
+        "base_regressor",
+        "Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.",
+        ("yb", "the base regressor, row-major DOF × NBASE"),
+    )
+}
+
+/// The columns `cols` of the regressor as one function: τ(π) traced with π as symbols, one
+/// forward-mode derivative per column.
+fn regressor_columns(model: &Model, cols: &[usize], name: &str, doc: &str, out: (&str, &str)) -> Function {
     use crate::model::{BODY_PARAMS, DRIVE_PARAMS};
     let n = model.dof();
     let np = (BODY_PARAMS + DRIVE_PARAMS) * n;
@@ -236,17 +230,13 @@ pub fn base_regressor_function(model: &Model, base: &[usize]) -> Function {
         rnea_with(model, &params, &jt, &qd, &qdd, true).iter().zip(&drive).map(|(&r, &d)| (r + d).id()).collect();
     let one = g.constant(1.0);
     let columns: Vec<Vec<Id>> =
-        base.iter().map(|&j| jvp(&g, &tau, |a, i| (a == arg::PI && i as usize == j).then_some(one))).collect();
-    let nb = base.len();
+        cols.iter().map(|&j| jvp(&g, &tau, |a, i| (a == arg::PI && i as usize == j).then_some(one))).collect();
     let y: Vec<Id> = (0..n).flat_map(|i| columns.iter().map(move |c| c[i])).collect();
     Function::build(
         &g,
-        "base_regressor",
-        "Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.",
+        name,
+        doc,
         vec![(arg::Q, param("q", n)), (arg::QD, param("qd", n)), (arg::QDD, param("qdd", n))],
-        vec![(
-            Param { name: "yb".into(), shape: Shape::Matrix(n, nb), doc: "the base regressor, row-major DOF × NBASE".into() },
-            y,
-        )],
+        vec![(Param { name: out.0.into(), shape: Shape::Matrix(n, cols.len()), doc: out.1.into() }, y)],
     )
 }
