@@ -208,6 +208,11 @@ enum Command {
         /// scenarios.md and scenarios.json.
         #[arg(long)]
         scenarios: bool,
+        /// Compare at equal peak torque: scale the PD and backstepping gains (one bandwidth
+        /// factor each, damping kept) so that their peak |u| on the scenario (the seed
+        /// experiment with --scenarios) equals HOFA + NDO's; prints the factors chosen.
+        #[arg(long)]
+        equal_peak_torque: bool,
     },
 }
 
@@ -417,6 +422,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             velocity_limit,
             setpoint,
             scenarios,
+            equal_peak_torque,
         } => {
             if robot_flag.is_some() && robot.is_some() {
                 anyhow::bail!(armgen::error::Error::Option {
@@ -440,6 +446,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 velocity_limit,
                 setpoint,
                 scenarios,
+                equal_peak_torque,
             })
         }
     }

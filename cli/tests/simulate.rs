@@ -759,3 +759,69 @@ fn design_from_settling_time_and_bandwidth() {
     .to_string();
     assert!(bad.contains("hofa.damping") && bad.contains("2×2 block"), "{bad}");
 }
+
+/// The tuned spec's controllers.
+fn tuned_setup() -> (Setup, armgen::control::spec::Spec) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let (robot, _) = armgen_cli::simulate::cli::bundled().unwrap();
+    let spec =
+        armgen::control::spec::Spec::load(&root.join("urdf/sagittarius.tuned.control.toml"), &robot.model).unwrap();
+    (Setup::new(robot, spec.clone(), false).unwrap(), spec)
+}
+
+/// `--equal-peak-torque`: the chosen PD and backstepping gains, run again here from the returned
+/// spec, reach HOFA+NDO's peak torque within the tolerance; the gains are the spec's scaled by
+/// α² and α; and at that equal peak HOFA+NDO still has the smallest RMS error after 1 s.
+#[test]
+fn equal_peak_torque_gains() {
+    use armgen_cli::simulate::{equal_peak, PEAK_TOLERANCE};
+    let (setup, spec) = tuned_setup();
+    let mut sc = Scenario::seed();
+    sc.duration = 2.0;
+    let laws = [Law::Hofa, Law::Pd, Law::Backstepping];
+    let (scaled, chosen) = equal_peak(&setup, &spec, false, &sc, Law::Hofa, &laws).unwrap();
+    assert_eq!(chosen.len(), 2);
+    let again = setup.redesign(&scaled, false).unwrap();
+    let m = |law| Metrics::of(&run(&again, &sc, law, &mut |_| {}).unwrap());
+    let hofa = m(Law::Hofa);
+    for c in &chosen {
+        eprintln!("{}", c.note());
+        assert!((c.alpha - 1.0).abs() > 1e-3, "{}: the seed gains already matched?", c.law.label());
+        let got = m(c.law);
+        let rel = (got.peak_u / hofa.peak_u - 1.0).abs();
+        assert!(rel < PEAK_TOLERANCE, "{}: peak {} vs HOFA {} ({rel:e})", c.law.label(), got.peak_u, hofa.peak_u);
+        assert!(
+            hofa.rms_e_1s < got.rms_e_1s,
+            "{}: {:.3e} beats HOFA {:.3e}",
+            c.law.label(),
+            got.rms_e_1s,
+            hofa.rms_e_1s
+        );
+    }
+    let (pd0, pd1) = (spec.pd.as_ref().unwrap(), scaled.pd.as_ref().unwrap());
+    let a = chosen.iter().find(|c| c.law == Law::Pd).unwrap().alpha;
+    for i in 0..DOF {
+        assert!((pd1.kp[i] - pd0.kp[i] * a * a).abs() <= 1e-12 * pd0.kp[i].abs());
+        assert!((pd1.kd[i] - pd0.kd[i] * a).abs() <= 1e-12 * pd0.kd[i].abs());
+    }
+}
+
+/// Margins along the reference (the loop linearised at instants of the seed run's reference,
+/// with its velocity and acceleration) against the nonlinear simulation of the tuned HOFA+NDO:
+/// 5% inside the lower inertia-scale bound the run survives 5 s, 10% outside it diverges.
+#[test]
+fn margins_along_the_reference_predict_the_simulation() {
+    let (setup, _) = tuned_setup();
+    let mut sc = Scenario::seed();
+    let m = armgen_cli::simulate::margins_along(&setup, &sc, Law::Hofa, 8).unwrap().unwrap();
+    assert_eq!(m.points, 8);
+    let (lo, hi) = m.inertia_scale.unwrap();
+    eprintln!("{}", m.note());
+    assert!(lo > 0.1 && lo < 1.0 && hi > 1.0, "{lo} {hi}");
+    for (scale, diverges) in [(lo * 1.05, false), (lo * 0.9, true)] {
+        sc.mass_scale = scale;
+        let t = run(&setup, &sc, Law::Hofa, &mut |_| {}).unwrap();
+        eprintln!("mass scale {scale:.4}: diverged {:?}", t.diverged);
+        assert_eq!(t.diverged.is_some(), diverges, "mass scale {scale:.4} (bound {lo:.4}): diverged {:?}", t.diverged);
+    }
+}

@@ -49,6 +49,9 @@ pub struct Options {
     pub setpoint: bool,
     /// Run the scenario table ([`super::scenarios`]) instead of one scenario.
     pub scenarios: bool,
+    /// Scale the PD and backstepping gains so that their peak torque on the (base) scenario is
+    /// HOFA + NDO's ([`super::equal_peak`]).
+    pub equal_peak_torque: bool,
 }
 
 fn option_error(option: &str, problem: String, fix: &str) -> anyhow::Error {
@@ -215,7 +218,8 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
             ));
         }
     }
-    let setup = Setup::new(robot, spec, o.torque_limits)?;
+    let spec_kept = o.equal_peak_torque.then(|| spec.clone());
+    let mut setup = Setup::new(robot, spec, o.torque_limits)?;
     eprintln!(
         "generated the controllers of {robot_label} from {spec_label} in {:.2} s (run through the IR interpreter)",
         setup.generation_s
@@ -239,11 +243,16 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
         let mut base = Scenario::for_robot(&setup.robot, design_dt);
         base.duration = o.duration;
         base.velocity_limit = velocity;
+        let peak_notes = match &spec_kept {
+            Some(spec) => match_peaks(&mut setup, spec, o.torque_limits, &base, &laws)?,
+            None => String::new(),
+        };
+        let margin_notes = margins_notes(&setup, &base, &laws)?;
         let t0 = std::time::Instant::now();
         let rows = super::scenarios(&setup, &base, &laws)?;
         eprintln!("simulated {} runs in {:.2} s", rows.len() * laws.len(), t0.elapsed().as_secs_f64());
         let md = format!(
-            "Scenarios: {robot_label} with {spec_label}, {} s at dt = {} s each.\n\n{}",
+            "Scenarios: {robot_label} with {spec_label}, {} s at dt = {} s each.\n\n{peak_notes}{}\n{margin_notes}",
             base.duration,
             base.dt,
             output::scenario_table(&rows)
@@ -285,6 +294,11 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
         scenario.torque_limits = Some(setup.design.limits.clone());
     }
     std::fs::create_dir_all(&o.out).map_err(|source| Error::Write { path: o.out.clone(), source })?;
+    let peak_notes = match &spec_kept {
+        Some(spec) => match_peaks(&mut setup, spec, o.torque_limits, &scenario, &laws)?,
+        None => String::new(),
+    };
+    let margin_notes = margins_notes(&setup, &scenario, &laws)?;
 
     let steps = scenario.steps() + 1;
     let bar = std::io::stderr().is_terminal().then(|| {
@@ -337,7 +351,10 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
     if let Some(note) = &mismatch_note {
         table.push_str(note);
     }
+    table.push_str(&peak_notes);
     table.push_str(&output::table(&metrics, scenario.duration, scenario.dt));
+    table.push('\n');
+    table.push_str(&margin_notes);
     for t in &traces {
         if t.bad_steps > 0 {
             table.push_str(&format!("\n{}: {} steps fell back to the safe torque.\n", t.law.label(), t.bad_steps));
@@ -364,4 +381,50 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// Rebuilds `setup` with PD and backstepping gains at HOFA + NDO's peak torque on `scenario`;
+/// returns the Markdown lines saying what was chosen (also printed on stderr).
+fn match_peaks(
+    setup: &mut Setup,
+    spec: &Spec,
+    torque_limits: bool,
+    scenario: &super::Scenario,
+    laws: &[Law],
+) -> anyhow::Result<String> {
+    if setup.law(Law::Hofa).is_none() {
+        return Err(option_error(
+            "--equal-peak-torque",
+            "the spec designs no HOFA + NDO controller, whose peak torque the baselines are matched to".into(),
+            "drop --equal-peak-torque, or use a spec with a [hofa] section",
+        ));
+    }
+    let t0 = std::time::Instant::now();
+    let (scaled, chosen) = super::equal_peak(setup, spec, torque_limits, scenario, Law::Hofa, laws)?;
+    *setup = setup.redesign(&scaled, torque_limits)?;
+    let mut out = String::from("Equal peak torque (`--equal-peak-torque`):\n\n");
+    for c in &chosen {
+        eprintln!("{}", c.note());
+        out.push_str(&format!("- {}\n", c.note()));
+    }
+    eprintln!("matched the peak torques in {:.2} s", t0.elapsed().as_secs_f64());
+    out.push('\n');
+    Ok(out)
+}
+
+/// Instants along the reference at which the margins are computed.
+pub const MARGIN_POINTS: usize = 8;
+
+/// The Markdown lines of every law's margins along `scenario`'s reference.
+fn margins_notes(setup: &Setup, scenario: &super::Scenario, laws: &[Law]) -> anyhow::Result<String> {
+    let mut out = format!(
+        "Margins along the reference ({MARGIN_POINTS} instants over the run, reference frozen at each; \
+         `armgen generate` prints the ones at fixed operating points):\n\n"
+    );
+    for &law in laws {
+        if let Some(m) = super::margins_along(setup, scenario, law, MARGIN_POINTS)? {
+            out.push_str(&format!("- {}\n", m.note()));
+        }
+    }
+    Ok(out)
 }

@@ -50,6 +50,8 @@ pub struct Margins {
     pub inertia_scale: Option<(f64, f64)>,
     /// Delay margin in samples (`None`: unstable without delay).
     pub delay_samples: Option<usize>,
+    /// The number of operating points the loop was linearised at.
+    pub points: usize,
 }
 
 impl Margins {
@@ -58,8 +60,9 @@ impl Margins {
         let id = self.kind.id();
         match (self.inertia_scale, self.delay_samples) {
             (Some((lo, hi)), Some(k)) => format!(
-                "{id} margins (linearised sampled loop at {POINTS} operating points): stable for plant/model inertia \
+                "{id} margins (linearised sampled loop at {} operating points): stable for plant/model inertia \
                  scale {} to {}, delay margin {} samples; nominal spectral radius {:.6}",
+                self.points,
                 fmt_bound(lo, false),
                 fmt_bound(hi, true),
                 if k >= MAX_DELAY { format!(">= {MAX_DELAY}") } else { k.to_string() },
@@ -131,19 +134,27 @@ fn operating_points(model: &Model, vmax: &[f64]) -> Vec<(DVector<f64>, DVector<f
         .collect()
 }
 
-fn linearise(ctl: &Controller<'_>, reference: &Reference, q: &DVector<f64>, qd: &DVector<f64>) -> Point {
+fn linearise(
+    ctl: &Controller<'_>,
+    reference: &Reference,
+    q: &DVector<f64>,
+    qd: &DVector<f64>,
+    qdd: &DVector<f64>,
+) -> Point {
     let n = q.len();
     let hofa = matches!(ctl.law, RLaw::Hofa { .. });
     let nc = if hofa { 2 * n } else { 0 };
     let b = ctl.common.input_matrix.clone();
     let nle = reference.coriolis_matrix(q, qd) * qd + reference.gravity_torque(q);
+    // The torque that makes the frozen reference a trajectory of the plant: τ* = M q̈* + C q̇* + G.
+    let tau0 = reference.mass_matrix(q) * qdd + &nle;
     let y = match &ctl.law {
         RLaw::Hofa { y, .. } => y.clone(),
         _ => DMatrix::zeros(n, n),
     };
     // The observer's fixed point: u_prev = the law's torque, z = −Y q̇ (d̂ = 0).
     let c0: DVector<f64> = if hofa {
-        DVector::from_iterator(nc, (-(&y * qd)).iter().copied().chain(nle.iter().copied()))
+        DVector::from_iterator(nc, (-(&y * qd)).iter().copied().chain(tau0.iter().copied()))
     } else {
         DVector::zeros(0)
     };
@@ -157,7 +168,7 @@ fn linearise(ctl: &Controller<'_>, reference: &Reference, q: &DVector<f64>, qd: 
             st.z = w.rows(2 * n, n).into_owned();
             st.u_prev = w.rows(3 * n, n).into_owned();
         }
-        let (tau, obs) = ctl.law_torque(&st, &qq, &qqd, q, qd, &DVector::zeros(n));
+        let (tau, obs) = ctl.law_torque(&st, &qq, &qqd, q, qd, qdd);
         let u = ctl.command(&tau);
         let mut out: Vec<f64> = u.iter().copied().collect();
         if let Some((z, _)) = obs {
@@ -168,11 +179,10 @@ fn linearise(ctl: &Controller<'_>, reference: &Reference, q: &DVector<f64>, qd: 
     };
     let w0 = DVector::from_iterator(2 * n + nc, q.iter().chain(qd.iter()).chain(c0.iter()).copied());
     let j = jacobian(&eval, &w0);
-    // The plant is linearised where the frozen reference is a trajectory of it: τ* = C q̇ + G
-    // (q̈ = 0 = q̈_ref). That is the law's own torque for the model-based laws; a law without
+    // The plant is linearised where the frozen reference is a trajectory of it: τ* = M q̈_ref +
+    // C q̇ + G (q̈ = q̈_ref). That is the law's own torque for the model-based laws; a law without
     // the model (PD) reaches it through a small steady error, which the controller's Jacobian
     // does not depend on.
-    let tau0 = nle.clone();
     let x0 = DVector::from_iterator(2 * n, q.iter().chain(qd.iter()).copied());
     let fd = |x: &DVector<f64>, tau: &DVector<f64>| {
         reference.forward_dynamics(&x.rows(0, n).into_owned(), &x.rows(n, n).into_owned(), tau)
@@ -275,15 +285,29 @@ pub fn compute_at(
     kind: Kind,
     at: &[(DVector<f64>, DVector<f64>)],
 ) -> Option<Margins> {
+    let along: Vec<_> = at.iter().map(|(q, qd)| (q.clone(), qd.clone(), DVector::zeros(q.len()))).collect();
+    compute_along(design, reference, kind, &along)
+}
+
+/// The margins along a reference trajectory: at each sample (q_ref, q̇_ref, q̈_ref) the loop is
+/// linearised with the reference frozen there, the plant at the torque τ* = M q̈_ref + C q̇_ref + G
+/// that makes it a trajectory, and the observer at its fixed point (d̂ = 0, u_prev = τ*). Still a
+/// frozen-time analysis: the loop's time variation along the trajectory is not covered.
+pub fn compute_along(
+    design: &Design,
+    reference: &Reference,
+    kind: Kind,
+    at: &[(DVector<f64>, DVector<f64>, DVector<f64>)],
+) -> Option<Margins> {
     let law = kind.reference(design)?;
     let mut common = design.reference_common();
     common.limits = vec![f64::INFINITY; design.dof];
     let ctl = Controller::new(reference, common, law);
-    let points: Vec<Point> = at.iter().map(|(q, qd)| linearise(&ctl, reference, q, qd)).collect();
+    let points: Vec<Point> = at.iter().map(|(q, qd, qdd)| linearise(&ctl, reference, q, qd, qdd)).collect();
     let nominal_radius =
         points.iter().map(|p| radius(p, design.dt, 1.0, 0)).fold(0.0, armgen_runtime::compare::nan_max);
     if nominal_radius.partial_cmp(&1.0) != Some(std::cmp::Ordering::Less) {
-        return Some(Margins { kind, nominal_radius, inertia_scale: None, delay_samples: None });
+        return Some(Margins { kind, nominal_radius, inertia_scale: None, delay_samples: None, points: points.len() });
     }
     let lo = boundary(&points, design.dt, 0.5);
     let hi = boundary(&points, design.dt, 2.0);
@@ -291,7 +315,7 @@ pub fn compute_at(
     while k < MAX_DELAY && stable(&points, design.dt, 1.0, k + 1) {
         k += 1;
     }
-    Some(Margins { kind, nominal_radius, inertia_scale: Some((lo, hi)), delay_samples: Some(k) })
+    Some(Margins { kind, nominal_radius, inertia_scale: Some((lo, hi)), delay_samples: Some(k), points: points.len() })
 }
 
 /// The margins of every designed controller.
