@@ -154,6 +154,7 @@ fn settling_time_definition() {
     let mk = |t: f64, e: f64| Sample {
         t,
         q: vec![0.0; DOF],
+        qd: vec![0.0; DOF],
         q_ref: vec![0.0; DOF],
         e: vec![e; DOF],
         d: vec![0.0; DOF],
@@ -415,6 +416,14 @@ fn json_has_the_listed_fields() {
     let md = std::fs::read_to_string(dir.path().join("simulate.md")).unwrap();
     let rms = rows[0]["rms_error"].as_f64().unwrap();
     assert!(md.contains(&format!("| HOFA+NDO | {rms:.3e} |")), "{md}");
+    // The seed run moves faster than the observer's checked range (the robot file's 3.14 rad/s):
+    // the peak velocities are in the JSON and the note names the joints that exceed it.
+    let peak: Vec<f64> =
+        rows[0]["peak_velocity_per_joint"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap_or(f64::NAN)).collect();
+    assert_eq!(peak.len(), DOF);
+    assert!(peak.iter().all(|v| v.is_finite()) && peak.iter().any(|v| *v > 3.14), "{peak:?}");
+    assert!(md.contains("Observer velocity range") && md.contains("joint 2: "), "{md}");
+    assert!(md.contains("Margins along the reference") && md.contains("hofa margins"), "{md}");
 }
 
 /// Any arm: planar2 (URDF). With no spec given, the spec beside the robot file

@@ -353,6 +353,10 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
     }
     table.push_str(&peak_notes);
     table.push_str(&output::table(&metrics, scenario.duration, scenario.dt));
+    if let Some(note) = velocity_note(&setup, &metrics) {
+        eprintln!("warning: {note}");
+        table.push_str(&format!("\n{note}\n"));
+    }
     table.push('\n');
     table.push_str(&margin_notes);
     for t in &traces {
@@ -427,4 +431,27 @@ fn margins_notes(setup: &Setup, scenario: &super::Scenario, laws: &[Law]) -> any
         }
     }
     Ok(out)
+}
+
+/// When a HOFA + NDO run moved faster than the velocity range its observer's Lyapunov check was
+/// made for (`observer.max_velocity`), a note saying by how much.
+fn velocity_note(setup: &Setup, metrics: &[Metrics]) -> Option<String> {
+    let vmax = &setup.design.observer.max_velocity;
+    let m = metrics.iter().find(|m| m.law == Law::Hofa)?;
+    let over: Vec<String> = m
+        .peak_qd
+        .iter()
+        .zip(vmax)
+        .enumerate()
+        .filter(|(_, (p, v))| **p > **v)
+        .map(|(i, (p, v))| format!("joint {}: {p:.2} > {v:.2}", i + 1))
+        .collect();
+    (!over.is_empty()).then(|| {
+        format!(
+            "Observer velocity range: HOFA+NDO's run reached |q̇| beyond the range its observer's check \
+             (2 c m_p − Ṁ(q, q̇) ≻ 0) was made for ({}); the check does not cover this run. Give \
+             [observer] max_velocity the speeds the run reaches and regenerate.",
+            over.join(", ")
+        )
+    })
 }

@@ -365,6 +365,8 @@ pub struct Sample {
     pub t: f64,
     /// True joint positions.
     pub q: Vec<f64>,
+    /// True joint velocities.
+    pub qd: Vec<f64>,
     /// Reference positions (as the controller saw them).
     pub q_ref: Vec<f64>,
     /// Tracking error e = q − q_ref (true state, against the unfiltered reference).
@@ -479,7 +481,7 @@ pub fn run(setup: &Setup, scenario: &Scenario, law: Law, progress: &mut dyn FnMu
         let e: Vec<f64> = (0..n).map(|i| q[i] - qr_true[i]).collect();
         let out_of = |v: &[f64], bound: f64| v.iter().any(|x| !x.is_finite() || x.abs() > bound);
         let gone = out_of(&e, DIVERGED_ERROR) || out_of(&qd, DIVERGED_VELOCITY);
-        samples.push(Sample { t, q, q_ref: qr, e, d: scenario.disturbance(t), d_hat, u_c, u_f, u: u.clone() });
+        samples.push(Sample { t, q, qd, q_ref: qr, e, d: scenario.disturbance(t), d_hat, u_c, u_f, u: u.clone() });
         progress(k);
         if gone {
             diverged = Some(t);
@@ -525,6 +527,8 @@ pub struct Metrics {
     pub peak_u: f64,
     /// RMS of ‖d − d̂‖ for t ≥ 1 s (N m); `None` for laws without an observer.
     pub rms_obs_1s: Option<f64>,
+    /// Peak |q̇_i| per joint over the run (rad/s or m/s).
+    pub peak_qd: Vec<f64>,
     /// When the run diverged.
     pub diverged: Option<f64>,
 }
@@ -579,6 +583,7 @@ impl Metrics {
             settling,
             peak_u: max(&mut s.iter().flat_map(|x| x.u.iter().map(|u| u.abs()))),
             rms_obs_1s,
+            peak_qd: (0..n).map(|i| max(&mut s.iter().map(|x| x.qd[i].abs()))).collect(),
             diverged: trace.diverged,
         }
     }

@@ -54,6 +54,7 @@ fn jnum(x: f64) -> serde_json::Value {
 /// `simulate.json`: one object per controller with `controller`, `rms_error`,
 /// `rms_error_after_1s`, `max_error_after_1s` (rad, of ‖e‖), `settling_s` (the slowest joint's
 /// 2% settling time, `null` if one did not settle), `settling_s_per_joint`, `peak_torque` (N m),
+/// `peak_velocity_per_joint` (rad/s or m/s),
 /// `diverged` (bool) and `diverged_at_s` (`null` unless diverged).
 pub fn json(metrics: &[Metrics]) -> String {
     let rows: Vec<serde_json::Value> = metrics
@@ -67,6 +68,7 @@ pub fn json(metrics: &[Metrics]) -> String {
                 "settling_s": m.settling_all().map_or(serde_json::Value::Null, jnum),
                 "settling_s_per_joint": m.settling.iter().map(|s| s.map_or(serde_json::Value::Null, jnum)).collect::<Vec<_>>(),
                 "peak_torque": jnum(m.peak_u),
+                "peak_velocity_per_joint": m.peak_qd.iter().map(|v| jnum(*v)).collect::<Vec<_>>(),
                 "diverged": m.diverged.is_some(),
                 "diverged_at_s": m.diverged.map_or(serde_json::Value::Null, jnum),
             })
