@@ -96,14 +96,36 @@ impl core::ops::BitOrAssign for Status {
     }
 }
 
+/// The scalar of a generated controller's arrays: `f64` (the default) or `f32` (controllers
+/// generated with `--precision f32`, for single-precision FPUs such as the Cortex-M4F's).
+pub trait Scalar: Copy + PartialEq + core::fmt::Debug + private::Sealed {
+    /// Zero.
+    const ZERO: Self;
+}
+
+impl Scalar for f64 {
+    const ZERO: f64 = 0.0;
+}
+
+impl Scalar for f32 {
+    const ZERO: f32 = 0.0;
+}
+
+mod private {
+    pub trait Sealed {}
+    impl Sealed for f64 {}
+    impl Sealed for f32 {}
+}
+
 /// A generated joint-space tracking controller of a robot with `N` actuated joints, stepped once
-/// per sample period [`Controller::DT`].
+/// per sample period [`Controller::DT`], on arrays of `T` (`f64` unless the controller was
+/// generated in single precision: `Controller<N, f32>`).
 ///
 /// Arrays are in the robot's joint order ([`crate::Dynamics::JOINT_NAMES`]), SI units. The
 /// returned torque is the actuator command: with the default input matrix B = I it is the joint
 /// torque (N m, or N for prismatic joints), clipped to the torque limits the controller was
 /// generated with. The step is allocation-free, branch-light and never panics.
-pub trait Controller<const N: usize> {
+pub trait Controller<const N: usize, T: Scalar = f64> {
     /// Everything the controller remembers between samples (observer state, gain ramps, …).
     type State: Clone;
     /// Short name of the control law (`"hofa"`, `"ct"`, `"pd"`, `"backstepping"`).
@@ -121,16 +143,16 @@ pub trait Controller<const N: usize> {
     /// call (zero-order hold): the disturbance observer assumes exactly that.
     fn step(
         state: &mut Self::State,
-        q: &[f64; N],
-        qd: &[f64; N],
-        q_ref: &[f64; N],
-        qd_ref: &[f64; N],
-        qdd_ref: &[f64; N],
-        tau: &mut [f64; N],
+        q: &[T; N],
+        qd: &[T; N],
+        q_ref: &[T; N],
+        qd_ref: &[T; N],
+        qdd_ref: &[T; N],
+        tau: &mut [T; N],
     ) -> Status;
     /// The latest disturbance estimate d̂ (N m); zero for laws without an observer.
-    fn disturbance_estimate(_state: &Self::State) -> [f64; N] {
-        [0.0; N]
+    fn disturbance_estimate(_state: &Self::State) -> [T; N] {
+        [T::ZERO; N]
     }
 }
 

@@ -185,10 +185,13 @@ pub struct ControlUnit {
     pub summary: Vec<String>,
     /// The momentum observer's kernel ([`momentum`]), when the spec asks for it.
     pub momentum: Option<Function>,
+    /// The scalar the back ends print (the kernels are the same IR in either precision).
+    pub precision: crate::back::Precision,
 }
 
 impl ControlUnit {
-    /// Traces every designed law of `design` for `model`.
+    /// Traces every designed law of `design` for `model`; printed in f64 unless
+    /// [`ControlUnit::precision`] is changed.
     pub fn new(model: &Model, design: &Design, name: &str, banner: String) -> ControlUnit {
         let laws = Kind::ALL
             .iter()
@@ -243,6 +246,7 @@ impl ControlUnit {
             laws,
             summary,
             momentum: design.momentum_gain.as_ref().and_then(|k| momentum::kernel(model, k, design.dt).ok()),
+            precision: crate::back::Precision::F64,
         }
     }
 }

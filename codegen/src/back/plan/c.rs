@@ -19,14 +19,19 @@ const SOURCE: &str = include_str!("../../../../templates/c/control.c.tera");
 /// there so that there is one definition to maintain.
 const ROBOT_SOURCE: &str = include_str!("../../../../templates/c/robot.c.tera");
 
-fn sincos_template() -> Result<String> {
-    let start = "{%- if uses_sincos %}";
+fn sincos_template(precision: Precision) -> Result<String> {
+    let start = match precision {
+        Precision::F64 => "{%- if uses_sincos %}",
+        Precision::F32 => "{%- if uses_sincos_f32 %}",
+    };
     let end = "{%- endif %}";
     let missing =
         || Error::Backend { backend: "C (control)", message: "robot.c.tera has no `uses_sincos` block".into() };
     let a = ROBOT_SOURCE.find(start).ok_or_else(missing)? + start.len();
     let b = a + ROBOT_SOURCE[a..].find(end).ok_or_else(missing)?;
-    Ok(format!("\n{}", ROBOT_SOURCE[a..b].trim()))
+    // (The dynamics source prints the double helper before the float one.)
+    let text = ROBOT_SOURCE[a..b].trim().replace("the double helper above", "the double helper of the dynamics source");
+    Ok(format!("\n{text}"))
 }
 
 #[derive(Serialize)]
@@ -61,6 +66,24 @@ struct LawCtx {
     reject: Vec<String>,
 }
 
+/// The C spelling of the scalar of `precision`.
+fn real(precision: Precision) -> &'static str {
+    match precision {
+        Precision::F64 => "double",
+        Precision::F32 => "float",
+    }
+}
+
+/// `v` as a C literal of the scalar (`f` suffix in f32, so that no expression is promoted to
+/// double).
+fn literal(v: f64, precision: Precision) -> String {
+    let text = float_literal(v, precision);
+    match precision {
+        Precision::F64 => text,
+        Precision::F32 => format!("{text}f"),
+    }
+}
+
 /// The C name of the kernel output bound to `sink` (a step local).
 fn local(sink: Sink) -> &'static str {
     match sink {
@@ -81,8 +104,10 @@ struct StepLines {
     reject: Vec<String>,
 }
 
-fn step_lines(plan: &StepPlan, kernel: &str, name: &str, upper: &str) -> StepLines {
-    let mut locals: Vec<String> = plan.outputs.iter().map(|s| format!("double {}[{upper}_DOF];", local(*s))).collect();
+fn step_lines(plan: &StepPlan, kernel: &str, name: &str, upper: &str, precision: Precision) -> StepLines {
+    let real = real(precision);
+    let (one, zero) = (literal(1.0, precision), literal(0.0, precision));
+    let mut locals: Vec<String> = plan.outputs.iter().map(|s| format!("{real} {}[{upper}_DOF];", local(*s))).collect();
     let mut flag_inputs = Vec::new();
     let mut args = Vec::new();
     for source in &plan.inputs {
@@ -94,8 +119,8 @@ fn step_lines(plan: &StepPlan, kernel: &str, name: &str, upper: &str) -> StepLin
                 match f.ty {
                     FieldType::Joints => format!("state->{}", f.name),
                     FieldType::Flag => {
-                        locals.push(format!("double {}[1];", f.name));
-                        flag_inputs.push(format!("{0}[0] = state->{0} ? 1.0 : 0.0;", f.name));
+                        locals.push(format!("{real} {}[1];", f.name));
+                        flag_inputs.push(format!("{0}[0] = state->{0} ? {one} : {zero};", f.name));
                         f.name.to_string()
                     }
                 }
@@ -117,7 +142,7 @@ fn step_lines(plan: &StepPlan, kernel: &str, name: &str, upper: &str) -> StepLin
     let applied = match plan.safe_applied {
         Some(id) => format!("state->{}", plan.field(id).name),
         None => {
-            reject.push(format!("double unused[{upper}_DOF];"));
+            reject.push(format!("{real} unused[{upper}_DOF];"));
             "unused".into()
         }
     };
@@ -134,27 +159,27 @@ fn step_lines(plan: &StepPlan, kernel: &str, name: &str, upper: &str) -> StepLin
     }
 }
 
-fn signature(f: &Function, upper: &str, dof: usize) -> String {
+fn signature(f: &Function, upper: &str, dof: usize, real: &str) -> String {
     let dim = |s: &Shape| match *s {
         Shape::Vector(n) if n == dof => format!("{upper}_DOF"),
         Shape::Vector(n) => n.to_string(),
         Shape::Matrix(r, c) => (r * c).to_string(),
     };
-    let ins = f.inputs.iter().map(|p| format!("const double {}[{}]", p.name, dim(&p.shape)));
-    let outs = f.outputs.iter().map(|p| format!("double {}[{}]", p.name, dim(&p.shape)));
+    let ins = f.inputs.iter().map(|p| format!("const {real} {}[{}]", p.name, dim(&p.shape)));
+    let outs = f.outputs.iter().map(|p| format!("{real} {}[{}]", p.name, dim(&p.shape)));
     ins.chain(outs).collect::<Vec<_>>().join(", ")
 }
 
-fn fn_ctx(f: &Function, prefix: &str, upper: &str, dof: usize) -> FnCtx {
-    let mut ctx = function_ctx(f, prefix, upper, Precision::F64);
-    ctx.signature = signature(f, upper, dof);
+fn fn_ctx(f: &Function, prefix: &str, upper: &str, dof: usize, precision: Precision) -> FnCtx {
+    let mut ctx = function_ctx(f, prefix, upper, precision);
+    ctx.signature = signature(f, upper, dof, real(precision));
     ctx
 }
 
-fn law_ctx(law: &Law, name: &str, prefix: &str, upper: &str, dof: usize) -> LawCtx {
+fn law_ctx(law: &Law, name: &str, prefix: &str, upper: &str, dof: usize, precision: Precision) -> LawCtx {
     let plan = &law.step;
     let id = law.kind.id();
-    let lines = step_lines(plan, &format!("{name}_{id}_kernel"), name, upper);
+    let lines = step_lines(plan, &format!("{name}_{id}_kernel"), name, upper, precision);
     let fields = |ty: FieldType| {
         plan.fields
             .iter()
@@ -171,12 +196,12 @@ fn law_ctx(law: &Law, name: &str, prefix: &str, upper: &str, dof: usize) -> LawC
         ramps: plan
             .ramps
             .iter()
-            .map(|r| RampCtx { name: r.name.clone(), rate: float_literal(r.rate, Precision::F64) })
+            .map(|r| RampCtx { name: r.name.clone(), rate: literal(r.rate, precision) })
             .collect(),
         ramp_names: plan.ramps.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(", "),
-        kernel: fn_ctx(&law.kernel, prefix, upper, dof),
+        kernel: fn_ctx(&law.kernel, prefix, upper, dof, precision),
         split: law.split.as_ref().map(|f| {
-            let mut c = fn_ctx(f, prefix, upper, dof);
+            let mut c = fn_ctx(f, prefix, upper, dof, precision);
             c.doc = crate::control::wrap(&c.doc, 96).join("\n * ");
             c
         }),
@@ -198,20 +223,31 @@ pub fn emit(unit: &ControlUnit) -> Result<Vec<(String, String)>> {
     let backend_err = |e: tera::Error| Error::Backend { backend: "C (control)", message: format!("{e:?}") };
     tera.add_raw_template("control.h", HEADER).map_err(backend_err)?;
     tera.add_raw_template("control.c", SOURCE).map_err(backend_err)?;
-    tera.add_raw_template("sincos", &sincos_template()?).map_err(backend_err)?;
+    let precision = unit.precision;
+    tera.add_raw_template("sincos", &sincos_template(precision)?).map_err(backend_err)?;
     tera.autoescape_on(vec![]);
     let mut ctx = tera::Context::new();
     ctx.insert("banner", &unit.banner);
     ctx.insert("title", &unit.title);
     ctx.insert("name", &unit.name);
     ctx.insert("NAME", &upper);
-    ctx.insert("dt", &float_literal(unit.dt, Precision::F64));
+    ctx.insert("dt", &literal(unit.dt, precision));
+    ctx.insert("real", real(precision));
+    ctx.insert("zero", &literal(0.0, precision));
+    ctx.insert("one", &literal(1.0, precision));
+    let (bits, exponent) = match precision {
+        Precision::F64 => ("uint64_t", "UINT64_C(0x7ff0000000000000)"),
+        Precision::F32 => ("uint32_t", "UINT32_C(0x7f800000)"),
+    };
+    ctx.insert("bits", bits);
+    ctx.insert("exponent", exponent);
     ctx.insert("joint_list", &comment_text(&unit.joints.join(", ")));
     let summary: Vec<String> = unit.summary.iter().flat_map(|s| crate::control::wrap(&comment_text(s), 96)).collect();
     ctx.insert("summary", &summary);
     let prefix = format!("{}_control", unit.name);
-    ctx.insert("safe", &unit.safe.as_ref().map(|f| fn_ctx(f, &prefix, &upper, dof)));
-    ctx.insert("laws", &unit.laws.iter().map(|l| law_ctx(l, &unit.name, &prefix, &upper, dof)).collect::<Vec<_>>());
+    ctx.insert("safe", &unit.safe.as_ref().map(|f| fn_ctx(f, &prefix, &upper, dof, precision)));
+    let laws: Vec<LawCtx> = unit.laws.iter().map(|l| law_ctx(l, &unit.name, &prefix, &upper, dof, precision)).collect();
+    ctx.insert("laws", &laws);
     let h = tera.render("control.h", &ctx).map_err(backend_err)?;
     let functions = unit.safe.iter().chain(unit.laws.iter().flat_map(|l| std::iter::once(&l.kernel).chain(&l.split)));
     let uses_sincos = functions.into_iter().any(|f| f.body.iter().any(|s| matches!(s.op, Op::SinCos(_))));

@@ -12,8 +12,8 @@ use crate::error::{Error, Result};
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
-fn lit(v: f64) -> TokenStream {
-    let text = float_literal(v, Precision::F64);
+fn lit(v: f64, precision: Precision) -> TokenStream {
+    let text = float_literal(v, precision);
     let text = if text.contains('.') || text.contains('e') { text } else { format!("{text}.0") };
     text.parse().unwrap_or_else(|_| quote!(0.0))
 }
@@ -120,15 +120,29 @@ fn call_and_commit(plan: &StepPlan) -> TokenStream {
     }
 }
 
-fn law_module(law: &Law, runtime: &TokenStream, dof: usize) -> TokenStream {
+/// The Rust scalar type of `precision`.
+fn real(precision: Precision) -> TokenStream {
+    match precision {
+        Precision::F64 => quote!(f64),
+        Precision::F32 => quote!(f32),
+    }
+}
+
+fn law_module(law: &Law, runtime: &TokenStream, dof: usize, precision: Precision) -> TokenStream {
     let plan = &law.step;
+    let real = real(precision);
+    // `Controller<DOF>` is `Controller<DOF, f64>`: the f64 output keeps its spelling.
+    let trait_args = match precision {
+        Precision::F64 => quote!(DOF),
+        Precision::F32 => quote!(DOF, f32),
+    };
     let id = format_ident!("{}", law.kind.id());
     let ty = format_ident!("{}", law.kind.type_name());
     let name_str = law.kind.id();
     let nr = plan.ramps.len();
-    let kernel = function(&law.kernel, Precision::F64, runtime, dof);
+    let kernel = function(&law.kernel, precision, runtime, dof);
     let split = law.split.as_ref().map(|f| {
-        let tokens = function(f, Precision::F64, runtime, dof);
+        let tokens = function(f, precision, runtime, dof);
         quote!(#[allow(clippy::too_many_arguments)] #tokens)
     });
     let law_doc = docs(&law.doc);
@@ -137,7 +151,7 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize) -> TokenStream {
         let name = format_ident!("{}", f.name);
         let doc = doc_lines(f.doc);
         let ty = match f.ty {
-            FieldType::Joints => quote!([f64; DOF]),
+            FieldType::Joints => quote!([#real; DOF]),
             FieldType::Flag => quote!(bool),
         };
         quote!(#doc pub #name: #ty,)
@@ -153,16 +167,16 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize) -> TokenStream {
     let obs_init = quote!(#(#field_inits)*);
     let (ramp_field, ramp_init, ramp_const, ramp_advance) = if nr > 0 {
         let k = Literal::usize_unsuffixed(nr);
-        let rates = plan.ramps.iter().map(|r| lit(r.rate));
+        let rates = plan.ramps.iter().map(|r| lit(r.rate, precision));
         let doc = format!(" ρ^t of the gain ramps ({ramp_names}), t = step · dt.");
         let cdoc = format!(" ρ^dt of each gain ramp ({ramp_names}): `ramp` is multiplied by it after every step.");
         (
-            quote! { #[doc = #doc] pub ramp: [f64; #k], },
+            quote! { #[doc = #doc] pub ramp: [#real; #k], },
             quote! { ramp: [1.0; #k], },
             quote! {
                 #[doc = #cdoc]
                 #[allow(clippy::excessive_precision)]
-                pub const RAMP_RATE: [f64; #k] = [#(#rates),*];
+                pub const RAMP_RATE: [#real; #k] = [#(#rates),*];
             },
             quote! {
                 for (r, k) in state.ramp.iter_mut().zip(RAMP_RATE) {
@@ -176,7 +190,7 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize) -> TokenStream {
     let estimate_field = plan.estimate.map(|f| format_ident!("{}", plan.field(f).name));
     let (d_hat_param, d_hat_doc, d_hat_out) = match &estimate_field {
         Some(f) => (
-            quote!(, d_hat: &mut [f64; DOF]),
+            quote!(, d_hat: &mut [#real; DOF]),
             quote!(#[doc = " * `d_hat` (out): the disturbance estimate d̂ used by this step (N m)"]),
             quote!(*d_hat = state.#f;),
         ),
@@ -203,7 +217,7 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize) -> TokenStream {
     };
     let estimate = match &estimate_field {
         Some(f) => quote! {
-            fn disturbance_estimate(state: &State) -> [f64; DOF] {
+            fn disturbance_estimate(state: &State) -> [#real; DOF] {
                 state.#f
             }
         },
@@ -226,7 +240,7 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize) -> TokenStream {
                 #obs_fields
                 #ramp_field
                 /// Last finite measured q (the safe torque is computed there).
-                pub q_hold: [f64; DOF],
+                pub q_hold: [#real; DOF],
                 /// True once `q_hold` holds a finite measurement.
                 pub has_q_hold: bool,
                 /// Joints whose command was clipped in the last step.
@@ -275,12 +289,12 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize) -> TokenStream {
             #[allow(clippy::too_many_arguments)]
             pub fn step(
                 state: &mut State,
-                q: &[f64; DOF],
-                qd: &[f64; DOF],
-                q_ref: &[f64; DOF],
-                qd_ref: &[f64; DOF],
-                qdd_ref: &[f64; DOF],
-                tau: &mut [f64; DOF]
+                q: &[#real; DOF],
+                qd: &[#real; DOF],
+                q_ref: &[#real; DOF],
+                qd_ref: &[#real; DOF],
+                qdd_ref: &[#real; DOF],
+                tau: &mut [#real; DOF]
                 #d_hat_param
             ) -> Status {
                 let mut status = Status::OK;
@@ -323,7 +337,7 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize) -> TokenStream {
             #[doc = #mod_doc]
             #[derive(Clone, Copy, Debug, Default)]
             pub struct #ty;
-            impl #runtime::control::Controller<DOF> for #ty {
+            impl #runtime::control::Controller<#trait_args> for #ty {
                 type State = State;
                 const NAME: &'static str = #name_str;
                 const DT: f64 = super::DT;
@@ -332,12 +346,12 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize) -> TokenStream {
                 }
                 fn step(
                     state: &mut State,
-                    q: &[f64; DOF],
-                    qd: &[f64; DOF],
-                    q_ref: &[f64; DOF],
-                    qd_ref: &[f64; DOF],
-                    qdd_ref: &[f64; DOF],
-                    tau: &mut [f64; DOF],
+                    q: &[#real; DOF],
+                    qd: &[#real; DOF],
+                    q_ref: &[#real; DOF],
+                    qd_ref: &[#real; DOF],
+                    qdd_ref: &[#real; DOF],
+                    tau: &mut [#real; DOF],
                 ) -> Status {
                     step(state, q, qd, q_ref, qd_ref, qdd_ref, tau #step_call_args)
                 }
@@ -348,8 +362,14 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize) -> TokenStream {
 }
 
 /// The `momentum_observer` module: state, `init`, `step` around the traced kernel.
-fn momentum_module(kernel: &crate::ir::schedule::Function, runtime: &TokenStream, dof: usize) -> TokenStream {
-    let kernel = function(kernel, Precision::F64, runtime, dof);
+fn momentum_module(
+    kernel: &crate::ir::schedule::Function,
+    runtime: &TokenStream,
+    dof: usize,
+    precision: Precision,
+) -> TokenStream {
+    let real = real(precision);
+    let kernel = function(kernel, precision, runtime, dof);
     quote! {
         #[doc = " The generalized-momentum observer: r estimates the external joint torques, with the"]
         #[doc = " first-order lag 1/K_o (see the file header for K_o)."]
@@ -359,11 +379,11 @@ fn momentum_module(kernel: &crate::ir::schedule::Function, runtime: &TokenStream
             #[derive(Clone, Copy, Debug, PartialEq)]
             pub struct State {
                 #[doc = " The integral of τ + Cᵀ q̇ − G + r since the first sample (N m s)."]
-                pub integral: [f64; DOF],
+                pub integral: [#real; DOF],
                 #[doc = " The latest estimate r (N m)."]
-                pub r: [f64; DOF],
+                pub r: [#real; DOF],
                 #[doc = " The generalized momentum at the first sample."]
-                pub p0: [f64; DOF],
+                pub p0: [#real; DOF],
                 #[doc = " True after the first accepted sample."]
                 pub primed: bool,
             }
@@ -386,7 +406,7 @@ fn momentum_module(kernel: &crate::ir::schedule::Function, runtime: &TokenStream
             #[doc = " torque `tau` applied over the last sample; writes the estimate `r` (N m). On a"]
             #[doc = " non-finite input or result the state is kept, `r` is the last estimate and the"]
             #[doc = " return value is false."]
-            pub fn step(state: &mut State, q: &[f64; DOF], qd: &[f64; DOF], tau: &[f64; DOF], r: &mut [f64; DOF]) -> bool {
+            pub fn step(state: &mut State, q: &[#real; DOF], qd: &[#real; DOF], tau: &[#real; DOF], r: &mut [#real; DOF]) -> bool {
                 *r = state.r;
                 if !(all_finite(q) && all_finite(qd) && all_finite(tau)) {
                     return false;
@@ -421,10 +441,12 @@ pub fn emit(unit: &ControlUnit, options: &RustOptions) -> Result<Vec<(String, St
     let dof = unit.joints.len();
     let module = format_ident!("{}_control", unit.name);
     let dof_lit = Literal::usize_unsuffixed(dof);
-    let dt = lit(unit.dt);
-    let laws = unit.laws.iter().map(|l| law_module(l, &runtime, dof));
-    let momentum = unit.momentum.as_ref().map(|k| momentum_module(k, &runtime, dof));
-    let safe_fn = unit.safe.as_ref().map(|f| function(f, Precision::F64, &runtime, dof));
+    let dt = lit(unit.dt, Precision::F64);
+    let precision = unit.precision;
+    let real = real(precision);
+    let laws = unit.laws.iter().map(|l| law_module(l, &runtime, dof, precision));
+    let momentum = unit.momentum.as_ref().map(|k| momentum_module(k, &runtime, dof, precision));
+    let safe_fn = unit.safe.as_ref().map(|f| function(f, precision, &runtime, dof));
     let safe_body = if unit.safe.is_some() {
         quote! {
             let mut raw = [0.0; DOF];
@@ -468,16 +490,16 @@ pub fn emit(unit: &ControlUnit, options: &RustOptions) -> Result<Vec<(String, St
             pub const DOF: usize = #dof_lit;
             /// The sample period the controllers were designed for (s).
             pub const DT: f64 = #dt;
-            fn all_finite(x: &[f64; DOF]) -> bool {
+            fn all_finite(x: &[#real; DOF]) -> bool {
                 x.iter().all(|v| v.is_finite())
             }
             #safe_fn
             /// The safe command and the joint torque it applies; marks clipped joints.
             fn safe(
-                q_hold: &[f64; DOF],
+                q_hold: &[#real; DOF],
                 has_q_hold: bool,
-                tau: &mut [f64; DOF],
-                u_applied: &mut [f64; DOF],
+                tau: &mut [#real; DOF],
+                u_applied: &mut [#real; DOF],
                 saturated: &mut [bool; DOF],
             ) -> Status {
                 #safe_body
