@@ -1539,24 +1539,29 @@ fn all_prismatic_default_controller_compiles_strict() {
     }
 }
 
-/// Controllers are f64 only: an f32 generation with a controller spec produces the f32 dynamics,
-/// no controller, and a warning saying so.
+/// An f32 generation with a controller spec produces the f32 dynamics and the f32 controllers
+/// (no warning), printed from the same kernels as the f64 ones; their numbers are checked in
+/// tests/f32.rs (`f32_controllers_stay_within_the_running_error_bound_of_f64`).
 #[test]
-fn f32_generation_skips_the_controller_with_a_warning() {
+fn f32_generation_emits_f32_controllers() {
     let e = entry("sagittarius");
     let mut gen = armgen::Config::from_description(description(&e));
     gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
     gen.controller(spec_path("sagittarius"));
+    let f64_out = gen.generate().unwrap();
     gen.precision(armgen::back::Precision::F32);
     let out = gen.generate().unwrap();
-    assert!(out.control.is_none());
-    assert!(
-        out.files.iter().all(|f| !f.name.contains("_control")),
-        "{:?}",
-        out.files.iter().map(|f| &f.name).collect::<Vec<_>>()
-    );
-    assert!(out.files.iter().any(|f| f.name == "sagittarius.c" && f.contents.contains("float")));
-    assert!(out.warnings.iter().any(|w| w.contains("f64 only") && w.contains("skipped")), "{:?}", out.warnings);
+    let (a, b) = (out.control.as_ref().unwrap(), f64_out.control.as_ref().unwrap());
+    assert_eq!(a.precision, armgen::back::Precision::F32);
+    for (x, y) in a.laws.iter().zip(&b.laws) {
+        assert_eq!(x.kernel.body.len(), y.kernel.body.len(), "{}: the same kernel in both precisions", x.kind.id());
+        assert_eq!(x.step, y.step);
+    }
+    let file = |name: &str| out.files.iter().find(|f| f.name == name).unwrap_or_else(|| panic!("no {name}"));
+    assert!(file("sagittarius_control.h").contents.contains("float q_hold[SAGITTARIUS_DOF];"));
+    assert!(file("sagittarius_control.c").contents.contains("const uint32_t exponent = UINT32_C(0x7f800000);"));
+    assert!(file("sagittarius_control.rs").contents.contains("Controller<DOF, f32> for Hofa"));
+    assert!(out.warnings.iter().all(|w| !w.contains("controller")), "{:?}", out.warnings);
 }
 
 /// Every derived number is checked finite and every check fails closed on NaN: a huge dt (whose

@@ -355,3 +355,204 @@ fn running_error_bound_is_exact_on_a_known_case() {
         assert!((f32_value - v[i]).abs() <= b[i] + 1e-15, "the rounding of M[{i}] alone exceeds its bound");
     }
 }
+
+#[path = "mcu/control32.rs"]
+#[allow(dead_code)]
+mod control32;
+
+fn run_checked(cmd: &mut std::process::Command) -> String {
+    let out = cmd.output().unwrap_or_else(|e| panic!("cannot run {cmd:?}: {e}"));
+    assert!(
+        out.status.success(),
+        "{cmd:?} failed:\n{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The runtime's rlib and the folder of its dependencies, from this test binary's build.
+fn runtime_rlib() -> (std::path::PathBuf, std::path::PathBuf) {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap().to_path_buf();
+    let mut rlibs: Vec<std::path::PathBuf> = std::fs::read_dir(&deps)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            let n = p.file_name().unwrap().to_string_lossy();
+            n.starts_with("libarmgen_runtime-") && n.ends_with(".rlib")
+        })
+        .collect();
+    rlibs.sort_by_key(|p| std::fs::metadata(p).and_then(|m| m.modified()).ok());
+    (rlibs.pop().expect("the runtime rlib is built with this test"), deps)
+}
+
+/// Worst relative torque difference of a free-running f32 controller against f64 along the seed
+/// experiment, relative to the run's torque scale max |τ_f64| (measured: see the printed table).
+const FREE_RUN_MAX: f64 = 1e-3;
+
+/// Every sagittarius controller generated in f32 (`--precision f32`, C and Rust from the same
+/// plans as the f64 ones):
+/// * the C compiles warning-free under `cli/strict-c-flags.txt` plus `-Wfloat-conversion` (which
+///   includes `-Wdouble-promotion`) with gcc and clang, and contains no `double`;
+/// * along the f64 seed experiment (5 s at 1 kHz, each law in its own closed loop), the f32 step
+///   is given the f64 controller's state rounded to f32 before every sample ("injected"): every
+///   kernel output it commits (the command, the observer state) is within the running error
+///   bound of the f32 program at those inputs, element by element, for C and Rust;
+/// * stepped freely (its own f32 state) along the same measured trajectory, its torque stays
+///   within [`FREE_RUN_MAX`] of the f64 torque, relative to the torque scale; the worst
+///   difference is printed per law.
+#[test]
+fn f32_controllers_stay_within_the_running_error_bound_of_f64() {
+    let e = bundled().into_iter().find(|e| e.name == "sagittarius").unwrap();
+    let dir = std::env::temp_dir().join(format!("armgen-f32-control-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut gen = armgen::Config::from_description(description(&e));
+    gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
+    gen.name("sagittarius_f32").precision(Precision::F32).controller(root().join("urdf/sagittarius.control.toml"));
+    let out = gen.generate().unwrap();
+    out.write(&dir).unwrap();
+    assert!(out.warnings.iter().all(|w| !w.contains("controller")), "{:?}", out.warnings);
+    let cu = out.control.as_ref().expect("f32 output has controllers");
+    assert_eq!(cu.laws.len(), 4, "every law of the seed spec");
+    let c_src = out.files.iter().find(|f| f.name == "sagittarius_f32_control.c").unwrap();
+    let h_src = out.files.iter().find(|f| f.name == "sagittarius_f32_control.h").unwrap();
+    for (what, text) in [("C source", &c_src.contents), ("header", &h_src.contents)] {
+        let code: Vec<&str> = text.lines().filter(|l| !l.trim_start().starts_with('*')).collect();
+        assert!(code.iter().all(|l| !l.contains("double")), "the f32 controller {what} uses double");
+    }
+    let strict = std::fs::read_to_string(root().join("cli/strict-c-flags.txt")).unwrap();
+    let strict: Vec<&str> = strict.split_whitespace().collect();
+    for cc in ["gcc", "clang"] {
+        let have = std::process::Command::new(cc).arg("--version").output().is_ok_and(|o| o.status.success());
+        if !have {
+            assert!(cc != "gcc", "gcc is needed for this test");
+            continue;
+        }
+        run_checked(
+            std::process::Command::new(cc)
+                .current_dir(&dir)
+                .args(&strict)
+                .args(["-Wfloat-conversion", "-O2", "-c", "sagittarius_f32_control.c", "-o"])
+                .arg(format!("{cc}_control.o")),
+        );
+    }
+    // The Rust: one program for every law, compiled against the runtime.
+    let main = dir.join("harness.rs");
+    std::fs::write(&main, control32::rust_harness(&cu.laws, "sagittarius_f32", &dir.join("sagittarius_f32_control.rs"), 6))
+        .unwrap();
+    let (rlib, deps) = runtime_rlib();
+    run_checked(
+        std::process::Command::new("rustc")
+            .args(["--edition", "2021", "-O"])
+            .arg("-L")
+            .arg(format!("dependency={}", deps.display()))
+            .arg("--extern")
+            .arg(format!("armgen_runtime={}", rlib.display()))
+            .arg("-o")
+            .arg(dir.join("rust_harness"))
+            .arg(&main),
+    );
+    println!("f32 controllers vs f64 along the seed experiment (sagittarius, 5 s at 1 kHz):");
+    println!(
+        "  {:14} {:>7} {:>13} {:>13} {:>10} {:>14} {:>12}",
+        "law", "samples", "inj err/scale", "bound/scale", "err/bound", "free |Δτ|/scale", "C vs Rust"
+    );
+    for law in &cu.laws {
+        let id = law.kind.id();
+        let samples = control32::f64_closed_loop(law, cu.dt);
+        let traj = dir.join(format!("{id}.traj"));
+        std::fs::write(&traj, control32::trajectory_file(law, &samples)).unwrap();
+        let harness = dir.join(format!("{id}.c"));
+        std::fs::write(&harness, control32::c_harness(law, "sagittarius_f32", 6)).unwrap();
+        let exe = dir.join(format!("{id}_c"));
+        run_checked(
+            std::process::Command::new("gcc")
+                .current_dir(&dir)
+                .args(["-std=c99", "-O2", "-I."])
+                .arg(&harness)
+                .arg("gcc_control.o")
+                .arg("-o")
+                .arg(&exe)
+                .arg("-lm"),
+        );
+        let runs = |mode: &str| {
+            let c = control32::parse(law, &run_checked(std::process::Command::new(&exe).arg(mode).arg(&traj)), 6);
+            let r = control32::parse(
+                law,
+                &run_checked(std::process::Command::new(dir.join("rust_harness")).arg(id).arg(mode).arg(&traj)),
+                6,
+            );
+            assert_eq!((c.len(), r.len()), (samples.len(), samples.len()), "{id} {mode}: sample count");
+            (c, r)
+        };
+        let (ci, ri) = runs("inject");
+        let (cf, rf) = runs("free");
+        // Injected: every step's committed outputs within the running bound.
+        let fields: Vec<_> = law.step.joint_fields().map(|(id, _)| id).collect();
+        let (mut worst_rel, mut worst_bound, mut worst_ratio) = (0.0f64, 0.0f64, 0.0f64);
+        for (k, smp) in samples.iter().enumerate() {
+            let signals: [Vec<f64>; 5] = std::array::from_fn(|i| control32::round(&smp.signals[i]));
+            let state = control32::round_state(&smp.state);
+            let inputs = control32::PlanStep::inputs(law, &state, &signals);
+            let refs: Vec<&[f64]> = inputs.iter().map(Vec::as_slice).collect();
+            let (v, bound) = running_error(&law.kernel, &refs);
+            let mut offset = 0;
+            for sink in &law.step.outputs {
+                let (want, err) = (&v[offset..offset + 6], &bound[offset..offset + 6]);
+                offset += 6;
+                let got: [&[f64]; 2] = match *sink {
+                    armgen::control::plan::Sink::Command => [&ci[k].tau, &ri[k].tau],
+                    armgen::control::plan::Sink::Commit { field, .. } => {
+                        let j = fields.iter().position(|f| *f == field).unwrap();
+                        [&ci[k].fields[j], &ri[k].fields[j]]
+                    }
+                    armgen::control::plan::Sink::Raw => continue,
+                };
+                let scale = want.iter().fold(1e-12f64, |m, x| m.max(x.abs()));
+                for (lang, g) in ["C", "Rust"].iter().zip(got) {
+                    assert!(ci[k].status & 6 == 0, "{id}: sample {k}: status {}", ci[k].status);
+                    for i in 0..6 {
+                        let d = (g[i] - want[i]).abs();
+                        assert!(
+                            d <= err[i] + REF_SLACK * scale,
+                            "{id} ({lang}, injected): sample {k} output {sink:?} [{i}]: {} vs f64 {}: error {d:.3e} > bound {:.3e}",
+                            g[i],
+                            want[i],
+                            err[i]
+                        );
+                        worst_rel = worst_rel.max(d / scale);
+                        worst_bound = worst_bound.max(err[i] / scale);
+                        if err[i] > 0.0 {
+                            worst_ratio = worst_ratio.max(d / err[i]);
+                        }
+                    }
+                }
+            }
+        }
+        // Free running: the f32 controller's own state along the f64 trajectory.
+        let scale = samples.iter().flat_map(|s| &s.tau).fold(1e-12f64, |m, x| m.max(x.abs()));
+        let mut worst_free = 0.0f64;
+        let mut c_vs_rust = 0.0f64;
+        for (k, smp) in samples.iter().enumerate() {
+            for i in 0..6 {
+                let d = (cf[k].tau[i] - smp.tau[i]).abs() / scale;
+                worst_free = armgen_runtime::compare::nan_max(worst_free, d);
+                c_vs_rust = armgen_runtime::compare::nan_max(c_vs_rust, (cf[k].tau[i] - rf[k].tau[i]).abs() / scale);
+            }
+        }
+        println!(
+            "  {:14} {:>7} {:>13.2e} {:>13.2e} {:>10.3} {:>14.2e} {:>12.1e}",
+            id,
+            samples.len(),
+            worst_rel,
+            worst_bound,
+            worst_ratio,
+            worst_free,
+            c_vs_rust
+        );
+        assert!(samples.len() >= 1000, "{id}: the f64 seed run diverged after {} samples", samples.len());
+        assert!(worst_free <= FREE_RUN_MAX, "{id}: the free-running f32 torque is {worst_free:.2e} of scale from f64");
+        assert!(c_vs_rust <= FREE_RUN_MAX, "{id}: C and Rust f32 differ by {c_vs_rust:.2e} of scale");
+    }
+}
