@@ -14,6 +14,12 @@
 //!   is replayed on the host sample by sample: the controller's torque equals the generated Rust
 //!   controller's on the same inputs, the plant's q̈ is within the bound, the integrator is
 //!   bit-exact; and the whole run stays close to an all-f64 simulation of the same loop;
+//! * the same loop with the **f32** controllers (generated here from the bundle's spec with
+//!   `--precision f32`, compiled with the same flags, `-Wdouble-promotion` included): the f32 HOFA
+//!   torque stays within [`F32_TORQUE_MAX`] of the host's f64 step on the same measurements
+//!   (relative to the torque scale), the loop within [`F32_LOOP_DEV_MAX`] of the all-f64 loop, and
+//!   its step costs under 5000 instructions (the target of issue 17; the f64 step is software
+//!   double on this FPU);
 //! * the image: the generated objects reference only math functions (and, for the controller,
 //!   the `memset` GCC emits for zeroing loops); the link pulls only libm and libgcc members (no
 //!   libc: it is linked `-nostdlib`), no `malloc`; the call graph of the image (from its
@@ -21,8 +27,8 @@
 //!   (`-fstack-usage`).
 //!
 //! Reported: `.text`/`.data`/`.bss` of the generated objects, stack per function (static from
-//! `-fstack-usage` and measured high-water mark including libm callees), and instructions per
-//! call counted by the emulator (QEMU `-icount shift=7`: each instruction advances virtual time
+//! `-fstack-usage` and measured high-water mark including libm callees), instructions per
+//! call, and instructions per step of every law in f64 and f32, counted by the emulator (QEMU `-icount shift=7`: each instruction advances virtual time
 //! 128 ns, so SysTick at the board's 25 MHz advances 3.2 ticks per instruction).
 
 mod f32_bound;
@@ -49,6 +55,13 @@ const ICOUNT_SHIFT: u32 = 7;
 const TICKS_PER_INSN: f64 = (1u64 << ICOUNT_SHIFT) as f64 * 25e6 / 1e9;
 /// Error of the f64 reference, relative to each quantity's scale.
 const REF_SLACK: f64 = 1e-10;
+/// The f32 HOFA step's torque on the MCU against the host's f64 step on the same measurements,
+/// relative to the loop's torque scale (the f32 rounding of the controller state accumulates).
+const F32_TORQUE_MAX: f64 = 1e-3;
+/// The f32-controller loop against the all-f64 loop (rad).
+const F32_LOOP_DEV_MAX: f64 = 1e-4;
+/// Steps per law in the per-law instruction count (from the loop's start, along the reference).
+const LAW_STEPS: usize = 20;
 const NAMES: [&str; 5] = ["mass_matrix", "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics"];
 
 /// The deployment flags of the issue, plus sections per function (size per function, dead code
@@ -351,12 +364,29 @@ struct Report {
     max_rel: [f64; 5],
     max_ratio: f64,
     loop_summary: Option<String>,
+    loop32_summary: Option<String>,
+    ctl32_size: Option<[u64; 3]>,
+    /// Instructions of one step per `<law>_<f64|f32>`.
+    law_insns: BTreeMap<String, f64>,
+    laws: Vec<String>,
 }
 
 /// The host side of the closed loop for a controller `C`: replays the MCU's samples and runs the
 /// same loop in f64.
-fn check_loop<C: Controller<N>, const N: usize>(e: &Entry, fd: &Function, inp: &Inputs, lines: &[Vec<&str>]) -> String {
+///
+/// With `f32_ctl` the lines are the f32 HOFA step's loop (`loop32`: reference, torque and
+/// estimate printed as floats); the host's f64 controller `C`, stepped on the same measurements,
+/// then gives the torque the f32 one is compared with (worst difference relative to the run's
+/// torque scale, at most [`F32_TORQUE_MAX`]).
+fn check_loop<C: Controller<N>, const N: usize>(
+    e: &Entry,
+    fd: &Function,
+    inp: &Inputs,
+    lines: &[Vec<&str>],
+    f32_ctl: bool,
+) -> String {
     let reference = reference(e);
+    let real = |s: &str| if f32_ctl { hex_f32(s) as f64 } else { hex_f64(s) };
     assert_eq!(lines.len(), LOOP_STEPS, "{}: the MCU printed {} loop samples", e.name, lines.len());
     let arr = |v: &[f64]| -> [f64; N] { v.try_into().unwrap() };
     let mut state = C::init();
@@ -368,6 +398,7 @@ fn check_loop<C: Controller<N>, const N: usize>(e: &Entry, fd: &Function, inp: &
     let (mut sq, mut sqd): (Vec<f64>, Vec<f64>) = (f64s(&inp.loop_q0), vec![0.0; N]);
     let mut worst_dev = 0.0f64;
     let mut last = (vec![], vec![], vec![]);
+    let mut host_taus = Vec::new();
     for (k, l) in lines.iter().enumerate() {
         assert_eq!(l[0].parse::<usize>().unwrap(), k);
         let mcu_status: u32 = l[1].parse().unwrap();
@@ -375,9 +406,9 @@ fn check_loop<C: Controller<N>, const N: usize>(e: &Entry, fd: &Function, inp: &
         assert_eq!(vals.len(), 2 * N + 3 * N + N + N + N, "{}: loop sample {k}: wrong number of values", e.name);
         let q: Vec<f32> = vals[..N].iter().map(|s| hex_f32(s)).collect();
         let qd: Vec<f32> = vals[N..2 * N].iter().map(|s| hex_f32(s)).collect();
-        let r: Vec<f64> = vals[2 * N..5 * N].iter().map(|s| hex_f64(s)).collect();
-        let tau: Vec<f64> = vals[5 * N..6 * N].iter().map(|s| hex_f64(s)).collect();
-        let d_hat: Vec<f64> = vals[6 * N..7 * N].iter().map(|s| hex_f64(s)).collect();
+        let r: Vec<f64> = vals[2 * N..5 * N].iter().map(|s| real(s)).collect();
+        let tau: Vec<f64> = vals[5 * N..6 * N].iter().map(|s| real(s)).collect();
+        let d_hat: Vec<f64> = vals[6 * N..7 * N].iter().map(|s| real(s)).collect();
         let qdd: Vec<f32> = vals[7 * N..8 * N].iter().map(|s| hex_f32(s)).collect();
         if k == 0 {
             assert_eq!(q, inp.loop_q0, "{}: initial state", e.name);
@@ -401,7 +432,8 @@ fn check_loop<C: Controller<N>, const N: usize>(e: &Entry, fd: &Function, inp: &
                 [inp.loop_qa[i] as f64 + delta * p, delta * v, delta * a][j / N]
             })
             .collect();
-        assert!(rel_err(&r, &want_ref, 1e-12) < 1e-14, "{}: loop sample {k}: reference move differs", e.name);
+        let ref_tol = if f32_ctl { 1e-6 } else { 1e-14 };
+        assert!(rel_err(&r, &want_ref, 1e-12) < ref_tol, "{}: loop sample {k}: reference move differs", e.name);
         // The controller on the same inputs.
         let (fq, fqd) = (f64s(&q), f64s(&qd));
         let mut host_tau = [0.0; N];
@@ -415,15 +447,21 @@ fn check_loop<C: Controller<N>, const N: usize>(e: &Entry, fd: &Function, inp: &
             &mut host_tau,
         );
         assert!(!st.nonfinite(), "{}: loop sample {k}: host controller status {st:?}", e.name);
-        assert_eq!(mcu_status, st.0, "{}: loop sample {k}: MCU and host controller status differ", e.name);
-        saturated += usize::from(st.saturated());
-        let dt_err = rel_err(&tau, &host_tau, 1e-9);
-        worst_tau = worst_tau.max(dt_err);
-        assert!(
-            dt_err < 1e-10,
-            "{}: loop sample {k}: MCU controller torque differs from the host's by {dt_err:.2e}",
-            e.name
-        );
+        assert!(mcu_status & 6 == 0, "{}: loop sample {k}: MCU controller status {mcu_status}", e.name);
+        saturated += usize::from(mcu_status & 1 != 0);
+        if f32_ctl {
+            // Compared below, relative to the run's torque scale.
+            host_taus.push((tau.clone(), host_tau.to_vec()));
+        } else {
+            assert_eq!(mcu_status, st.0, "{}: loop sample {k}: MCU and host controller status differ", e.name);
+            let dt_err = rel_err(&tau, &host_tau, 1e-9);
+            worst_tau = worst_tau.max(dt_err);
+            assert!(
+                dt_err < 1e-10,
+                "{}: loop sample {k}: MCU controller torque differs from the host's by {dt_err:.2e}",
+                e.name
+            );
+        }
         // The plant's forward dynamics within the f32 bound.
         let bu = |u: &[f64]| -> Vec<f64> {
             (0..N).map(|i| (0..N).fold(0.0, |s, j| s + inp.loop_b[i * N + j] * u[j])).collect()
@@ -469,13 +507,27 @@ fn check_loop<C: Controller<N>, const N: usize>(e: &Entry, fd: &Function, inp: &
         }
         last = (f64s(&q), r[..N].to_vec(), d_hat);
     }
+    if f32_ctl {
+        let scale = host_taus.iter().flat_map(|(_, h)| h).fold(1e-12f64, |m, x| m.max(x.abs()));
+        worst_tau = host_taus
+            .iter()
+            .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs() / scale))
+            .fold(0.0, nan_max);
+        assert!(
+            worst_tau <= F32_TORQUE_MAX,
+            "{}: the f32 HOFA torque on the MCU left the host's f64 one by {worst_tau:.2e} of scale",
+            e.name
+        );
+    }
     let track = (0..N).map(|i| (last.0[i] - last.1[i]).abs()).fold(0.0, nan_max);
     let obs = (0..N).map(|i| (last.2[i] - inp.loop_dist[i] as f64).abs()).fold(0.0, nan_max);
     // The f32 plant's rounding (u |q| per sample on the state, the q̈ bound) enters the loop as a
     // disturbance the observer cancels: measured ≤ 5e-7 rad, asserted below 1e-5 rad.
-    assert!(worst_dev < 1e-5, "{}: the MCU loop left the f64 loop by {worst_dev:.2e} rad", e.name);
+    let dev_max = if f32_ctl { F32_LOOP_DEV_MAX } else { 1e-5 };
+    assert!(worst_dev < dev_max, "{}: the MCU loop left the f64 loop by {worst_dev:.2e} rad", e.name);
+    let vs = if f32_ctl { "f32 MCU vs f64 host torque (of scale)" } else { "MCU vs host torque (rel)" };
     format!(
-        "{} samples ({saturated} saturated): MCU vs host torque {worst_tau:.1e} (rel), plant q̈ err/bound ≤ {worst_ratio:.2}, \
+        "{} samples ({saturated} saturated): {vs} {worst_tau:.1e}, plant q̈ err/bound ≤ {worst_ratio:.2}, \
          |q_MCU − q_f64-loop| ≤ {worst_dev:.1e} rad, final |q − q_ref| {track:.1e} rad, |d̂ − d| {obs:.1e} N m",
         lines.len()
     )
@@ -503,11 +555,19 @@ fn run_robot(e: &Entry, work: &Path) -> Report {
     let mut h = gcc(&dir);
     h.args(["-ffreestanding", "-ffp-contract=off", "-I."]).arg("-I").arg(&mcu).arg("-I").arg(&gen_c);
     h.arg(format!("-DROBOT={f32_name}")).arg(format!("-DDOF={n}")).args(["-include", &format!("{f32_name}.h")]);
+    let mut laws = Vec::new();
     if has_control {
         run(gcc(&dir).arg("-c").arg(&control_c).args(["-o", "ctl.o"]));
         static_stack.extend(stack_usage(&dir.join("ctl.su")));
         objs.push("ctl.o");
         h.arg(format!("-DCONTROL={}", e.name)).args(["-include", &format!("{}_control.h", e.name)]);
+        // The same controllers in f32, generated here (the bundle commits them in f64).
+        laws = write_f32_controllers(e, &dir);
+        std::fs::write(dir.join("laws.h"), laws_h(&e.name, &laws)).unwrap();
+        run(gcc(&dir).arg("-I").arg(&gen_c).arg("-c").arg(format!("{f32_name}_control.c")).args(["-o", "ctl32.o"]));
+        static_stack.extend(stack_usage(&dir.join("ctl32.su")));
+        objs.push("ctl32.o");
+        h.arg(format!("-DCONTROL32={f32_name}")).args(["-include", &format!("{f32_name}_control.h")]);
     }
     run(h.arg("-c").arg(mcu.join("harness.c")).args(["-o", "harness.o"]));
     run(gcc(&dir).args(["-ffreestanding", "-c"]).arg(mcu.join("startup.c")).args(["-o", "startup.o"]));
@@ -526,8 +586,8 @@ fn run_robot(e: &Entry, work: &Path) -> Report {
     for sym in undefined.split_whitespace().filter(|s| *s != "U") {
         assert!(math.contains(&sym), "{}: the generated f32 dynamics call {sym}, not a math function", e.name);
     }
-    if has_control {
-        let undefined = run(Command::new("arm-none-eabi-nm").current_dir(&dir).args(["-u", "ctl.o"]));
+    for obj in if has_control { &["ctl.o", "ctl32.o"][..] } else { &[] } {
+        let undefined = run(Command::new("arm-none-eabi-nm").current_dir(&dir).args(["-u", obj]));
         for sym in undefined.split_whitespace().filter(|s| *s != "U") {
             assert!(
                 math.contains(&sym) || sym.starts_with("__aeabi_") || sym == "memset" || sym == "memcpy",
@@ -595,6 +655,8 @@ fn run_robot(e: &Entry, work: &Path) -> Report {
     let mut ticks = BTreeMap::new();
     let mut measured_stack = BTreeMap::new();
     let mut loop_lines = Vec::new();
+    let mut loop32_lines = Vec::new();
+    let mut law_ticks = BTreeMap::new();
     for line in text.lines() {
         let w: Vec<&str> = line.split_whitespace().collect();
         match w.first().copied() {
@@ -640,6 +702,10 @@ fn run_robot(e: &Entry, work: &Path) -> Report {
                 measured_stack.insert(w[1].to_string(), w[2].parse::<u64>().unwrap());
             }
             Some("loop") => loop_lines.push(w[1..].to_vec()),
+            Some("loop32") => loop32_lines.push(w[1..].to_vec()),
+            Some("lawcost") => {
+                law_ticks.insert(w[1].to_string(), w[2].parse::<f64>().unwrap());
+            }
             _ => {}
         }
     }
@@ -648,7 +714,14 @@ fn run_robot(e: &Entry, work: &Path) -> Report {
     assert!((2.0..=10.0).contains(&base), "{}: the empty probe counts {base} instructions", e.name);
     let insns: BTreeMap<String, f64> =
         ticks.iter().filter(|(k, _)| *k != "none").map(|(k, t)| (k.clone(), t / TICKS_PER_INSN - base)).collect();
-    let loop_summary = has_control.then(|| check_control_loop(e, &fun("forward_dynamics"), &inp, &loop_lines));
+    let loop_summary = has_control.then(|| check_control_loop(e, &fun("forward_dynamics"), &inp, &loop_lines, false));
+    let loop32_summary = has_control.then(|| check_control_loop(e, &fun("forward_dynamics"), &inp, &loop32_lines, true));
+    let law_insns: BTreeMap<String, f64> = law_ticks.iter().map(|(k, t)| (k.clone(), t / TICKS_PER_INSN - base)).collect();
+    for law in &laws {
+        for p in ["f64", "f32"] {
+            assert!(law_insns.contains_key(&format!("{law}_{p}")), "{}: no instruction count for {law} {p}", e.name);
+        }
+    }
     let image_size = size(&dir, "image.elf");
     Report {
         name: e.name.clone(),
@@ -661,7 +734,53 @@ fn run_robot(e: &Entry, work: &Path) -> Report {
         max_rel,
         max_ratio,
         loop_summary,
+        loop32_summary,
+        ctl32_size: has_control.then(|| size(&dir, "ctl32.o")),
+        law_insns,
+        laws,
     }
+}
+
+/// Generates `<name>_f32_control.{h,c}` of a bundled robot (its bundle spec, f32) into `dir`;
+/// returns the law ids.
+fn write_f32_controllers(e: &Entry, dir: &Path) -> Vec<String> {
+    let spec = controller_spec(&e.name).expect("a robot with a committed controller has a spec");
+    let mut gen = armgen::Config::from_description(description(e));
+    gen.langs(&[armgen::Lang::C]);
+    gen.name(&format!("{}_f32", e.name)).precision(Precision::F32).controller(&spec);
+    let out = gen.generate().unwrap();
+    // The dynamics header is the committed one (generated/c): only the controller files here.
+    let files: Vec<armgen::generate::File> = out.files.iter().filter(|f| f.name.contains("_control.")).cloned().collect();
+    assert_eq!(files.len(), 2, "{}: the f32 controller files", e.name);
+    armgen::generate::write_files(&files, dir).unwrap();
+    out.control.unwrap().laws.iter().map(|l| l.kind.id().to_string()).collect()
+}
+
+/// `laws.h`: one init and one step probe per law, in f64 (`<name>_<law>_*`) and f32
+/// (`<name>_f32_<law>_*`), over the harness's buffers.
+fn laws_h(name: &str, laws: &[String]) -> String {
+    let mut s = format!("/* Written by tests/mcu.rs: one init and one step probe per law and precision. */\n#define LAW_STEPS {LAW_STEPS}\n");
+    let mut table = Vec::new();
+    for law in laws {
+        let dh = if law == "hofa" { ", d_hat" } else { "" };
+        let fdh = if law == "hofa" { ", fd_hat" } else { "" };
+        for (p, robot, args) in [
+            ("f64", name.to_string(), format!("cq, cqd, ref[0], ref[1], ref[2], tau{dh}")),
+            ("f32", format!("{name}_f32"), format!("fq, fqd, fref[0], fref[1], fref[2], ftau{fdh}")),
+        ] {
+            let _ = write!(
+                s,
+                "static {robot}_{law}_state law_{p}_{law};\n\
+                 static void init_{p}_{law}(void) {{ {robot}_{law}_init(&law_{p}_{law}); }}\n\
+                 static void step_{p}_{law}(void) {{ (void){robot}_{law}_step(&law_{p}_{law}, {args}); }}\n"
+            );
+            table.push(format!("    {{ \"{law}_{p}\", init_{p}_{law}, step_{p}_{law} }},"));
+        }
+    }
+    s += "struct law_probe {\n    const char *name;\n    void (*init)(void);\n    void (*step)(void);\n};\n";
+    s += &format!("static const struct law_probe law_probes[] = {{\n{}\n}};\n", table.join("\n"));
+    s += "#define N_LAW_PROBES (int)(sizeof law_probes / sizeof law_probes[0])\n";
+    s
 }
 
 /// The sample period of a bundled robot's generated controller.
@@ -674,11 +793,11 @@ fn control_dt(name: &str) -> f64 {
     }
 }
 
-fn check_control_loop(e: &Entry, fd: &Function, inp: &Inputs, lines: &[Vec<&str>]) -> String {
+fn check_control_loop(e: &Entry, fd: &Function, inp: &Inputs, lines: &[Vec<&str>], f32_ctl: bool) -> String {
     use armgen_generated as g;
     match e.name.as_str() {
-        "sagittarius" => check_loop::<g::sagittarius_control::hofa::Hofa, 6>(e, fd, inp, lines),
-        "planar2" => check_loop::<g::planar2_control::hofa::Hofa, 2>(e, fd, inp, lines),
+        "sagittarius" => check_loop::<g::sagittarius_control::hofa::Hofa, 6>(e, fd, inp, lines, f32_ctl),
+        "planar2" => check_loop::<g::planar2_control::hofa::Hofa, 2>(e, fd, inp, lines, f32_ctl),
         other => panic!("no controller registered for {other} in tests/mcu.rs"),
     }
 }
@@ -720,16 +839,21 @@ fn generated_c_runs_on_a_cortex_m4f() {
         "\nstack (bytes): static frame from -fstack-usage / measured high-water mark of one call (incl. libm callees)"
     );
     println!("instructions per call: counted by QEMU (-icount), worst over the states (control step: over the loop)");
-    let fns = ["mass_matrix", "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics", "hofa_step"];
-    println!("{:18} {}", "robot", fns.map(|f| format!("{f:>22}")).join(""));
+    let fns =
+        ["mass_matrix", "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics", "hofa_step", "hofa_f32_step"];
+    println!("{:18} {}", "robot", fns.map(|f| format!("{f:>24}")).join(""));
     for r in &reports {
         let cells: Vec<String> = fns
             .iter()
             .map(|f| {
-                let full = if *f == "hofa_step" { format!("{}_{f}", r.name) } else { format!("{}_f32_{f}", r.name) };
+                let full = match *f {
+                    "hofa_step" => format!("{}_{f}", r.name),
+                    "hofa_f32_step" => format!("{}_f32_hofa_step", r.name),
+                    _ => format!("{}_f32_{f}", r.name),
+                };
                 match (r.static_stack.get(&full), r.measured_stack.get(*f), r.insns.get(*f)) {
-                    (Some(s), Some(m), Some(i)) => format!("{:>22}", format!("{s}/{m} B {i:.0} insn")),
-                    _ => format!("{:>22}", "-"),
+                    (Some(s), Some(m), Some(i)) => format!("{:>24}", format!("{s}/{m} B {i:.0} insn")),
+                    _ => format!("{:>24}", "-"),
                 }
             })
             .collect();
@@ -738,6 +862,34 @@ fn generated_c_runs_on_a_cortex_m4f() {
     for r in &reports {
         if let Some(s) = &r.loop_summary {
             println!("\nclosed loop {} (controller f64, plant f32): {s}", r.name);
+        }
+        if let Some(s) = &r.loop32_summary {
+            println!("closed loop {} (controller f32, plant f32): {s}", r.name);
+        }
+    }
+    println!(
+        "\ninstructions per controller step (QEMU -icount, worst over {LAW_STEPS} steps from the loop start; f64 is \
+         software double on the M4F), and <name>_f32_control.o text/data/bss"
+    );
+    for r in reports.iter().filter(|r| !r.laws.is_empty()) {
+        println!(
+            "{:18} {:>14} {:>9} {:>9} {:>7}   f32 controller object {}",
+            r.name,
+            "law",
+            "f64",
+            "f32",
+            "f64/f32",
+            r.ctl32_size.map_or("-".into(), fmt)
+        );
+        for law in &r.laws {
+            let (a, b) = (r.law_insns[&format!("{law}_f64")], r.law_insns[&format!("{law}_f32")]);
+            println!("{:18} {:>14} {:>9.0} {:>9.0} {:>7.1}", "", law, a, b, a / b);
+        }
+    }
+    // The issue's target: the f32 HOFA step (worst over the closed loop) under 5k instructions.
+    for r in &reports {
+        if let Some(i) = r.insns.get("hofa_f32_step") {
+            assert!(*i < 5000.0, "{}: the f32 HOFA step takes {i:.0} instructions on the M4F", r.name);
         }
     }
 }

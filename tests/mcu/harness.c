@@ -4,14 +4,19 @@
  * Built once per robot with
  *   -DROBOT=<name>_f32 -DDOF=<n> -include <name>_f32.h    (the f32 dynamics)
  *   -DCONTROL=<name> -include <name>_control.h            (optional: the generated controller)
- * and an inputs.h written by the test (states as exact hex-float literals). It prints, over
+ *   -DCONTROL32=<name>_f32 -include <name>_f32_control.h  (optional, with CONTROL: the same
+ *                                                          controllers generated in f32)
+ * and an inputs.h written by the test (with CONTROL32 also a laws.h: one init and one step probe
+ * per law and precision) (states as exact hex-float literals). It prints, over
  * semihosting, one line per result with every value as the hex bit pattern of its float
  * (8 digits) or double (16 digits), so the host compares exact values:
  *
  *   fn <function> <state> <values...>         the five dynamics functions on every state
  *   cost <function> <systick ticks>           ticks of one call (QEMU -icount: ticks ∝ instructions)
  *   stack <function> <bytes>                  stack high-water mark of one call (painted stack)
- *   loop <k> q.. qd.. ref(3n).. tau.. qdd..   closed loop: controller step + f32 plant, per sample
+ *   loop <k> q.. qd.. ref(3n).. tau.. d_hat.. qdd..    closed loop: f64 HOFA step + f32 plant
+ *   loop32 <k> q.. qd.. ref(3n).. tau.. d_hat.. qdd..  the same loop with the f32 HOFA step
+ *   lawcost <law>_<f64|f32> <systick ticks>   worst ticks of one step of every law, both precisions
  *
  * This file is compiled with -ffp-contract=off: the plant integrator's float operations are then
  * exactly the ones the host replays. The generated code is compiled with the deployment flags.
@@ -285,6 +290,104 @@ static void closed_loop(void)
 }
 #endif
 
+#ifdef CONTROL32
+#define CTL32(f) CAT(CONTROL32, CAT(_hofa_, f))
+
+static CAT(CONTROL32, _hofa_state) ctl32;
+static float fq[DOF], fqd[DOF], fref[3][DOF], ftau[DOF], fd_hat[DOF];
+
+static void call_step32(void)
+{
+    ctl_status = CTL32(step)(&ctl32, fq, fqd, fref[0], fref[1], fref[2], ftau, fd_hat);
+}
+
+/* The same closed loop with the f32 HOFA step: measurements, reference and torque in float
+ * (the reference computed in double as above, then rounded). */
+static void closed_loop32(void)
+{
+    float pq[DOF], pqd[DOF], ptau[DOF], pqdd[DOF];
+    uint32_t worst_ticks = 0, worst_stack = 0;
+    for (int i = 0; i < DOF; ++i) {
+        pq[i] = loop_q0[i];
+        pqd[i] = 0.0f;
+    }
+    CTL32(init)(&ctl32);
+    for (int k = 0; k < LOOP_STEPS; ++k) {
+        for (int i = 0; i < DOF; ++i) {
+            fq[i] = pq[i];
+            fqd[i] = pqd[i];
+        }
+        reference((double)k * LOOP_DT);
+        for (int j = 0; j < 3; ++j) {
+            for (int i = 0; i < DOF; ++i) {
+                fref[j][i] = (float)ref[j][i];
+            }
+        }
+        uint32_t t = ticks(call_step32);
+        worst_ticks = t > worst_ticks ? t : worst_ticks;
+        for (int i = 0; i < DOF; ++i) {
+            double bu = 0.0;
+            for (int j = 0; j < DOF; ++j) {
+                bu += loop_b[i][j] * (double)ftau[j];
+            }
+            ptau[i] = (float)bu + loop_dist[i];
+        }
+        FN(forward_dynamics)(pq, pqd, ptau, pqdd);
+        put("loop32");
+        put_u32((uint32_t)k);
+        put_u32(ctl_status);
+        put_floats(pq, DOF);
+        put_floats(pqd, DOF);
+        put_floats(fref[0], 3 * DOF);
+        put_floats(ftau, DOF);
+        put_floats(fd_hat, DOF);
+        put_floats(pqdd, DOF);
+        end_line();
+        for (int i = 0; i < DOF; ++i) {
+            pqd[i] = pqd[i] + LOOP_DT_F * pqdd[i];
+            pq[i] = pq[i] + LOOP_DT_F * pqd[i];
+        }
+    }
+    worst_stack = stack_depth(call_step32);
+    put("cost hofa_f32_step");
+    put_u32(worst_ticks);
+    end_line();
+    put("stack hofa_f32_step");
+    put_u32(worst_stack);
+    end_line();
+}
+
+#include "laws.h"
+
+/* Every law in both precisions: LAW_STEPS steps from the loop's start along the reference, the
+ * worst ticks of one step. */
+static void law_costs(void)
+{
+    for (int p = 0; p < N_LAW_PROBES; ++p) {
+        uint32_t worst = 0;
+        law_probes[p].init();
+        for (int k = 0; k < LAW_STEPS; ++k) {
+            reference((double)k * LOOP_DT);
+            for (int i = 0; i < DOF; ++i) {
+                cq[i] = (double)loop_q0[i];
+                cqd[i] = 0.0;
+                fq[i] = loop_q0[i];
+                fqd[i] = 0.0f;
+                for (int j = 0; j < 3; ++j) {
+                    fref[j][i] = (float)ref[j][i];
+                }
+            }
+            uint32_t t = ticks(law_probes[p].step);
+            worst = t > worst ? t : worst;
+        }
+        put("lawcost ");
+        put(law_probes[p].name);
+        put_u32(worst);
+        end_line();
+    }
+}
+#endif
+
 int main(void)
 {
     SYST_RVR = 0xFFFFFFu;
@@ -295,6 +398,10 @@ int main(void)
     functions();
 #ifdef CONTROL
     closed_loop();
+#endif
+#ifdef CONTROL32
+    closed_loop32();
+    law_costs();
 #endif
     put("done");
     end_line();
