@@ -3,7 +3,8 @@
 //! manifest's parent folder), optional `gravity`, and optional `precision` (a list of `"f64"`
 //! and `"f32"`, default `["f64"]`; f32 is written as `<name>_f32.{h,c,rs}`), and optional
 //! `controller` (a controller spec relative to the workspace root: the f64 variant then also gets
-//! `<name>_control.{h,c,rs}`).
+//! `<name>_control.{h,c,rs}`), and optional `controller_precision` (the variants that get the
+//! controller, default `["f64"]`; `["f64", "f32"]` also writes `<name>_f32_control.{h,c,rs}`).
 
 use armgen::back::names;
 use armgen::back::Precision;
@@ -30,6 +31,8 @@ struct Entry {
     #[serde(default = "default_precision")]
     precision: Vec<EntryPrecision>,
     controller: Option<String>,
+    #[serde(default = "default_precision")]
+    controller_precision: Vec<EntryPrecision>,
 }
 
 /// A `precision` list item of a manifest entry.
@@ -79,7 +82,7 @@ pub fn generate(manifest: &Path) -> Result<Bundle> {
             let mut config = config.clone();
             config.name(&name).precision(if p == EntryPrecision::F32 { Precision::F32 } else { Precision::F64 });
             let control = match (p, &e.controller) {
-                (EntryPrecision::F64, Some(spec)) => {
+                (p, Some(spec)) if e.controller_precision.contains(&p) => {
                     config.controller(root.join(spec));
                     true
                 }

@@ -13,14 +13,31 @@
 //!     -icount shift=7 -kernel target/thumbv7em-none-eabihf/release/armgen-firmware
 //! ```
 //!
+//! With the feature `f32-controller` the controller is the same HOFA law generated in single
+//! precision (`armgen_generated::sagittarius_f32_control`, from `--precision f32`: about 25×
+//! fewer instructions per step on the M4F, whose FPU has no double): measurements, torque and
+//! estimate are then f32, the reference is computed in f64 and rounded. That module exists once
+//! `generated/bundled.toml` gives sagittarius `controller_precision = ["f64", "f32"]`.
+//!
 //! On the host it runs the same loop as an ordinary program (`cargo run -p armgen-firmware`).
 //! Nothing here allocates; the loop's state is a few arrays on the stack.
 #![cfg_attr(target_os = "none", no_std)]
 #![cfg_attr(target_os = "none", no_main)]
 #![warn(missing_docs)]
 
-use armgen_generated::{sagittarius_control::hofa::Hofa, sagittarius_f32};
+#[cfg(not(feature = "f32-controller"))]
+use armgen_generated::sagittarius_control::hofa::Hofa;
+#[cfg(feature = "f32-controller")]
+use armgen_generated::sagittarius_f32_control::hofa::Hofa;
+use armgen_generated::sagittarius_f32;
 use armgen_runtime::control::Controller;
+
+/// The controller's scalar.
+#[cfg(not(feature = "f32-controller"))]
+type Real = f64;
+/// The controller's scalar.
+#[cfg(feature = "f32-controller")]
+type Real = f32;
 
 /// Joints.
 const N: usize = sagittarius_f32::DOF;
@@ -68,8 +85,10 @@ fn reference(t: f64) -> ([f64; N], [f64; N], [f64; N]) {
 }
 
 /// Runs the loop; `clock` reads a down-counting tick counter (SysTick on the MCU).
+// (The casts to and from `Real` are no-ops in one of the two precisions.)
+#[allow(clippy::unnecessary_cast)]
 pub fn run(clock: &mut dyn FnMut() -> u32) -> Summary {
-    let dt = <Hofa as Controller<N>>::DT;
+    let dt = <Hofa as Controller<N, Real>>::DT;
     let mut state = Hofa::init();
     let mut q = QA.map(|x| x + Q0_OFFSET);
     let mut qd = [0.0f32; N];
@@ -77,8 +96,9 @@ pub fn run(clock: &mut dyn FnMut() -> u32) -> Summary {
     for k in 0..STEPS {
         let t = k as f64 * dt;
         let (r, rd, rdd) = reference(t);
-        let (qm, qdm) = (q.map(f64::from), qd.map(f64::from));
-        let mut tau = [0.0; N];
+        let (qm, qdm) = (q.map(Real::from), qd.map(Real::from));
+        let (r, rd, rdd) = (r.map(|x| x as Real), rd.map(|x| x as Real), rdd.map(|x| x as Real));
+        let mut tau: [Real; N] = [0.0; N];
         let t0 = clock();
         let status = Hofa::step(&mut state, &qm, &qdm, &r, &rd, &rdd, &mut tau);
         let t1 = clock();
@@ -108,7 +128,7 @@ pub fn run(clock: &mut dyn FnMut() -> u32) -> Summary {
     }
     let d_hat = Hofa::disturbance_estimate(&state);
     for i in 0..N {
-        summary.observer = summary.observer.max((d_hat[i] - DIST[i] as f64).abs());
+        summary.observer = summary.observer.max((f64::from(d_hat[i]) - f64::from(DIST[i])).abs());
     }
     summary
 }
