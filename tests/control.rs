@@ -1654,3 +1654,268 @@ fn computed_torque_gain_ramps() {
             .arg(dir.join("ct.o")),
     );
 }
+
+/// Runs `harness` (compiled from [`MOMENTUM_HARNESS`]) on a samples file; returns r per sample.
+fn momentum_c_run(exe: &std::path::Path, samples: &std::path::Path) -> Vec<Vec<f64>> {
+    run_cmd(std::process::Command::new(exe).arg(samples))
+        .lines()
+        .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+        .collect()
+}
+
+/// The generated Rust `<name>_control::momentum_observer` of `config`, compiled with rustc
+/// against the runtime, stepped over the samples file of [`MOMENTUM_HARNESS`]; returns r.
+fn momentum_rust_run(
+    config: &armgen::Config,
+    name: &str,
+    real: &str,
+    dir: &std::path::Path,
+    samples: &std::path::Path,
+) -> Vec<Vec<f64>> {
+    let mut config = config.clone();
+    config.langs(&[armgen::Lang::Rust]);
+    config.generate().unwrap().write(dir).unwrap();
+    let ty = if real == "float" { "f32" } else { "f64" };
+    let main = dir.join(format!("{name}_main.rs"));
+    std::fs::write(
+        &main,
+        format!(
+            "#![deny(warnings)]\n#![allow(dead_code)]\ninclude!({:?});\nfn main() {{\n    use {name}_control::momentum_observer as mo;\n    \
+             let text = std::fs::read_to_string(std::env::args().nth(1).unwrap()).unwrap();\n    let mut w = text.split_whitespace();\n    \
+             let steps: usize = w.next().unwrap().parse().unwrap();\n    let mut s = mo::init();\n    for _ in 0..steps {{\n        \
+             let x: [[{ty}; 6]; 3] = core::array::from_fn(|_| core::array::from_fn(|_| w.next().unwrap().parse::<f64>().unwrap() as {ty}));\n        \
+             let mut r = [0.0; 6];\n        assert!(mo::step(&mut s, &x[0], &x[1], &x[2], &mut r));\n        \
+             println!(\"{{}}\", r.iter().map(|v| format!(\"{{:e}}\", *v as f64)).collect::<Vec<_>>().join(\" \"));\n    }}\n}}\n",
+            dir.join(format!("{name}_control.rs"))
+        ),
+    )
+    .unwrap();
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap().to_path_buf();
+    let mut rlibs: Vec<std::path::PathBuf> = std::fs::read_dir(&deps)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            let n = p.file_name().unwrap().to_string_lossy();
+            n.starts_with("libarmgen_runtime-") && n.ends_with(".rlib")
+        })
+        .collect();
+    rlibs.sort_by_key(|p| std::fs::metadata(p).and_then(|m| m.modified()).ok());
+    let rlib = rlibs.pop().expect("the runtime rlib is built with this test");
+    let bin = dir.join(format!("{name}_rust"));
+    run_cmd(
+        std::process::Command::new("rustc")
+            .args(["--edition", "2021", "-O"])
+            .arg("-L")
+            .arg(format!("dependency={}", deps.display()))
+            .arg("--extern")
+            .arg(format!("armgen_runtime={}", rlib.display()))
+            .arg("-o")
+            .arg(&bin)
+            .arg(&main),
+    );
+    run_cmd(std::process::Command::new(&bin).arg(samples))
+        .lines()
+        .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+        .collect()
+}
+
+/// Steps `<NAME>_momentum_observer` (`-DNAME=…`, `-DREAL=double|float`) over a samples file: the
+/// sample count, then per sample q, q̇ and the torque applied over the last sample (6 each,
+/// decimal, read as double and rounded to REAL); prints r per sample (`%.17g`).
+const MOMENTUM_HARNESS: &str = r#"
+#include <stdio.h>
+#define CAT_(a, b) a##b
+#define CAT(a, b) CAT_(a, b)
+#define FN(f) CAT(NAME, CAT(_momentum_observer_, f))
+int main(int argc, char **argv)
+{
+    CAT(NAME, _momentum_observer_state) s;
+    FILE *f;
+    int steps, k, i;
+    if (argc != 2 || !(f = fopen(argv[1], "r")) || fscanf(f, "%d", &steps) != 1) {
+        return 2;
+    }
+    FN(init)(&s);
+    for (k = 0; k < steps; ++k) {
+        REAL x[18], r[6];
+        for (i = 0; i < 18; ++i) {
+            double v;
+            if (fscanf(f, "%lf", &v) != 1) {
+                return 2;
+            }
+            x[i] = (REAL)v;
+        }
+        if (!FN(step)(&s, x, x + 6, x + 12, r)) {
+            return 3;
+        }
+        for (i = 0; i < 6; ++i) {
+            printf(i ? " %.17g" : "%.17g", (double)r[i]);
+        }
+        printf("\n");
+    }
+    return 0;
+}
+"#;
+
+/// The momentum observer printed in C, f64 and f32, on the seed arm **with a drive train**
+/// (armature, viscous and Coulomb friction from a drive file), compiled with gcc and clang under
+/// the strict flags (f32: plus `-Wfloat-conversion`). The plant (the numeric reference with the
+/// same drive train, RK4, zero-order hold) follows the seed reference under PD + gravity +
+/// friction compensation; from t = 0.5 s a contact pushes on joint 2 with 5 N m. Fed only the
+/// measured q, q̇ and the applied torque, the C observer (K_o = 50 1/s):
+/// * f64: equals the interpreted kernel (`armgen::control::momentum::Observer`) to 1e-9;
+/// * f64 and f32: follows the first-order lag r_2 = 5 (1 − e^{−K_o (t − 0.5)}) within 3 % of the
+///   contact torque, the other joints stay below 2 % of it, no estimate crosses the 1 N m
+///   threshold between 0.2 s and the contact, and the threshold detector fires within the
+///   documented ln(τ_c / (τ_c − h)) / K_o + 2 dt of the contact (`control::momentum`).
+#[test]
+fn momentum_observer_in_c_estimates_a_contact() {
+    use nalgebra::DVector;
+    const K_O: f64 = 50.0;
+    const DT: f64 = 1e-3;
+    const STEPS: usize = 1000;
+    const T_CONTACT: f64 = 0.5;
+    const TAU_C: f64 = 5.0;
+    const THRESHOLD: f64 = 1.0;
+    const JOINT: usize = 1;
+    let dir = tempdir().join("momentum_c");
+    std::fs::create_dir_all(&dir).unwrap();
+    let robot_file = root().join("urdf/sagittarius.toml");
+    let joints = armgen::Config::new(&robot_file).load().unwrap().model.joint_names();
+    let drive = dir.join("arm.drive.toml");
+    let mut text = String::new();
+    for j in &joints {
+        text += &format!("[joint.{j}]\narmature = 0.005\nviscous = 0.1\ncoulomb = 0.2\nvelocity_scale = 0.05\n");
+    }
+    std::fs::write(&drive, text).unwrap();
+    let spec = dir.join("mo.control.toml");
+    std::fs::write(&spec, format!("dt = {DT}\ntorque_limits = false\n[momentum_observer]\ngain = {K_O}\n")).unwrap();
+    let config = |name: &str, p: armgen::back::Precision| {
+        let mut c = armgen::Config::new(&robot_file);
+        c.drive(&drive).controller(&spec).langs(&[armgen::Lang::C]).name(name).precision(p);
+        c
+    };
+    // The plant: the reference with the drive train.
+    let robot = config("mo", armgen::back::Precision::F64).load().unwrap();
+    let reference = armgen_runtime::reference::Model::new(&robot.desc.to_reference()).unwrap();
+    let v = |a: &[f64]| DVector::from_column_slice(a);
+    assert!(reference.friction_torque(&v(&[0.3; 6])).amax() > 0.1, "the drive train has friction");
+    let mut q = v(&seed_reference(0.0)[0]);
+    let mut qd = v(&seed_reference(0.0)[1]);
+    let mut applied = vec![0.0; 6];
+    let mut lines = vec![STEPS.to_string()];
+    let mut samples = Vec::new();
+    for k in 0..STEPS {
+        let t = k as f64 * DT;
+        samples.push((q.as_slice().to_vec(), qd.as_slice().to_vec(), applied.clone()));
+        let x: Vec<String> = q.iter().chain(qd.iter()).chain(&applied).map(|x| format!("{x:e}")).collect();
+        lines.push(x.join(" "));
+        let [r, rd, _] = seed_reference(t);
+        // (Gains low enough for the sampled loop of the light wrist joints.)
+        let tau = reference.gravity_torque(&q) + reference.friction_torque(&qd) + (v(&r) - &q) * 50.0
+            + (v(&rd) - &qd) * 2.0;
+        let ext = DVector::from_fn(6, |i, _| if i == JOINT && t >= T_CONTACT { TAU_C } else { 0.0 });
+        let u = &tau + &ext;
+        let h = DT / 4.0;
+        for _ in 0..4 {
+            let f = |q: &DVector<f64>, qd: &DVector<f64>| reference.forward_dynamics(q, qd, &u);
+            let (k1q, k1v) = (qd.clone(), f(&q, &qd));
+            let (k2q, k2v) = (&qd + &k1v * (h / 2.0), f(&(&q + &k1q * (h / 2.0)), &(&qd + &k1v * (h / 2.0))));
+            let (k3q, k3v) = (&qd + &k2v * (h / 2.0), f(&(&q + &k2q * (h / 2.0)), &(&qd + &k2v * (h / 2.0))));
+            let (k4q, k4v) = (&qd + &k3v * h, f(&(&q + &k3q * h), &(&qd + &k3v * h)));
+            q += (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * (h / 6.0);
+            qd += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (h / 6.0);
+        }
+        applied = tau.as_slice().to_vec();
+    }
+    let samples_file = dir.join("samples.txt");
+    std::fs::write(&samples_file, lines.join("\n") + "\n").unwrap();
+    let harness = dir.join("harness.c");
+    std::fs::write(&harness, MOMENTUM_HARNESS).unwrap();
+    // The interpreted kernel on the same samples.
+    let mut obs = armgen::control::momentum::Observer::new(&robot.model, &[K_O; 6], DT).unwrap();
+    let interp: Vec<Vec<f64>> = samples.iter().map(|(q, qd, tau)| obs.step(q, qd, tau).to_vec()).collect();
+    let bound = (TAU_C / (TAU_C - THRESHOLD)).ln() / K_O + 2.0 * DT;
+    for (p, name, real) in [(armgen::back::Precision::F64, "mo", "double"), (armgen::back::Precision::F32, "mo_f32", "float")] {
+        let out = config(name, p).generate().unwrap();
+        assert!(out.control.as_ref().is_some_and(|c| c.momentum.is_some()), "{name}: no momentum observer");
+        out.write(&dir).unwrap();
+        let src = format!("{name}_control.c");
+        for cc in ["gcc", "clang"] {
+            if !have(cc) {
+                assert!(cc != "gcc", "gcc is needed for this test");
+                continue;
+            }
+            run_cmd(
+                std::process::Command::new(cc)
+                    .current_dir(&dir)
+                    .args(STRICT)
+                    .args(["-Wfloat-conversion", "-O2", "-c", &src, "-o"])
+                    .arg(format!("{cc}_{name}.o")),
+            );
+        }
+        let exe = dir.join(format!("{name}_harness"));
+        run_cmd(
+            std::process::Command::new("gcc")
+                .current_dir(&dir)
+                .args(["-std=c99", "-O2", "-I."])
+                .arg(format!("-DNAME={name}"))
+                .arg(format!("-DREAL={real}"))
+                .args(["-include", &format!("{name}_control.h")])
+                .arg(&harness)
+                .arg(format!("gcc_{name}.o"))
+                .arg("-o")
+                .arg(&exe)
+                .arg("-lm"),
+        );
+        let r = momentum_c_run(&exe, &samples_file);
+        assert_eq!(r.len(), STEPS);
+        // The generated Rust of the same precision gives the same estimates.
+        let rust = momentum_rust_run(&config(name, p), name, real, &dir, &samples_file);
+        let c_vs_rust = r
+            .iter()
+            .zip(&rust)
+            .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs() / y.abs().max(1.0)))
+            .fold(0.0, armgen_runtime::compare::nan_max);
+        assert_eq!(rust.len(), STEPS);
+        // (Both print the same program; libm's tanh/tanhf and the runtime's may differ in an ulp.)
+        let tol = if real == "float" { 1e-5 } else { 1e-12 };
+        assert!(c_vs_rust < tol, "{name}: C and Rust momentum observers differ by {c_vs_rust:e}");
+        let vs_interp = r
+            .iter()
+            .zip(&interp)
+            .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs() / y.abs().max(1.0)))
+            .fold(0.0, armgen_runtime::compare::nan_max);
+        let (mut worst_lag, mut worst_other, mut fired) = (0.0f64, 0.0f64, None);
+        for (k, rk) in r.iter().enumerate() {
+            let t = k as f64 * DT;
+            if t > T_CONTACT {
+                let lag = TAU_C * (1.0 - (-K_O * (t - T_CONTACT)).exp());
+                worst_lag = armgen_runtime::compare::nan_max(worst_lag, (rk[JOINT] - lag).abs());
+                for (_, x) in rk.iter().enumerate().filter(|(i, _)| *i != JOINT) {
+                    worst_other = armgen_runtime::compare::nan_max(worst_other, x.abs());
+                }
+                if fired.is_none() && rk.iter().any(|x| x.abs() > THRESHOLD) {
+                    fired = Some(t - T_CONTACT);
+                }
+            } else if t > 0.2 {
+                assert!(rk.iter().all(|x| x.abs() < THRESHOLD), "{name}: false alarm at t = {t}: {rk:?}");
+            }
+        }
+        let fired = fired.expect("the detector must fire");
+        println!(
+            "momentum observer C {real} (drive train, K_o = {K_O}): vs interpreted kernel {vs_interp:.1e}, vs Rust {c_vs_rust:.0e}; contact {TAU_C} N m on \
+             joint 2: max |r_2 − lag| {worst_lag:.3e} N m, max |r_other| {worst_other:.3e} N m, detected after {:.1} ms \
+             (bound {:.1} ms)",
+            fired * 1e3,
+            bound * 1e3
+        );
+        if p == armgen::back::Precision::F64 {
+            assert!(vs_interp < 1e-9, "{name}: C vs interpreted kernel {vs_interp:e}");
+        }
+        assert!(worst_lag < 0.03 * TAU_C, "{name}: lag error {worst_lag}");
+        assert!(worst_other < 0.02 * TAU_C, "{name}: other joints {worst_other}");
+        assert!(fired <= bound, "{name}: detected after {fired} s, bound {bound} s");
+    }
+}

@@ -20,12 +20,23 @@
 //! r_k = (1 − K_o dt) r_{k−1} + K_o dt τ_ext for a constant τ_ext: stable for K_o dt < 2 and the
 //! documented lag for K_o dt ≪ 1 ([`check_gain`]).
 //!
-//! Friction: when the description has a drive train, its friction torque belongs with τ (the
-//! torque that reaches the joint); this kernel takes τ as given.
+//! **Drive train.** With armature I_a and friction τ_f(q̇) (a drive file, URDF `<dynamics>`, MJCF
+//! joint attributes), the plant is (M + I_a) q̈ + C q̇ + G + τ_f = τ + τ_ext: the kernel's momentum
+//! is p = (M + I_a) q̇ and it integrates τ − τ_f(q̇_k) instead of τ (I_a is constant, so Ṁ and
+//! Cᵀ q̇ are the rigid body's), so the friction is not reported as an external torque.
+//!
+//! **Detection time.** For a contact torque τ_c switched on at t_c, r follows
+//! τ_c (1 − e^{−K_o (t − t_c)}); a threshold h < |τ_c| on |r| is crossed after
+//! ln(τ_c / (τ_c − h)) / K_o, and a detector sampling r fires within that plus 2 dt (the sample
+//! that first measures the contact's effect, and the sample that sees r cross h). tests/control.rs
+//! (`momentum_observer_in_c_estimates_a_contact`) checks this for the C observer in f64 and f32,
+//! with a drive train.
 //!
 //! A spec's `[momentum_observer] gain = …` (1/s, a number or one per joint) adds the unit to the
-//! generated Rust (`<name>_control::momentum_observer::{State, init, step}`); [`Observer`] runs
-//! the same kernel through the interpreter. Not yet printed in C.
+//! generated controllers: C `<name>_momentum_observer_state`, `<name>_momentum_observer_init`,
+//! `<name>_momentum_observer_step`, Rust `<name>_control::momentum_observer::{State, init, step}`,
+//! in the precision of the output (`--precision f32` too); [`Observer`] runs the same kernel
+//! through the interpreter.
 
 use crate::derive::{friction, joint_trig, momentum, momentum_jacobian, rnea};
 use crate::error::{Error, Result};
@@ -97,8 +108,8 @@ pub fn kernel(model: &Model, gain: &[f64], dt: f64) -> Result<Function> {
     Ok(Function::build(
         &g,
         "kernel",
-        "One sample of the generalized-momentum observer: r = K_o (p − p_0 − ∫(τ + Cᵀ q̇ − G + r)), the \
-         estimated external joint torques.",
+        "One sample of the generalized-momentum observer: r = K_o (p − p_0 − ∫(τ − τ_f + Cᵀ q̇ − G + r)), \
+         the estimated external joint torques (τ_f: the drive train's friction, if any).",
         vec![
             (0, vec("q", "measured joint positions")),
             (1, vec("qd", "measured joint velocities")),

@@ -248,8 +248,18 @@ pub fn emit(unit: &ControlUnit) -> Result<Vec<(String, String)>> {
     ctx.insert("safe", &unit.safe.as_ref().map(|f| fn_ctx(f, &prefix, &upper, dof, precision)));
     let laws: Vec<LawCtx> = unit.laws.iter().map(|l| law_ctx(l, &unit.name, &prefix, &upper, dof, precision)).collect();
     ctx.insert("laws", &laws);
+    let momentum = unit.momentum.as_ref().map(|f| {
+        let mut c = fn_ctx(f, &prefix, &upper, dof, precision);
+        c.doc = crate::control::wrap(&comment_text(&c.doc), 96).join("\n * ");
+        c
+    });
+    ctx.insert("momentum", &momentum);
     let h = tera.render("control.h", &ctx).map_err(backend_err)?;
-    let functions = unit.safe.iter().chain(unit.laws.iter().flat_map(|l| std::iter::once(&l.kernel).chain(&l.split)));
+    let functions = unit
+        .safe
+        .iter()
+        .chain(unit.laws.iter().flat_map(|l| std::iter::once(&l.kernel).chain(&l.split)))
+        .chain(&unit.momentum);
     let uses_sincos = functions.into_iter().any(|f| f.body.iter().any(|s| matches!(s.op, Op::SinCos(_))));
     let sincos = if uses_sincos {
         let mut sc = tera::Context::new();

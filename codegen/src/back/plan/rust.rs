@@ -378,7 +378,7 @@ fn momentum_module(
             #[doc = " The observer's state."]
             #[derive(Clone, Copy, Debug, PartialEq)]
             pub struct State {
-                #[doc = " The integral of τ + Cᵀ q̇ − G + r since the first sample (N m s)."]
+                #[doc = " The integral of τ − τ_f + Cᵀ q̇ − G + r since the first sample (N m s)."]
                 pub integral: [#real; DOF],
                 #[doc = " The latest estimate r (N m)."]
                 pub r: [#real; DOF],
