@@ -4,11 +4,14 @@
 //! build scripts compile: [`check_c`] (the emitted C compiled and run against the reference),
 //! [`stats`] (code size against Featherstone's counts), [`bundle`] (the committed `generated/`
 //! crate), [`random`] (random robots for property tests and the scaling study) and, with the
-//! default feature `simulate`, [`simulate`] (closed-loop runs of the generated controllers).
+//! default feature `simulate`, [`simulate`] (closed-loop runs of the generated controllers); [`excite`]
+//! (excitation trajectories) and [`identify`] (parameter identification from logged data).
 #![warn(missing_docs)]
 
 pub mod bundle;
 pub mod check_c;
+pub mod excite;
+pub mod identify;
 pub mod random;
 #[cfg(feature = "simulate")]
 pub mod simulate;

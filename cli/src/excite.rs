@@ -1,0 +1,424 @@
+//! `armgen excite`: an excitation trajectory for parameter identification.
+//!
+//! Per joint j a finite Fourier series (Swevers et al., 1997) with fundamental ω = 2π f:
+//! `q_j(t) = q0_j + Σ_l [a_jl / (l ω) sin(l ω t) − b_jl / (l ω) cos(l ω t)]`, l = 1…H, so
+//! `q̇_j = Σ_l a_jl cos(l ω t) + b_jl sin(l ω t)`. The coefficients are projected so that
+//! `Σ_l a_jl = 0` and `Σ_l l b_jl = 0`: the trajectory starts (and, when the duration is a whole
+//! number of periods 1/f, ends) at rest, with zero velocity and acceleration.
+//!
+//! Limits are met by **projection**, not penalty: after the end conditions, each joint's
+//! oscillating part is scaled down (never up) until its speed stays within 95% of the robot file's
+//! velocity limit (`--max-velocity` where the file gives none), its acceleration within
+//! `--max-acceleration`, and its excursion within 95% of the joint's position range; then q0 is
+//! placed inside what is left of the range. Every candidate the optimiser tries is therefore
+//! feasible (checked on a grid of the duration at 1 ms or finer, plus the sample times), and the
+//! cost is the optimisation target only.
+//!
+//! Cost: log of the condition number of the base regressor Y_b stacked on a subsample of the
+//! trajectory (the columns of the reference regressor that the base parameters are based on,
+//! see [`crate::identify::robot::Robot::base_regressor`]), from the eigenvalues of Y_bᵀ Y_b.
+//! Optimiser: random starts (seeded), then a compass (pattern) search with step halving, for a
+//! fixed number of cost evaluations: deterministic for a seed, independent of the machine's
+//! speed.
+
+use crate::identify::robot::Robot;
+use armgen::error::Error;
+use nalgebra::{DMatrix, DVector};
+use rand::{Rng, SeedableRng};
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+/// The options of `armgen excite`.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Robot file.
+    pub robot: PathBuf,
+    /// Drive file (as `generate --drive`).
+    pub drive: Option<PathBuf>,
+    /// Output CSV.
+    pub out: PathBuf,
+    /// Duration (s).
+    pub duration: f64,
+    /// Harmonics per joint.
+    pub harmonics: usize,
+    /// Fundamental frequency (Hz).
+    pub base_frequency: f64,
+    /// Sample time of the CSV (s).
+    pub dt: f64,
+    /// Acceleration bound (rad/s² or m/s²), every joint.
+    pub max_acceleration: f64,
+    /// Velocity bound where the robot file gives none.
+    pub max_velocity: f64,
+    /// Seed of the random starts.
+    pub seed: u64,
+    /// Cost evaluations of the optimiser.
+    pub evaluations: usize,
+    /// Samples of the trajectory the regressor is stacked on.
+    pub points: usize,
+}
+
+/// A Fourier trajectory: per joint q0 and H pairs (a, b).
+#[derive(Clone, Debug)]
+pub struct Fourier {
+    /// ω = 2π f (rad/s).
+    pub omega: f64,
+    /// Per joint q0.
+    pub q0: Vec<f64>,
+    /// Per joint H values a_l.
+    pub a: Vec<Vec<f64>>,
+    /// Per joint H values b_l.
+    pub b: Vec<Vec<f64>>,
+}
+
+impl Fourier {
+    /// q, q̇, q̈ of joint j at time t.
+    pub fn joint(&self, j: usize, t: f64) -> (f64, f64, f64) {
+        let (mut q, mut qd, mut qdd) = (self.q0[j], 0.0, 0.0);
+        for l in 0..self.a[j].len() {
+            let w = self.omega * (l + 1) as f64;
+            let (s, c) = (w * t).sin_cos();
+            let (a, b) = (self.a[j][l], self.b[j][l]);
+            q += a / w * s - b / w * c;
+            qd += a * c + b * s;
+            qdd += -a * w * s + b * w * c;
+        }
+        (q, qd, qdd)
+    }
+
+    /// q, q̇, q̈ of every joint at time t.
+    pub fn state(&self, t: f64) -> [DVector<f64>; 3] {
+        let n = self.q0.len();
+        let mut out = [DVector::zeros(n), DVector::zeros(n), DVector::zeros(n)];
+        for j in 0..n {
+            let (q, qd, qdd) = self.joint(j, t);
+            out[0][j] = q;
+            out[1][j] = qd;
+            out[2][j] = qdd;
+        }
+        out
+    }
+}
+
+/// What [`run`] found.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    /// Condition number of the stacked base regressor at the (feasible) random start.
+    pub cond_start: f64,
+    /// After optimisation.
+    pub cond: f64,
+    /// Cost evaluations made.
+    pub evaluations: usize,
+    /// Wall time (s).
+    pub seconds: f64,
+    /// Rows written.
+    pub rows: usize,
+    /// The trajectory.
+    pub trajectory: Fourier,
+}
+
+fn option_error(option: &str, problem: String, fix: &str) -> anyhow::Error {
+    Error::Option { option: option.into(), problem, fix: fix.into() }.into()
+}
+
+fn check_options(o: &Options) -> anyhow::Result<()> {
+    let positive = |name: &str, v: f64, fix: &str| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(option_error(name, format!("{v} is not a positive number"), fix))
+        }
+    };
+    positive("--duration", o.duration, "give the duration in s, e.g. --duration 10")?;
+    positive("--base-frequency", o.base_frequency, "give the fundamental in Hz, e.g. --base-frequency 0.1")?;
+    positive("--dt", o.dt, "give the sample time in s, e.g. --dt 0.001")?;
+    positive("--max-acceleration", o.max_acceleration, "e.g. --max-acceleration 10")?;
+    positive("--max-velocity", o.max_velocity, "e.g. --max-velocity 2")?;
+    if o.harmonics == 0 || o.harmonics > 50 {
+        return Err(option_error("--harmonics", format!("{} is not in 1..=50", o.harmonics), "e.g. --harmonics 5"));
+    }
+    if o.duration / o.dt > 1e7 {
+        return Err(option_error(
+            "--dt",
+            format!("{} s at {} s gives more than 1e7 rows", o.duration, o.dt),
+            "use a larger --dt or a shorter --duration",
+        ));
+    }
+    if o.points < 2 {
+        return Err(option_error("--points", format!("{} is too few", o.points), "e.g. --points 80"));
+    }
+    Ok(())
+}
+
+/// The problem: robot, limits, sample times.
+struct Problem<'a> {
+    robot: &'a Robot,
+    omega: f64,
+    harmonics: usize,
+    /// Times where the limits are checked.
+    grid: Vec<f64>,
+    /// Times where the regressor is stacked.
+    points: Vec<f64>,
+    pos: Vec<Option<(f64, f64)>>,
+    vel: Vec<f64>,
+    acc: f64,
+}
+
+/// Margin kept inside the position range and the velocity limit.
+const MARGIN: f64 = 0.95;
+
+impl Problem<'_> {
+    fn width(&self) -> usize {
+        1 + 2 * self.harmonics
+    }
+
+    /// The feasible trajectory of the optimisation vector `x` (per joint: q0's placement, then
+    /// H values a, H values b).
+    fn decode(&self, x: &[f64]) -> Fourier {
+        let n = self.robot.dof();
+        let h = self.harmonics;
+        let w = self.width();
+        let mut f = Fourier { omega: self.omega, q0: vec![0.0; n], a: vec![vec![0.0; h]; n], b: vec![vec![0.0; h]; n] };
+        for j in 0..n {
+            let xs = &x[j * w..(j + 1) * w];
+            let mut a = xs[1..1 + h].to_vec();
+            let mut b = xs[1 + h..].to_vec();
+            // Rest at t = 0: Σ a_l = 0 and Σ l b_l = 0 (orthogonal projections).
+            let ma = a.iter().sum::<f64>() / h as f64;
+            a.iter_mut().for_each(|v| *v -= ma);
+            let l2: f64 = (1..=h).map(|l| (l * l) as f64).sum();
+            let mb = (1..=h).zip(&b).map(|(l, v)| l as f64 * v).sum::<f64>() / l2;
+            b.iter_mut().enumerate().for_each(|(l, v)| *v -= mb * (l + 1) as f64);
+            f.a[j] = a;
+            f.b[j] = b;
+            f.q0[j] = 0.0;
+            // Extremes of the oscillating part on the grid.
+            let (mut lo, mut hi, mut vmax, mut amax) = (f64::MAX, f64::MIN, 0.0f64, 0.0f64);
+            for &t in self.grid.iter().chain(&self.points) {
+                let (q, qd, qdd) = f.joint(j, t);
+                lo = lo.min(q);
+                hi = hi.max(q);
+                vmax = vmax.max(qd.abs());
+                amax = amax.max(qdd.abs());
+            }
+            let mut s = 1.0f64;
+            if vmax > 0.0 {
+                s = s.min(MARGIN * self.vel[j] / vmax);
+            }
+            if amax > 0.0 {
+                s = s.min(self.acc / amax);
+            }
+            if let Some((plo, phi)) = self.pos[j] {
+                let span = MARGIN * (phi - plo);
+                if hi - lo > 0.0 {
+                    s = s.min(span / (hi - lo));
+                }
+            }
+            f.a[j].iter_mut().chain(f.b[j].iter_mut()).for_each(|v| *v *= s);
+            let (lo, hi) = (lo * s, hi * s);
+            let place = 0.5 * (1.0 + xs[0].tanh()); // in (0, 1)
+            f.q0[j] = match self.pos[j] {
+                Some((plo, phi)) => {
+                    let mid = 0.5 * (plo + phi);
+                    let half = 0.5 * MARGIN * (phi - plo);
+                    // q0 + [lo, hi] within [mid - half, mid + half].
+                    let (q0min, q0max) = (mid - half - lo, mid + half - hi);
+                    if q0max > q0min {
+                        q0min + place * (q0max - q0min)
+                    } else {
+                        0.5 * (q0min + q0max)
+                    }
+                }
+                None => 0.0,
+            };
+        }
+        f
+    }
+
+    /// log cond(Y_b) stacked on the sample points.
+    fn cost(&self, f: &Fourier) -> f64 {
+        let nb = self.robot.params.base_count();
+        let mut gram = DMatrix::<f64>::zeros(nb, nb);
+        for &t in &self.points {
+            let [q, qd, qdd] = f.state(t);
+            let yb = self.robot.base_regressor(&q, &qd, &qdd);
+            gram += yb.transpose() * &yb;
+        }
+        let ev = gram.symmetric_eigenvalues();
+        let (mn, mx) = ev.iter().fold((f64::MAX, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+        if mn.is_nan() || mx.is_nan() || mn <= mx * 1e-28 {
+            return 14.0 * std::f64::consts::LN_10; // rank-deficient: cond ≥ 1e14
+        }
+        0.5 * (mx / mn).ln()
+    }
+}
+
+/// Condition number of the stacked base regressor of trajectory `f` on `points` samples evenly
+/// spread over `duration` (the cost `excite` minimises, as a number).
+pub fn condition_number(robot: &Robot, f: &Fourier, duration: f64, points: usize) -> f64 {
+    let p = Problem {
+        robot,
+        omega: f.omega,
+        harmonics: f.a.first().map_or(0, Vec::len),
+        grid: vec![],
+        points: (0..points).map(|i| duration * i as f64 / points as f64).collect(),
+        pos: vec![],
+        vel: vec![],
+        acc: 0.0,
+    };
+    p.cost(f).exp()
+}
+
+/// Optimises the trajectory of `o` on the loaded `robot` (no file written).
+pub fn optimise(robot: &Robot, o: &Options) -> anyhow::Result<Summary> {
+    check_options(o)?;
+    let t0 = std::time::Instant::now();
+    let n = robot.dof();
+    let step = o.dt.min(1e-3);
+    let steps = (o.duration / step).ceil() as usize;
+    let grid = (0..=steps).map(|i| (i as f64 * step).min(o.duration)).collect();
+    let points = (0..o.points).map(|i| o.duration * (i as f64 + 0.5) / o.points as f64).collect();
+    let vel = robot.velocity_limits().iter().map(|v| v.unwrap_or(o.max_velocity)).collect();
+    let p = Problem {
+        robot,
+        omega: 2.0 * std::f64::consts::PI * o.base_frequency,
+        harmonics: o.harmonics,
+        grid,
+        points,
+        pos: robot.position_limits(),
+        vel,
+        acc: o.max_acceleration,
+    };
+    // A coarser grid during the search (every 10 ms), the full one for the result.
+    let coarse = Problem { grid: p.grid.iter().step_by(((0.01 / step) as usize).max(1)).copied().collect(), ..p };
+    let dim = n * coarse.width();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(o.seed);
+    let mut evals = 0usize;
+    let eval = |x: &[f64], evals: &mut usize| {
+        *evals += 1;
+        coarse.cost(&coarse.decode(x))
+    };
+    let random = |rng: &mut rand_chacha::ChaCha8Rng| (0..dim).map(|_| rng.random_range(-1.0..1.0)).collect::<Vec<f64>>();
+    let start = random(&mut rng);
+    let cost_start = eval(&start, &mut evals);
+    let (mut best, mut best_cost) = (start, cost_start);
+    let starts = (o.evaluations / 10).clamp(1, 32);
+    for _ in 1..starts {
+        let x = random(&mut rng);
+        let c = eval(&x, &mut evals);
+        if c < best_cost {
+            (best, best_cost) = (x, c);
+        }
+    }
+    // Compass search: every coordinate ± step, step halved after a sweep without improvement.
+    let mut h = 0.5;
+    let mut order: Vec<usize> = (0..dim).collect();
+    'search: while evals < o.evaluations && h > 1e-4 {
+        let mut improved = false;
+        // A seeded shuffle of the coordinates per sweep.
+        for i in (1..order.len()).rev() {
+            order.swap(i, rng.random_range(0..=i));
+        }
+        for &k in &order {
+            for sign in [1.0, -1.0] {
+                if evals >= o.evaluations {
+                    break 'search;
+                }
+                let mut x = best.clone();
+                x[k] += sign * h;
+                let c = eval(&x, &mut evals);
+                if c < best_cost {
+                    (best, best_cost) = (x, c);
+                    improved = true;
+                    break;
+                }
+            }
+        }
+        if !improved {
+            h *= 0.5;
+        }
+        if o.evaluations >= 100 && evals % 100 < 2 * dim {
+            eprint!("\rexcite: {evals}/{} evaluations, cond {:.3}   ", o.evaluations, best_cost.exp());
+        }
+    }
+    eprintln!();
+    let full = Problem { grid: (0..=steps).map(|i| (i as f64 * step).min(o.duration)).collect(), ..coarse };
+    let start_traj = full.decode(&random(&mut rand_chacha::ChaCha8Rng::seed_from_u64(o.seed)));
+    let traj = full.decode(&best);
+    let cond_start = full.cost(&start_traj).exp();
+    let cond = full.cost(&traj).exp();
+    let rows = (o.duration / o.dt + 1e-9).floor() as usize + 1;
+    Ok(Summary { cond_start, cond, evaluations: evals, seconds: t0.elapsed().as_secs_f64(), rows, trajectory: traj })
+}
+
+/// The CSV of a trajectory: `t, q_<joint>…, qd_<joint>…, qdd_<joint>…`, one row per dt.
+pub fn csv(joints: &[String], f: &Fourier, duration: f64, dt: f64) -> String {
+    let mut out = String::from("t");
+    for p in ["q", "qd", "qdd"] {
+        for j in joints {
+            let _ = write!(out, ",{p}_{j}");
+        }
+    }
+    out.push('\n');
+    let rows = (duration / dt + 1e-9).floor() as usize + 1;
+    for i in 0..rows {
+        let t = i as f64 * dt;
+        let s = f.state(t);
+        let _ = write!(out, "{t}");
+        for v in &s {
+            for x in v.iter() {
+                let _ = write!(out, ",{x}");
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// `armgen excite`: optimise, write the CSV, print the condition numbers.
+pub fn run(o: &Options) -> anyhow::Result<Summary> {
+    let robot = Robot::load(&o.robot, o.drive.as_deref())?;
+    check_options(o)?;
+    for name in robot.joints() {
+        if name.contains(',') || name.contains('"') || name.contains('\n') {
+            anyhow::bail!(
+                "{}: joint \"{}\" has a character (comma, quote or line break) that a CSV header cannot hold; rename the joint",
+                o.robot.display(),
+                name.escape_debug()
+            );
+        }
+    }
+    eprintln!(
+        "excite: {} ({} DOF, {} base parameters), {} harmonics at {} Hz, {} s",
+        o.robot.display(),
+        robot.dof(),
+        robot.params.base_count(),
+        o.harmonics,
+        o.base_frequency,
+        o.duration
+    );
+    let s = optimise(&robot, o)?;
+    let text = csv(&robot.joints(), &s.trajectory, o.duration, o.dt);
+    write_file(&o.out, &text)?;
+    println!(
+        "excite: condition number {:.4e} (unoptimised start {:.4e}) after {} evaluations in {:.1} s; wrote {} rows to {}",
+        s.cond,
+        s.cond_start,
+        s.evaluations,
+        s.seconds,
+        s.rows,
+        o.out.display()
+    );
+    Ok(s)
+}
+
+/// Writes `text` to `path` through a temporary file in the same folder (no half-written file).
+pub fn write_file(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the folder", dir.display()))?;
+    let mut tmp =
+        tempfile::NamedTempFile::new_in(dir).with_context(|| format!("{}: cannot write here", dir.display()))?;
+    std::io::Write::write_all(&mut tmp, text.as_bytes()).with_context(|| format!("{}: write failed", path.display()))?;
+    tmp.persist(path).map_err(|e| anyhow::anyhow!("{}: cannot write the file: {}", path.display(), e.error))?;
+    Ok(())
+}

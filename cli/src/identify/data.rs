@@ -1,0 +1,305 @@
+//! The measurement CSV of `armgen identify` and the zero-phase differentiation of q.
+//!
+//! Format: a header row, then one sample per row, comma-separated; lines that are empty or start
+//! with `#` are skipped. Columns by name: `t` (s), and for every moving joint of the robot
+//! `q_<joint>` and `tau_<joint>` (units of the robot file: rad or m, N m or N), optionally
+//! `qd_<joint>` and `qdd_<joint>`; other columns are ignored (and listed). Time must increase
+//! strictly.
+//!
+//! **NaN policy: refuse.** A field that is empty, `nan` or infinite is an error naming the first
+//! such row and column and the number of rows that have one; the fix is to drop or interpolate
+//! them (skipping would make the differentiation below mix samples across the gap).
+//!
+//! **Missing velocities or accelerations** are computed from q: q is low-pass filtered with a
+//! 2nd-order Butterworth filter at `--cutoff` Hz run forward and then backward (zero phase: no
+//! lag, 4th-order magnitude response; the ends are started in the steady state of the first and
+//! last sample), then differentiated by central differences (one-sided at the ends): q̇ from the
+//! filtered q, q̈ from that q̇. Then τ is filtered with the same filter too, so that torques and
+//! the regressor built from the filtered signals see the same filter. Filtering needs a uniform
+//! time step (within 5%). Given columns are used as they are and nothing is filtered when every
+//! joint has both `qd_` and `qdd_`.
+
+use armgen::error::{Error, Location};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// Samples read from the CSV (per joint in the robot's joint order).
+#[derive(Clone, Debug)]
+pub struct Data {
+    /// Times (s).
+    pub t: Vec<f64>,
+    /// Per sample q.
+    pub q: Vec<Vec<f64>>,
+    /// Per sample q̇.
+    pub qd: Vec<Vec<f64>>,
+    /// Per sample q̈.
+    pub qdd: Vec<Vec<f64>>,
+    /// Per sample τ.
+    pub tau: Vec<Vec<f64>>,
+    /// What was computed and filtered, for the report.
+    pub notes: Vec<String>,
+}
+
+fn err(path: &Path, line: Option<usize>, element: impl Into<String>, problem: impl Into<String>, fix: impl Into<String>) -> anyhow::Error {
+    Error::robot(path, element, problem, fix).at(line.map(|l| Location { line: l as u32, column: 1 })).into()
+}
+
+/// Parses the CSV text of `path` for the joints `joints`; `min_samples` is the fewest rows the fit
+/// needs; `cutoff` the filter's cut-off (Hz) where derivatives are computed.
+pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cutoff: f64) -> anyhow::Result<Data> {
+    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim_end_matches('\r'))).filter(|(_, l)| {
+        let t = l.trim();
+        !t.is_empty() && !t.starts_with('#')
+    });
+    let Some((hline, header)) = lines.next() else {
+        return Err(err(path, None, "header", "the file has no header row", "start with a row such as t,q_joint1,tau_joint1,…"));
+    };
+    let names: Vec<String> = header.split(',').map(|s| s.trim().trim_matches('"').to_string()).collect();
+    let mut col: HashMap<&str, usize> = HashMap::new();
+    for (i, n) in names.iter().enumerate() {
+        if col.insert(n.as_str(), i).is_some() {
+            return Err(err(path, Some(hline), format!("column \"{n}\""), "the column appears twice in the header", "keep one"));
+        }
+    }
+    let mut missing = Vec::new();
+    if !col.contains_key("t") {
+        missing.push("t".to_string());
+    }
+    for j in joints {
+        for p in ["q", "tau"] {
+            let c = format!("{p}_{j}");
+            if !col.contains_key(c.as_str()) {
+                missing.push(c);
+            }
+        }
+    }
+    if !missing.is_empty() {
+        return Err(err(
+            path,
+            Some(hline),
+            "header",
+            format!("missing column(s) {}", missing.join(", ")),
+            format!(
+                "the robot's moving joints are {}; give t and, per joint, q_<joint> and tau_<joint> (qd_<joint>, qdd_<joint> optional)",
+                joints.join(", ")
+            ),
+        ));
+    }
+    let idx = |p: &str, j: &str| col.get(format!("{p}_{j}").as_str()).copied();
+    let qd_cols: Vec<Option<usize>> = joints.iter().map(|j| idx("qd", j)).collect();
+    let qdd_cols: Vec<Option<usize>> = joints.iter().map(|j| idx("qdd", j)).collect();
+    let mut known: Vec<usize> = vec![col["t"]];
+    for j in joints {
+        for p in ["q", "tau", "qd", "qdd"] {
+            known.extend(idx(p, j));
+        }
+    }
+    let ignored: Vec<&str> = names.iter().enumerate().filter(|(i, _)| !known.contains(i)).map(|(_, n)| n.as_str()).collect();
+    let mut notes = Vec::new();
+    if !ignored.is_empty() {
+        notes.push(format!("ignored columns: {}", ignored.join(", ")));
+    }
+    // Rows.
+    let n = joints.len();
+    let mut rows: Vec<(usize, Vec<f64>)> = Vec::new();
+    let mut bad: Option<(usize, String)> = None;
+    let mut bad_rows = 0usize;
+    for (line, l) in lines {
+        let fields: Vec<&str> = l.split(',').collect();
+        if fields.len() != names.len() {
+            return Err(err(
+                path,
+                Some(line),
+                format!("row {line}"),
+                format!("{} fields, the header has {}", fields.len(), names.len()),
+                "give every row one value per header column",
+            ));
+        }
+        let mut vals = Vec::with_capacity(fields.len());
+        let mut row_bad = false;
+        for (c, f) in fields.iter().enumerate() {
+            let f = f.trim();
+            let v = if f.is_empty() {
+                f64::NAN
+            } else {
+                f.parse::<f64>().map_err(|_| {
+                    err(path, Some(line), format!("row {line}, column \"{}\"", names[c]), format!("\"{f}\" is not a number"), "write a decimal number")
+                })?
+            };
+            if !v.is_finite() && known.contains(&c) {
+                row_bad = true;
+                if bad.is_none() {
+                    bad = Some((line, names[c].clone()));
+                }
+            }
+            vals.push(v);
+        }
+        if row_bad {
+            bad_rows += 1;
+        }
+        rows.push((line, vals));
+    }
+    if let Some((line, c)) = bad {
+        return Err(err(
+            path,
+            Some(line),
+            format!("row {line}, column \"{c}\""),
+            format!("empty, NaN or infinite value ({bad_rows} row(s) of {} have one; such rows are refused, not skipped)", rows.len()),
+            "drop or interpolate those rows before identifying",
+        ));
+    }
+    if rows.len() < min_samples {
+        return Err(err(
+            path,
+            None,
+            "samples",
+            format!("{} samples, too few for the fit (at least {min_samples} are needed for its parameters)", rows.len()),
+            "log a longer excitation (armgen excite) or sample faster",
+        ));
+    }
+    let tc = col["t"];
+    for w in rows.windows(2) {
+        if !(w[1].1[tc] > w[0].1[tc]) {
+            return Err(err(
+                path,
+                Some(w[1].0),
+                format!("row {}, column \"t\"", w[1].0),
+                format!("time {} does not increase (previous row: {})", w[1].1[tc], w[0].1[tc]),
+                "sort the samples by time and remove duplicates",
+            ));
+        }
+    }
+    let t: Vec<f64> = rows.iter().map(|r| r.1[tc]).collect();
+    let get = |c: usize| rows.iter().map(|r| r.1[c]).collect::<Vec<f64>>();
+    let mut q: Vec<Vec<f64>> = (0..n).map(|j| get(col[format!("q_{}", joints[j]).as_str()])).collect();
+    let mut tau: Vec<Vec<f64>> = (0..n).map(|j| get(col[format!("tau_{}", joints[j]).as_str()])).collect();
+    let given = qd_cols.iter().chain(&qdd_cols).all(Option::is_some);
+    let (qd, qdd): (Vec<Vec<f64>>, Vec<Vec<f64>>) = if given {
+        ((0..n).map(|j| get(qd_cols[j].unwrap_or(0))).collect(), (0..n).map(|j| get(qdd_cols[j].unwrap_or(0))).collect())
+    } else {
+        let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+        if let Some(w) = t.windows(2).position(|w| ((w[1] - w[0]) - dt).abs() > 0.05 * dt) {
+            return Err(err(
+                path,
+                Some(rows[w + 1].0),
+                format!("row {}, column \"t\"", rows[w + 1].0),
+                format!(
+                    "time step {} s differs from the mean {dt} s by more than 5%; computing the missing velocities or accelerations needs a uniform step",
+                    t[w + 1] - t[w]
+                ),
+                "resample the log to a uniform time step, or give qd_ and qdd_ columns for every joint",
+            ));
+        }
+        let nyquist = 0.5 / dt;
+        if !(cutoff > 0.0 && cutoff < 0.9 * nyquist) {
+            return Err(Error::Option {
+                option: "--cutoff".into(),
+                problem: format!("{cutoff} Hz is not between 0 and 90% of the Nyquist frequency ({nyquist} Hz)"),
+                fix: "choose a cut-off a few times the highest frequency of the motion".into(),
+            }
+            .into());
+        }
+        let lp = Butterworth::new(cutoff * dt);
+        let mut qd = Vec::new();
+        let mut qdd = Vec::new();
+        for j in 0..n {
+            q[j] = lp.filtfilt(&q[j]);
+            let v = match qd_cols[j] {
+                Some(c) => get(c),
+                None => diff(&q[j], dt),
+            };
+            let a = match qdd_cols[j] {
+                Some(c) => get(c),
+                None => diff(&v, dt),
+            };
+            qd.push(v);
+            qdd.push(a);
+            tau[j] = lp.filtfilt(&tau[j]);
+        }
+        notes.push(format!(
+            "velocities/accelerations not given for every joint: q and tau low-pass filtered (2nd-order Butterworth at {cutoff} Hz, forward-backward), missing ones by central differences"
+        ));
+        (qd, qdd)
+    };
+    let tr = |v: &Vec<Vec<f64>>| (0..t.len()).map(|i| (0..n).map(|j| v[j][i]).collect()).collect::<Vec<Vec<f64>>>();
+    Ok(Data { q: tr(&q), qd: tr(&qd), qdd: tr(&qdd), tau: tr(&tau), t, notes })
+}
+
+/// Central differences (one-sided at the ends) of uniformly sampled `x`.
+pub fn diff(x: &[f64], dt: f64) -> Vec<f64> {
+    let n = x.len();
+    (0..n)
+        .map(|i| match i {
+            0 => (x[1] - x[0]) / dt,
+            i if i == n - 1 => (x[n - 1] - x[n - 2]) / dt,
+            i => (x[i + 1] - x[i - 1]) / (2.0 * dt),
+        })
+        .collect()
+}
+
+/// A 2nd-order Butterworth low-pass biquad (bilinear transform, pre-warped).
+#[derive(Clone, Copy, Debug)]
+pub struct Butterworth {
+    b: [f64; 3],
+    a: [f64; 2],
+}
+
+impl Butterworth {
+    /// The filter of cut-off `fc_over_fs` = cut-off / sample rate (0 < · < 0.5).
+    pub fn new(fc_over_fs: f64) -> Self {
+        let k = (std::f64::consts::PI * fc_over_fs).tan();
+        let s2 = std::f64::consts::SQRT_2;
+        let norm = 1.0 / (1.0 + s2 * k + k * k);
+        let b0 = k * k * norm;
+        Butterworth { b: [b0, 2.0 * b0, b0], a: [2.0 * (k * k - 1.0) * norm, (1.0 - s2 * k + k * k) * norm] }
+    }
+
+    /// One pass (direct form II transposed), started in the steady state of `x[0]`.
+    pub fn pass(&self, x: &[f64]) -> Vec<f64> {
+        let [b0, b1, b2] = self.b;
+        let [a1, a2] = self.a;
+        let x0 = x.first().copied().unwrap_or(0.0);
+        let mut z2 = (b2 - a2) * x0;
+        let mut z1 = (b1 - a1) * x0 + z2;
+        x.iter()
+            .map(|&v| {
+                let y = b0 * v + z1;
+                z1 = b1 * v - a1 * y + z2;
+                z2 = b2 * v - a2 * y;
+                y
+            })
+            .collect()
+    }
+
+    /// Forward then backward: zero phase.
+    pub fn filtfilt(&self, x: &[f64]) -> Vec<f64> {
+        let mut y = self.pass(x);
+        y.reverse();
+        let mut y = self.pass(&y);
+        y.reverse();
+        y
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn butterworth_passes_dc_and_slow_sines_without_lag_and_damps_fast_ones() {
+        let dt = 1e-3;
+        let lp = Butterworth::new(5.0 * dt);
+        let n = 4000;
+        let slow: Vec<f64> = (0..n).map(|i| (2.0 * std::f64::consts::PI * 0.5 * i as f64 * dt).sin()).collect();
+        let fast: Vec<f64> = (0..n).map(|i| (2.0 * std::f64::consts::PI * 100.0 * i as f64 * dt).sin()).collect();
+        let ys = lp.filtfilt(&slow);
+        let yf = lp.filtfilt(&fast);
+        // Interior (away from the ends): the slow sine is kept in phase, the fast one is gone.
+        let worst_slow = (500..3500).map(|i| (ys[i] - slow[i]).abs()).fold(0.0, f64::max);
+        let worst_fast = (500..3500).map(|i| yf[i].abs()).fold(0.0, f64::max);
+        assert!(worst_slow < 2e-3, "slow sine changed by {worst_slow}");
+        assert!(worst_fast < 1e-3, "fast sine kept {worst_fast}");
+        let dc = lp.filtfilt(&[2.5; 100]);
+        assert!(dc.iter().all(|v| (v - 2.5).abs() < 1e-12));
+    }
+}

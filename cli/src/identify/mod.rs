@@ -1,0 +1,346 @@
+//! `armgen identify`: fit the dynamic parameters of a robot to logged motion and torque.
+//!
+//! Pipeline: the robot file (the nominal model and the regrouping K of its base parameters,
+//! [`robot`]) → the measurement CSV ([`data`]: columns by joint name, missing derivatives by a
+//! zero-phase filter) → the base regressor per sample → two-step weighted least squares and a
+//! physically consistent standard set ([`fit`]) → files ([`write`] and the report below):
+//! `identified.toml`, the robot file with the consistent inertials written back
+//! (`<stem>.identified.urdf`, or `<stem>.identified.toml` for a DH table), the drive file
+//! `<stem>.identified.drive.toml` beside it (found by default when that robot file is loaded), and
+//! `report.md` with `torque.png`. The written robot file is loaded again and its base parameters
+//! compared with the consistent set before the command succeeds.
+
+pub mod data;
+pub mod fit;
+#[cfg(feature = "simulate")]
+mod plot;
+pub mod robot;
+pub mod write;
+
+use crate::excite::write_file;
+use nalgebra::{DMatrix, DVector};
+use robot::Robot;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The options of `armgen identify`.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Nominal robot file.
+    pub robot: PathBuf,
+    /// Drive file of the nominal robot.
+    pub drive: Option<PathBuf>,
+    /// Measurement CSV.
+    pub data: PathBuf,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Filter cut-off (Hz) for computed derivatives.
+    pub cutoff: f64,
+    /// Levenberg–Marquardt iterations of the consistent fit.
+    pub iterations: usize,
+}
+
+/// The numbers of a finished identification.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    /// Samples used.
+    pub samples: usize,
+    /// Base parameters.
+    pub nbase: usize,
+    /// θ̂ of the weighted least squares.
+    pub theta: Vec<f64>,
+    /// Its standard errors.
+    pub std_error: Vec<f64>,
+    /// θ of the consistent standard set (K π_c).
+    pub theta_consistent: Vec<f64>,
+    /// The consistent standard parameters π_c.
+    pub pi: Vec<f64>,
+    /// Relative RMS torque residual of θ̂ (all joints).
+    pub residual: f64,
+    /// The same of the consistent set.
+    pub residual_consistent: f64,
+    /// The same of the nominal model.
+    pub residual_nominal: f64,
+    /// Condition number of the stacked base regressor.
+    pub cond: f64,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+fn rms(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
+    if n == 0 {
+        0.0
+    } else {
+        (s / n as f64).sqrt()
+    }
+}
+
+/// Runs `armgen identify`.
+pub fn run(o: &Options) -> anyhow::Result<Summary> {
+    let t0 = std::time::Instant::now();
+    let robot = Robot::load(&o.robot, o.drive.as_deref())?;
+    let joints = robot.joints();
+    let n = robot.dof();
+    let nb = robot.params.base_count();
+    let np = robot.params.count();
+    let stem = o.robot.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "robot".into());
+    eprintln!("identify: {} ({n} DOF, {nb} base parameters of {np})", o.robot.display());
+    let text = robot::read(&o.data)?;
+    let min_samples = (2 * nb).div_ceil(n).max(3);
+    let d = data::parse(&o.data, &text, &joints, min_samples, o.cutoff)?;
+    let ns = d.t.len();
+    for note in &d.notes {
+        eprintln!("identify: {note}");
+    }
+    eprintln!("identify: {ns} samples from {}; building the base regressor", o.data.display());
+    let mut yb = Vec::with_capacity(ns);
+    for i in 0..ns {
+        let q = DVector::from_column_slice(&d.q[i]);
+        let qd = DVector::from_column_slice(&d.qd[i]);
+        let qdd = DVector::from_column_slice(&d.qdd[i]);
+        yb.push(robot.base_regressor(&q, &qd, &qdd));
+        if ns >= 1000 && (i + 1) % (ns / 4) == 0 {
+            eprintln!("identify:   {}/{ns} samples", i + 1);
+        }
+    }
+    let base_names = robot.params.describe();
+    let based_on: Vec<String> = robot.params.base.iter().map(|&j| robot.params.names[j].clone()).collect();
+    let w = fit::wls(&yb, &d.tau, &based_on).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: the data do not excite every base parameter (condition number {:.1e}); least excited: {}\n  fix: log a richer motion, e.g. along a trajectory from `armgen excite {}`",
+            o.data.display(),
+            e.cond,
+            e.names.join(", "),
+            o.robot.display()
+        )
+    })?;
+    eprintln!("identify: weighted least squares done (condition number {:.3e}); consistent fit", w.cond);
+    // Consistent standard parameters.
+    let k = DMatrix::from_row_slice(nb, np, &robot.params.map);
+    let pi0 = robot.reference.standard_parameters();
+    let info_chol = w
+        .information
+        .clone()
+        .cholesky()
+        .ok_or_else(|| anyhow::anyhow!("{}: the information matrix is not positive definite", o.data.display()))?;
+    let problem = fit::Consistent {
+        k: &k,
+        theta: &w.theta,
+        lt: info_chol.l().transpose(),
+        pi0: &pi0,
+        scale: fit::scales(&pi0, n),
+        n,
+    };
+    let (z, iters) = problem.solve(o.iterations, |it, cost| {
+        if it % 20 == 0 {
+            eprintln!("identify:   consistent fit iteration {it}, cost {cost:.6e}");
+        }
+    });
+    let pi = problem.pi(&z);
+    let theta_c = &k * &pi;
+    let misfit = problem.misfit(&pi);
+    // Torque residuals.
+    let predict = |theta: &DVector<f64>| yb.iter().map(|y| y * theta).collect::<Vec<DVector<f64>>>();
+    let pred_u = predict(&w.theta);
+    let pred_c = predict(&theta_c);
+    let pred_0 = predict(&DVector::from_column_slice(&robot.params.base_values));
+    let tau_rms = rms(d.tau.iter().flat_map(|t| t.iter().copied()));
+    let res = |p: &[DVector<f64>], j: Option<usize>| {
+        rms(d.tau.iter().zip(p).flat_map(|(t, p)| (0..n).filter(move |&k| j.is_none_or(|j| j == k)).map(move |k| t[k] - p[k])))
+    };
+    let joint_rms: Vec<f64> = (0..n).map(|j| rms(d.tau.iter().map(|t| t[j]))).collect();
+    let res_u: Vec<f64> = (0..n).map(|j| res(&pred_u, Some(j))).collect();
+    let res_c: Vec<f64> = (0..n).map(|j| res(&pred_c, Some(j))).collect();
+    let res_0: Vec<f64> = (0..n).map(|j| res(&pred_0, Some(j))).collect();
+    let (all_u, all_c, all_0) = (res(&pred_u, None), res(&pred_c, None), res(&pred_0, None));
+    // Files.
+    std::fs::create_dir_all(&o.out).map_err(|e| anyhow::anyhow!("{}: cannot create the folder: {e}", o.out.display()))?;
+    let mut files = Vec::new();
+    let mut notes: Vec<String> = d.notes.clone();
+    let robot_text = robot::read(&o.robot)?;
+    let ext = o.robot.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let pis: Vec<f64> = pi.iter().copied().collect();
+    let written_robot = match ext.as_str() {
+        "urdf" => {
+            let (t, mut ns) = write::urdf(&o.robot, &robot_text, &robot.checked.desc, &joints, &pis)?;
+            notes.append(&mut ns);
+            Some((o.out.join(format!("{stem}.identified.urdf")), t))
+        }
+        "toml" => Some((o.out.join(format!("{stem}.identified.toml")), write::dh(&o.robot, &robot_text, &joints, &pis)?)),
+        _ => {
+            notes.push(format!(
+                "{}: writing identified inertials back is done for URDF and DH files only; identified.toml and the drive file hold the parameters",
+                o.robot.display()
+            ));
+            None
+        }
+    };
+    let velocity_scales: Vec<f64> = robot.reference.drives().iter().map(|d| d.velocity_scale).collect();
+    let drive_path = o.out.join(format!("{stem}.identified.drive.toml"));
+    write_file(&drive_path, &write::drive(&joints, &pis, &velocity_scales, &o.data.display().to_string()))?;
+    files.push(drive_path.clone());
+    if let Some((path, t)) = &written_robot {
+        write_file(path, t)?;
+        files.push(path.clone());
+        // Read it back: its base parameters must be the consistent set's.
+        let back = Robot::load(path, Some(&drive_path))
+            .map_err(|e| anyhow::anyhow!("{}: the written robot file does not load (a bug in armgen): {e:#}", path.display()))?;
+        let theta_back = &k * back.reference.standard_parameters();
+        let worst = (0..nb)
+            .map(|b| (theta_back[b] - theta_c[b]).abs() / theta_c[b].abs().max(w.std_error[b]).max(1e-12))
+            .fold(0.0f64, |a, v| if v.is_nan() { f64::INFINITY } else { a.max(v) });
+        if !(worst < 1e-6) {
+            anyhow::bail!(
+                "{}: read back, its base parameters differ from the identified ones by {worst:.2e} (relative); a bug in armgen",
+                path.display()
+            );
+        }
+    }
+    // identified.toml
+    let mut toml_text = String::new();
+    let _ = writeln!(toml_text, "# armgen identify: base parameters, drive train and fit statistics.");
+    let _ = writeln!(toml_text, "# Conventions: the base parameters of `armgen generate` (<name>_base_params, same order).");
+    let _ = writeln!(toml_text, "robot = {}", write::toml_string(&o.robot.display().to_string()));
+    let _ = writeln!(toml_text, "data = {}", write::toml_string(&o.data.display().to_string()));
+    let _ = writeln!(toml_text, "samples = {ns}");
+    let _ = writeln!(toml_text, "\n[fit]");
+    let _ = writeln!(toml_text, "condition_number = {:?}", w.cond);
+    let _ = writeln!(toml_text, "condition_number_column_scaled = {:?}", w.cond_scaled);
+    let _ = writeln!(toml_text, "torque_rms = {:?}", tau_rms);
+    let _ = writeln!(toml_text, "residual_rms_least_squares = {:?}", all_u);
+    let _ = writeln!(toml_text, "residual_rms_consistent = {:?}", all_c);
+    let _ = writeln!(toml_text, "residual_rms_nominal = {:?}", all_0);
+    let _ = writeln!(toml_text, "consistent_misfit_chi2 = {:?} # (K pi - theta)' C^-1 (K pi - theta)", misfit);
+    let _ = writeln!(toml_text, "consistent_iterations = {iters}");
+    let _ = writeln!(toml_text, "joint_sigma = {:?}", w.sigma);
+    for (b, line) in base_names.iter().enumerate() {
+        let _ = writeln!(toml_text, "\n[[base]]");
+        let _ = writeln!(toml_text, "index = {b}");
+        let _ = writeln!(toml_text, "based_on = {}", write::toml_string(&based_on[b]));
+        let _ = writeln!(toml_text, "combination = {}", write::toml_string(line));
+        let _ = writeln!(toml_text, "nominal = {:?}", robot.params.base_values[b]);
+        let _ = writeln!(toml_text, "value = {:?}", w.theta[b]);
+        let _ = writeln!(toml_text, "std_error = {:?}", w.std_error[b]);
+        let rel = 100.0 * w.std_error[b] / w.theta[b].abs();
+        let _ = writeln!(toml_text, "relative_std_percent = {}", if rel.is_finite() { format!("{rel:?}") } else { "inf".into() });
+        let _ = writeln!(toml_text, "consistent = {:?}", theta_c[b]);
+    }
+    for (j, name) in joints.iter().enumerate() {
+        let at = 10 * n + 4 * j;
+        let _ = writeln!(toml_text, "\n[drive.{}]", write::toml_key(name));
+        for (q, key) in ["armature", "viscous", "coulomb", "offset"].iter().enumerate() {
+            let _ = writeln!(toml_text, "{key} = {:?}", pi[at + q]);
+        }
+    }
+    let _ = writeln!(toml_text, "\n# The consistent standard parameters (order of <name>_params).");
+    for (i, name) in robot.params.names.iter().enumerate() {
+        let _ = writeln!(toml_text, "[[standard]]\nname = {}\nnominal = {:?}\nconsistent = {:?}", write::toml_string(name), pi0[i], pi[i]);
+    }
+    let toml_path = o.out.join("identified.toml");
+    write_file(&toml_path, &toml_text)?;
+    files.push(toml_path);
+    // Plot.
+    let mut plot_line = String::new();
+    #[cfg(feature = "simulate")]
+    {
+        let png = o.out.join("torque.png");
+        match plot::torques(&png, &joints, &d.t, &d.tau, &pred_c) {
+            Ok(()) => {
+                files.push(png);
+                plot_line = "![measured vs predicted torque](torque.png)\n".into();
+            }
+            Err(e) => notes.push(format!("no plot: {e}")),
+        }
+    }
+    #[cfg(not(feature = "simulate"))]
+    notes.push("no plot: built without the `simulate` feature (plotters)".into());
+    // report.md
+    let mut rep = String::new();
+    let _ = writeln!(rep, "# Identification of {}\n", o.robot.display());
+    let _ = writeln!(rep, "Data: {} ({ns} samples). Base parameters: {nb} of {np} standard ones.", o.data.display());
+    let _ = writeln!(rep, "Condition number of the stacked base regressor: {:.4e} (columns scaled: {:.4e}).\n", w.cond, w.cond_scaled);
+    let _ = writeln!(rep, "| joint | torque RMS | residual RMS, least squares | consistent | nominal model |");
+    let _ = writeln!(rep, "|---|---:|---:|---:|---:|");
+    for j in 0..n {
+        let _ = writeln!(
+            rep,
+            "| {} | {:.4e} | {:.4e} ({:.2}%) | {:.4e} ({:.2}%) | {:.4e} ({:.2}%) |",
+            joints[j],
+            joint_rms[j],
+            res_u[j],
+            100.0 * res_u[j] / joint_rms[j],
+            res_c[j],
+            100.0 * res_c[j] / joint_rms[j],
+            res_0[j],
+            100.0 * res_0[j] / joint_rms[j]
+        );
+    }
+    let pct = |x: f64| 100.0 * x / tau_rms;
+    let _ = writeln!(
+        rep,
+        "| all | {tau_rms:.4e} | {all_u:.4e} ({:.2}%) | {all_c:.4e} ({:.2}%) | {all_0:.4e} ({:.2}%) |\n",
+        pct(all_u),
+        pct(all_c),
+        pct(all_0)
+    );
+    let _ = writeln!(
+        rep,
+        "Cost of physical consistency: the consistent set's residual RMS is {:+.3}% of the least-squares one's; its misfit (K π − θ̂)ᵀ C⁻¹ (K π − θ̂) is {misfit:.3} (in squared standard errors, over {nb} base parameters).\n",
+        100.0 * (all_c / all_u - 1.0)
+    );
+    rep.push_str(&plot_line);
+    let _ = writeln!(rep, "\n| # | base parameter | nominal | identified | std. error | rel. std. dev. | consistent |");
+    let _ = writeln!(rep, "|---:|---|---:|---:|---:|---:|---:|");
+    for b in 0..nb {
+        let _ = writeln!(
+            rep,
+            "| {b} | `{}` | {:.5e} | {:.5e} | {:.2e} | {:.2}% | {:.5e} |",
+            base_names[b].replace('|', "\\|"),
+            robot.params.base_values[b],
+            w.theta[b],
+            w.std_error[b],
+            100.0 * w.std_error[b] / w.theta[b].abs(),
+            theta_c[b]
+        );
+    }
+    if !notes.is_empty() {
+        let _ = writeln!(rep, "\nNotes:");
+        for note in &notes {
+            let _ = writeln!(rep, "- {note}");
+        }
+    }
+    let rep_path = o.out.join("report.md");
+    write_file(&rep_path, &rep)?;
+    files.push(rep_path);
+    for note in &notes {
+        eprintln!("identify: {note}");
+    }
+    println!(
+        "identify: {nb} base parameters from {ns} samples, cond {:.3e}; torque residual {:.2}% RMS (consistent set {:.2}%, nominal {:.2}%) in {:.1} s; wrote {}",
+        w.cond,
+        pct(all_u),
+        pct(all_c),
+        pct(all_0),
+        t0.elapsed().as_secs_f64(),
+        files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", ")
+    );
+    Ok(Summary {
+        samples: ns,
+        nbase: nb,
+        theta: w.theta.iter().copied().collect(),
+        std_error: w.std_error.iter().copied().collect(),
+        theta_consistent: theta_c.iter().copied().collect(),
+        pi: pis,
+        residual: all_u / tau_rms,
+        residual_consistent: all_c / tau_rms,
+        residual_nominal: all_0 / tau_rms,
+        cond: w.cond,
+        files,
+    })
+}
+
+/// The base parameters of the robot file `path` (with its default or given drive file).
+pub fn base_values(path: &Path, drive: Option<&Path>) -> anyhow::Result<Vec<f64>> {
+    Ok(Robot::load(path, drive)?.params.base_values)
+}
