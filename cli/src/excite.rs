@@ -311,6 +311,7 @@ pub fn optimise(robot: &Robot, o: &Options) -> anyhow::Result<Summary> {
     }
     // Compass search: every coordinate ± step, step halved after a sweep without improvement.
     let mut h = 0.5;
+    let mut next_report = o.evaluations.div_ceil(5);
     let mut order: Vec<usize> = (0..dim).collect();
     'search: while evals < o.evaluations && h > 1e-4 {
         let mut improved = false;
@@ -336,11 +337,11 @@ pub fn optimise(robot: &Robot, o: &Options) -> anyhow::Result<Summary> {
         if !improved {
             h *= 0.5;
         }
-        if o.evaluations >= 100 && evals % 100 < 2 * dim {
-            eprint!("\rexcite: {evals}/{} evaluations, cond {:.3}   ", o.evaluations, best_cost.exp());
+        if evals >= next_report {
+            eprintln!("excite: {evals}/{} evaluations, condition number {:.4}", o.evaluations, best_cost.exp());
+            next_report += o.evaluations.div_ceil(5);
         }
     }
-    eprintln!();
     let full = Problem { grid: (0..=steps).map(|i| (i as f64 * step).min(o.duration)).collect(), ..coarse };
     let start_traj = full.decode(&random(&mut rand_chacha::ChaCha8Rng::seed_from_u64(o.seed)));
     let traj = full.decode(&best);

@@ -181,7 +181,7 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Cost evaluations of the optimiser.
-        #[arg(long, default_value_t = 2000)]
+        #[arg(long, default_value_t = 5000)]
         evaluations: usize,
         /// Samples of the trajectory the regressor is stacked on for the condition number.
         #[arg(long, default_value_t = 60)]

@@ -1,0 +1,320 @@
+//! The identification loop on data no one tuned: a "true" arm (the bundled sagittarius URDF with
+//! every body's mass, centre of mass and inertia perturbed by up to ±30%, physically valid, plus
+//! armature, viscous and Coulomb friction) simulated by the numeric reference along an
+//! `armgen excite` trajectory, 1% RMS torque noise (seeded); `armgen identify` from the nominal
+//! robot file; the robot file it writes, loaded again through the library's front end, must
+//! reproduce the true arm's inverse dynamics on a *different* trajectory. Also the error paths of
+//! the CSV reader.
+
+use armgen_runtime::reference::Model;
+use nalgebra::{DVector, Matrix3, Rotation3, Vector3};
+use rand::{Rng, SeedableRng};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn armgen(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_armgen")).args(args).output().expect("run armgen")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = armgen(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "armgen {args:?} failed:\n{stderr}");
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn reference(path: &Path) -> Model {
+    armgen::Config::new(path).load().expect("load").reference().expect("reference")
+}
+
+/// A trajectory CSV of `armgen excite`: times and per sample q, q̇, q̈.
+fn read_traj(path: &Path, n: usize) -> Vec<(f64, [DVector<f64>; 3])> {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            assert_eq!(v.len(), 1 + 3 * n);
+            let s = |k: usize| DVector::from_column_slice(&v[1 + k * n..1 + (k + 1) * n]);
+            (v[0], [s(0), s(1), s(2)])
+        })
+        .collect()
+}
+
+/// The true arm: every body perturbed (mass ×[0.7, 1.3], each CoM coordinate by up to ±30% of
+/// max(|c|, 2 cm), principal moments ×[0.7, 1.3] kept physical, principal axes turned by up to
+/// 0.3 rad) and a drive train per joint.
+fn true_arm(nominal: &Model, seed: u64) -> (Model, DVector<f64>) {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut pi = nominal.standard_parameters();
+    let n = nominal.dof();
+    for k in 0..n {
+        let p: Vec<f64> = pi.rows(10 * k, 10).iter().copied().collect();
+        let m = p[0];
+        assert!(m > 0.0, "body {k} of the nominal arm is massless");
+        let c = Vector3::new(p[1], p[2], p[3]) / m;
+        let io = Matrix3::new(p[4], p[5], p[7], p[5], p[6], p[8], p[7], p[8], p[9]);
+        let ic = io - (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
+        let m2 = m * rng.random_range(0.7..1.3);
+        let c2 = c.map(|x| x + 0.3 * x.abs().max(0.02) * rng.random_range(-1.0..1.0));
+        let eig = ic.symmetric_eigen();
+        let ev = loop {
+            let e = eig.eigenvalues.map(|v| v * rng.random_range(0.7..1.3));
+            if e[0] + e[1] > e[2] && e[1] + e[2] > e[0] && e[0] + e[2] > e[1] {
+                break e;
+            }
+        };
+        let turn = Rotation3::new(Vector3::new(
+            rng.random_range(-0.3..0.3),
+            rng.random_range(-0.3..0.3),
+            rng.random_range(-0.3..0.3),
+        ));
+        let axes = turn.matrix() * eig.eigenvectors;
+        let ic2 = axes * Matrix3::from_diagonal(&ev) * axes.transpose();
+        let io2 = ic2 + (Matrix3::identity() * c2.norm_squared() - c2 * c2.transpose()) * m2;
+        let h = c2 * m2;
+        let q = [m2, h.x, h.y, h.z, io2[(0, 0)], io2[(0, 1)], io2[(1, 1)], io2[(0, 2)], io2[(1, 2)], io2[(2, 2)]];
+        pi.rows_mut(10 * k, 10).copy_from_slice(&q);
+    }
+    for k in 0..n {
+        let at = 10 * n + 4 * k;
+        pi[at] = rng.random_range(0.002..0.01); // armature, kg m²
+        pi[at + 1] = rng.random_range(0.05..0.3); // viscous, N m s/rad
+        pi[at + 2] = rng.random_range(0.05..0.3); // Coulomb, N m
+        pi[at + 3] = 0.0;
+    }
+    (nominal.with_parameters(&pi), pi)
+}
+
+/// Gaussian samples (Box–Muller) from a seeded generator.
+fn gauss(rng: &mut rand_chacha::ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.random_range(f64::EPSILON..1.0);
+    let u2: f64 = rng.random_range(0.0..1.0);
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+}
+
+/// Relative RMS error of `model`'s inverse dynamics against `truth` along `traj` (all joints).
+fn id_error(model: &Model, truth: &Model, traj: &[(f64, [DVector<f64>; 3])]) -> f64 {
+    let (mut e, mut s) = (0.0, 0.0);
+    for (_, [q, qd, qdd]) in traj {
+        let a = model.inverse_dynamics(q, qd, qdd);
+        let b = truth.inverse_dynamics(q, qd, qdd);
+        e += (a - &b).norm_squared();
+        s += b.norm_squared();
+    }
+    (e / s).sqrt()
+}
+
+/// The measurement CSV of `truth` along `traj` with 1% RMS noise per joint; `derivatives`
+/// keeps the qd_ and qdd_ columns.
+fn measurements(truth: &Model, traj: &[(f64, [DVector<f64>; 3])], seed: u64, derivatives: bool) -> String {
+    let joints = truth.joint_names();
+    let n = joints.len();
+    let tau: Vec<DVector<f64>> = traj.iter().map(|(_, [q, qd, qdd])| truth.inverse_dynamics(q, qd, qdd)).collect();
+    let rms: Vec<f64> = (0..n).map(|j| (tau.iter().map(|t| t[j] * t[j]).sum::<f64>() / tau.len() as f64).sqrt()).collect();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut out = String::from("t");
+    let kinds: &[&str] = if derivatives { &["q", "qd", "qdd", "tau"] } else { &["q", "tau"] };
+    for k in kinds {
+        for j in &joints {
+            let _ = write!(out, ",{k}_{j}");
+        }
+    }
+    out.push('\n');
+    for ((t, s), tau) in traj.iter().zip(&tau) {
+        let _ = write!(out, "{t}");
+        for k in kinds {
+            for j in 0..n {
+                let v = match *k {
+                    "q" => s[0][j],
+                    "qd" => s[1][j],
+                    "qdd" => s[2][j],
+                    _ => tau[j] + 0.01 * rms[j] * gauss(&mut rng),
+                };
+                let _ = write!(out, ",{v}");
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// `[[base]]` value and std_error of identified.toml.
+fn base_table(path: &Path) -> Vec<(f64, f64)> {
+    let t: toml::Table = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    t["base"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| (b["value"].as_float().unwrap(), b["std_error"].as_float().unwrap()))
+        .collect()
+}
+
+#[test]
+fn identification_loop_recovers_a_perturbed_arm() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let robot = root().join("urdf/sagittarius.urdf");
+    let r = robot.to_str().unwrap();
+    let traj_path = d.join("traj.csv");
+    let val_path = d.join("val.csv");
+    let out = ok(&["excite", r, "--out", traj_path.to_str().unwrap(), "--seed", "7"]);
+    println!("{out}");
+    // The validation trajectory: another seed, another fundamental and harmonic count.
+    ok(&["excite", r, "--out", val_path.to_str().unwrap(), "--seed", "99", "--harmonics", "3", "--base-frequency", "0.2", "--duration", "5", "--dt", "0.01"]);
+    let nominal = reference(&robot);
+    let n = nominal.dof();
+    let (truth, pi_true) = true_arm(&nominal, 2026);
+    let traj = read_traj(&traj_path, n);
+    let val = read_traj(&val_path, n);
+    let data = d.join("data.csv");
+    std::fs::write(&data, measurements(&truth, &traj, 5, true)).unwrap();
+    let out_dir = d.join("id");
+    let summary = ok(&["identify", r, data.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    println!("{summary}");
+    for f in ["identified.toml", "sagittarius.identified.urdf", "sagittarius.identified.drive.toml", "report.md"] {
+        assert!(out_dir.join(f).is_file(), "{f} not written");
+    }
+    // The identified robot file (its drive file found beside it, as `generate` finds it).
+    let identified = reference(&out_dir.join("sagittarius.identified.urdf"));
+    let e_id = id_error(&identified, &truth, &val);
+    let e_nom = id_error(&nominal, &truth, &val);
+    println!("validation trajectory: inverse-dynamics error, identified {:.3}% of RMS torque, nominal {:.2}%", 100.0 * e_id, 100.0 * e_nom);
+    assert!(e_id < 0.02, "identified model error {:.3}% ≥ 2%", 100.0 * e_id);
+    assert!(e_nom > 5.0 * e_id, "the nominal model ({e_nom}) is not clearly worse than the identified one ({e_id})");
+    // Base parameters against the truth, in units of their reported standard errors.
+    let robot_lib = armgen_cli::identify::robot::Robot::load(&robot, None).unwrap();
+    let theta_true = robot_lib.params.base_of(pi_true.as_slice());
+    let base = base_table(&out_dir.join("identified.toml"));
+    assert_eq!(base.len(), theta_true.len());
+    let z: Vec<f64> = base.iter().zip(&theta_true).map(|((v, s), t)| (v - t).abs() / s).collect();
+    let within3 = z.iter().filter(|z| (**z).partial_cmp(&3.0) == Some(std::cmp::Ordering::Less)).count();
+    let within1 = z.iter().filter(|z| (**z).partial_cmp(&1.0) == Some(std::cmp::Ordering::Less)).count();
+    println!("base parameters within 1 standard error: {within1}/{}, within 3: {within3}/{}", z.len(), z.len());
+    assert!(within3 as f64 >= 0.9 * z.len() as f64, "only {within3} of {} within 3 standard errors: {z:?}", z.len());
+    // The identified drive train is nonnegative where it must be (written by the consistent fit).
+    let drives = identified.drives();
+    assert!(drives.iter().all(|d| d.armature >= 0.0 && d.viscous >= 0.0 && d.coulomb >= 0.0));
+}
+
+#[test]
+fn identification_without_velocities_filters_and_still_fits() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let robot = root().join("urdf/sagittarius.toml");
+    let r = robot.to_str().unwrap();
+    let traj_path = d.join("traj.csv");
+    ok(&["excite", r, "--out", traj_path.to_str().unwrap(), "--seed", "3", "--evaluations", "300"]);
+    let nominal = reference(&robot);
+    let (truth, _) = true_arm(&nominal, 11);
+    let traj = read_traj(&traj_path, nominal.dof());
+    let data = d.join("data.csv");
+    std::fs::write(&data, measurements(&truth, &traj, 6, false)).unwrap();
+    let out_dir = d.join("id");
+    println!("{}", ok(&["identify", r, data.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "--cutoff", "3"]));
+    // A DH input gives a DH table, which loads with its drive file.
+    let identified = reference(&out_dir.join("sagittarius.identified.toml"));
+    let e_id = id_error(&identified, &truth, &traj);
+    let e_nom = id_error(&nominal, &truth, &traj);
+    println!("q only (filtered derivatives): identified {:.3}%, nominal {:.2}%", 100.0 * e_id, 100.0 * e_nom);
+    assert!(e_id < 0.05, "identified model error {:.3}% ≥ 5% with filtered derivatives", 100.0 * e_id);
+    assert!(e_nom > 2.0 * e_id);
+}
+
+/// Runs identify on `csv` and returns its stderr, asserting failure.
+fn fails(csv: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("bad.csv");
+    std::fs::write(&data, csv).unwrap();
+    let robot = root().join("urdf/planar2.urdf");
+    let out = armgen(&["identify", robot.to_str().unwrap(), data.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()]);
+    assert!(!out.status.success(), "identify accepted:\n{csv}");
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(err.contains("bad.csv"), "error does not name the file: {err}");
+    assert!(err.contains("fix"), "error gives no fix: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+fn planar_rows(rows: usize, f: impl Fn(usize) -> String) -> String {
+    let joints = reference(&root().join("urdf/planar2.urdf")).joint_names();
+    let mut s = format!("t,q_{0},q_{1},qd_{0},qd_{1},qdd_{0},qdd_{1},tau_{0},tau_{1}\n", joints[0], joints[1]);
+    for i in 0..rows {
+        s.push_str(&f(i));
+        s.push('\n');
+    }
+    s
+}
+
+fn row(i: usize) -> String {
+    let t = i as f64 * 0.01;
+    format!("{t},{},{},{},{},{},{},1,2", t.sin(), t.cos(), t.cos(), -t.sin(), -t.sin(), -t.cos())
+}
+
+#[test]
+fn identify_refuses_bad_data_with_row_column_and_fix() {
+    let joints = reference(&root().join("urdf/planar2.urdf")).joint_names();
+    // Missing joint column.
+    let e = fails(&format!("t,q_{0},tau_{0}\n0,0,0\n", joints[0]));
+    assert!(e.contains(&format!("q_{}", joints[1])) && e.contains("missing"), "{e}");
+    // Non-monotonic time.
+    let e = fails(&planar_rows(100, |i| if i == 50 { row(49) } else { row(i) }));
+    assert!(e.contains("does not increase") && e.contains(":52:"), "{e}");
+    // NaN rows are refused (and counted).
+    let e = fails(&planar_rows(100, |i| if i == 10 || i == 20 { row(i).replacen(",1,2", ",nan,2", 1) } else { row(i) }));
+    assert!(e.contains("NaN") && e.contains("2 row(s)") && e.contains(":12:"), "{e}");
+    // An empty field too.
+    let e = fails(&planar_rows(100, |i| if i == 30 { row(i).replacen(",1,2", ",,2", 1) } else { row(i) }));
+    assert!(e.contains("tau_"), "{e}");
+    // Too few samples for the base parameters.
+    let e = fails(&planar_rows(3, row));
+    assert!(e.contains("too few"), "{e}");
+    // Not a number.
+    let e = fails(&planar_rows(100, |i| if i == 5 { row(i).replacen(",1,2", ",one,2", 1) } else { row(i) }));
+    assert!(e.contains("\"one\" is not a number"), "{e}");
+    // A row with a missing field.
+    let e = fails(&planar_rows(100, |i| if i == 7 { "0.07,1,2".into() } else { row(i) }));
+    assert!(e.contains("3 fields"), "{e}");
+    // Data that excite nothing (the arm at rest): the fit says so.
+    let e = fails(&planar_rows(200, |i| format!("{},0,0,0,0,0,0,1,2", i as f64 * 0.01)));
+    assert!(e.contains("do not excite"), "{e}");
+}
+
+#[test]
+fn excite_is_deterministic_for_a_seed_and_within_the_limits() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = root().join("urdf/ur5.urdf");
+    let r = robot.to_str().unwrap();
+    let a = dir.path().join("a.csv");
+    let b = dir.path().join("b.csv");
+    let args = |p: &Path| vec!["excite".to_string(), r.to_string(), "--out".into(), p.to_str().unwrap().into(), "--evaluations".into(), "200".into(), "--dt".into(), "0.01".into()];
+    let run = |p: &Path| ok(&args(p).iter().map(String::as_str).collect::<Vec<_>>());
+    let sa = run(&a);
+    run(&b);
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "same seed, different trajectory");
+    assert!(sa.contains("condition number"), "{sa}");
+    let checked = armgen::Config::new(&robot).load().unwrap();
+    let n = checked.model.dof();
+    let traj = read_traj(&a, n);
+    for (k, body) in checked.model.bodies.iter().enumerate() {
+        let (lo, hi, v) = (body.limits.lower, body.limits.upper, body.limits.velocity);
+        for (t, [q, qd, qdd]) in &traj {
+            if let (Some(lo), Some(hi)) = (lo, hi) {
+                assert!(q[k] >= lo && q[k] <= hi, "joint {k} at t = {t}: q = {} outside [{lo}, {hi}]", q[k]);
+            }
+            if let Some(v) = v {
+                assert!(qd[k].abs() <= v, "joint {k} at t = {t}: |qd| = {} > {v}", qd[k]);
+            }
+            assert!(qdd[k].abs() <= 10.0 + 1e-9, "joint {k} at t = {t}: |qdd| = {}", qdd[k]);
+        }
+        // At rest at both ends (the default duration is one period).
+        for s in [&traj[0].1, &traj[traj.len() - 1].1] {
+            assert!(s[1][k].abs() < 1e-9 && s[2][k].abs() < 1e-9, "joint {k} not at rest at an end: {:?}", (s[1][k], s[2][k]));
+        }
+    }
+}
