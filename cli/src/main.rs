@@ -207,8 +207,8 @@ enum Command {
         /// are computed from q (q and tau are then filtered).
         #[arg(long, default_value_t = 5.0)]
         cutoff: f64,
-        /// Levenberg–Marquardt iterations of the consistent fit.
-        #[arg(long, default_value_t = 200)]
+        /// Newton steps (at most) of the consistent fit (an interior-point method).
+        #[arg(long, default_value_t = 500)]
         iterations: usize,
         /// Drive file of the nominal robot. Default: `<robot stem>.drive.toml` next to it if it
         /// exists.

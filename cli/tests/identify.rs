@@ -56,7 +56,9 @@ fn true_arm(nominal: &Model, seed: u64) -> (Model, DVector<f64>) {
     for k in 0..n {
         let p: Vec<f64> = pi.rows(10 * k, 10).iter().copied().collect();
         let m = p[0];
-        assert!(m > 0.0, "body {k} of the nominal arm is massless");
+        if m <= 0.0 {
+            continue; // a massless body stays massless
+        }
         let c = Vector3::new(p[1], p[2], p[3]) / m;
         let io = Matrix3::new(p[4], p[5], p[7], p[5], p[6], p[8], p[7], p[8], p[9]);
         let ic = io - (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
@@ -155,19 +157,32 @@ fn base_table(path: &Path) -> Vec<(f64, f64)> {
         .collect()
 }
 
-#[test]
-fn identification_loop_recovers_a_perturbed_arm() {
+/// What one loop gave.
+struct Loop {
+    dof: usize,
+    nbase: usize,
+    /// Relative RMS inverse-dynamics error on the validation trajectory: identified, nominal.
+    e_id: f64,
+    e_nom: f64,
+    within1: usize,
+    within3: usize,
+    excite: String,
+    identify: String,
+}
+
+/// The whole loop on `robot`; `evaluations` of the excitation optimiser.
+fn identification_loop(robot: &Path, evaluations: usize) -> Loop {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let robot = root().join("urdf/sagittarius.urdf");
     let r = robot.to_str().unwrap();
+    let stem = robot.file_stem().unwrap().to_str().unwrap().to_string();
     let traj_path = d.join("traj.csv");
     let val_path = d.join("val.csv");
-    let out = ok(&["excite", r, "--out", traj_path.to_str().unwrap(), "--seed", "7"]);
-    println!("{out}");
+    let ev = evaluations.to_string();
+    let excite = ok(&["excite", r, "--out", traj_path.to_str().unwrap(), "--seed", "7", "--evaluations", &ev]);
     // The validation trajectory: another seed, another fundamental and harmonic count.
-    ok(&["excite", r, "--out", val_path.to_str().unwrap(), "--seed", "99", "--harmonics", "3", "--base-frequency", "0.2", "--duration", "5", "--dt", "0.01"]);
-    let nominal = reference(&robot);
+    ok(&["excite", r, "--out", val_path.to_str().unwrap(), "--seed", "99", "--harmonics", "3", "--base-frequency", "0.2", "--duration", "5", "--dt", "0.01", "--evaluations", "100"]);
+    let nominal = reference(robot);
     let n = nominal.dof();
     let (truth, pi_true) = true_arm(&nominal, 2026);
     let traj = read_traj(&traj_path, n);
@@ -175,31 +190,106 @@ fn identification_loop_recovers_a_perturbed_arm() {
     let data = d.join("data.csv");
     std::fs::write(&data, measurements(&truth, &traj, 5, true)).unwrap();
     let out_dir = d.join("id");
-    let summary = ok(&["identify", r, data.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
-    println!("{summary}");
-    for f in ["identified.toml", "sagittarius.identified.urdf", "sagittarius.identified.drive.toml", "report.md"] {
-        assert!(out_dir.join(f).is_file(), "{f} not written");
+    let identify = ok(&["identify", r, data.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    for f in ["identified.toml".to_string(), format!("{stem}.identified.drive.toml"), "report.md".into()] {
+        assert!(out_dir.join(&f).is_file(), "{f} not written");
     }
-    // The identified robot file (its drive file found beside it, as `generate` finds it).
-    let identified = reference(&out_dir.join("sagittarius.identified.urdf"));
+    // ARMGEN_IDENTIFY_KEEP=DIR keeps the outputs (for the README's numbers and plot).
+    if let Some(keep) = std::env::var_os("ARMGEN_IDENTIFY_KEEP") {
+        let keep = PathBuf::from(keep).join(&stem);
+        std::fs::create_dir_all(&keep).unwrap();
+        for e in std::fs::read_dir(&out_dir).unwrap() {
+            let e = e.unwrap();
+            std::fs::copy(e.path(), keep.join(e.file_name())).unwrap();
+        }
+        for f in [&data, &traj_path, &val_path] {
+            std::fs::copy(f, keep.join(f.file_name().unwrap())).unwrap();
+        }
+    }
+    // The identified robot file (its drive file found beside it, as `generate` finds it); an
+    // input without write-back (MJCF) through the consistent standard parameters.
+    let ext = robot.extension().unwrap().to_str().unwrap();
+    let written = out_dir.join(format!("{stem}.identified.{ext}"));
+    let identified = if ext == "xml" {
+        let t: toml::Table = toml::from_str(&std::fs::read_to_string(out_dir.join("identified.toml")).unwrap()).unwrap();
+        let pi: Vec<f64> = t["standard"].as_array().unwrap().iter().map(|s| s["consistent"].as_float().unwrap()).collect();
+        nominal.with_parameters(&DVector::from_vec(pi))
+    } else {
+        reference(&written)
+    };
     let e_id = id_error(&identified, &truth, &val);
     let e_nom = id_error(&nominal, &truth, &val);
-    println!("validation trajectory: inverse-dynamics error, identified {:.3}% of RMS torque, nominal {:.2}%", 100.0 * e_id, 100.0 * e_nom);
-    assert!(e_id < 0.02, "identified model error {:.3}% ≥ 2%", 100.0 * e_id);
-    assert!(e_nom > 5.0 * e_id, "the nominal model ({e_nom}) is not clearly worse than the identified one ({e_id})");
     // Base parameters against the truth, in units of their reported standard errors.
-    let robot_lib = armgen_cli::identify::robot::Robot::load(&robot, None).unwrap();
+    let robot_lib = armgen_cli::identify::robot::Robot::load(robot, None).unwrap();
     let theta_true = robot_lib.params.base_of(pi_true.as_slice());
     let base = base_table(&out_dir.join("identified.toml"));
     assert_eq!(base.len(), theta_true.len());
     let z: Vec<f64> = base.iter().zip(&theta_true).map(|((v, s), t)| (v - t).abs() / s).collect();
-    let within3 = z.iter().filter(|z| (**z).partial_cmp(&3.0) == Some(std::cmp::Ordering::Less)).count();
-    let within1 = z.iter().filter(|z| (**z).partial_cmp(&1.0) == Some(std::cmp::Ordering::Less)).count();
-    println!("base parameters within 1 standard error: {within1}/{}, within 3: {within3}/{}", z.len(), z.len());
-    assert!(within3 as f64 >= 0.9 * z.len() as f64, "only {within3} of {} within 3 standard errors: {z:?}", z.len());
+    let count = |k: f64| z.iter().filter(|z| (**z).partial_cmp(&k) == Some(std::cmp::Ordering::Less)).count();
     // The identified drive train is nonnegative where it must be (written by the consistent fit).
-    let drives = identified.drives();
-    assert!(drives.iter().all(|d| d.armature >= 0.0 && d.viscous >= 0.0 && d.coulomb >= 0.0));
+    assert!(identified.drives().iter().all(|d| d.armature >= 0.0 && d.viscous >= 0.0 && d.coulomb >= 0.0));
+    Loop { dof: n, nbase: z.len(), e_id, e_nom, within1: count(1.0), within3: count(3.0), excite, identify }
+}
+
+#[test]
+fn identification_loop_recovers_a_perturbed_arm() {
+    let l = identification_loop(&root().join("urdf/sagittarius.urdf"), 5000);
+    println!("{}{}", l.excite, l.identify);
+    println!(
+        "validation trajectory: inverse-dynamics error, identified {:.3}% of RMS torque, nominal {:.2}%",
+        100.0 * l.e_id,
+        100.0 * l.e_nom
+    );
+    println!("base parameters within 1 standard error: {}/{}, within 3: {}/{}", l.within1, l.nbase, l.within3, l.nbase);
+    assert!(l.e_id < 0.02, "identified model error {:.3}% ≥ 2%", 100.0 * l.e_id);
+    assert!(l.e_nom > 5.0 * l.e_id, "the nominal model ({}) is not clearly worse than the identified one ({})", l.e_nom, l.e_id);
+    assert!(l.within3 as f64 >= 0.9 * l.nbase as f64, "only {} of {} within 3 standard errors", l.within3, l.nbase);
+}
+
+/// The loop on every bundled robot (`cargo test --release -p armgen-cli --test identify -- --ignored`):
+/// prints the README's table.
+#[test]
+#[ignore = "minutes: every bundled robot"]
+fn identification_loop_on_every_bundled_robot() {
+    let only = std::env::var("ARMGEN_IDENTIFY_ONLY").ok();
+    let robots = [
+        "urdf/planar2.urdf",
+        "urdf/sagittarius.toml",
+        "urdf/sagittarius.urdf",
+        "urdf/ur5.urdf",
+        "urdf/panda.urdf",
+        "urdf/features.urdf",
+        "urdf/quadruped_a1.urdf",
+        "mjcf/ur5e.xml",
+    ];
+    let mut rows = Vec::new();
+    for r in robots.into_iter().filter(|r| only.as_deref().is_none_or(|o| r.contains(o))) {
+        let t0 = std::time::Instant::now();
+        let l = identification_loop(&root().join(r), 5000);
+        let cond = |s: &str| s.split("condition number ").nth(1).and_then(|x| x.split(' ').next()).unwrap_or("?").to_string();
+        let start = l.excite.split("unoptimised start ").nth(1).and_then(|x| x.split(')').next()).unwrap_or("?").to_string();
+        let row = format!(
+            "| {r} | {} | {} | {} (start {start}) | {:.3}% | {:.2}% | {}/{} | {}/{} | {:.0} s |",
+            l.dof,
+            l.nbase,
+            cond(&l.excite),
+            100.0 * l.e_id,
+            100.0 * l.e_nom,
+            l.within1,
+            l.nbase,
+            l.within3,
+            l.nbase,
+            t0.elapsed().as_secs_f64()
+        );
+        println!("{row}");
+        rows.push(row);
+        assert!(l.e_id < 0.02, "{r}: identified model error {:.3}% ≥ 2%", 100.0 * l.e_id);
+    }
+    println!("| robot | DOF | base params | cond (excite) | ID error, identified | nominal | within 1 se | within 3 se | time |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
+        println!("{r}");
+    }
 }
 
 #[test]

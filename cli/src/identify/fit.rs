@@ -9,21 +9,28 @@
 //!    degree of freedom; the standard errors are its diagonal's square roots, the relative
 //!    standard deviation `100 σ_θ / |θ̂|` %.
 //! 2. **A physically consistent standard parameter set** π: per body the pseudo-inertia
-//!    `J = [[½ tr(I) 1 − I, h], [hᵀ, m]]` (I about the link-frame origin, h = m c) is written as
-//!    `J = U Uᵀ` with U upper triangular and an exponentiated diagonal (the log-Cholesky
-//!    parametrisation of Rucker & Wensing, 2022), so every body has m > 0 and J ≻ 0 (which holds
-//!    the triangle inequalities of the principal moments); armature, viscous and Coulomb
-//!    friction are squares, the offset is free. The cost is the weighted least-squares misfit of
-//!    K π against θ̂ in units of its covariance, `(Kπ − θ̂)ᵀ C⁻¹ (Kπ − θ̂)`, plus a small
-//!    regularisation `λ Σ ((π_i − π0_i) / s_i)²` toward the description's values π0 (scales s_i
-//!    per body from its mass, size and inertia), which fixes the directions the data cannot see;
-//!    minimised by Levenberg–Marquardt with a forward-difference Jacobian.
+//!    `J = [[½ tr(I) 1 − I, h], [hᵀ, m]]` (I about the link-frame origin, h = m c) must be
+//!    positive definite (Wensing, Kim & Slotine, 2017: this is m > 0 with the triangle
+//!    inequalities of the principal moments and the centre of mass inside the body's inertia
+//!    ellipsoid), armature, viscous and Coulomb friction nonnegative. The cost is the weighted
+//!    least-squares misfit of K π against θ̂ in units of its covariance,
+//!    `(Kπ − θ̂)ᵀ C⁻¹ (Kπ − θ̂)`, plus a small regularisation `λ Σ ((π_i − π0_i) / s_i)²` toward
+//!    the description's values π0 (scales s_i per body from its mass, size and inertia), which
+//!    fixes the directions the data cannot see. The cost is quadratic and the constraints are
+//!    linear matrix inequalities, so the problem is a convex semidefinite program; it is solved
+//!    by a primal interior-point method: Newton steps on `t · cost − Σ log det J_k − Σ log π_d`
+//!    with a backtracking line search that keeps every J_k positive definite, t multiplied by 10
+//!    until the barrier's gap (7 per joint / t) is below 1e-6 of a squared standard error.
+//!    (A log-Cholesky parametrisation, Rucker & Wensing 2022, with Levenberg–Marquardt was tried
+//!    first: it crawled for hundreds of iterations near thin-rod links, whose J is nearly
+//!    singular; the barrier method converges in a few dozen Newton steps.)
 
 use nalgebra::{DMatrix, DVector, Matrix4};
 
 /// Weight of the regularisation toward the description (per parameter, in units of its scale,
 /// against a misfit in units of standard errors).
 pub const REGULARISATION: f64 = 1e-3;
+
 
 /// Result of the weighted least squares.
 #[derive(Clone, Debug)]
@@ -157,37 +164,9 @@ pub fn body_parameters(j: &Matrix4<f64>) -> [f64; 10] {
     [j[(3, 3)], j[(0, 3)], j[(1, 3)], j[(2, 3)], i[(0, 0)], i[(0, 1)], i[(1, 1)], i[(0, 2)], i[(1, 2)], i[(2, 2)]]
 }
 
-/// U (upper triangular, exponentiated diagonal) of 10 log-Cholesky values.
-fn upper(z: &[f64]) -> Matrix4<f64> {
-    Matrix4::new(
-        z[0].exp(),
-        z[1],
-        z[2],
-        z[3],
-        0.0,
-        z[4].exp(),
-        z[5],
-        z[6],
-        0.0,
-        0.0,
-        z[7].exp(),
-        z[8],
-        0.0,
-        0.0,
-        0.0,
-        z[9].exp(),
-    )
-}
-
-/// The log-Cholesky values of a positive-definite pseudo-inertia (J = U Uᵀ), or `None` when J is
-/// not positive definite.
-pub fn log_cholesky(j: &Matrix4<f64>) -> Option<[f64; 10]> {
-    // Reverse the order: P J P = L Lᵀ, U = P L P is upper triangular with J = U Uᵀ.
-    let p = Matrix4::new(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
-    let l = (p * j * p).cholesky()?.l();
-    let u = p * l * p;
-    let d = |k: usize| u[(k, k)].ln();
-    Some([d(0), u[(0, 1)], u[(0, 2)], u[(0, 3)], d(1), u[(1, 2)], u[(1, 3)], d(2), u[(2, 3)], d(3)])
+/// True when the pseudo-inertia of the 10 body parameters is positive definite.
+pub fn consistent_body(p: &[f64]) -> bool {
+    pseudo_inertia(p).cholesky().is_some()
 }
 
 /// The consistent fit's problem.
@@ -196,8 +175,8 @@ pub struct Consistent<'a> {
     pub k: &'a DMatrix<f64>,
     /// θ̂.
     pub theta: &'a DVector<f64>,
-    /// Cholesky factor Lᵀ of the information matrix (C⁻¹ = L Lᵀ).
-    pub lt: DMatrix<f64>,
+    /// The information matrix C⁻¹ (inverse covariance of θ̂).
+    pub information: &'a DMatrix<f64>,
     /// The description's π0.
     pub pi0: &'a DVector<f64>,
     /// Scales s_i.
@@ -228,124 +207,148 @@ pub fn scales(pi0: &DVector<f64>, n: usize) -> DVector<f64> {
 }
 
 impl Consistent<'_> {
-    /// π of the optimisation vector z (10 log-Cholesky values per body, then per joint
-    /// √armature, √viscous, √coulomb, offset).
-    pub fn pi(&self, z: &[f64]) -> DVector<f64> {
+    /// The misfit part of the cost at π: (Kπ − θ̂)ᵀ C⁻¹ (Kπ − θ̂).
+    pub fn misfit(&self, pi: &DVector<f64>) -> f64 {
+        let r = self.k * pi - self.theta;
+        r.dot(&(self.information * &r))
+    }
+
+    /// Misfit plus regularisation.
+    pub fn cost(&self, pi: &DVector<f64>) -> f64 {
+        let reg: f64 = (0..pi.len()).map(|i| ((pi[i] - self.pi0[i]) / self.scale[i]).powi(2)).sum();
+        self.misfit(pi) + REGULARISATION * reg
+    }
+
+    /// Indices in π of the parameters that must be positive (armature, viscous, Coulomb).
+    fn positive(&self) -> Vec<usize> {
         let n = self.n;
-        let mut pi = DVector::zeros(14 * n);
-        for k in 0..n {
-            let u = upper(&z[10 * k..10 * k + 10]);
-            let p = body_parameters(&(u * u.transpose()));
-            pi.rows_mut(10 * k, 10).copy_from_slice(&p);
+        (0..n).flat_map(|k| (0..3).map(move |q| 10 * n + 4 * k + q)).collect()
+    }
+
+    /// The barrier `−Σ log det J_k − Σ log π_d`, `None` outside the feasible set.
+    fn barrier(&self, pi: &DVector<f64>) -> Option<f64> {
+        let mut b = 0.0;
+        for k in 0..self.n {
+            let p: Vec<f64> = pi.rows(10 * k, 10).iter().copied().collect();
+            let ch = pseudo_inertia(&p).cholesky()?;
+            b -= 2.0 * ch.l().diagonal().iter().map(|d| d.ln()).sum::<f64>();
         }
+        for i in self.positive() {
+            if !(pi[i] > 0.0) {
+                return None;
+            }
+            b -= pi[i].ln();
+        }
+        b.is_finite().then_some(b)
+    }
+
+    /// A strictly feasible start: the description's values, bodies whose pseudo-inertia is not
+    /// positive definite (massless ones) given a small one, drive values below a quarter of
+    /// their scale raised to it.
+    pub fn start(&self) -> DVector<f64> {
+        let n = self.n;
+        let mut pi = self.pi0.clone();
         for k in 0..n {
-            let (zi, pi_at) = (10 * n + 4 * k, 10 * n + 4 * k);
-            pi[pi_at] = z[zi] * z[zi];
-            pi[pi_at + 1] = z[zi + 1] * z[zi + 1];
-            pi[pi_at + 2] = z[zi + 2] * z[zi + 2];
-            pi[pi_at + 3] = z[zi + 3];
+            let p: Vec<f64> = pi.rows(10 * k, 10).iter().copied().collect();
+            if !consistent_body(&p) {
+                let (m, s) = (self.scale[10 * k], self.scale[10 * k + 4]);
+                let mut j = pseudo_inertia(&p) + Matrix4::identity() * (1e-3 * s).max(1e-12);
+                if j.cholesky().is_none() {
+                    j = Matrix4::from_diagonal(&nalgebra::Vector4::new(s, s, s, m));
+                }
+                pi.rows_mut(10 * k, 10).copy_from_slice(&body_parameters(&j));
+            }
+        }
+        for i in self.positive() {
+            pi[i] = pi[i].max(0.25 * self.scale[i]);
         }
         pi
     }
 
-    /// Starting point: the description's values (bodies whose pseudo-inertia is not positive
-    /// definite, e.g. massless ones, get a small positive one).
-    pub fn start(&self) -> Vec<f64> {
+    /// The interior-point solution; returns π and the Newton steps taken. `progress` gets
+    /// (step, cost) after every outer iteration.
+    pub fn solve(&self, max_steps: usize, mut progress: impl FnMut(usize, f64)) -> (DVector<f64>, usize) {
         let n = self.n;
-        let mut z = vec![0.0; 14 * n];
-        for k in 0..n {
-            let p: Vec<f64> = self.pi0.rows(10 * k, 10).iter().copied().collect();
-            let s = self.scale[10 * k + 4];
-            let j = pseudo_inertia(&p);
-            let lc = log_cholesky(&j).or_else(|| log_cholesky(&(j + Matrix4::identity() * (1e-3 * s).max(1e-9))));
-            let lc = lc.unwrap_or_else(|| {
-                let m = self.scale[10 * k];
-                log_cholesky(&Matrix4::from_diagonal(&nalgebra::Vector4::new(s, s, s, m))).unwrap_or([0.0; 10])
-            });
-            z[10 * k..10 * k + 10].copy_from_slice(&lc);
-        }
-        for k in 0..n {
-            let at = 10 * n + 4 * k;
-            for q in 0..3 {
-                // Away from 0, where the square's derivative vanishes.
-                z[at + q] = self.pi0[at + q].max(0.25 * self.scale[at + q]).sqrt();
-            }
-            z[at + 3] = self.pi0[at + 3];
-        }
-        z
-    }
-
-    /// The residual vector: misfit in standard-error units, then the regularisation.
-    pub fn residual(&self, z: &[f64]) -> DVector<f64> {
-        let pi = self.pi(z);
-        let fit = &self.lt * (self.k * &pi - self.theta);
-        let np = pi.len();
-        let lam = REGULARISATION.sqrt();
-        let mut r = DVector::zeros(fit.len() + np);
-        r.rows_mut(0, fit.len()).copy_from(&fit);
-        for i in 0..np {
-            r[fit.len() + i] = lam * (pi[i] - self.pi0[i]) / self.scale[i];
-        }
-        r
-    }
-
-    /// The misfit part of the cost at π: (Kπ − θ̂)ᵀ C⁻¹ (Kπ − θ̂).
-    pub fn misfit(&self, pi: &DVector<f64>) -> f64 {
-        (&self.lt * (self.k * pi - self.theta)).norm_squared()
-    }
-
-    /// Levenberg–Marquardt from [`Consistent::start`]; returns z and the iterations used.
-    pub fn solve(&self, iterations: usize, mut progress: impl FnMut(usize, f64)) -> (Vec<f64>, usize) {
-        let mut z = self.start();
-        let mut r = self.residual(&z);
-        let mut cost = r.norm_squared();
-        let mut mu = 1e-3;
-        let m = z.len();
-        let mut it = 0;
-        while it < iterations {
-            it += 1;
-            let mut jac = DMatrix::zeros(r.len(), m);
-            for i in 0..m {
-                let h = 1e-7 * z[i].abs().max(1.0);
-                let mut zp = z.clone();
-                zp[i] += h;
-                let rp = self.residual(&zp);
-                jac.set_column(i, &((rp - &r) / h));
-            }
-            let jtj = jac.transpose() * &jac;
-            let g = jac.transpose() * &r;
-            let mut accepted = false;
-            for _ in 0..30 {
-                let mut a = jtj.clone();
-                for i in 0..m {
-                    a[(i, i)] += mu * jtj[(i, i)].max(1e-12);
-                }
-                let Some(ch) = a.cholesky() else {
-                    mu *= 10.0;
-                    continue;
-                };
-                let step = ch.solve(&(-&g));
-                let zn: Vec<f64> = z.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
-                let rn = self.residual(&zn);
-                let cn = rn.norm_squared();
-                if cn.is_finite() && cn < cost {
-                    let gain = (cost - cn) / cost.max(1e-300);
-                    (z, r, cost) = (zn, rn, cn);
-                    mu = (mu / 3.0).max(1e-12);
-                    accepted = true;
-                    if gain < 1e-12 {
-                        return (z, it);
-                    }
+        let np = 14 * n;
+        let mut pi = self.start();
+        // ∂J/∂π_i of every body parameter (J is linear in π).
+        let e: Vec<Matrix4<f64>> = (0..10)
+            .map(|i| {
+                let mut u = [0.0; 10];
+                u[i] = 1.0;
+                pseudo_inertia(&u)
+            })
+            .collect();
+        let kak = self.k.transpose() * self.information * self.k;
+        let d2 = self.scale.map(|s| 1.0 / (s * s));
+        let hf = (&kak + DMatrix::from_diagonal(&d2) * REGULARISATION) * 2.0;
+        let positive = self.positive();
+        let barrier_dims = (4 * n + positive.len()) as f64;
+        let mut t = 1.0 / self.cost(&pi).max(1.0) * barrier_dims;
+        let mut steps = 0;
+        while steps < max_steps {
+            // Newton on F = t f + barrier.
+            loop {
+                if steps >= max_steps {
                     break;
                 }
-                mu *= 4.0;
+                steps += 1;
+                let r = self.k * &pi - self.theta;
+                let gf = (self.k.transpose() * (self.information * &r)
+                    + (&pi - self.pi0).component_mul(&d2) * REGULARISATION)
+                    * 2.0;
+                let mut g = gf * t;
+                let mut h = &hf * t;
+                for k in 0..n {
+                    let p: Vec<f64> = pi.rows(10 * k, 10).iter().copied().collect();
+                    let Some(jinv) = pseudo_inertia(&p).try_inverse() else { break };
+                    let a: Vec<Matrix4<f64>> = e.iter().map(|ei| jinv * ei).collect();
+                    for i in 0..10 {
+                        g[10 * k + i] -= a[i].trace();
+                        for j in 0..10 {
+                            h[(10 * k + i, 10 * k + j)] += (a[i] * a[j]).trace();
+                        }
+                    }
+                }
+                for &i in &positive {
+                    g[i] -= 1.0 / pi[i];
+                    h[(i, i)] += 1.0 / (pi[i] * pi[i]);
+                }
+                // Jacobi-scaled Cholesky solve.
+                let sc = DVector::from_fn(np, |i, _| 1.0 / h[(i, i)].max(1e-300).sqrt());
+                let hs = DMatrix::from_fn(np, np, |i, j| h[(i, j)] * sc[i] * sc[j]);
+                let gs = g.component_mul(&sc);
+                let Some(ch) = hs.cholesky() else { break };
+                let dx = -ch.solve(&gs).component_mul(&sc);
+                let dec = -g.dot(&dx);
+                if !(dec > 1e-10) {
+                    break;
+                }
+                let f0 = t * self.cost(&pi) + self.barrier(&pi).unwrap_or(f64::INFINITY);
+                let mut alpha = 1.0;
+                let mut moved = false;
+                for _ in 0..60 {
+                    let cand = &pi + &dx * alpha;
+                    if let Some(b) = self.barrier(&cand) {
+                        if t * self.cost(&cand) + b <= f0 - 0.25 * alpha * dec {
+                            pi = cand;
+                            moved = true;
+                            break;
+                        }
+                    }
+                    alpha *= 0.5;
+                }
+                if !moved || dec < 1e-9 {
+                    break;
+                }
             }
-            progress(it, cost);
-            if !accepted {
+            progress(steps, self.cost(&pi));
+            if barrier_dims / t < 1e-6 {
                 break;
             }
+            t *= 10.0;
         }
-        (z, it)
+        (pi, steps)
     }
 }
 
@@ -354,7 +357,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn pseudo_inertia_round_trips_and_log_cholesky_reproduces_it() {
+    fn pseudo_inertia_round_trips_and_tells_consistent_bodies() {
         // A box-like body: m = 2, c = (0.1, -0.05, 0.2), principal moments 0.02, 0.03, 0.04.
         let (m, c) = (2.0, nalgebra::Vector3::new(0.1, -0.05, 0.2));
         let ic = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(0.02, 0.03, 0.04));
@@ -365,11 +368,9 @@ mod tests {
         for (a, b) in p.iter().zip(back) {
             assert!((a - b).abs() < 1e-15);
         }
-        let z = log_cholesky(&j).expect("positive definite");
-        let u = upper(&z);
-        assert!((u * u.transpose() - j).norm() < 1e-14);
-        // A body violating the triangle inequality (Ixx > Iyy + Izz at the CoM) is not PD.
+        assert!(consistent_body(&p));
+        // A body violating the triangle inequality (Ixx > Iyy + Izz at the CoM) is not.
         let bad = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.1, 0.0, 0.0, 0.1];
-        assert!(log_cholesky(&pseudo_inertia(&bad)).is_none());
+        assert!(!consistent_body(&bad));
     }
 }

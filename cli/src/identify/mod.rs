@@ -36,7 +36,7 @@ pub struct Options {
     pub out: PathBuf,
     /// Filter cut-off (Hz) for computed derivatives.
     pub cutoff: f64,
-    /// Levenberg–Marquardt iterations of the consistent fit.
+    /// Newton steps (at most) of the consistent fit.
     pub iterations: usize,
 }
 
@@ -119,25 +119,17 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     // Consistent standard parameters.
     let k = DMatrix::from_row_slice(nb, np, &robot.params.map);
     let pi0 = robot.reference.standard_parameters();
-    let info_chol = w
-        .information
-        .clone()
-        .cholesky()
-        .ok_or_else(|| anyhow::anyhow!("{}: the information matrix is not positive definite", o.data.display()))?;
     let problem = fit::Consistent {
         k: &k,
         theta: &w.theta,
-        lt: info_chol.l().transpose(),
+        information: &w.information,
         pi0: &pi0,
         scale: fit::scales(&pi0, n),
         n,
     };
-    let (z, iters) = problem.solve(o.iterations, |it, cost| {
-        if it % 20 == 0 {
-            eprintln!("identify:   consistent fit iteration {it}, cost {cost:.6e}");
-        }
+    let (pi, iters) = problem.solve(o.iterations, |it, cost| {
+        eprintln!("identify:   consistent fit: {it} Newton steps, cost {cost:.6e}");
     });
-    let pi = problem.pi(&z);
     let theta_c = &k * &pi;
     let misfit = problem.misfit(&pi);
     // Torque residuals.
@@ -212,7 +204,7 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     let _ = writeln!(toml_text, "residual_rms_consistent = {:?}", all_c);
     let _ = writeln!(toml_text, "residual_rms_nominal = {:?}", all_0);
     let _ = writeln!(toml_text, "consistent_misfit_chi2 = {:?} # (K pi - theta)' C^-1 (K pi - theta)", misfit);
-    let _ = writeln!(toml_text, "consistent_iterations = {iters}");
+    let _ = writeln!(toml_text, "consistent_newton_steps = {iters}");
     let _ = writeln!(toml_text, "joint_sigma = {:?}", w.sigma);
     for (b, line) in base_names.iter().enumerate() {
         let _ = writeln!(toml_text, "\n[[base]]");
