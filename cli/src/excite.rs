@@ -87,15 +87,12 @@ impl Fourier {
 
     /// q, q̇, q̈ of every joint at time t.
     pub fn state(&self, t: f64) -> [DVector<f64>; 3] {
-        let n = self.q0.len();
-        let mut out = [DVector::zeros(n), DVector::zeros(n), DVector::zeros(n)];
-        for j in 0..n {
-            let (q, qd, qdd) = self.joint(j, t);
-            out[0][j] = q;
-            out[1][j] = qd;
-            out[2][j] = qdd;
-        }
-        out
+        let s: Vec<(f64, f64, f64)> = (0..self.q0.len()).map(|j| self.joint(j, t)).collect();
+        [
+            DVector::from_iterator(s.len(), s.iter().map(|v| v.0)),
+            DVector::from_iterator(s.len(), s.iter().map(|v| v.1)),
+            DVector::from_iterator(s.len(), s.iter().map(|v| v.2)),
+        ]
     }
 }
 
@@ -297,7 +294,8 @@ pub fn optimise(robot: &Robot, o: &Options) -> anyhow::Result<Summary> {
         *evals += 1;
         coarse.cost(&coarse.decode(x))
     };
-    let random = |rng: &mut rand_chacha::ChaCha8Rng| (0..dim).map(|_| rng.random_range(-1.0..1.0)).collect::<Vec<f64>>();
+    let random =
+        |rng: &mut rand_chacha::ChaCha8Rng| (0..dim).map(|_| rng.random_range(-1.0..1.0)).collect::<Vec<f64>>();
     let start = random(&mut rng);
     let cost_start = eval(&start, &mut evals);
     let (mut best, mut best_cost) = (start, cost_start);
@@ -419,7 +417,8 @@ pub fn write_file(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the folder", dir.display()))?;
     let mut tmp =
         tempfile::NamedTempFile::new_in(dir).with_context(|| format!("{}: cannot write here", dir.display()))?;
-    std::io::Write::write_all(&mut tmp, text.as_bytes()).with_context(|| format!("{}: write failed", path.display()))?;
+    std::io::Write::write_all(&mut tmp, text.as_bytes())
+        .with_context(|| format!("{}: write failed", path.display()))?;
     tmp.persist(path).map_err(|e| anyhow::anyhow!("{}: cannot write the file: {}", path.display(), e.error))?;
     Ok(())
 }

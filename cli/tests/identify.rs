@@ -118,7 +118,8 @@ fn measurements(truth: &Model, traj: &[(f64, [DVector<f64>; 3])], seed: u64, der
     let joints = truth.joint_names();
     let n = joints.len();
     let tau: Vec<DVector<f64>> = traj.iter().map(|(_, [q, qd, qdd])| truth.inverse_dynamics(q, qd, qdd)).collect();
-    let rms: Vec<f64> = (0..n).map(|j| (tau.iter().map(|t| t[j] * t[j]).sum::<f64>() / tau.len() as f64).sqrt()).collect();
+    let rms: Vec<f64> =
+        (0..n).map(|j| (tau.iter().map(|t| t[j] * t[j]).sum::<f64>() / tau.len() as f64).sqrt()).collect();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut out = String::from("t");
     let kinds: &[&str] = if derivatives { &["q", "qd", "qdd", "tau"] } else { &["q", "tau"] };
@@ -181,7 +182,24 @@ fn identification_loop(robot: &Path, evaluations: usize) -> Loop {
     let ev = evaluations.to_string();
     let excite = ok(&["excite", r, "--out", traj_path.to_str().unwrap(), "--seed", "7", "--evaluations", &ev]);
     // The validation trajectory: another seed, another fundamental and harmonic count.
-    ok(&["excite", r, "--out", val_path.to_str().unwrap(), "--seed", "99", "--harmonics", "3", "--base-frequency", "0.2", "--duration", "5", "--dt", "0.01", "--evaluations", "100"]);
+    ok(&[
+        "excite",
+        r,
+        "--out",
+        val_path.to_str().unwrap(),
+        "--seed",
+        "99",
+        "--harmonics",
+        "3",
+        "--base-frequency",
+        "0.2",
+        "--duration",
+        "5",
+        "--dt",
+        "0.01",
+        "--evaluations",
+        "100",
+    ]);
     let nominal = reference(robot);
     let n = nominal.dof();
     let (truth, pi_true) = true_arm(&nominal, 2026);
@@ -211,8 +229,10 @@ fn identification_loop(robot: &Path, evaluations: usize) -> Loop {
     let ext = robot.extension().unwrap().to_str().unwrap();
     let written = out_dir.join(format!("{stem}.identified.{ext}"));
     let identified = if ext == "xml" {
-        let t: toml::Table = toml::from_str(&std::fs::read_to_string(out_dir.join("identified.toml")).unwrap()).unwrap();
-        let pi: Vec<f64> = t["standard"].as_array().unwrap().iter().map(|s| s["consistent"].as_float().unwrap()).collect();
+        let t: toml::Table =
+            toml::from_str(&std::fs::read_to_string(out_dir.join("identified.toml")).unwrap()).unwrap();
+        let pi: Vec<f64> =
+            t["standard"].as_array().unwrap().iter().map(|s| s["consistent"].as_float().unwrap()).collect();
         nominal.with_parameters(&DVector::from_vec(pi))
     } else {
         reference(&written)
@@ -242,7 +262,12 @@ fn identification_loop_recovers_a_perturbed_arm() {
     );
     println!("base parameters within 1 standard error: {}/{}, within 3: {}/{}", l.within1, l.nbase, l.within3, l.nbase);
     assert!(l.e_id < 0.02, "identified model error {:.3}% ≥ 2%", 100.0 * l.e_id);
-    assert!(l.e_nom > 5.0 * l.e_id, "the nominal model ({}) is not clearly worse than the identified one ({})", l.e_nom, l.e_id);
+    assert!(
+        l.e_nom > 5.0 * l.e_id,
+        "the nominal model ({}) is not clearly worse than the identified one ({})",
+        l.e_nom,
+        l.e_id
+    );
     assert!(l.within3 as f64 >= 0.9 * l.nbase as f64, "only {} of {} within 3 standard errors", l.within3, l.nbase);
 }
 
@@ -266,8 +291,10 @@ fn identification_loop_on_every_bundled_robot() {
     for r in robots.into_iter().filter(|r| only.as_deref().is_none_or(|o| r.contains(o))) {
         let t0 = std::time::Instant::now();
         let l = identification_loop(&root().join(r), 5000);
-        let cond = |s: &str| s.split("condition number ").nth(1).and_then(|x| x.split(' ').next()).unwrap_or("?").to_string();
-        let start = l.excite.split("unoptimised start ").nth(1).and_then(|x| x.split(')').next()).unwrap_or("?").to_string();
+        let cond =
+            |s: &str| s.split("condition number ").nth(1).and_then(|x| x.split(' ').next()).unwrap_or("?").to_string();
+        let start =
+            l.excite.split("unoptimised start ").nth(1).and_then(|x| x.split(')').next()).unwrap_or("?").to_string();
         let row = format!(
             "| {r} | {} | {} | {} (start {start}) | {:.3}% | {:.2}% | {}/{} | {}/{} | {:.0} s |",
             l.dof,
@@ -322,7 +349,13 @@ fn fails(csv: &str) -> String {
     let data = dir.path().join("bad.csv");
     std::fs::write(&data, csv).unwrap();
     let robot = root().join("urdf/planar2.urdf");
-    let out = armgen(&["identify", robot.to_str().unwrap(), data.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()]);
+    let out = armgen(&[
+        "identify",
+        robot.to_str().unwrap(),
+        data.to_str().unwrap(),
+        "--out",
+        dir.path().join("o").to_str().unwrap(),
+    ]);
     assert!(!out.status.success(), "identify accepted:\n{csv}");
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(err.contains("bad.csv"), "error does not name the file: {err}");
@@ -356,7 +389,8 @@ fn identify_refuses_bad_data_with_row_column_and_fix() {
     let e = fails(&planar_rows(100, |i| if i == 50 { row(49) } else { row(i) }));
     assert!(e.contains("does not increase") && e.contains(":52:"), "{e}");
     // NaN rows are refused (and counted).
-    let e = fails(&planar_rows(100, |i| if i == 10 || i == 20 { row(i).replacen(",1,2", ",nan,2", 1) } else { row(i) }));
+    let e =
+        fails(&planar_rows(100, |i| if i == 10 || i == 20 { row(i).replacen(",1,2", ",nan,2", 1) } else { row(i) }));
     assert!(e.contains("NaN") && e.contains("2 row(s)") && e.contains(":12:"), "{e}");
     // An empty field too.
     let e = fails(&planar_rows(100, |i| if i == 30 { row(i).replacen(",1,2", ",,2", 1) } else { row(i) }));
@@ -382,7 +416,18 @@ fn excite_is_deterministic_for_a_seed_and_within_the_limits() {
     let r = robot.to_str().unwrap();
     let a = dir.path().join("a.csv");
     let b = dir.path().join("b.csv");
-    let args = |p: &Path| vec!["excite".to_string(), r.to_string(), "--out".into(), p.to_str().unwrap().into(), "--evaluations".into(), "200".into(), "--dt".into(), "0.01".into()];
+    let args = |p: &Path| {
+        vec![
+            "excite".to_string(),
+            r.to_string(),
+            "--out".into(),
+            p.to_str().unwrap().into(),
+            "--evaluations".into(),
+            "200".into(),
+            "--dt".into(),
+            "0.01".into(),
+        ]
+    };
     let run = |p: &Path| ok(&args(p).iter().map(String::as_str).collect::<Vec<_>>());
     let sa = run(&a);
     run(&b);
@@ -404,7 +449,11 @@ fn excite_is_deterministic_for_a_seed_and_within_the_limits() {
         }
         // At rest at both ends (the default duration is one period).
         for s in [&traj[0].1, &traj[traj.len() - 1].1] {
-            assert!(s[1][k].abs() < 1e-9 && s[2][k].abs() < 1e-9, "joint {k} not at rest at an end: {:?}", (s[1][k], s[2][k]));
+            assert!(
+                s[1][k].abs() < 1e-9 && s[2][k].abs() < 1e-9,
+                "joint {k} not at rest at an end: {:?}",
+                (s[1][k], s[2][k])
+            );
         }
     }
 }

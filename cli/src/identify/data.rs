@@ -40,7 +40,13 @@ pub struct Data {
     pub notes: Vec<String>,
 }
 
-fn err(path: &Path, line: Option<usize>, element: impl Into<String>, problem: impl Into<String>, fix: impl Into<String>) -> anyhow::Error {
+fn err(
+    path: &Path,
+    line: Option<usize>,
+    element: impl Into<String>,
+    problem: impl Into<String>,
+    fix: impl Into<String>,
+) -> anyhow::Error {
     Error::robot(path, element, problem, fix).at(line.map(|l| Location { line: l as u32, column: 1 })).into()
 }
 
@@ -52,13 +58,25 @@ pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cut
         !t.is_empty() && !t.starts_with('#')
     });
     let Some((hline, header)) = lines.next() else {
-        return Err(err(path, None, "header", "the file has no header row", "start with a row such as t,q_joint1,tau_joint1,…"));
+        return Err(err(
+            path,
+            None,
+            "header",
+            "the file has no header row",
+            "start with a row such as t,q_joint1,tau_joint1,…",
+        ));
     };
     let names: Vec<String> = header.split(',').map(|s| s.trim().trim_matches('"').to_string()).collect();
     let mut col: HashMap<&str, usize> = HashMap::new();
     for (i, n) in names.iter().enumerate() {
         if col.insert(n.as_str(), i).is_some() {
-            return Err(err(path, Some(hline), format!("column \"{n}\""), "the column appears twice in the header", "keep one"));
+            return Err(err(
+                path,
+                Some(hline),
+                format!("column \"{n}\""),
+                "the column appears twice in the header",
+                "keep one",
+            ));
         }
     }
     let mut missing = Vec::new();
@@ -94,7 +112,8 @@ pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cut
             known.extend(idx(p, j));
         }
     }
-    let ignored: Vec<&str> = names.iter().enumerate().filter(|(i, _)| !known.contains(i)).map(|(_, n)| n.as_str()).collect();
+    let ignored: Vec<&str> =
+        names.iter().enumerate().filter(|(i, _)| !known.contains(i)).map(|(_, n)| n.as_str()).collect();
     let mut notes = Vec::new();
     if !ignored.is_empty() {
         notes.push(format!("ignored columns: {}", ignored.join(", ")));
@@ -123,7 +142,13 @@ pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cut
                 f64::NAN
             } else {
                 f.parse::<f64>().map_err(|_| {
-                    err(path, Some(line), format!("row {line}, column \"{}\"", names[c]), format!("\"{f}\" is not a number"), "write a decimal number")
+                    err(
+                        path,
+                        Some(line),
+                        format!("row {line}, column \"{}\"", names[c]),
+                        format!("\"{f}\" is not a number"),
+                        "write a decimal number",
+                    )
                 })?
             };
             if !v.is_finite() && known.contains(&c) {
@@ -144,7 +169,10 @@ pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cut
             path,
             Some(line),
             format!("row {line}, column \"{c}\""),
-            format!("empty, NaN or infinite value ({bad_rows} row(s) of {} have one; such rows are refused, not skipped)", rows.len()),
+            format!(
+                "empty, NaN or infinite value ({bad_rows} row(s) of {} have one; such rows are refused, not skipped)",
+                rows.len()
+            ),
             "drop or interpolate those rows before identifying",
         ));
     }
@@ -153,13 +181,16 @@ pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cut
             path,
             None,
             "samples",
-            format!("{} samples, too few for the fit (at least {min_samples} are needed for its parameters)", rows.len()),
+            format!(
+                "{} samples, too few for the fit (at least {min_samples} are needed for its parameters)",
+                rows.len()
+            ),
             "log a longer excitation (armgen excite) or sample faster",
         ));
     }
     let tc = col["t"];
     for w in rows.windows(2) {
-        if !(w[1].1[tc] > w[0].1[tc]) {
+        if w[1].1[tc].partial_cmp(&w[0].1[tc]) != Some(std::cmp::Ordering::Greater) {
             return Err(err(
                 path,
                 Some(w[1].0),
@@ -175,7 +206,10 @@ pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cut
     let mut tau: Vec<Vec<f64>> = (0..n).map(|j| get(col[format!("tau_{}", joints[j]).as_str()])).collect();
     let given = qd_cols.iter().chain(&qdd_cols).all(Option::is_some);
     let (qd, qdd): (Vec<Vec<f64>>, Vec<Vec<f64>>) = if given {
-        ((0..n).map(|j| get(qd_cols[j].unwrap_or(0))).collect(), (0..n).map(|j| get(qdd_cols[j].unwrap_or(0))).collect())
+        (
+            (0..n).map(|j| get(qd_cols[j].unwrap_or(0))).collect(),
+            (0..n).map(|j| get(qdd_cols[j].unwrap_or(0))).collect(),
+        )
     } else {
         let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
         if let Some(w) = t.windows(2).position(|w| ((w[1] - w[0]) - dt).abs() > 0.05 * dt) {

@@ -31,7 +31,6 @@ use nalgebra::{DMatrix, DVector, Matrix4};
 /// against a misfit in units of standard errors).
 pub const REGULARISATION: f64 = 1e-3;
 
-
 /// Result of the weighted least squares.
 #[derive(Clone, Debug)]
 pub struct Wls {
@@ -64,7 +63,11 @@ pub struct NotExcited {
 
 /// Solves the scaled normal equations `A θ = b` (A symmetric PSD); returns θ and A⁻¹, or the
 /// indices of the weakest direction.
-fn solve(a: &DMatrix<f64>, b: &DVector<f64>) -> Result<(DVector<f64>, DMatrix<f64>, f64), (Vec<usize>, f64)> {
+/// θ, A⁻¹ and the scaled condition number; or the weakest direction's parameters and the
+/// condition number.
+type Solved = Result<(DVector<f64>, DMatrix<f64>, f64), (Vec<usize>, f64)>;
+
+fn solve(a: &DMatrix<f64>, b: &DVector<f64>) -> Solved {
     let nb = a.nrows();
     let d: DVector<f64> = DVector::from_fn(nb, |i, _| if a[(i, i)] > 0.0 { 1.0 / a[(i, i)].sqrt() } else { 0.0 });
     let scaled = DMatrix::from_fn(nb, nb, |i, j| a[(i, j)] * d[i] * d[j]);
@@ -77,14 +80,15 @@ fn solve(a: &DMatrix<f64>, b: &DVector<f64>) -> Result<(DVector<f64>, DMatrix<f6
         mx = mx.max(v);
     }
     let cond = if mn > 0.0 { mx / mn } else { f64::INFINITY };
-    if !(cond < 1e14) {
+    if cond.partial_cmp(&1e14) != Some(std::cmp::Ordering::Less) {
         let v = eig.eigenvectors.column(at);
         let mut idx: Vec<usize> = (0..nb).collect();
         idx.sort_by(|&i, &j| v[j].abs().partial_cmp(&v[i].abs()).unwrap_or(std::cmp::Ordering::Equal));
         idx.retain(|&i| v[i].abs() > 0.2);
         return Err((idx, cond));
     }
-    let inv_s = &eig.eigenvectors * DMatrix::from_diagonal(&eig.eigenvalues.map(|v| 1.0 / v)) * eig.eigenvectors.transpose();
+    let inv_s =
+        &eig.eigenvectors * DMatrix::from_diagonal(&eig.eigenvalues.map(|v| 1.0 / v)) * eig.eigenvectors.transpose();
     let inv = DMatrix::from_fn(nb, nb, |i, j| inv_s[(i, j)] * d[i] * d[j]);
     let theta = &inv * b;
     Ok((theta, inv, cond))
@@ -107,7 +111,8 @@ pub fn wls(yb: &[DMatrix<f64>], tau: &[Vec<f64>], names: &[String]) -> Result<Wl
         }
     }
     let total: DMatrix<f64> = g.iter().fold(DMatrix::zeros(nb, nb), |acc, x| acc + x);
-    let fail = |(idx, cond): (Vec<usize>, f64)| NotExcited { names: idx.iter().map(|&i| names[i].clone()).collect(), cond };
+    let fail =
+        |(idx, cond): (Vec<usize>, f64)| NotExcited { names: idx.iter().map(|&i| names[i].clone()).collect(), cond };
     let (theta1, _, _) = solve(&total, &c.iter().fold(DVector::zeros(nb), |acc, x| acc + x)).map_err(fail)?;
     let residual = |theta: &DVector<f64>| {
         let mut r = vec![0.0; n];
@@ -234,7 +239,7 @@ impl Consistent<'_> {
             b -= 2.0 * ch.l().diagonal().iter().map(|d| d.ln()).sum::<f64>();
         }
         for i in self.positive() {
-            if !(pi[i] > 0.0) {
+            if pi[i].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
                 return None;
             }
             b -= pi[i].ln();
@@ -321,7 +326,7 @@ impl Consistent<'_> {
                 let Some(ch) = hs.cholesky() else { break };
                 let dx = -ch.solve(&gs).component_mul(&sc);
                 let dec = -g.dot(&dx);
-                if !(dec > 1e-10) {
+                if dec.partial_cmp(&1e-10) != Some(std::cmp::Ordering::Greater) {
                     break;
                 }
                 let f0 = t * self.cost(&pi) + self.barrier(&pi).unwrap_or(f64::INFINITY);
@@ -361,7 +366,7 @@ mod tests {
         // A box-like body: m = 2, c = (0.1, -0.05, 0.2), principal moments 0.02, 0.03, 0.04.
         let (m, c) = (2.0, nalgebra::Vector3::new(0.1, -0.05, 0.2));
         let ic = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(0.02, 0.03, 0.04));
-        let io = ic + (nalgebra::Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
+        let io: nalgebra::Matrix3<f64> = ic + (nalgebra::Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
         let p = [m, m * c.x, m * c.y, m * c.z, io[(0, 0)], io[(0, 1)], io[(1, 1)], io[(0, 2)], io[(1, 2)], io[(2, 2)]];
         let j = pseudo_inertia(&p);
         let back = body_parameters(&j);

@@ -139,7 +139,11 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     let pred_0 = predict(&DVector::from_column_slice(&robot.params.base_values));
     let tau_rms = rms(d.tau.iter().flat_map(|t| t.iter().copied()));
     let res = |p: &[DVector<f64>], j: Option<usize>| {
-        rms(d.tau.iter().zip(p).flat_map(|(t, p)| (0..n).filter(move |&k| j.is_none_or(|j| j == k)).map(move |k| t[k] - p[k])))
+        rms(d
+            .tau
+            .iter()
+            .zip(p)
+            .flat_map(|(t, p)| (0..n).filter(move |&k| j.is_none_or(|j| j == k)).map(move |k| t[k] - p[k])))
     };
     let joint_rms: Vec<f64> = (0..n).map(|j| rms(d.tau.iter().map(|t| t[j]))).collect();
     let res_u: Vec<f64> = (0..n).map(|j| res(&pred_u, Some(j))).collect();
@@ -147,7 +151,8 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     let res_0: Vec<f64> = (0..n).map(|j| res(&pred_0, Some(j))).collect();
     let (all_u, all_c, all_0) = (res(&pred_u, None), res(&pred_c, None), res(&pred_0, None));
     // Files.
-    std::fs::create_dir_all(&o.out).map_err(|e| anyhow::anyhow!("{}: cannot create the folder: {e}", o.out.display()))?;
+    std::fs::create_dir_all(&o.out)
+        .map_err(|e| anyhow::anyhow!("{}: cannot create the folder: {e}", o.out.display()))?;
     let mut files = Vec::new();
     let mut notes: Vec<String> = d.notes.clone();
     let robot_text = robot::read(&o.robot)?;
@@ -159,7 +164,9 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
             notes.append(&mut ns);
             Some((o.out.join(format!("{stem}.identified.urdf")), t))
         }
-        "toml" => Some((o.out.join(format!("{stem}.identified.toml")), write::dh(&o.robot, &robot_text, &joints, &pis)?)),
+        "toml" => {
+            Some((o.out.join(format!("{stem}.identified.toml")), write::dh(&o.robot, &robot_text, &joints, &pis)?))
+        }
         _ => {
             notes.push(format!(
                 "{}: writing identified inertials back is done for URDF and DH files only; identified.toml and the drive file hold the parameters",
@@ -176,13 +183,14 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
         write_file(path, t)?;
         files.push(path.clone());
         // Read it back: its base parameters must be the consistent set's.
-        let back = Robot::load(path, Some(&drive_path))
-            .map_err(|e| anyhow::anyhow!("{}: the written robot file does not load (a bug in armgen): {e:#}", path.display()))?;
+        let back = Robot::load(path, Some(&drive_path)).map_err(|e| {
+            anyhow::anyhow!("{}: the written robot file does not load (a bug in armgen): {e:#}", path.display())
+        })?;
         let theta_back = &k * back.reference.standard_parameters();
         let worst = (0..nb)
             .map(|b| (theta_back[b] - theta_c[b]).abs() / theta_c[b].abs().max(w.std_error[b]).max(1e-12))
             .fold(0.0f64, |a, v| if v.is_nan() { f64::INFINITY } else { a.max(v) });
-        if !(worst < 1e-6) {
+        if worst.partial_cmp(&1e-6) != Some(std::cmp::Ordering::Less) {
             anyhow::bail!(
                 "{}: read back, its base parameters differ from the identified ones by {worst:.2e} (relative); a bug in armgen",
                 path.display()
@@ -192,7 +200,10 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     // identified.toml
     let mut toml_text = String::new();
     let _ = writeln!(toml_text, "# armgen identify: base parameters, drive train and fit statistics.");
-    let _ = writeln!(toml_text, "# Conventions: the base parameters of `armgen generate` (<name>_base_params, same order).");
+    let _ = writeln!(
+        toml_text,
+        "# Conventions: the base parameters of `armgen generate` (<name>_base_params, same order)."
+    );
     let _ = writeln!(toml_text, "robot = {}", write::toml_string(&o.robot.display().to_string()));
     let _ = writeln!(toml_text, "data = {}", write::toml_string(&o.data.display().to_string()));
     let _ = writeln!(toml_text, "samples = {ns}");
@@ -215,7 +226,11 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
         let _ = writeln!(toml_text, "value = {:?}", w.theta[b]);
         let _ = writeln!(toml_text, "std_error = {:?}", w.std_error[b]);
         let rel = 100.0 * w.std_error[b] / w.theta[b].abs();
-        let _ = writeln!(toml_text, "relative_std_percent = {}", if rel.is_finite() { format!("{rel:?}") } else { "inf".into() });
+        let _ = writeln!(
+            toml_text,
+            "relative_std_percent = {}",
+            if rel.is_finite() { format!("{rel:?}") } else { "inf".into() }
+        );
         let _ = writeln!(toml_text, "consistent = {:?}", theta_c[b]);
     }
     for (j, name) in joints.iter().enumerate() {
@@ -227,7 +242,13 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     }
     let _ = writeln!(toml_text, "\n# The consistent standard parameters (order of <name>_params).");
     for (i, name) in robot.params.names.iter().enumerate() {
-        let _ = writeln!(toml_text, "[[standard]]\nname = {}\nnominal = {:?}\nconsistent = {:?}", write::toml_string(name), pi0[i], pi[i]);
+        let _ = writeln!(
+            toml_text,
+            "[[standard]]\nname = {}\nnominal = {:?}\nconsistent = {:?}",
+            write::toml_string(name),
+            pi0[i],
+            pi[i]
+        );
     }
     let toml_path = o.out.join("identified.toml");
     write_file(&toml_path, &toml_text)?;
@@ -251,7 +272,11 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     let mut rep = String::new();
     let _ = writeln!(rep, "# Identification of {}\n", o.robot.display());
     let _ = writeln!(rep, "Data: {} ({ns} samples). Base parameters: {nb} of {np} standard ones.", o.data.display());
-    let _ = writeln!(rep, "Condition number of the stacked base regressor: {:.4e} (columns scaled: {:.4e}).\n", w.cond, w.cond_scaled);
+    let _ = writeln!(
+        rep,
+        "Condition number of the stacked base regressor: {:.4e} (columns scaled: {:.4e}).\n",
+        w.cond, w.cond_scaled
+    );
     let _ = writeln!(rep, "| joint | torque RMS | residual RMS, least squares | consistent | nominal model |");
     let _ = writeln!(rep, "|---|---:|---:|---:|---:|");
     for j in 0..n {

@@ -5,7 +5,13 @@ use plotters::prelude::*;
 use std::path::Path;
 
 /// Draws `torque.png`: per joint the measured τ and the consistent model's prediction.
-pub fn torques(path: &Path, joints: &[String], t: &[f64], tau: &[Vec<f64>], pred: &[DVector<f64>]) -> Result<(), String> {
+pub fn torques(
+    path: &Path,
+    joints: &[String],
+    t: &[f64],
+    tau: &[Vec<f64>],
+    pred: &[DVector<f64>],
+) -> Result<(), String> {
     if !crate::simulate::output::register_font() {
         return Err("no sans-serif font found (set ARMGEN_FONT to a TTF file)".into());
     }
@@ -15,7 +21,8 @@ pub fn torques(path: &Path, joints: &[String], t: &[f64], tau: &[Vec<f64>], pred
     let root = BitMapBackend::new(path, (1400, 300 * rows as u32 + 40)).into_drawing_area();
     let e = |x: DrawingAreaErrorKind<_>| x.to_string();
     root.fill(&WHITE).map_err(e)?;
-    let root = root.titled("Measured vs predicted torque (consistent identified model)", ("sans-serif", 24)).map_err(e)?;
+    let root =
+        root.titled("Measured vs predicted torque (consistent identified model)", ("sans-serif", 24)).map_err(e)?;
     let step = (t.len() / 2000).max(1);
     for (j, area) in root.split_evenly((rows, cols)).iter().enumerate().take(n) {
         let meas: Vec<(f64, f64)> = (0..t.len()).step_by(step).map(|i| (t[i], tau[i][j])).collect();

@@ -70,8 +70,15 @@ fn inertial_xml(p: &[f64], indent: &str) -> String {
 /// The URDF `text` with, for every body, the child link's `<inertial>` replaced by the body's
 /// parameters (in the link frame, about the centre of mass) and the `<inertial>` of every link
 /// welded to it removed (its inertia is part of the body's now). Returns the text and notes.
-pub fn urdf(path: &Path, text: &str, desc: &Description, joints: &[String], pi: &[f64]) -> anyhow::Result<(String, Vec<String>)> {
-    let doc = roxmltree::Document::parse(text).map_err(|e| anyhow::anyhow!("{}: cannot re-read the URDF: {e}", path.display()))?;
+pub fn urdf(
+    path: &Path,
+    text: &str,
+    desc: &Description,
+    joints: &[String],
+    pi: &[f64],
+) -> anyhow::Result<(String, Vec<String>)> {
+    let doc = roxmltree::Document::parse(text)
+        .map_err(|e| anyhow::anyhow!("{}: cannot re-read the URDF: {e}", path.display()))?;
     let links: Vec<roxmltree::Node> =
         doc.root_element().children().filter(|n| n.is_element() && n.tag_name().name() == "link").collect();
     let find = |name: &str| links.iter().find(|n| n.attribute("name") == Some(name)).copied();
@@ -79,7 +86,8 @@ pub fn urdf(path: &Path, text: &str, desc: &Description, joints: &[String], pi: 
     let mut notes = Vec::new();
     for (k, (child, welded)) in bodies(desc, joints)?.iter().enumerate() {
         let name = &desc.links[*child].name;
-        let node = find(name).ok_or_else(|| anyhow::anyhow!("{}: link \"{name}\" not found on re-reading", path.display()))?;
+        let node =
+            find(name).ok_or_else(|| anyhow::anyhow!("{}: link \"{name}\" not found on re-reading", path.display()))?;
         let p = &pi[10 * k..10 * k + 10];
         let indent = line_indent(text, node.range().start);
         let inner = format!("{indent}  ");
@@ -129,7 +137,8 @@ fn line_indent(text: &str, at: usize) -> String {
 /// body's parameters (in DH frame i; a standard-DH row's are taken back from the description's
 /// link frame through the row's constant part).
 pub fn dh(path: &Path, text: &str, joints: &[String], pi: &[f64]) -> anyhow::Result<String> {
-    let top: toml::Table = toml::from_str(text).map_err(|e| anyhow::anyhow!("{}: cannot re-read: {e}", path.display()))?;
+    let top: toml::Table =
+        toml::from_str(text).map_err(|e| anyhow::anyhow!("{}: cannot re-read: {e}", path.display()))?;
     let standard = top.get("convention").and_then(|v| v.as_str()) == Some("standard");
     let rows = top.get("link").and_then(|v| v.as_array()).cloned().unwrap_or_default();
     let lines: Vec<&str> = text.split_inclusive('\n').collect();
@@ -146,7 +155,12 @@ pub fn dh(path: &Path, text: &str, joints: &[String], pi: &[f64]) -> anyhow::Res
     let mut out = String::new();
     let mut row_of_line = vec![None; lines.len()];
     for (r, &s) in starts.iter().enumerate() {
-        let end = lines.iter().enumerate().skip(s + 1).find(|(_, l)| l.trim_start().starts_with('[')).map_or(lines.len(), |(i, _)| i);
+        let end = lines
+            .iter()
+            .enumerate()
+            .skip(s + 1)
+            .find(|(_, l)| l.trim_start().starts_with('['))
+            .map_or(lines.len(), |(i, _)| i);
         for slot in row_of_line.iter_mut().take(end).skip(s) {
             *slot = Some(r);
         }
@@ -168,7 +182,9 @@ pub fn dh(path: &Path, text: &str, joints: &[String], pi: &[f64]) -> anyhow::Res
         if matches!(key.as_deref(), Some("mass" | "com" | "inertia")) {
             if !done[r] {
                 done[r] = true;
-                let f = |name: &str| row.get(name).and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64))).unwrap_or(0.0);
+                let f = |name: &str| {
+                    row.get(name).and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64))).unwrap_or(0.0)
+                };
                 out.push_str(&dh_lines(&pi[10 * k..10 * k + 10], standard, [f("a"), f("alpha"), f("d"), f("theta")]));
             }
             continue;
@@ -180,7 +196,9 @@ pub fn dh(path: &Path, text: &str, joints: &[String], pi: &[f64]) -> anyhow::Res
             if !l.ends_with('\n') {
                 out.push('\n');
             }
-            let f = |name: &str| row.get(name).and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64))).unwrap_or(0.0);
+            let f = |name: &str| {
+                row.get(name).and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64))).unwrap_or(0.0)
+            };
             out.push_str(&dh_lines(&pi[10 * k..10 * k + 10], standard, [f("a"), f("alpha"), f("d"), f("theta")]));
         }
     }
