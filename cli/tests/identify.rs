@@ -457,3 +457,74 @@ fn excite_is_deterministic_for_a_seed_and_within_the_limits() {
         }
     }
 }
+
+/// The seed experiment (`armgen simulate`'s default scenario) on the true arm, with the
+/// controllers generated from the nominal and from the identified model
+/// (`cargo test --release -p armgen-cli --test identify -- --ignored simulate`): prints the
+/// tracking table.
+#[test]
+#[ignore = "a minute: controllers generated twice and run on the true arm"]
+fn simulate_nominal_and_identified_controllers_on_the_true_arm() {
+    use armgen_cli::simulate::{run, Law, Metrics, Scenario, Setup};
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let robot = root().join("urdf/sagittarius.toml");
+    let r = robot.to_str().unwrap();
+    let traj_path = d.join("traj.csv");
+    ok(&["excite", r, "--out", traj_path.to_str().unwrap(), "--seed", "7"]);
+    let nominal = reference(&robot);
+    let joints = nominal.joint_names();
+    let (truth, pi_true) = true_arm(&nominal, 2026);
+    let traj = read_traj(&traj_path, nominal.dof());
+    let data = d.join("data.csv");
+    std::fs::write(&data, measurements(&truth, &traj, 5, true)).unwrap();
+    let out_dir = d.join("id");
+    println!("{}", ok(&["identify", r, data.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]));
+    // The true arm as a robot file (DH table and drive file), for the plant.
+    let text = std::fs::read_to_string(&robot).unwrap();
+    let true_path = d.join("true.toml");
+    std::fs::write(&true_path, armgen_cli::identify::write::dh(&robot, &text, &joints, pi_true.as_slice()).unwrap())
+        .unwrap();
+    let scales: Vec<f64> = nominal.drives().iter().map(|d| d.velocity_scale).collect();
+    std::fs::write(
+        d.join("true.drive.toml"),
+        armgen_cli::identify::write::drive(&joints, pi_true.as_slice(), &scales, "the test's true arm"),
+    )
+    .unwrap();
+    let true_checked = armgen::Config::new(&true_path).load().unwrap();
+    let plant_error = id_error(&true_checked.reference().unwrap(), &truth, &traj);
+    assert!(plant_error < 1e-9, "the true arm's robot file differs from the true arm: {plant_error}");
+    let spec_path = root().join("urdf/sagittarius.control.toml");
+    let mut rows = Vec::new();
+    for (label, file) in [("nominal", robot.clone()), ("identified", out_dir.join("sagittarius.identified.toml"))] {
+        let checked = armgen::Config::new(&file).load().unwrap();
+        let spec = armgen::control::spec::Spec::load(&spec_path, &checked.model).unwrap();
+        let mut setup = Setup::new(checked, spec, false).unwrap();
+        setup.tree = true_checked.desc.to_reference();
+        for (scenario, disturbance) in [("seed", true), ("seed, no disturbance", false)] {
+            let mut sc = Scenario::seed();
+            if !disturbance {
+                sc.no_disturbance();
+            }
+            for law in [Law::Hofa, Law::Ct, Law::Pd, Law::Backstepping] {
+                let trace = run(&setup, &sc, law, &mut |_| {}).unwrap();
+                let m = Metrics::of(&trace);
+                rows.push(format!(
+                    "| {scenario} | {} | {label} | {:.3e} | {:.3e} | {:.3e} | {:.1} | {} |",
+                    law.label(),
+                    m.rms_e,
+                    m.rms_e_1s,
+                    m.max_e_1s,
+                    m.peak_u,
+                    m.diverged.map_or("no".to_string(), |t| format!("at {t:.2} s"))
+                ));
+            }
+        }
+    }
+    rows.sort();
+    println!("| scenario | controller | model | RMS ‖e‖ (rad) | RMS ‖e‖ after 1 s | max ‖e‖ after 1 s | peak |u| (N m) | diverged |");
+    println!("|---|---|---|---:|---:|---:|---:|---|");
+    for r in rows {
+        println!("{r}");
+    }
+}

@@ -366,7 +366,8 @@ mod tests {
         // A box-like body: m = 2, c = (0.1, -0.05, 0.2), principal moments 0.02, 0.03, 0.04.
         let (m, c) = (2.0, nalgebra::Vector3::new(0.1, -0.05, 0.2));
         let ic = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(0.02, 0.03, 0.04));
-        let io: nalgebra::Matrix3<f64> = ic + (nalgebra::Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
+        let io: nalgebra::Matrix3<f64> =
+            ic + (nalgebra::Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
         let p = [m, m * c.x, m * c.y, m * c.z, io[(0, 0)], io[(0, 1)], io[(1, 1)], io[(0, 2)], io[(1, 2)], io[(2, 2)]];
         let j = pseudo_inertia(&p);
         let back = body_parameters(&j);

@@ -34,7 +34,7 @@ pub fn torques(
         let pad = ((y1 - y0) * 0.05).max(1e-9);
         let (x0, x1) = (t[0], t[t.len() - 1]);
         let mut chart = ChartBuilder::on(area)
-            .caption(format!("joint {}", joints[j]), ("sans-serif", 16))
+            .caption(joints[j].as_str(), ("sans-serif", 16))
             .margin(8)
             .x_label_area_size(30)
             .y_label_area_size(60)
