@@ -279,10 +279,12 @@ fn identification_loop_on_every_bundled_robot() {
     let only = std::env::var("ARMGEN_IDENTIFY_ONLY").ok();
     let robots = [
         "urdf/planar2.urdf",
+        "urdf/planar2.toml",
         "urdf/sagittarius.toml",
         "urdf/sagittarius.urdf",
         "urdf/ur5.urdf",
         "urdf/panda.urdf",
+        "urdf/panda.toml",
         "urdf/features.urdf",
         "urdf/quadruped_a1.urdf",
         "mjcf/ur5e.xml",

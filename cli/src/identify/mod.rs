@@ -229,7 +229,13 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
         let _ = writeln!(
             toml_text,
             "relative_std_percent = {}",
-            if rel.is_finite() { format!("{rel:?}") } else { "inf".into() }
+            if rel.is_finite() {
+                format!("{rel:?}")
+            } else if rel.is_nan() {
+                "nan".into()
+            } else {
+                "inf".into()
+            }
         );
         let _ = writeln!(toml_text, "consistent = {:?}", theta_c[b]);
     }
