@@ -530,3 +530,65 @@ fn simulate_nominal_and_identified_controllers_on_the_true_arm() {
         println!("{r}");
     }
 }
+
+/// The consistent fit on base parameters no physical arm has (the nominal ones with ±50% noise
+/// on every entry): every body's pseudo-inertia comes out positive definite, the friction and
+/// armature nonnegative, and no feasible random perturbation lowers the cost (the problem is
+/// convex, so this is the optimum), and the solution fits better than the description does.
+#[test]
+fn consistent_fit_of_inconsistent_base_parameters_is_feasible_and_optimal() {
+    use armgen_cli::identify::fit::{consistent_body, scales, Consistent};
+    let robot = armgen_cli::identify::robot::Robot::load(&root().join("urdf/ur5.urdf"), None).unwrap();
+    let (nb, np, n) = (robot.params.base_count(), robot.params.count(), robot.dof());
+    let k = nalgebra::DMatrix::from_row_slice(nb, np, &robot.params.map);
+    let pi0 = robot.reference.standard_parameters();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
+    let theta0 = &k * &pi0;
+    let theta = theta0.map(|v| v * (1.0 + rng.random_range(-0.5..0.5)) + rng.random_range(-0.01..0.01));
+    let se = theta0.map(|v| 1e-3 * v.abs().max(1e-3));
+    let information = nalgebra::DMatrix::from_diagonal(&se.map(|s| 1.0 / (s * s)));
+    let problem = Consistent { k: &k, theta: &theta, information: &information, pi0: &pi0, scale: scales(&pi0, n), n };
+    let (pi, steps) = problem.solve(500, |_, _| {});
+    println!("{steps} Newton steps, misfit {:.4e} (description {:.4e})", problem.misfit(&pi), problem.misfit(&pi0));
+    for b in 0..n {
+        assert!(consistent_body(&pi.as_slice()[10 * b..10 * b + 10]), "body {b} not physically consistent");
+    }
+    for j in 0..n {
+        for q in 0..3 {
+            assert!(pi[10 * n + 4 * j + q] >= 0.0, "joint {j} drive parameter {q} negative");
+        }
+    }
+    assert!(problem.misfit(&pi) < problem.misfit(&pi0), "worse than the description");
+    // Convexity: the segment toward any feasible point is feasible, and the cost may not
+    // decrease along it. Feasible points: the description with every body's mass and inertia
+    // scaled, and random drive values.
+    let c = problem.cost(&pi);
+    let mut tried = 0;
+    for _ in 0..300 {
+        let mut f = pi0.clone();
+        for b in 0..n {
+            let s = rng.random_range(0.5..2.0);
+            for q in 0..10 {
+                f[10 * b + q] *= s;
+            }
+        }
+        for j in 0..n {
+            for q in 0..4 {
+                f[10 * n + 4 * j + q] = rng.random_range(0.0..0.5);
+            }
+        }
+        if !(0..n).all(|b| consistent_body(&f.as_slice()[10 * b..10 * b + 10])) {
+            continue;
+        }
+        tried += 1;
+        for eps in [1e-4, 1e-2, 0.3] {
+            let cand = &pi + (&f - &pi) * eps;
+            let cc = problem.cost(&cand);
+            assert!(
+                cc.partial_cmp(&(c * (1.0 - 1e-9))) != Some(std::cmp::Ordering::Less),
+                "toward a feasible point the cost drops: {cc} < {c} at {eps}"
+            );
+        }
+    }
+    assert!(tried > 100, "only {tried} feasible neighbours");
+}
