@@ -140,8 +140,22 @@ fn check_options(o: &Options) -> anyhow::Result<()> {
             "use a larger --dt or a shorter --duration",
         ));
     }
-    if o.points < 2 {
-        return Err(option_error("--points", format!("{} is too few", o.points), "e.g. --points 80"));
+    if o.duration / o.dt.min(1e-3) > 1e7 {
+        return Err(option_error(
+            "--duration",
+            format!("{} s is more than 1e7 limit-check steps of min(dt, 1 ms)", o.duration),
+            "use a duration of at most 10000 s",
+        ));
+    }
+    if !(2..=100_000).contains(&o.points) {
+        return Err(option_error("--points", format!("{} is not in 2..=100000", o.points), "e.g. --points 60"));
+    }
+    if !(1..=1_000_000).contains(&o.evaluations) {
+        return Err(option_error(
+            "--evaluations",
+            format!("{} is not in 1..=1000000", o.evaluations),
+            "e.g. --evaluations 5000",
+        ));
     }
     Ok(())
 }
@@ -375,8 +389,8 @@ pub fn csv(joints: &[String], f: &Fourier, duration: f64, dt: f64) -> String {
 
 /// `armgen excite`: optimise, write the CSV, print the condition numbers.
 pub fn run(o: &Options) -> anyhow::Result<Summary> {
-    let robot = Robot::load(&o.robot, o.drive.as_deref())?;
     check_options(o)?;
+    let robot = Robot::load(&o.robot, o.drive.as_deref())?;
     for name in robot.joints() {
         if name.contains(',') || name.contains('"') || name.contains('\n') {
             anyhow::bail!(

@@ -592,3 +592,34 @@ fn consistent_fit_of_inconsistent_base_parameters_is_feasible_and_optimal() {
     }
     assert!(tried > 100, "only {tried} feasible neighbours");
 }
+
+#[test]
+fn excite_and_identify_bound_their_arguments() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = root().join("urdf/planar2.urdf");
+    let out = dir.path().join("t.csv");
+    let (r, o) = (robot.to_str().unwrap(), out.to_str().unwrap());
+    for args in [
+        &["--dt", "1e-12"][..],
+        &["--duration", "1e9"],
+        &["--dt", "nan"],
+        &["--harmonics", "0"],
+        &["--evaluations", "0"],
+        &["--points", "1"],
+        &["--base-frequency=-1"],
+        &["--max-acceleration", "0"],
+    ] {
+        let mut all = vec!["excite", r, "--out", o];
+        all.extend_from_slice(args);
+        let t0 = std::time::Instant::now();
+        let res = armgen(&all);
+        let msg = String::from_utf8_lossy(&res.stderr).into_owned();
+        assert_eq!(res.status.code(), Some(1), "{args:?}: {msg}");
+        assert!(msg.contains("fix:") && !msg.contains("panicked"), "{args:?}: {msg}");
+        assert!(t0.elapsed().as_secs() < 30, "{args:?} was not refused up front");
+        assert!(!out.exists(), "{args:?} wrote a file");
+    }
+    let res = armgen(&["identify", r, o, "--out", dir.path().to_str().unwrap(), "--iterations", "0"]);
+    assert_eq!(res.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&res.stderr).contains("--iterations"));
+}

@@ -79,6 +79,14 @@ fn rms(v: impl Iterator<Item = f64>) -> f64 {
 /// Runs `armgen identify`.
 pub fn run(o: &Options) -> anyhow::Result<Summary> {
     let t0 = std::time::Instant::now();
+    if !(1..=100_000).contains(&o.iterations) {
+        return Err(armgen::error::Error::Option {
+            option: "--iterations".into(),
+            problem: format!("{} is not in 1..=100000", o.iterations),
+            fix: "e.g. --iterations 500".into(),
+        }
+        .into());
+    }
     let robot = Robot::load(&o.robot, o.drive.as_deref())?;
     let joints = robot.joints();
     let n = robot.dof();
