@@ -1,0 +1,625 @@
+//! The identification loop on data no one tuned: a "true" arm (the bundled sagittarius URDF with
+//! every body's mass, centre of mass and inertia perturbed by up to ±30%, physically valid, plus
+//! armature, viscous and Coulomb friction) simulated by the numeric reference along an
+//! `armgen excite` trajectory, 1% RMS torque noise (seeded); `armgen identify` from the nominal
+//! robot file; the robot file it writes, loaded again through the library's front end, must
+//! reproduce the true arm's inverse dynamics on a *different* trajectory. Also the error paths of
+//! the CSV reader.
+
+use armgen_runtime::reference::Model;
+use nalgebra::{DVector, Matrix3, Rotation3, Vector3};
+use rand::{Rng, SeedableRng};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn armgen(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_armgen")).args(args).output().expect("run armgen")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = armgen(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "armgen {args:?} failed:\n{stderr}");
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn reference(path: &Path) -> Model {
+    armgen::Config::new(path).load().expect("load").reference().expect("reference")
+}
+
+/// A trajectory CSV of `armgen excite`: times and per sample q, q̇, q̈.
+fn read_traj(path: &Path, n: usize) -> Vec<(f64, [DVector<f64>; 3])> {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            assert_eq!(v.len(), 1 + 3 * n);
+            let s = |k: usize| DVector::from_column_slice(&v[1 + k * n..1 + (k + 1) * n]);
+            (v[0], [s(0), s(1), s(2)])
+        })
+        .collect()
+}
+
+/// The true arm: every body perturbed (mass ×[0.7, 1.3], each CoM coordinate by up to ±30% of
+/// max(|c|, 2 cm), principal moments ×[0.7, 1.3] kept physical, principal axes turned by up to
+/// 0.3 rad) and a drive train per joint.
+fn true_arm(nominal: &Model, seed: u64) -> (Model, DVector<f64>) {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut pi = nominal.standard_parameters();
+    let n = nominal.dof();
+    for k in 0..n {
+        let p: Vec<f64> = pi.rows(10 * k, 10).iter().copied().collect();
+        let m = p[0];
+        if m <= 0.0 {
+            continue; // a massless body stays massless
+        }
+        let c = Vector3::new(p[1], p[2], p[3]) / m;
+        let io = Matrix3::new(p[4], p[5], p[7], p[5], p[6], p[8], p[7], p[8], p[9]);
+        let ic = io - (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
+        let m2 = m * rng.random_range(0.7..1.3);
+        let c2 = c.map(|x| x + 0.3 * x.abs().max(0.02) * rng.random_range(-1.0..1.0));
+        let eig = ic.symmetric_eigen();
+        let ev = loop {
+            let e = eig.eigenvalues.map(|v| v * rng.random_range(0.7..1.3));
+            if e[0] + e[1] > e[2] && e[1] + e[2] > e[0] && e[0] + e[2] > e[1] {
+                break e;
+            }
+        };
+        let turn = Rotation3::new(Vector3::new(
+            rng.random_range(-0.3..0.3),
+            rng.random_range(-0.3..0.3),
+            rng.random_range(-0.3..0.3),
+        ));
+        let axes = turn.matrix() * eig.eigenvectors;
+        let ic2 = axes * Matrix3::from_diagonal(&ev) * axes.transpose();
+        let io2 = ic2 + (Matrix3::identity() * c2.norm_squared() - c2 * c2.transpose()) * m2;
+        let h = c2 * m2;
+        let q = [m2, h.x, h.y, h.z, io2[(0, 0)], io2[(0, 1)], io2[(1, 1)], io2[(0, 2)], io2[(1, 2)], io2[(2, 2)]];
+        pi.rows_mut(10 * k, 10).copy_from_slice(&q);
+    }
+    for k in 0..n {
+        let at = 10 * n + 4 * k;
+        pi[at] = rng.random_range(0.002..0.01); // armature, kg m²
+        pi[at + 1] = rng.random_range(0.05..0.3); // viscous, N m s/rad
+        pi[at + 2] = rng.random_range(0.05..0.3); // Coulomb, N m
+        pi[at + 3] = 0.0;
+    }
+    (nominal.with_parameters(&pi), pi)
+}
+
+/// Gaussian samples (Box–Muller) from a seeded generator.
+fn gauss(rng: &mut rand_chacha::ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.random_range(f64::EPSILON..1.0);
+    let u2: f64 = rng.random_range(0.0..1.0);
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+}
+
+/// Relative RMS error of `model`'s inverse dynamics against `truth` along `traj` (all joints).
+fn id_error(model: &Model, truth: &Model, traj: &[(f64, [DVector<f64>; 3])]) -> f64 {
+    let (mut e, mut s) = (0.0, 0.0);
+    for (_, [q, qd, qdd]) in traj {
+        let a = model.inverse_dynamics(q, qd, qdd);
+        let b = truth.inverse_dynamics(q, qd, qdd);
+        e += (a - &b).norm_squared();
+        s += b.norm_squared();
+    }
+    (e / s).sqrt()
+}
+
+/// The measurement CSV of `truth` along `traj` with 1% RMS noise per joint; `derivatives`
+/// keeps the qd_ and qdd_ columns.
+fn measurements(truth: &Model, traj: &[(f64, [DVector<f64>; 3])], seed: u64, derivatives: bool) -> String {
+    let joints = truth.joint_names();
+    let n = joints.len();
+    let tau: Vec<DVector<f64>> = traj.iter().map(|(_, [q, qd, qdd])| truth.inverse_dynamics(q, qd, qdd)).collect();
+    let rms: Vec<f64> =
+        (0..n).map(|j| (tau.iter().map(|t| t[j] * t[j]).sum::<f64>() / tau.len() as f64).sqrt()).collect();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut out = String::from("t");
+    let kinds: &[&str] = if derivatives { &["q", "qd", "qdd", "tau"] } else { &["q", "tau"] };
+    for k in kinds {
+        for j in &joints {
+            let _ = write!(out, ",{k}_{j}");
+        }
+    }
+    out.push('\n');
+    for ((t, s), tau) in traj.iter().zip(&tau) {
+        let _ = write!(out, "{t}");
+        for k in kinds {
+            for j in 0..n {
+                let v = match *k {
+                    "q" => s[0][j],
+                    "qd" => s[1][j],
+                    "qdd" => s[2][j],
+                    _ => tau[j] + 0.01 * rms[j] * gauss(&mut rng),
+                };
+                let _ = write!(out, ",{v}");
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// `[[base]]` value and std_error of identified.toml.
+fn base_table(path: &Path) -> Vec<(f64, f64)> {
+    let t: toml::Table = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    t["base"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| (b["value"].as_float().unwrap(), b["std_error"].as_float().unwrap()))
+        .collect()
+}
+
+/// What one loop gave.
+struct Loop {
+    dof: usize,
+    nbase: usize,
+    /// Relative RMS inverse-dynamics error on the validation trajectory: identified, nominal.
+    e_id: f64,
+    e_nom: f64,
+    within1: usize,
+    within3: usize,
+    excite: String,
+    identify: String,
+}
+
+/// The whole loop on `robot`; `evaluations` of the excitation optimiser.
+fn identification_loop(robot: &Path, evaluations: usize) -> Loop {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let r = robot.to_str().unwrap();
+    let stem = robot.file_stem().unwrap().to_str().unwrap().to_string();
+    let traj_path = d.join("traj.csv");
+    let val_path = d.join("val.csv");
+    let ev = evaluations.to_string();
+    let excite = ok(&["excite", r, "--out", traj_path.to_str().unwrap(), "--seed", "7", "--evaluations", &ev]);
+    // The validation trajectory: another seed, another fundamental and harmonic count.
+    ok(&[
+        "excite",
+        r,
+        "--out",
+        val_path.to_str().unwrap(),
+        "--seed",
+        "99",
+        "--harmonics",
+        "3",
+        "--base-frequency",
+        "0.2",
+        "--duration",
+        "5",
+        "--dt",
+        "0.01",
+        "--evaluations",
+        "100",
+    ]);
+    let nominal = reference(robot);
+    let n = nominal.dof();
+    let (truth, pi_true) = true_arm(&nominal, 2026);
+    let traj = read_traj(&traj_path, n);
+    let val = read_traj(&val_path, n);
+    let data = d.join("data.csv");
+    std::fs::write(&data, measurements(&truth, &traj, 5, true)).unwrap();
+    let out_dir = d.join("id");
+    let identify = ok(&["identify", r, data.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    for f in ["identified.toml".to_string(), format!("{stem}.identified.drive.toml"), "report.md".into()] {
+        assert!(out_dir.join(&f).is_file(), "{f} not written");
+    }
+    // ARMGEN_IDENTIFY_KEEP=DIR keeps the outputs (for the README's numbers and plot).
+    if let Some(keep) = std::env::var_os("ARMGEN_IDENTIFY_KEEP") {
+        let keep = PathBuf::from(keep).join(&stem);
+        std::fs::create_dir_all(&keep).unwrap();
+        for e in std::fs::read_dir(&out_dir).unwrap() {
+            let e = e.unwrap();
+            std::fs::copy(e.path(), keep.join(e.file_name())).unwrap();
+        }
+        for f in [&data, &traj_path, &val_path] {
+            std::fs::copy(f, keep.join(f.file_name().unwrap())).unwrap();
+        }
+    }
+    // The identified robot file (its drive file found beside it, as `generate` finds it); an
+    // input without write-back (MJCF) through the consistent standard parameters.
+    let ext = robot.extension().unwrap().to_str().unwrap();
+    let written = out_dir.join(format!("{stem}.identified.{ext}"));
+    let identified = if ext == "xml" {
+        let t: toml::Table =
+            toml::from_str(&std::fs::read_to_string(out_dir.join("identified.toml")).unwrap()).unwrap();
+        let pi: Vec<f64> =
+            t["standard"].as_array().unwrap().iter().map(|s| s["consistent"].as_float().unwrap()).collect();
+        nominal.with_parameters(&DVector::from_vec(pi))
+    } else {
+        reference(&written)
+    };
+    let e_id = id_error(&identified, &truth, &val);
+    let e_nom = id_error(&nominal, &truth, &val);
+    // Base parameters against the truth, in units of their reported standard errors.
+    let robot_lib = armgen_cli::identify::robot::Robot::load(robot, None).unwrap();
+    let theta_true = robot_lib.params.base_of(pi_true.as_slice());
+    let base = base_table(&out_dir.join("identified.toml"));
+    assert_eq!(base.len(), theta_true.len());
+    let z: Vec<f64> = base.iter().zip(&theta_true).map(|((v, s), t)| (v - t).abs() / s).collect();
+    let count = |k: f64| z.iter().filter(|z| (**z).partial_cmp(&k) == Some(std::cmp::Ordering::Less)).count();
+    // The identified drive train is nonnegative where it must be (written by the consistent fit).
+    assert!(identified.drives().iter().all(|d| d.armature >= 0.0 && d.viscous >= 0.0 && d.coulomb >= 0.0));
+    Loop { dof: n, nbase: z.len(), e_id, e_nom, within1: count(1.0), within3: count(3.0), excite, identify }
+}
+
+#[test]
+fn identification_loop_recovers_a_perturbed_arm() {
+    let l = identification_loop(&root().join("urdf/sagittarius.urdf"), 5000);
+    println!("{}{}", l.excite, l.identify);
+    println!(
+        "validation trajectory: inverse-dynamics error, identified {:.3}% of RMS torque, nominal {:.2}%",
+        100.0 * l.e_id,
+        100.0 * l.e_nom
+    );
+    println!("base parameters within 1 standard error: {}/{}, within 3: {}/{}", l.within1, l.nbase, l.within3, l.nbase);
+    assert!(l.e_id < 0.02, "identified model error {:.3}% ≥ 2%", 100.0 * l.e_id);
+    assert!(
+        l.e_nom > 5.0 * l.e_id,
+        "the nominal model ({}) is not clearly worse than the identified one ({})",
+        l.e_nom,
+        l.e_id
+    );
+    assert!(l.within3 as f64 >= 0.9 * l.nbase as f64, "only {} of {} within 3 standard errors", l.within3, l.nbase);
+}
+
+/// The loop on every bundled robot (`cargo test --release -p armgen-cli --test identify -- --ignored`):
+/// prints the README's table.
+#[test]
+#[ignore = "minutes: every bundled robot"]
+fn identification_loop_on_every_bundled_robot() {
+    let only = std::env::var("ARMGEN_IDENTIFY_ONLY").ok();
+    let robots = [
+        "urdf/planar2.urdf",
+        "urdf/planar2.toml",
+        "urdf/sagittarius.toml",
+        "urdf/sagittarius.urdf",
+        "urdf/ur5.urdf",
+        "urdf/panda.urdf",
+        "urdf/panda.toml",
+        "urdf/features.urdf",
+        "urdf/quadruped_a1.urdf",
+        "mjcf/ur5e.xml",
+    ];
+    let mut rows = Vec::new();
+    for r in robots.into_iter().filter(|r| only.as_deref().is_none_or(|o| r.contains(o))) {
+        let t0 = std::time::Instant::now();
+        let l = identification_loop(&root().join(r), 5000);
+        let cond =
+            |s: &str| s.split("condition number ").nth(1).and_then(|x| x.split(' ').next()).unwrap_or("?").to_string();
+        let start =
+            l.excite.split("unoptimised start ").nth(1).and_then(|x| x.split(')').next()).unwrap_or("?").to_string();
+        let row = format!(
+            "| {r} | {} | {} | {} (start {start}) | {:.3}% | {:.2}% | {}/{} | {}/{} | {:.0} s |",
+            l.dof,
+            l.nbase,
+            cond(&l.excite),
+            100.0 * l.e_id,
+            100.0 * l.e_nom,
+            l.within1,
+            l.nbase,
+            l.within3,
+            l.nbase,
+            t0.elapsed().as_secs_f64()
+        );
+        println!("{row}");
+        rows.push(row);
+        assert!(l.e_id < 0.02, "{r}: identified model error {:.3}% ≥ 2%", 100.0 * l.e_id);
+    }
+    println!("| robot | DOF | base params | cond (excite) | ID error, identified | nominal | within 1 se | within 3 se | time |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
+        println!("{r}");
+    }
+}
+
+#[test]
+fn identification_without_velocities_filters_and_still_fits() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let robot = root().join("urdf/sagittarius.toml");
+    let r = robot.to_str().unwrap();
+    let traj_path = d.join("traj.csv");
+    ok(&["excite", r, "--out", traj_path.to_str().unwrap(), "--seed", "3", "--evaluations", "300"]);
+    let nominal = reference(&robot);
+    let (truth, _) = true_arm(&nominal, 11);
+    let traj = read_traj(&traj_path, nominal.dof());
+    let data = d.join("data.csv");
+    std::fs::write(&data, measurements(&truth, &traj, 6, false)).unwrap();
+    let out_dir = d.join("id");
+    println!("{}", ok(&["identify", r, data.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "--cutoff", "3"]));
+    // A DH input gives a DH table, which loads with its drive file.
+    let identified = reference(&out_dir.join("sagittarius.identified.toml"));
+    let e_id = id_error(&identified, &truth, &traj);
+    let e_nom = id_error(&nominal, &truth, &traj);
+    println!("q only (filtered derivatives): identified {:.3}%, nominal {:.2}%", 100.0 * e_id, 100.0 * e_nom);
+    assert!(e_id < 0.05, "identified model error {:.3}% ≥ 5% with filtered derivatives", 100.0 * e_id);
+    assert!(e_nom > 2.0 * e_id);
+}
+
+/// Runs identify on `csv` and returns its stderr, asserting failure.
+fn fails(csv: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("bad.csv");
+    std::fs::write(&data, csv).unwrap();
+    let robot = root().join("urdf/planar2.urdf");
+    let out = armgen(&[
+        "identify",
+        robot.to_str().unwrap(),
+        data.to_str().unwrap(),
+        "--out",
+        dir.path().join("o").to_str().unwrap(),
+    ]);
+    assert!(!out.status.success(), "identify accepted:\n{csv}");
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(err.contains("bad.csv"), "error does not name the file: {err}");
+    assert!(err.contains("fix"), "error gives no fix: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+fn planar_rows(rows: usize, f: impl Fn(usize) -> String) -> String {
+    let joints = reference(&root().join("urdf/planar2.urdf")).joint_names();
+    let mut s = format!("t,q_{0},q_{1},qd_{0},qd_{1},qdd_{0},qdd_{1},tau_{0},tau_{1}\n", joints[0], joints[1]);
+    for i in 0..rows {
+        s.push_str(&f(i));
+        s.push('\n');
+    }
+    s
+}
+
+fn row(i: usize) -> String {
+    let t = i as f64 * 0.01;
+    format!("{t},{},{},{},{},{},{},1,2", t.sin(), t.cos(), t.cos(), -t.sin(), -t.sin(), -t.cos())
+}
+
+#[test]
+fn identify_refuses_bad_data_with_row_column_and_fix() {
+    let joints = reference(&root().join("urdf/planar2.urdf")).joint_names();
+    // Missing joint column.
+    let e = fails(&format!("t,q_{0},tau_{0}\n0,0,0\n", joints[0]));
+    assert!(e.contains(&format!("q_{}", joints[1])) && e.contains("missing"), "{e}");
+    // Non-monotonic time.
+    let e = fails(&planar_rows(100, |i| if i == 50 { row(49) } else { row(i) }));
+    assert!(e.contains("does not increase") && e.contains(":52:"), "{e}");
+    // NaN rows are refused (and counted).
+    let e =
+        fails(&planar_rows(100, |i| if i == 10 || i == 20 { row(i).replacen(",1,2", ",nan,2", 1) } else { row(i) }));
+    assert!(e.contains("NaN") && e.contains("2 row(s)") && e.contains(":12:"), "{e}");
+    // An empty field too.
+    let e = fails(&planar_rows(100, |i| if i == 30 { row(i).replacen(",1,2", ",,2", 1) } else { row(i) }));
+    assert!(e.contains("tau_"), "{e}");
+    // Too few samples for the base parameters.
+    let e = fails(&planar_rows(3, row));
+    assert!(e.contains("too few"), "{e}");
+    // Not a number.
+    let e = fails(&planar_rows(100, |i| if i == 5 { row(i).replacen(",1,2", ",one,2", 1) } else { row(i) }));
+    assert!(e.contains("\"one\" is not a number"), "{e}");
+    // A row with a missing field.
+    let e = fails(&planar_rows(100, |i| if i == 7 { "0.07,1,2".into() } else { row(i) }));
+    assert!(e.contains("3 fields"), "{e}");
+    // Data that excite nothing (the arm at rest): the fit says so.
+    let e = fails(&planar_rows(200, |i| format!("{},0,0,0,0,0,0,1,2", i as f64 * 0.01)));
+    assert!(e.contains("do not excite"), "{e}");
+}
+
+#[test]
+fn excite_is_deterministic_for_a_seed_and_within_the_limits() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = root().join("urdf/ur5.urdf");
+    let r = robot.to_str().unwrap();
+    let a = dir.path().join("a.csv");
+    let b = dir.path().join("b.csv");
+    let args = |p: &Path| {
+        vec![
+            "excite".to_string(),
+            r.to_string(),
+            "--out".into(),
+            p.to_str().unwrap().into(),
+            "--evaluations".into(),
+            "200".into(),
+            "--dt".into(),
+            "0.01".into(),
+        ]
+    };
+    let run = |p: &Path| ok(&args(p).iter().map(String::as_str).collect::<Vec<_>>());
+    let sa = run(&a);
+    run(&b);
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "same seed, different trajectory");
+    assert!(sa.contains("condition number"), "{sa}");
+    let checked = armgen::Config::new(&robot).load().unwrap();
+    let n = checked.model.dof();
+    let traj = read_traj(&a, n);
+    for (k, body) in checked.model.bodies.iter().enumerate() {
+        let (lo, hi, v) = (body.limits.lower, body.limits.upper, body.limits.velocity);
+        for (t, [q, qd, qdd]) in &traj {
+            if let (Some(lo), Some(hi)) = (lo, hi) {
+                assert!(q[k] >= lo && q[k] <= hi, "joint {k} at t = {t}: q = {} outside [{lo}, {hi}]", q[k]);
+            }
+            if let Some(v) = v {
+                assert!(qd[k].abs() <= v, "joint {k} at t = {t}: |qd| = {} > {v}", qd[k]);
+            }
+            assert!(qdd[k].abs() <= 10.0 + 1e-9, "joint {k} at t = {t}: |qdd| = {}", qdd[k]);
+        }
+        // At rest at both ends (the default duration is one period).
+        for s in [&traj[0].1, &traj[traj.len() - 1].1] {
+            assert!(
+                s[1][k].abs() < 1e-9 && s[2][k].abs() < 1e-9,
+                "joint {k} not at rest at an end: {:?}",
+                (s[1][k], s[2][k])
+            );
+        }
+    }
+}
+
+/// The seed experiment (`armgen simulate`'s default scenario) on the true arm, with the
+/// controllers generated from the nominal and from the identified model
+/// (`cargo test --release -p armgen-cli --test identify -- --ignored simulate`): prints the
+/// tracking table.
+#[test]
+#[ignore = "a minute: controllers generated twice and run on the true arm"]
+fn simulate_nominal_and_identified_controllers_on_the_true_arm() {
+    use armgen_cli::simulate::{run, Law, Metrics, Scenario, Setup};
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let robot = root().join("urdf/sagittarius.toml");
+    let r = robot.to_str().unwrap();
+    let traj_path = d.join("traj.csv");
+    ok(&["excite", r, "--out", traj_path.to_str().unwrap(), "--seed", "7"]);
+    let nominal = reference(&robot);
+    let joints = nominal.joint_names();
+    let (truth, pi_true) = true_arm(&nominal, 2026);
+    let traj = read_traj(&traj_path, nominal.dof());
+    let data = d.join("data.csv");
+    std::fs::write(&data, measurements(&truth, &traj, 5, true)).unwrap();
+    let out_dir = d.join("id");
+    println!("{}", ok(&["identify", r, data.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]));
+    // The true arm as a robot file (DH table and drive file), for the plant.
+    let text = std::fs::read_to_string(&robot).unwrap();
+    let true_path = d.join("true.toml");
+    std::fs::write(&true_path, armgen_cli::identify::write::dh(&robot, &text, &joints, pi_true.as_slice()).unwrap())
+        .unwrap();
+    let scales: Vec<f64> = nominal.drives().iter().map(|d| d.velocity_scale).collect();
+    std::fs::write(
+        d.join("true.drive.toml"),
+        armgen_cli::identify::write::drive(&joints, pi_true.as_slice(), &scales, "the test's true arm"),
+    )
+    .unwrap();
+    let true_checked = armgen::Config::new(&true_path).load().unwrap();
+    let plant_error = id_error(&true_checked.reference().unwrap(), &truth, &traj);
+    assert!(plant_error < 1e-9, "the true arm's robot file differs from the true arm: {plant_error}");
+    let spec_path = root().join("urdf/sagittarius.control.toml");
+    let mut rows = Vec::new();
+    for (label, file) in [("nominal", robot.clone()), ("identified", out_dir.join("sagittarius.identified.toml"))] {
+        let checked = armgen::Config::new(&file).load().unwrap();
+        let spec = armgen::control::spec::Spec::load(&spec_path, &checked.model).unwrap();
+        let mut setup = Setup::new(checked, spec, false).unwrap();
+        setup.tree = true_checked.desc.to_reference();
+        for (scenario, disturbance) in [("seed", true), ("seed, no disturbance", false)] {
+            let mut sc = Scenario::seed();
+            if !disturbance {
+                sc.no_disturbance();
+            }
+            for law in [Law::Hofa, Law::Ct, Law::Pd, Law::Backstepping] {
+                let trace = run(&setup, &sc, law, &mut |_| {}).unwrap();
+                let m = Metrics::of(&trace);
+                rows.push(format!(
+                    "| {scenario} | {} | {label} | {:.3e} | {:.3e} | {:.3e} | {:.1} | {} |",
+                    law.label(),
+                    m.rms_e,
+                    m.rms_e_1s,
+                    m.max_e_1s,
+                    m.peak_u,
+                    m.diverged.map_or("no".to_string(), |t| format!("at {t:.2} s"))
+                ));
+            }
+        }
+    }
+    rows.sort();
+    println!("| scenario | controller | model | RMS ‖e‖ (rad) | RMS ‖e‖ after 1 s | max ‖e‖ after 1 s | peak |u| (N m) | diverged |");
+    println!("|---|---|---|---:|---:|---:|---:|---|");
+    for r in rows {
+        println!("{r}");
+    }
+}
+
+/// The consistent fit on base parameters no physical arm has (the nominal ones with ±50% noise
+/// on every entry): every body's pseudo-inertia comes out positive definite, the friction and
+/// armature nonnegative, and no feasible random perturbation lowers the cost (the problem is
+/// convex, so this is the optimum), and the solution fits better than the description does.
+#[test]
+fn consistent_fit_of_inconsistent_base_parameters_is_feasible_and_optimal() {
+    use armgen_cli::identify::fit::{consistent_body, scales, Consistent};
+    let robot = armgen_cli::identify::robot::Robot::load(&root().join("urdf/ur5.urdf"), None).unwrap();
+    let (nb, np, n) = (robot.params.base_count(), robot.params.count(), robot.dof());
+    let k = nalgebra::DMatrix::from_row_slice(nb, np, &robot.params.map);
+    let pi0 = robot.reference.standard_parameters();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
+    let theta0 = &k * &pi0;
+    let theta = theta0.map(|v| v * (1.0 + rng.random_range(-0.5..0.5)) + rng.random_range(-0.01..0.01));
+    let se = theta0.map(|v| 1e-3 * v.abs().max(1e-3));
+    let information = nalgebra::DMatrix::from_diagonal(&se.map(|s| 1.0 / (s * s)));
+    let problem = Consistent { k: &k, theta: &theta, information: &information, pi0: &pi0, scale: scales(&pi0, n), n };
+    let (pi, steps) = problem.solve(500, |_, _| {});
+    println!("{steps} Newton steps, misfit {:.4e} (description {:.4e})", problem.misfit(&pi), problem.misfit(&pi0));
+    for b in 0..n {
+        assert!(consistent_body(&pi.as_slice()[10 * b..10 * b + 10]), "body {b} not physically consistent");
+    }
+    for j in 0..n {
+        for q in 0..3 {
+            assert!(pi[10 * n + 4 * j + q] >= 0.0, "joint {j} drive parameter {q} negative");
+        }
+    }
+    assert!(problem.misfit(&pi) < problem.misfit(&pi0), "worse than the description");
+    // Convexity: the segment toward any feasible point is feasible, and the cost may not
+    // decrease along it. Feasible points: the description with every body's mass and inertia
+    // scaled, and random drive values.
+    let c = problem.cost(&pi);
+    let mut tried = 0;
+    for _ in 0..300 {
+        let mut f = pi0.clone();
+        for b in 0..n {
+            let s = rng.random_range(0.5..2.0);
+            for q in 0..10 {
+                f[10 * b + q] *= s;
+            }
+        }
+        for j in 0..n {
+            for q in 0..4 {
+                f[10 * n + 4 * j + q] = rng.random_range(0.0..0.5);
+            }
+        }
+        if !(0..n).all(|b| consistent_body(&f.as_slice()[10 * b..10 * b + 10])) {
+            continue;
+        }
+        tried += 1;
+        for eps in [1e-4, 1e-2, 0.3] {
+            let cand = &pi + (&f - &pi) * eps;
+            let cc = problem.cost(&cand);
+            assert!(
+                cc.partial_cmp(&(c * (1.0 - 1e-9))) != Some(std::cmp::Ordering::Less),
+                "toward a feasible point the cost drops: {cc} < {c} at {eps}"
+            );
+        }
+    }
+    assert!(tried > 100, "only {tried} feasible neighbours");
+}
+
+#[test]
+fn excite_and_identify_bound_their_arguments() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = root().join("urdf/planar2.urdf");
+    let out = dir.path().join("t.csv");
+    let (r, o) = (robot.to_str().unwrap(), out.to_str().unwrap());
+    for args in [
+        &["--dt", "1e-12"][..],
+        &["--duration", "1e9"],
+        &["--dt", "nan"],
+        &["--harmonics", "0"],
+        &["--evaluations", "0"],
+        &["--points", "1"],
+        &["--base-frequency=-1"],
+        &["--max-acceleration", "0"],
+    ] {
+        let mut all = vec!["excite", r, "--out", o];
+        all.extend_from_slice(args);
+        let t0 = std::time::Instant::now();
+        let res = armgen(&all);
+        let msg = String::from_utf8_lossy(&res.stderr).into_owned();
+        assert_eq!(res.status.code(), Some(1), "{args:?}: {msg}");
+        assert!(msg.contains("fix:") && !msg.contains("panicked"), "{args:?}: {msg}");
+        assert!(t0.elapsed().as_secs() < 30, "{args:?} was not refused up front");
+        assert!(!out.exists(), "{args:?} wrote a file");
+    }
+    let res = armgen(&["identify", r, o, "--out", dir.path().to_str().unwrap(), "--iterations", "0"]);
+    assert_eq!(res.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&res.stderr).contains("--iterations"));
+}
