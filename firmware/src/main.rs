@@ -27,9 +27,9 @@
 
 #[cfg(not(feature = "f32-controller"))]
 use armgen_generated::sagittarius_control::hofa::Hofa;
+use armgen_generated::sagittarius_f32;
 #[cfg(feature = "f32-controller")]
 use armgen_generated::sagittarius_f32_control::hofa::Hofa;
-use armgen_generated::sagittarius_f32;
 use armgen_runtime::control::Controller;
 
 /// The controller's scalar.

@@ -712,8 +712,8 @@ impl Setup {
 
 /// Chooses the PD and backstepping gains for a comparison at equal peak torque: each baseline's
 /// gains are scaled by one bandwidth factor α ([`scale_gains`]) found by bisection in log α
-/// (each probe is a full run of `scenario`) so that its peak |u| equals the peak of `to` (HOFA
-/// + NDO by default) on `scenario`, within [`PEAK_TOLERANCE`]. A diverged probe counts as an
+/// (each probe is a full run of `scenario`) so that its peak |u| equals the peak of `to`
+/// (HOFA+NDO by default) on `scenario`, within [`PEAK_TOLERANCE`]. A diverged probe counts as an
 /// infinite peak. Returns the spec with the chosen gains and what was chosen.
 pub fn equal_peak(
     setup: &Setup,
