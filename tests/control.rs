@@ -1813,8 +1813,8 @@ fn momentum_observer_in_c_estimates_a_contact() {
         lines.push(x.join(" "));
         let [r, rd, _] = seed_reference(t);
         // (Gains low enough for the sampled loop of the light wrist joints.)
-        let tau = reference.gravity_torque(&q) + reference.friction_torque(&qd) + (v(&r) - &q) * 50.0
-            + (v(&rd) - &qd) * 2.0;
+        let tau =
+            reference.gravity_torque(&q) + reference.friction_torque(&qd) + (v(&r) - &q) * 50.0 + (v(&rd) - &qd) * 2.0;
         let ext = DVector::from_fn(6, |i, _| if i == JOINT && t >= T_CONTACT { TAU_C } else { 0.0 });
         let u = &tau + &ext;
         let h = DT / 4.0;
@@ -1837,7 +1837,9 @@ fn momentum_observer_in_c_estimates_a_contact() {
     let mut obs = armgen::control::momentum::Observer::new(&robot.model, &[K_O; 6], DT).unwrap();
     let interp: Vec<Vec<f64>> = samples.iter().map(|(q, qd, tau)| obs.step(q, qd, tau).to_vec()).collect();
     let bound = (TAU_C / (TAU_C - THRESHOLD)).ln() / K_O + 2.0 * DT;
-    for (p, name, real) in [(armgen::back::Precision::F64, "mo", "double"), (armgen::back::Precision::F32, "mo_f32", "float")] {
+    for (p, name, real) in
+        [(armgen::back::Precision::F64, "mo", "double"), (armgen::back::Precision::F32, "mo_f32", "float")]
+    {
         let out = config(name, p).generate().unwrap();
         assert!(out.control.as_ref().is_some_and(|c| c.momentum.is_some()), "{name}: no momentum observer");
         out.write(&dir).unwrap();

@@ -439,8 +439,11 @@ fn f32_controllers_stay_within_the_running_error_bound_of_f64() {
     }
     // The Rust: one program for every law, compiled against the runtime.
     let main = dir.join("harness.rs");
-    std::fs::write(&main, control32::rust_harness(&cu.laws, "sagittarius_f32", &dir.join("sagittarius_f32_control.rs"), 6))
-        .unwrap();
+    std::fs::write(
+        &main,
+        control32::rust_harness(&cu.laws, "sagittarius_f32", &dir.join("sagittarius_f32_control.rs"), 6),
+    )
+    .unwrap();
     let (rlib, deps) = runtime_rlib();
     run_checked(
         std::process::Command::new("rustc")

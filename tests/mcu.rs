@@ -509,10 +509,8 @@ fn check_loop<C: Controller<N>, const N: usize>(
     }
     if f32_ctl {
         let scale = host_taus.iter().flat_map(|(_, h)| h).fold(1e-12f64, |m, x| m.max(x.abs()));
-        worst_tau = host_taus
-            .iter()
-            .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs() / scale))
-            .fold(0.0, nan_max);
+        worst_tau =
+            host_taus.iter().flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs() / scale)).fold(0.0, nan_max);
         assert!(
             worst_tau <= F32_TORQUE_MAX,
             "{}: the f32 HOFA torque on the MCU left the host's f64 one by {worst_tau:.2e} of scale",
@@ -715,8 +713,10 @@ fn run_robot(e: &Entry, work: &Path) -> Report {
     let insns: BTreeMap<String, f64> =
         ticks.iter().filter(|(k, _)| *k != "none").map(|(k, t)| (k.clone(), t / TICKS_PER_INSN - base)).collect();
     let loop_summary = has_control.then(|| check_control_loop(e, &fun("forward_dynamics"), &inp, &loop_lines, false));
-    let loop32_summary = has_control.then(|| check_control_loop(e, &fun("forward_dynamics"), &inp, &loop32_lines, true));
-    let law_insns: BTreeMap<String, f64> = law_ticks.iter().map(|(k, t)| (k.clone(), t / TICKS_PER_INSN - base)).collect();
+    let loop32_summary =
+        has_control.then(|| check_control_loop(e, &fun("forward_dynamics"), &inp, &loop32_lines, true));
+    let law_insns: BTreeMap<String, f64> =
+        law_ticks.iter().map(|(k, t)| (k.clone(), t / TICKS_PER_INSN - base)).collect();
     for law in &laws {
         for p in ["f64", "f32"] {
             assert!(law_insns.contains_key(&format!("{law}_{p}")), "{}: no instruction count for {law} {p}", e.name);
@@ -750,7 +750,8 @@ fn write_f32_controllers(e: &Entry, dir: &Path) -> Vec<String> {
     gen.name(&format!("{}_f32", e.name)).precision(Precision::F32).controller(&spec);
     let out = gen.generate().unwrap();
     // The dynamics header is the committed one (generated/c): only the controller files here.
-    let files: Vec<armgen::generate::File> = out.files.iter().filter(|f| f.name.contains("_control.")).cloned().collect();
+    let files: Vec<armgen::generate::File> =
+        out.files.iter().filter(|f| f.name.contains("_control.")).cloned().collect();
     assert_eq!(files.len(), 2, "{}: the f32 controller files", e.name);
     armgen::generate::write_files(&files, dir).unwrap();
     out.control.unwrap().laws.iter().map(|l| l.kind.id().to_string()).collect()
@@ -839,8 +840,15 @@ fn generated_c_runs_on_a_cortex_m4f() {
         "\nstack (bytes): static frame from -fstack-usage / measured high-water mark of one call (incl. libm callees)"
     );
     println!("instructions per call: counted by QEMU (-icount), worst over the states (control step: over the loop)");
-    let fns =
-        ["mass_matrix", "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics", "hofa_step", "hofa_f32_step"];
+    let fns = [
+        "mass_matrix",
+        "coriolis_matrix",
+        "gravity",
+        "inverse_dynamics",
+        "forward_dynamics",
+        "hofa_step",
+        "hofa_f32_step",
+    ];
     println!("{:18} {}", "robot", fns.map(|f| format!("{f:>24}")).join(""));
     for r in &reports {
         let cells: Vec<String> = fns

@@ -27,9 +27,9 @@
 
 #[cfg(not(feature = "f32-controller"))]
 use armgen_generated::sagittarius_control::hofa::Hofa;
+use armgen_generated::sagittarius_f32;
 #[cfg(feature = "f32-controller")]
 use armgen_generated::sagittarius_f32_control::hofa::Hofa;
-use armgen_generated::sagittarius_f32;
 use armgen_runtime::control::Controller;
 
 /// The controller's scalar.
@@ -86,7 +86,7 @@ fn reference(t: f64) -> ([f64; N], [f64; N], [f64; N]) {
 
 /// Runs the loop; `clock` reads a down-counting tick counter (SysTick on the MCU).
 // (The casts to and from `Real` are no-ops in one of the two precisions.)
-#[allow(clippy::unnecessary_cast)]
+#[allow(clippy::unnecessary_cast, clippy::useless_conversion)]
 pub fn run(clock: &mut dyn FnMut() -> u32) -> Summary {
     let dt = <Hofa as Controller<N, Real>>::DT;
     let mut state = Hofa::init();

@@ -71,7 +71,11 @@ impl<'a> PlanStep<'a> {
         PlanStep {
             law,
             state: PlanState {
-                joints: plan.fields.iter().map(|f| if f.ty == FieldType::Joints { vec![0.0; n] } else { vec![] }).collect(),
+                joints: plan
+                    .fields
+                    .iter()
+                    .map(|f| if f.ty == FieldType::Joints { vec![0.0; n] } else { vec![] })
+                    .collect(),
                 flags: vec![false; plan.fields.len()],
                 ramp: vec![1.0; plan.ramps.len()],
             },
@@ -236,7 +240,8 @@ pub fn parse(law: &Law, text: &str, n: usize) -> Vec<Printed> {
         .map(|l| {
             let w: Vec<&str> = l.split_whitespace().collect();
             assert_eq!(w.len(), 1 + n * (1 + joint_fields), "harness line: {l}");
-            let x: Vec<f64> = w[1..].iter().map(|s| f32::from_bits(u32::from_str_radix(s, 16).unwrap()) as f64).collect();
+            let x: Vec<f64> =
+                w[1..].iter().map(|s| f32::from_bits(u32::from_str_radix(s, 16).unwrap()) as f64).collect();
             Printed {
                 status: w[0].parse().unwrap(),
                 tau: x[..n].to_vec(),
@@ -319,7 +324,10 @@ fn rust_law(law: &Law, name: &str, n: usize) -> String {
     }
     // Flags are written as 0/1, which read as hex give the bit patterns 0 and 1.
     for (_, fl) in plan.flags() {
-        s += &format!("        let v = rd().to_bits();\n        if inject {{\n            s.{} = v != 0;\n        }}\n", fl.name);
+        s += &format!(
+            "        let v = rd().to_bits();\n        if inject {{\n            s.{} = v != 0;\n        }}\n",
+            fl.name
+        );
     }
     for j in 0..plan.ramps.len() {
         s += &format!("        let v = rd();\n        if inject {{\n            s.ramp[{j}] = v;\n        }}\n");
@@ -330,7 +338,10 @@ fn rust_law(law: &Law, name: &str, n: usize) -> String {
          out += &st.0.to_string();\n        for v in tau {{\n            out += &format!(\" {{:08x}}\", v.to_bits());\n        }}\n"
     );
     for (_, fl) in plan.joint_fields() {
-        s += &format!("        for v in s.{} {{\n            out += &format!(\" {{:08x}}\", v.to_bits());\n        }}\n", fl.name);
+        s += &format!(
+            "        for v in s.{} {{\n            out += &format!(\" {{:08x}}\", v.to_bits());\n        }}\n",
+            fl.name
+        );
     }
     s += "        out.push('\\n');\n    }\n    out\n}\n";
     s

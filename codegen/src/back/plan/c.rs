@@ -193,11 +193,7 @@ fn law_ctx(law: &Law, name: &str, prefix: &str, upper: &str, dof: usize, precisi
         joint_fields: fields(FieldType::Joints),
         flags: fields(FieldType::Flag),
         estimate: plan.estimate.map(|f| plan.field(f).name.to_string()),
-        ramps: plan
-            .ramps
-            .iter()
-            .map(|r| RampCtx { name: r.name.clone(), rate: literal(r.rate, precision) })
-            .collect(),
+        ramps: plan.ramps.iter().map(|r| RampCtx { name: r.name.clone(), rate: literal(r.rate, precision) }).collect(),
         ramp_names: plan.ramps.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(", "),
         kernel: fn_ctx(&law.kernel, prefix, upper, dof, precision),
         split: law.split.as_ref().map(|f| {
