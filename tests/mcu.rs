@@ -60,6 +60,8 @@ const REF_SLACK: f64 = 1e-10;
 const F32_TORQUE_MAX: f64 = 1e-3;
 /// The f32-controller loop against the all-f64 loop (rad).
 const F32_LOOP_DEV_MAX: f64 = 1e-4;
+/// K_o (1/s) of the momentum observer added to the f32 controllers.
+const MOMENTUM_GAIN: f64 = 50.0;
 /// Steps per law in the per-law instruction count (from the loop's start, along the reference).
 const LAW_STEPS: usize = 20;
 const NAMES: [&str; 5] = ["mass_matrix", "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics"];
@@ -741,14 +743,22 @@ fn run_robot(e: &Entry, work: &Path) -> Report {
     }
 }
 
-/// Generates `<name>_f32_control.{h,c}` of a bundled robot (its bundle spec, f32) into `dir`;
-/// returns the law ids.
+/// Generates `<name>_f32_control.{h,c}` of a bundled robot (its bundle spec, f32, plus the
+/// momentum observer with K_o = [`MOMENTUM_GAIN`] when the spec has none) into `dir`; returns
+/// the law ids.
 fn write_f32_controllers(e: &Entry, dir: &Path) -> Vec<String> {
-    let spec = controller_spec(&e.name).expect("a robot with a committed controller has a spec");
+    let bundled = controller_spec(&e.name).expect("a robot with a committed controller has a spec");
+    let mut text = std::fs::read_to_string(&bundled).unwrap();
+    if !text.contains("[momentum_observer]") {
+        text += &format!("\n[momentum_observer]\ngain = {MOMENTUM_GAIN:?}\n");
+    }
+    let spec = dir.join(format!("{}_f32.control.toml", e.name));
+    std::fs::write(&spec, text).unwrap();
     let mut gen = armgen::Config::from_description(description(e));
     gen.langs(&[armgen::Lang::C]);
     gen.name(&format!("{}_f32", e.name)).precision(Precision::F32).controller(&spec);
     let out = gen.generate().unwrap();
+    assert!(out.control.as_ref().is_some_and(|c| c.momentum.is_some()), "{}: no momentum observer", e.name);
     // The dynamics header is the committed one (generated/c): only the controller files here.
     let files: Vec<armgen::generate::File> =
         out.files.iter().filter(|f| f.name.contains("_control.")).cloned().collect();
@@ -778,6 +788,14 @@ fn laws_h(name: &str, laws: &[String]) -> String {
             table.push(format!("    {{ \"{law}_{p}\", init_{p}_{law}, step_{p}_{law} }},"));
         }
     }
+    // The momentum observer (f32 only: the committed f64 controllers have none).
+    let _ = write!(
+        s,
+        "static {name}_f32_momentum_observer_state law_f32_mo;\nstatic float law_f32_mo_r[DOF];\n\
+         static void init_f32_mo(void) {{ {name}_f32_momentum_observer_init(&law_f32_mo); }}\n\
+         static void step_f32_mo(void) {{ (void){name}_f32_momentum_observer_step(&law_f32_mo, fq, fqd, ftau, law_f32_mo_r); }}\n"
+    );
+    table.push("    { \"momentum_observer_f32\", init_f32_mo, step_f32_mo },".into());
     s += "struct law_probe {\n    const char *name;\n    void (*init)(void);\n    void (*step)(void);\n};\n";
     s += &format!("static const struct law_probe law_probes[] = {{\n{}\n}};\n", table.join("\n"));
     s += "#define N_LAW_PROBES (int)(sizeof law_probes / sizeof law_probes[0])\n";
@@ -892,6 +910,9 @@ fn generated_c_runs_on_a_cortex_m4f() {
         for law in &r.laws {
             let (a, b) = (r.law_insns[&format!("{law}_f64")], r.law_insns[&format!("{law}_f32")]);
             println!("{:18} {:>14} {:>9.0} {:>9.0} {:>7.1}", "", law, a, b, a / b);
+        }
+        if let Some(m) = r.law_insns.get("momentum_observer_f32") {
+            println!("{:18} {:>14} {:>9} {:>9.0}", "", "momentum obs.", "-", m);
         }
     }
     // The issue's target: the f32 HOFA step (worst over the closed loop) under 5k instructions.
