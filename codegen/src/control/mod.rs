@@ -11,7 +11,9 @@
 //! (safe torque, flags), the gain ramps and the exposed estimate → [`ControlUnit`] (laws, safe-torque
 //! kernel, summary) → `back::plan::c` and `back::plan::rust`, which print kernels with the dynamics
 //! printers and steps from the plans, and decide nothing about a law. [`Kind`] names the laws;
-//! adding one is a law file, a [`Kind`] variant and its reference twin. General algorithms the
+//! adding one is a law file, a [`Kind`] variant and its reference twin. The kernels are traced
+//! once, in exact arithmetic on the IR; [`ControlUnit::precision`] only chooses the scalar the
+//! back ends print (f32 for single-precision FPUs: tests/f32.rs bounds its error against f64). General algorithms the
 //! laws use (dense LDLᵀ, C(q, q̇) v) are in [`crate::derive::linear`].
 //!
 //! # The HOFA law and the paper's [K0 K1]
