@@ -34,6 +34,17 @@ echo "$out" | sed 's/^/   | /'
 grep -q "^armgen-firmware: 1000 steps, status 0" <<<"$out" || { echo "unexpected firmware output"; exit 1; }
 lap "firmware ran under qemu-system-arm and passed"
 
+echo "-- 2b. the firmware with the f32 controller"
+cargo build --quiet --release --target "$target" -p armgen-firmware --features f32-controller
+arm-none-eabi-size "$elf" | sed 's/^/   | /'
+if ! out=$(timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none \
+      -semihosting-config enable=on,target=native -icount shift=7 -kernel "$elf" </dev/null 2>&1); then
+  echo "$out"; echo "the f32-controller firmware failed under QEMU"; exit 1
+fi
+echo "$out" | sed 's/^/   | /'
+grep -q "^armgen-firmware: 1000 steps, status 0" <<<"$out" || { echo "unexpected firmware output (f32 controller)"; exit 1; }
+lap "firmware with the f32 controller ran under qemu-system-arm and passed"
+
 echo "-- 3. generated C on the emulated Cortex-M4F"
 if ! log=$(cargo test --release -p armgen-tests --test mcu -- --ignored --nocapture 2>&1); then echo "$log"; exit 1; fi
 sed -n '/^Cortex-M4F/,/^test generated_c_runs/p' <<<"$log" | sed 's/^/   | /'
