@@ -151,7 +151,7 @@ enum Command {
     },
     /// An excitation trajectory for identification: per joint a finite Fourier series, optimised
     /// for the condition number of the stacked base regressor within the robot file's position
-    /// and velocity limits (and --max-acceleration). Writes t, q_<joint>, qd_<joint>, qdd_<joint>.
+    /// and velocity limits (and --max-acceleration). Writes `t, q_<joint>, qd_<joint>, qdd_<joint>`.
     Excite {
         /// Robot description: a .urdf file or a DH table (.toml).
         robot: PathBuf,
@@ -191,8 +191,8 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         drive: Option<PathBuf>,
     },
-    /// Identify the base and drive-train parameters from a logged CSV (t, q_<joint>, tau_<joint>,
-    /// optionally qd_<joint>, qdd_<joint>) by two-step weighted least squares, then a physically
+    /// Identify the base and drive-train parameters from a logged CSV (`t, q_<joint>, tau_<joint>`,
+    /// optionally `qd_<joint>, qdd_<joint>`) by two-step weighted least squares, then a physically
     /// consistent standard set; writes identified.toml, the robot file with the identified
     /// inertials, its drive file, report.md and torque.png into --out.
     Identify {

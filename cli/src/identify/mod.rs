@@ -3,7 +3,7 @@
 //! Pipeline: the robot file (the nominal model and the regrouping K of its base parameters,
 //! [`robot`]) → the measurement CSV ([`data`]: columns by joint name, missing derivatives by a
 //! zero-phase filter) → the base regressor per sample → two-step weighted least squares and a
-//! physically consistent standard set ([`fit`]) → files ([`write`] and the report below):
+//! physically consistent standard set ([`fit`]) → files ([`mod@write`] and the report below):
 //! `identified.toml`, the robot file with the consistent inertials written back
 //! (`<stem>.identified.urdf`, or `<stem>.identified.toml` for a DH table), the drive file
 //! `<stem>.identified.drive.toml` beside it (found by default when that robot file is loaded), and

@@ -30,6 +30,15 @@ impl Robot {
             config.drive(d);
         }
         let checked = config.load()?;
+        if checked.model.dof() == 0 {
+            return Err(armgen::error::Error::robot(
+                path,
+                "joints",
+                "the robot has no moving joint: there is nothing to excite or identify",
+                "give a robot with at least one revolute, continuous or prismatic joint",
+            )
+            .into());
+        }
         let reference = checked.reference()?;
         let regressor = armgen::derive::functions::regressor_function(&checked.model);
         let params = armgen::params::base_parameters(&checked.model, &regressor);
