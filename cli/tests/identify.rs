@@ -464,6 +464,7 @@ fn excite_is_deterministic_for_a_seed_and_within_the_limits() {
 /// controllers generated from the nominal and from the identified model
 /// (`cargo test --release -p armgen-cli --test identify -- --ignored simulate`): prints the
 /// tracking table.
+#[cfg(feature = "simulate")]
 #[test]
 #[ignore = "a minute: controllers generated twice and run on the true arm"]
 fn simulate_nominal_and_identified_controllers_on_the_true_arm() {
