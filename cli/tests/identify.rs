@@ -239,6 +239,9 @@ fn identification_loop(robot: &Path, evaluations: usize) -> Loop {
     };
     let e_id = id_error(&identified, &truth, &val);
     let e_nom = id_error(&nominal, &truth, &val);
+    if ext != "xml" {
+        generated_base_parameters_are_the_consistent_ones(&written, &out_dir, &stem);
+    }
     // Base parameters against the truth, in units of their reported standard errors.
     let robot_lib = armgen_cli::identify::robot::Robot::load(robot, None).unwrap();
     let theta_true = robot_lib.params.base_of(pi_true.as_slice());
@@ -249,6 +252,36 @@ fn identification_loop(robot: &Path, evaluations: usize) -> Loop {
     // The identified drive train is nonnegative where it must be (written by the consistent fit).
     assert!(identified.drives().iter().all(|d| d.armature >= 0.0 && d.viscous >= 0.0 && d.coulomb >= 0.0));
     Loop { dof: n, nbase: z.len(), e_id, e_nom, within1: count(1.0), within3: count(3.0), excite, identify }
+}
+
+/// `armgen generate <stem>.identified.<ext> --drive <stem>.identified.drive.toml` (the code
+/// generator's own path from the file to π and θ) gives the consistent set's base parameters.
+fn generated_base_parameters_are_the_consistent_ones(written: &Path, out_dir: &Path, stem: &str) {
+    let gen = out_dir.join("gen");
+    let drive = out_dir.join(format!("{stem}.identified.drive.toml"));
+    ok(&[
+        "generate",
+        written.to_str().unwrap(),
+        "--drive",
+        drive.to_str().unwrap(),
+        "--no-controller",
+        "--lang",
+        "rust",
+        "--name",
+        "fitted",
+        "--out",
+        gen.to_str().unwrap(),
+    ]);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(gen.join("fitted_params.json")).unwrap()).unwrap();
+    let t: toml::Table = toml::from_str(&std::fs::read_to_string(out_dir.join("identified.toml")).unwrap()).unwrap();
+    let want: Vec<f64> = t["base"].as_array().unwrap().iter().map(|b| b["consistent"].as_float().unwrap()).collect();
+    let got: Vec<f64> = json["base"].as_array().unwrap().iter().map(|b| b["value"].as_f64().unwrap()).collect();
+    assert_eq!(got.len(), want.len());
+    let scale = armgen_runtime::compare::max_abs(&want);
+    for (b, (g, w)) in got.iter().zip(&want).enumerate() {
+        assert!((g - w).abs() <= 1e-9 * scale, "base parameter {b}: generated {g}, identified {w}");
+    }
 }
 
 #[test]
