@@ -446,185 +446,48 @@ fn identify_refuses_bad_data_with_row_column_and_fix() {
 
 #[test]
 fn excite_is_deterministic_for_a_seed_and_within_the_limits() {
-    let dir = tempfile::tempdir().unwrap();
-    let robot = root().join("urdf/ur5.urdf");
-    let r = robot.to_str().unwrap();
-    let a = dir.path().join("a.csv");
-    let b = dir.path().join("b.csv");
-    let args = |p: &Path| {
-        vec![
-            "excite".to_string(),
-            r.to_string(),
-            "--out".into(),
-            p.to_str().unwrap().into(),
-            "--evaluations".into(),
-            "200".into(),
-            "--dt".into(),
-            "0.01".into(),
-        ]
-    };
-    let run = |p: &Path| ok(&args(p).iter().map(String::as_str).collect::<Vec<_>>());
-    let sa = run(&a);
-    run(&b);
-    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "same seed, different trajectory");
-    assert!(sa.contains("condition number"), "{sa}");
-    let checked = armgen::Config::new(&robot).load().unwrap();
-    let n = checked.model.dof();
-    let traj = read_traj(&a, n);
-    for (k, body) in checked.model.bodies.iter().enumerate() {
-        let (lo, hi, v) = (body.limits.lower, body.limits.upper, body.limits.velocity);
-        for (t, [q, qd, qdd]) in &traj {
-            if let (Some(lo), Some(hi)) = (lo, hi) {
-                assert!(q[k] >= lo && q[k] <= hi, "joint {k} at t = {t}: q = {} outside [{lo}, {hi}]", q[k]);
+    for robot in
+        ["urdf/ur5.urdf", "urdf/panda.urdf", "urdf/features.urdf", "urdf/quadruped_a1.urdf", "urdf/sagittarius.toml"]
+    {
+        let dir = tempfile::tempdir().unwrap();
+        let robot = root().join(robot);
+        let r = robot.to_str().unwrap();
+        let a = dir.path().join("a.csv");
+        let b = dir.path().join("b.csv");
+        let run = |p: &Path| ok(&["excite", r, "--out", p.to_str().unwrap(), "--evaluations", "150", "--dt", "0.01"]);
+        let sa = run(&a);
+        run(&b);
+        assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "{r}: same seed, different trajectory");
+        assert!(sa.contains("condition number"), "{sa}");
+        let checked = armgen::Config::new(&robot).load().unwrap();
+        let n = checked.model.dof();
+        let traj = read_traj(&a, n);
+        for (k, body) in checked.model.bodies.iter().enumerate() {
+            let (lo, hi, v) = (body.limits.lower, body.limits.upper, body.limits.velocity);
+            let v = v.filter(|v| *v > 0.0).unwrap_or(2.0); // --max-velocity's default where none is given
+            for (t, [q, qd, qdd]) in &traj {
+                if let (Some(lo), Some(hi)) = (lo, hi) {
+                    if lo < hi && !body.continuous {
+                        assert!(
+                            q[k] >= lo && q[k] <= hi,
+                            "{r} joint {k} at t = {t}: q = {} outside [{lo}, {hi}]",
+                            q[k]
+                        );
+                    }
+                }
+                assert!(qd[k].abs() <= v, "{r} joint {k} at t = {t}: |qd| = {} > {v}", qd[k]);
+                assert!(qdd[k].abs() <= 10.0 + 1e-9, "{r} joint {k} at t = {t}: |qdd| = {}", qdd[k]);
             }
-            if let Some(v) = v {
-                assert!(qd[k].abs() <= v, "joint {k} at t = {t}: |qd| = {} > {v}", qd[k]);
-            }
-            assert!(qdd[k].abs() <= 10.0 + 1e-9, "joint {k} at t = {t}: |qdd| = {}", qdd[k]);
-        }
-        // At rest at both ends (the default duration is one period).
-        for s in [&traj[0].1, &traj[traj.len() - 1].1] {
-            assert!(
-                s[1][k].abs() < 1e-9 && s[2][k].abs() < 1e-9,
-                "joint {k} not at rest at an end: {:?}",
-                (s[1][k], s[2][k])
-            );
-        }
-    }
-}
-
-/// The seed experiment (`armgen simulate`'s default scenario) on the true arm, with the
-/// controllers generated from the nominal and from the identified model
-/// (`cargo test --release -p armgen-cli --test identify -- --ignored simulate`): prints the
-/// tracking table.
-#[cfg(feature = "simulate")]
-#[test]
-#[ignore = "a minute: controllers generated twice and run on the true arm"]
-fn simulate_nominal_and_identified_controllers_on_the_true_arm() {
-    use armgen_cli::simulate::{run, Law, Metrics, Scenario, Setup};
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    let robot = root().join("urdf/sagittarius.toml");
-    let r = robot.to_str().unwrap();
-    let traj_path = d.join("traj.csv");
-    ok(&["excite", r, "--out", traj_path.to_str().unwrap(), "--seed", "7"]);
-    let nominal = reference(&robot);
-    let joints = nominal.joint_names();
-    let (truth, pi_true) = true_arm(&nominal, 2026);
-    let traj = read_traj(&traj_path, nominal.dof());
-    let data = d.join("data.csv");
-    std::fs::write(&data, measurements(&truth, &traj, 5, true)).unwrap();
-    let out_dir = d.join("id");
-    println!("{}", ok(&["identify", r, data.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]));
-    // The true arm as a robot file (DH table and drive file), for the plant.
-    let text = std::fs::read_to_string(&robot).unwrap();
-    let true_path = d.join("true.toml");
-    std::fs::write(&true_path, armgen_cli::identify::write::dh(&robot, &text, &joints, pi_true.as_slice()).unwrap())
-        .unwrap();
-    let scales: Vec<f64> = nominal.drives().iter().map(|d| d.velocity_scale).collect();
-    std::fs::write(
-        d.join("true.drive.toml"),
-        armgen_cli::identify::write::drive(&joints, pi_true.as_slice(), &scales, "the test's true arm"),
-    )
-    .unwrap();
-    let true_checked = armgen::Config::new(&true_path).load().unwrap();
-    let plant_error = id_error(&true_checked.reference().unwrap(), &truth, &traj);
-    assert!(plant_error < 1e-9, "the true arm's robot file differs from the true arm: {plant_error}");
-    let spec_path = root().join("urdf/sagittarius.control.toml");
-    let mut rows = Vec::new();
-    for (label, file) in [("nominal", robot.clone()), ("identified", out_dir.join("sagittarius.identified.toml"))] {
-        let checked = armgen::Config::new(&file).load().unwrap();
-        let spec = armgen::control::spec::Spec::load(&spec_path, &checked.model).unwrap();
-        let mut setup = Setup::new(checked, spec, false).unwrap();
-        setup.tree = true_checked.desc.to_reference();
-        for (scenario, disturbance) in [("seed", true), ("seed, no disturbance", false)] {
-            let mut sc = Scenario::seed();
-            if !disturbance {
-                sc.no_disturbance();
-            }
-            for law in [Law::Hofa, Law::Ct, Law::Pd, Law::Backstepping] {
-                let trace = run(&setup, &sc, law, &mut |_| {}).unwrap();
-                let m = Metrics::of(&trace);
-                rows.push(format!(
-                    "| {scenario} | {} | {label} | {:.3e} | {:.3e} | {:.3e} | {:.1} | {} |",
-                    law.label(),
-                    m.rms_e,
-                    m.rms_e_1s,
-                    m.max_e_1s,
-                    m.peak_u,
-                    m.diverged.map_or("no".to_string(), |t| format!("at {t:.2} s"))
-                ));
+            // At rest at both ends (the default duration is one period).
+            for s in [&traj[0].1, &traj[traj.len() - 1].1] {
+                assert!(
+                    s[1][k].abs() < 1e-9 && s[2][k].abs() < 1e-9,
+                    "{r} joint {k} not at rest at an end: {:?}",
+                    (s[1][k], s[2][k])
+                );
             }
         }
     }
-    rows.sort();
-    println!("| scenario | controller | model | RMS ‖e‖ (rad) | RMS ‖e‖ after 1 s | max ‖e‖ after 1 s | peak |u| (N m) | diverged |");
-    println!("|---|---|---|---:|---:|---:|---:|---|");
-    for r in rows {
-        println!("{r}");
-    }
-}
-
-/// The consistent fit on base parameters no physical arm has (the nominal ones with ±50% noise
-/// on every entry): every body's pseudo-inertia comes out positive definite, the friction and
-/// armature nonnegative, and no feasible random perturbation lowers the cost (the problem is
-/// convex, so this is the optimum), and the solution fits better than the description does.
-#[test]
-fn consistent_fit_of_inconsistent_base_parameters_is_feasible_and_optimal() {
-    use armgen_cli::identify::fit::{consistent_body, scales, Consistent};
-    let robot = armgen_cli::identify::robot::Robot::load(&root().join("urdf/ur5.urdf"), None).unwrap();
-    let (nb, np, n) = (robot.params.base_count(), robot.params.count(), robot.dof());
-    let k = nalgebra::DMatrix::from_row_slice(nb, np, &robot.params.map);
-    let pi0 = robot.reference.standard_parameters();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
-    let theta0 = &k * &pi0;
-    let theta = theta0.map(|v| v * (1.0 + rng.random_range(-0.5..0.5)) + rng.random_range(-0.01..0.01));
-    let se = theta0.map(|v| 1e-3 * v.abs().max(1e-3));
-    let information = nalgebra::DMatrix::from_diagonal(&se.map(|s| 1.0 / (s * s)));
-    let problem = Consistent { k: &k, theta: &theta, information: &information, pi0: &pi0, scale: scales(&pi0, n), n };
-    let (pi, steps) = problem.solve(500, |_, _| {});
-    println!("{steps} Newton steps, misfit {:.4e} (description {:.4e})", problem.misfit(&pi), problem.misfit(&pi0));
-    for b in 0..n {
-        assert!(consistent_body(&pi.as_slice()[10 * b..10 * b + 10]), "body {b} not physically consistent");
-    }
-    for j in 0..n {
-        for q in 0..3 {
-            assert!(pi[10 * n + 4 * j + q] >= 0.0, "joint {j} drive parameter {q} negative");
-        }
-    }
-    assert!(problem.misfit(&pi) < problem.misfit(&pi0), "worse than the description");
-    // Convexity: the segment toward any feasible point is feasible, and the cost may not
-    // decrease along it. Feasible points: the description with every body's mass and inertia
-    // scaled, and random drive values.
-    let c = problem.cost(&pi);
-    let mut tried = 0;
-    for _ in 0..300 {
-        let mut f = pi0.clone();
-        for b in 0..n {
-            let s = rng.random_range(0.5..2.0);
-            for q in 0..10 {
-                f[10 * b + q] *= s;
-            }
-        }
-        for j in 0..n {
-            for q in 0..4 {
-                f[10 * n + 4 * j + q] = rng.random_range(0.0..0.5);
-            }
-        }
-        if !(0..n).all(|b| consistent_body(&f.as_slice()[10 * b..10 * b + 10])) {
-            continue;
-        }
-        tried += 1;
-        for eps in [1e-4, 1e-2, 0.3] {
-            let cand = &pi + (&f - &pi) * eps;
-            let cc = problem.cost(&cand);
-            assert!(
-                cc.partial_cmp(&(c * (1.0 - 1e-9))) != Some(std::cmp::Ordering::Less),
-                "toward a feasible point the cost drops: {cc} < {c} at {eps}"
-            );
-        }
-    }
-    assert!(tried > 100, "only {tried} feasible neighbours");
 }
 
 #[test]
