@@ -12,7 +12,7 @@
 //!
 //! **Missing velocities or accelerations** are computed from q: q is low-pass filtered with a
 //! 2nd-order Butterworth filter at `--cutoff` Hz run forward and then backward (zero phase: no
-//! lag, 4th-order magnitude response; the ends are started in the steady state of the first and
+//! lag; the two passes square the magnitude response, −6 dB at the cut-off; the ends are started in the steady state of the first and
 //! last sample), then differentiated by central differences (one-sided at the ends): q̇ from the
 //! filtered q, q̈ from that q̇. Then τ is filtered with the same filter too, so that torques and
 //! the regressor built from the filtered signals see the same filter. Filtering needs a uniform
