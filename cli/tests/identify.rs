@@ -115,6 +115,17 @@ fn id_error(model: &Model, truth: &Model, traj: &[(f64, [DVector<f64>; 3])]) -> 
 /// The measurement CSV of `truth` along `traj` with 1% RMS noise per joint; `derivatives`
 /// keeps the qd_ and qdd_ columns.
 fn measurements(truth: &Model, traj: &[(f64, [DVector<f64>; 3])], seed: u64, derivatives: bool) -> String {
+    measurements_with_noise(truth, traj, seed, derivatives, 0.01)
+}
+
+/// [`measurements`] with noise `noise` × RMS.
+fn measurements_with_noise(
+    truth: &Model,
+    traj: &[(f64, [DVector<f64>; 3])],
+    seed: u64,
+    derivatives: bool,
+    noise: f64,
+) -> String {
     let joints = truth.joint_names();
     let n = joints.len();
     let tau: Vec<DVector<f64>> = traj.iter().map(|(_, [q, qd, qdd])| truth.inverse_dynamics(q, qd, qdd)).collect();
@@ -137,7 +148,7 @@ fn measurements(truth: &Model, traj: &[(f64, [DVector<f64>; 3])], seed: u64, der
                     "q" => s[0][j],
                     "qd" => s[1][j],
                     "qdd" => s[2][j],
-                    _ => tau[j] + 0.01 * rms[j] * gauss(&mut rng),
+                    _ => tau[j] + noise * rms[j] * gauss(&mut rng),
                 };
                 let _ = write!(out, ",{v}");
             }
@@ -519,4 +530,170 @@ fn excite_and_identify_bound_their_arguments() {
     let res = armgen(&["identify", r, o, "--out", dir.path().to_str().unwrap(), "--iterations", "0"]);
     assert_eq!(res.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&res.stderr).contains("--iterations"));
+}
+
+/// Noise-free data: the base parameters come out exact (to rounding), the consistent set too
+/// (the true arm is consistent), with no numerical trouble from the vanishing residual.
+#[test]
+fn noise_free_data_give_the_true_base_parameters() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let robot = root().join("urdf/ur5.urdf");
+    let r = robot.to_str().unwrap();
+    let traj_path = d.join("traj.csv");
+    ok(&["excite", r, "--out", traj_path.to_str().unwrap(), "--evaluations", "300", "--dt", "0.005"]);
+    let nominal = reference(&robot);
+    let (truth, pi_true) = true_arm(&nominal, 77);
+    let traj = read_traj(&traj_path, nominal.dof());
+    let data = d.join("data.csv");
+    std::fs::write(&data, measurements_with_noise(&truth, &traj, 1, true, 0.0)).unwrap();
+    let out_dir = d.join("id");
+    println!("{}", ok(&["identify", r, data.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]));
+    let robot_lib = armgen_cli::identify::robot::Robot::load(&robot, None).unwrap();
+    let theta_true = robot_lib.params.base_of(pi_true.as_slice());
+    let scale = armgen_runtime::compare::max_abs(&theta_true);
+    let t: toml::Table = toml::from_str(&std::fs::read_to_string(out_dir.join("identified.toml")).unwrap()).unwrap();
+    println!("{:?}", t["fit"]);
+    assert!(t["fit"]["consistent_fit_weight"].as_float().unwrap() < 1.0, "the misfit weight was not capped");
+    for (b, row) in t["base"].as_array().unwrap().iter().enumerate() {
+        let (v, c) = (row["value"].as_float().unwrap(), row["consistent"].as_float().unwrap());
+        assert!((v - theta_true[b]).abs() <= 1e-8 * scale, "base {b}: {v} vs true {}", theta_true[b]);
+        assert!((c - theta_true[b]).abs() <= 1e-6 * scale, "base {b}: consistent {c} vs true {}", theta_true[b]);
+    }
+    let e = id_error(&reference(&out_dir.join("ur5.identified.urdf")), &truth, &traj);
+    assert!(e < 1e-6, "identified model error {e}");
+}
+
+/// The seed experiment (`armgen simulate`'s default scenario) on the true arm, with the
+/// controllers generated from the nominal and from the identified model
+/// (`cargo test --release -p armgen-cli --test identify -- --ignored simulate`): prints the
+/// tracking table.
+#[cfg(feature = "simulate")]
+#[test]
+#[ignore = "a minute: controllers generated twice and run on the true arm"]
+fn simulate_nominal_and_identified_controllers_on_the_true_arm() {
+    use armgen_cli::simulate::{run, Law, Metrics, Scenario, Setup};
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let robot = root().join("urdf/sagittarius.toml");
+    let r = robot.to_str().unwrap();
+    let traj_path = d.join("traj.csv");
+    ok(&["excite", r, "--out", traj_path.to_str().unwrap(), "--seed", "7"]);
+    let nominal = reference(&robot);
+    let joints = nominal.joint_names();
+    let (truth, pi_true) = true_arm(&nominal, 2026);
+    let traj = read_traj(&traj_path, nominal.dof());
+    let data = d.join("data.csv");
+    std::fs::write(&data, measurements(&truth, &traj, 5, true)).unwrap();
+    let out_dir = d.join("id");
+    println!("{}", ok(&["identify", r, data.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]));
+    // The true arm as a robot file (DH table and drive file), for the plant.
+    let text = std::fs::read_to_string(&robot).unwrap();
+    let true_path = d.join("true.toml");
+    std::fs::write(&true_path, armgen_cli::identify::write::dh(&robot, &text, &joints, pi_true.as_slice()).unwrap())
+        .unwrap();
+    let scales: Vec<f64> = nominal.drives().iter().map(|d| d.velocity_scale).collect();
+    std::fs::write(
+        d.join("true.drive.toml"),
+        armgen_cli::identify::write::drive(&joints, pi_true.as_slice(), &scales, "the test's true arm"),
+    )
+    .unwrap();
+    let true_checked = armgen::Config::new(&true_path).load().unwrap();
+    let plant_error = id_error(&true_checked.reference().unwrap(), &truth, &traj);
+    assert!(plant_error < 1e-9, "the true arm's robot file differs from the true arm: {plant_error}");
+    let spec_path = root().join("urdf/sagittarius.control.toml");
+    let mut rows = Vec::new();
+    for (label, file) in [("nominal", robot.clone()), ("identified", out_dir.join("sagittarius.identified.toml"))] {
+        let checked = armgen::Config::new(&file).load().unwrap();
+        let spec = armgen::control::spec::Spec::load(&spec_path, &checked.model).unwrap();
+        let mut setup = Setup::new(checked, spec, false).unwrap();
+        setup.tree = true_checked.desc.to_reference();
+        for (scenario, disturbance) in [("seed", true), ("seed, no disturbance", false)] {
+            let mut sc = Scenario::seed();
+            if !disturbance {
+                sc.no_disturbance();
+            }
+            for law in [Law::Hofa, Law::Ct, Law::Pd, Law::Backstepping] {
+                let trace = run(&setup, &sc, law, &mut |_| {}).unwrap();
+                let m = Metrics::of(&trace);
+                rows.push(format!(
+                    "| {scenario} | {} | {label} | {:.3e} | {:.3e} | {:.3e} | {:.1} | {} |",
+                    law.label(),
+                    m.rms_e,
+                    m.rms_e_1s,
+                    m.max_e_1s,
+                    m.peak_u,
+                    m.diverged.map_or("no".to_string(), |t| format!("at {t:.2} s"))
+                ));
+            }
+        }
+    }
+    rows.sort();
+    println!("| scenario | controller | model | RMS ‖e‖ (rad) | RMS ‖e‖ after 1 s | max ‖e‖ after 1 s | peak |u| (N m) | diverged |");
+    println!("|---|---|---|---:|---:|---:|---:|---|");
+    for r in rows {
+        println!("{r}");
+    }
+}
+
+/// The consistent fit on base parameters no physical arm has (the nominal ones with ±50% noise
+/// on every entry): every body's pseudo-inertia comes out positive definite, the friction and
+/// armature nonnegative, and no feasible random perturbation lowers the cost (the problem is
+/// convex, so this is the optimum), and the solution fits better than the description does.
+#[test]
+fn consistent_fit_of_inconsistent_base_parameters_is_feasible_and_optimal() {
+    use armgen_cli::identify::fit::{consistent_body, Consistent};
+    let robot = armgen_cli::identify::robot::Robot::load(&root().join("urdf/ur5.urdf"), None).unwrap();
+    let (nb, np, n) = (robot.params.base_count(), robot.params.count(), robot.dof());
+    let k = nalgebra::DMatrix::from_row_slice(nb, np, &robot.params.map);
+    let pi0 = robot.reference.standard_parameters();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
+    let theta0 = &k * &pi0;
+    let theta = theta0.map(|v| v * (1.0 + rng.random_range(-0.5..0.5)) + rng.random_range(-0.01..0.01));
+    let se = theta0.map(|v| 1e-3 * v.abs().max(1e-3));
+    let information = nalgebra::DMatrix::from_diagonal(&se.map(|s| 1.0 / (s * s)));
+    let problem = Consistent::new(&k, &theta, &information, &pi0, n);
+    let (pi, steps) = problem.solve(500, |_, _| {});
+    println!("{steps} Newton steps, misfit {:.4e} (description {:.4e})", problem.misfit(&pi), problem.misfit(&pi0));
+    for b in 0..n {
+        assert!(consistent_body(&pi.as_slice()[10 * b..10 * b + 10]), "body {b} not physically consistent");
+    }
+    for j in 0..n {
+        for q in 0..3 {
+            assert!(pi[10 * n + 4 * j + q] >= 0.0, "joint {j} drive parameter {q} negative");
+        }
+    }
+    assert!(problem.misfit(&pi) < problem.misfit(&pi0), "worse than the description");
+    // Convexity: the segment toward any feasible point is feasible, and the cost may not
+    // decrease along it. Feasible points: the description with every body's mass and inertia
+    // scaled, and random drive values.
+    let c = problem.cost(&pi);
+    let mut tried = 0;
+    for _ in 0..300 {
+        let mut f = pi0.clone();
+        for b in 0..n {
+            let s = rng.random_range(0.5..2.0);
+            for q in 0..10 {
+                f[10 * b + q] *= s;
+            }
+        }
+        for j in 0..n {
+            for q in 0..4 {
+                f[10 * n + 4 * j + q] = rng.random_range(0.0..0.5);
+            }
+        }
+        if !(0..n).all(|b| consistent_body(&f.as_slice()[10 * b..10 * b + 10])) {
+            continue;
+        }
+        tried += 1;
+        for eps in [1e-4, 1e-2, 0.3] {
+            let cand = &pi + (&f - &pi) * eps;
+            let cc = problem.cost(&cand);
+            assert!(
+                cc.partial_cmp(&(c * (1.0 - 1e-9))) != Some(std::cmp::Ordering::Less),
+                "toward a feasible point the cost drops: {cc} < {c} at {eps}"
+            );
+        }
+    }
+    assert!(tried > 100, "only {tried} feasible neighbours");
 }

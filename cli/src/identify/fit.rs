@@ -188,6 +188,34 @@ pub struct Consistent<'a> {
     pub scale: DVector<f64>,
     /// Number of moving bodies.
     pub n: usize,
+    /// Weight of the misfit in the cost: 1, or less where the misfit's curvature (its largest
+    /// diagonal entry) would exceed the regularisation's (its smallest) by more than
+    /// [`MAX_CURVATURE_RATIO`]. Beyond that, f64 Newton steps lose the directions the data cannot
+    /// see (without the cap, noise-free data left the consistent set 1% off). The misfit reported
+    /// ([`Consistent::misfit`]) stays unweighted.
+    pub fit_weight: f64,
+}
+
+/// The largest ratio of the misfit's curvature to the regularisation's that the solver is given.
+pub const MAX_CURVATURE_RATIO: f64 = 1e12;
+
+impl<'a> Consistent<'a> {
+    /// The problem of fitting `theta` (information `information`) with K = `k`, toward `pi0`.
+    pub fn new(
+        k: &'a DMatrix<f64>,
+        theta: &'a DVector<f64>,
+        information: &'a DMatrix<f64>,
+        pi0: &'a DVector<f64>,
+        n: usize,
+    ) -> Self {
+        let scale = scales(pi0, n);
+        let ka = information * k;
+        let hmax = (0..k.ncols()).map(|i| k.column(i).dot(&ka.column(i))).fold(0.0f64, f64::max);
+        let rmin = scale.iter().map(|s| REGULARISATION / (s * s)).fold(f64::INFINITY, f64::min);
+        let ratio = hmax / rmin;
+        let fit_weight = if ratio > MAX_CURVATURE_RATIO { MAX_CURVATURE_RATIO / ratio } else { 1.0 };
+        Consistent { k, theta, information, pi0, scale, n, fit_weight }
+    }
 }
 
 /// Regularisation scales of every standard parameter (see the module documentation).
@@ -218,10 +246,10 @@ impl Consistent<'_> {
         r.dot(&(self.information * &r))
     }
 
-    /// Misfit plus regularisation.
+    /// Misfit (times [`Consistent::fit_weight`]) plus regularisation.
     pub fn cost(&self, pi: &DVector<f64>) -> f64 {
         let reg: f64 = (0..pi.len()).map(|i| ((pi[i] - self.pi0[i]) / self.scale[i]).powi(2)).sum();
-        self.misfit(pi) + REGULARISATION * reg
+        self.fit_weight * self.misfit(pi) + REGULARISATION * reg
     }
 
     /// Indices in π of the parameters that must be positive (armature, viscous, Coulomb).
@@ -284,7 +312,7 @@ impl Consistent<'_> {
                 pseudo_inertia(&u)
             })
             .collect();
-        let kak = self.k.transpose() * self.information * self.k;
+        let kak = self.k.transpose() * self.information * self.k * self.fit_weight;
         let d2 = self.scale.map(|s| 1.0 / (s * s));
         let hf = (&kak + DMatrix::from_diagonal(&d2) * REGULARISATION) * 2.0;
         let positive = self.positive();
@@ -299,7 +327,7 @@ impl Consistent<'_> {
                 }
                 steps += 1;
                 let r = self.k * &pi - self.theta;
-                let gf = (self.k.transpose() * (self.information * &r)
+                let gf = (self.k.transpose() * (self.information * &r) * self.fit_weight
                     + (&pi - self.pi0).component_mul(&d2) * REGULARISATION)
                     * 2.0;
                 let mut g = gf * t;

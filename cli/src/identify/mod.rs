@@ -127,14 +127,7 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     // Consistent standard parameters.
     let k = DMatrix::from_row_slice(nb, np, &robot.params.map);
     let pi0 = robot.reference.standard_parameters();
-    let problem = fit::Consistent {
-        k: &k,
-        theta: &w.theta,
-        information: &w.information,
-        pi0: &pi0,
-        scale: fit::scales(&pi0, n),
-        n,
-    };
+    let problem = fit::Consistent::new(&k, &w.theta, &w.information, &pi0, n);
     let (pi, iters) = problem.solve(o.iterations, |it, cost| {
         eprintln!("identify:   consistent fit: {it} Newton steps, cost {cost:.6e}");
     });
@@ -224,6 +217,7 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     let _ = writeln!(toml_text, "residual_rms_nominal = {:?}", all_0);
     let _ = writeln!(toml_text, "consistent_misfit_chi2 = {:?} # (K pi - theta)' C^-1 (K pi - theta)", misfit);
     let _ = writeln!(toml_text, "consistent_newton_steps = {iters}");
+    let _ = writeln!(toml_text, "consistent_fit_weight = {:?}", problem.fit_weight);
     let _ = writeln!(toml_text, "joint_sigma = {:?}", w.sigma);
     for (b, line) in base_names.iter().enumerate() {
         let _ = writeln!(toml_text, "\n[[base]]");
