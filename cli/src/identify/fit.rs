@@ -191,13 +191,13 @@ pub struct Consistent<'a> {
     /// Weight of the misfit in the cost: 1, or less where the misfit's curvature (its largest
     /// diagonal entry) would exceed the regularisation's (its smallest) by more than
     /// [`MAX_CURVATURE_RATIO`]. Beyond that, f64 Newton steps lose the directions the data cannot
-    /// see (without the cap, noise-free data left the consistent set 1% off). The misfit reported
+    /// see (noise-free data, without the cap, left the consistent set 1% off). The misfit reported
     /// ([`Consistent::misfit`]) stays unweighted.
     pub fit_weight: f64,
 }
 
 /// The largest ratio of the misfit's curvature to the regularisation's that the solver is given.
-pub const MAX_CURVATURE_RATIO: f64 = 1e12;
+pub const MAX_CURVATURE_RATIO: f64 = 1e16;
 
 impl<'a> Consistent<'a> {
     /// The problem of fitting `theta` (information `information`) with K = `k`, toward `pi0`.
