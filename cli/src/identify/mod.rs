@@ -262,20 +262,25 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     write_file(&toml_path, &toml_text)?;
     files.push(toml_path);
     // Plot.
-    let mut plot_line = String::new();
     #[cfg(feature = "simulate")]
-    {
+    let plot_line = {
         let png = o.out.join("torque.png");
         match plot::torques(&png, &joints, &d.t, &d.tau, &pred_c) {
             Ok(()) => {
                 files.push(png);
-                plot_line = "![measured vs predicted torque](torque.png)\n".into();
+                "![measured vs predicted torque](torque.png)\n".to_string()
             }
-            Err(e) => notes.push(format!("no plot: {e}")),
+            Err(e) => {
+                notes.push(format!("no plot: {e}"));
+                String::new()
+            }
         }
-    }
+    };
     #[cfg(not(feature = "simulate"))]
-    notes.push("no plot: built without the `simulate` feature (plotters)".into());
+    let plot_line = {
+        notes.push("no plot: built without the `simulate` feature (plotters)".into());
+        String::new()
+    };
     // report.md
     let mut rep = String::new();
     let _ = writeln!(rep, "# Identification of {}\n", o.robot.display());
