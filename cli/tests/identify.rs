@@ -115,6 +115,17 @@ fn id_error(model: &Model, truth: &Model, traj: &[(f64, [DVector<f64>; 3])]) -> 
 /// The measurement CSV of `truth` along `traj` with 1% RMS noise per joint; `derivatives`
 /// keeps the qd_ and qdd_ columns.
 fn measurements(truth: &Model, traj: &[(f64, [DVector<f64>; 3])], seed: u64, derivatives: bool) -> String {
+    measurements_with_noise(truth, traj, seed, derivatives, 0.01)
+}
+
+/// [`measurements`] with noise `noise` × RMS.
+fn measurements_with_noise(
+    truth: &Model,
+    traj: &[(f64, [DVector<f64>; 3])],
+    seed: u64,
+    derivatives: bool,
+    noise: f64,
+) -> String {
     let joints = truth.joint_names();
     let n = joints.len();
     let tau: Vec<DVector<f64>> = traj.iter().map(|(_, [q, qd, qdd])| truth.inverse_dynamics(q, qd, qdd)).collect();
@@ -137,7 +148,7 @@ fn measurements(truth: &Model, traj: &[(f64, [DVector<f64>; 3])], seed: u64, der
                     "q" => s[0][j],
                     "qd" => s[1][j],
                     "qdd" => s[2][j],
-                    _ => tau[j] + 0.01 * rms[j] * gauss(&mut rng),
+                    _ => tau[j] + noise * rms[j] * gauss(&mut rng),
                 };
                 let _ = write!(out, ",{v}");
             }
@@ -239,6 +250,9 @@ fn identification_loop(robot: &Path, evaluations: usize) -> Loop {
     };
     let e_id = id_error(&identified, &truth, &val);
     let e_nom = id_error(&nominal, &truth, &val);
+    if ext != "xml" {
+        generated_base_parameters_are_the_consistent_ones(&written, &out_dir, &stem);
+    }
     // Base parameters against the truth, in units of their reported standard errors.
     let robot_lib = armgen_cli::identify::robot::Robot::load(robot, None).unwrap();
     let theta_true = robot_lib.params.base_of(pi_true.as_slice());
@@ -249,6 +263,36 @@ fn identification_loop(robot: &Path, evaluations: usize) -> Loop {
     // The identified drive train is nonnegative where it must be (written by the consistent fit).
     assert!(identified.drives().iter().all(|d| d.armature >= 0.0 && d.viscous >= 0.0 && d.coulomb >= 0.0));
     Loop { dof: n, nbase: z.len(), e_id, e_nom, within1: count(1.0), within3: count(3.0), excite, identify }
+}
+
+/// `armgen generate <stem>.identified.<ext> --drive <stem>.identified.drive.toml` (the code
+/// generator's own path from the file to π and θ) gives the consistent set's base parameters.
+fn generated_base_parameters_are_the_consistent_ones(written: &Path, out_dir: &Path, stem: &str) {
+    let gen = out_dir.join("gen");
+    let drive = out_dir.join(format!("{stem}.identified.drive.toml"));
+    ok(&[
+        "generate",
+        written.to_str().unwrap(),
+        "--drive",
+        drive.to_str().unwrap(),
+        "--no-controller",
+        "--lang",
+        "rust",
+        "--name",
+        "fitted",
+        "--out",
+        gen.to_str().unwrap(),
+    ]);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(gen.join("fitted_params.json")).unwrap()).unwrap();
+    let t: toml::Table = toml::from_str(&std::fs::read_to_string(out_dir.join("identified.toml")).unwrap()).unwrap();
+    let want: Vec<f64> = t["base"].as_array().unwrap().iter().map(|b| b["consistent"].as_float().unwrap()).collect();
+    let got: Vec<f64> = json["base"].as_array().unwrap().iter().map(|b| b["value"].as_f64().unwrap()).collect();
+    assert_eq!(got.len(), want.len());
+    let scale = armgen_runtime::compare::max_abs(&want);
+    for (b, (g, w)) in got.iter().zip(&want).enumerate() {
+        assert!((g - w).abs() <= 1e-9 * scale, "base parameter {b}: generated {g}, identified {w}");
+    }
 }
 
 #[test]
@@ -413,57 +457,118 @@ fn identify_refuses_bad_data_with_row_column_and_fix() {
 
 #[test]
 fn excite_is_deterministic_for_a_seed_and_within_the_limits() {
-    let dir = tempfile::tempdir().unwrap();
-    let robot = root().join("urdf/ur5.urdf");
-    let r = robot.to_str().unwrap();
-    let a = dir.path().join("a.csv");
-    let b = dir.path().join("b.csv");
-    let args = |p: &Path| {
-        vec![
-            "excite".to_string(),
-            r.to_string(),
-            "--out".into(),
-            p.to_str().unwrap().into(),
-            "--evaluations".into(),
-            "200".into(),
-            "--dt".into(),
-            "0.01".into(),
-        ]
-    };
-    let run = |p: &Path| ok(&args(p).iter().map(String::as_str).collect::<Vec<_>>());
-    let sa = run(&a);
-    run(&b);
-    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "same seed, different trajectory");
-    assert!(sa.contains("condition number"), "{sa}");
-    let checked = armgen::Config::new(&robot).load().unwrap();
-    let n = checked.model.dof();
-    let traj = read_traj(&a, n);
-    for (k, body) in checked.model.bodies.iter().enumerate() {
-        let (lo, hi, v) = (body.limits.lower, body.limits.upper, body.limits.velocity);
-        for (t, [q, qd, qdd]) in &traj {
-            if let (Some(lo), Some(hi)) = (lo, hi) {
-                assert!(q[k] >= lo && q[k] <= hi, "joint {k} at t = {t}: q = {} outside [{lo}, {hi}]", q[k]);
+    for robot in
+        ["urdf/ur5.urdf", "urdf/panda.urdf", "urdf/features.urdf", "urdf/quadruped_a1.urdf", "urdf/sagittarius.toml"]
+    {
+        let dir = tempfile::tempdir().unwrap();
+        let robot = root().join(robot);
+        let r = robot.to_str().unwrap();
+        let a = dir.path().join("a.csv");
+        let b = dir.path().join("b.csv");
+        let run = |p: &Path| ok(&["excite", r, "--out", p.to_str().unwrap(), "--evaluations", "150", "--dt", "0.01"]);
+        let sa = run(&a);
+        run(&b);
+        assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "{r}: same seed, different trajectory");
+        assert!(sa.contains("condition number"), "{sa}");
+        let checked = armgen::Config::new(&robot).load().unwrap();
+        let n = checked.model.dof();
+        let traj = read_traj(&a, n);
+        for (k, body) in checked.model.bodies.iter().enumerate() {
+            let (lo, hi, v) = (body.limits.lower, body.limits.upper, body.limits.velocity);
+            let v = v.filter(|v| *v > 0.0).unwrap_or(2.0); // --max-velocity's default where none is given
+            for (t, [q, qd, qdd]) in &traj {
+                if let (Some(lo), Some(hi)) = (lo, hi) {
+                    if lo < hi && !body.continuous {
+                        assert!(
+                            q[k] >= lo && q[k] <= hi,
+                            "{r} joint {k} at t = {t}: q = {} outside [{lo}, {hi}]",
+                            q[k]
+                        );
+                    }
+                }
+                assert!(qd[k].abs() <= v, "{r} joint {k} at t = {t}: |qd| = {} > {v}", qd[k]);
+                assert!(qdd[k].abs() <= 10.0 + 1e-9, "{r} joint {k} at t = {t}: |qdd| = {}", qdd[k]);
             }
-            if let Some(v) = v {
-                assert!(qd[k].abs() <= v, "joint {k} at t = {t}: |qd| = {} > {v}", qd[k]);
+            // At rest at both ends (the default duration is one period).
+            for s in [&traj[0].1, &traj[traj.len() - 1].1] {
+                assert!(
+                    s[1][k].abs() < 1e-9 && s[2][k].abs() < 1e-9,
+                    "{r} joint {k} not at rest at an end: {:?}",
+                    (s[1][k], s[2][k])
+                );
             }
-            assert!(qdd[k].abs() <= 10.0 + 1e-9, "joint {k} at t = {t}: |qdd| = {}", qdd[k]);
-        }
-        // At rest at both ends (the default duration is one period).
-        for s in [&traj[0].1, &traj[traj.len() - 1].1] {
-            assert!(
-                s[1][k].abs() < 1e-9 && s[2][k].abs() < 1e-9,
-                "joint {k} not at rest at an end: {:?}",
-                (s[1][k], s[2][k])
-            );
         }
     }
+}
+
+#[test]
+fn excite_and_identify_bound_their_arguments() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = root().join("urdf/planar2.urdf");
+    let out = dir.path().join("t.csv");
+    let (r, o) = (robot.to_str().unwrap(), out.to_str().unwrap());
+    for args in [
+        &["--dt", "1e-12"][..],
+        &["--duration", "1e9"],
+        &["--dt", "nan"],
+        &["--harmonics", "0"],
+        &["--evaluations", "0"],
+        &["--points", "1"],
+        &["--base-frequency=-1"],
+        &["--max-acceleration", "0"],
+    ] {
+        let mut all = vec!["excite", r, "--out", o];
+        all.extend_from_slice(args);
+        let t0 = std::time::Instant::now();
+        let res = armgen(&all);
+        let msg = String::from_utf8_lossy(&res.stderr).into_owned();
+        assert_eq!(res.status.code(), Some(1), "{args:?}: {msg}");
+        assert!(msg.contains("fix:") && !msg.contains("panicked"), "{args:?}: {msg}");
+        assert!(t0.elapsed().as_secs() < 30, "{args:?} was not refused up front");
+        assert!(!out.exists(), "{args:?} wrote a file");
+    }
+    let res = armgen(&["identify", r, o, "--out", dir.path().to_str().unwrap(), "--iterations", "0"]);
+    assert_eq!(res.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&res.stderr).contains("--iterations"));
+}
+
+/// Noise-free data: the base parameters come out exact (to rounding), the consistent set too
+/// (the true arm is consistent), with no numerical trouble from the vanishing residual.
+#[test]
+fn noise_free_data_give_the_true_base_parameters() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let robot = root().join("urdf/ur5.urdf");
+    let r = robot.to_str().unwrap();
+    let traj_path = d.join("traj.csv");
+    ok(&["excite", r, "--out", traj_path.to_str().unwrap(), "--evaluations", "300", "--dt", "0.005"]);
+    let nominal = reference(&robot);
+    let (truth, pi_true) = true_arm(&nominal, 77);
+    let traj = read_traj(&traj_path, nominal.dof());
+    let data = d.join("data.csv");
+    std::fs::write(&data, measurements_with_noise(&truth, &traj, 1, true, 0.0)).unwrap();
+    let out_dir = d.join("id");
+    println!("{}", ok(&["identify", r, data.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]));
+    let robot_lib = armgen_cli::identify::robot::Robot::load(&robot, None).unwrap();
+    let theta_true = robot_lib.params.base_of(pi_true.as_slice());
+    let scale = armgen_runtime::compare::max_abs(&theta_true);
+    let t: toml::Table = toml::from_str(&std::fs::read_to_string(out_dir.join("identified.toml")).unwrap()).unwrap();
+    println!("{:?}", t["fit"]);
+    assert!(t["fit"]["consistent_fit_weight"].as_float().unwrap() < 1.0, "the misfit weight was not capped");
+    for (b, row) in t["base"].as_array().unwrap().iter().enumerate() {
+        let (v, c) = (row["value"].as_float().unwrap(), row["consistent"].as_float().unwrap());
+        assert!((v - theta_true[b]).abs() <= 1e-8 * scale, "base {b}: {v} vs true {}", theta_true[b]);
+        assert!((c - theta_true[b]).abs() <= 1e-6 * scale, "base {b}: consistent {c} vs true {}", theta_true[b]);
+    }
+    let e = id_error(&reference(&out_dir.join("ur5.identified.urdf")), &truth, &traj);
+    assert!(e < 1e-6, "identified model error {e}");
 }
 
 /// The seed experiment (`armgen simulate`'s default scenario) on the true arm, with the
 /// controllers generated from the nominal and from the identified model
 /// (`cargo test --release -p armgen-cli --test identify -- --ignored simulate`): prints the
 /// tracking table.
+#[cfg(feature = "simulate")]
 #[test]
 #[ignore = "a minute: controllers generated twice and run on the true arm"]
 fn simulate_nominal_and_identified_controllers_on_the_true_arm() {
@@ -537,7 +642,7 @@ fn simulate_nominal_and_identified_controllers_on_the_true_arm() {
 /// convex, so this is the optimum), and the solution fits better than the description does.
 #[test]
 fn consistent_fit_of_inconsistent_base_parameters_is_feasible_and_optimal() {
-    use armgen_cli::identify::fit::{consistent_body, scales, Consistent};
+    use armgen_cli::identify::fit::{consistent_body, Consistent};
     let robot = armgen_cli::identify::robot::Robot::load(&root().join("urdf/ur5.urdf"), None).unwrap();
     let (nb, np, n) = (robot.params.base_count(), robot.params.count(), robot.dof());
     let k = nalgebra::DMatrix::from_row_slice(nb, np, &robot.params.map);
@@ -547,7 +652,7 @@ fn consistent_fit_of_inconsistent_base_parameters_is_feasible_and_optimal() {
     let theta = theta0.map(|v| v * (1.0 + rng.random_range(-0.5..0.5)) + rng.random_range(-0.01..0.01));
     let se = theta0.map(|v| 1e-3 * v.abs().max(1e-3));
     let information = nalgebra::DMatrix::from_diagonal(&se.map(|s| 1.0 / (s * s)));
-    let problem = Consistent { k: &k, theta: &theta, information: &information, pi0: &pi0, scale: scales(&pi0, n), n };
+    let problem = Consistent::new(&k, &theta, &information, &pi0, n);
     let (pi, steps) = problem.solve(500, |_, _| {});
     println!("{steps} Newton steps, misfit {:.4e} (description {:.4e})", problem.misfit(&pi), problem.misfit(&pi0));
     for b in 0..n {
@@ -591,35 +696,4 @@ fn consistent_fit_of_inconsistent_base_parameters_is_feasible_and_optimal() {
         }
     }
     assert!(tried > 100, "only {tried} feasible neighbours");
-}
-
-#[test]
-fn excite_and_identify_bound_their_arguments() {
-    let dir = tempfile::tempdir().unwrap();
-    let robot = root().join("urdf/planar2.urdf");
-    let out = dir.path().join("t.csv");
-    let (r, o) = (robot.to_str().unwrap(), out.to_str().unwrap());
-    for args in [
-        &["--dt", "1e-12"][..],
-        &["--duration", "1e9"],
-        &["--dt", "nan"],
-        &["--harmonics", "0"],
-        &["--evaluations", "0"],
-        &["--points", "1"],
-        &["--base-frequency=-1"],
-        &["--max-acceleration", "0"],
-    ] {
-        let mut all = vec!["excite", r, "--out", o];
-        all.extend_from_slice(args);
-        let t0 = std::time::Instant::now();
-        let res = armgen(&all);
-        let msg = String::from_utf8_lossy(&res.stderr).into_owned();
-        assert_eq!(res.status.code(), Some(1), "{args:?}: {msg}");
-        assert!(msg.contains("fix:") && !msg.contains("panicked"), "{args:?}: {msg}");
-        assert!(t0.elapsed().as_secs() < 30, "{args:?} was not refused up front");
-        assert!(!out.exists(), "{args:?} wrote a file");
-    }
-    let res = armgen(&["identify", r, o, "--out", dir.path().to_str().unwrap(), "--iterations", "0"]);
-    assert_eq!(res.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&res.stderr).contains("--iterations"));
 }

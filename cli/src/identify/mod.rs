@@ -3,7 +3,7 @@
 //! Pipeline: the robot file (the nominal model and the regrouping K of its base parameters,
 //! [`robot`]) → the measurement CSV ([`data`]: columns by joint name, missing derivatives by a
 //! zero-phase filter) → the base regressor per sample → two-step weighted least squares and a
-//! physically consistent standard set ([`fit`]) → files ([`write`] and the report below):
+//! physically consistent standard set ([`fit`]) → files ([`mod@write`] and the report below):
 //! `identified.toml`, the robot file with the consistent inertials written back
 //! (`<stem>.identified.urdf`, or `<stem>.identified.toml` for a DH table), the drive file
 //! `<stem>.identified.drive.toml` beside it (found by default when that robot file is loaded), and
@@ -127,14 +127,7 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     // Consistent standard parameters.
     let k = DMatrix::from_row_slice(nb, np, &robot.params.map);
     let pi0 = robot.reference.standard_parameters();
-    let problem = fit::Consistent {
-        k: &k,
-        theta: &w.theta,
-        information: &w.information,
-        pi0: &pi0,
-        scale: fit::scales(&pi0, n),
-        n,
-    };
+    let problem = fit::Consistent::new(&k, &w.theta, &w.information, &pi0, n);
     let (pi, iters) = problem.solve(o.iterations, |it, cost| {
         eprintln!("identify:   consistent fit: {it} Newton steps, cost {cost:.6e}");
     });
@@ -224,6 +217,7 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     let _ = writeln!(toml_text, "residual_rms_nominal = {:?}", all_0);
     let _ = writeln!(toml_text, "consistent_misfit_chi2 = {:?} # (K pi - theta)' C^-1 (K pi - theta)", misfit);
     let _ = writeln!(toml_text, "consistent_newton_steps = {iters}");
+    let _ = writeln!(toml_text, "consistent_fit_weight = {:?}", problem.fit_weight);
     let _ = writeln!(toml_text, "joint_sigma = {:?}", w.sigma);
     for (b, line) in base_names.iter().enumerate() {
         let _ = writeln!(toml_text, "\n[[base]]");
@@ -268,20 +262,25 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     write_file(&toml_path, &toml_text)?;
     files.push(toml_path);
     // Plot.
-    let mut plot_line = String::new();
     #[cfg(feature = "simulate")]
-    {
+    let plot_line = {
         let png = o.out.join("torque.png");
         match plot::torques(&png, &joints, &d.t, &d.tau, &pred_c) {
             Ok(()) => {
                 files.push(png);
-                plot_line = "![measured vs predicted torque](torque.png)\n".into();
+                "![measured vs predicted torque](torque.png)\n".to_string()
             }
-            Err(e) => notes.push(format!("no plot: {e}")),
+            Err(e) => {
+                notes.push(format!("no plot: {e}"));
+                String::new()
+            }
         }
-    }
+    };
     #[cfg(not(feature = "simulate"))]
-    notes.push("no plot: built without the `simulate` feature (plotters)".into());
+    let plot_line = {
+        notes.push("no plot: built without the `simulate` feature (plotters)".into());
+        String::new()
+    };
     // report.md
     let mut rep = String::new();
     let _ = writeln!(rep, "# Identification of {}\n", o.robot.display());
