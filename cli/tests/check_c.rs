@@ -30,7 +30,8 @@ fn compiled_c_agrees_with_the_reference_and_the_interpreter() {
             "C gravity vs reference",
             "C inverse_dynamics vs reference RNEA",
             "C forward_dynamics vs reference ABA",
-            "C = interpreter (14 functions)",
+            "C nonlinear_effects vs reference bias + friction",
+            "C = interpreter (15 functions)",
         ]
     );
     assert!(r.notes.iter().any(|n| n.contains("compiled with `cc -O2 -std=c99") && n.contains("-Werror")));
@@ -46,7 +47,7 @@ fn a_miscompiled_c_fails_its_rows_only() {
     assert!(!r.passed(), "{r}");
     let failed: Vec<&str> = r.rows.iter().filter(|row| row.max_rel > row.tol).map(|row| row.name.as_str()).collect();
     assert!(failed.iter().all(|n| n.starts_with("C ")), "{failed:?}");
-    assert!(failed.contains(&"C = interpreter (14 functions)"), "{failed:?}");
+    assert!(failed.contains(&"C = interpreter (15 functions)"), "{failed:?}");
 }
 
 #[test]

@@ -115,6 +115,8 @@ pub struct Sample {
     pub g: Vec<f64>,
     /// Reference forward dynamics at `tau`.
     pub fd: Vec<f64>,
+    /// Reference nonlinear effects: bias torque C q̇ + G plus the drive train's friction.
+    pub h: Vec<f64>,
     /// The description's base parameters (the `theta` input of run-time-parameter functions).
     pub theta: Vec<f64>,
 }
@@ -149,6 +151,7 @@ impl Sample {
             "g" => Some(&self.g),
             "tau" => Some(&self.tau),
             "qdd" => Some(&self.fd),
+            "h" => Some(&self.h),
             _ => None,
         }
     }
@@ -161,18 +164,20 @@ impl Sample {
             "gravity" => Some(&self.g),
             "inverse_dynamics" => Some(&self.tau),
             "forward_dynamics" => Some(&self.fd),
+            "nonlinear_effects" => Some(&self.h),
             _ => None,
         }
     }
 }
 
 /// The standard functions and the row label of each against the reference.
-pub const REFERENCE_ROWS: [(&str, &str); 5] = [
+pub const REFERENCE_ROWS: [(&str, &str); 6] = [
     ("mass_matrix", "mass_matrix vs reference CRBA"),
     ("coriolis_matrix", "coriolis_matrix vs reference Christoffel"),
     ("gravity", "gravity vs reference"),
     ("inverse_dynamics", "inverse_dynamics vs reference RNEA"),
     ("forward_dynamics", "forward_dynamics vs reference ABA"),
+    ("nonlinear_effects", "nonlinear_effects vs reference bias + friction"),
 ];
 
 fn find<'a>(out: &'a Output, name: &str) -> Result<&'a Function> {
@@ -258,12 +263,13 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
             "this is a bug in armgen; please report it",
         ));
     }
-    let (fm, fc, fg, fid, ffd) = (
+    let (fm, fc, fg, fid, ffd, fnle) = (
         find(out, "mass_matrix")?,
         find(out, "coriolis_matrix")?,
         find(out, "gravity")?,
         find(out, "inverse_dynamics")?,
         find(out, "forward_dynamics")?,
+        find(out, "nonlinear_effects")?,
     );
     // Every other emitted function (e.g. the fused mass_coriolis_gravity) is compared output by
     // output with the reference; one the check cannot feed or compare is named in a note.
@@ -280,7 +286,9 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
     let others: Vec<&Function> = out.unit.functions.iter().filter(|f| !standard(f)).collect();
     let mut other_acc = vec![MaxError::new(); others.len()];
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed);
-    let mut acc: Vec<MaxError> = vec![MaxError::new(); 11];
+    // One accumulator per REFERENCE_ROWS entry, then the identities.
+    let r = REFERENCE_ROWS.len();
+    let mut acc: Vec<MaxError> = vec![MaxError::new(); r + 6];
     let mut min_eig_ratio = f64::INFINITY;
     let mut samples = Vec::with_capacity(states);
     for _ in 0..states {
@@ -312,9 +320,11 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         let rfd = reference.forward_dynamics(&vq, &vqd, &rtau);
         let fd = &out.call(ffd, &[&q, &qd, rtau.as_slice()])[0];
         acc[4].add(fd, rfd.as_slice());
+        let rh = reference.bias_torque(&vq, &vqd) + reference.friction_torque(&vqd);
+        acc[5].add(&out.call(fnle, &[&q, &qd])[0], rh.as_slice());
         // Identities on the generated functions.
         let mm = DMatrix::from_row_slice(n, n, m);
-        acc[5].add(m, &row_major(&mm.transpose()));
+        acc[r].add(m, &row_major(&mm.transpose()));
         let eig = mm.clone().symmetric_eigenvalues();
         let (lo, hi) = eig.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &e| (lo.min(e), nan_max(hi, e.abs())));
         // NaN-safe: a NaN ratio makes the row fail below.
@@ -325,9 +335,9 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         for i in 0..n {
             sum[i] += g[i] + tau_f[i];
         }
-        acc[6].add(sum.as_slice(), tau);
+        acc[r + 1].add(sum.as_slice(), tau);
         let fd_on_generated = reference.forward_dynamics(&vq, &vqd, &DVector::from_vec(tau.clone()));
-        acc[7].add(fd, fd_on_generated.as_slice());
+        acc[r + 2].add(fd, fd_on_generated.as_slice());
         // Ṁ − 2C skew-symmetric, Ṁ by central differences along q̇: (Ṁ − 2C) + (Ṁ − 2C)ᵀ = 0,
         // i.e. Ṁ = C + Cᵀ, compared with the finite-difference Ṁ beyond its own error.
         let h = 1e-6;
@@ -338,7 +348,7 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         let (mdot, mdot_err) = central(&m_along, h);
         let c_ct = row_major(&(&cc + cc.transpose()));
         let scale = nan_max(armgen_runtime::compare::max_abs(&mdot), armgen_runtime::compare::max_abs(&c_ct));
-        add_beyond(&mut acc[8], &c_ct, &mdot, &mdot_err, scale);
+        add_beyond(&mut acc[r + 3], &c_ct, &mdot, &mdot_err, scale);
         // G = ∇V, V from the reference's potential energy, central differences.
         let mut grad = vec![0.0; n];
         let mut grad_err = vec![0.0; n];
@@ -352,9 +362,9 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
             grad[k] = d[0];
             grad_err[k] = e[0];
         }
-        add_beyond(&mut acc[9], g, &grad, &grad_err, armgen_runtime::compare::max_abs(&grad));
+        add_beyond(&mut acc[r + 4], g, &grad, &grad_err, armgen_runtime::compare::max_abs(&grad));
         // ID(q, q̇, q̈) vs FD round trip on the generated pair.
-        acc[10].add(&out.call(ffd, &[&q, &qd, tau])[0], &qdd);
+        acc[r + 5].add(&out.call(ffd, &[&q, &qd, tau])[0], &qdd);
         // τ = Y π and τ = Y_b θ against the reference's inverse dynamics; the friction against
         // the description's drive train.
         let times = |y: &[f64], x: &[f64]| -> Vec<f64> {
@@ -368,6 +378,7 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
             c: row_major(&rc),
             g: rg.as_slice().to_vec(),
             fd: rfd.as_slice().to_vec(),
+            h: rh.as_slice().to_vec(),
             tau: rtau.as_slice().to_vec(),
             theta: params.base_values.clone(),
             q,
@@ -389,12 +400,12 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
     let mut rows: Vec<Row> =
         REFERENCE_ROWS.iter().zip(&acc).map(|((_, label), e)| Row::new(label, e, TOL_DIRECT)).collect();
     rows.extend([
-        Row::new("M symmetric", &acc[5], TOL_DIRECT),
-        Row::new("ID = M qdd + C qd + G + tau_f", &acc[6], TOL_DIRECT),
-        Row::new("FD vs reference ABA on generated tau", &acc[7], TOL_DIRECT),
-        Row::new("Mdot = C + C^T (finite differences)", &acc[8], TOL_FINITE_DIFF),
-        Row::new("G = grad V (finite differences)", &acc[9], TOL_FINITE_DIFF),
-        Row::new("FD(q, qd, ID(q, qd, qdd)) = qdd", &acc[10], TOL_DIRECT),
+        Row::new("M symmetric", &acc[r], TOL_DIRECT),
+        Row::new("ID = M qdd + C qd + G + tau_f", &acc[r + 1], TOL_DIRECT),
+        Row::new("FD vs reference ABA on generated tau", &acc[r + 2], TOL_DIRECT),
+        Row::new("Mdot = C + C^T (finite differences)", &acc[r + 3], TOL_FINITE_DIFF),
+        Row::new("G = grad V (finite differences)", &acc[r + 4], TOL_FINITE_DIFF),
+        Row::new("FD(q, qd, ID(q, qd, qdd)) = qdd", &acc[r + 5], TOL_DIRECT),
     ]);
     rows.extend([
         Row::new("regressor: Y pi vs reference RNEA", &param_acc[0], TOL_DIRECT),
@@ -567,7 +578,7 @@ mod tests {
     #[test]
     fn a_nan_returning_function_fails() {
         use crate::ir::schedule::Operand;
-        for name in ["mass_matrix", "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics"] {
+        for name in ["mass_matrix", "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics", "nonlinear_effects"] {
             let mut out = planar2();
             let f = out.unit.functions.iter_mut().find(|f| f.name == name).unwrap();
             // Overwrite the first stored value with NaN.

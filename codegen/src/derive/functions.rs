@@ -1,5 +1,6 @@
 //! Traces the algorithms of [`crate::derive`] into the dynamics functions of the generated API
-//! (M, C, G, inverse and forward dynamics, and M, C, G fused), and schedules them.
+//! (M, C, G, inverse and forward dynamics, the nonlinear effects C q̇ + G + τ_f, and M, C, G
+//! fused), and schedules them.
 //!
 //! The Coriolis matrix is the Christoffel one,
 //! `C_ij = Σ_k ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k`, computed without Christoffel
@@ -40,6 +41,7 @@ pub fn param(name: &str, n: usize) -> Param {
         "c" => (Shape::Matrix(n, n), "Coriolis matrix C(q, q̇), Christoffel-consistent"),
         "g" => (Shape::Vector(n), "gravity torques G(q) (N m or N)"),
         "tau_f" => (Shape::Vector(n), "drive-train friction torques (N m or N)"),
+        "h" => (Shape::Vector(n), "nonlinear effects C(q, q̇) q̇ + G(q) + τ_f(q̇) (N m or N)"),
         _ => (Shape::Vector(n), ""),
     };
     Param { name: name.to_string(), shape, doc: doc.to_string() }
@@ -119,7 +121,10 @@ fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Functi
         }
     }
 
+    // Newton–Euler traced with q̈ as structural zeros (not ID with a zero input): every product
+    // with q̈ folds away, so this costs less than ID.
     let bias = rnea_with(model, &params, &jt, &qd, &zero, true);
+    let nle: Vec<Sym> = bias.iter().zip(&friction).map(|(&b, &f)| b + f).collect();
     let rhs: Vec<Sym> = tau.iter().zip(&bias).zip(&friction).map(|((&t, &b), &f)| t - b - f).collect();
     let fd = ltdl_solve(model, &m, &rhs);
 
@@ -167,6 +172,13 @@ fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Functi
             "Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇) (recursive Newton–Euler; τ_f the drive train's friction).",
             with_theta(vec![pq(), pqd(), (arg::QDD, param("qdd", n))]),
             vec![(param("tau", n), ids(&id))],
+        ),
+        Function::build(
+            &g,
+            "nonlinear_effects",
+            "Nonlinear effects h = C(q, q̇) q̇ + G(q) + τ_f(q̇): the inverse dynamics at q̈ = 0, with the drive train's friction as inverse_dynamics has it (Pinocchio's nonLinearEffects plus τ_f), by Newton–Euler with q̈ = 0 traced directly.",
+            with_theta(vec![pq(), pqd()]),
+            vec![(param("h", n), ids(&nle))],
         ),
         Function::build(
             &g,
