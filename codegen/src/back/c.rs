@@ -58,6 +58,9 @@ struct Printer<'a> {
     /// When printing one part of a split function: the split and the part's first statement;
     /// temporaries defined before it are read from the carry array.
     part: Option<(&'a Split, usize)>,
+    /// Whether runs of sines and cosines go through one `<prefix>_sincos_n` call (the dynamics
+    /// source defines it; the controller source, which reuses this printer, does not).
+    batch_trig: bool,
 }
 
 impl Printer<'_> {
@@ -172,7 +175,54 @@ fn statements(pr: &Printer<'_>, range: std::ops::Range<usize>, leading: &[usize]
         Some(format!("{CARRY}[{slot}] = {};", f.temps[t]))
     };
     let mut body: Vec<String> = leading.iter().map(|&i| store(i)).collect();
-    for k in range {
+    // Runs of sines and cosines go through one `sincos_n` call (vectorizable; f64, whole
+    // functions only: a split part would need carry writes inside the run).
+    let batch = pr.batch_trig && pr.precision == Precision::F64 && pr.part.is_none();
+    let mut groups = 0usize;
+    let mut skip_to = range.start;
+    for k in range.clone() {
+        if k < skip_to {
+            continue;
+        }
+        if batch && matches!(f.body[k].op, Op::SinCos(_)) {
+            let (members, end) = sincos_run(f, k, range.end);
+            if members.len() >= 2 {
+                let g = groups;
+                groups += 1;
+                let n = members.len();
+                let mut deferred = Vec::new();
+                for j in k..end {
+                    match f.body[j].op {
+                        Op::SinCos(_) | Op::CosPaired(_) => deferred.extend(after[j + 1].iter().map(|&i| store(i))),
+                        op => {
+                            body.push(format!("const {} {} = {};", pr.real, f.temps[f.body[j].temp], pr.op(op)));
+                            body.extend(after[j + 1].iter().map(|&i| store(i)));
+                        }
+                    }
+                }
+                let args: Vec<String> = members
+                    .iter()
+                    .map(|&m| match f.body[m].op {
+                        Op::SinCos(a) => pr.operand(a),
+                        _ => unreachable!("members are SinCos statements"),
+                    })
+                    .collect();
+                body.push(format!("double trig_x{g}[{n}] = {{{}}};", args.join(", ")));
+                body.push(format!("double trig_s{g}[{n}], trig_c{g}[{n}];"));
+                body.push(format!("{prefix}_sincos_n(trig_x{g}, trig_s{g}, trig_c{g}, {n});"));
+                for (i, &m) in members.iter().enumerate() {
+                    let t = f.body[m].temp;
+                    body.push(format!(
+                        "const double {} = trig_s{g}[{i}], {} = trig_c{g}[{i}];",
+                        f.temps[t],
+                        f.temps[t + 1]
+                    ));
+                }
+                body.extend(deferred);
+                skip_to = end;
+                continue;
+            }
+        }
         let s = &f.body[k];
         match s.op {
             Op::SinCos(a) => {
@@ -198,8 +248,39 @@ fn statements(pr: &Printer<'_>, range: std::ops::Range<usize>, leading: &[usize]
     body
 }
 
+/// The run of sine-cosine pairs starting at the `SinCos` statement `start`: the `SinCos`
+/// statements of the run and the end of its statement range. The run goes on over statements
+/// that read none of its sines and cosines (e.g. the next angle `q + offset`), so that all of
+/// them can be computed together after the last one.
+fn sincos_run(f: &Function, start: usize, end: usize) -> (Vec<usize>, usize) {
+    let mut members = Vec::new();
+    let mut produced: Vec<usize> = Vec::new();
+    let mut last = start;
+    let mut j = start;
+    while j < end {
+        let s = &f.body[j];
+        match s.op {
+            Op::SinCos(_) => {
+                members.push(j);
+                produced.extend([s.temp, s.temp + 1]);
+                last = j + 1;
+            }
+            Op::CosPaired(_) => last = j + 1,
+            op => {
+                let reads = op.operands().into_iter().flatten().any(|o| matches!(o, Operand::Temp(t) if produced.contains(&t)));
+                if reads {
+                    break;
+                }
+            }
+        }
+        j += 1;
+    }
+    // The run ends after its last sine-cosine pair: what follows is printed as usual.
+    (members, last)
+}
+
 pub(crate) fn function_ctx(f: &Function, prefix: &str, upper: &str, precision: Precision) -> FnCtx {
-    function_ctx_with(f, prefix, upper, precision, SplitLimits::default(), None, &[])
+    function_ctx_with(f, prefix, upper, precision, SplitLimits::default(), None, &[], false)
 }
 
 fn function_ctx_with(
@@ -210,13 +291,14 @@ fn function_ctx_with(
     limits: SplitLimits,
     dof: Option<usize>,
     sizes: &[(usize, String)],
+    batch_trig: bool,
 ) -> FnCtx {
     let real = match precision {
         Precision::F64 => "double",
         Precision::F32 => "float",
     };
     let split = f.split_with(limits);
-    let pr = Printer { f, real, precision, part: None };
+    let pr = Printer { f, real, precision, part: None, batch_trig };
     let after = f.stores_after();
     let all_stores: Vec<usize> = (0..f.stores.len()).collect();
     let names_of = |used: &[bool]| -> Vec<String> {
@@ -235,7 +317,7 @@ fn function_ctx_with(
             let mut parts = Vec::new();
             for (k, range) in split.parts.iter().enumerate() {
                 let name = format!("{prefix}_{}_part{k}", f.name);
-                let ppr = Printer { f, real, precision, part: Some((split, range.start)) };
+                let ppr = Printer { f, real, precision, part: Some((split, range.start)), batch_trig: false };
                 let leading: &[usize] = if k == 0 { &after[0] } else { &[] };
                 let used = used_inputs(f, range.clone(), &stores[k]);
                 let mut unused = names_of(&used);
@@ -358,8 +440,10 @@ pub fn emit_with(unit: &Unit, options: &COptions, limits: SplitLimits) -> Result
     let fns: Vec<FnCtx> = unit
         .functions
         .iter()
-        .map(|f| function_ctx_with(f, &unit.name, &upper, options.precision, limits, dof, &named))
+        .map(|f| function_ctx_with(f, &unit.name, &upper, options.precision, limits, dof, &named, true))
         .collect();
+    let batched = format!("{}_sincos_n(", unit.name);
+    ctx.insert("uses_sincos_n", &fns.iter().any(|f| f.body.iter().any(|l| l.contains(&batched))));
     let sincos = unit.functions.iter().any(|f| f.body.iter().any(|s| matches!(s.op, Op::SinCos(_))));
     ctx.insert("uses_sincos", &(sincos && options.precision == Precision::F64));
     ctx.insert("uses_sincos_f32", &(sincos && options.precision == Precision::F32));
