@@ -13,15 +13,19 @@
 # scripts/callgrind.sh does (start-up, model loading and the first N calls cancel), over 16
 # fixed states q_i = 0.3 sin(1 + k + 2i), q̇_i = 0.5 cos(2 + k + 3i), x_i = 0.7 sin(3 + k + 5i)
 # (x is q̈ or τ). Every side is compiled with $FLAGS (default -O3 -march=native -mno-avx512f:
-# valgrind 3.19 cannot run AVX-512 code). armgen is generated with --exact (every angle as
-# written, as the peers read it). The peers' Coriolis matrices are CasADi's derivatives of their
+# valgrind 3.19 cannot run AVX-512 code). armgen is generated as its users get it by default:
+# angles within 1e-5 rad of a right angle snapped to it (it warns), which makes the constant
+# rotations sparse; the peers take every angle as written. For a robot where armgen snapped
+# something, a second row "(exact)" gives armgen generated with --exact (every angle as
+# written) against the same peer counts. The peers' Coriolis matrices are CasADi's derivatives of their
 # own M (neither offers one); see bench/peers.py.
 #
 # The AVX-512 table times armgen and Pinocchio (wall clock, ns per call, TIME_CALLS calls, best
 # of 3) built with $FLAGS and with $FLAGS512 (default -O3 -march=native), in the same run.
 #
-# Before measuring, the outputs of every implementation on one state are compared with armgen's
-# (stderr; a difference above 1e-6 relative is reported and marked in the table with *).
+# Before measuring, the outputs of every implementation on one state are compared with those of
+# armgen --exact (stderr; a difference above 1e-6 relative is marked in the table with *), and
+# the snapped armgen with the exact one (stderr).
 #
 # The peers are installed in a virtual environment ($BENCH_VENV, default
 # ~/.cache/armgen-bench-venv): casadi, urdf_parser_py, adam-robotics 0.5 and urdf2casadi 1.2
@@ -209,9 +213,13 @@ timing_rows=()
 for r in $ROBOTS; do
   urdf=$(urdf_of "$r")
   echo "$r: generating ($urdf)..." >&2
-  rm -rf "$work/gen"
-  "$armgen" generate "$urdf" --lang c --no-controller --exact --out "$work/gen" >/dev/null 2>"$work/gen.log" \
+  rm -rf "$work/gen" "$work/gen-exact"
+  "$armgen" generate "$urdf" --lang c --no-controller --out "$work/gen" >/dev/null 2>"$work/gen.log" \
     || { cat "$work/gen.log" >&2; exit 1; }
+  "$armgen" generate "$urdf" --lang c --no-controller --exact --out "$work/gen-exact" >/dev/null 2>"$work/gen-exact.log" \
+    || { cat "$work/gen-exact.log" >&2; exit 1; }
+  snapped=0
+  if grep -q "snapped" "$work/gen.log"; then snapped=1; sed 's/^/  /' "$work/gen.log" >&2; fi
   h=$(ls "$work/gen"/*.h | grep -v '_f32\.h$' | head -1)
   unit=$(basename "$h" .h)
   up=$(echo "$unit" | tr '[:lower:]' '[:upper:]')
@@ -273,6 +281,8 @@ EOF
     # shellcheck disable=SC2086
     "$CC" $fl -I"$work/gen" "$work/armgen.c" "$work/gen/$unit.c" -o "$work/armgen-$v" -lm
   done
+  # shellcheck disable=SC2086
+  "$CC" $FLAGS -I"$work/gen-exact" "$work/armgen.c" "$work/gen-exact/$unit.c" -o "$work/armgen-exact" -lm
   joints=$("$work/armgen-avx2" names)
   python3 - "$urdf" "$work/$r.pin" "$joints" $GRAVITY <<'EOF'
 import sys, pinocchio as pin
@@ -288,7 +298,11 @@ EOF
   rm -rf "$work/peers" && mkdir -p "$work/peers"
   # shellcheck disable=SC2086
   peers=$("$PY" bench/peers.py "$urdf" "$work/peers" "$joints" $GRAVITY)
-  "$work/armgen-avx2" print > "$work/armgen.out"
+  "$work/armgen-exact" print > "$work/armgen.out"
+  if [ $snapped = 1 ]; then
+    "$work/armgen-avx2" print > "$work/armgen-snapped.out"
+    echo "$r: armgen (snapped) vs armgen --exact, largest relative difference $(compare "$work/armgen.out" "$work/armgen-snapped.out")" >&2
+  fi
   "$work/pin-avx2" "$work/$r.pin" print > "$work/pin.out"
   mark_pin=""
   if [ ! -f "$work/$r.pin.order" ]; then
@@ -304,10 +318,11 @@ EOF
     echo "$r: $p vs armgen, largest relative difference $d" >&2
     python3 -c "import sys; sys.exit(0 if float('$d') <= 1e-6 else 1)" || echo "*" > "$work/$p.mark"
   done
-  ours=() theirs=() cas=() cas_who=()
+  ours=() exact=() theirs=() cas=() cas_who=()
   for f in 0 1 2 3 4 5; do
     echo "  $r: ${names[$f]}" >&2
     ours+=("$(per_call "$work/armgen-avx2" $f)")
+    if [ $snapped = 1 ]; then exact+=("$(per_call "$work/armgen-exact" $f)"); fi
     theirs+=("$(per_call "$work/pin-avx2" "$work/$r.pin" $f)")
     best="" who="–"
     for p in $peers; do
@@ -328,6 +343,9 @@ print(' / '.join('–' if x == '–' or y == '–' else f'{float(x) / float(y):.
   casadi_col="–"
   [ -n "$peers" ] && casadi_col="$(join "${cas[@]}")$cmark ($(join "${cas_who[@]}"))"
   echo "| $r | $dof | $(join "${ours[@]}") | $casadi_col | $(join "${theirs[@]}")$mark_pin | $(ratio "${theirs[*]}" "${ours[*]}") | $(ratio "${cas[*]}" "${ours[*]}") |"
+  if [ $snapped = 1 ]; then
+    echo "| $r (exact) | $dof | $(join "${exact[@]}") | same | same | $(ratio "${theirs[*]}" "${exact[*]}") | $(ratio "${cas[*]}" "${exact[*]}") |"
+  fi
   # Wall-clock timing, AVX2 and AVX-512 builds of both, in this run.
   row="| $r |"
   for f in 0 1 2 3 4 5; do
