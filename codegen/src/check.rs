@@ -578,7 +578,9 @@ mod tests {
     #[test]
     fn a_nan_returning_function_fails() {
         use crate::ir::schedule::Operand;
-        for name in ["mass_matrix", "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics", "nonlinear_effects"] {
+        for name in
+            ["mass_matrix", "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics", "nonlinear_effects"]
+        {
             let mut out = planar2();
             let f = out.unit.functions.iter_mut().find(|f| f.name == name).unwrap();
             // Overwrite the first stored value with NaN.

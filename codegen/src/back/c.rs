@@ -267,7 +267,8 @@ fn sincos_run(f: &Function, start: usize, end: usize) -> (Vec<usize>, usize) {
             }
             Op::CosPaired(_) => last = j + 1,
             op => {
-                let reads = op.operands().into_iter().flatten().any(|o| matches!(o, Operand::Temp(t) if produced.contains(&t)));
+                let reads =
+                    op.operands().into_iter().flatten().any(|o| matches!(o, Operand::Temp(t) if produced.contains(&t)));
                 if reads {
                     break;
                 }
@@ -280,7 +281,7 @@ fn sincos_run(f: &Function, start: usize, end: usize) -> (Vec<usize>, usize) {
 }
 
 pub(crate) fn function_ctx(f: &Function, prefix: &str, upper: &str, precision: Precision) -> FnCtx {
-    function_ctx_with(f, prefix, upper, precision, SplitLimits::default(), None, &[], false)
+    function_ctx_with(f, prefix, upper, precision, SplitLimits::default(), None, &[])
 }
 
 fn function_ctx_with(
@@ -291,8 +292,9 @@ fn function_ctx_with(
     limits: SplitLimits,
     dof: Option<usize>,
     sizes: &[(usize, String)],
-    batch_trig: bool,
 ) -> FnCtx {
+    // The dynamics source (`dof` given) defines `<prefix>_sincos_n`; the controller's does not.
+    let batch_trig = dof.is_some();
     let real = match precision {
         Precision::F64 => "double",
         Precision::F32 => "float",
@@ -440,7 +442,7 @@ pub fn emit_with(unit: &Unit, options: &COptions, limits: SplitLimits) -> Result
     let fns: Vec<FnCtx> = unit
         .functions
         .iter()
-        .map(|f| function_ctx_with(f, &unit.name, &upper, options.precision, limits, dof, &named, true))
+        .map(|f| function_ctx_with(f, &unit.name, &upper, options.precision, limits, dof, &named))
         .collect();
     let batched = format!("{}_sincos_n(", unit.name);
     ctx.insert("uses_sincos_n", &fns.iter().any(|f| f.body.iter().any(|l| l.contains(&batched))));
