@@ -202,6 +202,14 @@ void a1_f32_mass_coriolis_gravity(const float q[A1_F32_DOF], const float qd[A1_F
 void a1_f32_inverse_dynamics(const float q[A1_F32_DOF], const float qd[A1_F32_DOF], const float qdd[A1_F32_DOF], float tau[A1_F32_DOF]);
 
 /**
+ * Nonlinear effects h = C(q, q̇) q̇ + G(q) + τ_f(q̇): the inverse dynamics at q̈ = 0, with the drive train's friction as inverse_dynamics has it (Pinocchio's nonLinearEffects plus τ_f), by Newton–Euler with q̈ = 0 traced directly.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param h [out] nonlinear effects C(q, q̇) q̇ + G(q) + τ_f(q̇) (N m or N)
+ */
+void a1_f32_nonlinear_effects(const float q[A1_F32_DOF], const float qd[A1_F32_DOF], float h[A1_F32_DOF]);
+
+/**
  * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)

@@ -163,6 +163,14 @@ void panda_mass_coriolis_gravity(const double q[PANDA_DOF], const double qd[PAND
 void panda_inverse_dynamics(const double q[PANDA_DOF], const double qd[PANDA_DOF], const double qdd[PANDA_DOF], double tau[PANDA_DOF]);
 
 /**
+ * Nonlinear effects h = C(q, q̇) q̇ + G(q) + τ_f(q̇): the inverse dynamics at q̈ = 0, with the drive train's friction as inverse_dynamics has it (Pinocchio's nonLinearEffects plus τ_f), by Newton–Euler with q̈ = 0 traced directly.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param h [out] nonlinear effects C(q, q̇) q̇ + G(q) + τ_f(q̇) (N m or N)
+ */
+void panda_nonlinear_effects(const double q[PANDA_DOF], const double qd[PANDA_DOF], double h[PANDA_DOF]);
+
+/**
  * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)

@@ -66,6 +66,63 @@ static void planar2_sincos(double x, double *s, double *c)
     }
 }
 
+/*
+ * The sines and cosines of x[0..n-1]: the kernel of planar2_sincos, written so that the
+ * compiler can evaluate several angles at once in vector registers (no branch, no integer):
+ * k = rint(x * 2/pi), exact for |x| <= 1e5, which vector units round in one instruction; it
+ * is the k of planar2_sincos except where x * 2/pi is within a rounding of a half-integer,
+ * where either neighbour is a valid reduction (then the two differ by about an ulp). When any
+ * |x[i]| > 1e5 (or is infinite or NaN) every angle goes through planar2_sincos.
+ */
+static void planar2_sincos_n(const double *x, double *s, double *c, int n)
+{
+    union { double f; uint64_t u; } bits;
+    int i;
+    int big = 0;
+    for (i = 0; i < n; ++i) {
+        bits.f = x[i];
+        big |= (bits.u & 0x7fffffffffffffffULL) > 0x40f86a0000000000ULL;
+    }
+    if (big) {
+        for (i = 0; i < n; ++i) {
+            planar2_sincos(x[i], &s[i], &c[i]);
+        }
+        return;
+    }
+    for (i = 0; i < n; ++i) {
+        const double k = rint(x[i] * 6.36619772367581382433e-01);
+        const double h = x[i] - k * 1.57079632673412561417e+00;
+        const double lo = k * 6.07710050650619224932e-11;
+        const double z = h * h;
+        const double ps = z * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
+                          + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06
+                          + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))));
+        const double pc = z * (-0.5 + z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03
+                          + z * (2.48015872894767294178e-05 + z * (-2.75573143513906633035e-07
+                          + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11))))));
+        const double sh = h + h * ps;
+        const double ch = 1.0 + pc;
+        const double l2 = 0.5 * lo * lo;
+        const double sr = (sh - lo * ch) - l2 * sh;
+        const double cr = (ch + lo * sh) - l2 * ch;
+        /* m = k - 4 rint(k / 4) in {-2, -1, 0, 1, 2} is k mod 4 up to a multiple of 4; from it,
+           in exact small-integer arithmetic: odd = [k odd], e2 = [k = 2 mod 4], n1 = [k = 3 mod
+           4], p1 = [k = 1 mod 4]; the signs 1 - (k & 2) and 1 - ((k + 1) & 2); the swap on odd
+           k as a product with 0 or 1 and a sum with an exact zero (a select without a branch). */
+        const double m = k - 4.0 * rint(k * 0.25);
+        const double a = fabs(m);
+        const double odd = a * (2.0 - a);
+        const double even = 1.0 - odd;
+        const double e2 = a * (a - 1.0) * 0.5;
+        const double n1 = odd * (1.0 - m) * 0.5;
+        const double p1 = odd * (1.0 + m) * 0.5;
+        const double ss = 1.0 - 2.0 * (e2 + n1);
+        const double sc = 1.0 - 2.0 * (e2 + p1);
+        s[i] = ss * (odd * cr + even * sr);
+        c[i] = sc * (odd * sr + even * cr);
+    }
+}
+
 const char *const planar2_joint_names[PLANAR2_DOF] = {
     "joint1",
     "joint2",
@@ -148,10 +205,11 @@ void planar2_coriolis_matrix(const double q[PLANAR2_DOF], const double qd[PLANAR
 /* gravity: 2 add/sub, 6 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
 void planar2_gravity(const double q[PLANAR2_DOF], double g[PLANAR2_DOF])
 {
-    double s0, c0;
-    planar2_sincos(q[0], &s0, &c0);
-    double s1, c1;
-    planar2_sincos(q[1], &s1, &c1);
+    double trig_x0[2] = {q[0], q[1]};
+    double trig_s0[2], trig_c0[2];
+    planar2_sincos_n(trig_x0, trig_s0, trig_c0, 2);
+    const double s0 = trig_s0[0], c0 = trig_c0[0];
+    const double s1 = trig_s0[1], c1 = trig_c0[1];
     const double t0 = 9.81 * s0;
     const double t1 = 9.81 * c0;
     const double t2 = 24.525000000000002 * c0;
@@ -169,10 +227,11 @@ void planar2_mass_coriolis_gravity(const double q[PLANAR2_DOF], const double qd[
 {
     m[3] = 0.3400000000000001;
     c[3] = 0.0;
-    double s0, c0;
-    planar2_sincos(q[0], &s0, &c0);
-    double s1, c1;
-    planar2_sincos(q[1], &s1, &c1);
+    double trig_x0[2] = {q[0], q[1]};
+    double trig_s0[2], trig_c0[2];
+    planar2_sincos_n(trig_x0, trig_s0, trig_c0, 2);
+    const double s0 = trig_s0[0], c0 = trig_c0[0];
+    const double s1 = trig_s0[1], c1 = trig_c0[1];
     const double t0 = 0.6000000000000001 * c1;
     const double t1 = 1.2000000000000002 * c1;
     const double t2 = t1 + 2.54;
@@ -212,10 +271,11 @@ void planar2_mass_coriolis_gravity(const double q[PLANAR2_DOF], const double qd[
 /* inverse_dynamics: 10 add/sub, 14 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
 void planar2_inverse_dynamics(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double qdd[PLANAR2_DOF], double tau[PLANAR2_DOF])
 {
-    double s0, c0;
-    planar2_sincos(q[0], &s0, &c0);
-    double s1, c1;
-    planar2_sincos(q[1], &s1, &c1);
+    double trig_x0[2] = {q[0], q[1]};
+    double trig_s0[2], trig_c0[2];
+    planar2_sincos_n(trig_x0, trig_s0, trig_c0, 2);
+    const double s0 = trig_s0[0], c0 = trig_c0[0];
+    const double s1 = trig_s0[1], c1 = trig_c0[1];
     const double t0 = 9.81 * s0;
     const double t1 = 9.81 * c0;
     const double t2 = 24.525000000000002 * c0;
@@ -244,13 +304,41 @@ void planar2_inverse_dynamics(const double q[PLANAR2_DOF], const double qd[PLANA
     tau[0] = t23;
 }
 
+/* nonlinear_effects: 5 add/sub, 10 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
+void planar2_nonlinear_effects(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], double h[PLANAR2_DOF])
+{
+    double trig_x0[2] = {q[0], q[1]};
+    double trig_s0[2], trig_c0[2];
+    planar2_sincos_n(trig_x0, trig_s0, trig_c0, 2);
+    const double s0 = trig_s0[0], c0 = trig_c0[0];
+    const double s1 = trig_s0[1], c1 = trig_c0[1];
+    const double t0 = 9.81 * s0;
+    const double t1 = 9.81 * c0;
+    const double t2 = 24.525000000000002 * c0;
+    const double t3 = c1 * t1;
+    const double t4 = qd[0] * qd[0];
+    const double t5 = t0 - t4;
+    const double t6 = qd[0] + qd[1];
+    const double t7 = s1 * t5;
+    const double t8 = t6 * t6;
+    const double t9 = 0.6000000000000001 * t8;
+    const double t10 = s1 * t9;
+    const double t11 = t3 - t7;
+    const double t12 = 0.6000000000000001 * t11;
+    h[1] = t12;
+    const double t13 = t12 - t10;
+    const double t14 = t2 + t13;
+    h[0] = t14;
+}
+
 /* forward_dynamics: 12 add/sub, 18 mul, 1 div, 0 neg, 4 sin/cos, 0 sqrt */
 void planar2_forward_dynamics(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double tau[PLANAR2_DOF], double qdd[PLANAR2_DOF])
 {
-    double s0, c0;
-    planar2_sincos(q[0], &s0, &c0);
-    double s1, c1;
-    planar2_sincos(q[1], &s1, &c1);
+    double trig_x0[2] = {q[0], q[1]};
+    double trig_s0[2], trig_c0[2];
+    planar2_sincos_n(trig_x0, trig_s0, trig_c0, 2);
+    const double s0 = trig_s0[0], c0 = trig_c0[0];
+    const double s1 = trig_s0[1], c1 = trig_c0[1];
     const double t0 = 0.6000000000000001 * c1;
     const double t1 = 1.2000000000000002 * c1;
     const double t2 = t1 + 2.54;
@@ -342,10 +430,11 @@ void planar2_regressor(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF]
     y[52] = qdd[1];
     y[53] = qd[1];
     y[55] = 1.0;
-    double s0, c0;
-    planar2_sincos(q[0], &s0, &c0);
-    double s1, c1;
-    planar2_sincos(q[1], &s1, &c1);
+    double trig_x0[2] = {q[0], q[1]};
+    double trig_s0[2], trig_c0[2];
+    planar2_sincos_n(trig_x0, trig_s0, trig_c0, 2);
+    const double s0 = trig_s0[0], c0 = trig_c0[0];
+    const double s1 = trig_s0[1], c1 = trig_c0[1];
     const double t0 = 100.0 * qd[0];
     const double t1 = tanh(t0);
     y[22] = t1;
@@ -410,10 +499,11 @@ void planar2_base_regressor(const double q[PLANAR2_DOF], const double qd[PLANAR2
     yb[22] = qdd[1];
     yb[23] = qd[1];
     yb[25] = 1.0;
-    double s0, c0;
-    planar2_sincos(q[0], &s0, &c0);
-    double s1, c1;
-    planar2_sincos(q[1], &s1, &c1);
+    double trig_x0[2] = {q[0], q[1]};
+    double trig_s0[2], trig_c0[2];
+    planar2_sincos_n(trig_x0, trig_s0, trig_c0, 2);
+    const double s0 = trig_s0[0], c0 = trig_c0[0];
+    const double s1 = trig_s0[1], c1 = trig_c0[1];
     const double t0 = 100.0 * qd[0];
     const double t1 = tanh(t0);
     yb[7] = t1;
@@ -468,12 +558,13 @@ void planar2_link2_pose(const double q[PLANAR2_DOF], double pose[16])
     pose[13] = 0.0;
     pose[14] = 0.0;
     pose[15] = 1.0;
-    double s0, c0;
-    planar2_sincos(q[0], &s0, &c0);
+    double trig_x0[2] = {q[0], q[1]};
+    double trig_s0[2], trig_c0[2];
+    planar2_sincos_n(trig_x0, trig_s0, trig_c0, 2);
+    const double s0 = trig_s0[0], c0 = trig_c0[0];
+    const double s1 = trig_s0[1], c1 = trig_c0[1];
     pose[11] = s0;
     pose[3] = c0;
-    double s1, c1;
-    planar2_sincos(q[1], &s1, &c1);
     const double t0 = c0 * c1;
     const double t1 = s0 * s1;
     const double t2 = t0 - t1;
@@ -530,10 +621,11 @@ void planar2_link2_jdot_qd(const double q[PLANAR2_DOF], const double qd[PLANAR2_
 void planar2_inverse_dynamics_derivatives(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double qdd[PLANAR2_DOF], double dtau_dq[PLANAR2_DOF * PLANAR2_DOF], double dtau_dqd[PLANAR2_DOF * PLANAR2_DOF])
 {
     dtau_dqd[3] = 0.0;
-    double s0, c0;
-    planar2_sincos(q[0], &s0, &c0);
-    double s1, c1;
-    planar2_sincos(q[1], &s1, &c1);
+    double trig_x0[2] = {q[0], q[1]};
+    double trig_s0[2], trig_c0[2];
+    planar2_sincos_n(trig_x0, trig_s0, trig_c0, 2);
+    const double s0 = trig_s0[0], c0 = trig_c0[0];
+    const double s1 = trig_s0[1], c1 = trig_c0[1];
     const double t0 = qd[0] + qd[1];
     const double t1 = 9.81 * s0;
     const double t2 = 9.81 * c0;
@@ -582,10 +674,11 @@ void planar2_inverse_dynamics_derivatives(const double q[PLANAR2_DOF], const dou
 /* forward_dynamics_derivatives: 29 add/sub, 48 mul, 1 div, 3 neg, 4 sin/cos, 0 sqrt */
 void planar2_forward_dynamics_derivatives(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double tau[PLANAR2_DOF], double dqdd_dq[PLANAR2_DOF * PLANAR2_DOF], double dqdd_dqd[PLANAR2_DOF * PLANAR2_DOF], double minv[PLANAR2_DOF * PLANAR2_DOF])
 {
-    double s0, c0;
-    planar2_sincos(q[0], &s0, &c0);
-    double s1, c1;
-    planar2_sincos(q[1], &s1, &c1);
+    double trig_x0[2] = {q[0], q[1]};
+    double trig_s0[2], trig_c0[2];
+    planar2_sincos_n(trig_x0, trig_s0, trig_c0, 2);
+    const double s0 = trig_s0[0], c0 = trig_c0[0];
+    const double s1 = trig_s0[1], c1 = trig_c0[1];
     const double t0 = qd[0] + qd[1];
     const double t1 = 9.81 * s0;
     const double t2 = 9.81 * c0;

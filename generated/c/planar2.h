@@ -107,6 +107,14 @@ void planar2_mass_coriolis_gravity(const double q[PLANAR2_DOF], const double qd[
 void planar2_inverse_dynamics(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], const double qdd[PLANAR2_DOF], double tau[PLANAR2_DOF]);
 
 /**
+ * Nonlinear effects h = C(q, q̇) q̇ + G(q) + τ_f(q̇): the inverse dynamics at q̈ = 0, with the drive train's friction as inverse_dynamics has it (Pinocchio's nonLinearEffects plus τ_f), by Newton–Euler with q̈ = 0 traced directly.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param h [out] nonlinear effects C(q, q̇) q̇ + G(q) + τ_f(q̇) (N m or N)
+ */
+void planar2_nonlinear_effects(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], double h[PLANAR2_DOF]);
+
+/**
  * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)

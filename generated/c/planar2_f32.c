@@ -235,6 +235,32 @@ void planar2_f32_inverse_dynamics(const float q[PLANAR2_F32_DOF], const float qd
     tau[0] = t23;
 }
 
+/* nonlinear_effects: 5 add/sub, 10 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
+void planar2_f32_nonlinear_effects(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], float h[PLANAR2_F32_DOF])
+{
+    float s0, c0;
+    planar2_f32_sincosf(q[0], &s0, &c0);
+    float s1, c1;
+    planar2_f32_sincosf(q[1], &s1, &c1);
+    const float t0 = 9.81f * s0;
+    const float t1 = 9.81f * c0;
+    const float t2 = 24.525f * c0;
+    const float t3 = c1 * t1;
+    const float t4 = qd[0] * qd[0];
+    const float t5 = t0 - t4;
+    const float t6 = qd[0] + qd[1];
+    const float t7 = s1 * t5;
+    const float t8 = t6 * t6;
+    const float t9 = 0.6f * t8;
+    const float t10 = s1 * t9;
+    const float t11 = t3 - t7;
+    const float t12 = 0.6f * t11;
+    h[1] = t12;
+    const float t13 = t12 - t10;
+    const float t14 = t2 + t13;
+    h[0] = t14;
+}
+
 /* forward_dynamics: 12 add/sub, 18 mul, 1 div, 0 neg, 4 sin/cos, 0 sqrt */
 void planar2_f32_forward_dynamics(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], const float tau[PLANAR2_F32_DOF], float qdd[PLANAR2_F32_DOF])
 {

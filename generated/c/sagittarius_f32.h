@@ -152,6 +152,14 @@ void sagittarius_f32_mass_coriolis_gravity(const float q[SAGITTARIUS_F32_DOF], c
 void sagittarius_f32_inverse_dynamics(const float q[SAGITTARIUS_F32_DOF], const float qd[SAGITTARIUS_F32_DOF], const float qdd[SAGITTARIUS_F32_DOF], float tau[SAGITTARIUS_F32_DOF]);
 
 /**
+ * Nonlinear effects h = C(q, q̇) q̇ + G(q) + τ_f(q̇): the inverse dynamics at q̈ = 0, with the drive train's friction as inverse_dynamics has it (Pinocchio's nonLinearEffects plus τ_f), by Newton–Euler with q̈ = 0 traced directly.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param h [out] nonlinear effects C(q, q̇) q̇ + G(q) + τ_f(q̇) (N m or N)
+ */
+void sagittarius_f32_nonlinear_effects(const float q[SAGITTARIUS_F32_DOF], const float qd[SAGITTARIUS_F32_DOF], float h[SAGITTARIUS_F32_DOF]);
+
+/**
  * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)

@@ -152,6 +152,14 @@ void sagittarius_urdf_mass_coriolis_gravity(const double q[SAGITTARIUS_URDF_DOF]
 void sagittarius_urdf_inverse_dynamics(const double q[SAGITTARIUS_URDF_DOF], const double qd[SAGITTARIUS_URDF_DOF], const double qdd[SAGITTARIUS_URDF_DOF], double tau[SAGITTARIUS_URDF_DOF]);
 
 /**
+ * Nonlinear effects h = C(q, q̇) q̇ + G(q) + τ_f(q̇): the inverse dynamics at q̈ = 0, with the drive train's friction as inverse_dynamics has it (Pinocchio's nonLinearEffects plus τ_f), by Newton–Euler with q̈ = 0 traced directly.
+ * @param q [in] joint positions (rad for revolute, m for prismatic joints)
+ * @param qd [in] joint velocities (rad/s or m/s)
+ * @param h [out] nonlinear effects C(q, q̇) q̇ + G(q) + τ_f(q̇) (N m or N)
+ */
+void sagittarius_urdf_nonlinear_effects(const double q[SAGITTARIUS_URDF_DOF], const double qd[SAGITTARIUS_URDF_DOF], double h[SAGITTARIUS_URDF_DOF]);
+
+/**
  * Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param qd [in] joint velocities (rad/s or m/s)

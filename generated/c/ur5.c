@@ -66,6 +66,63 @@ static void ur5_sincos(double x, double *s, double *c)
     }
 }
 
+/*
+ * The sines and cosines of x[0..n-1]: the kernel of ur5_sincos, written so that the
+ * compiler can evaluate several angles at once in vector registers (no branch, no integer):
+ * k = rint(x * 2/pi), exact for |x| <= 1e5, which vector units round in one instruction; it
+ * is the k of ur5_sincos except where x * 2/pi is within a rounding of a half-integer,
+ * where either neighbour is a valid reduction (then the two differ by about an ulp). When any
+ * |x[i]| > 1e5 (or is infinite or NaN) every angle goes through ur5_sincos.
+ */
+static void ur5_sincos_n(const double *x, double *s, double *c, int n)
+{
+    union { double f; uint64_t u; } bits;
+    int i;
+    int big = 0;
+    for (i = 0; i < n; ++i) {
+        bits.f = x[i];
+        big |= (bits.u & 0x7fffffffffffffffULL) > 0x40f86a0000000000ULL;
+    }
+    if (big) {
+        for (i = 0; i < n; ++i) {
+            ur5_sincos(x[i], &s[i], &c[i]);
+        }
+        return;
+    }
+    for (i = 0; i < n; ++i) {
+        const double k = rint(x[i] * 6.36619772367581382433e-01);
+        const double h = x[i] - k * 1.57079632673412561417e+00;
+        const double lo = k * 6.07710050650619224932e-11;
+        const double z = h * h;
+        const double ps = z * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
+                          + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06
+                          + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))));
+        const double pc = z * (-0.5 + z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03
+                          + z * (2.48015872894767294178e-05 + z * (-2.75573143513906633035e-07
+                          + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11))))));
+        const double sh = h + h * ps;
+        const double ch = 1.0 + pc;
+        const double l2 = 0.5 * lo * lo;
+        const double sr = (sh - lo * ch) - l2 * sh;
+        const double cr = (ch + lo * sh) - l2 * ch;
+        /* m = k - 4 rint(k / 4) in {-2, -1, 0, 1, 2} is k mod 4 up to a multiple of 4; from it,
+           in exact small-integer arithmetic: odd = [k odd], e2 = [k = 2 mod 4], n1 = [k = 3 mod
+           4], p1 = [k = 1 mod 4]; the signs 1 - (k & 2) and 1 - ((k + 1) & 2); the swap on odd
+           k as a product with 0 or 1 and a sum with an exact zero (a select without a branch). */
+        const double m = k - 4.0 * rint(k * 0.25);
+        const double a = fabs(m);
+        const double odd = a * (2.0 - a);
+        const double even = 1.0 - odd;
+        const double e2 = a * (a - 1.0) * 0.5;
+        const double n1 = odd * (1.0 - m) * 0.5;
+        const double p1 = odd * (1.0 + m) * 0.5;
+        const double ss = 1.0 - 2.0 * (e2 + n1);
+        const double sc = 1.0 - 2.0 * (e2 + p1);
+        s[i] = ss * (odd * cr + even * sr);
+        c[i] = sc * (odd * sr + even * cr);
+    }
+}
+
 const char *const ur5_joint_names[UR5_DOF] = {
     "shoulder_pan_joint",
     "shoulder_lift_joint",
@@ -374,16 +431,14 @@ void ur5_mass_matrix(const double q[UR5_DOF], double m[UR5_DOF * UR5_DOF])
     m[29] = 0.0;
     m[34] = 0.0;
     m[35] = 0.0171364731454;
-    double s1, c1;
-    ur5_sincos(q[1], &s1, &c1);
-    double s2, c2;
-    ur5_sincos(q[2], &s2, &c2);
-    double s3, c3;
-    ur5_sincos(q[3], &s3, &c3);
-    double s4, c4;
-    ur5_sincos(q[4], &s4, &c4);
-    double s5, c5;
-    ur5_sincos(q[5], &s5, &c5);
+    double trig_x0[5] = {q[1], q[2], q[3], q[4], q[5]};
+    double trig_s0[5], trig_c0[5];
+    ur5_sincos_n(trig_x0, trig_s0, trig_c0, 5);
+    const double s1 = trig_s0[0], c1 = trig_c0[0];
+    const double s2 = trig_s0[1], c2 = trig_c0[1];
+    const double s3 = trig_s0[2], c3 = trig_c0[2];
+    const double s4 = trig_s0[3], c4 = trig_c0[3];
+    const double s5 = trig_s0[4], c5 = trig_c0[4];
     const double t0 = c5 * c5;
     const double t1 = s5 * c5;
     const double t2 = 0.016685526854599998 * t0;
@@ -582,16 +637,14 @@ void ur5_mass_matrix(const double q[UR5_DOF], double m[UR5_DOF * UR5_DOF])
 void ur5_coriolis_matrix(const double q[UR5_DOF], const double qd[UR5_DOF], double c[UR5_DOF * UR5_DOF])
 {
     c[35] = 0.0;
-    double s1, c1;
-    ur5_sincos(q[1], &s1, &c1);
-    double s2, c2;
-    ur5_sincos(q[2], &s2, &c2);
-    double s3, c3;
-    ur5_sincos(q[3], &s3, &c3);
-    double s4, c4;
-    ur5_sincos(q[4], &s4, &c4);
-    double s5, c5;
-    ur5_sincos(q[5], &s5, &c5);
+    double trig_x0[5] = {q[1], q[2], q[3], q[4], q[5]};
+    double trig_s0[5], trig_c0[5];
+    ur5_sincos_n(trig_x0, trig_s0, trig_c0, 5);
+    const double s1 = trig_s0[0], c1 = trig_c0[0];
+    const double s2 = trig_s0[1], c2 = trig_c0[1];
+    const double s3 = trig_s0[2], c3 = trig_c0[2];
+    const double s4 = trig_s0[3], c4 = trig_c0[3];
+    const double s5 = trig_s0[4], c5 = trig_c0[4];
     const double t0 = c5 * c5;
     const double t1 = s5 * c5;
     const double t2 = 0.016685526854599998 * t0;
@@ -1363,12 +1416,12 @@ void ur5_gravity(const double q[UR5_DOF], double g[UR5_DOF])
     g[0] = 0.0;
     g[4] = 0.0;
     g[5] = 0.0;
-    double s1, c1;
-    ur5_sincos(q[1], &s1, &c1);
-    double s2, c2;
-    ur5_sincos(q[2], &s2, &c2);
-    double s3, c3;
-    ur5_sincos(q[3], &s3, &c3);
+    double trig_x0[3] = {q[1], q[2], q[3]};
+    double trig_s0[3], trig_c0[3];
+    ur5_sincos_n(trig_x0, trig_s0, trig_c0, 3);
+    const double s1 = trig_s0[0], c1 = trig_c0[0];
+    const double s2 = trig_s0[1], c2 = trig_c0[1];
+    const double s3 = trig_s0[2], c3 = trig_c0[2];
     const double t0 = 9.81 * s1;
     const double t1 = 9.81 * c1;
     const double t2 = 43.486969725 * c1;
@@ -1401,16 +1454,14 @@ void ur5_mass_coriolis_gravity(const double q[UR5_DOF], const double qd[UR5_DOF]
     g[0] = 0.0;
     g[4] = 0.0;
     g[5] = 0.0;
-    double s1, c1;
-    ur5_sincos(q[1], &s1, &c1);
-    double s2, c2;
-    ur5_sincos(q[2], &s2, &c2);
-    double s3, c3;
-    ur5_sincos(q[3], &s3, &c3);
-    double s4, c4;
-    ur5_sincos(q[4], &s4, &c4);
-    double s5, c5;
-    ur5_sincos(q[5], &s5, &c5);
+    double trig_x0[5] = {q[1], q[2], q[3], q[4], q[5]};
+    double trig_s0[5], trig_c0[5];
+    ur5_sincos_n(trig_x0, trig_s0, trig_c0, 5);
+    const double s1 = trig_s0[0], c1 = trig_c0[0];
+    const double s2 = trig_s0[1], c2 = trig_c0[1];
+    const double s3 = trig_s0[2], c3 = trig_c0[2];
+    const double s4 = trig_s0[3], c4 = trig_c0[3];
+    const double s5 = trig_s0[4], c5 = trig_c0[4];
     const double t0 = c5 * c5;
     const double t1 = s5 * c5;
     const double t2 = 0.016685526854599998 * t0;
@@ -2274,16 +2325,14 @@ void ur5_mass_coriolis_gravity(const double q[UR5_DOF], const double qd[UR5_DOF]
 /* inverse_dynamics: 120 add/sub, 162 mul, 0 div, 0 neg, 10 sin/cos, 0 sqrt */
 void ur5_inverse_dynamics(const double q[UR5_DOF], const double qd[UR5_DOF], const double qdd[UR5_DOF], double tau[UR5_DOF])
 {
-    double s1, c1;
-    ur5_sincos(q[1], &s1, &c1);
-    double s2, c2;
-    ur5_sincos(q[2], &s2, &c2);
-    double s3, c3;
-    ur5_sincos(q[3], &s3, &c3);
-    double s4, c4;
-    ur5_sincos(q[4], &s4, &c4);
-    double s5, c5;
-    ur5_sincos(q[5], &s5, &c5);
+    double trig_x0[5] = {q[1], q[2], q[3], q[4], q[5]};
+    double trig_s0[5], trig_c0[5];
+    ur5_sincos_n(trig_x0, trig_s0, trig_c0, 5);
+    const double s1 = trig_s0[0], c1 = trig_c0[0];
+    const double s2 = trig_s0[1], c2 = trig_c0[1];
+    const double s3 = trig_s0[2], c3 = trig_c0[2];
+    const double s4 = trig_s0[3], c4 = trig_c0[3];
+    const double s5 = trig_s0[4], c5 = trig_c0[4];
     const double t0 = 9.81 * s1;
     const double t1 = 9.81 * c1;
     const double t2 = 43.486969725 * c1;
@@ -2574,19 +2623,290 @@ void ur5_inverse_dynamics(const double q[UR5_DOF], const double qd[UR5_DOF], con
     tau[0] = t281;
 }
 
+/* nonlinear_effects: 102 add/sub, 151 mul, 0 div, 1 neg, 10 sin/cos, 0 sqrt */
+void ur5_nonlinear_effects(const double q[UR5_DOF], const double qd[UR5_DOF], double h[UR5_DOF])
+{
+    double trig_x0[5] = {q[1], q[2], q[3], q[4], q[5]};
+    double trig_s0[5], trig_c0[5];
+    ur5_sincos_n(trig_x0, trig_s0, trig_c0, 5);
+    const double s1 = trig_s0[0], c1 = trig_c0[0];
+    const double s2 = trig_s0[1], c2 = trig_c0[1];
+    const double s3 = trig_s0[2], c3 = trig_c0[2];
+    const double s4 = trig_s0[3], c4 = trig_c0[3];
+    const double s5 = trig_s0[4], c5 = trig_c0[4];
+    const double t0 = 9.81 * s1;
+    const double t1 = 9.81 * c1;
+    const double t2 = 43.486969725 * c1;
+    const double t3 = qd[0] * s1;
+    const double t4 = qd[0] * c1;
+    const double t5 = qd[1] * t4;
+    const double t6 = qd[1] * t3;
+    const double t7 = t4 * t4;
+    const double t8 = qd[1] * qd[1];
+    const double t9 = t3 * t4;
+    const double t10 = t7 + t8;
+    const double t11 = 1.75501953841 * t3;
+    const double t12 = 0.408499208875 * qd[1];
+    const double t13 = t11 - t12;
+    const double t14 = 0.408499208875 * t3;
+    const double t15 = 1.77012693841 * qd[1];
+    const double t16 = t14 + t15;
+    const double t17 = t4 * t16;
+    const double t18 = qd[1] * t13;
+    const double t19 = t3 * t16;
+    const double t20 = t18 + t19;
+    const double t21 = t4 * t13;
+    const double t22 = 0.425 * t10;
+    const double t23 = t0 + t22;
+    const double t24 = c2 * t3;
+    const double t25 = s2 * t4;
+    const double t26 = t24 + t25;
+    const double t27 = c2 * t4;
+    const double t28 = s2 * t3;
+    const double t29 = t28 - t27;
+    const double t30 = qd[1] + qd[2];
+    const double t31 = qd[2] * t29;
+    const double t32 = qd[2] * t26;
+    const double t33 = c2 * t23;
+    const double t34 = s2 * t23;
+    const double t35 = t29 * t29;
+    const double t36 = t30 * t30;
+    const double t37 = t26 * t29;
+    const double t38 = t26 * t30;
+    const double t39 = t35 + t36;
+    const double t40 = 1.598759275 * t39;
+    const double t41 = 0.59155695167475 * t26;
+    const double t42 = 0.07714261911624999 * t30;
+    const double t43 = t41 - t42;
+    const double t44 = 0.07714261911624999 * t26;
+    const double t45 = 0.59565195167475 * t30;
+    const double t46 = t44 + t45;
+    const double t47 = t29 * t46;
+    const double t48 = t30 * t43;
+    const double t49 = t26 * t46;
+    const double t50 = t48 + t49;
+    const double t51 = t29 * t43;
+    const double t52 = 0.39225 * t39;
+    const double t53 = t27 - t28;
+    const double t54 = c3 * t26;
+    const double t55 = s3 * t53;
+    const double t56 = t54 + t55;
+    const double t57 = c3 * t53;
+    const double t58 = s3 * t26;
+    const double t59 = t57 - t58;
+    const double t60 = qd[3] + t30;
+    const double t61 = qd[3] * t59;
+    const double t62 = qd[3] * t56;
+    const double t63 = t56 * t56;
+    const double t64 = t60 * t60;
+    const double t65 = t56 * t59;
+    const double t66 = t59 * t60;
+    const double t67 = t63 + t64;
+    const double t68 = 0.017784735 * t67;
+    const double t69 = 0.004608836229749946 * t56;
+    const double t70 = 0.00194120382525 * t60;
+    const double t71 = 0.00194120382525 * t59;
+    const double t72 = 0.22402883622975 * t60;
+    const double t73 = t71 + t72;
+    const double t74 = t59 * t73;
+    const double t75 = t60 * t70;
+    const double t76 = t74 - t75;
+    const double t77 = t60 * t69;
+    const double t78 = t56 * t73;
+    const double t79 = t77 - t78;
+    const double t80 = t56 * t70;
+    const double t81 = t59 * t69;
+    const double t82 = t80 - t81;
+    const double t83 = t58 - t57;
+    const double t84 = c4 * t56;
+    const double t85 = s4 * t60;
+    const double t86 = t84 + t85;
+    const double t87 = c4 * t60;
+    const double t88 = s4 * t56;
+    const double t89 = t88 - t87;
+    const double t90 = qd[4] + t83;
+    const double t91 = qd[4] * t89;
+    const double t92 = qd[4] * t86;
+    const double t93 = 0.03382199999999999 * t86;
+    const double t94 = 0.253242 * t90;
+    const double t95 = t89 * t94;
+    const double t96 = t90 * t93;
+    const double t97 = t86 * t94;
+    const double t98 = t97 - t96;
+    const double t99 = t89 * t93;
+    const double t100 = t87 - t88;
+    const double t101 = c5 * t86;
+    const double t102 = s5 * t90;
+    const double t103 = t101 - t102;
+    const double t104 = c5 * t90;
+    const double t105 = s5 * t86;
+    const double t106 = t104 + t105;
+    const double t107 = qd[5] + t100;
+    const double t108 = qd[5] * t106;
+    const double t109 = 0.016685526854599998 * t103;
+    const double t110 = 0.0171364731454 * t107;
+    const double t111 = t106 * t110;
+    const double t112 = t107 * t109;
+    const double t113 = t103 * t110;
+    const double t114 = t112 + t113;
+    const double t115 = t106 * t109;
+    const double t116 = s5 * t114;
+    const double t117 = c5 * t114;
+    const double t118 = s3 * t68;
+    const double t119 = c3 * t68;
+    const double t120 = t6 + t6;
+    const double t121 = 1.75501953841 * t5;
+    const double t122 = 0.408499208875 * t5;
+    const double t123 = t121 - t17;
+    const double t124 = t21 + t122;
+    const double t125 = t124 - t2;
+    const double t126 = 0.425 * t9;
+    const double t127 = 0.425 * t120;
+    const double t128 = t126 - t1;
+    const double t129 = c2 * t5;
+    const double t130 = s2 * t6;
+    const double t131 = t130 - t129;
+    const double t132 = c2 * t6;
+    const double t133 = s2 * t5;
+    const double t134 = t132 + t133;
+    const double t135 = t31 + t131;
+    const double t136 = t32 + t134;
+    const double t137 = s2 * t128;
+    const double t138 = t137 - t33;
+    const double t139 = c2 * t128;
+    const double t140 = t34 + t139;
+    const double t141 = t38 + t136;
+    const double t142 = 1.598759275 * t37;
+    const double t143 = 1.598759275 * t141;
+    const double t144 = 0.59155695167475 * t135;
+    const double t145 = 0.07714261911624999 * t135;
+    const double t146 = t47 - t144;
+    const double t147 = t51 + t145;
+    const double t148 = 0.6794726918749999 * t120;
+    const double t149 = 1.598759275 * t140;
+    const double t150 = t50 + t148;
+    const double t151 = t149 - t147;
+    const double t152 = 0.39225 * t37;
+    const double t153 = 0.39225 * t141;
+    const double t154 = t127 + t153;
+    const double t155 = c3 * t135;
+    const double t156 = s3 * t136;
+    const double t157 = t155 + t156;
+    const double t158 = c3 * t136;
+    const double t159 = s3 * t135;
+    const double t160 = t159 - t158;
+    const double t161 = t61 - t157;
+    const double t162 = t160 - t62;
+    const double t163 = t52 - t138;
+    const double t164 = t152 - t140;
+    const double t165 = c3 * t163;
+    const double t166 = s3 * t164;
+    const double t167 = t165 + t166;
+    const double t168 = t66 + t161;
+    const double t169 = 0.017784735 * t65;
+    const double t170 = 0.017784735 * t168;
+    const double t171 = 0.004608836229749946 * t161;
+    const double t172 = 0.00194120382525 * t162;
+    const double t173 = t76 + t171;
+    const double t174 = t82 + t172;
+    const double t175 = 0.017784735 * t154;
+    const double t176 = 0.017784735 * t167;
+    const double t177 = t173 + t175;
+    const double t178 = t174 + t176;
+    const double t179 = t157 - t61;
+    const double t180 = t62 - t160;
+    const double t181 = c4 * t179;
+    const double t182 = s4 * t179;
+    const double t183 = t91 + t181;
+    const double t184 = 0.03382199999999999 * t183;
+    const double t185 = 0.253242 * t180;
+    const double t186 = t95 + t184;
+    const double t187 = t99 + t185;
+    const double t188 = t182 - t92;
+    const double t189 = c5 * t183;
+    const double t190 = s5 * t162;
+    const double t191 = t190 - t189;
+    const double t192 = t191 - t108;
+    const double t193 = 0.016685526854599998 * t192;
+    const double t194 = 0.0171364731454 * t188;
+    const double t195 = t111 + t193;
+    const double t196 = t194 - t115;
+    h[5] = t196;
+    const double t197 = c5 * t195;
+    const double t198 = s5 * t195;
+    const double t199 = t117 + t198;
+    const double t200 = t197 - t116;
+    const double t201 = t115 - t194;
+    const double t202 = t186 + t200;
+    const double t203 = t98 + t201;
+    const double t204 = t187 + t199;
+    h[4] = t204;
+    const double t205 = c4 * t202;
+    const double t206 = s4 * t203;
+    const double t207 = s4 * t202;
+    const double t208 = c4 * t203;
+    const double t209 = t207 + t208;
+    const double t210 = t206 - t205;
+    const double t211 = t177 + t210;
+    const double t212 = t79 - t204;
+    const double t213 = t178 - t209;
+    h[3] = t213;
+    const double t214 = c3 * t169;
+    const double t215 = t118 + t214;
+    const double t216 = s3 * t169;
+    const double t217 = t216 - t119;
+    const double t218 = c3 * t211;
+    const double t219 = s3 * t212;
+    const double t220 = s3 * t211;
+    const double t221 = c3 * t212;
+    const double t222 = t220 + t221;
+    const double t223 = t219 - t218;
+    const double t224 = 0.00697606230375 * t168;
+    const double t225 = 0.39225 * t217;
+    const double t226 = t224 - t222;
+    const double t227 = t213 + t225;
+    const double t228 = t215 - t40;
+    const double t229 = t217 - t142;
+    const double t230 = t143 + t170;
+    const double t231 = t146 + t223;
+    const double t232 = t150 + t226;
+    const double t233 = t151 + t227;
+    h[2] = t233;
+    const double t234 = s2 * t228;
+    const double t235 = c2 * t229;
+    const double t236 = t234 + t235;
+    const double t237 = c2 * t231;
+    const double t238 = s2 * t232;
+    const double t239 = t237 - t238;
+    const double t240 = s2 * t231;
+    const double t241 = c2 * t232;
+    const double t242 = t240 + t241;
+    const double t243 = 0.425 * t230;
+    const double t244 = 0.425 * t236;
+    const double t245 = t242 + t243;
+    const double t246 = t233 + t244;
+    const double t247 = t123 + t239;
+    const double t248 = t20 + t245;
+    const double t249 = t125 + t246;
+    h[1] = t249;
+    const double t250 = s1 * t247;
+    const double t251 = c1 * t248;
+    const double t252 = t250 + t251;
+    const double t253 = -t252;
+    h[0] = t253;
+}
+
 /* forward_dynamics: 238 add/sub, 289 mul, 5 div, 0 neg, 10 sin/cos, 0 sqrt */
 void ur5_forward_dynamics(const double q[UR5_DOF], const double qd[UR5_DOF], const double tau[UR5_DOF], double qdd[UR5_DOF])
 {
-    double s1, c1;
-    ur5_sincos(q[1], &s1, &c1);
-    double s2, c2;
-    ur5_sincos(q[2], &s2, &c2);
-    double s3, c3;
-    ur5_sincos(q[3], &s3, &c3);
-    double s4, c4;
-    ur5_sincos(q[4], &s4, &c4);
-    double s5, c5;
-    ur5_sincos(q[5], &s5, &c5);
+    double trig_x0[5] = {q[1], q[2], q[3], q[4], q[5]};
+    double trig_s0[5], trig_c0[5];
+    ur5_sincos_n(trig_x0, trig_s0, trig_c0, 5);
+    const double s1 = trig_s0[0], c1 = trig_c0[0];
+    const double s2 = trig_s0[1], c2 = trig_c0[1];
+    const double s3 = trig_s0[2], c3 = trig_c0[2];
+    const double s4 = trig_s0[3], c4 = trig_c0[3];
+    const double s5 = trig_s0[4], c5 = trig_c0[4];
     const double t0 = c5 * c5;
     const double t1 = s5 * c5;
     const double t2 = 0.016685526854599998 * t0;
@@ -3447,16 +3767,14 @@ void ur5_regressor(const double q[UR5_DOF], const double qd[UR5_DOF], const doub
     y[500] = qdd[5];
     y[501] = qd[5];
     y[503] = 1.0;
-    double s1, c1;
-    ur5_sincos(q[1], &s1, &c1);
-    double s2, c2;
-    ur5_sincos(q[2], &s2, &c2);
-    double s3, c3;
-    ur5_sincos(q[3], &s3, &c3);
-    double s4, c4;
-    ur5_sincos(q[4], &s4, &c4);
-    double s5, c5;
-    ur5_sincos(q[5], &s5, &c5);
+    double trig_x0[5] = {q[1], q[2], q[3], q[4], q[5]};
+    double trig_s0[5], trig_c0[5];
+    ur5_sincos_n(trig_x0, trig_s0, trig_c0, 5);
+    const double s1 = trig_s0[0], c1 = trig_c0[0];
+    const double s2 = trig_s0[1], c2 = trig_c0[1];
+    const double s3 = trig_s0[2], c3 = trig_c0[2];
+    const double s4 = trig_s0[3], c4 = trig_c0[3];
+    const double s5 = trig_s0[4], c5 = trig_c0[4];
     const double t0 = 100.0 * qd[0];
     const double t1 = tanh(t0);
     y[62] = t1;
@@ -5656,16 +5974,14 @@ void ur5_base_regressor(const double q[UR5_DOF], const double qd[UR5_DOF], const
     yb[344] = qdd[5];
     yb[345] = qd[5];
     yb[347] = 1.0;
-    double s1, c1;
-    ur5_sincos(q[1], &s1, &c1);
-    double s2, c2;
-    ur5_sincos(q[2], &s2, &c2);
-    double s3, c3;
-    ur5_sincos(q[3], &s3, &c3);
-    double s4, c4;
-    ur5_sincos(q[4], &s4, &c4);
-    double s5, c5;
-    ur5_sincos(q[5], &s5, &c5);
+    double trig_x0[5] = {q[1], q[2], q[3], q[4], q[5]};
+    double trig_s0[5], trig_c0[5];
+    ur5_sincos_n(trig_x0, trig_s0, trig_c0, 5);
+    const double s1 = trig_s0[0], c1 = trig_c0[0];
+    const double s2 = trig_s0[1], c2 = trig_c0[1];
+    const double s3 = trig_s0[2], c3 = trig_c0[2];
+    const double s4 = trig_s0[3], c4 = trig_c0[3];
+    const double s5 = trig_s0[4], c5 = trig_c0[4];
     const double t0 = 100.0 * qd[0];
     const double t1 = tanh(t0);
     yb[37] = t1;
@@ -7094,18 +7410,15 @@ void ur5_ee_link_pose(const double q[UR5_DOF], double pose[16])
     pose[13] = 0.0;
     pose[14] = 0.0;
     pose[15] = 1.0;
-    double s0, c0;
-    ur5_sincos(q[0], &s0, &c0);
-    double s1, c1;
-    ur5_sincos(q[1], &s1, &c1);
-    double s2, c2;
-    ur5_sincos(q[2], &s2, &c2);
-    double s3, c3;
-    ur5_sincos(q[3], &s3, &c3);
-    double s4, c4;
-    ur5_sincos(q[4], &s4, &c4);
-    double s5, c5;
-    ur5_sincos(q[5], &s5, &c5);
+    double trig_x0[6] = {q[0], q[1], q[2], q[3], q[4], q[5]};
+    double trig_s0[6], trig_c0[6];
+    ur5_sincos_n(trig_x0, trig_s0, trig_c0, 6);
+    const double s0 = trig_s0[0], c0 = trig_c0[0];
+    const double s1 = trig_s0[1], c1 = trig_c0[1];
+    const double s2 = trig_s0[2], c2 = trig_c0[2];
+    const double s3 = trig_s0[3], c3 = trig_c0[3];
+    const double s4 = trig_s0[4], c4 = trig_c0[4];
+    const double s5 = trig_s0[5], c5 = trig_c0[5];
     const double t0 = c0 * c1;
     const double t1 = c0 * s1;
     const double t2 = s0 * c1;
@@ -7238,19 +7551,17 @@ void ur5_ee_link_jacobian(const double q[UR5_DOF], double jac[UR5_DOF * UR5_DOF]
     jac[31] = 0.0;
     jac[32] = 0.0;
     jac[33] = 0.0;
-    double s0, c0;
-    ur5_sincos(q[0], &s0, &c0);
+    double trig_x0[5] = {q[0], q[1], q[2], q[3], q[4]};
+    double trig_s0[5], trig_c0[5];
+    ur5_sincos_n(trig_x0, trig_s0, trig_c0, 5);
+    const double s0 = trig_s0[0], c0 = trig_c0[0];
+    const double s1 = trig_s0[1], c1 = trig_c0[1];
+    const double s2 = trig_s0[2], c2 = trig_c0[2];
+    const double s3 = trig_s0[3], c3 = trig_c0[3];
+    const double s4 = trig_s0[4], c4 = trig_c0[4];
     jac[25] = c0;
     jac[26] = c0;
     jac[27] = c0;
-    double s1, c1;
-    ur5_sincos(q[1], &s1, &c1);
-    double s2, c2;
-    ur5_sincos(q[2], &s2, &c2);
-    double s3, c3;
-    ur5_sincos(q[3], &s3, &c3);
-    double s4, c4;
-    ur5_sincos(q[4], &s4, &c4);
     const double t0 = -s0;
     jac[19] = t0;
     jac[20] = t0;
@@ -7410,16 +7721,14 @@ void ur5_ee_link_jacobian(const double q[UR5_DOF], double jac[UR5_DOF * UR5_DOF]
 /* ee_link_jdot_qd: 135 add/sub, 165 mul, 0 div, 0 neg, 10 sin/cos, 0 sqrt */
 void ur5_ee_link_jdot_qd(const double q[UR5_DOF], const double qd[UR5_DOF], double acc[UR5_DOF])
 {
-    double s0, c0;
-    ur5_sincos(q[0], &s0, &c0);
-    double s1, c1;
-    ur5_sincos(q[1], &s1, &c1);
-    double s2, c2;
-    ur5_sincos(q[2], &s2, &c2);
-    double s3, c3;
-    ur5_sincos(q[3], &s3, &c3);
-    double s4, c4;
-    ur5_sincos(q[4], &s4, &c4);
+    double trig_x0[5] = {q[0], q[1], q[2], q[3], q[4]};
+    double trig_s0[5], trig_c0[5];
+    ur5_sincos_n(trig_x0, trig_s0, trig_c0, 5);
+    const double s0 = trig_s0[0], c0 = trig_c0[0];
+    const double s1 = trig_s0[1], c1 = trig_c0[1];
+    const double s2 = trig_s0[2], c2 = trig_c0[2];
+    const double s3 = trig_s0[3], c3 = trig_c0[3];
+    const double s4 = trig_s0[4], c4 = trig_c0[4];
     const double t0 = c0 * c1;
     const double t1 = c0 * s1;
     const double t2 = s0 * c1;
@@ -7738,16 +8047,14 @@ void ur5_inverse_dynamics_derivatives(const double q[UR5_DOF], const double qd[U
     dtau_dq[24] = 0.0;
     dtau_dq[30] = 0.0;
     dtau_dqd[35] = 0.0;
-    double s1, c1;
-    ur5_sincos(q[1], &s1, &c1);
-    double s2, c2;
-    ur5_sincos(q[2], &s2, &c2);
-    double s3, c3;
-    ur5_sincos(q[3], &s3, &c3);
-    double s4, c4;
-    ur5_sincos(q[4], &s4, &c4);
-    double s5, c5;
-    ur5_sincos(q[5], &s5, &c5);
+    double trig_x0[5] = {q[1], q[2], q[3], q[4], q[5]};
+    double trig_s0[5], trig_c0[5];
+    ur5_sincos_n(trig_x0, trig_s0, trig_c0, 5);
+    const double s1 = trig_s0[0], c1 = trig_c0[0];
+    const double s2 = trig_s0[1], c2 = trig_c0[1];
+    const double s3 = trig_s0[2], c3 = trig_c0[2];
+    const double s4 = trig_s0[3], c4 = trig_c0[3];
+    const double s5 = trig_s0[4], c5 = trig_c0[4];
     const double t0 = s1 * c2;
     const double t1 = c1 * s2;
     const double t2 = t0 + t1;
@@ -9180,16 +9487,14 @@ void ur5_forward_dynamics_derivatives(const double q[UR5_DOF], const double qd[U
     dqdd_dq[18] = 0.0;
     dqdd_dq[24] = 0.0;
     dqdd_dq[30] = 0.0;
-    double s1, c1;
-    ur5_sincos(q[1], &s1, &c1);
-    double s2, c2;
-    ur5_sincos(q[2], &s2, &c2);
-    double s3, c3;
-    ur5_sincos(q[3], &s3, &c3);
-    double s4, c4;
-    ur5_sincos(q[4], &s4, &c4);
-    double s5, c5;
-    ur5_sincos(q[5], &s5, &c5);
+    double trig_x0[5] = {q[1], q[2], q[3], q[4], q[5]};
+    double trig_s0[5], trig_c0[5];
+    ur5_sincos_n(trig_x0, trig_s0, trig_c0, 5);
+    const double s1 = trig_s0[0], c1 = trig_c0[0];
+    const double s2 = trig_s0[1], c2 = trig_c0[1];
+    const double s3 = trig_s0[2], c3 = trig_c0[2];
+    const double s4 = trig_s0[3], c4 = trig_c0[3];
+    const double s5 = trig_s0[4], c5 = trig_c0[4];
     const double t0 = s1 * c2;
     const double t1 = c1 * s2;
     const double t2 = t0 + t1;

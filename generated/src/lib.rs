@@ -35,5 +35,7 @@ include!("ur5.rs");
 include!("ur5_f32.rs");
 // sagittarius_control: controllers (armgen_runtime::control::Controller) from urdf/sagittarius.control.toml
 include!("sagittarius_control.rs");
+// sagittarius_f32_control: controllers (armgen_runtime::control::Controller) from urdf/sagittarius.control.toml
+include!("sagittarius_f32_control.rs");
 // planar2_control: controllers (armgen_runtime::control::Controller) from urdf/planar2.control.toml
 include!("planar2_control.rs");

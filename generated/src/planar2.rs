@@ -286,6 +286,35 @@ pub mod planar2 {
         t0 += t2;
         tau[0] = t0;
     }
+    /// Nonlinear effects h = C(q, q̇) q̇ + G(q) + τ_f(q̇): the inverse dynamics at q̈ = 0, with the drive train's friction as inverse_dynamics has it (Pinocchio's nonLinearEffects plus τ_f), by Newton–Euler with q̈ = 0 traced directly.
+    ///
+    /// * `q`: joint positions (rad for revolute, m for prismatic joints)
+    /// * `qd`: joint velocities (rad/s or m/s)
+    /// * `h` (out): nonlinear effects C(q, q̇) q̇ + G(q) + τ_f(q̇) (N m or N)
+    ///
+    /// Operations: 5 add/sub, 10 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt.
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub fn nonlinear_effects(q: &[f64; DOF], qd: &[f64; DOF], h: &mut [f64; DOF]) {
+        let (s0, c0) = ::armgen_runtime::math::sincos(q[0]);
+        let (s1, c1) = ::armgen_runtime::math::sincos(q[1]);
+        let mut t0 = 9.81 * s0;
+        let mut t1 = 9.81 * c0;
+        let t2 = 24.525000000000002 * c0;
+        t1 *= c1;
+        let mut t3 = qd[0] * qd[0];
+        t0 -= t3;
+        t3 = qd[0] + qd[1];
+        t0 *= s1;
+        t3 *= t3;
+        t3 *= 0.6000000000000001;
+        t3 *= s1;
+        t0 = t1 - t0;
+        t0 *= 0.6000000000000001;
+        h[1] = t0;
+        t0 -= t3;
+        t0 += t2;
+        h[0] = t0;
+    }
     /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).
     ///
     /// * `q`: joint positions (rad for revolute, m for prismatic joints)
