@@ -22,28 +22,24 @@ echo "-- 1. no_std crates for $target"
 cargo build --quiet --release --target "$target" -p armgen-runtime -p armgen-generated
 lap "armgen-runtime and armgen-generated built for $target"
 
-echo "-- 2. example firmware on the emulated Cortex-M4F"
-cargo build --quiet --release --target "$target" -p armgen-firmware
 elf=target/$target/release/armgen-firmware
-arm-none-eabi-size "$elf" | sed 's/^/   | /'
-if ! out=$(timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none \
-      -semihosting-config enable=on,target=native -icount shift=7 -kernel "$elf" </dev/null 2>&1); then
-  echo "$out"; echo "the firmware failed under QEMU"; exit 1
-fi
-echo "$out" | sed 's/^/   | /'
-grep -q "^armgen-firmware: 1000 steps, status 0" <<<"$out" || { echo "unexpected firmware output"; exit 1; }
-lap "firmware ran under qemu-system-arm and passed"
+# Builds the firmware with the given cargo features, runs it under QEMU and checks its verdict.
+firmware() {
+  local what=$1; shift
+  cargo build --quiet --release --target "$target" -p armgen-firmware "$@"
+  arm-none-eabi-size "$elf" | sed 's/^/   | /'
+  if ! out=$(timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none \
+        -semihosting-config enable=on,target=native -icount shift=7 -kernel "$elf" </dev/null 2>&1); then
+    echo "$out"; echo "the firmware ($what) failed under QEMU"; exit 1
+  fi
+  echo "$out" | sed 's/^/   | /'
+  grep -q "^armgen-firmware: 1000 steps, status 0" <<<"$out" || { echo "unexpected firmware output ($what)"; exit 1; }
+  lap "firmware ($what) ran under qemu-system-arm and passed"
+}
 
-echo "-- 2b. the firmware with the f32 controller"
-cargo build --quiet --release --target "$target" -p armgen-firmware --features f32-controller
-arm-none-eabi-size "$elf" | sed 's/^/   | /'
-if ! out=$(timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none \
-      -semihosting-config enable=on,target=native -icount shift=7 -kernel "$elf" </dev/null 2>&1); then
-  echo "$out"; echo "the f32-controller firmware failed under QEMU"; exit 1
-fi
-echo "$out" | sed 's/^/   | /'
-grep -q "^armgen-firmware: 1000 steps, status 0" <<<"$out" || { echo "unexpected firmware output (f32 controller)"; exit 1; }
-lap "firmware with the f32 controller ran under qemu-system-arm and passed"
+echo "-- 2. example firmware on the emulated Cortex-M4F: the f64 controller, then the f32 one"
+firmware "f64 controller"
+firmware "f32 controller" --features f32-controller
 
 echo "-- 3. generated C on the emulated Cortex-M4F"
 if ! log=$(cargo test --release -p armgen-tests --test mcu -- --ignored --nocapture 2>&1); then echo "$log"; exit 1; fi
