@@ -162,17 +162,17 @@ pub fn scenario_json(rows: &[(String, Vec<Metrics>)]) -> String {
 }
 
 /// One line of a panel.
-struct Line {
-    name: String,
-    color: RGBColor,
-    points: Vec<(f64, f64)>,
+pub(crate) struct Line {
+    pub(crate) name: String,
+    pub(crate) color: RGBColor,
+    pub(crate) points: Vec<(f64, f64)>,
 }
 
-/// One chart of a figure.
-struct Panel {
-    title: String,
-    y_label: String,
-    lines: Vec<Line>,
+/// One chart of a figure (x is time in s).
+pub(crate) struct Panel {
+    pub(crate) title: String,
+    pub(crate) y_label: String,
+    pub(crate) lines: Vec<Line>,
 }
 
 fn color(law: Law) -> RGBColor {
@@ -187,7 +187,12 @@ fn color(law: Law) -> RGBColor {
 const GREY: RGBColor = RGBColor(90, 90, 90);
 const PURPLE: RGBColor = RGBColor(148, 103, 189);
 
-fn draw_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, panels: &[Panel]) -> Result<(), String>
+/// Draws `panels` in two columns under `title`; non-finite points are left out.
+pub(crate) fn draw_panels<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    panels: &[Panel],
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
