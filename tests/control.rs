@@ -281,27 +281,6 @@ fn traced_laws_of_every_robot_match_the_reference() {
 // Closed loop: eigenvalues.
 // ---------------------------------------------------------------------------------------------
 
-/// The seed experiment's reference (EXPERIMENT.md): position, velocity, acceleration at t.
-fn seed_reference(t: f64) -> [[f64; 6]; 3] {
-    let w = 0.6;
-    let a = [0.1, 0.3, 0.5, 0.7, 0.9, 1.5];
-    let cosine = [true, false, true, false, true, false];
-    let mut out = [[0.0; 6]; 3];
-    for i in 0..6 {
-        let (s, c) = (w * t).sin_cos();
-        if cosine[i] {
-            out[0][i] = a[i] * c;
-            out[1][i] = -a[i] * w * s;
-            out[2][i] = -a[i] * w * w * c;
-        } else {
-            out[0][i] = a[i] * s;
-            out[1][i] = a[i] * w * c;
-            out[2][i] = -a[i] * w * w * s;
-        }
-    }
-    out
-}
-
 /// One RK4 step of q̈ = f(t, q, q̇).
 fn rk4(t: f64, h: f64, q: &DVector<f64>, qd: &DVector<f64>, f: &PlantRhs<'_>) -> (DVector<f64>, DVector<f64>) {
     let k1v = qd.clone();
@@ -352,7 +331,7 @@ fn continuous_closed_loop_has_the_eigenvalues_of_f() {
     let model = reference(&e);
     let design = design_for(&e, None).unwrap();
     let tau = |t: f64, q: &DVector<f64>, qd: &DVector<f64>| -> DVector<f64> {
-        let [r, rd, rdd] = seed_reference(t);
+        let [r, rd, rdd] = armgen_tests::seed::reference(t);
         let mut s = hofa::init();
         let (mut u, mut d) = ([0.0; 6], [0.0; 6]);
         let st = hofa::step(&mut s, &arr6(q), &arr6(qd), &r, &rd, &rdd, &mut u, &mut d);
@@ -362,14 +341,14 @@ fn continuous_closed_loop_has_the_eigenvalues_of_f() {
     let plant = |t: f64, q: &DVector<f64>, qd: &DVector<f64>| model.forward_dynamics(q, qd, &tau(t, q, qd));
     let (big_t, h, delta): (f64, f64, f64) = (0.1, 2e-4, 1e-4);
     let flow = |t0: f64, x0: &DVector<f64>| -> DVector<f64> {
-        let [r, rd, _] = seed_reference(t0);
+        let [r, rd, _] = armgen_tests::seed::reference(t0);
         let mut q = DVector::from_vec(r.to_vec()) + x0.rows(0, 6);
         let mut qd = DVector::from_vec(rd.to_vec()) + x0.rows(6, 6);
         let steps = (big_t / h).round() as usize;
         for k in 0..steps {
             (q, qd) = rk4(t0 + k as f64 * h, h, &q, &qd, &plant);
         }
-        let [r, rd, _] = seed_reference(t0 + big_t);
+        let [r, rd, _] = armgen_tests::seed::reference(t0 + big_t);
         let mut x = DVector::zeros(12);
         x.rows_mut(0, 6).copy_from(&(q - DVector::from_vec(r.to_vec())));
         x.rows_mut(6, 6).copy_from(&(qd - DVector::from_vec(rd.to_vec())));
@@ -1120,28 +1099,22 @@ struct Run {
     diverged: Option<f64>,
 }
 
-fn seed_disturbance(t: f64) -> [f64; 6] {
-    let (s, c) = ((6.0 * t).sin(), (6.0 * t).cos());
-    [20.0 * s, 40.0 * s, 10.0 * s, 2.0 * c, 0.5 * c, 0.1 * c]
-}
-
 /// 5 s at 1 kHz from q(0) = [0.2, −2, −1.5, 2.5, 3, −1], q̇(0) = 0, the seed's reference and
 /// disturbance; plant = the generated forward dynamics, RK4 with 4 substeps per sample,
 /// zero-order hold.
 fn seed_run<C: armgen_runtime::control::Controller<6>>(name: &'static str) -> Run {
-    use armgen_generated::sagittarius as robot;
     let dt = C::DT;
     let mut st = C::init();
     let mut q = [0.2, -2.0, -1.5, 2.5, 3.0, -1.0];
     let mut qd = [0.0; 6];
     let steps = (5.0 / dt).round() as usize;
     let (mut sq, mut obs_sq, mut max_late, mut last_big) = ([0.0; 6], [0.0; 6], 0.0f64, 0.0f64);
-    let [r0, _, _] = seed_reference(0.0);
+    let [r0, _, _] = armgen_tests::seed::reference(0.0);
     let band = 0.05 * (0..6).fold(0.0f64, |m, i| m.max((q[i] - r0[i]).abs()));
     let mut diverged = None;
     for k in 0..steps {
         let t = k as f64 * dt;
-        let [r, rd, rdd] = seed_reference(t);
+        let [r, rd, rdd] = armgen_tests::seed::reference(t);
         let mut tau = [0.0; 6];
         let status = C::step(&mut st, &q, &qd, &r, &rd, &rdd, &mut tau);
         if !status.is_ok() || !q.iter().chain(&qd).all(|x| x.is_finite() && x.abs() < 1e6) {
@@ -1160,34 +1133,13 @@ fn seed_run<C: armgen_runtime::control::Controller<6>>(name: &'static str) -> Ru
             max_late = max_late.max(einf);
             let dh = C::disturbance_estimate(&st);
             // d̂_k estimates the disturbance of the last sample; compare with its midpoint value.
-            let d = seed_disturbance(t - dt / 2.0);
+            let d = armgen_tests::seed::disturbance(t - dt / 2.0);
             for i in 0..6 {
                 obs_sq[i] += (d[i] - dh[i]).powi(2);
             }
         }
         // Plant: M q̈ + C q̇ + G = τ + d(t), τ held over the sample.
-        let h = dt / 4.0;
-        for j in 0..4 {
-            let t0 = t + j as f64 * h;
-            let acc = |t: f64, q: &[f64; 6], qd: &[f64; 6]| {
-                let d = seed_disturbance(t);
-                let u: [f64; 6] = std::array::from_fn(|i| tau[i] + d[i]);
-                let mut a = [0.0; 6];
-                robot::forward_dynamics(q, qd, &u, &mut a);
-                a
-            };
-            let add = |a: &[f64; 6], b: &[f64; 6], s: f64| -> [f64; 6] { std::array::from_fn(|i| a[i] + s * b[i]) };
-            let k1a = acc(t0, &q, &qd);
-            let k1v = qd;
-            let (q2, v2) = (add(&q, &k1v, h / 2.0), add(&qd, &k1a, h / 2.0));
-            let k2a = acc(t0 + h / 2.0, &q2, &v2);
-            let (q3, v3) = (add(&q, &v2, h / 2.0), add(&qd, &k2a, h / 2.0));
-            let k3a = acc(t0 + h / 2.0, &q3, &v3);
-            let (q4, v4) = (add(&q, &v3, h), add(&qd, &k3a, h));
-            let k4a = acc(t0 + h, &q4, &v4);
-            q = std::array::from_fn(|i| q[i] + h / 6.0 * (k1v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]));
-            qd = std::array::from_fn(|i| qd[i] + h / 6.0 * (k1a[i] + 2.0 * k2a[i] + 2.0 * k3a[i] + k4a[i]));
-        }
+        armgen_tests::seed::plant_sample(t, dt, &tau, &mut q, &mut qd);
     }
     let n = steps as f64;
     let late = (4.0 / dt).round();
@@ -1690,18 +1642,7 @@ fn momentum_rust_run(
         ),
     )
     .unwrap();
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap().to_path_buf();
-    let mut rlibs: Vec<std::path::PathBuf> = std::fs::read_dir(&deps)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| {
-            let n = p.file_name().unwrap().to_string_lossy();
-            n.starts_with("libarmgen_runtime-") && n.ends_with(".rlib")
-        })
-        .collect();
-    rlibs.sort_by_key(|p| std::fs::metadata(p).and_then(|m| m.modified()).ok());
-    let rlib = rlibs.pop().expect("the runtime rlib is built with this test");
+    let (rlib, deps) = runtime_rlib();
     let bin = dir.join(format!("{name}_rust"));
     run_cmd(
         std::process::Command::new("rustc")
@@ -1801,8 +1742,8 @@ fn momentum_observer_in_c_estimates_a_contact() {
     let reference = armgen_runtime::reference::Model::new(&robot.desc.to_reference()).unwrap();
     let v = |a: &[f64]| DVector::from_column_slice(a);
     assert!(reference.friction_torque(&v(&[0.3; 6])).amax() > 0.1, "the drive train has friction");
-    let mut q = v(&seed_reference(0.0)[0]);
-    let mut qd = v(&seed_reference(0.0)[1]);
+    let mut q = v(&armgen_tests::seed::reference(0.0)[0]);
+    let mut qd = v(&armgen_tests::seed::reference(0.0)[1]);
     let mut applied = vec![0.0; 6];
     let mut lines = vec![STEPS.to_string()];
     let mut samples = Vec::new();
@@ -1811,7 +1752,7 @@ fn momentum_observer_in_c_estimates_a_contact() {
         samples.push((q.as_slice().to_vec(), qd.as_slice().to_vec(), applied.clone()));
         let x: Vec<String> = q.iter().chain(qd.iter()).chain(&applied).map(|x| format!("{x:e}")).collect();
         lines.push(x.join(" "));
-        let [r, rd, _] = seed_reference(t);
+        let [r, rd, _] = armgen_tests::seed::reference(t);
         // (Gains low enough for the sampled loop of the light wrist joints.)
         let tau =
             reference.gravity_torque(&q) + reference.friction_torque(&qd) + (v(&r) - &q) * 50.0 + (v(&rd) - &qd) * 2.0;

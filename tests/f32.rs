@@ -371,22 +371,6 @@ fn run_checked(cmd: &mut std::process::Command) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
-/// The runtime's rlib and the folder of its dependencies, from this test binary's build.
-fn runtime_rlib() -> (std::path::PathBuf, std::path::PathBuf) {
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap().to_path_buf();
-    let mut rlibs: Vec<std::path::PathBuf> = std::fs::read_dir(&deps)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| {
-            let n = p.file_name().unwrap().to_string_lossy();
-            n.starts_with("libarmgen_runtime-") && n.ends_with(".rlib")
-        })
-        .collect();
-    rlibs.sort_by_key(|p| std::fs::metadata(p).and_then(|m| m.modified()).ok());
-    (rlibs.pop().expect("the runtime rlib is built with this test"), deps)
-}
-
 /// Worst relative torque difference of a free-running f32 controller against f64 along the seed
 /// experiment, relative to the run's torque scale max |τ_f64| (measured: see the printed table).
 const FREE_RUN_MAX: f64 = 1e-3;

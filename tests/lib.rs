@@ -776,3 +776,79 @@ pub mod control {
         }
     }
 }
+
+/// The seed experiment (`EXPERIMENT.md`) on the bundled sagittarius arm, shared by the
+/// controller tests.
+pub mod seed {
+    /// The seed's reference [q_ref, q̇_ref, q̈_ref] at time `t`.
+    pub fn reference(t: f64) -> [[f64; 6]; 3] {
+        let w = 0.6;
+        let a = [0.1, 0.3, 0.5, 0.7, 0.9, 1.5];
+        let cosine = [true, false, true, false, true, false];
+        let mut out = [[0.0; 6]; 3];
+        for i in 0..6 {
+            let (s, c) = (w * t).sin_cos();
+            if cosine[i] {
+                out[0][i] = a[i] * c;
+                out[1][i] = -a[i] * w * s;
+                out[2][i] = -a[i] * w * w * c;
+            } else {
+                out[0][i] = a[i] * s;
+                out[1][i] = a[i] * w * c;
+                out[2][i] = -a[i] * w * w * s;
+            }
+        }
+        out
+    }
+
+    /// The seed experiment's disturbance d(t) (N m).
+    pub fn disturbance(t: f64) -> [f64; 6] {
+        let (s, c) = ((6.0 * t).sin(), (6.0 * t).cos());
+        [20.0 * s, 40.0 * s, 10.0 * s, 2.0 * c, 0.5 * c, 0.1 * c]
+    }
+
+    /// One controller sample of the plant M q̈ + C q̇ + G = τ + d(t) (the generated f64 forward
+    /// dynamics of sagittarius), τ held over the sample: RK4 with 4 substeps from t to t + dt.
+    pub fn plant_sample(t: f64, dt: f64, tau: &[f64; 6], q: &mut [f64; 6], qd: &mut [f64; 6]) {
+        use armgen_generated::sagittarius as robot;
+        let h = dt / 4.0;
+        let acc = |t: f64, q: &[f64; 6], qd: &[f64; 6]| {
+            let d = disturbance(t);
+            let u: [f64; 6] = std::array::from_fn(|i| tau[i] + d[i]);
+            let mut a = [0.0; 6];
+            robot::forward_dynamics(q, qd, &u, &mut a);
+            a
+        };
+        let add = |a: &[f64; 6], b: &[f64; 6], s: f64| -> [f64; 6] { std::array::from_fn(|i| a[i] + s * b[i]) };
+        for j in 0..4 {
+            let t0 = t + j as f64 * h;
+            let (q1, v1) = (*q, *qd);
+            let k1a = acc(t0, &q1, &v1);
+            let (q2, v2) = (add(&q1, &v1, h / 2.0), add(&v1, &k1a, h / 2.0));
+            let k2a = acc(t0 + h / 2.0, &q2, &v2);
+            let (q3, v3) = (add(&q1, &v2, h / 2.0), add(&v1, &k2a, h / 2.0));
+            let k3a = acc(t0 + h / 2.0, &q3, &v3);
+            let (q4, v4) = (add(&q1, &v3, h), add(&v1, &k3a, h));
+            let k4a = acc(t0 + h, &q4, &v4);
+            *q = std::array::from_fn(|i| q1[i] + h / 6.0 * (v1[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]));
+            *qd = std::array::from_fn(|i| v1[i] + h / 6.0 * (k1a[i] + 2.0 * k2a[i] + 2.0 * k3a[i] + k4a[i]));
+        }
+    }
+}
+
+/// The runtime's rlib and the folder of its dependencies, from the calling test binary's build
+/// (to compile generated Rust with rustc).
+pub fn runtime_rlib() -> (PathBuf, PathBuf) {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap().to_path_buf();
+    let mut rlibs: Vec<PathBuf> = std::fs::read_dir(&deps)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            let n = p.file_name().unwrap().to_string_lossy();
+            n.starts_with("libarmgen_runtime-") && n.ends_with(".rlib")
+        })
+        .collect();
+    rlibs.sort_by_key(|p| std::fs::metadata(p).and_then(|m| m.modified()).ok());
+    (rlibs.pop().expect("the runtime rlib is built with this test"), deps)
+}

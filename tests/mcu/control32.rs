@@ -18,33 +18,6 @@ use armgen::control::Law;
 /// Seed experiment length (s).
 pub const SEED_T: f64 = 5.0;
 
-/// The seed experiment's reference (EXPERIMENT.md): position, velocity, acceleration at t.
-pub fn seed_reference(t: f64) -> [[f64; 6]; 3] {
-    let w = 0.6;
-    let a = [0.1, 0.3, 0.5, 0.7, 0.9, 1.5];
-    let cosine = [true, false, true, false, true, false];
-    let mut out = [[0.0; 6]; 3];
-    for i in 0..6 {
-        let (s, c) = (w * t).sin_cos();
-        if cosine[i] {
-            out[0][i] = a[i] * c;
-            out[1][i] = -a[i] * w * s;
-            out[2][i] = -a[i] * w * w * c;
-        } else {
-            out[0][i] = a[i] * s;
-            out[1][i] = a[i] * w * c;
-            out[2][i] = -a[i] * w * w * s;
-        }
-    }
-    out
-}
-
-/// The seed experiment's disturbance d(t) (N m).
-pub fn seed_disturbance(t: f64) -> [f64; 6] {
-    let (s, c) = ((6.0 * t).sin(), (6.0 * t).cos());
-    [20.0 * s, 40.0 * s, 10.0 * s, 2.0 * c, 0.5 * c, 0.1 * c]
-}
-
 /// The state of a law's step plan, in f64: joint fields (empty for flags), flags, ramps.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanState {
@@ -139,7 +112,6 @@ pub struct Sample {
 /// The seed experiment in f64 with `law` ([`PlanStep`]); stops early if the plant leaves
 /// |x| < 1e6 (returns the samples up to there).
 pub fn f64_closed_loop(law: &Law, dt: f64) -> Vec<Sample> {
-    use armgen_generated::sagittarius as robot;
     let mut ctl = PlanStep::new(law, 6);
     let mut q: [f64; 6] = [0.2, -2.0, -1.5, 2.5, 3.0, -1.0];
     let mut qd = [0.0f64; 6];
@@ -147,7 +119,7 @@ pub fn f64_closed_loop(law: &Law, dt: f64) -> Vec<Sample> {
     let mut out = Vec::with_capacity(steps);
     for k in 0..steps {
         let t = k as f64 * dt;
-        let [r, rd, rdd] = seed_reference(t);
+        let [r, rd, rdd] = armgen_tests::seed::reference(t);
         if !q.iter().chain(&qd).all(|x| x.is_finite() && x.abs() < 1e6) {
             break;
         }
@@ -156,28 +128,7 @@ pub fn f64_closed_loop(law: &Law, dt: f64) -> Vec<Sample> {
         let kout = ctl.step(&signals);
         let tau: [f64; 6] = ctl.command(&kout).try_into().unwrap();
         out.push(Sample { signals, state, tau: tau.to_vec() });
-        let h = dt / 4.0;
-        for j in 0..4 {
-            let t0 = t + j as f64 * h;
-            let acc = |t: f64, q: &[f64; 6], qd: &[f64; 6]| {
-                let d = seed_disturbance(t);
-                let u: [f64; 6] = std::array::from_fn(|i| tau[i] + d[i]);
-                let mut a = [0.0; 6];
-                robot::forward_dynamics(q, qd, &u, &mut a);
-                a
-            };
-            let add = |a: &[f64; 6], b: &[f64; 6], s: f64| -> [f64; 6] { std::array::from_fn(|i| a[i] + s * b[i]) };
-            let k1a = acc(t0, &q, &qd);
-            let k1v = qd;
-            let (q2, v2) = (add(&q, &k1v, h / 2.0), add(&qd, &k1a, h / 2.0));
-            let k2a = acc(t0 + h / 2.0, &q2, &v2);
-            let (q3, v3) = (add(&q, &v2, h / 2.0), add(&qd, &k2a, h / 2.0));
-            let k3a = acc(t0 + h / 2.0, &q3, &v3);
-            let (q4, v4) = (add(&q, &v3, h), add(&qd, &k3a, h));
-            let k4a = acc(t0 + h, &q4, &v4);
-            q = std::array::from_fn(|i| q[i] + h / 6.0 * (k1v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]));
-            qd = std::array::from_fn(|i| qd[i] + h / 6.0 * (k1a[i] + 2.0 * k2a[i] + 2.0 * k3a[i] + k4a[i]));
-        }
+        armgen_tests::seed::plant_sample(t, dt, &tau, &mut q, &mut qd);
     }
     out
 }
