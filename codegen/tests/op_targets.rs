@@ -18,18 +18,18 @@ const FUNCTIONS: [&str; 7] = [
 
 /// Robot file (from the workspace root), `--exact`, and the ceiling of each of [`FUNCTIONS`].
 const CEILINGS: [(&str, bool, [usize; 7]); 11] = [
-    ("urdf/ur5.urdf", false, [300, 175, 750, 25, 550, 270, 810]),
-    ("urdf/panda.urdf", false, [645, 410, 1800, 115, 1250, 625, 1960]),
-    ("urdf/planar2.urdf", false, [30, 6, 16, 13, 36, 20, 31]),
-    ("urdf/sagittarius.toml", false, [310, 205, 890, 53, 610, 285, 980]),
-    ("urdf/quadruped_a1.urdf", false, [745, 210, 750, 130, 975, 670, 930]),
-    ("urdf/features.urdf", false, [725, 445, 1330, 192, 1170, 645, 1690]),
-    ("bench/urdf/so100.urdf", true, [565, 300, 1310, 112, 965, 525, 1475]),
-    ("bench/urdf/xarm7.urdf", true, [840, 780, 3020, 175, 1815, 815, 3260]),
-    ("bench/urdf/panda9.urdf", true, [730, 565, 2540, 192, 1630, 710, 2790]),
+    ("urdf/ur5.urdf", false, [300, 175, 730, 25, 550, 270, 790]),
+    ("urdf/panda.urdf", false, [645, 410, 1770, 115, 1250, 625, 1925]),
+    ("urdf/planar2.urdf", false, [30, 6, 15, 13, 36, 20, 30]),
+    ("urdf/sagittarius.toml", false, [310, 205, 875, 53, 610, 285, 965]),
+    ("urdf/quadruped_a1.urdf", false, [745, 210, 740, 130, 975, 670, 920]),
+    ("urdf/features.urdf", false, [725, 445, 1315, 192, 1170, 645, 1675]),
+    ("bench/urdf/so100.urdf", true, [565, 300, 1290, 112, 965, 525, 1455]),
+    ("bench/urdf/xarm7.urdf", true, [840, 780, 2985, 175, 1815, 815, 3225]),
+    ("bench/urdf/panda9.urdf", true, [730, 565, 2490, 192, 1630, 710, 2745]),
     // Snapped (panda9's right angles are written exactly: nothing to snap).
-    ("bench/urdf/so100.urdf", false, [555, 298, 1310, 83, 955, 510, 1445]),
-    ("bench/urdf/xarm7.urdf", false, [620, 382, 1740, 107, 1200, 598, 1885]),
+    ("bench/urdf/so100.urdf", false, [555, 298, 1290, 83, 955, 510, 1425]),
+    ("bench/urdf/xarm7.urdf", false, [620, 382, 1700, 107, 1200, 598, 1845]),
 ];
 
 fn counts(file: &str, exact: bool) -> Vec<(String, usize)> {

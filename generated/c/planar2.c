@@ -178,7 +178,7 @@ void planar2_mass_matrix(const double q[PLANAR2_DOF], double m[PLANAR2_DOF * PLA
     m[2] = t3;
 }
 
-/* coriolis_matrix: 4 add/sub, 8 mul, 0 div, 2 neg, 1 sin/cos, 0 sqrt */
+/* coriolis_matrix: 4 add/sub, 7 mul, 0 div, 2 neg, 1 sin/cos, 0 sqrt */
 void planar2_coriolis_matrix(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], double c[PLANAR2_DOF * PLANAR2_DOF])
 {
     c[3] = 0.0;
@@ -197,9 +197,8 @@ void planar2_coriolis_matrix(const double q[PLANAR2_DOF], const double qd[PLANAR
     const double t10 = 0.5 * t9;
     const double t11 = -t10;
     c[1] = t11;
-    const double t12 = t8 - t2;
-    const double t13 = 0.5 * t12;
-    c[2] = t13;
+    const double t12 = t10 - t2;
+    c[2] = t12;
 }
 
 /* gravity: 2 add/sub, 6 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
@@ -222,7 +221,7 @@ void planar2_gravity(const double q[PLANAR2_DOF], double g[PLANAR2_DOF])
     g[0] = t7;
 }
 
-/* mass_coriolis_gravity: 8 add/sub, 16 mul, 0 div, 2 neg, 4 sin/cos, 0 sqrt */
+/* mass_coriolis_gravity: 8 add/sub, 15 mul, 0 div, 2 neg, 4 sin/cos, 0 sqrt */
 void planar2_mass_coriolis_gravity(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], double m[PLANAR2_DOF * PLANAR2_DOF], double c[PLANAR2_DOF * PLANAR2_DOF], double g[PLANAR2_DOF])
 {
     m[3] = 0.3400000000000001;
@@ -263,9 +262,8 @@ void planar2_mass_coriolis_gravity(const double q[PLANAR2_DOF], const double qd[
     const double t22 = 0.5 * t21;
     const double t23 = -t22;
     c[1] = t23;
-    const double t24 = t20 - t14;
-    const double t25 = 0.5 * t24;
-    c[2] = t25;
+    const double t24 = t22 - t14;
+    c[2] = t24;
 }
 
 /* inverse_dynamics: 10 add/sub, 14 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */

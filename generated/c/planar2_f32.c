@@ -112,7 +112,7 @@ void planar2_f32_mass_matrix(const float q[PLANAR2_F32_DOF], float m[PLANAR2_F32
     m[2] = t3;
 }
 
-/* coriolis_matrix: 4 add/sub, 8 mul, 0 div, 2 neg, 1 sin/cos, 0 sqrt */
+/* coriolis_matrix: 4 add/sub, 7 mul, 0 div, 2 neg, 1 sin/cos, 0 sqrt */
 void planar2_f32_coriolis_matrix(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], float c[PLANAR2_F32_DOF * PLANAR2_F32_DOF])
 {
     c[3] = 0.0f;
@@ -131,9 +131,8 @@ void planar2_f32_coriolis_matrix(const float q[PLANAR2_F32_DOF], const float qd[
     const float t10 = 0.5f * t9;
     const float t11 = -t10;
     c[1] = t11;
-    const float t12 = t8 - t2;
-    const float t13 = 0.5f * t12;
-    c[2] = t13;
+    const float t12 = t10 - t2;
+    c[2] = t12;
 }
 
 /* gravity: 2 add/sub, 6 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
@@ -155,7 +154,7 @@ void planar2_f32_gravity(const float q[PLANAR2_F32_DOF], float g[PLANAR2_F32_DOF
     g[0] = t7;
 }
 
-/* mass_coriolis_gravity: 8 add/sub, 16 mul, 0 div, 2 neg, 4 sin/cos, 0 sqrt */
+/* mass_coriolis_gravity: 8 add/sub, 15 mul, 0 div, 2 neg, 4 sin/cos, 0 sqrt */
 void planar2_f32_mass_coriolis_gravity(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], float m[PLANAR2_F32_DOF * PLANAR2_F32_DOF], float c[PLANAR2_F32_DOF * PLANAR2_F32_DOF], float g[PLANAR2_F32_DOF])
 {
     m[3] = 0.34f;
@@ -195,9 +194,8 @@ void planar2_f32_mass_coriolis_gravity(const float q[PLANAR2_F32_DOF], const flo
     const float t22 = 0.5f * t21;
     const float t23 = -t22;
     c[1] = t23;
-    const float t24 = t20 - t14;
-    const float t25 = 0.5f * t24;
-    c[2] = t25;
+    const float t24 = t22 - t14;
+    c[2] = t24;
 }
 
 /* inverse_dynamics: 10 add/sub, 14 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */

@@ -104,7 +104,7 @@ pub mod planar2_f32 {
     /// * `qd`: joint velocities (rad/s or m/s)
     /// * `c` (out): Coriolis matrix C(q, q̇), Christoffel-consistent
     ///
-    /// Operations: 4 add/sub, 8 mul, 0 div, 2 neg, 1 sin/cos, 0 sqrt.
+    /// Operations: 4 add/sub, 7 mul, 0 div, 2 neg, 1 sin/cos, 0 sqrt.
     #[allow(clippy::approx_constant, clippy::excessive_precision)]
     pub fn coriolis_matrix(q: &[f32; DOF], qd: &[f32; DOF], c: &mut [[f32; DOF]; DOF]) {
         c[1][1] = 0.0;
@@ -119,12 +119,11 @@ pub mod planar2_f32 {
         t0 *= s1;
         t2 *= 0.6;
         t0 += t2;
-        t2 = t1 + t0;
-        t2 *= 0.5;
-        t2 = -t2;
+        t0 += t1;
+        t0 *= 0.5;
+        t2 = -t0;
         c[0][1] = t2;
         t0 -= t1;
-        t0 *= 0.5;
         c[1][0] = t0;
     }
     /// Gravity torque G(q) = ∂V/∂q (Newton–Euler with zero velocity and acceleration).
@@ -156,7 +155,7 @@ pub mod planar2_f32 {
     /// * `c` (out): Coriolis matrix C(q, q̇), Christoffel-consistent
     /// * `g` (out): gravity torques G(q) (N m or N)
     ///
-    /// Operations: 8 add/sub, 16 mul, 0 div, 2 neg, 4 sin/cos, 0 sqrt.
+    /// Operations: 8 add/sub, 15 mul, 0 div, 2 neg, 4 sin/cos, 0 sqrt.
     #[allow(clippy::approx_constant, clippy::excessive_precision)]
     pub fn mass_coriolis_gravity(
         q: &[f32; DOF],
@@ -196,12 +195,11 @@ pub mod planar2_f32 {
         t0 *= s1;
         t2 *= 0.6;
         t0 += t2;
-        t2 = t1 + t0;
-        t2 *= 0.5;
-        t2 = -t2;
+        t0 += t1;
+        t0 *= 0.5;
+        t2 = -t0;
         c[0][1] = t2;
         t0 -= t1;
-        t0 *= 0.5;
         c[1][0] = t0;
     }
     /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇) (recursive Newton–Euler; τ_f the drive train's friction).

@@ -6,7 +6,8 @@
 //! `C_ij = Σ_k ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k`, computed without Christoffel
 //! symbols as `C = ½ (Ṁ + N − Nᵀ)` with `Ṁ = Σ_k ∂M/∂q_k q̇_k` (one directional derivative of
 //! the traced CRBA) and `N = ∂(M q̇)/∂q` (in closed form, [`super::momentum_jacobian`]). Then
-//! `C q̇ = Ṁ q̇ − ½ ∂(q̇ᵀ M q̇)/∂q` and `Ṁ − 2C = Nᵀ − N` is skew-symmetric by construction.
+//! `C q̇ = Ṁ q̇ − ½ ∂(q̇ᵀ M q̇)/∂q` and `Ṁ − 2C = Nᵀ − N` is skew-symmetric by construction. Only
+//! the upper triangle is formed so; below the diagonal `C_ji = Ṁ_ij − C_ij` (from `C + Cᵀ = Ṁ`).
 
 use super::{drive_torque, joint_trig, ltdl_solve, mass_matrix_with, momentum_jacobian_with, rnea_with, Params};
 use crate::ir::diff::jvp;
@@ -113,11 +114,17 @@ fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Functi
     let mdot = jvp(&g, &m_flat, |a, i| (a == arg::Q).then(|| g.input(arg::QD, i)));
     let nm = momentum_jacobian_with(model, &params, &jt, &qd);
     let half = g.constant(0.5);
-    let mut c_flat = Vec::with_capacity(n * n);
+    // Below the diagonal from C + Cᵀ = Ṁ: C_ji = Ṁ_ij − C_ij, one subtraction instead of three
+    // operations.
+    let mut c_flat = vec![g.constant(0.0); n * n];
     for i in 0..n {
-        for j in 0..n {
+        for j in i..n {
             let skew = g.sub(nm[i][j].id(), nm[j][i].id()); // N_ij − N_ji
-            c_flat.push(g.mul(half, g.add(mdot[i * n + j], skew)));
+            let cij = g.mul(half, g.add(mdot[i * n + j], skew));
+            c_flat[i * n + j] = cij;
+            if j > i {
+                c_flat[j * n + i] = g.sub(mdot[i * n + j], cij);
+            }
         }
     }
 
