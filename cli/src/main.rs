@@ -72,6 +72,10 @@ enum Command {
         /// (default: every leaf link that a joint moves).
         #[arg(long, value_name = "LINK,LINK", value_delimiter = ',')]
         frames: Vec<String>,
+        /// Leave out `inverse_dynamics_derivatives` and `forward_dynamics_derivatives`, the
+        /// largest functions of the unit: on large robots the C then compiles several times faster.
+        #[arg(long)]
+        no_derivatives: bool,
     },
     /// Regenerate every robot of a bundle manifest (e.g. generated/bundled.toml).
     Bundle {
@@ -356,10 +360,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             max_dof,
             drive,
             frames,
+            no_derivatives,
         } => {
             let t0 = std::time::Instant::now();
             let mut config = base_config(&robot, exact, max_dof, drive.as_deref(), &frames);
-            config.runtime_params(runtime_params);
+            config.runtime_params(runtime_params).derivatives(!no_derivatives);
             let no_controller = no_controller || runtime_params;
             if let Some(n) = &name {
                 config.name(n);

@@ -73,6 +73,7 @@ pub struct Config {
     load: LoadOptions,
     runtime_params: bool,
     frames: Option<Vec<String>>,
+    derivatives: bool,
 }
 
 /// Where the robot comes from.
@@ -194,6 +195,7 @@ impl Config {
             load: LoadOptions::default(),
             runtime_params: false,
             frames: None,
+            derivatives: true,
         }
     }
 
@@ -281,6 +283,15 @@ impl Config {
     /// name that is not a link of the robot is an error listing the links.
     pub fn frames<S: AsRef<str>>(&mut self, links: &[S]) -> &mut Self {
         self.frames = Some(links.iter().map(|l| l.as_ref().to_string()).collect());
+        self
+    }
+
+    /// With `false`, leaves out `inverse_dynamics_derivatives` and `forward_dynamics_derivatives`
+    /// (default `true`). They are the largest functions of the unit (O(n²) outputs, each a
+    /// directional derivative of a whole algorithm), so a large robot whose user needs no
+    /// derivatives compiles much faster without them (`armgen stats` prints their size).
+    pub fn derivatives(&mut self, on: bool) -> &mut Self {
+        self.derivatives = on;
         self
     }
 
@@ -465,12 +476,9 @@ impl Config {
             },
         ];
         let frames = crate::derive::task::select_frames(model, self.frames.as_deref())?;
-        let mut task = crate::derive::task::task_functions(model, &frames);
-        if self.runtime_params {
-            // The derivatives are traced on the folded parameters: not offered with θ.
-            task.retain(|f| !f.name.ends_with("_derivatives"));
-        }
-        functions.extend(task);
+        // The derivatives are traced on the folded parameters: not offered with θ.
+        let derivatives = self.derivatives && !self.runtime_params;
+        functions.extend(crate::derive::task::task_functions(model, &frames, derivatives));
         let unit = Unit {
             name: name.clone(),
             title: names::comment_text(&format!("Rigid-body dynamics of \"{}\" ({} DOF).", desc.name, model.dof())),

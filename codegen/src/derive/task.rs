@@ -142,8 +142,8 @@ fn jacobian_of(g: &Graph, roots: &[Id], a: u16, n: usize) -> Vec<Id> {
 }
 
 /// Traces and schedules the per-frame functions of `frames` (link names, see
-/// [`select_frames`]) and the two derivative functions.
-pub fn task_functions(model: &Model, frames: &[String]) -> Vec<Function> {
+/// [`select_frames`]) and, with `derivatives`, the two derivative functions.
+pub fn task_functions(model: &Model, frames: &[String], derivatives: bool) -> Vec<Function> {
     let n = model.dof();
     let g = Graph::new();
     let q = inputs(&g, arg::Q, n);
@@ -189,6 +189,10 @@ pub fn task_functions(model: &Model, frames: &[String]) -> Vec<Function> {
             vec![pq(), pqd()],
             vec![(out_param("acc", Shape::Vector(6), "Jdot qd: linear (m/s^2) then angular (rad/s^2), root-frame axes"), jdot_qd)],
         ));
+    }
+
+    if !derivatives {
+        return out;
     }
 
     // Inverse dynamics derivatives.
