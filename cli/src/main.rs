@@ -73,7 +73,7 @@ enum Command {
         #[arg(long, value_name = "LINK,LINK", value_delimiter = ',')]
         frames: Vec<String>,
         /// Leave out `inverse_dynamics_derivatives` and `forward_dynamics_derivatives`, the
-        /// largest functions of the unit: on large robots the C then compiles several times faster.
+        /// largest functions of the unit, so that a large robot compiles faster.
         #[arg(long)]
         no_derivatives: bool,
     },

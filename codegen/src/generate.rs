@@ -289,7 +289,7 @@ impl Config {
     /// With `false`, leaves out `inverse_dynamics_derivatives` and `forward_dynamics_derivatives`
     /// (default `true`). They are the largest functions of the unit (O(n²) outputs, each a
     /// directional derivative of a whole algorithm), so a large robot whose user needs no
-    /// derivatives compiles much faster without them (`armgen stats` prints their size).
+    /// derivatives compiles faster without them (`armgen stats` prints their size).
     pub fn derivatives(&mut self, on: bool) -> &mut Self {
         self.derivatives = on;
         self
