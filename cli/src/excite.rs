@@ -29,32 +29,45 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 /// The options of `armgen excite`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, clap::Args)]
 pub struct Options {
-    /// Robot file.
+    /// Robot description: a .urdf file or a DH table (.toml).
     pub robot: PathBuf,
-    /// Drive file (as `generate --drive`).
-    pub drive: Option<PathBuf>,
     /// Output CSV.
+    #[arg(long)]
     pub out: PathBuf,
     /// Duration (s).
+    #[arg(long, default_value_t = 10.0)]
     pub duration: f64,
     /// Harmonics per joint.
+    #[arg(long, default_value_t = 5)]
     pub harmonics: usize,
-    /// Fundamental frequency (Hz).
+    /// Fundamental frequency (Hz); the trajectory starts at rest, and ends at rest when the
+    /// duration is a whole number of periods.
+    #[arg(long, default_value_t = 0.1)]
     pub base_frequency: f64,
     /// Sample time of the CSV (s).
+    #[arg(long, default_value_t = 0.001)]
     pub dt: f64,
-    /// Acceleration bound (rad/s² or m/s²), every joint.
+    /// Acceleration bound of every joint (rad/s² or m/s²).
+    #[arg(long, default_value_t = 10.0)]
     pub max_acceleration: f64,
-    /// Velocity bound where the robot file gives none.
+    /// Velocity bound of joints whose robot file gives none (rad/s or m/s).
+    #[arg(long, default_value_t = 2.0)]
     pub max_velocity: f64,
-    /// Seed of the random starts.
+    /// Seed of the random starts (same seed, same trajectory).
+    #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Cost evaluations of the optimiser.
+    #[arg(long, default_value_t = 5000)]
     pub evaluations: usize,
-    /// Samples of the trajectory the regressor is stacked on.
+    /// Samples of the trajectory the regressor is stacked on for the condition number.
+    #[arg(long, default_value_t = 60)]
     pub points: usize,
+    /// Drive file (TOML: joint armature and friction). Default: `<robot stem>.drive.toml`
+    /// next to the robot file if it exists.
+    #[arg(long, value_name = "FILE")]
+    pub drive: Option<PathBuf>,
 }
 
 /// A Fourier trajectory: per joint q0 and H pairs (a, b).

@@ -156,69 +156,12 @@ enum Command {
     /// An excitation trajectory for identification: per joint a finite Fourier series, optimised
     /// for the condition number of the stacked base regressor within the robot file's position
     /// and velocity limits (and --max-acceleration). Writes `t, q_<joint>, qd_<joint>, qdd_<joint>`.
-    Excite {
-        /// Robot description: a .urdf file or a DH table (.toml).
-        robot: PathBuf,
-        /// Output CSV.
-        #[arg(long)]
-        out: PathBuf,
-        /// Duration (s).
-        #[arg(long, default_value_t = 10.0)]
-        duration: f64,
-        /// Harmonics per joint.
-        #[arg(long, default_value_t = 5)]
-        harmonics: usize,
-        /// Fundamental frequency (Hz); the trajectory starts at rest, and ends at rest when the
-        /// duration is a whole number of periods.
-        #[arg(long, default_value_t = 0.1)]
-        base_frequency: f64,
-        /// Sample time of the CSV (s).
-        #[arg(long, default_value_t = 0.001)]
-        dt: f64,
-        /// Acceleration bound of every joint (rad/s² or m/s²).
-        #[arg(long, default_value_t = 10.0)]
-        max_acceleration: f64,
-        /// Velocity bound of joints whose robot file gives none (rad/s or m/s).
-        #[arg(long, default_value_t = 2.0)]
-        max_velocity: f64,
-        /// Seed of the random starts (same seed, same trajectory).
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Cost evaluations of the optimiser.
-        #[arg(long, default_value_t = 5000)]
-        evaluations: usize,
-        /// Samples of the trajectory the regressor is stacked on for the condition number.
-        #[arg(long, default_value_t = 60)]
-        points: usize,
-        /// Drive file (TOML: joint armature and friction). Default: `<robot stem>.drive.toml`
-        /// next to the robot file if it exists.
-        #[arg(long, value_name = "FILE")]
-        drive: Option<PathBuf>,
-    },
+    Excite(armgen_cli::excite::Options),
     /// Identify the base and drive-train parameters from a logged CSV (`t, q_<joint>, tau_<joint>`,
     /// optionally `qd_<joint>, qdd_<joint>`) by two-step weighted least squares, then a physically
     /// consistent standard set; writes identified.toml, the robot file with the identified
     /// inertials, its drive file, report.md and torque.png into --out.
-    Identify {
-        /// Nominal robot description: a .urdf file or a DH table (.toml).
-        robot: PathBuf,
-        /// The measurement CSV.
-        data: PathBuf,
-        /// Output folder.
-        #[arg(long)]
-        out: PathBuf,
-        /// Cut-off (Hz) of the zero-phase low-pass filter used when velocities or accelerations
-        /// are computed from q (q and tau are then filtered).
-        #[arg(long, default_value_t = 5.0)]
-        cutoff: f64,
-        /// Newton steps (at most) of the consistent fit (an interior-point method).
-        #[arg(long, default_value_t = 500)]
-        iterations: usize,
-        /// Drive file of the nominal robot. Default: `<robot stem>.drive.toml` next to it if it
-        /// exists.
-        #[arg(long, value_name = "FILE")]
-        drive: Option<PathBuf>,
-    },
+    Identify(armgen_cli::identify::Options),
     #[cfg(feature = "simulate")]
     /// Simulate the controllers armgen generates for a robot (default: the bundled sagittarius arm
     /// with its seed spec, on the seed experiment, 5 s at 1 ms) in closed loop with the numeric
@@ -476,38 +419,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             check_c::c_check(&output, &check_c::emitted_c(&output), &cc, &samples, &mut rep)?;
             report(&rep, &robot, "")
         }
-        Command::Excite {
-            robot,
-            out,
-            duration,
-            harmonics,
-            base_frequency,
-            dt,
-            max_acceleration,
-            max_velocity,
-            seed,
-            evaluations,
-            points,
-            drive,
-        } => {
-            armgen_cli::excite::run(&armgen_cli::excite::Options {
-                robot,
-                drive,
-                out,
-                duration,
-                harmonics,
-                base_frequency,
-                dt,
-                max_acceleration,
-                max_velocity,
-                seed,
-                evaluations,
-                points,
-            })?;
+        Command::Excite(options) => {
+            armgen_cli::excite::run(&options)?;
             Ok(())
         }
-        Command::Identify { robot, data, out, cutoff, iterations, drive } => {
-            armgen_cli::identify::run(&armgen_cli::identify::Options { robot, drive, data, out, cutoff, iterations })?;
+        Command::Identify(options) => {
+            armgen_cli::identify::run(&options)?;
             Ok(())
         }
         #[cfg(feature = "simulate")]

@@ -24,20 +24,26 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The options of `armgen identify`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, clap::Args)]
 pub struct Options {
-    /// Nominal robot file.
+    /// Nominal robot description: a .urdf file or a DH table (.toml).
     pub robot: PathBuf,
-    /// Drive file of the nominal robot.
-    pub drive: Option<PathBuf>,
-    /// Measurement CSV.
+    /// The measurement CSV.
     pub data: PathBuf,
     /// Output folder.
+    #[arg(long)]
     pub out: PathBuf,
-    /// Filter cut-off (Hz) for computed derivatives.
+    /// Cut-off (Hz) of the zero-phase low-pass filter used when velocities or accelerations
+    /// are computed from q (q and tau are then filtered).
+    #[arg(long, default_value_t = 5.0)]
     pub cutoff: f64,
-    /// Newton steps (at most) of the consistent fit.
+    /// Newton steps (at most) of the consistent fit (an interior-point method).
+    #[arg(long, default_value_t = 500)]
     pub iterations: usize,
+    /// Drive file of the nominal robot. Default: `<robot stem>.drive.toml` next to it if it
+    /// exists.
+    #[arg(long, value_name = "FILE")]
+    pub drive: Option<PathBuf>,
 }
 
 /// The numbers of a finished identification.
