@@ -178,27 +178,24 @@ void planar2_mass_matrix(const double q[PLANAR2_DOF], double m[PLANAR2_DOF * PLA
     m[2] = t3;
 }
 
-/* coriolis_matrix: 4 add/sub, 7 mul, 0 div, 2 neg, 1 sin/cos, 0 sqrt */
+/* coriolis_matrix: 3 add/sub, 6 mul, 0 div, 1 neg, 1 sin/cos, 0 sqrt */
 void planar2_coriolis_matrix(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], double c[PLANAR2_DOF * PLANAR2_DOF])
 {
     c[3] = 0.0;
     const double s1 = sin(q[1]);
     const double t0 = qd[0] + qd[1];
-    const double t1 = qd[1] * s1;
-    const double t2 = 0.6000000000000001 * t1;
-    const double t3 = -t2;
-    c[0] = t3;
-    const double t4 = qd[0] * s1;
-    const double t5 = 0.6000000000000001 * t0;
-    const double t6 = s1 * t5;
-    const double t7 = 0.6000000000000001 * t4;
-    const double t8 = t6 + t7;
-    const double t9 = t2 + t8;
-    const double t10 = 0.5 * t9;
-    const double t11 = -t10;
-    c[1] = t11;
-    const double t12 = t10 - t2;
-    c[2] = t12;
+    const double t1 = qd[0] * s1;
+    const double t2 = 0.6000000000000001 * t0;
+    const double t3 = s1 * t2;
+    const double t4 = -t3;
+    c[1] = t4;
+    const double t5 = 0.6000000000000001 * t1;
+    c[2] = t5;
+    const double t6 = 1.2000000000000002 * t1;
+    const double t7 = t3 + t3;
+    const double t8 = t6 - t7;
+    const double t9 = 0.5 * t8;
+    c[0] = t9;
 }
 
 /* gravity: 2 add/sub, 6 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
@@ -221,7 +218,7 @@ void planar2_gravity(const double q[PLANAR2_DOF], double g[PLANAR2_DOF])
     g[0] = t7;
 }
 
-/* mass_coriolis_gravity: 8 add/sub, 15 mul, 0 div, 2 neg, 4 sin/cos, 0 sqrt */
+/* mass_coriolis_gravity: 7 add/sub, 14 mul, 0 div, 1 neg, 4 sin/cos, 0 sqrt */
 void planar2_mass_coriolis_gravity(const double q[PLANAR2_DOF], const double qd[PLANAR2_DOF], double m[PLANAR2_DOF * PLANAR2_DOF], double c[PLANAR2_DOF * PLANAR2_DOF], double g[PLANAR2_DOF])
 {
     m[3] = 0.3400000000000001;
@@ -249,21 +246,18 @@ void planar2_mass_coriolis_gravity(const double q[PLANAR2_DOF], const double qd[
     const double t11 = t6 + t10;
     g[0] = t11;
     const double t12 = qd[0] + qd[1];
-    const double t13 = qd[1] * s1;
-    const double t14 = 0.6000000000000001 * t13;
-    const double t15 = -t14;
-    c[0] = t15;
-    const double t16 = qd[0] * s1;
-    const double t17 = 0.6000000000000001 * t12;
-    const double t18 = s1 * t17;
-    const double t19 = 0.6000000000000001 * t16;
-    const double t20 = t18 + t19;
-    const double t21 = t14 + t20;
-    const double t22 = 0.5 * t21;
-    const double t23 = -t22;
-    c[1] = t23;
-    const double t24 = t22 - t14;
-    c[2] = t24;
+    const double t13 = qd[0] * s1;
+    const double t14 = 0.6000000000000001 * t12;
+    const double t15 = s1 * t14;
+    const double t16 = -t15;
+    c[1] = t16;
+    const double t17 = 0.6000000000000001 * t13;
+    c[2] = t17;
+    const double t18 = 1.2000000000000002 * t13;
+    const double t19 = t15 + t15;
+    const double t20 = t18 - t19;
+    const double t21 = 0.5 * t20;
+    c[0] = t21;
 }
 
 /* inverse_dynamics: 10 add/sub, 14 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */

@@ -112,27 +112,24 @@ void planar2_f32_mass_matrix(const float q[PLANAR2_F32_DOF], float m[PLANAR2_F32
     m[2] = t3;
 }
 
-/* coriolis_matrix: 4 add/sub, 7 mul, 0 div, 2 neg, 1 sin/cos, 0 sqrt */
+/* coriolis_matrix: 3 add/sub, 6 mul, 0 div, 1 neg, 1 sin/cos, 0 sqrt */
 void planar2_f32_coriolis_matrix(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], float c[PLANAR2_F32_DOF * PLANAR2_F32_DOF])
 {
     c[3] = 0.0f;
     const float s1 = sinf(q[1]);
     const float t0 = qd[0] + qd[1];
-    const float t1 = qd[1] * s1;
-    const float t2 = 0.6f * t1;
-    const float t3 = -t2;
-    c[0] = t3;
-    const float t4 = qd[0] * s1;
-    const float t5 = 0.6f * t0;
-    const float t6 = s1 * t5;
-    const float t7 = 0.6f * t4;
-    const float t8 = t6 + t7;
-    const float t9 = t2 + t8;
-    const float t10 = 0.5f * t9;
-    const float t11 = -t10;
-    c[1] = t11;
-    const float t12 = t10 - t2;
-    c[2] = t12;
+    const float t1 = qd[0] * s1;
+    const float t2 = 0.6f * t0;
+    const float t3 = s1 * t2;
+    const float t4 = -t3;
+    c[1] = t4;
+    const float t5 = 0.6f * t1;
+    c[2] = t5;
+    const float t6 = 1.2f * t1;
+    const float t7 = t3 + t3;
+    const float t8 = t6 - t7;
+    const float t9 = 0.5f * t8;
+    c[0] = t9;
 }
 
 /* gravity: 2 add/sub, 6 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */
@@ -154,7 +151,7 @@ void planar2_f32_gravity(const float q[PLANAR2_F32_DOF], float g[PLANAR2_F32_DOF
     g[0] = t7;
 }
 
-/* mass_coriolis_gravity: 8 add/sub, 15 mul, 0 div, 2 neg, 4 sin/cos, 0 sqrt */
+/* mass_coriolis_gravity: 7 add/sub, 14 mul, 0 div, 1 neg, 4 sin/cos, 0 sqrt */
 void planar2_f32_mass_coriolis_gravity(const float q[PLANAR2_F32_DOF], const float qd[PLANAR2_F32_DOF], float m[PLANAR2_F32_DOF * PLANAR2_F32_DOF], float c[PLANAR2_F32_DOF * PLANAR2_F32_DOF], float g[PLANAR2_F32_DOF])
 {
     m[3] = 0.34f;
@@ -181,21 +178,18 @@ void planar2_f32_mass_coriolis_gravity(const float q[PLANAR2_F32_DOF], const flo
     const float t11 = t6 + t10;
     g[0] = t11;
     const float t12 = qd[0] + qd[1];
-    const float t13 = qd[1] * s1;
-    const float t14 = 0.6f * t13;
-    const float t15 = -t14;
-    c[0] = t15;
-    const float t16 = qd[0] * s1;
-    const float t17 = 0.6f * t12;
-    const float t18 = s1 * t17;
-    const float t19 = 0.6f * t16;
-    const float t20 = t18 + t19;
-    const float t21 = t14 + t20;
-    const float t22 = 0.5f * t21;
-    const float t23 = -t22;
-    c[1] = t23;
-    const float t24 = t22 - t14;
-    c[2] = t24;
+    const float t13 = qd[0] * s1;
+    const float t14 = 0.6f * t12;
+    const float t15 = s1 * t14;
+    const float t16 = -t15;
+    c[1] = t16;
+    const float t17 = 0.6f * t13;
+    c[2] = t17;
+    const float t18 = 1.2f * t13;
+    const float t19 = t15 + t15;
+    const float t20 = t18 - t19;
+    const float t21 = 0.5f * t20;
+    c[0] = t21;
 }
 
 /* inverse_dynamics: 10 add/sub, 14 mul, 0 div, 0 neg, 4 sin/cos, 0 sqrt */

@@ -104,27 +104,24 @@ pub mod planar2_f32 {
     /// * `qd`: joint velocities (rad/s or m/s)
     /// * `c` (out): Coriolis matrix C(q, q̇), Christoffel-consistent
     ///
-    /// Operations: 4 add/sub, 7 mul, 0 div, 2 neg, 1 sin/cos, 0 sqrt.
+    /// Operations: 3 add/sub, 6 mul, 0 div, 1 neg, 1 sin/cos, 0 sqrt.
     #[allow(clippy::approx_constant, clippy::excessive_precision)]
     pub fn coriolis_matrix(q: &[f32; DOF], qd: &[f32; DOF], c: &mut [[f32; DOF]; DOF]) {
         c[1][1] = 0.0;
         let s1 = ::armgen_runtime::math::sinf(q[1]);
         let mut t0 = qd[0] + qd[1];
-        let mut t1 = qd[1] * s1;
-        t1 *= 0.6;
-        let mut t2 = -t1;
-        c[0][0] = t2;
-        t2 = qd[0] * s1;
+        let mut t1 = qd[0] * s1;
         t0 *= 0.6;
         t0 *= s1;
-        t2 *= 0.6;
-        t0 += t2;
-        t0 += t1;
-        t0 *= 0.5;
-        t2 = -t0;
+        let mut t2 = -t0;
         c[0][1] = t2;
-        t0 -= t1;
-        c[1][0] = t0;
+        t2 = 0.6 * t1;
+        c[1][0] = t2;
+        t1 *= 1.2;
+        t0 += t0;
+        t0 = t1 - t0;
+        t0 *= 0.5;
+        c[0][0] = t0;
     }
     /// Gravity torque G(q) = ∂V/∂q (Newton–Euler with zero velocity and acceleration).
     ///
@@ -155,7 +152,7 @@ pub mod planar2_f32 {
     /// * `c` (out): Coriolis matrix C(q, q̇), Christoffel-consistent
     /// * `g` (out): gravity torques G(q) (N m or N)
     ///
-    /// Operations: 8 add/sub, 15 mul, 0 div, 2 neg, 4 sin/cos, 0 sqrt.
+    /// Operations: 7 add/sub, 14 mul, 0 div, 1 neg, 4 sin/cos, 0 sqrt.
     #[allow(clippy::approx_constant, clippy::excessive_precision)]
     pub fn mass_coriolis_gravity(
         q: &[f32; DOF],
@@ -186,21 +183,18 @@ pub mod planar2_f32 {
         t0 += t2;
         g[0] = t0;
         t0 = qd[0] + qd[1];
-        t1 = qd[1] * s1;
-        t1 *= 0.6;
-        t2 = -t1;
-        c[0][0] = t2;
-        t2 = qd[0] * s1;
+        t1 = qd[0] * s1;
         t0 *= 0.6;
         t0 *= s1;
-        t2 *= 0.6;
-        t0 += t2;
-        t0 += t1;
-        t0 *= 0.5;
         t2 = -t0;
         c[0][1] = t2;
-        t0 -= t1;
-        c[1][0] = t0;
+        t2 = 0.6 * t1;
+        c[1][0] = t2;
+        t1 *= 1.2;
+        t0 += t0;
+        t0 = t1 - t0;
+        t0 *= 0.5;
+        c[0][0] = t0;
     }
     /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇) (recursive Newton–Euler; τ_f the drive train's friction).
     ///

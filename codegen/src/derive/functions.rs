@@ -3,13 +3,18 @@
 //! fused), and schedules them.
 //!
 //! The Coriolis matrix is the Christoffel one,
-//! `C_ij = Σ_k ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k`, computed without Christoffel
-//! symbols as `C = ½ (Ṁ + N − Nᵀ)` with `Ṁ = Σ_k ∂M/∂q_k q̇_k` (one directional derivative of
-//! the traced CRBA) and `N = ∂(M q̇)/∂q` (in closed form, [`super::momentum_jacobian`]). Then
-//! `C q̇ = Ṁ q̇ − ½ ∂(q̇ᵀ M q̇)/∂q` and `Ṁ − 2C = Nᵀ − N` is skew-symmetric by construction. Only
-//! the upper triangle is formed so; below the diagonal `C_ji = Ṁ_ij − C_ij` (from `C + Cᵀ = Ṁ`).
+//! `C_ij = Σ_k ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i) q̇_k = ½ (Ṁ + N − Nᵀ)_ij` with
+//! `N = ∂(M q̇)/∂q`, so that `Ṁ − 2C = Nᵀ − N` is skew-symmetric by construction. It is built
+//! three ways and the one with the fewest operations is kept: in closed form with the composite
+//! inertia's rate taken in the world or in body coordinates ([`super::coriolis_matrix_with`];
+//! two force transforms per pair, cheapest on serial arms), or with Ṁ as one directional
+//! derivative of the traced CRBA and N in closed form ([`super::momentum_jacobian`]; cheapest
+//! on trees of short branches).
 
-use super::{drive_torque, joint_trig, ltdl_solve, mass_matrix_with, momentum_jacobian_with, rnea_with, Params};
+use super::{
+    coriolis_matrix_with, drive_torque, joint_trig, ltdl_solve, mass_matrix_with, momentum_jacobian_with, rnea_with,
+    InertiaRate, JointTrig, Params,
+};
 use crate::ir::diff::jvp;
 use crate::ir::schedule::{Function, Param, Shape};
 use crate::ir::{Graph, Id, Sym};
@@ -54,6 +59,47 @@ fn inputs<'g>(g: &'g Graph, arg: u16, n: usize) -> Vec<Sym<'g>> {
 
 fn ids(v: &[Sym<'_>]) -> Vec<Id> {
     v.iter().map(|s| s.id()).collect()
+}
+
+/// The Coriolis matrix of [`coriolis_matrix_with`], flattened row-major.
+fn coriolis_closed(
+    model: &Model,
+    params: &Params<Sym<'_>>,
+    jt: &[JointTrig<Sym<'_>>],
+    qd: &[Sym<'_>],
+    form: InertiaRate,
+) -> Vec<Id> {
+    coriolis_matrix_with(model, params, jt, qd, form).iter().flat_map(|row| ids(row)).collect()
+}
+
+/// The Coriolis matrix as `C = ½ (Ṁ + N − Nᵀ)`, with Ṁ one directional derivative (along q̇) of
+/// the traced mass matrix `m_flat` and N in closed form ([`momentum_jacobian_with`]); only the
+/// upper triangle is formed so, below the diagonal `C_ji = Ṁ_ij − C_ij` (from `C + Cᵀ = Ṁ`).
+/// Cheapest on short branches, where few transforms are differentiated.
+fn coriolis_by_mdot<'g>(
+    g: &'g Graph,
+    params: &Params<Sym<'g>>,
+    model: &Model,
+    jt: &[JointTrig<Sym<'g>>],
+    qd: &[Sym<'g>],
+    m_flat: &[Id],
+) -> Vec<Id> {
+    let n = model.dof();
+    let mdot = jvp(g, m_flat, |a, i| (a == arg::Q).then(|| g.input(arg::QD, i)));
+    let nm = momentum_jacobian_with(model, params, jt, qd);
+    let half = g.constant(0.5);
+    let mut c = vec![g.constant(0.0); n * n];
+    for i in 0..n {
+        for j in i..n {
+            let skew = g.sub(nm[i][j].id(), nm[j][i].id()); // N_ij − N_ji
+            let cij = g.mul(half, g.add(mdot[i * n + j], skew));
+            c[i * n + j] = cij;
+            if j > i {
+                c[j * n + i] = g.sub(mdot[i * n + j], cij);
+            }
+        }
+    }
+    c
 }
 
 /// Traces and schedules mass matrix, Coriolis matrix, gravity, their fused form, inverse and
@@ -110,23 +156,25 @@ fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Functi
     let id: Vec<Sym> =
         rnea_with(model, &params, &jt, &qd, &qdd, true).iter().zip(&drive).map(|(&r, &d)| r + d).collect();
 
-    // Christoffel-consistent Coriolis matrix C = ½ (Ṁ + N − Nᵀ).
-    let mdot = jvp(&g, &m_flat, |a, i| (a == arg::Q).then(|| g.input(arg::QD, i)));
-    let nm = momentum_jacobian_with(model, &params, &jt, &qd);
-    let half = g.constant(0.5);
-    // Below the diagonal from C + Cᵀ = Ṁ: C_ji = Ṁ_ij − C_ij, one subtraction instead of three
-    // operations.
-    let mut c_flat = vec![g.constant(0.0); n * n];
-    for i in 0..n {
-        for j in i..n {
-            let skew = g.sub(nm[i][j].id(), nm[j][i].id()); // N_ij − N_ji
-            let cij = g.mul(half, g.add(mdot[i * n + j], skew));
-            c_flat[i * n + j] = cij;
-            if j > i {
-                c_flat[j * n + i] = g.sub(mdot[i * n + j], cij);
+    // Christoffel-consistent Coriolis matrix: three constructions of the same matrix, and the
+    // one with the fewest operations is kept (the others' nodes are never scheduled).
+    let c_flat = {
+        let pq = (arg::Q, param("q", n));
+        let pqd = (arg::QD, param("qd", n));
+        let candidates = [
+            coriolis_by_mdot(&g, &params, model, &jt, &qd, &m_flat),
+            coriolis_closed(model, &params, &jt, &qd, InertiaRate::World),
+            coriolis_closed(model, &params, &jt, &qd, InertiaRate::Body),
+        ];
+        let cost = |c: &Vec<Id>| {
+            let mut inputs = vec![pq.clone(), pqd.clone()];
+            if let Some(base) = runtime {
+                inputs.insert(0, (arg::THETA, theta_param(base.len())));
             }
-        }
-    }
+            Function::build(&g, "c", "", inputs, vec![(param("c", n), c.clone())]).op_count().total()
+        };
+        candidates.into_iter().min_by_key(cost).expect("three candidates")
+    };
 
     // Newton–Euler traced with q̈ as structural zeros (not ID with a zero input): every product
     // with q̈ folds away, so this costs less than ID.

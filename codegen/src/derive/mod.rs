@@ -712,6 +712,185 @@ pub fn momentum_jacobian_with<S: Scalar>(
     nm
 }
 
+/// How [`coriolis_matrix_with`] forms the time derivative of each column force `F_b = I^C_b S_b`
+/// (both give the same matrix; which costs fewer operations depends on the tree).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InertiaRate {
+    /// From `D^C_b`, the time derivative of the composite inertia in the world (every body's
+    /// own motion adds to it): cheaper on long chains, where each body's term is shared by all
+    /// of its ancestors.
+    World,
+    /// From `E_b`, the time derivative of the composite inertia in body b's own moving
+    /// coordinates (only the joints inside the subtree add to it, and a leaf's is zero), plus
+    /// `v_b ×* F_b`: cheaper on short branches.
+    Body,
+}
+
+/// The Christoffel-consistent Coriolis matrix `C = ½ (Ṁ + N − Nᵀ)` in closed form, with
+/// O(n·depth) force transforms and no differentiation of the traced code.
+///
+/// In world coordinates, with `F_b = I^C_b S_b` CRBA's column force, `K_b = I^C_b Ṡ_b`, `h^C_b`
+/// the subtree momentum and `G_b = Ḟ_b = İ^C_b S_b + K_b` its time derivative:
+/// `Ṁ_ab = Ṡ_a · F_b + S_a · G_b` and, from [`momentum_jacobian`],
+/// `N_ab = Ṡ_b · F_a` (b ⪯ a), `N_ab = S_a · H_b` with `H_b = S_b ×* h^C_b + K_b` (a ≺ b). So for
+/// a a strict ancestor of b:
+/// * `C_ab = S_a · P_b` with `P_b = ½ (G_b + H_b)`;
+/// * `C_ba = Ṡ_a · F_b + S_a · Q_b` with `Q_b = ½ (G_b − H_b)`;
+/// * and `C_bb = ½ Ṁ_bb`.
+///
+/// İ^C_b is accumulated from the leaves like a composite inertia: the rate of an inertia moving
+/// with spatial velocity (ω, v), `v ×* I − I v×`, has the shape of an inertia of zero mass (first
+/// moment `ω × h + m v`, rotational part `[ω]× Ī − Ī [ω]× − ([v]×[h]× + [h]×[v]×)`); `form`
+/// says in which coordinates ([`InertiaRate`]). Each pair then costs two force transforms and
+/// one dot product.
+pub fn coriolis_matrix_with<S: Scalar>(
+    model: &Model,
+    params: &Params<S>,
+    jt: &[JointTrig<S>],
+    qd: &[S],
+    form: InertiaRate,
+) -> Vec<Vec<S>> {
+    let n = model.dof();
+    let z = jt[0].q.zero();
+    let half = z.lit(0.5);
+    let crba = crba_parts_with(model, params, jt);
+    let mom = momentum_parts_with(model, params, jt, qd);
+    // v ×* I − I v× for a spatial velocity (ω, v) and an inertia I.
+    let rate = |w: &V3<S>, v: &V3<S>, p: &SymInertia<S>| -> SymInertia<S> {
+        let full = p.full();
+        let hd = add(&cross(w, &p.h), &scale(p.m, v));
+        let wx = [[z, -w[2], w[1]], [w[2], z, -w[0]], [-w[1], w[0], z]];
+        // ([ω]× Ī)_ac; [ω]× Ī − Ī [ω]× is its symmetric part, doubled.
+        let wi = |a: usize, c: usize| {
+            let mut acc = z;
+            for k in 0..3 {
+                if a != k {
+                    acc += wx[a][k] * full[k][c];
+                }
+            }
+            acc
+        };
+        let vh = v[0] * p.h[0] + v[1] * p.h[1] + v[2] * p.h[2];
+        let two_vh = vh + vh;
+        let ent = |a: usize, c: usize| {
+            let mut e = wi(a, c) + wi(c, a) - (p.h[a] * v[c] + v[a] * p.h[c]);
+            if a == c {
+                e += two_vh;
+            }
+            e
+        };
+        SymInertia { m: z, h: hd, i: [ent(0, 0), ent(1, 1), ent(2, 2), ent(0, 1), ent(0, 2), ent(1, 2)] }
+    };
+    let zero_inertia = SymInertia { m: z, h: [z, z, z], i: [z; 6] };
+    // World: D^C_b = Σ_{k ⪰ b} rate(v_k, I_k). Body: E_b = Σ over the joints c inside the
+    // subtree of rate(S_c q̇_c, I^C_c), each moved into b's coordinates.
+    let mut dc: Vec<SymInertia<S>> = match form {
+        InertiaRate::World => {
+            (0..n).map(|k| rate(&mom.w[k], &mom.v[k], &SymInertia::of_params(&params.0[k]))).collect()
+        }
+        InertiaRate::Body => vec![zero_inertia; n],
+    };
+    for i in (0..n).rev() {
+        let b = &model.bodies[i];
+        if let Some(p) = b.parent {
+            let mut e = dc[i];
+            if form == InertiaRate::Body {
+                let (jw, jv) = match b.motion {
+                    Motion::Revolute => ([z, z, qd[i]], [z, z, z]),
+                    Motion::Prismatic => ([z, z, z], [z, z, qd[i]]),
+                };
+                e.add(&rate(&jw, &jv, &crba.composite[i]));
+            }
+            let moved = e.in_parent(b, &jt[i], &origin(b, &jt[i]));
+            dc[p].add(&moved);
+        }
+    }
+    let sdot: Vec<(V3<S>, V3<S>)> = (0..n)
+        .map(|j| {
+            let (w, v) = (&mom.w[j], &mom.v[j]);
+            match model.bodies[j].motion {
+                Motion::Revolute => ([w[1], -w[0], z], [v[1], -v[0], z]),
+                Motion::Prismatic => ([z, z, z], [w[1], -w[0], z]),
+            }
+        })
+        .collect();
+    let dot = |a: &(V3<S>, V3<S>), f: &Force<S>| {
+        let mut acc = z;
+        for k in 0..3 {
+            acc += a.0[k] * f.0[k] + a.1[k] * f.1[k];
+        }
+        acc
+    };
+    // Force and moment of a (composite) inertia for unit motion of joint `b`: I S.
+    let times_axis = |b: &Body, c: &SymInertia<S>| -> Force<S> {
+        match b.motion {
+            Motion::Revolute => (c.full().map(|row| row[2]), [-c.h[1], c.h[0], z]),
+            Motion::Prismatic => ([c.h[1], -c.h[0], z], [z, z, c.m]),
+        }
+    };
+    let mut cm = vec![vec![z; n]; n];
+    for b in 0..n {
+        let body = &model.bodies[b];
+        let c = &crba.composite[b];
+        let fb = &crba.cols[b][0].1;
+        let ds = times_axis(body, &dc[b]);
+        // ½ Ṁ_bb: Ṁ_bb = S_b · E_b S_b (S_b and F_b · S_b are constant in body b's coordinates)
+        // = S_b · D^C_b S_b + 2 Ṡ_b · F_b.
+        // ½ Ṁ_bb = ½ S_b · E_b S_b (S_b and F_b · S_b are constant in body b's coordinates).
+        if form == InertiaRate::Body {
+            cm[b][b] = half * along_axis(body, &ds);
+        }
+        if body.parent.is_none() {
+            if form == InertiaRate::World {
+                cm[b][b] = half * along_axis(body, &ds) + dot(&sdot[b], fb);
+            }
+            continue;
+        }
+        let (kk, ll) = (&mom.ang[b], &mom.lin[b]);
+        // S_b ×* h^C_b
+        let (sn, sf) = match body.motion {
+            Motion::Revolute => ([-kk[1], kk[0], z], [-ll[1], ll[0], z]),
+            Motion::Prismatic => ([-ll[1], ll[0], z], [z, z, z]),
+        };
+        // K_b = I^C_b Ṡ_b: (I ω' + h × v', m v' + ω' × h)
+        let (wd, vd) = &sdot[b];
+        let kn = add(&mat_vec(&c.full(), wd), &cross(&c.h, vd));
+        let kf = add(&scale(c.m, vd), &cross(wd, &c.h));
+        let (mut pf, mut qf) = match form {
+            InertiaRate::World => {
+                // G ± H = D^C S + K ± (S ×* h^C + K)
+                let p = |d: &V3<S>, s: &V3<S>, k: &V3<S>| [0, 1, 2].map(|i| half * (d[i] + s[i]) + k[i]);
+                let m = |d: &V3<S>, s: &V3<S>| [0, 1, 2].map(|i| half * (d[i] - s[i]));
+                ((p(&ds.0, &sn, &kn), p(&ds.1, &sf, &kf)), (m(&ds.0, &sn), m(&ds.1, &sf)))
+            }
+            InertiaRate::Body => {
+                // G = E S + v ×* F, with v ×* (n, f) = (ω × n + v × f, ω × f).
+                let (w, v) = (&mom.w[b], &mom.v[b]);
+                let gn = add(&ds.0, &add(&cross(w, &fb.0), &cross(v, &fb.1)));
+                let gf = add(&ds.1, &cross(w, &fb.1));
+                let (hn, hf) = (add(&sn, &kn), add(&sf, &kf));
+                let p = |a: &V3<S>, c: &V3<S>| [0, 1, 2].map(|k| half * (a[k] + c[k]));
+                let m = |a: &V3<S>, c: &V3<S>| [0, 1, 2].map(|k| half * (a[k] - c[k]));
+                ((p(&gn, &hn), p(&gf, &hf)), (m(&gn, &hn), m(&gf, &hf)))
+            }
+        };
+        if form == InertiaRate::World {
+            cm[b][b] = along_axis(body, &pf);
+        }
+        let mut k = b;
+        for (a, fa) in &crba.cols[b][1..] {
+            let kb = &model.bodies[k];
+            pf = wrench_to_parent(kb, &jt[k], &pf.0, &pf.1);
+            qf = wrench_to_parent(kb, &jt[k], &qf.0, &qf.1);
+            let ab = &model.bodies[*a];
+            cm[*a][b] = along_axis(ab, &pf);
+            cm[b][*a] = dot(&sdot[*a], fa) + along_axis(ab, &qf);
+            k = *a;
+        }
+    }
+    cm
+}
+
 /// Solves M x = b by Featherstone's LᵀDL factorisation, which follows the tree: entries M_ij
 /// with neither joint an ancestor of the other are structurally zero and stay zero (no fill-in).
 /// One reciprocal per joint; no other division.
@@ -757,4 +936,47 @@ pub fn ltdl_solve<S: Scalar>(model: &Model, m: &[Vec<S>], b: &[S]) -> Vec<S> {
         }
     }
     x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Both closed forms of [`coriolis_matrix_with`] against the Coriolis matrix of the
+    /// independent numeric reference, on a serial arm, a tree of short legs and a tree with
+    /// prismatic joints (only one form is compiled into each robot's code, so both are checked
+    /// here).
+    #[test]
+    fn both_closed_forms_match_the_reference() {
+        for file in ["sagittarius.toml", "quadruped_a1.urdf", "features.urdf", "ur5.urdf"] {
+            let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../urdf")).join(file);
+            let desc = crate::front::load(&path).unwrap();
+            let model = Model::from_description(&desc).unwrap();
+            let reference = armgen_runtime::reference::Model::new(&desc.to_reference()).unwrap();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+            let n = model.dof();
+            for _ in 0..10 {
+                let v = |rng: &mut rand_chacha::ChaCha8Rng| -> Vec<f64> {
+                    (0..n).map(|_| rng.random_range(-2.0..2.0)).collect()
+                };
+                let (q, qd) = (v(&mut rng), v(&mut rng));
+                let jt = joint_trig(&model, &q);
+                let params = Params::folded(&model, &0.0);
+                let want = reference
+                    .coriolis_matrix(&nalgebra::DVector::from_vec(q), &nalgebra::DVector::from_vec(qd.clone()));
+                for form in [InertiaRate::World, InertiaRate::Body] {
+                    let got = coriolis_matrix_with(&model, &params, &jt, &qd, form);
+                    let mut err = 0.0f64;
+                    for i in 0..n {
+                        for j in 0..n {
+                            let e = (got[i][j] - want[(i, j)]).abs();
+                            err = if e.is_nan() { f64::INFINITY } else { err.max(e) };
+                        }
+                    }
+                    assert!(err <= 1e-10 * want.amax().max(1.0), "{file} {form:?}: {err:e}");
+                }
+            }
+        }
+    }
 }
