@@ -18,18 +18,18 @@ const FUNCTIONS: [&str; 7] = [
 
 /// Robot file (from the workspace root), `--exact`, and the ceiling of each of [`FUNCTIONS`].
 const CEILINGS: [(&str, bool, [usize; 7]); 11] = [
-    ("urdf/ur5.urdf", false, [300, 175, 730, 25, 550, 270, 790]),
-    ("urdf/panda.urdf", false, [645, 410, 1770, 115, 1250, 625, 1925]),
-    ("urdf/planar2.urdf", false, [30, 6, 15, 13, 36, 20, 30]),
-    ("urdf/sagittarius.toml", false, [310, 205, 875, 53, 610, 285, 965]),
-    ("urdf/quadruped_a1.urdf", false, [745, 210, 740, 130, 975, 670, 920]),
-    ("urdf/features.urdf", false, [725, 445, 1315, 192, 1170, 645, 1675]),
-    ("bench/urdf/so100.urdf", true, [565, 300, 1290, 112, 965, 525, 1455]),
-    ("bench/urdf/xarm7.urdf", true, [840, 780, 2985, 175, 1815, 815, 3225]),
-    ("bench/urdf/panda9.urdf", true, [730, 565, 2490, 192, 1630, 710, 2745]),
+    ("urdf/ur5.urdf", false, [300, 175, 700, 25, 550, 270, 760]),
+    ("urdf/panda.urdf", false, [645, 410, 1610, 115, 1250, 625, 1765]),
+    ("urdf/planar2.urdf", false, [30, 6, 12, 13, 36, 20, 27]),
+    ("urdf/sagittarius.toml", false, [310, 205, 780, 53, 610, 285, 870]),
+    ("urdf/quadruped_a1.urdf", false, [745, 210, 735, 130, 975, 670, 915]),
+    ("urdf/features.urdf", false, [725, 445, 1310, 192, 1170, 645, 1670]),
+    ("bench/urdf/so100.urdf", true, [565, 300, 1230, 112, 965, 525, 1395]),
+    ("bench/urdf/xarm7.urdf", true, [840, 780, 2690, 175, 1815, 815, 2930]),
+    ("bench/urdf/panda9.urdf", true, [730, 565, 2155, 192, 1630, 710, 2405]),
     // Snapped (panda9's right angles are written exactly: nothing to snap).
-    ("bench/urdf/so100.urdf", false, [555, 298, 1290, 83, 955, 510, 1425]),
-    ("bench/urdf/xarm7.urdf", false, [620, 382, 1700, 107, 1200, 598, 1845]),
+    ("bench/urdf/so100.urdf", false, [555, 298, 1230, 83, 955, 510, 1365]),
+    ("bench/urdf/xarm7.urdf", false, [620, 382, 1560, 107, 1200, 598, 1700]),
 ];
 
 fn counts(file: &str, exact: bool) -> Vec<(String, usize)> {

@@ -147,6 +147,9 @@ fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Functi
         }
     };
 
+    // The closed forms of C are traced first, so that the graph holds each pair's terms in the
+    // order they are used (the mass matrix's column forces are shared with them).
+    let closed = [InertiaRate::World, InertiaRate::Body].map(|form| coriolis_closed(model, &params, &jt, &qd, form));
     let m = mass_matrix_with(model, &params, &jt);
     let m_flat: Vec<Id> = m.iter().flat_map(|row| ids(row)).collect();
 
@@ -161,11 +164,8 @@ fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Functi
     let c_flat = {
         let pq = (arg::Q, param("q", n));
         let pqd = (arg::QD, param("qd", n));
-        let candidates = [
-            coriolis_by_mdot(&g, &params, model, &jt, &qd, &m_flat),
-            coriolis_closed(model, &params, &jt, &qd, InertiaRate::World),
-            coriolis_closed(model, &params, &jt, &qd, InertiaRate::Body),
-        ];
+        let [world, body] = closed;
+        let candidates = [coriolis_by_mdot(&g, &params, model, &jt, &qd, &m_flat), world, body];
         let cost = |c: &Vec<Id>| {
             let mut inputs = vec![pq.clone(), pqd.clone()];
             if let Some(base) = runtime {

@@ -401,18 +401,15 @@ pub struct MomentumParts<S> {
     pub lin: Vec<V3<S>>,
 }
 
-/// [`momentum`] with velocities and subtree momenta.
-pub fn momentum_parts<S: Scalar>(model: &Model, jt: &[JointTrig<S>], qd: &[S]) -> MomentumParts<S> {
-    momentum_parts_with(model, &Params::folded(model, &jt[0].q), jt, qd)
-}
-
-/// [`momentum_parts`] on the parameters `params` (rigid bodies only).
-pub fn momentum_parts_with<S: Scalar>(
+/// Body velocities (ω, v of the origin) and each body's own momentum (angular about its origin,
+/// linear), in body coordinates: the forward pass of [`momentum_parts_with`].
+#[allow(clippy::type_complexity)]
+fn forward_momenta<S: Scalar>(
     model: &Model,
     params: &Params<S>,
     jt: &[JointTrig<S>],
     qd: &[S],
-) -> MomentumParts<S> {
+) -> (Vec<V3<S>>, Vec<V3<S>>, Vec<V3<S>>, Vec<V3<S>>) {
     let n = model.dof();
     let z = jt[0].q.zero();
     let zero3 = [z, z, z];
@@ -443,6 +440,24 @@ pub fn momentum_parts_with<S: Scalar>(
         lin[i] = add(&scale(bp.m, &v[i]), &cross(&w[i], &h));
         ang[i] = add(&mat_vec(&bp.i, &w[i]), &cross(&h, &v[i]));
     }
+    (w, v, lin, ang)
+}
+
+/// [`momentum`] with velocities and subtree momenta.
+pub fn momentum_parts<S: Scalar>(model: &Model, jt: &[JointTrig<S>], qd: &[S]) -> MomentumParts<S> {
+    momentum_parts_with(model, &Params::folded(model, &jt[0].q), jt, qd)
+}
+
+/// [`momentum_parts`] on the parameters `params` (rigid bodies only).
+pub fn momentum_parts_with<S: Scalar>(
+    model: &Model,
+    params: &Params<S>,
+    jt: &[JointTrig<S>],
+    qd: &[S],
+) -> MomentumParts<S> {
+    let n = model.dof();
+    let z = jt[0].q.zero();
+    let (w, v, mut lin, mut ang) = forward_momenta(model, params, jt, qd);
     let mut p = vec![z; n];
     for i in (0..n).rev() {
         let b = &model.bodies[i];
@@ -595,15 +610,7 @@ pub fn mass_matrix_with<S: Scalar>(model: &Model, params: &Params<S>, jt: &[Join
 pub fn crba_parts_with<S: Scalar>(model: &Model, params: &Params<S>, jt: &[JointTrig<S>]) -> CrbaParts<S> {
     let n = model.dof();
     let z = jt[0].q.zero();
-    let mut ic: Vec<SymInertia<S>> = params.0.iter().map(SymInertia::of_params).collect();
-    for i in (0..n).rev() {
-        let b = &model.bodies[i];
-        if let Some(p) = b.parent {
-            let r = origin(b, &jt[i]);
-            let moved = ic[i].in_parent(b, &jt[i], &r);
-            ic[p].add(&moved);
-        }
-    }
+    let ic = composites_with(model, params, jt);
     let mut mm = vec![vec![z; n]; n];
     let mut cols = Vec::with_capacity(n);
     for i in 0..n {
@@ -629,6 +636,20 @@ pub fn crba_parts_with<S: Scalar>(model: &Model, params: &Params<S>, jt: &[Joint
         cols.push(col);
     }
     CrbaParts { m: mm, cols, composite: ic }
+}
+
+/// The composite inertia I^C_b of every body's subtree in its own coordinates.
+fn composites_with<S: Scalar>(model: &Model, params: &Params<S>, jt: &[JointTrig<S>]) -> Vec<SymInertia<S>> {
+    let mut ic: Vec<SymInertia<S>> = params.0.iter().map(SymInertia::of_params).collect();
+    for i in (0..model.dof()).rev() {
+        let b = &model.bodies[i];
+        if let Some(p) = b.parent {
+            let r = origin(b, &jt[i]);
+            let moved = ic[i].in_parent(b, &jt[i], &r);
+            ic[p].add(&moved);
+        }
+    }
+    ic
 }
 
 /// N = ∂(M(q) q̇)/∂q, the Jacobian of the generalized momentum, in closed form.
@@ -741,8 +762,10 @@ pub enum InertiaRate {
 /// İ^C_b is accumulated from the leaves like a composite inertia: the rate of an inertia moving
 /// with spatial velocity (ω, v), `v ×* I − I v×`, has the shape of an inertia of zero mass (first
 /// moment `ω × h + m v`, rotational part `[ω]× Ī − Ī [ω]× − ([v]×[h]× + [h]×[v]×)`); `form`
-/// says in which coordinates ([`InertiaRate`]). Each pair then costs two force transforms and
-/// one dot product.
+/// says in which coordinates ([`InertiaRate`]). Each pair then costs three force transforms
+/// (F_b's are CRBA's own, shared with the mass matrix) and one dot product. Everything is traced
+/// in one pass from the leaves, each column as soon as its subtree is complete, so that the
+/// values a pair needs are computed close together (shorter live ranges in the emitted code).
 pub fn coriolis_matrix_with<S: Scalar>(
     model: &Model,
     params: &Params<S>,
@@ -753,8 +776,7 @@ pub fn coriolis_matrix_with<S: Scalar>(
     let n = model.dof();
     let z = jt[0].q.zero();
     let half = z.lit(0.5);
-    let crba = crba_parts_with(model, params, jt);
-    let mom = momentum_parts_with(model, params, jt, qd);
+    let (w, v, mut lin, mut ang) = forward_momenta(model, params, jt, qd);
     // v ×* I − I v× for a spatial velocity (ω, v) and an inertia I.
     let rate = |w: &V3<S>, v: &V3<S>, p: &SymInertia<S>| -> SymInertia<S> {
         let full = p.full();
@@ -781,37 +803,10 @@ pub fn coriolis_matrix_with<S: Scalar>(
         };
         SymInertia { m: z, h: hd, i: [ent(0, 0), ent(1, 1), ent(2, 2), ent(0, 1), ent(0, 2), ent(1, 2)] }
     };
-    let zero_inertia = SymInertia { m: z, h: [z, z, z], i: [z; 6] };
-    // World: D^C_b = Σ_{k ⪰ b} rate(v_k, I_k). Body: E_b = Σ over the joints c inside the
-    // subtree of rate(S_c q̇_c, I^C_c), each moved into b's coordinates.
-    let mut dc: Vec<SymInertia<S>> = match form {
-        InertiaRate::World => {
-            (0..n).map(|k| rate(&mom.w[k], &mom.v[k], &SymInertia::of_params(&params.0[k]))).collect()
-        }
-        InertiaRate::Body => vec![zero_inertia; n],
-    };
-    for i in (0..n).rev() {
-        let b = &model.bodies[i];
-        if let Some(p) = b.parent {
-            let mut e = dc[i];
-            if form == InertiaRate::Body {
-                let (jw, jv) = match b.motion {
-                    Motion::Revolute => ([z, z, qd[i]], [z, z, z]),
-                    Motion::Prismatic => ([z, z, z], [z, z, qd[i]]),
-                };
-                e.add(&rate(&jw, &jv, &crba.composite[i]));
-            }
-            let moved = e.in_parent(b, &jt[i], &origin(b, &jt[i]));
-            dc[p].add(&moved);
-        }
-    }
     let sdot: Vec<(V3<S>, V3<S>)> = (0..n)
-        .map(|j| {
-            let (w, v) = (&mom.w[j], &mom.v[j]);
-            match model.bodies[j].motion {
-                Motion::Revolute => ([w[1], -w[0], z], [v[1], -v[0], z]),
-                Motion::Prismatic => ([z, z, z], [w[1], -w[0], z]),
-            }
+        .map(|j| match model.bodies[j].motion {
+            Motion::Revolute => ([w[j][1], -w[j][0], z], [v[j][1], -v[j][0], z]),
+            Motion::Prismatic => ([z, z, z], [w[j][1], -w[j][0], z]),
         })
         .collect();
     let dot = |a: &(V3<S>, V3<S>), f: &Force<S>| {
@@ -828,64 +823,98 @@ pub fn coriolis_matrix_with<S: Scalar>(
             Motion::Prismatic => ([c.h[1], -c.h[0], z], [z, z, c.m]),
         }
     };
+    let zero_inertia = SymInertia { m: z, h: [z, z, z], i: [z; 6] };
+    // One pass from the leaves: when body b is reached, its subtree's composite inertia I^C_b,
+    // rate and momentum are complete; its column is formed at once (so that each pair's terms
+    // are computed together) and then the three are moved into the parent.
+    let mut ic: Vec<SymInertia<S>> = params.0.iter().map(SymInertia::of_params).collect();
+    // World: D^C_b = Σ_{k ⪰ b} rate(v_k, I_k). Body: E_b = Σ over the joints c inside the
+    // subtree of rate(S_c q̇_c, I^C_c), each moved into b's coordinates.
+    // (World: each body's own term is formed when first needed, and first in its sum.)
+    let mut dc: Vec<Option<SymInertia<S>>> = vec![None; n];
+    let start = |k: usize| match form {
+        InertiaRate::World => rate(&w[k], &v[k], &SymInertia::of_params(&params.0[k])),
+        InertiaRate::Body => zero_inertia,
+    };
     let mut cm = vec![vec![z; n]; n];
-    for b in 0..n {
+    for b in (0..n).rev() {
         let body = &model.bodies[b];
-        let c = &crba.composite[b];
-        let fb = &crba.cols[b][0].1;
-        let ds = times_axis(body, &dc[b]);
-        // ½ Ṁ_bb: Ṁ_bb = S_b · E_b S_b (S_b and F_b · S_b are constant in body b's coordinates)
-        // = S_b · D^C_b S_b + 2 Ṡ_b · F_b.
-        // ½ Ṁ_bb = ½ S_b · E_b S_b (S_b and F_b · S_b are constant in body b's coordinates).
-        if form == InertiaRate::Body {
-            cm[b][b] = half * along_axis(body, &ds);
-        }
-        if body.parent.is_none() {
-            if form == InertiaRate::World {
-                cm[b][b] = half * along_axis(body, &ds) + dot(&sdot[b], fb);
+        let c = ic[b];
+        let dcb = *dc[b].get_or_insert_with(|| start(b));
+        let fb = times_axis(body, &c);
+        let ds = times_axis(body, &dcb);
+        match body.parent {
+            None => {
+                // ½ Ṁ_bb = ½ S_b · E_b S_b = ½ S_b · D^C_b S_b + Ṡ_b · F_b.
+                cm[b][b] = match form {
+                    InertiaRate::Body => half * along_axis(body, &ds),
+                    InertiaRate::World => half * along_axis(body, &ds) + dot(&sdot[b], &fb),
+                };
             }
-            continue;
-        }
-        let (kk, ll) = (&mom.ang[b], &mom.lin[b]);
-        // S_b ×* h^C_b
-        let (sn, sf) = match body.motion {
-            Motion::Revolute => ([-kk[1], kk[0], z], [-ll[1], ll[0], z]),
-            Motion::Prismatic => ([-ll[1], ll[0], z], [z, z, z]),
-        };
-        // K_b = I^C_b Ṡ_b: (I ω' + h × v', m v' + ω' × h)
-        let (wd, vd) = &sdot[b];
-        let kn = add(&mat_vec(&c.full(), wd), &cross(&c.h, vd));
-        let kf = add(&scale(c.m, vd), &cross(wd, &c.h));
-        let (mut pf, mut qf) = match form {
-            InertiaRate::World => {
-                // G ± H = D^C S + K ± (S ×* h^C + K)
-                let p = |d: &V3<S>, s: &V3<S>, k: &V3<S>| [0, 1, 2].map(|i| half * (d[i] + s[i]) + k[i]);
-                let m = |d: &V3<S>, s: &V3<S>| [0, 1, 2].map(|i| half * (d[i] - s[i]));
-                ((p(&ds.0, &sn, &kn), p(&ds.1, &sf, &kf)), (m(&ds.0, &sn), m(&ds.1, &sf)))
+            Some(parent) => {
+                let (kk, ll) = (&ang[b], &lin[b]);
+                // S_b ×* h^C_b
+                let (sn, sf) = match body.motion {
+                    Motion::Revolute => ([-kk[1], kk[0], z], [-ll[1], ll[0], z]),
+                    Motion::Prismatic => ([-ll[1], ll[0], z], [z, z, z]),
+                };
+                // K_b = I^C_b Ṡ_b: (I ω' + h × v', m v' + ω' × h)
+                let (wd, vd) = &sdot[b];
+                let kn = add(&mat_vec(&c.full(), wd), &cross(&c.h, vd));
+                let kf = add(&scale(c.m, vd), &cross(wd, &c.h));
+                let (mut pf, mut qf) = match form {
+                    InertiaRate::World => {
+                        // G ± H = D^C S + K ± (S ×* h^C + K)
+                        let p = |d: &V3<S>, s: &V3<S>, k: &V3<S>| [0, 1, 2].map(|i| half * (d[i] + s[i]) + k[i]);
+                        let m = |d: &V3<S>, s: &V3<S>| [0, 1, 2].map(|i| half * (d[i] - s[i]));
+                        ((p(&ds.0, &sn, &kn), p(&ds.1, &sf, &kf)), (m(&ds.0, &sn), m(&ds.1, &sf)))
+                    }
+                    InertiaRate::Body => {
+                        // G = E S + v ×* F, with v ×* (n, f) = (ω × n + v × f, ω × f).
+                        let (wb, vb) = (&w[b], &v[b]);
+                        let gn = add(&ds.0, &add(&cross(wb, &fb.0), &cross(vb, &fb.1)));
+                        let gf = add(&ds.1, &cross(wb, &fb.1));
+                        let (hn, hf) = (add(&sn, &kn), add(&sf, &kf));
+                        let p = |a: &V3<S>, c: &V3<S>| [0, 1, 2].map(|k| half * (a[k] + c[k]));
+                        let m = |a: &V3<S>, c: &V3<S>| [0, 1, 2].map(|k| half * (a[k] - c[k]));
+                        ((p(&gn, &hn), p(&gf, &hf)), (m(&gn, &hn), m(&gf, &hf)))
+                    }
+                };
+                cm[b][b] = match form {
+                    InertiaRate::Body => half * along_axis(body, &ds),
+                    InertiaRate::World => along_axis(body, &pf),
+                };
+                // F_b, P_b and Q_b carried up together.
+                let mut fa = fb;
+                let mut k = b;
+                while let Some(a) = model.bodies[k].parent {
+                    let kb = &model.bodies[k];
+                    fa = wrench_to_parent(kb, &jt[k], &fa.0, &fa.1);
+                    pf = wrench_to_parent(kb, &jt[k], &pf.0, &pf.1);
+                    qf = wrench_to_parent(kb, &jt[k], &qf.0, &qf.1);
+                    let ab = &model.bodies[a];
+                    cm[a][b] = along_axis(ab, &pf);
+                    cm[b][a] = dot(&sdot[a], &fa) + along_axis(ab, &qf);
+                    k = a;
+                }
+                // Into the parent: the composite inertia, its rate and the momentum.
+                let (jtb, r) = (&jt[b], origin(body, &jt[b]));
+                let mut e = dcb;
+                if form == InertiaRate::Body {
+                    let (jw, jv) = match body.motion {
+                        Motion::Revolute => ([z, z, qd[b]], [z, z, z]),
+                        Motion::Prismatic => ([z, z, z], [z, z, qd[b]]),
+                    };
+                    e.add(&rate(&jw, &jv, &c));
+                }
+                let moved = e.in_parent(body, jtb, &r);
+                dc[parent].get_or_insert_with(|| start(parent)).add(&moved);
+                let moved = c.in_parent(body, jtb, &r);
+                ic[parent].add(&moved);
+                let (ap, lp) = wrench_to_parent(body, jtb, &ang[b], &lin[b]);
+                lin[parent] = add(&lin[parent], &lp);
+                ang[parent] = add(&ang[parent], &ap);
             }
-            InertiaRate::Body => {
-                // G = E S + v ×* F, with v ×* (n, f) = (ω × n + v × f, ω × f).
-                let (w, v) = (&mom.w[b], &mom.v[b]);
-                let gn = add(&ds.0, &add(&cross(w, &fb.0), &cross(v, &fb.1)));
-                let gf = add(&ds.1, &cross(w, &fb.1));
-                let (hn, hf) = (add(&sn, &kn), add(&sf, &kf));
-                let p = |a: &V3<S>, c: &V3<S>| [0, 1, 2].map(|k| half * (a[k] + c[k]));
-                let m = |a: &V3<S>, c: &V3<S>| [0, 1, 2].map(|k| half * (a[k] - c[k]));
-                ((p(&gn, &hn), p(&gf, &hf)), (m(&gn, &hn), m(&gf, &hf)))
-            }
-        };
-        if form == InertiaRate::World {
-            cm[b][b] = along_axis(body, &pf);
-        }
-        let mut k = b;
-        for (a, fa) in &crba.cols[b][1..] {
-            let kb = &model.bodies[k];
-            pf = wrench_to_parent(kb, &jt[k], &pf.0, &pf.1);
-            qf = wrench_to_parent(kb, &jt[k], &qf.0, &qf.1);
-            let ab = &model.bodies[*a];
-            cm[*a][b] = along_axis(ab, &pf);
-            cm[b][*a] = dot(&sdot[*a], fa) + along_axis(ab, &qf);
-            k = *a;
         }
     }
     cm
