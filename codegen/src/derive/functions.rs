@@ -125,8 +125,56 @@ pub fn theta_param(nbase: usize) -> Param {
     }
 }
 
-fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Function> {
+/// The parameters the dynamics are traced with in `g`: the model's own as constants, or with
+/// run-time parameters `runtime` (base parameter columns) the inputs θ.
+fn traced_params<'g>(g: &'g Graph, model: &Model, runtime: Option<&[usize]>) -> Params<Sym<'g>> {
     use crate::model::{BODY_PARAMS, DRIVE_PARAMS};
+    let zero = g.sym(g.constant(0.0));
+    match runtime {
+        None => Params::folded(model, &zero),
+        Some(base) => {
+            let theta = inputs(g, arg::THETA, base.len());
+            let mut pi = vec![zero; (BODY_PARAMS + DRIVE_PARAMS) * model.dof()];
+            for (b, &j) in base.iter().enumerate() {
+                pi[j] = theta[b];
+            }
+            Params::from_standard(model, &pi)
+        }
+    }
+}
+
+/// The Coriolis matrix, the mass matrix and gravity (row-major ids) traced in a graph of their
+/// own, for the Coriolis matrix and the fused M, C, G. Every function is scheduled in the order
+/// of its graph, so the closed forms of C are traced first (each pair's values together), and
+/// the other functions' graph keeps its own order (Newton–Euler, CRBA).
+///
+/// Three constructions of the same matrix; the one with the fewest operations is kept (the
+/// others' nodes are never scheduled).
+fn coriolis_graph(model: &Model, runtime: Option<&[usize]>) -> (Graph, Vec<Id>, Vec<Id>, Vec<Id>) {
+    let n = model.dof();
+    let g = Graph::new();
+    let q = inputs(&g, arg::Q, n);
+    let qd = inputs(&g, arg::QD, n);
+    let zero = vec![g.sym(g.constant(0.0)); n];
+    let jt = joint_trig(model, &q);
+    let params = traced_params(&g, model, runtime);
+    let closed = [InertiaRate::World, InertiaRate::Body].map(|form| coriolis_closed(model, &params, &jt, &qd, form));
+    let m_flat: Vec<Id> = mass_matrix_with(model, &params, &jt).iter().flat_map(|row| ids(row)).collect();
+    let grav = ids(&rnea_with(model, &params, &jt, &zero, &zero, true));
+    let [world, body] = closed;
+    let candidates = [coriolis_by_mdot(&g, &params, model, &jt, &qd, &m_flat), world, body];
+    let cost = |c: &Vec<Id>| {
+        let mut inputs = vec![(arg::Q, param("q", n)), (arg::QD, param("qd", n))];
+        if let Some(base) = runtime {
+            inputs.insert(0, (arg::THETA, theta_param(base.len())));
+        }
+        Function::build(&g, "c", "", inputs, vec![(param("c", n), c.clone())]).op_count().total()
+    };
+    let c_flat = candidates.into_iter().min_by_key(cost).expect("three candidates");
+    (g, c_flat, m_flat, grav)
+}
+
+fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Function> {
     let n = model.dof();
     let g = Graph::new();
     let q = inputs(&g, arg::Q, n);
@@ -135,21 +183,7 @@ fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Functi
     let tau = inputs(&g, arg::TAU, n);
     let zero = vec![g.sym(g.constant(0.0)); n];
     let jt = joint_trig(model, &q);
-    let params = match runtime {
-        None => Params::folded(model, &zero[0]),
-        Some(base) => {
-            let theta = inputs(&g, arg::THETA, base.len());
-            let mut pi = vec![zero[0]; (BODY_PARAMS + DRIVE_PARAMS) * n];
-            for (b, &j) in base.iter().enumerate() {
-                pi[j] = theta[b];
-            }
-            Params::from_standard(model, &pi)
-        }
-    };
-
-    // The closed forms of C are traced first, so that the graph holds each pair's terms in the
-    // order they are used (the mass matrix's column forces are shared with them).
-    let closed = [InertiaRate::World, InertiaRate::Body].map(|form| coriolis_closed(model, &params, &jt, &qd, form));
+    let params = traced_params(&g, model, runtime);
     let m = mass_matrix_with(model, &params, &jt);
     let m_flat: Vec<Id> = m.iter().flat_map(|row| ids(row)).collect();
 
@@ -159,22 +193,7 @@ fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Functi
     let id: Vec<Sym> =
         rnea_with(model, &params, &jt, &qd, &qdd, true).iter().zip(&drive).map(|(&r, &d)| r + d).collect();
 
-    // Christoffel-consistent Coriolis matrix: three constructions of the same matrix, and the
-    // one with the fewest operations is kept (the others' nodes are never scheduled).
-    let c_flat = {
-        let pq = (arg::Q, param("q", n));
-        let pqd = (arg::QD, param("qd", n));
-        let [world, body] = closed;
-        let candidates = [coriolis_by_mdot(&g, &params, model, &jt, &qd, &m_flat), world, body];
-        let cost = |c: &Vec<Id>| {
-            let mut inputs = vec![pq.clone(), pqd.clone()];
-            if let Some(base) = runtime {
-                inputs.insert(0, (arg::THETA, theta_param(base.len())));
-            }
-            Function::build(&g, "c", "", inputs, vec![(param("c", n), c.clone())]).op_count().total()
-        };
-        candidates.into_iter().min_by_key(cost).expect("three candidates")
-    };
+    let (gc, c_flat, mc_flat, grav_c) = coriolis_graph(model, runtime);
 
     // Newton–Euler traced with q̈ as structural zeros (not ID with a zero input): every product
     // with q̈ folds away, so this costs less than ID.
@@ -201,7 +220,7 @@ fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Functi
             vec![(param("m", n), m_flat.clone())],
         ),
         Function::build(
-            &g,
+            &gc,
             "coriolis_matrix",
             "Christoffel-consistent Coriolis matrix C(q, q̇): C q̇ is the Coriolis and centrifugal torque and Ṁ − 2C is skew-symmetric.",
             with_theta(vec![pq(), pqd()]),
@@ -215,11 +234,11 @@ fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Functi
             vec![(param("g", n), ids(&grav))],
         ),
         Function::build(
-            &g,
+            &gc,
             "mass_coriolis_gravity",
             "M(q), C(q, q̇) and G(q) in one pass, for model-based controllers: the three share sines, cosines, rotations and composite inertias, so this costs much less than the three functions called in turn.",
             with_theta(vec![pq(), pqd()]),
-            vec![(param("m", n), m_flat.clone()), (param("c", n), c_flat.clone()), (param("g", n), ids(&grav))],
+            vec![(param("m", n), mc_flat), (param("c", n), c_flat.clone()), (param("g", n), grav_c)],
         ),
         Function::build(
             &g,
