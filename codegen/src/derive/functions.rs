@@ -145,33 +145,40 @@ fn traced_params<'g>(g: &'g Graph, model: &Model, runtime: Option<&[usize]>) -> 
 
 /// The Coriolis matrix, the mass matrix and gravity (row-major ids) traced in a graph of their
 /// own, for the Coriolis matrix and the fused M, C, G. Every function is scheduled in the order
-/// of its graph, so the closed forms of C are traced first (each pair's values together), and
-/// the other functions' graph keeps its own order (Newton–Euler, CRBA).
+/// of its graph, so each construction of C gets a graph in which it is traced first (for the
+/// closed forms: each pair's values together), and the other functions' graph keeps its own
+/// order (Newton–Euler, CRBA).
 ///
-/// Three constructions of the same matrix; the one with the fewest operations is kept (the
-/// others' nodes are never scheduled).
+/// Three constructions of the same matrix are traced; the one with the fewest operations is kept.
 fn coriolis_graph(model: &Model, runtime: Option<&[usize]>) -> (Graph, Vec<Id>, Vec<Id>, Vec<Id>) {
     let n = model.dof();
-    let g = Graph::new();
-    let q = inputs(&g, arg::Q, n);
-    let qd = inputs(&g, arg::QD, n);
-    let zero = vec![g.sym(g.constant(0.0)); n];
-    let jt = joint_trig(model, &q);
-    let params = traced_params(&g, model, runtime);
-    let closed = [InertiaRate::World, InertiaRate::Body].map(|form| coriolis_closed(model, &params, &jt, &qd, form));
-    let m_flat: Vec<Id> = mass_matrix_with(model, &params, &jt).iter().flat_map(|row| ids(row)).collect();
-    let grav = ids(&rnea_with(model, &params, &jt, &zero, &zero, true));
-    let [world, body] = closed;
-    let candidates = [coriolis_by_mdot(&g, &params, model, &jt, &qd, &m_flat), world, body];
-    let cost = |c: &Vec<Id>| {
+    let trace = |form: Option<InertiaRate>| {
+        let g = Graph::new();
+        let (c, m, grav) = {
+            let q = inputs(&g, arg::Q, n);
+            let qd = inputs(&g, arg::QD, n);
+            let zero = vec![g.sym(g.constant(0.0)); n];
+            let jt = joint_trig(model, &q);
+            let params = traced_params(&g, model, runtime);
+            let closed = form.map(|form| coriolis_closed(model, &params, &jt, &qd, form));
+            let m: Vec<Id> = mass_matrix_with(model, &params, &jt).iter().flat_map(|row| ids(row)).collect();
+            let grav = ids(&rnea_with(model, &params, &jt, &zero, &zero, true));
+            let c = closed.unwrap_or_else(|| coriolis_by_mdot(&g, &params, model, &jt, &qd, &m));
+            (c, m, grav)
+        };
         let mut inputs = vec![(arg::Q, param("q", n)), (arg::QD, param("qd", n))];
         if let Some(base) = runtime {
             inputs.insert(0, (arg::THETA, theta_param(base.len())));
         }
-        Function::build(&g, "c", "", inputs, vec![(param("c", n), c.clone())]).op_count().total()
+        let cost = Function::build(&g, "c", "", inputs, vec![(param("c", n), c.clone())]).op_count().total();
+        (cost, (g, c, m, grav))
     };
-    let c_flat = candidates.into_iter().min_by_key(cost).expect("three candidates");
-    (g, c_flat, m_flat, grav)
+    [None, Some(InertiaRate::World), Some(InertiaRate::Body)]
+        .map(trace)
+        .into_iter()
+        .min_by_key(|(cost, _)| *cost)
+        .map(|(_, traced)| traced)
+        .expect("three constructions")
 }
 
 fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Function> {
