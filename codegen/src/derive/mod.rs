@@ -502,6 +502,14 @@ impl<S: Scalar> SymInertia<S> {
             self.i[k] += o.i[k];
         }
     }
+    /// The moment part of the force of this inertia moving with (ω, v): I ω + h × v.
+    fn times_ang(&self, (w, v): &Motion6<S>) -> V3<S> {
+        add(&mat_vec(&self.full(), w), &cross(&self.h, v))
+    }
+    /// The force part of the same: m v + ω × h.
+    fn times_lin(&self, (w, v): &Motion6<S>) -> V3<S> {
+        add(&scale(self.m, v), &cross(w, &self.h))
+    }
     /// Expressed in the parent body's frame (rotation `rot · Rz(q)`, origin `r`).
     fn in_parent(&self, b: &Body, j: &JointTrig<S>, r: &V3<S>) -> Self {
         // 1. Rz(q) I Rz(q)ᵀ in closed form (identity for prismatic joints).
@@ -652,6 +660,38 @@ fn composites_with<S: Scalar>(model: &Model, params: &Params<S>, jt: &[JointTrig
     ic
 }
 
+/// A motion vector (angular, linear) in some body's coordinates.
+type Motion6<S> = (V3<S>, V3<S>);
+
+/// Ṡ_j = v_j × S_j of every joint in its body's coordinates, from the body velocities (ω, v).
+fn axis_rates<S: Scalar>(model: &Model, w: &[V3<S>], v: &[V3<S>]) -> Vec<Motion6<S>> {
+    let z = w[0][0].zero();
+    (0..model.dof())
+        .map(|j| match model.bodies[j].motion {
+            Motion::Revolute => ([w[j][1], -w[j][0], z], [v[j][1], -v[j][0], z]),
+            Motion::Prismatic => ([z, z, z], [w[j][1], -w[j][0], z]),
+        })
+        .collect()
+}
+
+/// The pairing of a motion and a force.
+fn dot6<S: Scalar>(a: &Motion6<S>, f: &Force<S>) -> S {
+    let mut acc = a.0[0].zero();
+    for k in 0..3 {
+        acc += a.0[k] * f.0[k] + a.1[k] * f.1[k];
+    }
+    acc
+}
+
+/// `S_b ×* h` for body b's joint axis S_b and a momentum h = (angular, linear).
+fn axis_cross<S: Scalar>(b: &Body, ang: &V3<S>, lin: &V3<S>) -> Force<S> {
+    let z = ang[0].zero();
+    match b.motion {
+        Motion::Revolute => ([-ang[1], ang[0], z], [-lin[1], lin[0], z]),
+        Motion::Prismatic => ([-lin[1], lin[0], z], [z, z, z]),
+    }
+}
+
 /// N = ∂(M(q) q̇)/∂q, the Jacobian of the generalized momentum, in closed form.
 ///
 /// With world-frame joint motion vectors S, body velocities v, Ṡ_j = v_j × S_j, composite
@@ -680,48 +720,21 @@ pub fn momentum_jacobian_with<S: Scalar>(
     let z = jt[0].q.zero();
     let crba = crba_parts_with(model, params, jt);
     let mom = momentum_parts_with(model, params, jt, qd);
-    // Ṡ_j in body j coordinates, as (angular, linear) parts.
-    let sdot: Vec<(V3<S>, V3<S>)> = (0..n)
-        .map(|j| {
-            let (w, v) = (&mom.w[j], &mom.v[j]);
-            match model.bodies[j].motion {
-                Motion::Revolute => ([w[1], -w[0], z], [v[1], -v[0], z]),
-                Motion::Prismatic => ([z, z, z], [w[1], -w[0], z]),
-            }
-        })
-        .collect();
-    let dot = |a: &(V3<S>, V3<S>), f: &Force<S>| {
-        let mut acc = z;
-        for k in 0..3 {
-            acc += a.0[k] * f.0[k] + a.1[k] * f.1[k];
-        }
-        acc
-    };
+    // Ṡ_j in body j coordinates.
+    let sdot = axis_rates(model, &mom.w, &mom.v);
     let mut nm = vec![vec![z; n]; n];
     for (i, col) in crba.cols.iter().enumerate() {
         for (j, force) in col {
-            nm[i][*j] = dot(&sdot[*j], force);
+            nm[i][*j] = dot6(&sdot[*j], force);
         }
     }
     for i in 0..n {
         let b = &model.bodies[i];
         let c = &crba.composite[i];
-        let (kk, ll) = (&mom.ang[i], &mom.lin[i]);
-        // S_i ×* h^C_i
-        let (mut hn, mut hf) = match b.motion {
-            Motion::Revolute => ([-kk[1], kk[0], z], [-ll[1], ll[0], z]),
-            Motion::Prismatic => ([-ll[1], ll[0], z], [z, z, z]),
-        };
-        // + I^C_i Ṡ_i: (I ω' + h × v', m v' + ω' × h)
-        let (wd, vd) = &sdot[i];
-        let full = c.full();
-        let iw = [
-            full[0][0] * wd[0] + full[0][1] * wd[1] + full[0][2] * wd[2],
-            full[1][0] * wd[0] + full[1][1] * wd[1] + full[1][2] * wd[2],
-            full[2][0] * wd[0] + full[2][1] * wd[1] + full[2][2] * wd[2],
-        ];
-        hn = add(&hn, &add(&iw, &cross(&c.h, vd)));
-        hf = add(&hf, &add(&scale(c.m, vd), &cross(wd, &c.h)));
+        // S_i ×* h^C_i + I^C_i Ṡ_i
+        let (sn, sf) = axis_cross(b, &mom.ang[i], &mom.lin[i]);
+        let hn = add(&sn, &c.times_ang(&sdot[i]));
+        let hf = add(&sf, &c.times_lin(&sdot[i]));
         let mut force = (hn, hf);
         let mut k = i;
         while let Some(p) = model.bodies[k].parent {
@@ -803,19 +816,7 @@ pub fn coriolis_matrix_with<S: Scalar>(
         };
         SymInertia { m: z, h: hd, i: [ent(0, 0), ent(1, 1), ent(2, 2), ent(0, 1), ent(0, 2), ent(1, 2)] }
     };
-    let sdot: Vec<(V3<S>, V3<S>)> = (0..n)
-        .map(|j| match model.bodies[j].motion {
-            Motion::Revolute => ([w[j][1], -w[j][0], z], [v[j][1], -v[j][0], z]),
-            Motion::Prismatic => ([z, z, z], [w[j][1], -w[j][0], z]),
-        })
-        .collect();
-    let dot = |a: &(V3<S>, V3<S>), f: &Force<S>| {
-        let mut acc = z;
-        for k in 0..3 {
-            acc += a.0[k] * f.0[k] + a.1[k] * f.1[k];
-        }
-        acc
-    };
+    let sdot = axis_rates(model, &w, &v);
     // Force and moment of a (composite) inertia for unit motion of joint `b`: I S.
     let times_axis = |b: &Body, c: &SymInertia<S>| -> Force<S> {
         match b.motion {
@@ -848,20 +849,13 @@ pub fn coriolis_matrix_with<S: Scalar>(
                 // ½ Ṁ_bb = ½ S_b · E_b S_b = ½ S_b · D^C_b S_b + Ṡ_b · F_b.
                 cm[b][b] = match form {
                     InertiaRate::Body => half * along_axis(body, &ds),
-                    InertiaRate::World => half * along_axis(body, &ds) + dot(&sdot[b], &fb),
+                    InertiaRate::World => half * along_axis(body, &ds) + dot6(&sdot[b], &fb),
                 };
             }
             Some(parent) => {
-                let (kk, ll) = (&ang[b], &lin[b]);
-                // S_b ×* h^C_b
-                let (sn, sf) = match body.motion {
-                    Motion::Revolute => ([-kk[1], kk[0], z], [-ll[1], ll[0], z]),
-                    Motion::Prismatic => ([-ll[1], ll[0], z], [z, z, z]),
-                };
-                // K_b = I^C_b Ṡ_b: (I ω' + h × v', m v' + ω' × h)
-                let (wd, vd) = &sdot[b];
-                let kn = add(&mat_vec(&c.full(), wd), &cross(&c.h, vd));
-                let kf = add(&scale(c.m, vd), &cross(wd, &c.h));
+                // S_b ×* h^C_b and K_b = I^C_b Ṡ_b
+                let (sn, sf) = axis_cross(body, &ang[b], &lin[b]);
+                let (kn, kf) = (c.times_ang(&sdot[b]), c.times_lin(&sdot[b]));
                 let (mut pf, mut qf) = match form {
                     InertiaRate::World => {
                         // G ± H = D^C S + K ± (S ×* h^C + K)
@@ -894,7 +888,7 @@ pub fn coriolis_matrix_with<S: Scalar>(
                     qf = wrench_to_parent(kb, &jt[k], &qf.0, &qf.1);
                     let ab = &model.bodies[a];
                     cm[a][b] = along_axis(ab, &pf);
-                    cm[b][a] = dot(&sdot[a], &fa) + along_axis(ab, &qf);
+                    cm[b][a] = dot6(&sdot[a], &fa) + along_axis(ab, &qf);
                     k = a;
                 }
                 // Into the parent: the composite inertia, its rate and the momentum.
