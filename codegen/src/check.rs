@@ -12,6 +12,7 @@
 use crate::error::{Error, Result};
 use crate::generate::Output;
 use crate::ir::schedule::Function;
+use crate::params::RANK_TOL;
 use armgen_runtime::compare::{nan_max, MaxError};
 use armgen_runtime::reference::Model as Reference;
 use nalgebra::{DMatrix, DVector};
@@ -205,6 +206,14 @@ fn central(f: &dyn Fn(f64) -> Vec<f64>, h: f64) -> (Vec<f64>, Vec<f64>) {
     let (d1, d2) = (d(h), d(2.0 * h));
     let err = d1.iter().zip(&d2).map(|(a, b)| (a - b).abs()).collect();
     (d1, err)
+}
+
+/// Tolerance of the base regressor against the reference: [`TOL_DIRECT`], or a hundred times the error
+/// the regrouping itself accepted on its own states ([`crate::params::Parameters::regroup_error`])
+/// when that is larger, capped at 100 [`RANK_TOL`]: neglected near-dependences explain errors of
+/// about [`RANK_TOL`] per regrouped column, and a regrouping that is worse than the cap fails.
+fn base_tolerance(regroup_error: f64) -> f64 {
+    TOL_DIRECT.max((100.0 * regroup_error).min(100.0 * RANK_TOL))
 }
 
 /// Adds the error of `got` against a finite-difference `fd` with error estimate `fd_err` to
@@ -409,10 +418,20 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
     ]);
     rows.extend([
         Row::new("regressor: Y pi vs reference RNEA", &param_acc[0], TOL_DIRECT),
-        Row::new("base_regressor: Yb theta vs reference RNEA", &param_acc[1], TOL_DIRECT),
+        Row::new("base_regressor: Yb theta vs reference RNEA", &param_acc[1], base_tolerance(params.regroup_error)),
         Row::new("friction vs reference", &param_acc[2], TOL_DIRECT),
     ]);
     let mut notes = Vec::new();
+    if base_tolerance(params.regroup_error) > TOL_DIRECT {
+        notes.push(format!(
+            "base parameters: {} dependent columns of the regressor are regrouped, some of them dependent only to a \
+             relative {RANK_TOL:e} (e.g. angles taken as written, a few 1e-6 rad from a right angle); on the states the \
+             rank was found on, Yb theta differs from Y pi by {:.2e}, so its row's tolerance is {:.0e}",
+            params.count() - params.base_count(),
+            params.regroup_error,
+            base_tolerance(params.regroup_error)
+        ));
+    }
     if let Some(exact) = &out.robot.as_written {
         notes.push(as_written_note(&reference, &desc.snapped, exact, &samples)?);
     }

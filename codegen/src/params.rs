@@ -49,6 +49,13 @@ pub struct Parameters {
     pub map: Vec<f64>,
     /// The description's base parameters θ = K π.
     pub base_values: Vec<f64>,
+    /// How far the regrouped model is from the full one on the random states the rank was found
+    /// on: the largest |Y π − Y_b θ| of a state relative to that state's largest |Y π|. Rounding
+    /// (about 1e-15) when every dependent column is exactly dependent; up to about [`RANK_TOL`]
+    /// per regrouped column when some are only nearly so (angles of 1.5708 taken as written
+    /// leave combinations that differ from exact dependence by terms of 1e-6 rad), which the
+    /// regrouping neglects on purpose: such a combination could not be identified anyway.
+    pub regroup_error: f64,
 }
 
 /// The standard parameter vector of the model's description (before the model's own regrouping).
@@ -163,8 +170,17 @@ pub fn base_parameters(model: &Model, regressor: &Function) -> Parameters {
         }
     }
     let standard = standard_vector(model);
-    let base_values = (0..nb).map(|b| (0..np).map(|j| map[b * np + j] * standard[j]).sum()).collect();
-    Parameters { names: parameter_names(model), standard, base, map, base_values }
+    let base_values: Vec<f64> = (0..nb).map(|b| (0..np).map(|j| map[b * np + j] * standard[j]).sum()).collect();
+    let full = &w * nalgebra::DVector::from_column_slice(&standard);
+    let grouped = &wb * nalgebra::DVector::from_column_slice(&base_values);
+    let regroup_error = (0..count)
+        .map(|s| {
+            let rows = s * n..(s + 1) * n;
+            let scale = rows.clone().fold(1e-12f64, |m, r| m.max(full[r].abs()));
+            rows.fold(0.0f64, |m, r| armgen_runtime::compare::nan_max(m, (full[r] - grouped[r]).abs() / scale))
+        })
+        .fold(0.0f64, armgen_runtime::compare::nan_max);
+    Parameters { names: parameter_names(model), standard, base, map, base_values, regroup_error }
 }
 
 impl Parameters {
