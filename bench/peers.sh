@@ -25,7 +25,10 @@
 #
 # Before measuring, the outputs of every implementation on one state are compared with those of
 # armgen --exact (stderr; a difference above 1e-6 relative is marked in the table with *), and
-# the snapped armgen with the exact one (stderr).
+# the snapped armgen with the exact one (stderr). The Pinocchio harness takes armgen's joint
+# order and states (mapped onto Pinocchio's order, a continuous joint's angle as its cos and sin),
+# so every robot is compared, trees and continuous joints included. Every side reads the URDF
+# without its joints' <dynamics> (damping, friction): the peers' functions are rigid-body only.
 #
 # The peers are installed in a virtual environment ($BENCH_VENV, default
 # ~/.cache/armgen-bench-venv): casadi, urdf_parser_py, adam-robotics 0.5 and urdf2casadi 1.2
@@ -120,18 +123,28 @@ cat > "$work/pin.cpp" <<'EOF'
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <string>
 #include <vector>
 int main(int argc, char **argv) {
   pinocchio::Model model;
   model.loadFromBinary(argv[1]);
   pinocchio::Data data(model);
+  // argv[1].map: for armgen's joint i (line i), Pinocchio's idx_q, idx_v and nq. The states are
+  // armgen's, joint by joint; a continuous joint's angle becomes (cos, sin).
+  std::vector<int> iq(model.nv), iv(model.nv), nq(model.nv);
+  FILE *map = std::fopen((std::string(argv[1]) + ".map").c_str(), "r");
+  for (int i = 0; i < model.nv; ++i)
+    if (!map || std::fscanf(map, "%d %d %d", &iq[i], &iv[i], &nq[i]) != 3) { std::fprintf(stderr, "bad joint map\n"); return 1; }
+  std::fclose(map);
   std::vector<Eigen::VectorXd> q, v, a;
   for (int k = 0; k < 16; ++k) {
-    Eigen::VectorXd x(model.nv), y(model.nv), z(model.nv);
+    Eigen::VectorXd x(model.nq), y(model.nv), z(model.nv);
     for (int i = 0; i < model.nv; ++i) {
-      x[i] = 0.3 * std::sin(1.0 + k + 2.0 * i);
-      y[i] = 0.5 * std::cos(2.0 + k + 3.0 * i);
-      z[i] = 0.7 * std::sin(3.0 + k + 5.0 * i);
+      const double th = 0.3 * std::sin(1.0 + k + 2.0 * i);
+      if (nq[i] == 2) { x[iq[i]] = std::cos(th); x[iq[i] + 1] = std::sin(th); }
+      else x[iq[i]] = th;
+      y[iv[i]] = 0.5 * std::cos(2.0 + k + 3.0 * i);
+      z[iv[i]] = 0.7 * std::sin(3.0 + k + 5.0 * i);
     }
     q.push_back(x); v.push_back(y); a.push_back(z);
   }
@@ -152,12 +165,15 @@ int main(int argc, char **argv) {
       switch (f) {
       case 0: out = data.tau; break;
       case 1: out = data.M; out.triangularView<Eigen::StrictlyLower>() = out.transpose(); break;
-      case 2: out = data.C.transpose(); break; /* row-major */
+      case 2: out = data.C; break;
       case 3: out = data.g; break;
       case 4: out = data.ddq; break;
       default: out = data.nle; break;
       }
-      for (int i = 0; i < out.size(); ++i) std::printf("%.17g ", out.data()[i]);
+      // In armgen's joint order, matrices row-major.
+      for (int i = 0; i < model.nv; ++i)
+        if (out.cols() == 1) std::printf("%.17g ", out(iv[i], 0));
+        else for (int j = 0; j < model.nv; ++j) std::printf("%.17g ", out(iv[i], iv[j]));
       std::printf("\n");
     }
     return 0;
@@ -212,6 +228,19 @@ echo "|---|---:|---:|---:|---:|---:|---:|"
 timing_rows=()
 for r in $ROBOTS; do
   urdf=$(urdf_of "$r")
+  # The peers' functions are rigid-body dynamics only (Pinocchio's rnea, aba and nonLinearEffects
+  # and the CasADi models ignore a joint's <dynamics>); armgen adds the damping and Coulomb
+  # friction they declare to ID, FD and C q̇ + G. Every side reads a copy without them, so all
+  # compute the same functions.
+  if grep -q "<dynamics" "$urdf"; then
+    python3 - "$urdf" "$work/$r.urdf" <<'EOF2'
+import re, sys
+text = open(sys.argv[1]).read()
+open(sys.argv[2], "w").write(re.sub(r"<dynamics\b[^>]*/>", "", text))
+EOF2
+    echo "$r: <dynamics> (damping, friction) removed from $urdf for every side" >&2
+    urdf=$work/$r.urdf
+  fi
   echo "$r: generating ($urdf)..." >&2
   rm -rf "$work/gen" "$work/gen-exact"
   "$armgen" generate "$urdf" --lang c --no-controller --out "$work/gen" >/dev/null 2>"$work/gen.log" \
@@ -287,13 +316,24 @@ EOF
   python3 - "$urdf" "$work/$r.pin" "$joints" $GRAVITY <<'EOF'
 import sys, pinocchio as pin
 m = pin.buildModelFromUrdf(sys.argv[1])
-if m.nq != m.nv:
-    sys.exit(f"error: {sys.argv[1]}: Pinocchio's model has nq = {m.nq} != nv = {m.nv} (continuous joints); the harness feeds angles")
 m.gravity.linear[:] = [float(v) for v in sys.argv[4:7]]
 m.saveToBinary(sys.argv[2])
-if list(m.names)[1:] != sys.argv[3].split(","):
-    print(f"note: Pinocchio's joint order {list(m.names)[1:]} differs from armgen's: outputs not compared", file=sys.stderr)
-    open(sys.argv[2] + ".order", "w").write("differs")
+# For each of armgen's joints, in its order: Pinocchio's idx_q, idx_v and nq (2 for a continuous
+# joint, whose configuration is (cos θ, sin θ)).
+names = list(m.names)
+rows = []
+for j in sys.argv[3].split(","):
+    if j not in names or m.joints[names.index(j)].nv != 1:
+        sys.exit(f"error: {sys.argv[1]}: joint {j} is not a 1-DOF joint of Pinocchio's model")
+    jm = m.joints[names.index(j)]
+    rows.append(f"{jm.idx_q} {jm.idx_v} {jm.nq}")
+if len(rows) != m.nv:
+    sys.exit(f"error: {sys.argv[1]}: Pinocchio's model has nv = {m.nv}, armgen {len(rows)} joints")
+if names[1:] != sys.argv[3].split(","):
+    print(f"note: Pinocchio orders the joints {names[1:]}; the harness maps armgen's order onto it", file=sys.stderr)
+if m.nq != m.nv:
+    print(f"note: Pinocchio's model has nq = {m.nq} (continuous joints as cos, sin); the harness maps angles onto it", file=sys.stderr)
+open(sys.argv[2] + ".map", "w").write("\n".join(rows) + "\n")
 EOF
   rm -rf "$work/peers" && mkdir -p "$work/peers"
   # shellcheck disable=SC2086
@@ -305,11 +345,9 @@ EOF
   fi
   "$work/pin-avx2" "$work/$r.pin" print > "$work/pin.out"
   mark_pin=""
-  if [ ! -f "$work/$r.pin.order" ]; then
-    d=$(compare "$work/armgen.out" "$work/pin.out")
-    echo "$r: Pinocchio vs armgen, largest relative difference $d" >&2
-    python3 -c "import sys; sys.exit(0 if float('$d') <= 1e-6 else 1)" || mark_pin="*"
-  fi
+  d=$(compare "$work/armgen.out" "$work/pin.out")
+  echo "$r: Pinocchio vs armgen, largest relative difference $d" >&2
+  python3 -c "import sys; sys.exit(0 if float('$d') <= 1e-6 else 1)" || mark_pin="*"
   for p in $peers; do
     # shellcheck disable=SC2086
     "$CC" $FLAGS -I"$work/peers" "$work/peers/${p}_harness.c" "$work/peers/$p.c" -o "$work/$p" -lm
