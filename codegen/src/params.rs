@@ -173,13 +173,12 @@ pub fn base_parameters(model: &Model, regressor: &Function) -> Parameters {
     let base_values: Vec<f64> = (0..nb).map(|b| (0..np).map(|j| map[b * np + j] * standard[j]).sum()).collect();
     let full = &w * nalgebra::DVector::from_column_slice(&standard);
     let grouped = &wb * nalgebra::DVector::from_column_slice(&base_values);
-    let regroup_error = (0..count)
-        .map(|s| {
-            let rows = s * n..(s + 1) * n;
-            let scale = rows.clone().fold(1e-12f64, |m, r| m.max(full[r].abs()));
-            rows.fold(0.0f64, |m, r| armgen_runtime::compare::nan_max(m, (full[r] - grouped[r]).abs() / scale))
-        })
-        .fold(0.0f64, armgen_runtime::compare::nan_max);
+    let mut regroup = armgen_runtime::compare::MaxError::new();
+    for s in 0..count {
+        let rows = s * n..(s + 1) * n;
+        regroup.add(&grouped.as_slice()[rows.clone()], &full.as_slice()[rows]);
+    }
+    let regroup_error = regroup.rel;
     Parameters { names: parameter_names(model), standard, base, map, base_values, regroup_error }
 }
 
