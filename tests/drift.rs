@@ -1,5 +1,5 @@
-//! The committed generated/ folder equals what the generator produces now (byte for byte), and
-//! generation is deterministic.
+//! The committed generated/ folder equals what the generator produces now (byte for byte), holds
+//! no file the manifest does not produce, and generation is deterministic.
 
 use armgen_tests::root;
 
@@ -21,6 +21,26 @@ fn committed_generated_code_is_up_to_date() {
         stale.is_empty(),
         "generated/ is stale; run `cargo run -p armgen-cli -- bundle generated/bundled.toml` and commit.\n{}",
         stale.join("\n\n")
+    );
+    // Every file in the generated folders is one the manifest produces: an orphan (a robot
+    // dropped from the manifest, a group no longer asked for) would stay committed and compiled.
+    let produced: Vec<std::path::PathBuf> = bundle.files.iter().map(|(rel, _)| bundle.dir.join(rel)).collect();
+    let mut orphans = Vec::new();
+    let mut seen = 0;
+    for sub in ["src", "c"] {
+        for entry in std::fs::read_dir(bundle.dir.join(sub)).unwrap() {
+            let path = entry.unwrap().path();
+            seen += 1;
+            if !produced.contains(&path) {
+                orphans.push(path.display().to_string());
+            }
+        }
+    }
+    assert!(seen >= produced.len(), "read {seen} files, the manifest produces {}", produced.len());
+    assert!(
+        orphans.is_empty(),
+        "files in generated/ that no entry of generated/bundled.toml produces (delete them, or add their entry):\n{}",
+        orphans.join("\n")
     );
 }
 

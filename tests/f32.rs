@@ -48,8 +48,8 @@ type F3 = Box<dyn Fn(&[f32], &[f32], &[f32]) -> Vec<f32>>;
 
 /// The generated f32 Rust module `$m`.
 macro_rules! rust32 {
-    ($m:ident) => {{
-        use armgen_generated::$m as r;
+    ($($m:ident)::+) => {{
+        use $($m)::+ as r;
         const N: usize = r::DOF;
         fn a(v: &[f32]) -> [f32; N] {
             v.try_into().unwrap()
@@ -134,7 +134,7 @@ macro_rules! c32 {
 fn implementations32(name: &str) -> (Dyn32, Dyn32) {
     match name {
         "sagittarius" => (
-            rust32!(sagittarius_f32),
+            rust32!(armgen_generated::sagittarius_f32),
             c32!(
                 6,
                 sagittarius_f32_mass_matrix,
@@ -145,7 +145,7 @@ fn implementations32(name: &str) -> (Dyn32, Dyn32) {
             ),
         ),
         "sagittarius_urdf" => (
-            rust32!(sagittarius_urdf_f32),
+            rust32!(armgen_tests::gen::sagittarius_urdf_f32),
             c32!(
                 6,
                 sagittarius_urdf_f32_mass_matrix,
@@ -156,7 +156,7 @@ fn implementations32(name: &str) -> (Dyn32, Dyn32) {
             ),
         ),
         "planar2" => (
-            rust32!(planar2_f32),
+            rust32!(armgen_generated::planar2_f32),
             c32!(
                 2,
                 planar2_f32_mass_matrix,
@@ -167,7 +167,7 @@ fn implementations32(name: &str) -> (Dyn32, Dyn32) {
             ),
         ),
         "panda" => (
-            rust32!(panda_f32),
+            rust32!(armgen_tests::gen::panda_f32),
             c32!(
                 7,
                 panda_f32_mass_matrix,
@@ -178,7 +178,7 @@ fn implementations32(name: &str) -> (Dyn32, Dyn32) {
             ),
         ),
         "a1" => (
-            rust32!(a1_f32),
+            rust32!(armgen_tests::gen::a1_f32),
             c32!(
                 12,
                 a1_f32_mass_matrix,
@@ -189,7 +189,7 @@ fn implementations32(name: &str) -> (Dyn32, Dyn32) {
             ),
         ),
         "features_demo" => (
-            rust32!(features_demo_f32),
+            rust32!(armgen_tests::gen::features_demo_f32),
             c32!(
                 7,
                 features_demo_f32_mass_matrix,
@@ -200,7 +200,7 @@ fn implementations32(name: &str) -> (Dyn32, Dyn32) {
             ),
         ),
         "ur5" => (
-            rust32!(ur5_f32),
+            rust32!(armgen_tests::gen::ur5_f32),
             c32!(
                 6,
                 ur5_f32_mass_matrix,

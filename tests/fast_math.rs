@@ -26,7 +26,7 @@ use std::cmp::Ordering;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const ROBOTS: [&str; 3] = ["sagittarius", "panda", "ur5"];
+const ROBOTS: [&str; 3] = ["sagittarius_urdf", "panda", "ur5"];
 const COMPILERS: [&str; 2] = ["gcc", "clang"];
 const FLAGS: [&[&str]; 3] = [&["-O2"], &["-O2", "-ffast-math"], &["-Ofast"]];
 const STATES: usize = 200;
@@ -121,7 +121,7 @@ fn cases(e: &Entry, f32: bool) -> Vec<Case> {
 /// Compiles `robot`'s committed C with `cc flags`, runs it on `cases`, returns per case the six
 /// outputs (M, C, G, ID, FD, then the fused M, C, G concatenated) as f64.
 fn outputs(dir: &Path, robot: &str, f32: bool, cc: &str, flags: &[&str], cases: &[Case]) -> Vec<Vec<Vec<f64>>> {
-    let gen_c = root().join("generated/c");
+    let gen_c = c_dir(robot);
     let real = if f32 { "float" } else { "double" };
     std::fs::write(dir.join("harness.c"), harness(robot, real)).unwrap();
     let exe = dir.join(format!("{robot}-{cc}-{}", flags.join("")));

@@ -11,7 +11,19 @@ pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
 }
 
-/// A robot entry of generated/bundled.toml.
+/// The folder with the generated C of the bundled unit `unit` (e.g. `panda_f32`): the committed
+/// `generated/c`, or for the robots of tests/robots.toml the folder tests/build.rs generated
+/// them into.
+pub fn c_dir(unit: &str) -> PathBuf {
+    let committed = root().join("generated/c");
+    if committed.join(format!("{unit}.c")).exists() {
+        committed
+    } else {
+        PathBuf::from(env!("OUT_DIR")).join("robots/c")
+    }
+}
+
+/// A robot entry of generated/bundled.toml or tests/robots.toml.
 #[derive(serde::Deserialize, Clone, Debug)]
 pub struct Entry {
     pub name: String,
@@ -24,10 +36,20 @@ struct Manifest {
     robot: Vec<Entry>,
 }
 
-/// The bundled robots.
+/// The bundled robots: the committed ones (generated/bundled.toml), then those the tests
+/// generate at build time (tests/robots.toml), each once (an entry of the second that only adds
+/// a precision to a robot of the first is not repeated).
 pub fn bundled() -> Vec<Entry> {
-    let text = std::fs::read_to_string(root().join("generated/bundled.toml")).unwrap();
-    toml::from_str::<Manifest>(&text).unwrap().robot
+    let mut all: Vec<Entry> = Vec::new();
+    for manifest in ["generated/bundled.toml", "tests/robots.toml"] {
+        let text = std::fs::read_to_string(root().join(manifest)).unwrap();
+        for e in toml::from_str::<Manifest>(&text).unwrap().robot {
+            if !all.iter().any(|a| a.name == e.name) {
+                all.push(e);
+            }
+        }
+    }
+    all
 }
 
 /// The description of a bundled robot, with the manifest's gravity.
@@ -116,12 +138,34 @@ pub struct CFns {
     pub gravity: unsafe extern "C" fn(*const f64, *mut f64),
     pub inverse_dynamics: unsafe extern "C" fn(*const f64, *const f64, *const f64, *mut f64),
     pub forward_dynamics: unsafe extern "C" fn(*const f64, *const f64, *const f64, *mut f64),
-    pub mass_coriolis_gravity: unsafe extern "C" fn(*const f64, *const f64, *mut f64, *mut f64, *mut f64),
+    /// The fused M, C, G, where the unit has the `fused` group.
+    pub mass_coriolis_gravity: Option<unsafe extern "C" fn(*const f64, *const f64, *mut f64, *mut f64, *mut f64)>,
 }
 
-/// Declares the C API of a generated robot and returns its [`CFns`].
+/// Declares the C API of a generated robot and returns its [`CFns`] (without the last name:
+/// a unit without the fused M, C, G).
 #[macro_export]
 macro_rules! c_robot {
+    ($dof:expr, $names:ident, $mm:ident, $cm:ident, $g:ident, $id:ident, $fd:ident) => {{
+        unsafe extern "C" {
+            static $names: [*const std::ffi::c_char; $dof];
+            fn $mm(q: *const f64, m: *mut f64);
+            fn $cm(q: *const f64, qd: *const f64, c: *mut f64);
+            fn $g(q: *const f64, g: *mut f64);
+            fn $id(q: *const f64, qd: *const f64, qdd: *const f64, tau: *mut f64);
+            fn $fd(q: *const f64, qd: *const f64, tau: *const f64, qdd: *mut f64);
+        }
+        $crate::CFns {
+            dof: $dof,
+            names: std::ptr::addr_of!($names) as *const *const std::ffi::c_char,
+            mass_matrix: $mm,
+            coriolis_matrix: $cm,
+            gravity: $g,
+            inverse_dynamics: $id,
+            forward_dynamics: $fd,
+            mass_coriolis_gravity: None,
+        }
+    }};
     ($dof:expr, $names:ident, $mm:ident, $cm:ident, $g:ident, $id:ident, $fd:ident, $mcg:ident) => {{
         unsafe extern "C" {
             static $names: [*const std::ffi::c_char; $dof];
@@ -140,7 +184,7 @@ macro_rules! c_robot {
             gravity: $g,
             inverse_dynamics: $id,
             forward_dynamics: $fd,
-            mass_coriolis_gravity: $mcg,
+            mass_coriolis_gravity: Some($mcg),
         }
     }};
 }
@@ -188,21 +232,37 @@ pub fn c(f: CFns) -> Dyn {
         mass_coriolis_gravity: Box::new(move |q, qd| {
             assert!(q.len() == n && qd.len() == n);
             let (mut m, mut c, mut gv) = (vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n]);
-            unsafe { mcg(q.as_ptr(), qd.as_ptr(), m.as_mut_ptr(), c.as_mut_ptr(), gv.as_mut_ptr()) };
+            match mcg {
+                Some(mcg) => unsafe { mcg(q.as_ptr(), qd.as_ptr(), m.as_mut_ptr(), c.as_mut_ptr(), gv.as_mut_ptr()) },
+                // Without the fused group, the three functions in turn (as the Rust trait's default).
+                None => unsafe {
+                    mm(q.as_ptr(), m.as_mut_ptr());
+                    cm(q.as_ptr(), qd.as_ptr(), c.as_mut_ptr());
+                    g(q.as_ptr(), gv.as_mut_ptr());
+                },
+            }
             (m, c, gv)
         }),
     }
 }
 
+/// The robots of `tests/robots.toml`, generated at build time (`tests/build.rs`), as Rust
+/// modules beside the committed ones of `armgen_generated`.
+#[allow(missing_docs)]
+pub mod gen {
+    include!(concat!(env!("OUT_DIR"), "/robots.rs"));
+}
+
 /// Generated C and generated Rust of every bundled robot, by bundle name.
 pub fn implementations(name: &str) -> (Dyn, Dyn) {
-    use armgen_generated as g;
+    use armgen_generated as c;
+    use gen as g;
     match name {
-        "sagittarius" => (rust::<g::sagittarius::Sagittarius, { g::sagittarius::DOF }>(), c_for(name)),
+        "sagittarius" => (rust::<c::sagittarius::Sagittarius, { c::sagittarius::DOF }>(), c_for(name)),
         "sagittarius_urdf" => {
             (rust::<g::sagittarius_urdf::SagittariusUrdf, { g::sagittarius_urdf::DOF }>(), c_for(name))
         }
-        "planar2" => (rust::<g::planar2::Planar2, { g::planar2::DOF }>(), c_for(name)),
+        "planar2" => (rust::<c::planar2::Planar2, { c::planar2::DOF }>(), c_for(name)),
         "panda" => (rust::<g::panda::Panda, { g::panda::DOF }>(), c_for(name)),
         "a1" => (rust::<g::a1::A1, { g::a1::DOF }>(), c_for(name)),
         "features_demo" => (rust::<g::features_demo::FeaturesDemo, { g::features_demo::DOF }>(), c_for(name)),
@@ -220,8 +280,7 @@ fn c_for(name: &str) -> Dyn {
             sagittarius_coriolis_matrix,
             sagittarius_gravity,
             sagittarius_inverse_dynamics,
-            sagittarius_forward_dynamics,
-            sagittarius_mass_coriolis_gravity
+            sagittarius_forward_dynamics
         ),
         "sagittarius_urdf" => c_robot!(
             6,

@@ -535,7 +535,7 @@ fn check_loop<C: Controller<N>, const N: usize>(
 
 fn run_robot(e: &Entry, work: &Path) -> Report {
     let root = root();
-    let gen_c = root.join("generated/c");
+    let gen_c = c_dir(&format!("{}_f32", e.name));
     let mcu = root.join("tests/mcu");
     let dir = work.join(&e.name);
     std::fs::create_dir_all(&dir).unwrap();

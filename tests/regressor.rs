@@ -65,9 +65,10 @@ fn mat_vec(y: &[f64], rows: usize, x: &[f64]) -> Vec<f64> {
 #[test]
 fn regressor_times_parameters_is_inverse_dynamics() {
     for desc in robots() {
-        let out = armgen::Config::from_description(desc.clone()).generate().unwrap();
+        let out =
+            armgen::Config::from_description(desc.clone()).functions(&["dynamics", "regressor"]).generate().unwrap();
         let n = out.robot.model.dof();
-        let p = &out.params;
+        let p = out.params.as_ref().expect("the regressor group");
         let (fy, fyb, fid) = (find(&out, "regressor"), find(&out, "base_regressor"), find(&out, "inverse_dynamics"));
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let (mut full, mut base) = (MaxError::new(), MaxError::new());
@@ -114,9 +115,11 @@ fn rank(w: &DMatrix<f64>) -> usize {
 #[test]
 fn base_regressor_has_the_rank_of_the_regressor() {
     for desc in robots() {
-        let out = armgen::Config::from_description(desc.clone()).generate().unwrap();
+        let out =
+            armgen::Config::from_description(desc.clone()).functions(&["dynamics", "regressor"]).generate().unwrap();
         let n = out.robot.model.dof();
-        let (np, nb) = (out.params.count(), out.params.base_count());
+        let p = out.params.as_ref().expect("the regressor group");
+        let (np, nb) = (p.count(), p.base_count());
         let (fy, fyb) = (find(&out, "regressor"), find(&out, "base_regressor"));
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let states = (3 * np).div_ceil(n) + 10;
@@ -147,9 +150,10 @@ fn base_regressor_has_the_rank_of_the_regressor() {
 fn unidentifiable_changes_leave_the_reference_dynamics_unchanged() {
     let mut checked = 0;
     for desc in robots() {
-        let out = armgen::Config::from_description(desc.clone()).generate().unwrap();
+        let out =
+            armgen::Config::from_description(desc.clone()).functions(&["dynamics", "regressor"]).generate().unwrap();
         let model = &out.robot.model;
-        let p = &out.params;
+        let p = out.params.as_ref().expect("the regressor group");
         let reference = armgen_runtime::reference::Model::new(&desc.to_reference()).unwrap();
         let n = model.dof();
         let mut rng = ChaCha8Rng::seed_from_u64(3);
@@ -265,13 +269,17 @@ fn perturbed(desc: &Description, seed: u64) -> Description {
 #[test]
 fn runtime_parameters_reproduce_folded_code() {
     for desc in robots() {
-        let folded = armgen::Config::from_description(desc.clone()).generate().unwrap();
+        let folded =
+            armgen::Config::from_description(desc.clone()).functions(&["dynamics", "regressor"]).generate().unwrap();
         let runtime = armgen::Config::from_description(desc.clone()).runtime_params(true).generate().unwrap();
         let other_desc = perturbed(&desc, 5);
-        let other = armgen::Config::from_description(other_desc.clone()).generate().unwrap();
+        let other = armgen::Config::from_description(other_desc.clone())
+            .functions(&["dynamics", "regressor"])
+            .generate()
+            .unwrap();
         let n = folded.robot.model.dof();
-        let p = &folded.params;
-        let other_theta = p.base_of(&other.params.standard);
+        let p = folded.params.as_ref().expect("the regressor group");
+        let other_theta = p.base_of(&other.params.as_ref().expect("the regressor group").standard);
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let (mut same, mut moved) = (MaxError::new(), MaxError::new());
         for _ in 0..10 {

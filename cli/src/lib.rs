@@ -8,7 +8,7 @@
 //! (excitation trajectories) and [`identify`] (parameter identification from logged data).
 #![warn(missing_docs)]
 
-pub mod bundle;
+pub use armgen::bundle;
 pub mod check_c;
 pub mod excite;
 pub mod identify;

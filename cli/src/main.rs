@@ -12,7 +12,7 @@ use std::process::ExitCode;
 #[command(
     name = "armgen",
     version,
-    about = "Generate flat, allocation-free robot dynamics (Rust and C) from URDF or DH tables"
+    about = "Generate flat, allocation-free robot dynamics and controllers (Rust and C) from a URDF, a DH table or an MJCF file"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -21,9 +21,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Generate dynamics code for a robot (.urdf or DH .toml).
+    /// Generate dynamics code for a robot (a .urdf, a DH .toml or an MJCF .xml).
     Generate {
-        /// Robot description: a .urdf file or a DH table (.toml).
+        /// Robot description: a .urdf, a DH .toml or an MJCF .xml.
         robot: PathBuf,
         /// Output language(s): c, rust (repeat or comma-separate; default both).
         #[arg(long, value_delimiter = ',')]
@@ -72,10 +72,11 @@ enum Command {
         /// (default: every leaf link that a joint moves).
         #[arg(long, value_name = "LINK,LINK", value_delimiter = ',')]
         frames: Vec<String>,
-        /// Leave out `inverse_dynamics_derivatives` and `forward_dynamics_derivatives`, the
-        /// largest functions of the unit, so that a large robot compiles faster.
-        #[arg(long)]
-        no_derivatives: bool,
+        /// Functions to generate, comma-separated: groups (dynamics, fused, regressor, task,
+        /// derivatives, all) or single functions (e.g. gravity,mass_matrix). Default: dynamics
+        /// (M, C, G, ID, FD, C qd + G + friction, friction). --frames implies task.
+        #[arg(long, value_name = "GROUP,...", value_delimiter = ',')]
+        functions: Vec<String>,
     },
     /// Regenerate every robot of a bundle manifest (e.g. generated/bundled.toml).
     Bundle {
@@ -85,7 +86,7 @@ enum Command {
     /// Size of the generated code: per function, operation counts, temporaries and lines of C and
     /// Rust, against Featherstone's RNEA/CRBA counts (Table 10.1) for the robot's DOF.
     Stats {
-        /// Robot description: a .urdf file or a DH table (.toml).
+        /// Robot description: a .urdf, a DH .toml or an MJCF .xml.
         robot: PathBuf,
         /// Also measure the controller kernels of this spec (TOML).
         #[arg(long, value_name = "FILE")]
@@ -112,10 +113,15 @@ enum Command {
         /// (default: every leaf link that a joint moves).
         #[arg(long, value_name = "LINK,LINK", value_delimiter = ',')]
         frames: Vec<String>,
+        /// Functions to generate, comma-separated: groups (dynamics, fused, regressor, task,
+        /// derivatives, all) or single functions (e.g. gravity,mass_matrix). Default: dynamics
+        /// (M, C, G, ID, FD, C qd + G + friction, friction). --frames implies task.
+        #[arg(long, value_name = "GROUP,...", value_delimiter = ',')]
+        functions: Vec<String>,
     },
     /// Validate the generated expressions against the independent numeric reference.
     Check {
-        /// Robot description: a .urdf file or a DH table (.toml).
+        /// Robot description: a .urdf, a DH .toml or an MJCF .xml.
         robot: PathBuf,
         /// Number of random states.
         #[arg(long, default_value_t = 1000)]
@@ -152,6 +158,11 @@ enum Command {
         /// (default: every leaf link that a joint moves).
         #[arg(long, value_name = "LINK,LINK", value_delimiter = ',')]
         frames: Vec<String>,
+        /// Functions to generate, comma-separated: groups (dynamics, fused, regressor, task,
+        /// derivatives, all) or single functions (e.g. gravity,mass_matrix). Default: dynamics
+        /// (M, C, G, ID, FD, C qd + G + friction, friction). --frames implies task.
+        #[arg(long, value_name = "GROUP,...", value_delimiter = ',')]
+        functions: Vec<String>,
     },
     /// An excitation trajectory for identification: per joint a finite Fourier series, optimised
     /// for the condition number of the stacked base regressor within the robot file's position
@@ -257,8 +268,18 @@ fn parse_precision(s: &str) -> anyhow::Result<Precision> {
 }
 
 /// The `Config` every command starts from: the robot, C and Rust, the loading options.
-fn base_config(robot: &Path, exact: bool, max_dof: usize, drive: Option<&Path>, frames: &[String]) -> Config {
+fn base_config(
+    robot: &Path,
+    exact: bool,
+    max_dof: usize,
+    drive: Option<&Path>,
+    frames: &[String],
+    functions: &[String],
+) -> Config {
     let mut config = Config::new(robot);
+    if !functions.is_empty() {
+        config.functions(functions);
+    }
     config.exact(exact).max_dof(max_dof).langs(&[Lang::C, Lang::Rust]);
     if let Some(d) = drive {
         config.drive(d);
@@ -303,11 +324,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             max_dof,
             drive,
             frames,
-            no_derivatives,
+            functions,
         } => {
             let t0 = std::time::Instant::now();
-            let mut config = base_config(&robot, exact, max_dof, drive.as_deref(), &frames);
-            config.runtime_params(runtime_params).derivatives(!no_derivatives);
+            let mut config = base_config(&robot, exact, max_dof, drive.as_deref(), &frames, &functions);
+            config.runtime_params(runtime_params);
             let no_controller = no_controller || runtime_params;
             if let Some(n) = &name {
                 config.name(n);
@@ -324,11 +345,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 if no_controller { None } else { select_controller(&mut config, &robot, controller.as_deref()) };
             let mut output = config.generate()?;
             // The parameter table for scripts (identification), beside the code that holds it.
-            let json = output.params.to_json(&output.robot.desc.name);
-            output.files.insert(
-                0,
-                armgen::generate::File { name: format!("{}_params.json", output.unit.name), contents: json },
-            );
+            if let Some(params) = &output.params {
+                let json = params.to_json(&output.robot.desc.name);
+                output.files.insert(
+                    0,
+                    armgen::generate::File { name: format!("{}_params.json", output.unit.name), contents: json },
+                );
+            }
             if let Some(line) = chosen {
                 println!("{line}");
             }
@@ -378,8 +401,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Stats { robot, controller, json, runtime_params, exact, max_dof, drive, frames } => {
-            let mut config = base_config(&robot, exact, max_dof, drive.as_deref(), &frames);
+        Command::Stats { robot, controller, json, runtime_params, exact, max_dof, drive, frames, functions } => {
+            let mut config = base_config(&robot, exact, max_dof, drive.as_deref(), &frames, &functions);
             config.runtime_params(runtime_params);
             if let Some(spec) = &controller {
                 config.controller(spec);
@@ -394,8 +417,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Check { robot, states, gravity, controller, cc, no_c, exact, max_dof, drive, frames } => {
-            let mut config = base_config(&robot, exact, max_dof, drive.as_deref(), &frames);
+        Command::Check { robot, states, gravity, controller, cc, no_c, exact, max_dof, drive, frames, functions } => {
+            let mut config = base_config(&robot, exact, max_dof, drive.as_deref(), &frames, &functions);
             if let Some(g) = &gravity {
                 config.gravity(parse_gravity(g)?);
             }

@@ -181,13 +181,6 @@ pub const REFERENCE_ROWS: [(&str, &str); 6] = [
     ("nonlinear_effects", "nonlinear_effects vs reference bias + friction"),
 ];
 
-fn find<'a>(out: &'a Output, name: &str) -> Result<&'a Function> {
-    out.unit.functions.iter().find(|f| f.name == name).ok_or_else(|| Error::Backend {
-        backend: "check",
-        message: format!("the generated unit has no function `{name}`"),
-    })
-}
-
 /// The options error for a state count of zero (a check on no state proves nothing).
 pub(crate) fn no_states() -> Error {
     Error::Option {
@@ -272,14 +265,19 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
             "this is a bug in armgen; please report it",
         ));
     }
+    // Only the emitted functions are checked: each row needs the functions it compares, and a
+    // unit without one of them simply has no such row (the reference values are always
+    // computed, they are what the C harness is compared with too).
+    let get = |name: &str| out.unit.functions.iter().find(|f| f.name == name);
     let (fm, fc, fg, fid, ffd, fnle) = (
-        find(out, "mass_matrix")?,
-        find(out, "coriolis_matrix")?,
-        find(out, "gravity")?,
-        find(out, "inverse_dynamics")?,
-        find(out, "forward_dynamics")?,
-        find(out, "nonlinear_effects")?,
+        get("mass_matrix"),
+        get("coriolis_matrix"),
+        get("gravity"),
+        get("inverse_dynamics"),
+        get("forward_dynamics"),
+        get("nonlinear_effects"),
     );
+    let (fy, fyb, ffr) = (get("regressor"), get("base_regressor"), get("friction"));
     // Every other emitted function (e.g. the fused mass_coriolis_gravity) is compared output by
     // output with the reference; one the check cannot feed or compare is named in a note.
     let task_names = task_function_names(out);
@@ -288,8 +286,13 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
             || PARAMETER_ROWS.contains(&f.name.as_str())
             || task_names.contains(&f.name)
     };
-    let (fy, fyb, ffr) = (find(out, "regressor")?, find(out, "base_regressor")?, find(out, "friction")?);
-    let params = &out.params;
+    let params = out.params.as_ref();
+    if (fy.is_some() || fyb.is_some()) && params.is_none() {
+        return Err(Error::Backend {
+            backend: "check",
+            message: "a regressor was emitted without its parameters".into(),
+        });
+    }
     let mut param_acc = [MaxError::new(); 3];
 
     let others: Vec<&Function> = out.unit.functions.iter().filter(|f| !standard(f)).collect();
@@ -300,6 +303,7 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
     let mut acc: Vec<MaxError> = vec![MaxError::new(); r + 6];
     let mut min_eig_ratio = f64::INFINITY;
     let mut samples = Vec::with_capacity(states);
+    let theta = params.map(|p| p.base_values.clone()).unwrap_or_default();
     for _ in 0..states {
         let q: Vec<f64> = model
             .bodies
@@ -313,75 +317,109 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         let qdd: Vec<f64> = (0..n).map(|_| rng.random_range(-5.0..5.0)).collect();
         let (vq, vqd, vqdd) =
             (DVector::from_vec(q.clone()), DVector::from_vec(qd.clone()), DVector::from_vec(qdd.clone()));
-        let m = &out.call(fm, &[&q])[0];
-        let c = &out.call(fc, &[&q, &qd])[0];
-        let g = &out.call(fg, &[&q])[0];
-        let tau = &out.call(fid, &[&q, &qd, &qdd])[0];
         let rm = reference.mass_matrix(&vq);
         let rc = reference.coriolis_matrix(&vq, &vqd);
         let rg = reference.gravity_torque(&vq);
         let rtau = reference.inverse_dynamics(&vq, &vqd, &vqdd);
-        let row_major = |a: &DMatrix<f64>| a.transpose().as_slice().to_vec();
-        acc[0].add(m, &row_major(&rm));
-        acc[1].add(c, &row_major(&rc));
-        acc[2].add(g, rg.as_slice());
-        acc[3].add(tau, rtau.as_slice());
         let rfd = reference.forward_dynamics(&vq, &vqd, &rtau);
-        let fd = &out.call(ffd, &[&q, &qd, rtau.as_slice()])[0];
-        acc[4].add(fd, rfd.as_slice());
         let rh = reference.bias_torque(&vq, &vqd) + reference.friction_torque(&vqd);
-        acc[5].add(&out.call(fnle, &[&q, &qd])[0], rh.as_slice());
-        // Identities on the generated functions.
-        let mm = DMatrix::from_row_slice(n, n, m);
-        acc[r].add(m, &row_major(&mm.transpose()));
-        let eig = mm.clone().symmetric_eigenvalues();
-        let (lo, hi) = eig.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &e| (lo.min(e), nan_max(hi, e.abs())));
-        // NaN-safe: a NaN ratio makes the row fail below.
-        min_eig_ratio = if (lo / hi).is_nan() { f64::NAN } else { min_eig_ratio.min(lo / hi) };
-        let cc = DMatrix::from_row_slice(n, n, c);
-        let mut sum = &mm * &vqdd + &cc * &vqd;
-        let tau_f = &out.call(ffr, &[&qd])[0];
-        for i in 0..n {
-            sum[i] += g[i] + tau_f[i];
-        }
-        acc[r + 1].add(sum.as_slice(), tau);
-        let fd_on_generated = reference.forward_dynamics(&vq, &vqd, &DVector::from_vec(tau.clone()));
-        acc[r + 2].add(fd, fd_on_generated.as_slice());
-        // Ṁ − 2C skew-symmetric, Ṁ by central differences along q̇: (Ṁ − 2C) + (Ṁ − 2C)ᵀ = 0,
-        // i.e. Ṁ = C + Cᵀ, compared with the finite-difference Ṁ beyond its own error.
-        let h = 1e-6;
-        let m_along = |s: f64| -> Vec<f64> {
-            let qs: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + s * b).collect();
-            out.call(fm, &[&qs])[0].clone()
+        let row_major = |a: &DMatrix<f64>| a.transpose().as_slice().to_vec();
+        let m = fm.map(|f| out.call(f, &[&q]).swap_remove(0));
+        let c = fc.map(|f| out.call(f, &[&q, &qd]).swap_remove(0));
+        let g = fg.map(|f| out.call(f, &[&q]).swap_remove(0));
+        let tau = fid.map(|f| out.call(f, &[&q, &qd, &qdd]).swap_remove(0));
+        let fd = ffd.map(|f| out.call(f, &[&q, &qd, rtau.as_slice()]).swap_remove(0));
+        let tau_f = match ffr {
+            Some(f) => out.call(f, &[&qd]).swap_remove(0),
+            None => reference.friction_torque(&vqd).as_slice().to_vec(),
         };
-        let (mdot, mdot_err) = central(&m_along, h);
-        let c_ct = row_major(&(&cc + cc.transpose()));
-        let scale = nan_max(armgen_runtime::compare::max_abs(&mdot), armgen_runtime::compare::max_abs(&c_ct));
-        add_beyond(&mut acc[r + 3], &c_ct, &mdot, &mdot_err, scale);
-        // G = ∇V, V from the reference's potential energy, central differences.
-        let mut grad = vec![0.0; n];
-        let mut grad_err = vec![0.0; n];
-        for k in 0..n {
-            let v_along = |s: f64| -> Vec<f64> {
-                let mut qs = vq.clone();
-                qs[k] += s;
-                vec![reference.potential_energy(&qs)]
-            };
-            let (d, e) = central(&v_along, h);
-            grad[k] = d[0];
-            grad_err[k] = e[0];
+        if let Some(m) = &m {
+            acc[0].add(m, &row_major(&rm));
         }
-        add_beyond(&mut acc[r + 4], g, &grad, &grad_err, armgen_runtime::compare::max_abs(&grad));
-        // ID(q, q̇, q̈) vs FD round trip on the generated pair.
-        acc[r + 5].add(&out.call(ffd, &[&q, &qd, tau])[0], &qdd);
+        if let Some(c) = &c {
+            acc[1].add(c, &row_major(&rc));
+        }
+        if let Some(g) = &g {
+            acc[2].add(g, rg.as_slice());
+        }
+        if let Some(tau) = &tau {
+            acc[3].add(tau, rtau.as_slice());
+        }
+        if let Some(fd) = &fd {
+            acc[4].add(fd, rfd.as_slice());
+        }
+        if let Some(f) = fnle {
+            acc[5].add(&out.call(f, &[&q, &qd])[0], rh.as_slice());
+        }
+        // Identities on the generated functions.
+        if let Some(m) = &m {
+            let mm = DMatrix::from_row_slice(n, n, m);
+            acc[r].add(m, &row_major(&mm.transpose()));
+            let eig = mm.clone().symmetric_eigenvalues();
+            let (lo, hi) = eig.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &e| (lo.min(e), nan_max(hi, e.abs())));
+            // NaN-safe: a NaN ratio makes the row fail below.
+            min_eig_ratio = if (lo / hi).is_nan() { f64::NAN } else { min_eig_ratio.min(lo / hi) };
+        }
+        if let (Some(m), Some(c), Some(g), Some(tau)) = (&m, &c, &g, &tau) {
+            let (mm, cc) = (DMatrix::from_row_slice(n, n, m), DMatrix::from_row_slice(n, n, c));
+            let mut sum = &mm * &vqdd + &cc * &vqd;
+            for i in 0..n {
+                sum[i] += g[i] + tau_f[i];
+            }
+            acc[r + 1].add(sum.as_slice(), tau);
+        }
+        if let (Some(tau), Some(fd)) = (&tau, &fd) {
+            let fd_on_generated = reference.forward_dynamics(&vq, &vqd, &DVector::from_vec(tau.clone()));
+            acc[r + 2].add(fd, fd_on_generated.as_slice());
+        }
+        let h = 1e-6;
+        if let (Some(fm), Some(c)) = (fm, &c) {
+            // Ṁ − 2C skew-symmetric, Ṁ by central differences along q̇: (Ṁ − 2C) + (Ṁ − 2C)ᵀ = 0,
+            // i.e. Ṁ = C + Cᵀ, compared with the finite-difference Ṁ beyond its own error.
+            let m_along = |s: f64| -> Vec<f64> {
+                let qs: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + s * b).collect();
+                out.call(fm, &[&qs])[0].clone()
+            };
+            let (mdot, mdot_err) = central(&m_along, h);
+            let cc = DMatrix::from_row_slice(n, n, c);
+            let c_ct = row_major(&(&cc + cc.transpose()));
+            let scale = nan_max(armgen_runtime::compare::max_abs(&mdot), armgen_runtime::compare::max_abs(&c_ct));
+            add_beyond(&mut acc[r + 3], &c_ct, &mdot, &mdot_err, scale);
+        }
+        if let Some(g) = &g {
+            // G = ∇V, V from the reference's potential energy, central differences.
+            let mut grad = vec![0.0; n];
+            let mut grad_err = vec![0.0; n];
+            for k in 0..n {
+                let v_along = |s: f64| -> Vec<f64> {
+                    let mut qs = vq.clone();
+                    qs[k] += s;
+                    vec![reference.potential_energy(&qs)]
+                };
+                let (d, e) = central(&v_along, h);
+                grad[k] = d[0];
+                grad_err[k] = e[0];
+            }
+            add_beyond(&mut acc[r + 4], g, &grad, &grad_err, armgen_runtime::compare::max_abs(&grad));
+        }
+        if let (Some(ffd), Some(tau)) = (ffd, &tau) {
+            // ID(q, q̇, q̈) vs FD round trip on the generated pair.
+            acc[r + 5].add(&out.call(ffd, &[&q, &qd, tau])[0], &qdd);
+        }
         // τ = Y π and τ = Y_b θ against the reference's inverse dynamics; the friction against
         // the description's drive train.
         let times = |y: &[f64], x: &[f64]| -> Vec<f64> {
             (0..n).map(|i| (0..x.len()).map(|j| y[i * x.len() + j] * x[j]).sum()).collect()
         };
-        param_acc[0].add(&times(&out.call(fy, &[&q, &qd, &qdd])[0], &params.standard), rtau.as_slice());
-        param_acc[1].add(&times(&out.call(fyb, &[&q, &qd, &qdd])[0], &params.base_values), rtau.as_slice());
-        param_acc[2].add(&out.call(ffr, &[&qd])[0], reference.friction_torque(&vqd).as_slice());
+        if let (Some(f), Some(p)) = (fy, params) {
+            param_acc[0].add(&times(&out.call(f, &[&q, &qd, &qdd])[0], &p.standard), rtau.as_slice());
+        }
+        if let (Some(f), Some(p)) = (fyb, params) {
+            param_acc[1].add(&times(&out.call(f, &[&q, &qd, &qdd])[0], &p.base_values), rtau.as_slice());
+        }
+        if ffr.is_some() {
+            param_acc[2].add(&tau_f, reference.friction_torque(&vqd).as_slice());
+        }
         let sample = Sample {
             m: row_major(&rm),
             c: row_major(&rc),
@@ -389,7 +427,7 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
             fd: rfd.as_slice().to_vec(),
             h: rh.as_slice().to_vec(),
             tau: rtau.as_slice().to_vec(),
-            theta: params.base_values.clone(),
+            theta: theta.clone(),
             q,
             qd,
             qdd,
@@ -406,23 +444,41 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         }
         samples.push(sample);
     }
-    let mut rows: Vec<Row> =
-        REFERENCE_ROWS.iter().zip(&acc).map(|((_, label), e)| Row::new(label, e, TOL_DIRECT)).collect();
-    rows.extend([
-        Row::new("M symmetric", &acc[r], TOL_DIRECT),
-        Row::new("ID = M qdd + C qd + G + tau_f", &acc[r + 1], TOL_DIRECT),
-        Row::new("FD vs reference ABA on generated tau", &acc[r + 2], TOL_DIRECT),
-        Row::new("Mdot = C + C^T (finite differences)", &acc[r + 3], TOL_FINITE_DIFF),
-        Row::new("G = grad V (finite differences)", &acc[r + 4], TOL_FINITE_DIFF),
-        Row::new("FD(q, qd, ID(q, qd, qdd)) = qdd", &acc[r + 5], TOL_DIRECT),
-    ]);
-    rows.extend([
-        Row::new("regressor: Y pi vs reference RNEA", &param_acc[0], TOL_DIRECT),
-        Row::new("base_regressor: Yb theta vs reference RNEA", &param_acc[1], base_tolerance(params.regroup_error)),
-        Row::new("friction vs reference", &param_acc[2], TOL_DIRECT),
-    ]);
+    let has = |f: Option<&Function>| f.is_some();
+    let mut rows: Vec<Row> = REFERENCE_ROWS
+        .iter()
+        .zip(&acc)
+        .filter(|((name, _), _)| has(get(name)))
+        .map(|((_, label), e)| Row::new(label, e, TOL_DIRECT))
+        .collect();
+    let identities = [
+        ("M symmetric", has(fm), TOL_DIRECT),
+        ("ID = M qdd + C qd + G + tau_f", has(fm) && has(fc) && has(fg) && has(fid), TOL_DIRECT),
+        ("FD vs reference ABA on generated tau", has(fid) && has(ffd), TOL_DIRECT),
+        ("Mdot = C + C^T (finite differences)", has(fm) && has(fc), TOL_FINITE_DIFF),
+        ("G = grad V (finite differences)", has(fg), TOL_FINITE_DIFF),
+        ("FD(q, qd, ID(q, qd, qdd)) = qdd", has(fid) && has(ffd), TOL_DIRECT),
+    ];
+    for (k, (label, emitted, tol)) in identities.into_iter().enumerate() {
+        if emitted {
+            rows.push(Row::new(label, &acc[r + k], tol));
+        }
+    }
+    let regroup_error = params.map_or(0.0, |p| p.regroup_error);
+    for (k, (label, emitted, tol)) in [
+        ("regressor: Y pi vs reference RNEA", has(fy), TOL_DIRECT),
+        ("base_regressor: Yb theta vs reference RNEA", has(fyb), base_tolerance(regroup_error)),
+        ("friction vs reference", has(ffr), TOL_DIRECT),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        if emitted {
+            rows.push(Row::new(label, &param_acc[k], tol));
+        }
+    }
     let mut notes = Vec::new();
-    if base_tolerance(params.regroup_error) > TOL_DIRECT {
+    if let Some(params) = params.filter(|p| has(fyb) && base_tolerance(p.regroup_error) > TOL_DIRECT) {
         notes.push(format!(
             "base parameters: {} dependent columns of the regressor are regrouped, some of them dependent only to a \
              relative {RANK_TOL:e} (e.g. angles taken as written, a few 1e-6 rad from a right angle); on the states the \
@@ -445,13 +501,15 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
         }
     }
     rows.extend(task_rows(out, &reference, &samples)?);
-    let pd_failed = min_eig_ratio.is_nan() || min_eig_ratio <= 0.0;
-    rows.push(Row {
-        name: format!("M positive definite (min eig/max eig {min_eig_ratio:.1e})"),
-        max_abs: if pd_failed { 1.0 } else { 0.0 },
-        max_rel: if pd_failed { 1.0 } else { 0.0 },
-        tol: 0.0,
-    });
+    if fm.is_some() {
+        let pd_failed = min_eig_ratio.is_nan() || min_eig_ratio <= 0.0;
+        rows.push(Row {
+            name: format!("M positive definite (min eig/max eig {min_eig_ratio:.1e})"),
+            max_abs: if pd_failed { 1.0 } else { 0.0 },
+            max_rel: if pd_failed { 1.0 } else { 0.0 },
+            tol: 0.0,
+        });
+    }
     let report = Report { robot: desc.name.clone(), dof: n, states, rows, notes };
     Ok((report, samples))
 }

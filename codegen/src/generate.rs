@@ -11,12 +11,11 @@
 use crate::back::{self, c::COptions, names, rust::RustOptions, Precision, Unit};
 use crate::back::{Size, Table};
 use crate::control::{design::Design, spec::Spec, ControlUnit};
-use crate::derive::functions::{
-    base_regressor_function, dynamics_functions, dynamics_functions_theta, regressor_function,
-};
+use crate::derive::functions::{base_regressor_function, dynamics_functions_selected, regressor_function};
 use crate::desc::Description;
 use crate::error::{Error, Result};
 use crate::front::LoadOptions;
+use crate::functions::{Group, Selection};
 use crate::model::Model;
 use crate::params::Parameters;
 use std::path::{Path, PathBuf};
@@ -73,7 +72,7 @@ pub struct Config {
     load: LoadOptions,
     runtime_params: bool,
     frames: Option<Vec<String>>,
-    derivatives: bool,
+    functions: Option<Vec<String>>,
 }
 
 /// Where the robot comes from.
@@ -151,8 +150,10 @@ pub struct Output {
     pub inputs: Vec<PathBuf>,
     /// The precision of the printed code.
     pub precision: Precision,
-    /// The dynamic parameters: standard vector, base parameters and their regrouping.
-    pub params: Parameters,
+    /// The dynamic parameters: standard vector, base parameters and their regrouping (`None`
+    /// when neither the regressor group nor run-time parameters were asked for: the regressor
+    /// they are found from is then not traced).
+    pub params: Option<Parameters>,
 }
 
 /// What [`Output::write`] did to one file.
@@ -195,7 +196,7 @@ impl Config {
             load: LoadOptions::default(),
             runtime_params: false,
             frames: None,
-            derivatives: true,
+            functions: None,
         }
     }
 
@@ -286,13 +287,36 @@ impl Config {
         self
     }
 
-    /// With `false`, leaves out `inverse_dynamics_derivatives` and `forward_dynamics_derivatives`
-    /// (default `true`). They are the largest functions of the unit (O(n²) outputs, each a
-    /// directional derivative of a whole algorithm), so a large robot whose user needs no
-    /// derivatives compiles faster without them (`armgen stats` prints their size).
-    pub fn derivatives(&mut self, on: bool) -> &mut Self {
-        self.derivatives = on;
+    /// The functions to generate: group names (`dynamics`, `fused`, `regressor`, `task`,
+    /// `derivatives`, `all`) and single function names, as [`crate::functions`] lists them
+    /// (default: `dynamics`). Only what is selected is traced and printed. [`Config::frames`]
+    /// adds the `task` group. An unknown name is an error of [`generate`](Config::generate)
+    /// listing the valid ones.
+    ///
+    /// ```
+    /// use armgen::Config;
+    ///
+    /// let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    /// let out = Config::new(format!("{root}/urdf/planar2.urdf")).functions(&["gravity", "mass_matrix"]).generate().unwrap();
+    /// let names: Vec<&str> = out.unit.functions.iter().map(|f| f.name.as_str()).collect();
+    /// assert_eq!(names, ["mass_matrix", "gravity"]);
+    /// ```
+    pub fn functions<S: AsRef<str>>(&mut self, names: &[S]) -> &mut Self {
+        self.functions = Some(names.iter().map(|n| n.as_ref().to_string()).collect());
         self
+    }
+
+    /// The functions this configuration selects ([`Config::functions`], plus `task` when frames
+    /// are given); an error for an unknown name.
+    pub fn selection(&self) -> Result<Selection> {
+        let mut sel = match &self.functions {
+            None => Selection::default(),
+            Some(names) => Selection::parse(names, "--functions")?,
+        };
+        if self.frames.is_some() && !sel.has(Group::Task) {
+            sel.add(Group::Task);
+        }
+        Ok(sel)
     }
 
     /// Refuses robots with more actuated joints than `max_dof` before any work (default
@@ -418,67 +442,63 @@ impl Config {
             Some(d) => format!("{} and the drive file {}", names::file_label(&desc.source), names::file_label(d)),
             None => names::file_label(&desc.source),
         };
-        let regressor = regressor_function(model);
-        let params = crate::params::base_parameters(model, &regressor);
-        let base_regressor = base_regressor_function(model, &params.base);
-        let mut functions =
-            if self.runtime_params { dynamics_functions_theta(model, &params.base) } else { dynamics_functions(model) };
-        functions.push(regressor);
-        functions.push(base_regressor);
-        let np = params.count();
-        let sizes = vec![
-            Size {
-                name: "NPARAMS".into(),
-                value: np,
-                doc: "Number of standard parameters: 10 per moving body, then 4 drive-train parameters per joint."
-                    .into(),
-            },
-            Size {
-                name: "NBASE".into(),
-                value: params.base_count(),
-                doc: "Number of base parameters (independent combinations of the standard ones).".into(),
-            },
-        ];
-        let mut map_doc = vec![
-            "The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.".to_string(),
-            "Each base parameter combines standard ones as follows:".to_string(),
-        ];
-        map_doc.extend(params.describe().into_iter().map(|l| format!("  {l}")));
-        let tables = vec![
-            Table {
-                name: "params".into(),
-                doc: vec![
-                    "The description's standard parameters: per moving body in joint order".into(),
-                    "[m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the"
-                        .into(),
-                    "origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);"
-                        .into(),
-                    "then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).".into(),
-                    format!("Names in order: {}.", params.names.join(", ")),
-                ],
-                dims: vec!["NPARAMS".into()],
-                values: params.standard.clone(),
-            },
-            Table {
-                name: "base_params".into(),
-                doc: vec![
-                    "The description's base parameters, base_params = base_map * params (the theta argument of".into(),
-                    "the run-time-parameter variants).".into(),
-                ],
-                dims: vec!["NBASE".into()],
-                values: params.base_values.clone(),
-            },
-            Table {
-                name: "base_map".into(),
-                doc: map_doc,
-                dims: vec!["NBASE".into(), "NPARAMS".into()],
-                values: params.map.clone(),
-            },
-        ];
-        let frames = crate::derive::task::select_frames(model, self.frames.as_deref())?;
-        // The derivatives are traced on the folded parameters: not offered with θ.
-        let derivatives = self.derivatives && !self.runtime_params;
-        functions.extend(crate::derive::task::task_functions(model, &frames, derivatives));
+        let mut sel = self.selection()?;
+        let mut warnings = desc.warnings.clone();
+        if self.runtime_params && sel.has(Group::Derivatives) {
+            // The derivatives are traced on the folded parameters: not offered with θ.
+            if !sel.everything {
+                return Err(option_error(
+                    "--functions",
+                    "the derivatives are not generated with run-time parameters",
+                    "leave the derivatives group out, or generate without --runtime-params",
+                ));
+            }
+            sel.remove(Group::Derivatives);
+            warnings.push("the derivatives are not generated with run-time parameters: left out of `all`".into());
+        }
+        // The regressor (and with it the base parameters) is traced only when its group or the
+        // run-time parameters ask for it.
+        let params = (sel.has(Group::Regressor) || self.runtime_params).then(|| {
+            let regressor = regressor_function(model);
+            let params = crate::params::base_parameters(model, &regressor);
+            (regressor, params)
+        });
+        let runtime = match (&params, self.runtime_params) {
+            (Some((_, p)), true) => Some(p.base.as_slice()),
+            _ => None,
+        };
+        let want = |name: &str| sel.wants(name);
+        let mut functions = if sel.has(Group::Dynamics) || sel.has(Group::Fused) {
+            dynamics_functions_selected(model, runtime, &want)
+        } else {
+            Vec::new()
+        };
+        let (mut sizes, mut tables) = (Vec::new(), Vec::new());
+        let params = params.map(|(regressor, params)| {
+            if sel.wants("regressor") {
+                functions.push(regressor);
+            }
+            if sel.wants("base_regressor") {
+                functions.push(base_regressor_function(model, &params.base));
+            }
+            (sizes, tables) = parameter_tables(&params);
+            params
+        });
+        let frames = if sel.has(Group::Task) {
+            crate::derive::task::select_frames(model, self.frames.as_deref())?
+        } else {
+            Vec::new()
+        };
+        if !frames.is_empty() || sel.has(Group::Derivatives) {
+            let mut task = crate::derive::task::task_functions(model, &frames, sel.has(Group::Derivatives));
+            task.retain(|f| match crate::functions::group_of(&f.name) {
+                Some(Group::Task) => {
+                    crate::functions::TASK_KINDS.iter().any(|k| f.name.ends_with(&format!("_{k}")) && sel.wants(k))
+                }
+                _ => sel.wants(&f.name),
+            });
+            functions.extend(task);
+        }
         let unit = Unit {
             name: name.clone(),
             title: names::comment_text(&format!("Rigid-body dynamics of \"{}\" ({} DOF).", desc.name, model.dof())),
@@ -487,13 +507,13 @@ impl Config {
                 env!("CARGO_PKG_VERSION"),
                 [model.gravity[0], model.gravity[1], model.gravity[2]],
             )),
+            contents: names::comment_text(&format!("Functions: {} (armgen generate --functions).", sel.describe())),
             joints: model.joint_names(),
             functions,
             sizes,
             tables,
             frames,
         };
-        let warnings = desc.warnings.clone();
         let control = match &design {
             None => None,
             Some(design) => {
@@ -554,8 +574,8 @@ impl Output {
     /// Runs `f` as printed ([`crate::ir::schedule::Function::run`]) on `inputs`; a run-time-parameter function
     /// ([`Config::runtime_params`]) gets the description's base parameters as its `theta`.
     pub fn call(&self, f: &crate::ir::schedule::Function, inputs: &[&[f64]]) -> Vec<Vec<f64>> {
-        if f.inputs.first().is_some_and(|p| p.name == "theta") {
-            let mut all: Vec<&[f64]> = vec![&self.params.base_values];
+        if let (true, Some(params)) = (f.inputs.first().is_some_and(|p| p.name == "theta"), &self.params) {
+            let mut all: Vec<&[f64]> = vec![&params.base_values];
             all.extend_from_slice(inputs);
             f.run(&all)
         } else {
@@ -567,6 +587,60 @@ impl Output {
     pub fn write(&self, dir: &Path) -> Result<Vec<Written>> {
         write_files(&self.files, dir)
     }
+}
+
+/// The sizes and tables of the regressor group: `NPARAMS`, `NBASE`, the standard and base
+/// parameters and the regrouping.
+fn parameter_tables(params: &Parameters) -> (Vec<Size>, Vec<Table>) {
+    let np = params.count();
+    let sizes = vec![
+        Size {
+            name: "NPARAMS".into(),
+            value: np,
+            doc: "Number of standard parameters: 10 per moving body, then 4 drive-train parameters per joint.".into(),
+        },
+        Size {
+            name: "NBASE".into(),
+            value: params.base_count(),
+            doc: "Number of base parameters (independent combinations of the standard ones).".into(),
+        },
+    ];
+    let mut map_doc = vec![
+        "The regrouping K, row-major NBASE x NPARAMS: base_params = K params for any standard vector.".to_string(),
+        "Each base parameter combines standard ones as follows:".to_string(),
+    ];
+    map_doc.extend(params.describe().into_iter().map(|l| format!("  {l}")));
+    let tables = vec![
+        Table {
+            name: "params".into(),
+            doc: vec![
+                "The description's standard parameters: per moving body in joint order".into(),
+                "[m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the".into(),
+                "origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);"
+                    .into(),
+                "then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).".into(),
+                format!("Names in order: {}.", params.names.join(", ")),
+            ],
+            dims: vec!["NPARAMS".into()],
+            values: params.standard.clone(),
+        },
+        Table {
+            name: "base_params".into(),
+            doc: vec![
+                "The description's base parameters, base_params = base_map * params (the theta argument of".into(),
+                "the run-time-parameter variants).".into(),
+            ],
+            dims: vec!["NBASE".into()],
+            values: params.base_values.clone(),
+        },
+        Table {
+            name: "base_map".into(),
+            doc: map_doc,
+            dims: vec!["NBASE".into(), "NPARAMS".into()],
+            values: params.map.clone(),
+        },
+    ];
+    (sizes, tables)
 }
 
 /// Mode of a newly written output file: the usual `rw-r--r--`.

@@ -15,10 +15,10 @@ const BASE_ROW: &str = "base_regressor: Yb theta vs reference RNEA";
 
 fn checked(file: &str, exact: bool) -> (armgen::check::Report, f64) {
     let mut config = armgen::Config::new(root().join(file));
-    config.exact(exact);
+    config.exact(exact).functions(&["all"]);
     let out = config.generate().unwrap_or_else(|e| panic!("{file}: {e}"));
     let (report, _) = check(&out, 60).unwrap_or_else(|e| panic!("{file}: {e}"));
-    (report, out.params.regroup_error)
+    (report, out.params.as_ref().expect("the regressor group").regroup_error)
 }
 
 #[test]

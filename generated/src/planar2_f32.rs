@@ -4,6 +4,8 @@
 /// Rigid-body dynamics of "planar2" (2 DOF).
 ///
 /// Joint order: joint1, joint2.
+///
+/// Functions: dynamics, fused, regressor, task, derivatives (armgen generate --functions).
 /// Units: SI. Matrices are `[row][column]`.
 pub mod planar2_f32 {
     /// Number of actuated joints.

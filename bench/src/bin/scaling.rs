@@ -14,7 +14,7 @@
 //! cargo run --release -p armgen-bench --bin scaling -- --replot    # redraw docs/scaling.{md,svg} from docs/scaling.json
 //! cargo run --release -p armgen-bench --bin scaling -- --compile-limit 300   # default 180 s of CPU per compiler run
 //! cargo run --release -p armgen-bench --bin scaling -- --only chain:40,tree:29 --out DIR   # a reduced run
-//! cargo run --release -p armgen-bench --bin scaling -- --no-derivatives --out DIR   # without ∂ID, ∂FD
+//! cargo run --release -p armgen-bench --bin scaling -- --functions all --out DIR   # every group (default: dynamics)
 //! ```
 //!
 //! Each robot is generated in a child process (this binary with `--child`), so its peak resident
@@ -127,8 +127,8 @@ fn peak_rss_kib() -> Option<u64> {
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
-/// The environment variable through which `--no-derivatives` reaches the child processes.
-const NO_DERIVATIVES_ENV: &str = "ARMGEN_SCALING_NO_DERIVATIVES";
+/// The environment variable through which `--functions LIST` reaches the child processes.
+const FUNCTIONS_ENV: &str = "ARMGEN_SCALING_FUNCTIONS";
 
 /// `--child chain|tree DOF DIR`: generate one robot into DIR, print [`Generated`] as JSON.
 fn child(shape: &str, dof: &str, dir: &Path, part: Option<usize>) -> Result<(), String> {
@@ -141,8 +141,10 @@ fn child(shape: &str, dof: &str, dir: &Path, part: Option<usize>) -> Result<(), 
     let desc = random_robot(shape.seed(dof), shape.options(dof));
     let mut gen = armgen::Config::from_description(desc);
     gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
-    // Set by the parent for `--no-derivatives`.
-    gen.derivatives(std::env::var_os(NO_DERIVATIVES_ENV).is_none());
+    // Set by the parent for `--functions LIST` (default: the default groups).
+    if let Ok(list) = std::env::var(FUNCTIONS_ENV) {
+        gen.functions(&list.split(',').collect::<Vec<_>>());
+    }
     let (t0, c0) = (Instant::now(), cpu_seconds(libc::RUSAGE_SELF));
     let out = gen.generate().map_err(|e| e.to_string())?;
     let (generation_s, generation_cpu_s) = (t0.elapsed().as_secs_f64(), cpu_seconds(libc::RUSAGE_SELF) - c0);
@@ -588,8 +590,8 @@ fn run(args: &[String]) -> Result<(), String> {
         std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
         let mut child_cmd = Command::new(&exe);
         child_cmd.args(["--child", shape.label(), &dof.to_string()]).arg(&dir);
-        if args.iter().any(|a| a == "--no-derivatives") {
-            child_cmd.env(NO_DERIVATIVES_ENV, "1");
+        if let Some(i) = args.iter().position(|a| a == "--functions") {
+            child_cmd.env(FUNCTIONS_ENV, args.get(i + 1).ok_or("--functions needs a list of groups")?);
         }
         if let Some(p) = part {
             child_cmd.arg(p.to_string());

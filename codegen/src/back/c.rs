@@ -412,6 +412,7 @@ pub fn emit_with(unit: &Unit, options: &COptions, limits: SplitLimits) -> Result
     let mut ctx = tera::Context::new();
     ctx.insert("banner", &unit.banner);
     ctx.insert("title", &unit.title);
+    ctx.insert("contents", &unit.contents);
     ctx.insert("name", &unit.name);
     ctx.insert("NAME", &upper);
     ctx.insert("dof", &unit.joints.len());

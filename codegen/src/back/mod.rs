@@ -27,6 +27,8 @@ pub struct Unit {
     pub title: String,
     /// The `@generated` banner: generator, version and input file.
     pub banner: String,
+    /// The line saying which functions the unit holds (its function groups, plain text).
+    pub contents: String,
     /// Joint names in order.
     pub joints: Vec<String>,
     /// Link names of the task-space frames, in the order of their functions.

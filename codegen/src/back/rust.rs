@@ -558,10 +558,13 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
     }
     let mod_doc = format!(" {}", unit.title);
     let mod_doc2 = format!(" Joint order: {}.", super::names::comment_text(&unit.joints.join(", ")));
+    let contents = format!(" {}", unit.contents);
     let tokens = quote! {
         #[doc = #mod_doc]
         #[doc = ""]
         #[doc = #mod_doc2]
+        #[doc = ""]
+        #[doc = #contents]
         #[doc = " Units: SI. Matrices are `[row][column]`."]
         pub mod #module {
             /// Number of actuated joints.

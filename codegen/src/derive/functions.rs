@@ -105,15 +105,21 @@ fn coriolis_by_mdot<'g>(
 /// Traces and schedules mass matrix, Coriolis matrix, gravity, their fused form, inverse and
 /// forward dynamics, and the drive train's friction, with the model's parameters folded in.
 pub fn dynamics_functions(model: &Model) -> Vec<Function> {
-    dynamics_functions_of(model, None)
+    dynamics_functions_of(model, None, &|_| true)
 }
 
-/// [`dynamics_functions`] with the base parameters θ as a run-time input (`theta`, the first
-/// argument of every function): the standard parameters are θ_b at the standard parameter each
-/// base parameter is based on (`base`) and zero elsewhere, which is exact because the dynamics
-/// depend on π only through θ = K π.
-pub fn dynamics_functions_theta(model: &Model, base: &[usize]) -> Vec<Function> {
-    dynamics_functions_of(model, Some(base))
+/// The functions of [`dynamics_functions`] whose name `want` accepts, in the same order; with
+/// `runtime` (the base parameter columns) they take the base parameters θ as a run-time input
+/// (`theta`, the first argument of every function): the standard parameters are θ_b at the
+/// standard parameter each base parameter is based on and zero elsewhere, which is exact because
+/// the dynamics depend on π only through θ = K π. The Coriolis graph (three constructions of C,
+/// the costliest trace of the group) is traced only when C or the fused M, C, G is wanted.
+pub fn dynamics_functions_selected(
+    model: &Model,
+    runtime: Option<&[usize]>,
+    want: &dyn Fn(&str) -> bool,
+) -> Vec<Function> {
+    dynamics_functions_of(model, runtime, want)
 }
 
 /// The `theta` input parameter.
@@ -181,7 +187,7 @@ fn coriolis_graph(model: &Model, runtime: Option<&[usize]>) -> (Graph, Vec<Id>, 
         .expect("three constructions")
 }
 
-fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Function> {
+fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>, want: &dyn Fn(&str) -> bool) -> Vec<Function> {
     let n = model.dof();
     let g = Graph::new();
     let q = inputs(&g, arg::Q, n);
@@ -200,7 +206,7 @@ fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Functi
     let id: Vec<Sym> =
         rnea_with(model, &params, &jt, &qd, &qdd, true).iter().zip(&drive).map(|(&r, &d)| r + d).collect();
 
-    let (gc, c_flat, mc_flat, grav_c) = coriolis_graph(model, runtime);
+    let coriolis = (want("coriolis_matrix") || want("mass_coriolis_gravity")).then(|| coriolis_graph(model, runtime));
 
     // Newton–Euler traced with q̈ as structural zeros (not ID with a zero input): every product
     // with q̈ folds away, so this costs less than ID.
@@ -218,64 +224,79 @@ fn dynamics_functions_of(model: &Model, runtime: Option<&[usize]>) -> Vec<Functi
         }
         v
     };
-    let fns = vec![
-        Function::build(
-            &g,
-            "mass_matrix",
-            "Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm), with the drive train's armature on the diagonal.",
-            with_theta(vec![pq()]),
-            vec![(param("m", n), m_flat.clone())],
-        ),
-        Function::build(
-            &gc,
-            "coriolis_matrix",
-            "Christoffel-consistent Coriolis matrix C(q, q̇): C q̇ is the Coriolis and centrifugal torque and Ṁ − 2C is skew-symmetric.",
-            with_theta(vec![pq(), pqd()]),
-            vec![(param("c", n), c_flat.clone())],
-        ),
-        Function::build(
+    let mut fns = Vec::new();
+    if want("mass_matrix") {
+        fns.push(Function::build(
+                &g,
+                "mass_matrix",
+                "Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm), with the drive train's armature on the diagonal.",
+                with_theta(vec![pq()]),
+                vec![(param("m", n), m_flat.clone())],
+            ));
+    }
+    if let (true, Some((gc, c_flat, _, _))) = (want("coriolis_matrix"), &coriolis) {
+        fns.push(Function::build(
+                gc,
+                "coriolis_matrix",
+                "Christoffel-consistent Coriolis matrix C(q, q̇): C q̇ is the Coriolis and centrifugal torque and Ṁ − 2C is skew-symmetric.",
+                with_theta(vec![pq(), pqd()]),
+                vec![(param("c", n), c_flat.clone())],
+            ));
+    }
+    if want("gravity") {
+        fns.push(Function::build(
             &g,
             "gravity",
             "Gravity torque G(q) = ∂V/∂q (Newton–Euler with zero velocity and acceleration).",
             with_theta(vec![pq()]),
             vec![(param("g", n), ids(&grav))],
-        ),
-        Function::build(
-            &gc,
-            "mass_coriolis_gravity",
-            "M(q), C(q, q̇) and G(q) in one pass, for model-based controllers: the three share sines, cosines, rotations and composite inertias, so this costs much less than the three functions called in turn.",
-            with_theta(vec![pq(), pqd()]),
-            vec![(param("m", n), mc_flat), (param("c", n), c_flat.clone()), (param("g", n), grav_c)],
-        ),
-        Function::build(
-            &g,
-            "inverse_dynamics",
-            "Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇) (recursive Newton–Euler; τ_f the drive train's friction).",
-            with_theta(vec![pq(), pqd(), (arg::QDD, param("qdd", n))]),
-            vec![(param("tau", n), ids(&id))],
-        ),
-        Function::build(
-            &g,
-            "nonlinear_effects",
-            "Nonlinear effects h = C(q, q̇) q̇ + G(q) + τ_f(q̇): the inverse dynamics at q̈ = 0, with the drive train's friction as inverse_dynamics has it (Pinocchio's nonLinearEffects plus τ_f), by Newton–Euler with q̈ = 0 traced directly.",
-            with_theta(vec![pq(), pqd()]),
-            vec![(param("h", n), ids(&nle))],
-        ),
-        Function::build(
+        ));
+    }
+    if let (true, Some((gc, c_flat, mc_flat, grav_c))) = (want("mass_coriolis_gravity"), &coriolis) {
+        fns.push(Function::build(
+                gc,
+                "mass_coriolis_gravity",
+                "M(q), C(q, q̇) and G(q) in one pass, for model-based controllers: the three share sines, cosines, rotations and composite inertias, so this costs much less than the three functions called in turn.",
+                with_theta(vec![pq(), pqd()]),
+                vec![(param("m", n), mc_flat.clone()), (param("c", n), c_flat.clone()), (param("g", n), grav_c.clone())],
+            ));
+    }
+    if want("inverse_dynamics") {
+        fns.push(Function::build(
+                &g,
+                "inverse_dynamics",
+                "Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇) (recursive Newton–Euler; τ_f the drive train's friction).",
+                with_theta(vec![pq(), pqd(), (arg::QDD, param("qdd", n))]),
+                vec![(param("tau", n), ids(&id))],
+            ));
+    }
+    if want("nonlinear_effects") {
+        fns.push(Function::build(
+                &g,
+                "nonlinear_effects",
+                "Nonlinear effects h = C(q, q̇) q̇ + G(q) + τ_f(q̇): the inverse dynamics at q̈ = 0, with the drive train's friction as inverse_dynamics has it (Pinocchio's nonLinearEffects plus τ_f), by Newton–Euler with q̈ = 0 traced directly.",
+                with_theta(vec![pq(), pqd()]),
+                vec![(param("h", n), ids(&nle))],
+            ));
+    }
+    if want("forward_dynamics") {
+        fns.push(Function::build(
             &g,
             "forward_dynamics",
             "Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − G(q) − τ_f(q̇)), by a sparse LᵀDL solve (no inverse).",
             with_theta(vec![pq(), pqd(), (arg::TAU, param("tau", n))]),
             vec![(param("qdd", n), ids(&fd))],
-        ),
-        Function::build(
+        ));
+    }
+    if want("friction") {
+        fns.push(Function::build(
             &g,
             "friction",
             "Drive-train friction τ_f = f_v q̇ + f_c tanh(q̇ / v_c) + f_o per joint (zero without a drive train).",
             with_theta(vec![pqd()]),
             vec![(param("tau_f", n), ids(&friction))],
-        ),
-    ];
+        ));
+    }
     fns
 }
 

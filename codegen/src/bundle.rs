@@ -1,16 +1,19 @@
-//! A manifest of robots generated together into one folder (used for the committed `generated/`
-//! crate): `[[robot]]` entries with `name`, `file` (relative to the workspace root, i.e. the
-//! manifest's parent folder), optional `gravity`, and optional `precision` (a list of `"f64"`
-//! and `"f32"`, default `["f64"]`; f32 is written as `<name>_f32.{h,c,rs}`), and optional
-//! `controller` (a controller spec relative to the workspace root: the f64 variant then also gets
-//! `<name>_control.{h,c,rs}`), and optional `controller_precision` (the variants that get the
-//! controller, default `["f64"]`; `["f64", "f32"]` also writes `<name>_f32_control.{h,c,rs}`).
+//! A manifest of robots generated together into one folder (the committed `generated/` crate,
+//! and the robots the workspace tests generate into `OUT_DIR`): `[[robot]]` entries with
+//! `name`, `file` (relative to the workspace root, i.e. the manifest's parent folder), optional
+//! `gravity`, optional `functions` (the function groups or names of [`crate::functions`],
+//! default `["dynamics"]`), optional `precision` (a list of `"f64"` and `"f32"`, default
+//! `["f64"]`; f32 is written as `<name>_f32.{h,c,rs}`), optional `controller` (a controller spec
+//! relative to the workspace root: the f64 variant then also gets `<name>_control.{h,c,rs}`),
+//! and optional `controller_precision` (the variants that get the controller, default
+//! `["f64"]`; `["f64", "f32"]` also writes `<name>_f32_control.{h,c,rs}`). A unit that holds the
+//! regressor group also gets `<name>_params.json`, as `armgen generate` writes it.
 
-use armgen::back::names;
-use armgen::back::Precision;
-use armgen::error::{Error, Result};
-use armgen::generate::{File, Lang};
-use armgen::Config;
+use crate::back::names;
+use crate::back::Precision;
+use crate::error::{Error, Result};
+use crate::generate::{File, Lang};
+use crate::Config;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -28,6 +31,7 @@ struct Entry {
     name: String,
     file: String,
     gravity: Option<[f64; 3]>,
+    functions: Option<Vec<String>>,
     #[serde(default = "default_precision")]
     precision: Vec<EntryPrecision>,
     controller: Option<String>,
@@ -53,17 +57,20 @@ pub struct Bundle {
     pub dir: PathBuf,
     /// `(path relative to dir, file)`.
     pub files: Vec<(PathBuf, File)>,
+    /// Every file read: the manifest, then each robot's inputs (robot file, spec, drive file).
+    inputs: Vec<PathBuf>,
 }
 
 /// Generates every robot of the manifest at `manifest` in memory. Robot paths are relative to
 /// the manifest folder's parent (the workspace root), and are recorded as given in the headers.
 pub fn generate(manifest: &Path) -> Result<Bundle> {
-    let text = armgen::front::read_input(manifest, "bundle manifest")?;
+    let text = crate::front::read_input(manifest, "bundle manifest")?;
     let m: Manifest =
         toml::from_str(&text).map_err(|e| Error::Syntax { path: manifest.into(), message: e.to_string() })?;
     let dir = manifest.parent().unwrap_or(Path::new(".")).to_path_buf();
     let root = dir.parent().unwrap_or(Path::new(".")).to_path_buf();
     let mut files = Vec::new();
+    let mut inputs = vec![manifest.to_path_buf()];
     let mut mods = Vec::new();
     let mut controls = Vec::new();
     for e in &m.robot {
@@ -73,6 +80,9 @@ pub fn generate(manifest: &Path) -> Result<Bundle> {
         config.langs(&[Lang::C, Lang::Rust]);
         if let Some(g) = e.gravity {
             config.gravity(g);
+        }
+        if let Some(f) = &e.functions {
+            config.functions(f);
         }
         for &p in &e.precision {
             let (name, note) = match p {
@@ -88,11 +98,20 @@ pub fn generate(manifest: &Path) -> Result<Bundle> {
                 }
                 _ => false,
             };
-            let out = config.generate()?;
+            let entry = e_name(&e.name);
+            let out = config.generate().map_err(|err| in_entry(err, manifest, &entry))?;
             // The module and file stem as generated (a legal identifier; `my-arm` gives `my_arm`).
             let module = out.unit.name.clone();
+            inputs.extend(out.inputs.iter().filter(|p| !inputs.contains(p)).cloned().collect::<Vec<_>>());
             if control {
                 controls.push((module.clone(), e.controller.clone().unwrap_or_default()));
+            }
+            if let Some(params) = &out.params {
+                let json = params.to_json(&out.robot.desc.name);
+                files.push((
+                    Path::new(&m.c_dir).join(format!("{module}_params.json")),
+                    File { name: format!("{module}_params.json"), contents: json },
+                ));
             }
             for f in out.files {
                 let sub = if f.name.ends_with(".rs") { &m.rust_dir } else { &m.c_dir };
@@ -101,9 +120,11 @@ pub fn generate(manifest: &Path) -> Result<Bundle> {
             mods.push((module, format!("{}{note}", e.file), out.robot.model.dof()));
         }
     }
-    let mut lib = String::from(
-        "// @generated by armgen bundle from generated/bundled.toml. Do not edit.\n\
-         //! Generated dynamics of the robots bundled with armgen (see `bundled.toml`).\n\
+    let label =
+        names::comment_text(&manifest.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default());
+    let mut lib = format!("// @generated by armgen bundle from {label}. Do not edit.\n");
+    lib.push_str(
+        "//! Generated dynamics of the robots bundled with armgen (see `bundled.toml`).\n\
          //!\n\
          //! Every module is `no_std` and allocation-free; the f64 ones implement\n\
          //! `armgen_runtime::Dynamics`, the `_f32` ones are the same functions in single precision.\n\
@@ -121,17 +142,42 @@ pub fn generate(manifest: &Path) -> Result<Bundle> {
         ));
     }
     files.push((Path::new(&m.rust_dir).join("lib.rs"), File { name: "lib.rs".into(), contents: lib }));
-    Ok(Bundle { dir, files })
+    Ok(Bundle { dir, files, inputs })
+}
+
+/// The error of one manifest entry, with the entry named.
+fn in_entry(e: Error, manifest: &Path, entry: &str) -> Error {
+    match e {
+        Error::Option { option, problem, fix } => {
+            Error::Option { option: format!("{} [[robot]] {entry}: {option}", manifest.display()), problem, fix }
+        }
+        other => other,
+    }
+}
+
+fn e_name(name: &str) -> String {
+    format!("name = \"{}\"", names::comment_text(name))
 }
 
 impl Bundle {
-    /// Writes every file (atomically, only when changed).
-    pub fn write(&self) -> Result<Vec<armgen::generate::Written>> {
+    /// Every file the bundle was generated from: the manifest and each robot's inputs.
+    pub fn inputs(&self) -> &[PathBuf] {
+        &self.inputs
+    }
+
+    /// Writes every file into the manifest's folder (atomically, only when changed).
+    pub fn write(&self) -> Result<Vec<crate::generate::Written>> {
+        self.write_into(&self.dir)
+    }
+
+    /// Writes every file into `dir` instead (e.g. a build script's `OUT_DIR`), with the same
+    /// layout.
+    pub fn write_into(&self, dir: &Path) -> Result<Vec<crate::generate::Written>> {
         let mut done = Vec::new();
         for (rel, f) in &self.files {
-            let path = self.dir.join(rel);
+            let path = dir.join(rel);
             let folder = path.parent().unwrap_or(Path::new("."));
-            done.extend(armgen::generate::write_files(std::slice::from_ref(f), folder)?);
+            done.extend(crate::generate::write_files(std::slice::from_ref(f), folder)?);
         }
         Ok(done)
     }
