@@ -269,12 +269,18 @@ fn perturbed(desc: &Description, seed: u64) -> Description {
 #[test]
 fn runtime_parameters_reproduce_folded_code() {
     for desc in robots() {
-        let folded =
-            armgen::Config::from_description(desc.clone()).functions(&["dynamics", "regressor"]).generate().unwrap();
-        let runtime = armgen::Config::from_description(desc.clone()).runtime_params(true).generate().unwrap();
+        let folded = armgen::Config::from_description(desc.clone())
+            .functions(&["dynamics", "fused", "regressor"])
+            .generate()
+            .unwrap();
+        let runtime = armgen::Config::from_description(desc.clone())
+            .functions(&["dynamics", "fused"])
+            .runtime_params(true)
+            .generate()
+            .unwrap();
         let other_desc = perturbed(&desc, 5);
         let other = armgen::Config::from_description(other_desc.clone())
-            .functions(&["dynamics", "regressor"])
+            .functions(&["dynamics", "fused", "regressor"])
             .generate()
             .unwrap();
         let n = folded.robot.model.dof();

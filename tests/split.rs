@@ -37,7 +37,11 @@ fn err(a: &[f64], b: &[f64]) -> f64 {
 fn a_split_16_dof_chain_compiles_and_matches_the_reference() {
     let desc = random_robot(DOF as u64, RandomRobot { dof: DOF, ..Default::default() });
     let reference = Reference::new(&desc.to_reference()).unwrap();
-    let out = armgen::Config::from_description(desc).langs(&[armgen::Lang::C, armgen::Lang::Rust]).generate().unwrap();
+    let out = armgen::Config::from_description(desc)
+        .langs(&[armgen::Lang::C, armgen::Lang::Rust])
+        .functions(&["dynamics", "fused"])
+        .generate()
+        .unwrap();
     let split: Vec<(&str, usize)> =
         out.unit.functions.iter().filter_map(|f| f.split().map(|s| (f.name.as_str(), s.parts.len()))).collect();
     println!("parts: {split:?}");

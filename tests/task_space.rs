@@ -36,12 +36,20 @@ fn func<'a>(out: &'a Output, name: &str) -> &'a Function {
     out.unit.functions.iter().find(|f| f.name == name).unwrap_or_else(|| panic!("no function {name}"))
 }
 
-/// Every robot of generated/bundled.toml, with its gravity, as the bundle generates it.
+/// Every robot of generated/bundled.toml and tests/robots.toml (each file once), with its
+/// gravity, as the bundle generates it.
 fn bundled() -> Vec<(String, Config)> {
-    let text = std::fs::read_to_string(root().join("generated/bundled.toml")).unwrap();
-    let manifest: toml::Value = toml::from_str(&text).unwrap();
-    let robots = manifest["robot"].as_array().unwrap();
-    assert!(robots.len() >= 5, "bundled.toml lists {} robots", robots.len());
+    let mut robots: Vec<toml::Value> = Vec::new();
+    for manifest in ["generated/bundled.toml", "tests/robots.toml"] {
+        let text = std::fs::read_to_string(root().join(manifest)).unwrap();
+        let manifest: toml::Value = toml::from_str(&text).unwrap();
+        for r in manifest["robot"].as_array().unwrap() {
+            if !robots.iter().any(|x| x["file"] == r["file"]) {
+                robots.push(r.clone());
+            }
+        }
+    }
+    assert!(robots.len() >= 5, "the manifests list {} robots", robots.len());
     robots
         .iter()
         .map(|r| {
@@ -58,8 +66,8 @@ fn bundled() -> Vec<(String, Config)> {
 
 #[test]
 fn bundled_robots_pass_every_task_row() {
-    for (file, config) in bundled() {
-        let out = config.generate().unwrap();
+    for (file, mut config) in bundled() {
+        let out = config.functions(&["all"]).generate().unwrap();
         assert!(!out.unit.frames.is_empty(), "{file}: no default frame");
         let (report, _) = check(&out, 60).unwrap();
         assert_task_rows(&report, &file);
@@ -85,8 +93,8 @@ fn random_trees() -> Vec<(String, Config)> {
 
 #[test]
 fn random_trees_pass_every_task_row() {
-    for (what, config) in random_trees() {
-        let out = config.generate().unwrap();
+    for (what, mut config) in random_trees() {
+        let out = config.functions(&["all"]).generate().unwrap();
         let (report, _) = check(&out, 30).unwrap();
         assert_task_rows(&report, &what);
     }
@@ -106,8 +114,8 @@ fn jdot_qd_is_the_time_derivative_of_j_qd() {
     let mut configs = vec![("panda".to_string(), Config::new(root().join("urdf/panda.urdf")))];
     configs.extend(random_trees().into_iter().skip(3).take(3));
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-    for (what, config) in configs {
-        let out = config.generate().unwrap();
+    for (what, mut config) in configs {
+        let out = config.functions(&["all"]).generate().unwrap();
         let n = out.robot.model.dof();
         let ids = armgen::derive::task::frame_identifiers(&out.unit.frames);
         let mut err = MaxError::new();
@@ -139,8 +147,8 @@ fn dtau_dqd_is_c_plus_dc_dqd_times_qd() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let mut configs: Vec<(String, Config)> = bundled().into_iter().take(4).collect();
     configs.extend(random_trees().into_iter().skip(4).take(2));
-    for (what, config) in configs {
-        let out = config.generate().unwrap();
+    for (what, mut config) in configs {
+        let out = config.functions(&["all"]).generate().unwrap();
         let n = out.robot.model.dof();
         let (fc, fd) = (func(&out, "coriolis_matrix"), func(&out, "inverse_dynamics_derivatives"));
         let mut err = MaxError::new();
@@ -176,7 +184,7 @@ fn emitted_c_compiles_strictly_and_matches() {
                 .unwrap();
         let row = report.rows.iter().find(|r| r.name.starts_with("C = interpreter")).expect("a C row");
         assert!(row.passed() && report.passed(), "{file}:\n{report}");
-        let out = config.generate().unwrap();
+        let out = config.functions(&["all"]).generate().unwrap();
         let h = &out.files.iter().find(|f| f.name.ends_with(".h")).unwrap().contents;
         let upper = out.unit.name.to_ascii_uppercase();
         assert!(h.contains(&format!("#define {upper}_FRAMES {}", out.unit.frames.len())), "{file}");
@@ -189,7 +197,7 @@ fn emitted_c_compiles_strictly_and_matches() {
 fn frames_are_selected_in_order_and_unknown_names_list_the_links() {
     let mut config = Config::new(root().join("urdf/panda.urdf"));
     config.frames(&["panda_link4", "panda_link0", "panda_link4"]);
-    let out = config.generate().unwrap();
+    let out = config.functions(&["all"]).generate().unwrap();
     assert_eq!(out.unit.frames, ["panda_link4", "panda_link0"]);
     let (report, _) = check(&out, 20).unwrap();
     assert_task_rows(&report, "panda with chosen frames");
@@ -211,7 +219,7 @@ fn hostile_link_names_are_escaped() {
     let mut config = Config::from_description(desc);
     config.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
     config.frames(&["tool */ \"x\" ??= \\ \u{202e}ok", "tool-x"]);
-    let out = config.generate().unwrap();
+    let out = config.functions(&["all"]).generate().unwrap();
     let names: Vec<&str> = out.unit.functions.iter().map(|f| f.name.as_str()).collect();
     assert!(names.contains(&"tool_x_ok_pose") && names.contains(&"tool_x_pose"), "{names:?}");
     for f in &out.files {
@@ -233,7 +241,7 @@ fn pinocchio_agrees_on_ur5_and_panda() {
         let path = root().join(file);
         let mut config = Config::new(&path);
         config.exact(true).frames(&[frame]);
-        let out = config.generate().unwrap();
+        let out = config.functions(&["all"]).generate().unwrap();
         let n = out.robot.model.dof();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         let states: Vec<State> = (0..30)
@@ -311,7 +319,7 @@ fn f32_c_of_the_task_functions_is_within_its_error_bound() {
     for file in ["urdf/panda.urdf", "urdf/quadruped_a1.urdf"] {
         let mut config = Config::new(root().join(file));
         config.langs(&[armgen::Lang::C]).precision(armgen::back::Precision::F32);
-        let out = config.generate().unwrap();
+        let out = config.functions(&["all"]).generate().unwrap();
         let name = &out.unit.name;
         let n = out.robot.model.dof();
         for f in &out.files {

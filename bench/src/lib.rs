@@ -75,12 +75,17 @@ pub struct Entry {
     pub gravity: Option<[f64; 3]>,
 }
 
-/// The manifest entry of robot `name`.
+/// The manifest entry of robot `name` (generated/bundled.toml, then tests/robots.toml).
 pub fn entry(name: &str) -> Entry {
-    let path = generated_dir().join("bundled.toml");
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let m: Manifest = toml::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    m.robot.into_iter().find(|e| e.name == name).unwrap_or_else(|| panic!("{name} is not in {}", path.display()))
+    let paths = [generated_dir().join("bundled.toml"), workspace_root().join("tests/robots.toml")];
+    for path in &paths {
+        let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let m: Manifest = toml::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        if let Some(e) = m.robot.into_iter().find(|e| e.name == name) {
+            return e;
+        }
+    }
+    panic!("{name} is in neither {} nor {}", paths[0].display(), paths[1].display())
 }
 
 /// The description of robot `name` (with the manifest's gravity).

@@ -409,7 +409,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             let output = config.generate()?;
             warn(&output);
-            let stats = armgen_cli::stats::Stats::of(&output, &robot.display().to_string());
+            let mut stats = armgen_cli::stats::Stats::of(&output, &robot.display().to_string());
+            stats.measure_m4f(&output)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&stats)?);
             } else {

@@ -26,17 +26,47 @@ use armgen::ir::schedule::{Function, OpCount};
 use serde::Serialize;
 use std::fmt::Write as _;
 
-/// What a measured function belongs to.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
+/// What a measured function belongs to: a function group of the unit (`<name>.c` /
+/// `<name>.rs`, [`armgen::functions`]) or the controllers (`<name>_control.c` /
+/// `<name>_control.rs`). Serialized as the group's name (`"dynamics"`, …, `"controller"`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Group {
-    /// A dynamics function (`<name>.c` / `<name>.rs`).
-    Dynamics,
-    /// A controller kernel (`<name>_control.c` / `<name>_control.rs`).
+    /// A function of the unit, by its group.
+    Unit(armgen::functions::Group),
+    /// A controller kernel.
     Controller,
-    /// A task-space function (frame pose, Jacobian, J̇ q̇) or a derivative of the dynamics, in
-    /// `<name>.c` / `<name>.rs` ([`armgen::derive::task`]).
-    Task,
+}
+
+impl Group {
+    /// The name printed and serialized.
+    pub fn id(self) -> &'static str {
+        match self {
+            Group::Unit(g) => g.id(),
+            Group::Controller => "controller",
+        }
+    }
+}
+
+impl Serialize for Group {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.id())
+    }
+}
+
+/// The totals of one group, for budgeting code size and flash before choosing groups.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GroupStats {
+    /// The group.
+    pub group: Group,
+    /// Number of functions.
+    pub functions: usize,
+    /// Emitted operations, summed.
+    pub ops: usize,
+    /// Lines of the C definitions, summed.
+    pub c_lines: usize,
+    /// `.text` bytes of the group's functions in single precision on a Cortex-M4F
+    /// (`arm-none-eabi-gcc -O2`, see [`m4f_text`]); `None` when not measured.
+    pub m4f_text: Option<usize>,
 }
 
 /// Measurements of one generated function.
@@ -59,6 +89,17 @@ pub struct FunctionStats {
     pub c_lines: Option<usize>,
     /// Lines of the emitted Rust definition (`None` when Rust was not generated or not found).
     pub rust_lines: Option<usize>,
+}
+
+/// The Cortex-M4F bytes no single group owns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct M4fShared {
+    /// `.text` of the helpers the functions share.
+    pub text: usize,
+    /// `.rodata` of the unit (tables such as the parameters, and constants).
+    pub rodata: usize,
+    /// The compiler command line, without the file names.
+    pub flags: &'static str,
 }
 
 /// Operation counts of a generic algorithm.
@@ -123,8 +164,14 @@ pub struct Stats {
     pub source: String,
     /// Number of actuated joints.
     pub dof: usize,
-    /// Every generated function: the dynamics, then the controller kernels when generated.
+    /// Every generated function: the unit's, then the controller kernels when generated.
     pub functions: Vec<FunctionStats>,
+    /// Per group: functions, operations, lines of C and, once measured ([`Stats::measure_m4f`]),
+    /// the Cortex-M4F `.text`.
+    pub groups: Vec<GroupStats>,
+    /// The Cortex-M4F `.text` of what no single group owns (the shared sine/cosine kernel and
+    /// helpers), and the `.rodata` of the whole unit (constant tables), once measured.
+    pub m4f_shared: Option<M4fShared>,
     /// Featherstone's counts for n = dof.
     pub featherstone: Featherstone,
     /// `inverse_dynamics / RNEA`, `mass_matrix / CRBA`, the derivative functions over the
@@ -164,11 +211,8 @@ impl Stats {
                 rust_lines: lines(&rust_files, &rust),
             }
         };
-        let mut task_names: Vec<String> = armgen::derive::task::frame_identifiers(&unit.frames)
-            .iter()
-            .flat_map(|id| [format!("{id}_pose"), format!("{id}_jacobian"), format!("{id}_jdot_qd")])
-            .collect();
-        task_names.extend(["inverse_dynamics_derivatives".into(), "forward_dynamics_derivatives".into()]);
+        let group_of =
+            |name: &str| Group::Unit(armgen::functions::group_of(name).unwrap_or(armgen::functions::Group::Dynamics));
         let mut functions: Vec<FunctionStats> = unit
             .functions
             .iter()
@@ -176,7 +220,7 @@ impl Stats {
                 measure(
                     f,
                     f.name.clone(),
-                    if task_names.contains(&f.name) { Group::Task } else { Group::Dynamics },
+                    group_of(&f.name),
                     vec![format!("void {}_{}(", unit.name, f.name)],
                     vec![format!("pub mod {} {{", unit.name), format!("pub fn {}(", f.name)],
                 )
@@ -250,7 +294,44 @@ impl Stats {
                 add: None,
             });
         }
-        Stats { robot: unit.name.clone(), source: source.to_string(), dof, functions, featherstone, ratios }
+        let mut groups: Vec<GroupStats> = Vec::new();
+        for f in &functions {
+            match groups.iter_mut().find(|g| g.group == f.group) {
+                Some(g) => {
+                    g.functions += 1;
+                    g.ops += f.total;
+                    g.c_lines += f.c_lines.unwrap_or(0);
+                }
+                None => groups.push(GroupStats {
+                    group: f.group,
+                    functions: 1,
+                    ops: f.total,
+                    c_lines: f.c_lines.unwrap_or(0),
+                    m4f_text: None,
+                }),
+            }
+        }
+        Stats {
+            robot: unit.name.clone(),
+            source: source.to_string(),
+            dof,
+            functions,
+            groups,
+            m4f_shared: None,
+            featherstone,
+            ratios,
+        }
+    }
+
+    /// Adds the Cortex-M4F `.text` per group ([`m4f_text`]) when `arm-none-eabi-gcc` is
+    /// installed; returns false (and changes nothing) when it is not.
+    pub fn measure_m4f(&mut self, output: &Output) -> armgen::Result<bool> {
+        let Some(sizes) = m4f_text(output)? else { return Ok(false) };
+        for g in &mut self.groups {
+            g.m4f_text = Some(sizes.groups.iter().filter(|(k, _)| *k == g.group).map(|(_, v)| v).sum());
+        }
+        self.m4f_shared = Some(M4fShared { text: sizes.shared, rodata: sizes.rodata, flags: M4F_FLAGS });
+        Ok(true)
     }
 
     /// The report as Markdown: a title line, the table of functions, Featherstone's counts and
@@ -283,6 +364,23 @@ impl Stats {
                 opt(f.rust_lines)
             );
         }
+        let _ =
+            writeln!(s, "\n| group | functions | ops | C lines | Cortex-M4F .text (f32) |\n|---|---:|---:|---:|---:|");
+        for g in &self.groups {
+            let text = g.m4f_text.map_or("–".to_string(), |b| format!("{b} B"));
+            let _ = writeln!(s, "| {} | {} | {} | {} | {text} |", g.group.id(), g.functions, g.ops, g.c_lines);
+        }
+        match &self.m4f_shared {
+            Some(m) => {
+                let _ = writeln!(
+                    s,
+                    "\nCortex-M4F: `arm-none-eabi-gcc {}`, the unit in f32; shared helpers {} B of .text, tables and \
+                     constants {} B of .rodata.",
+                    m.flags, m.text, m.rodata
+                );
+            }
+            None => s.push_str("\nCortex-M4F .text: not measured (arm-none-eabi-gcc is not installed).\n"),
+        }
         let fs = &self.featherstone;
         let _ = writeln!(
             s,
@@ -299,6 +397,101 @@ impl Stats {
         s.push('\n');
         s
     }
+}
+
+/// The flags of [`m4f_text`]: the deployment flags of the microcontroller tests, one section
+/// per function so that each function's size can be read.
+pub const M4F_FLAGS: &str =
+    "-O2 -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -ffunction-sections -fdata-sections -c";
+
+/// Cortex-M4F sizes of a unit, by group.
+pub struct M4fSizes {
+    /// `.text` bytes per (group, function).
+    pub groups: Vec<(Group, usize)>,
+    /// `.text` of the helpers no group owns.
+    pub shared: usize,
+    /// `.rodata` of the unit.
+    pub rodata: usize,
+}
+
+/// Compiles the unit of `output` (and its controllers, if any) in single precision with
+/// `arm-none-eabi-gcc` ([`M4F_FLAGS`]) in a temporary folder and reads each function's `.text`
+/// section (`arm-none-eabi-size -A`); a part of a split function counts to its function.
+/// `Ok(None)` when the cross compiler is not installed.
+pub fn m4f_text(output: &Output) -> armgen::Result<Option<M4fSizes>> {
+    use armgen::back::{c::COptions, Precision};
+    use std::process::Command;
+    let installed = |tool: &str| Command::new(tool).arg("--version").output().is_ok_and(|o| o.status.success());
+    if !installed("arm-none-eabi-gcc") || !installed("arm-none-eabi-size") {
+        return Ok(None);
+    }
+    let unit = &output.unit;
+    let dir = tempfile::tempdir().map_err(|source| armgen::Error::Write { path: std::env::temp_dir(), source })?;
+    let werr = |path: &std::path::Path| {
+        let path = path.to_path_buf();
+        move |source| armgen::Error::Write { path, source }
+    };
+    let mut files = armgen::back::c::emit(unit, &COptions { precision: Precision::F32 })?;
+    if let Some(cu) = &output.control {
+        let mut cu = cu.clone();
+        cu.precision = Precision::F32;
+        files.extend(armgen::back::plan::c::emit(&cu)?);
+    }
+    let mut sizes = M4fSizes { groups: Vec::new(), shared: 0, rodata: 0 };
+    for (name, text) in &files {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).map_err(werr(&path))?;
+    }
+    let fail = |what: String| armgen::Error::Backend { backend: "Cortex-M4F size", message: what };
+    for (name, _) in files.iter().filter(|(n, _)| n.ends_with(".c")) {
+        let control = name.ends_with("_control.c");
+        let obj = dir.path().join(format!("{name}.o"));
+        let out = Command::new("arm-none-eabi-gcc")
+            .args(M4F_FLAGS.split_whitespace())
+            .arg("-I")
+            .arg(dir.path())
+            .arg(dir.path().join(name))
+            .arg("-o")
+            .arg(&obj)
+            .output()
+            .map_err(|e| fail(format!("arm-none-eabi-gcc: {e}")))?;
+        if !out.status.success() {
+            return Err(fail(format!("arm-none-eabi-gcc {name}: {}", String::from_utf8_lossy(&out.stderr))));
+        }
+        let out = Command::new("arm-none-eabi-size")
+            .arg("-A")
+            .arg(&obj)
+            .output()
+            .map_err(|e| fail(format!("arm-none-eabi-size: {e}")))?;
+        let prefix = format!("{}_", unit.name);
+        for line in String::from_utf8_lossy(&out.stdout).lines() {
+            let mut cols = line.split_whitespace();
+            let (Some(section), Some(bytes)) = (cols.next(), cols.next().and_then(|b| b.parse::<usize>().ok())) else {
+                continue;
+            };
+            if section.starts_with(".rodata") {
+                sizes.rodata += bytes;
+                continue;
+            }
+            let Some(symbol) = section.strip_prefix(".text.") else { continue };
+            if control {
+                sizes.groups.push((Group::Controller, bytes));
+                continue;
+            }
+            // The function whose name is the longest prefix of the symbol (`mass_matrix_part3`).
+            let rest = symbol.strip_prefix(&prefix).unwrap_or(symbol);
+            let owner = unit
+                .functions
+                .iter()
+                .filter(|f| rest == f.name || rest.starts_with(&format!("{}_", f.name)))
+                .max_by_key(|f| f.name.len());
+            match owner.and_then(|f| armgen::functions::group_of(&f.name)) {
+                Some(g) => sizes.groups.push((Group::Unit(g), bytes)),
+                None => sizes.shared += bytes,
+            }
+        }
+    }
+    Ok(Some(sizes))
 }
 
 /// Lines of the definition found by `anchors`: each anchor is searched (as a substring, on a line
@@ -366,9 +559,10 @@ mod tests {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
         let out = armgen::Config::new(root.join("urdf/planar2.urdf"))
             .langs(&[armgen::Lang::C, armgen::Lang::Rust])
+            .functions(&["all"])
             .generate()
             .unwrap();
-        let stats = Stats::of(&out, "urdf/planar2.urdf");
+        let mut stats = Stats::of(&out, "urdf/planar2.urdf");
         assert_eq!(stats.dof, 2);
         assert_eq!(stats.functions.len(), out.unit.functions.len());
         for (s, f) in stats.functions.iter().zip(&out.unit.functions) {
@@ -385,7 +579,24 @@ mod tests {
         assert!(md.contains("| inverse_dynamics |") && md.contains("inverse_dynamics / RNEA"));
         assert!(md.contains("| inverse_dynamics_derivatives |") && md.contains("| link2_jacobian |"), "{md}");
         assert!(md.contains("forward_dynamics_derivatives / forward_dynamics"));
-        let task = stats.functions.iter().filter(|f| f.group == Group::Task).count();
-        assert_eq!(task, 3 * out.unit.frames.len() + 2);
+        use armgen::functions::Group as G;
+        let count = |g: G| stats.functions.iter().filter(|f| f.group == Group::Unit(g)).count();
+        assert_eq!(count(G::Task), 3 * out.unit.frames.len());
+        assert_eq!(count(G::Derivatives), 2);
+        // The group totals add up to the functions'.
+        assert_eq!(stats.groups.len(), 5);
+        assert_eq!(
+            stats.groups.iter().map(|g| g.ops).sum::<usize>(),
+            stats.functions.iter().map(|f| f.total).sum::<usize>()
+        );
+        assert_eq!(stats.groups.iter().map(|g| g.functions).sum::<usize>(), stats.functions.len());
+        assert!(md.contains("| dynamics | 7 |"), "{md}");
+        // Where the cross compiler is installed, every group has code on the Cortex-M4F.
+        if stats.measure_m4f(&out).unwrap() {
+            for g in &stats.groups {
+                assert!(g.m4f_text.is_some_and(|b| b > 100), "{:?}", g);
+            }
+            assert!(stats.markdown().contains("Cortex-M4F: `arm-none-eabi-gcc"));
+        }
     }
 }

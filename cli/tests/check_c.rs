@@ -8,7 +8,8 @@ use armgen_cli::check_c::{check_with, CCompiler};
 use std::path::Path;
 
 fn run(robot: &str, cc: &str, states: usize) -> Report {
-    let gen = Config::new(Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf").join(robot));
+    let mut gen = Config::new(Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf").join(robot));
+    gen.functions(&["all"]);
     check_with(&gen, states, &CCompiler::Command(cc.into())).unwrap()
 }
 

@@ -276,6 +276,8 @@ fn generated_base_parameters_are_the_consistent_ones(written: &Path, out_dir: &P
         "--drive",
         drive.to_str().unwrap(),
         "--no-controller",
+        "--functions",
+        "dynamics,regressor",
         "--lang",
         "rust",
         "--name",

@@ -130,31 +130,36 @@ fn single_functions_and_kinds_of_frame_function() {
 
 #[test]
 fn unknown_names_and_bad_combinations_are_errors_that_list_the_valid_ones() {
-    let mut config = Config::new(panda());
+    let cfg = || {
+        let mut config = Config::new(panda());
+        config.langs(&[Lang::C, Lang::Rust]);
+        config
+    };
+    let mut config = cfg();
     config.functions(&["gravity", "jacobians"]);
     let e = config.generate().unwrap_err().to_string();
     assert!(e.contains("--functions") && e.contains("\"jacobians\"") && e.contains("jacobian,"), "{e}");
     assert!(e.contains("dynamics, fused, regressor, task, derivatives, all"), "{e}");
-    let mut config = Config::new(panda());
+    let mut config = cfg();
     config.functions::<&str>(&[]);
     assert!(config.generate().unwrap_err().to_string().contains("no function is selected"));
     // Text that reaches the message is escaped (no control characters).
-    let mut config = Config::new(panda());
+    let mut config = cfg();
     config.functions(&["x\u{1b}[2J"]);
     let e = config.generate().unwrap_err().to_string();
     assert!(!e.contains('\u{1b}'), "{e:?}");
     // The derivatives are not generated with run-time parameters: asked for, an error; in `all`,
     // left out with a warning.
-    let mut config = Config::new(panda());
+    let mut config = cfg();
     config.functions(&["derivatives"]).runtime_params(true);
     assert!(config.generate().unwrap_err().to_string().contains("run-time parameters"));
-    let mut config = Config::new(panda());
+    let mut config = cfg();
     config.functions(&["all"]).runtime_params(true);
     let out = config.generate().unwrap();
     assert!(!names(&out).iter().any(|n| n.ends_with("_derivatives")));
     assert!(out.warnings.iter().any(|w| w.contains("derivatives")));
     // Run-time parameters with the default group: θ in front, the parameter tables kept.
-    let mut config = Config::new(panda());
+    let mut config = cfg();
     config.runtime_params(true);
     let out = config.generate().unwrap();
     assert!(out.unit.functions.iter().all(|f| f.inputs[0].name == "theta"));

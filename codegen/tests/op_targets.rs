@@ -34,8 +34,11 @@ const CEILINGS: [(&str, bool, [usize; 7]); 11] = [
 
 fn counts(file: &str, exact: bool) -> Vec<(String, usize)> {
     let path = format!("{}/../{file}", env!("CARGO_MANIFEST_DIR"));
-    let out =
-        Config::new(&path).exact(exact).frames(&[] as &[&str]).generate().unwrap_or_else(|e| panic!("{file}: {e}"));
+    let out = Config::new(&path)
+        .exact(exact)
+        .functions(&["dynamics", "fused"])
+        .generate()
+        .unwrap_or_else(|e| panic!("{file}: {e}"));
     FUNCTIONS
         .iter()
         .map(|name| {
