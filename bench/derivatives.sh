@@ -109,7 +109,7 @@ echo "|---|---:|---|---:|---:|---:|---:|"
 for urdf in urdf/ur5.urdf urdf/panda.urdf; do
   r=$(basename "$urdf" .urdf)
   echo "$r: generating and compiling..." >&2
-  "$armgen" generate "$urdf" --lang c --no-controller --exact --out "$work/$r" >/dev/null 2>&1
+  "$armgen" generate "$urdf" --lang c --no-controller --functions dynamics,derivatives --exact --out "$work/$r" >/dev/null 2>&1
   "$armgen" stats "$urdf" --exact --json > "$work/$r.json" 2>/dev/null
   python3 -c "import pinocchio as pin; pin.buildModelFromUrdf('$urdf').saveToBinary('$work/$r.pin')"
   dof=$(sed -n "s/^#define $(echo "$r" | tr '[:lower:]' '[:upper:]')_DOF \([0-9]*\).*/\1/p" "$work/$r/$r.h")

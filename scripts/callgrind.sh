@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Instructions per call of the generated C of every bundled robot, counted by callgrind
-# (deterministic: the same binary on the same inputs gives the same count on any load).
+# (deterministic: the same binary on the same inputs gives the same count on any load). The
+# robots are those of bench/robots.toml (dynamics, the fused M, C, G, the seed arms'
+# controllers), generated into a temporary folder; GEN=DIR measures a folder of that layout
+# (src/, c/, bundled.toml) instead.
 #
 #   bash scripts/callgrind.sh            # N = 1008 (63 passes over the 16 states)
 #   N=2000 bash scripts/callgrind.sh     # more calls: the same counts (N is rounded up to a multiple of 16)
@@ -19,7 +22,6 @@
 # Output: a Markdown table on stdout (progress on stderr).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-GEN=${GEN:-generated}
 N=${N:-1008}
 # A whole number of passes over the 16 states, so the N extra calls visit each state equally
 # often and the result does not depend on N.
@@ -31,6 +33,11 @@ command -v "$CC" >/dev/null || { echo "error: C compiler '$CC' not found (set CC
 
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+if [ -z "${GEN:-}" ]; then
+  GEN=$work/gen
+  cargo run -q --release -p armgen-cli -- bundle bench/robots.toml --out "$GEN" >/dev/null
+  cp bench/robots.toml "$GEN/bundled.toml"
+fi
 
 robots=$(sed -n 's/^name = "\(.*\)"$/\1/p' "$GEN/bundled.toml")
 [ -n "$robots" ] || { echo "error: no [[robot]] name in $GEN/bundled.toml" >&2; exit 1; }

@@ -7,8 +7,9 @@
 #     next to this checkout, builds; touching the URDF re-runs the script without rewriting the
 #     generated file, editing it rewrites the file, a broken URDF fails the build with a clean
 #     message (file, element, fix; no panic), and the controller variant builds;
-#  3. `armgen check` on every bundled robot file, with the emitted C compiled under the strict
-#     flags and run with gcc -O2 (31-sanitizers.sh runs the same under ASan + UBSan).
+#  3. `armgen check --functions all` (every function group) on every bundled robot file, with
+#     the emitted C compiled under the strict flags and run with gcc -O2 (31-sanitizers.sh runs
+#     the same under ASan + UBSan).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 root=$PWD
@@ -83,12 +84,15 @@ robots=$( (ls urdf/*.urdf; grep -l '^\[\[link\]\]' urdf/*.toml) | sort -u)
 # (the ASan + UBSan sweep under clang and gcc is .ci/steps/31-sanitizers.sh)
 for cc in "gcc -O2"; do
   for r in $robots; do
-    if ! report=$(target/release/armgen check "$r" --states 300 --cc "$cc" 2>&1); then
+    if ! report=$(target/release/armgen check "$r" --states 300 --cc "$cc" --functions all 2>&1); then
       echo "$report"; echo "armgen check $r --cc \"$cc\" failed"; exit 1
     fi
     c=$(grep -c "^  C .* ok$" <<<"$report" || true)
     [ "$c" -ge 6 ] || { echo "$report"; echo "$r: expected the C rows"; exit 1; }
+    for row in "regressor: Y pi" "frame Jacobians" "forward_dynamics_derivatives vs central"; do
+      grep -q "$row.* ok$" <<<"$report" || { echo "$report"; echo "$r: no passing row \"$row\""; exit 1; }
+    done
   done
-  lap "$cc: $(wc -w <<<"$robots") robots, every row ok (C rows included)"
+  lap "$cc: $(wc -w <<<"$robots") robots, every function group, every row ok (C rows included)"
 done
 echo "20-buildrs: all passed in $(( $(date +%s) - t0 )) s"

@@ -19,7 +19,17 @@ log=$(mktemp); trap 'rm -f "$log"' EXIT
 n=0
 # A chain (planar2, ur5, panda), the DH table of the seed arm, and the URDF with every feature
 # (branches, prismatic and fixed joints, friction): the other bundled files add compile time,
-# not code paths.
+# not code paths. clang checks every function group of each; gcc, whose instrumented -O1 build
+# of the largest functions takes minutes (panda's derivatives: 156 s of 160), every group of
+# the two small ones and the groups below of the others (the same printer, the same kinds of
+# statement).
+gcc_groups() {
+  case "$1" in
+    urdf/planar2.urdf | urdf/sagittarius.toml) echo all ;;
+    urdf/features.urdf) echo dynamics,fused,regressor,task ;;
+    *) echo dynamics,fused ;;
+  esac
+}
 for robot in urdf/planar2.urdf urdf/ur5.urdf urdf/panda.urdf urdf/sagittarius.toml urdf/features.urdf; do
   case "$robot" in *.control.toml) continue ;; esac
   # With SANITIZE_CONTROLLERS=1, a robot's bundled controller spec (urdf/NAME.control.toml) is
@@ -28,7 +38,9 @@ for robot in urdf/planar2.urdf urdf/ur5.urdf urdf/panda.urdf urdf/sagittarius.to
   spec="${robot%.*}.control.toml"
   [ "${SANITIZE_CONTROLLERS:-0}" = 1 ] && [ -f "$spec" ] && extra=(--controller "$spec")
   for cc in "${compilers[@]}"; do
-    if ! "$armgen" check "$robot" --states "$states" --cc "$cc" "${extra[@]}" > "$log" 2>&1; then
+    groups=all
+    [ "${cc%% *}" = gcc ] && groups=$(gcc_groups "$robot")
+    if ! "$armgen" check "$robot" --states "$states" --cc "$cc" --functions "$groups" "${extra[@]}" > "$log" 2>&1; then
       cat "$log"; echo "FAIL: $robot under $cc"; exit 1
     fi
     # The C must really have run (not skipped) and printed no sanitizer report.
@@ -38,6 +50,6 @@ for robot in urdf/planar2.urdf urdf/ur5.urdf urdf/panda.urdf urdf/sagittarius.to
     fi
     n=$((n + 1))
   done
-  echo "$robot${extra[1]:+ + ${extra[1]}}: ASan+UBSan clean under clang and gcc ($states states)"
+  echo "$robot${extra[1]:+ + ${extra[1]}}: ASan+UBSan clean under clang (all groups) and gcc ($(gcc_groups "$robot")), $states states"
 done
 echo "sanitizers: $n robot × compiler runs clean"

@@ -9,9 +9,11 @@ export CARGO_TERM_COLOR=never
 
 cargo bench -q -p armgen-bench --bench dynamics -- --test 2>&1 | tail -n 3
 
-for f in $(sed -n 's/^file = "\(.*\)"$/\1/p' generated/bundled.toml); do
+for f in $(sed -n 's/^file = "\(.*\)"$/\1/p' bench/robots.toml); do
   cargo run -q --release -p armgen-cli -- stats "$f" --json >/dev/null
 done
+# Per function group: ops, lines of C and the Cortex-M4F .text (budgeting flash before choosing).
+cargo run -q --release -p armgen-cli -- stats urdf/sagittarius.toml --functions all | sed -n '/^| group /,/^Cortex-M4F/p'
 cargo run -q --release -p armgen-cli -- stats urdf/sagittarius.toml --controller urdf/sagittarius.control.toml
 
 a=$(N=200 bash scripts/callgrind.sh 2>/dev/null)

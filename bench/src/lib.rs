@@ -49,7 +49,8 @@ impl CState {
     }
 }
 
-/// The folder of the generated code this crate was built from (`generated/` by default).
+/// The folder of the generated code this crate was built from (the robots of bench/robots.toml,
+/// generated into `OUT_DIR`, by default).
 pub fn generated_dir() -> PathBuf {
     PathBuf::from(env!("ARMGEN_BENCH_GENERATED_DIR"))
 }
@@ -75,17 +76,14 @@ pub struct Entry {
     pub gravity: Option<[f64; 3]>,
 }
 
-/// The manifest entry of robot `name` (generated/bundled.toml, then tests/robots.toml).
+/// The manifest entry of robot `name`: from the `bundled.toml` of the generated folder when it
+/// has one (`$ARMGEN_BENCH_GENERATED`), else from bench/robots.toml.
 pub fn entry(name: &str) -> Entry {
-    let paths = [generated_dir().join("bundled.toml"), workspace_root().join("tests/robots.toml")];
-    for path in &paths {
-        let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let m: Manifest = toml::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        if let Some(e) = m.robot.into_iter().find(|e| e.name == name) {
-            return e;
-        }
-    }
-    panic!("{name} is in neither {} nor {}", paths[0].display(), paths[1].display())
+    let own = generated_dir().join("bundled.toml");
+    let path = if own.is_file() { own } else { workspace_root().join("bench/robots.toml") };
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let m: Manifest = toml::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    m.robot.into_iter().find(|e| e.name == name).unwrap_or_else(|| panic!("{name} is not in {}", path.display()))
 }
 
 /// The description of robot `name` (with the manifest's gravity).

@@ -82,6 +82,9 @@ enum Command {
     Bundle {
         /// The manifest.
         manifest: PathBuf,
+        /// Write into this folder instead of the manifest's (same layout).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Size of the generated code: per function, operation counts, temporaries and lines of C and
     /// Rust, against Featherstone's RNEA/CRBA counts (Table 10.1) for the robot's DOF.
@@ -394,9 +397,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Bundle { manifest } => {
+        Command::Bundle { manifest, out } => {
             let bundle = armgen_cli::bundle::generate(&manifest)?;
-            for w in hold_signals(|| bundle.write())? {
+            let dir = out.unwrap_or_else(|| bundle.dir.clone());
+            for w in hold_signals(|| bundle.write_into(&dir))? {
                 println!("  {} {}", if w.changed { "wrote    " } else { "unchanged" }, w.path.display());
             }
             Ok(())
