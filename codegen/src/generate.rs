@@ -473,7 +473,8 @@ impl Config {
         } else {
             Vec::new()
         };
-        let (mut sizes, mut tables) = (Vec::new(), Vec::new());
+        let mut sizes = Vec::new();
+        let mut tables = limit_tables(model);
         let params = params.map(|(regressor, params)| {
             if sel.wants("regressor") {
                 functions.push(regressor);
@@ -481,7 +482,9 @@ impl Config {
             if sel.wants("base_regressor") {
                 functions.push(base_regressor_function(model, &params.base));
             }
-            (sizes, tables) = parameter_tables(&params);
+            let (s, t) = parameter_tables(&params);
+            sizes.extend(s);
+            tables.extend(t);
             params
         });
         let frames = if sel.has(Group::Task) {
@@ -587,6 +590,45 @@ impl Output {
     pub fn write(&self, dir: &Path) -> Result<Vec<Written>> {
         write_files(&self.files, dir)
     }
+}
+
+/// The joint limits of the robot file, in every unit whatever its groups (the unit's identity,
+/// like its joint names): position limits, velocity and effort limits, infinite where the file
+/// gives none.
+fn limit_tables(model: &Model) -> Vec<Table> {
+    let table = |name: &str, doc: &str, value: &dyn Fn(&crate::desc::Limits) -> Option<f64>, missing: f64| Table {
+        name: name.into(),
+        doc: vec![doc.into()],
+        dims: vec!["DOF".into()],
+        values: model.bodies.iter().map(|b| value(&b.limits).unwrap_or(missing)).collect(),
+    };
+    let inf = f64::INFINITY;
+    vec![
+        table(
+            "q_min",
+            "Lower position limits from the robot file (rad or m); -infinity where it gives none.",
+            &|l| l.lower,
+            -inf,
+        ),
+        table(
+            "q_max",
+            "Upper position limits from the robot file (rad or m); infinity where it gives none.",
+            &|l| l.upper,
+            inf,
+        ),
+        table(
+            "qd_max",
+            "Velocity limits from the robot file (rad/s or m/s); infinity where it gives none.",
+            &|l| l.velocity,
+            inf,
+        ),
+        table(
+            "tau_max",
+            "Effort limits from the robot file (N m or N); infinity where it gives none.",
+            &|l| l.effort,
+            inf,
+        ),
+    ]
 }
 
 /// The sizes and tables of the regressor group: `NPARAMS`, `NBASE`, the standard and base

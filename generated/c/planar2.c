@@ -128,6 +128,22 @@ const char *const planar2_joint_names[PLANAR2_DOF] = {
     "joint2",
 };
 
+const double planar2_q_min[PLANAR2_DOF] = {
+    -3.141592653589793, -3.141592653589793,
+};
+
+const double planar2_q_max[PLANAR2_DOF] = {
+    3.141592653589793, 3.141592653589793,
+};
+
+const double planar2_qd_max[PLANAR2_DOF] = {
+    5.0, 5.0,
+};
+
+const double planar2_tau_max[PLANAR2_DOF] = {
+    50.0, 50.0,
+};
+
 const double planar2_params[PLANAR2_NPARAMS] = {
     2.0, 1.0, 0.0, 0.0, 0.01, 0.0, 0.7, 0.0, 0.0, 0.705, 1.5, 0.6000000000000001, 0.0, 0.0, 0.005,
     0.0, 0.3400000000000001, 0.0, 0.0, 0.342, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,

@@ -27,6 +27,26 @@ extern const char *const planar2_joint_names[PLANAR2_DOF];
 #define PLANAR2_NBASE 13
 
 /**
+ * Lower position limits from the robot file (rad or m); -infinity where it gives none.
+ */
+extern const double planar2_q_min[PLANAR2_DOF];
+
+/**
+ * Upper position limits from the robot file (rad or m); infinity where it gives none.
+ */
+extern const double planar2_q_max[PLANAR2_DOF];
+
+/**
+ * Velocity limits from the robot file (rad/s or m/s); infinity where it gives none.
+ */
+extern const double planar2_qd_max[PLANAR2_DOF];
+
+/**
+ * Effort limits from the robot file (N m or N); infinity where it gives none.
+ */
+extern const double planar2_tau_max[PLANAR2_DOF];
+
+/**
  * The description's standard parameters: per moving body in joint order
  * [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
  * origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);

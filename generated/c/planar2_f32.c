@@ -59,6 +59,22 @@ const char *const planar2_f32_joint_names[PLANAR2_F32_DOF] = {
     "joint2",
 };
 
+const float planar2_f32_q_min[PLANAR2_F32_DOF] = {
+    -3.1415927f, -3.1415927f,
+};
+
+const float planar2_f32_q_max[PLANAR2_F32_DOF] = {
+    3.1415927f, 3.1415927f,
+};
+
+const float planar2_f32_qd_max[PLANAR2_F32_DOF] = {
+    5.0f, 5.0f,
+};
+
+const float planar2_f32_tau_max[PLANAR2_F32_DOF] = {
+    50.0f, 50.0f,
+};
+
 const float planar2_f32_params[PLANAR2_F32_NPARAMS] = {
     2.0f, 1.0f, 0.0f, 0.0f, 0.01f, 0.0f, 0.7f, 0.0f, 0.0f, 0.705f, 1.5f, 0.6f, 0.0f, 0.0f, 0.005f,
     0.0f, 0.34f, 0.0f, 0.0f, 0.342f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f,

@@ -132,6 +132,24 @@ const char *const sagittarius_joint_names[SAGITTARIUS_DOF] = {
     "joint6",
 };
 
+const double sagittarius_q_min[SAGITTARIUS_DOF] = {
+    -3.141592653589793, -3.141592653589793, -3.141592653589793, -3.141592653589793,
+    -3.141592653589793, -3.141592653589793,
+};
+
+const double sagittarius_q_max[SAGITTARIUS_DOF] = {
+    3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793,
+    3.141592653589793,
+};
+
+const double sagittarius_qd_max[SAGITTARIUS_DOF] = {
+    3.14, 3.14, 3.14, 3.14, 3.14, 3.14,
+};
+
+const double sagittarius_tau_max[SAGITTARIUS_DOF] = {
+    10.0, 20.0, 10.0, 5.0, 3.0, 2.0,
+};
+
 /* mass_matrix: 87 add/sub, 98 mul, 0 div, 3 neg, 10 sin/cos, 0 sqrt */
 void sagittarius_mass_matrix(const double q[SAGITTARIUS_DOF], double m[SAGITTARIUS_DOF * SAGITTARIUS_DOF])
 {

@@ -21,6 +21,26 @@ extern "C" {
 extern const char *const sagittarius_joint_names[SAGITTARIUS_DOF];
 
 /**
+ * Lower position limits from the robot file (rad or m); -infinity where it gives none.
+ */
+extern const double sagittarius_q_min[SAGITTARIUS_DOF];
+
+/**
+ * Upper position limits from the robot file (rad or m); infinity where it gives none.
+ */
+extern const double sagittarius_q_max[SAGITTARIUS_DOF];
+
+/**
+ * Velocity limits from the robot file (rad/s or m/s); infinity where it gives none.
+ */
+extern const double sagittarius_qd_max[SAGITTARIUS_DOF];
+
+/**
+ * Effort limits from the robot file (N m or N); infinity where it gives none.
+ */
+extern const double sagittarius_tau_max[SAGITTARIUS_DOF];
+
+/**
  * Joint-space mass matrix M(q), full and symmetric (composite-rigid-body algorithm), with the drive train's armature on the diagonal.
  * @param q [in] joint positions (rad for revolute, m for prismatic joints)
  * @param m [out] mass matrix M(q) (kg m², kg m or kg), symmetric

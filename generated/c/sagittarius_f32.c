@@ -63,6 +63,22 @@ const char *const sagittarius_f32_joint_names[SAGITTARIUS_F32_DOF] = {
     "joint6",
 };
 
+const float sagittarius_f32_q_min[SAGITTARIUS_F32_DOF] = {
+    -3.1415927f, -3.1415927f, -3.1415927f, -3.1415927f, -3.1415927f, -3.1415927f,
+};
+
+const float sagittarius_f32_q_max[SAGITTARIUS_F32_DOF] = {
+    3.1415927f, 3.1415927f, 3.1415927f, 3.1415927f, 3.1415927f, 3.1415927f,
+};
+
+const float sagittarius_f32_qd_max[SAGITTARIUS_F32_DOF] = {
+    3.14f, 3.14f, 3.14f, 3.14f, 3.14f, 3.14f,
+};
+
+const float sagittarius_f32_tau_max[SAGITTARIUS_F32_DOF] = {
+    10.0f, 20.0f, 10.0f, 5.0f, 3.0f, 2.0f,
+};
+
 /* mass_matrix: 87 add/sub, 98 mul, 0 div, 3 neg, 10 sin/cos, 0 sqrt */
 void sagittarius_f32_mass_matrix(const float q[SAGITTARIUS_F32_DOF], float m[SAGITTARIUS_F32_DOF * SAGITTARIUS_F32_DOF])
 {

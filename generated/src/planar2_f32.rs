@@ -17,12 +17,41 @@ pub mod planar2_f32 {
     /// Number of base parameters (independent combinations of the standard ones).
     pub const NBASE: usize = 13;
     /// ```text
+    /// Lower position limits from the robot file (rad or m); -infinity where it gives none.
+    /// ```
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub static Q_MIN: [f32; DOF] = [
+        -3.1415927, -3.1415927,
+    ];
+    /// ```text
+    /// Upper position limits from the robot file (rad or m); infinity where it gives none.
+    /// ```
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub static Q_MAX: [f32; DOF] = [
+        3.1415927, 3.1415927,
+    ];
+    /// ```text
+    /// Velocity limits from the robot file (rad/s or m/s); infinity where it gives none.
+    /// ```
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub static QD_MAX: [f32; DOF] = [
+        5.0, 5.0,
+    ];
+    /// ```text
+    /// Effort limits from the robot file (N m or N); infinity where it gives none.
+    /// ```
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub static TAU_MAX: [f32; DOF] = [
+        50.0, 50.0,
+    ];
+    /// ```text
     /// The description's standard parameters: per moving body in joint order
     /// [m, m*cx, m*cy, m*cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg m, kg m^2) of the body about the
     /// origin of its joint's child link frame, in that frame's axes (Pinocchio's toDynamicParameters);
     /// then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).
     /// Names in order: joint1.m, joint1.mcx, joint1.mcy, joint1.mcz, joint1.ixx, joint1.ixy, joint1.iyy, joint1.ixz, joint1.iyz, joint1.izz, joint2.m, joint2.mcx, joint2.mcy, joint2.mcz, joint2.ixx, joint2.ixy, joint2.iyy, joint2.ixz, joint2.iyz, joint2.izz, joint1.armature, joint1.viscous, joint1.coulomb, joint1.offset, joint2.armature, joint2.viscous, joint2.coulomb, joint2.offset.
     /// ```
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
     pub static PARAMS: [f32; NPARAMS] = [
         2.0, 1.0, 0.0, 0.0, 0.01, 0.0, 0.7, 0.0, 0.0, 0.705, 1.5, 0.6, 0.0, 0.0, 0.005, 0.0,
         0.34, 0.0, 0.0, 0.342, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
@@ -31,6 +60,7 @@ pub mod planar2_f32 {
     /// The description's base parameters, base_params = base_map * params (the theta argument of
     /// the run-time-parameter variants).
     /// ```
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
     pub static BASE_PARAMS: [f32; NBASE] = [
         2.5, 0.0, 2.2, 0.6, 0.0, 0.34, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     ];
@@ -51,6 +81,7 @@ pub mod planar2_f32 {
     ///   theta[11] = joint2.coulomb
     ///   theta[12] = joint2.offset
     /// ```
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
     pub static BASE_MAP: [f32; NBASE * NPARAMS] = [
         0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0,

@@ -19,6 +19,34 @@ pub mod sagittarius_f32 {
         "joint5",
         "joint6",
     ];
+    /// ```text
+    /// Lower position limits from the robot file (rad or m); -infinity where it gives none.
+    /// ```
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub static Q_MIN: [f32; DOF] = [
+        -3.1415927, -3.1415927, -3.1415927, -3.1415927, -3.1415927, -3.1415927,
+    ];
+    /// ```text
+    /// Upper position limits from the robot file (rad or m); infinity where it gives none.
+    /// ```
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub static Q_MAX: [f32; DOF] = [
+        3.1415927, 3.1415927, 3.1415927, 3.1415927, 3.1415927, 3.1415927,
+    ];
+    /// ```text
+    /// Velocity limits from the robot file (rad/s or m/s); infinity where it gives none.
+    /// ```
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub static QD_MAX: [f32; DOF] = [
+        3.14, 3.14, 3.14, 3.14, 3.14, 3.14,
+    ];
+    /// ```text
+    /// Effort limits from the robot file (N m or N); infinity where it gives none.
+    /// ```
+    #[allow(clippy::approx_constant, clippy::excessive_precision)]
+    pub static TAU_MAX: [f32; DOF] = [
+        10.0, 20.0, 10.0, 5.0, 3.0, 2.0,
+    ];
     /// This robot, as a type implementing the runtime's traits.
     #[derive(Clone, Copy, Debug, Default)]
     pub struct SagittariusF32;

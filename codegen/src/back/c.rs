@@ -388,6 +388,11 @@ fn real_type(p: Precision) -> &'static str {
 
 /// A table entry as a C literal of the precision (`f` suffix for float).
 fn c_literal(v: f64, p: Precision) -> String {
+    if v.is_infinite() {
+        // <math.h>'s infinity (C99), for a limit the robot file does not give.
+        let inf = if p == Precision::F64 { "HUGE_VAL" } else { "HUGE_VALF" };
+        return format!("{}{inf}", if v < 0.0 { "-" } else { "" });
+    }
     let lit = float_literal(v, p);
     match p {
         Precision::F64 => lit,

@@ -553,6 +553,8 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
             .collect();
         tables.push(quote! {
             #(#[doc = #docs])*
+            // The robot file's values as written (a limit of ±3.14159… is not meant as π).
+            #[allow(clippy::approx_constant, clippy::excessive_precision)]
             pub static #id: [#real; #dims] = armgen_table!(#k);
         });
     }
@@ -597,15 +599,23 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
         .tables
         .iter()
         .map(|t| {
-            super::wrap_list(
-                &t.values.iter().map(|&v| super::float_literal(v, options.precision)).collect::<Vec<_>>(),
-                88,
-            )
+            super::wrap_list(&t.values.iter().map(|&v| table_literal(v, options.precision)).collect::<Vec<_>>(), 88)
         })
         .collect();
     let body = splice_tables(&body, &table_lines);
     let text = format!("// {}\n// Do not edit: regenerate with armgen instead.\n\n{body}", unit.banner);
     Ok(vec![(format!("{}.rs", unit.name), text)])
+}
+
+/// A table entry: [`float_literal`], with `±f64::INFINITY` (or `f32`) for an infinite value (a
+/// limit the robot file does not give).
+fn table_literal(v: f64, precision: Precision) -> String {
+    if v.is_infinite() {
+        let ty = if precision == Precision::F64 { "f64" } else { "f32" };
+        format!("{}{ty}::INFINITY", if v < 0.0 { "-" } else { "" })
+    } else {
+        float_literal(v, precision)
+    }
 }
 
 #[cfg(test)]

@@ -285,7 +285,7 @@ pub fn design(spec: &Spec, model: &Model, reference: &Reference, robot: &Path) -
     let mut ck = Checker { cx: Ctx { path: &path }, model, reference, robot, notes: Vec::new() };
     if spec.path.is_none() {
         ck.notes.push(format!(
-            "no controller spec: using the default (dt = {} s; see the README, \"Controller spec\")",
+            "no controller spec: using the default (dt = {} s; see docs/controllers.md, \"Controller spec\")",
             spec.dt
         ));
     }

@@ -1,4 +1,4 @@
-//! Denavit–Hartenberg front end: a small TOML format (documented in the README), standard or
+//! Denavit–Hartenberg front end: a small TOML format (documented in docs/inputs.md, "DH tables"), standard or
 //! modified (Craig) convention, turned into a URDF-like [`Description`].
 //!
 //! * Modified: `T_i = Rx(α_{i−1}) Dx(a_{i−1}) Rz(θ_i) Dz(d_i)`; the row holds α_{i−1}, a_{i−1},
@@ -436,7 +436,8 @@ impl Source<'_> {
             } else if row.is_some() {
                 format!("every [[link]] row needs {ROW_KEYS}")
             } else {
-                "the table needs name, convention and [[link]] rows (see the DH section of the README)".to_string()
+                "the table needs name, convention and [[link]] rows (see the section DH tables of docs/inputs.md)"
+                    .to_string()
             };
             (Some(k.clone()), format!("missing key \"{k}\""), fix)
         } else if let Some(k) = quoted("unknown field `") {
@@ -457,10 +458,10 @@ impl Source<'_> {
             (
                 key_at.clone(),
                 format!("expected {expected}, found {found}"),
-                "write the value in the type the README's DH format gives".to_string(),
+                "write the value in the type the DH format (docs/inputs.md) gives".to_string(),
             )
         } else {
-            (key_at.clone(), msg.to_string(), "see the DH section of the README for the format".to_string())
+            (key_at.clone(), msg.to_string(), "see the section DH tables of docs/inputs.md for the format".to_string())
         };
         let el = match (row, &key) {
             (Some(i), Some(k)) => format!("{} key \"{k}\"", self.row_name(i)),

@@ -22,7 +22,7 @@ pub const MAX_INPUT_BYTES: u64 = 64 << 20;
 
 /// Default [`LoadOptions::max_dof`]. Generation time, memory and code size grow faster than the
 /// square of the DOF (the mass and Coriolis matrices have n² entries, each a sum over the chain);
-/// the README's input-limits row gives measured costs. Real arms, legged robots and humanoids
+/// docs/bad-input.md gives measured costs. Real arms, legged robots and humanoids
 /// have well under this.
 pub const DEFAULT_MAX_DOF: usize = 64;
 
