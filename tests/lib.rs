@@ -142,11 +142,11 @@ pub struct CFns {
     pub mass_coriolis_gravity: Option<unsafe extern "C" fn(*const f64, *const f64, *mut f64, *mut f64, *mut f64)>,
 }
 
-/// Declares the C API of a generated robot and returns its [`CFns`] (without the last name:
-/// a unit without the fused M, C, G).
+/// Declares the C API of a generated robot and returns its [`CFns`] (the last name, the fused
+/// M, C, G, is left out for a unit without the `fused` group).
 #[macro_export]
 macro_rules! c_robot {
-    ($dof:expr, $names:ident, $mm:ident, $cm:ident, $g:ident, $id:ident, $fd:ident) => {{
+    ($dof:expr, $names:ident, $mm:ident, $cm:ident, $g:ident, $id:ident, $fd:ident $(, $mcg:ident)?) => {{
         unsafe extern "C" {
             static $names: [*const std::ffi::c_char; $dof];
             fn $mm(q: *const f64, m: *mut f64);
@@ -154,7 +154,11 @@ macro_rules! c_robot {
             fn $g(q: *const f64, g: *mut f64);
             fn $id(q: *const f64, qd: *const f64, qdd: *const f64, tau: *mut f64);
             fn $fd(q: *const f64, qd: *const f64, tau: *const f64, qdd: *mut f64);
+            $(fn $mcg(q: *const f64, qd: *const f64, m: *mut f64, c: *mut f64, g: *mut f64);)?
         }
+        // The first of [Some(fused), None], or None without it.
+        let fused: Option<unsafe extern "C" fn(*const f64, *const f64, *mut f64, *mut f64, *mut f64)> =
+            [$(Some($mcg as unsafe extern "C" fn(*const f64, *const f64, *mut f64, *mut f64, *mut f64)),)? None][0];
         $crate::CFns {
             dof: $dof,
             names: std::ptr::addr_of!($names) as *const *const std::ffi::c_char,
@@ -163,28 +167,7 @@ macro_rules! c_robot {
             gravity: $g,
             inverse_dynamics: $id,
             forward_dynamics: $fd,
-            mass_coriolis_gravity: None,
-        }
-    }};
-    ($dof:expr, $names:ident, $mm:ident, $cm:ident, $g:ident, $id:ident, $fd:ident, $mcg:ident) => {{
-        unsafe extern "C" {
-            static $names: [*const std::ffi::c_char; $dof];
-            fn $mm(q: *const f64, m: *mut f64);
-            fn $cm(q: *const f64, qd: *const f64, c: *mut f64);
-            fn $g(q: *const f64, g: *mut f64);
-            fn $id(q: *const f64, qd: *const f64, qdd: *const f64, tau: *mut f64);
-            fn $fd(q: *const f64, qd: *const f64, tau: *const f64, qdd: *mut f64);
-            fn $mcg(q: *const f64, qd: *const f64, m: *mut f64, c: *mut f64, g: *mut f64);
-        }
-        $crate::CFns {
-            dof: $dof,
-            names: std::ptr::addr_of!($names) as *const *const std::ffi::c_char,
-            mass_matrix: $mm,
-            coriolis_matrix: $cm,
-            gravity: $g,
-            inverse_dynamics: $id,
-            forward_dynamics: $fd,
-            mass_coriolis_gravity: Some($mcg),
+            mass_coriolis_gravity: fused,
         }
     }};
 }

@@ -20,15 +20,22 @@ cargo build --release --quiet --manifest-path "$fuzz/Cargo.toml" --target "$trip
 echo "fuzzers built in $(( $(date +%s) - t0 )) s"
 bin="$CARGO_TARGET_DIR/$triple/release"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
-for t in urdf dh control mjcf; do
+# One fuzzer per core at a time (libFuzzer runs single-threaded): each target still gets its
+# FUZZ_SECONDS, the step takes half the wall time.
+fuzz_one() {
+  local t=$1
   mkdir -p "$work/$t" "$work/$t-artifacts"
   # Seeds: the bundled robots, the bad-input fixtures, the fuzz corpus and past crashes.
-  seeds=(urdf codegen/tests/fixtures/bad "$fuzz/corpus/$t" "$fuzz/regressions/$t")
+  local seeds=(urdf codegen/tests/fixtures/bad "$fuzz/corpus/$t" "$fuzz/regressions/$t")
   [ "$t" = mjcf ] && seeds+=(mjcf codegen/tests/fixtures/mjcf)
-  dict=(); [ -f "$fuzz/$t.dict" ] && dict=(-dict="$fuzz/$t.dict")
-  if ! "$bin/$t" "$work/$t" "${seeds[@]}" "${dict[@]}" -max_total_time="$secs" -timeout=5 \
-      -rss_limit_mb=2048 -artifact_prefix="$work/$t-artifacts/" -print_final_stats=1 \
-      > "$work/$t.log" 2>&1; then
+  local dict=(); [ -f "$fuzz/$t.dict" ] && dict=(-dict="$fuzz/$t.dict")
+  "$bin/$t" "$work/$t" "${seeds[@]}" "${dict[@]}" -max_total_time="$secs" -timeout=5 \
+    -rss_limit_mb=2048 -artifact_prefix="$work/$t-artifacts/" -print_final_stats=1 \
+    > "$work/$t.log" 2>&1
+}
+report() {
+  local t=$1 status=$2
+  if [ "$status" != 0 ]; then
     tail -n 60 "$work/$t.log"
     for a in "$work/$t-artifacts"/*; do
       [ -e "$a" ] || continue
@@ -41,4 +48,15 @@ for t in urdf dh control mjcf; do
   rss=$(sed -n 's/^stat::peak_rss_mb: *//p' "$work/$t.log")
   cov=$(grep -E '^#[0-9]+[[:space:]]+DONE' "$work/$t.log" | sed -n 's/.*\(cov: [0-9]*\) \(ft: [0-9]*\).*/\1 \2/p' | tail -n 1)
   echo "fuzz $t: $runs executions in $secs s, no crash, no hang (timeout 5 s), peak RSS $rss MB, $cov"
+}
+njobs=$(nproc 2>/dev/null || echo 1)
+targets=(urdf dh control mjcf)
+for ((k = 0; k < ${#targets[@]}; k += njobs)); do
+  batch=("${targets[@]:k:njobs}")
+  pids=()
+  for t in "${batch[@]}"; do fuzz_one "$t" & pids+=($!); done
+  for i in "${!batch[@]}"; do
+    status=0; wait "${pids[$i]}" || status=$?
+    report "${batch[$i]}" "$status"
+  done
 done
