@@ -232,6 +232,7 @@ pub fn c(f: CFns) -> Dyn {
 /// The robots of `tests/robots.toml`, generated at build time (`tests/build.rs`), as Rust
 /// modules beside the committed ones of `armgen_generated`.
 #[allow(missing_docs)]
+#[doc(hidden)]
 pub mod gen {
     include!(concat!(env!("OUT_DIR"), "/robots.rs"));
 }

@@ -15,7 +15,7 @@ compilers=(
 )
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-log=$(mktemp); trap 'rm -f "$log"' EXIT
+log=$(mktemp); trap 'rm -f "$log" "$log".*' EXIT
 n=0
 # A chain (planar2, ur5, panda), the DH table of the seed arm, and the URDF with every feature
 # (branches, prismatic and fixed joints, friction): the other bundled files add compile time,
@@ -37,16 +37,24 @@ for robot in urdf/planar2.urdf urdf/ur5.urdf urdf/panda.urdf urdf/sagittarius.to
   extra=()
   spec="${robot%.*}.control.toml"
   [ "${SANITIZE_CONTROLLERS:-0}" = 1 ] && [ -f "$spec" ] && extra=(--controller "$spec")
-  for cc in "${compilers[@]}"; do
+  # The two compilers' checks run side by side (each is one process: compile, then run).
+  pids=()
+  for k in "${!compilers[@]}"; do
+    cc=${compilers[$k]}
     groups=all
     [ "${cc%% *}" = gcc ] && groups=$(gcc_groups "$robot")
-    if ! "$armgen" check "$robot" --states "$states" --cc "$cc" --functions "$groups" "${extra[@]}" > "$log" 2>&1; then
-      cat "$log"; echo "FAIL: $robot under $cc"; exit 1
+    "$armgen" check "$robot" --states "$states" --cc "$cc" --functions "$groups" "${extra[@]}" > "$log.$k" 2>&1 &
+    pids+=($!)
+  done
+  for k in "${!compilers[@]}"; do
+    cc=${compilers[$k]}
+    if ! wait "${pids[$k]}"; then
+      cat "$log.$k"; echo "FAIL: $robot under $cc"; exit 1
     fi
     # The C must really have run (not skipped) and printed no sanitizer report.
-    grep -q "C = interpreter" "$log" || { cat "$log"; echo "FAIL: $robot: no C rows (C not run?)"; exit 1; }
-    if grep -Eq "runtime error|AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer" "$log"; then
-      cat "$log"; echo "FAIL: $robot: sanitizer report under $cc"; exit 1
+    grep -q "C = interpreter" "$log.$k" || { cat "$log.$k"; echo "FAIL: $robot: no C rows (C not run?)"; exit 1; }
+    if grep -Eq "runtime error|AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer" "$log.$k"; then
+      cat "$log.$k"; echo "FAIL: $robot: sanitizer report under $cc"; exit 1
     fi
     n=$((n + 1))
   done

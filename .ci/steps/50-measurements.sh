@@ -16,8 +16,13 @@ done
 cargo run -q --release -p armgen-cli -- stats urdf/sagittarius.toml --functions all | sed -n '/^| group /,/^Cortex-M4F/p'
 cargo run -q --release -p armgen-cli -- stats urdf/sagittarius.toml --controller urdf/sagittarius.control.toml
 
-a=$(N=200 bash scripts/callgrind.sh 2>/dev/null)
-b=$(N=200 bash scripts/callgrind.sh 2>/dev/null)
+# The two runs side by side: callgrind counts instructions, which the other core's load does
+# not change.
+ta=$(mktemp); tb=$(mktemp); trap 'rm -f "$ta" "$tb"' EXIT
+N=200 bash scripts/callgrind.sh > "$ta" 2>/dev/null & pa=$!
+N=200 bash scripts/callgrind.sh > "$tb" 2>/dev/null & pb=$!
+wait "$pa"; wait "$pb"
+a=$(cat "$ta"); b=$(cat "$tb")
 echo "$a"
 [ "$a" = "$b" ] || { echo "callgrind counts differ between two runs:"; echo "$b"; exit 1; }
 
