@@ -86,12 +86,18 @@ impl Group {
 /// The per-frame task-space functions, by the suffix of their names (`<frame>_pose`, …).
 pub const TASK_KINDS: [&str; 3] = ["pose", "jacobian", "jdot_qd"];
 
+/// The name a selection knows a unit's function `name` by: the task kind of a per-frame
+/// function (`link7_pose` is `pose`), else the name itself.
+pub fn selection_key(name: &str) -> &str {
+    TASK_KINDS.iter().copied().find(|k| name.strip_suffix(k).is_some_and(|s| s.ends_with('_'))).unwrap_or(name)
+}
+
 /// The group of a unit's function `name` (a per-frame function by its suffix), if any.
 pub fn group_of(name: &str) -> Option<Group> {
-    Group::ALL.into_iter().find(|g| match g {
-        Group::Task => TASK_KINDS.iter().any(|k| name.strip_suffix(k).is_some_and(|s| s.ends_with('_'))),
-        g => g.functions().contains(&name),
-    })
+    if selection_key(name) != name {
+        return Some(Group::Task);
+    }
+    Group::ALL.into_iter().filter(|g| *g != Group::Task).find(|g| g.functions().contains(&name))
 }
 
 /// Which functions a unit holds: a set of function names (per-frame ones by kind).
@@ -184,6 +190,12 @@ impl Selection {
     /// `jdot_qd`) is selected.
     pub fn wants(&self, name: &str) -> bool {
         self.names.contains(name)
+    }
+
+    /// True when the unit's function `name` (per-frame ones by their kind, [`selection_key`]) is
+    /// selected.
+    pub fn holds(&self, name: &str) -> bool {
+        self.wants(selection_key(name))
     }
 
     /// True when at least one function of `group` is selected.

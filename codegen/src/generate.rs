@@ -494,12 +494,7 @@ impl Config {
         };
         if !frames.is_empty() || sel.has(Group::Derivatives) {
             let mut task = crate::derive::task::task_functions(model, &frames, sel.has(Group::Derivatives));
-            task.retain(|f| match crate::functions::group_of(&f.name) {
-                Some(Group::Task) => {
-                    crate::functions::TASK_KINDS.iter().any(|k| f.name.ends_with(&format!("_{k}")) && sel.wants(k))
-                }
-                _ => sel.wants(&f.name),
-            });
+            task.retain(|f| sel.holds(&f.name));
             functions.extend(task);
         }
         let unit = Unit {
