@@ -3,7 +3,8 @@
 //! observer converges at the rate the theory predicts; every design check rejects a bad spec with
 //! a clear message. Numbers are printed (`cargo test -p armgen-tests --test control -- --nocapture`).
 
-use armgen::control::design::{complex_eigs, Design};
+use armgen::control::common::complex_eigs;
+use armgen::control::design::Design;
 use armgen::control::Kind;
 use armgen_tests::control::{committed, reference as reference_impl, Impl, Inputs, Plain};
 use armgen_tests::*;
@@ -48,7 +49,7 @@ fn tempdir() -> std::path::PathBuf {
 }
 
 fn kind(id: &str) -> Kind {
-    *Kind::ALL.iter().find(|k| k.id() == id).unwrap()
+    Kind::of(id).unwrap()
 }
 
 fn rel(a: &[f64], b: &[f64]) -> f64 {
@@ -133,10 +134,10 @@ fn generated_rust_c_and_reference_agree_over_step_sequences() {
             let k = kind(law);
             let refi: Impl = reference_impl(reference(&e), design.reference_common(), design.reference_law(k).unwrap());
             let n = design.dof;
-            let ramps = armgen::control::law::ramps(k.law(), &design).len();
+            let ramps = armgen::control::law::ramps(&*design.get(k).unwrap().design).len();
             // init agrees.
             let (ir, ic, iref) = ((rust.init)(), (c.init)(), (refi.init)());
-            let obs = k == Kind::Hofa;
+            let obs = k == Kind::of("hofa").unwrap();
             compare(&format!("{robot} {law} init Rust vs C"), &ir, &ic, 0.0, obs);
             compare(&format!("{robot} {law} init Rust vs reference"), &ir, &iref, 0.0, obs);
             let mut r = Rand { rng: rand_chacha::ChaCha8Rng::seed_from_u64(17), states: States::new(&e, 99) };
@@ -202,7 +203,7 @@ fn hofa_split_matches_reference() {
     let ctl = armgen_runtime::reference::control::Controller::new(
         &model,
         design.reference_common(),
-        design.reference_law(Kind::Hofa).unwrap(),
+        design.reference_law(Kind::of("hofa").unwrap()).unwrap(),
     );
     let mut r = Rand { rng: rand_chacha::ChaCha8Rng::seed_from_u64(5), states: States::new(&e, 5) };
     let mut worst = 0.0f64;
@@ -225,7 +226,17 @@ fn hofa_split_matches_reference() {
             )
         };
         let v = |x: &[f64]| DVector::from_vec(x.to_vec());
-        let (wc, wf) = ctl.hofa_split(&design.hofa.abar, &v(&q), &v(&qd), &v(&q_ref), &v(&qd_ref), &v(&qdd), &v(&d));
+        let abar = &armgen_tests::hofa(&design).feedback.abar;
+        let (wc, wf) = armgen::control::law::hofa::reference_split(
+            &model,
+            abar,
+            &v(&q),
+            &v(&qd),
+            &v(&q_ref),
+            &v(&qd_ref),
+            &v(&qdd),
+            &v(&d),
+        );
         worst = worst.max(rel(&uc, wc.as_slice())).max(rel(&uf, wf.as_slice()));
         // u_c + u_f = the law's torque (primed observer state giving d̂ = d: z = d − Y q̇, w = 0).
         let mut st = ctl.init();
@@ -248,7 +259,7 @@ fn traced_laws_of_every_robot_match_the_reference() {
         let mut gen = armgen::Config::from_description(description(&e));
         gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
         gen.default_controller();
-        let report = armgen::control::verify::check(&gen.generate().unwrap(), 100).unwrap();
+        let report = armgen::check::control::check(&gen.generate().unwrap(), 100).unwrap();
         for row in &report.rows {
             println!("{:18} default spec  {:44} max rel {:.2e}", e.name, row.name, row.max_rel);
         }
@@ -269,8 +280,11 @@ fn traced_laws_of_every_robot_match_the_reference() {
     let mut gen = armgen::Config::from_description(description(&e));
     gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
     gen.controller(&p);
-    assert!(!gen.controller_design().unwrap().unwrap().observer.tree_sparse, "the full m_p must need the dense solve");
-    let report = armgen::control::verify::check(&gen.generate().unwrap(), 200).unwrap();
+    assert!(
+        !armgen_tests::hofa(&gen.controller_design().unwrap().unwrap()).observer.tree_sparse,
+        "the full m_p must need the dense solve"
+    );
+    let report = armgen::check::control::check(&gen.generate().unwrap(), 200).unwrap();
     for row in &report.rows {
         println!("{:18} full m_p      {:44} max rel {:.2e}", e.name, row.name, row.max_rel);
     }
@@ -354,7 +368,7 @@ fn continuous_closed_loop_has_the_eigenvalues_of_f() {
         x.rows_mut(6, 6).copy_from(&(qd - DVector::from_vec(rd.to_vec())));
         x
     };
-    let want = &design.hofa.eigenvalues;
+    let want = &armgen_tests::hofa(&design).feedback.eigenvalues;
     for t0 in [0.0, 1.7, 3.9] {
         let mut phi = DMatrix::zeros(12, 12);
         for j in 0..12 {
@@ -385,8 +399,7 @@ fn continuous_closed_loop_with_complex_eigenvalues() {
         .join("\n");
     let text = format!("torque_limits = false\n{text}");
     let design = design_for(&e, Some(&text)).unwrap();
-    let model = armgen::model::Model::from_description(&description(&e)).unwrap();
-    let kernel = armgen::control::trace::kernel(&model, &design, Kind::Hofa).unwrap();
+    let kernel = &design.get(Kind::of("hofa").unwrap()).unwrap().traced.kernel.clone();
     let reference = reference(&e);
     let qs = [0.3, -0.7];
     let tau = |q: &DVector<f64>, qd: &DVector<f64>| -> DVector<f64> {
@@ -414,7 +427,7 @@ fn continuous_closed_loop_with_complex_eigenvalues() {
         phi.set_column(j, &((flow(&xp) - flow(&(-xp))) / (2.0 * delta)));
     }
     let lambda: Vec<Complex<f64>> = complex_eigs(&phi).iter().map(|s| s.ln() / big_t).collect();
-    let err = eig_match(&design.hofa.eigenvalues, &lambda);
+    let err = eig_match(&armgen_tests::hofa(&design).feedback.eigenvalues, &lambda);
     println!("planar2, full F: ln(eig Φ_T)/T = {lambda:.6?}; max rel deviation {err:.2e}");
     assert!(err < 1e-6);
 }
@@ -494,8 +507,8 @@ fn sampled_closed_loop_matches_its_linear_model() {
     let m = model.mass_matrix(&q_star);
     let minv = m.clone().try_inverse().unwrap();
     let kg = gravity_jacobian(&model, &q_star);
-    let y = &design.observer.y;
-    let abar = &design.hofa.abar;
+    let y = &armgen_tests::hofa(&design).observer.y;
+    let abar = &armgen_tests::hofa(&design).feedback.abar;
     let mut aug = DMatrix::zeros(3 * n, 3 * n);
     aug.view_mut((0, n), (n, n)).copy_from(&DMatrix::identity(n, n));
     aug.view_mut((n, 0), (n, n)).copy_from(&(-&minv * &kg));
@@ -547,7 +560,8 @@ fn sampled_closed_loop_matches_its_linear_model() {
     let err = sig.iter().zip(&sig_pred).fold(0.0f64, |w, (a, b)| w.max((a - b).norm()));
     let l = y * &minv;
     let mu = complex_eigs(&l);
-    let want_fb: Vec<Complex<f64>> = design.hofa.eigenvalues.iter().map(|l| (l * dt).exp()).collect();
+    let want_fb: Vec<Complex<f64>> =
+        armgen_tests::hofa(&design).feedback.eigenvalues.iter().map(|l| (l * dt).exp()).collect();
     let want_obs: Vec<Complex<f64>> = mu.iter().map(|m| 1.0 / (1.0 + m * dt)).collect();
     let mut sorted: Vec<Complex<f64>> = sig.clone();
     sorted.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
@@ -590,7 +604,7 @@ fn generated_hofa(q_star: &DVector<f64>) -> ObsStep<'static> {
 /// The traced HOFA kernel (interpreted) of `design` for `model`, with the step's bookkeeping
 /// (start at d̂ = 0, then z and the applied torque carried over).
 fn kernel_hofa(model: &armgen::model::Model, design: &Design, q_star: &DVector<f64>) -> ObsStep<'static> {
-    let kernel = armgen::control::trace::kernel(model, design, Kind::Hofa).unwrap();
+    let kernel = design.get(Kind::of("hofa").unwrap()).unwrap().traced.kernel.clone();
     let n = model.dof();
     let qs = q_star.as_slice().to_vec();
     let (mut z, mut u_prev, mut primed) = (vec![0.0; n], vec![0.0; n], 0.0);
@@ -684,7 +698,7 @@ fn observer_tracks_a_constant_disturbance_at_the_predicted_rates() {
     // Excite every mode of L equally (d = V 1), at most 0.03 N m: the arm then moves by O(1e-4)
     // rad, and the change of L it causes (a nonlinear effect, linear in |d|: 2.8e-3 deviation of
     // the fastest mode at 0.3 N m, 2.8e-4 at 0.03 N m) stays below the tolerance.
-    let (_, v0) = observer_modes(&reference(&e).mass_matrix(&q_star), &design.observer.y);
+    let (_, v0) = observer_modes(&reference(&e).mass_matrix(&q_star), &armgen_tests::hofa(&design).observer.y);
     let dist = &v0 * DVector::from_element(6, 1.0);
     let dist = &dist * (0.03 / dist.amax());
     let dd = dist.clone();
@@ -699,13 +713,13 @@ fn observer_tracks_a_constant_disturbance_at_the_predicted_rates() {
     let design0 = gen0.controller_design().unwrap().unwrap().clone();
     let mut step0 = kernel_hofa(&model0, &design0, &q_star);
     let dh0 = run_observer(&mut step0, &ref0, dt, &q_star, &|_| dd.clone(), 400);
-    let (mu, v) = observer_modes(&ref0.mass_matrix(&q_star), &design0.observer.y);
+    let (mu, v) = observer_modes(&ref0.mass_matrix(&q_star), &armgen_tests::hofa(&design0).observer.y);
     let worst0 = modal_factors("no gravity:", &dh0, &dist, &mu, &v, dt);
     // The generated controller on the arm with gravity.
     let model = reference(&e);
     let mut step = generated_hofa(&q_star);
     let dh = run_observer(&mut step, &model, dt, &q_star, &|_| dd.clone(), 400);
-    let (mu, v) = observer_modes(&model.mass_matrix(&q_star), &design.observer.y);
+    let (mu, v) = observer_modes(&model.mass_matrix(&q_star), &armgen_tests::hofa(&design).observer.y);
     let worst = modal_factors("gravity:   ", &dh, &dist, &mu, &v, dt);
     println!("worst relative deviation: {worst0:.2e} without gravity, {worst:.2e} with gravity");
     assert!(worst0 < 1e-3, "observer decay deviates from (1 + dt μ)⁻¹ by {worst0:.3e}");
@@ -736,7 +750,7 @@ fn observer_tracks_a_sinusoidal_disturbance_as_predicted() {
     let dh = run_observer(&mut generated_hofa(&q_star), &model, dt, &q_star, &d, steps);
     let design = design_for(&e, None).unwrap();
     let m = model.mass_matrix(&q_star);
-    let l = &design.observer.y * m.clone().try_inverse().unwrap();
+    let l = &armgen_tests::hofa(&design).observer.y * m.clone().try_inverse().unwrap();
     let p = (DMatrix::identity(6, 6) + &l * dt).try_inverse().unwrap();
     let eye = DMatrix::<f64>::identity(6, 6);
     let mut pred = DVector::zeros(6);
@@ -750,7 +764,7 @@ fn observer_tracks_a_sinusoidal_disturbance_as_predicted() {
     println!("sinusoid: max |d̂ − d̂_predicted| / max A = {worst:.2e} over {} s", steps as f64 * dt);
     assert!(worst < 5e-3, "the estimate deviates from the predicted discrete observer by {worst:.3e}");
     // Steady-state error amplitude per mode over the last period, against ω / |jω + μ|.
-    let (mu, v) = observer_modes(&m, &design.observer.y);
+    let (mu, v) = observer_modes(&m, &armgen_tests::hofa(&design).observer.y);
     let vinv = v.try_inverse().unwrap();
     let period = (2.0 * std::f64::consts::PI / w / dt) as usize;
     let amp_modal = &vinv * &amp;
@@ -776,7 +790,8 @@ fn explicit_in_p_discretisation_diverges_at_the_seed_gains() {
     let e = entry("sagittarius");
     let model = reference(&e);
     let design = design_for(&e, None).unwrap();
-    let (y, abar, dt) = (&design.observer.y, &design.hofa.abar, design.dt);
+    let (y, abar, dt) =
+        (&armgen_tests::hofa(&design).observer.y, &armgen_tests::hofa(&design).feedback.abar, design.dt);
     let q_star = DVector::from_vec(vec![0.3, -0.8, 0.6, 0.4, -1.1, 0.5]);
     let dist = DVector::from_vec(vec![0.2, 0.3, 0.1, 0.02, 0.005, 0.001]);
     let mu_max =
@@ -1071,8 +1086,8 @@ fn default_controller_for_every_robot() {
         let d = gen.controller_design().unwrap().unwrap();
         assert!(d.notes[0].contains("no controller spec: using the default"), "{:?}", d.notes);
         assert_eq!(d.dt, 1e-3);
-        assert!(d.hofa.eigenvalues.iter().all(|l| l.re == -10.0 || l.re == -20.0));
-        assert!(d.observer.lyapunov_margin > 0.0);
+        assert!(armgen_tests::hofa(&d).feedback.eigenvalues.iter().all(|l| l.re == -10.0 || l.re == -20.0));
+        assert!(armgen_tests::hofa(&d).observer.lyapunov_margin > 0.0);
         let out = gen.generate().unwrap();
         assert!(out.files.iter().any(|f| f.name.ends_with("_control.rs")), "{}", e.name);
         println!(
@@ -1568,28 +1583,28 @@ fn computed_torque_gain_ramps() {
         gen
     };
     let gen = gen_for("ramped.control.toml", &ramped);
-    let report = armgen::control::verify::check(&gen.generate().unwrap(), 300).unwrap();
+    let report = armgen::check::control::check(&gen.generate().unwrap(), 300).unwrap();
     for row in &report.rows {
         println!("ct ramps {:44} max rel {:.2e}", row.name, row.max_rel);
     }
     assert!(report.passed(), "{report}");
     let out = gen.generate().unwrap();
     let cu = out.control.as_ref().unwrap();
-    let ct = cu.laws.iter().find(|l| l.kind == Kind::Ct).unwrap();
+    let ct = cu.laws.iter().find(|l| l.kind == Kind::of("ct").unwrap()).unwrap();
     assert_eq!(ct.step.ramps.iter().map(|r| r.name.as_str()).collect::<Vec<_>>(), ["kp", "kd"]);
     assert!(ct.doc.contains("Kp(t)") && ct.doc.contains("ramps Kp(t)"), "{}", ct.doc);
     // t = 0 (ρ^t = 1): factors a = 0.1 and 0.5, i.e. Kp = 10, Kd = 10.
     let reference_gen = gen_for("scaled.control.toml", &scaled);
     let plain = reference_gen.generate().unwrap();
-    let ct0 = plain.control.as_ref().unwrap().laws.iter().find(|l| l.kind == Kind::Ct).unwrap();
+    let ct0 = plain.control.as_ref().unwrap().laws.iter().find(|l| l.kind == Kind::of("ct").unwrap()).unwrap();
     let model = armgen::model::Model::from_description(&description(&e)).unwrap();
-    let mut samples = armgen::control::verify::Samples::new(&model, 5, 20, 2);
+    let mut samples = armgen::check::control::Samples::new(&model, 5, 20, 2);
     for _ in 0..20 {
         let mut s = samples.sample();
         s.ramp = vec![1.0, 1.0];
-        let a = armgen::control::verify::run_kernel(ct, &s).unwrap().tau;
+        let a = armgen::check::control::run_kernel(ct, &s).unwrap().tau;
         s.ramp = Vec::new();
-        let b = armgen::control::verify::run_kernel(ct0, &s).unwrap().tau;
+        let b = armgen::check::control::run_kernel(ct0, &s).unwrap().tau;
         assert!(rel(&a, &b) <= 1e-12, "{a:?} vs {b:?}");
     }
     // The printed controllers: the C compiles strictly, the Rust has the rates.

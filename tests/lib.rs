@@ -360,6 +360,11 @@ impl States {
 }
 
 /// max |a − b| / max(max |b|, floor), infinite on any NaN ([`armgen_runtime::compare`]).
+/// The HOFA design of a controller design (panics without one: tests only).
+pub fn hofa(design: &armgen::control::design::Design) -> &armgen::control::law::hofa::HofaDesign {
+    design.law::<armgen::control::law::hofa::HofaDesign>().expect("the design has a HOFA law")
+}
+
 pub fn rel_err(a: &[f64], b: &[f64], floor: f64) -> f64 {
     assert_eq!(a.len(), b.len());
     armgen_runtime::compare::rel_err(a, b, floor)
@@ -684,7 +689,11 @@ pub mod control {
     }
 
     /// The reference implementation as an [`Impl`] (the model is leaked: tests only).
-    pub fn reference(model: armgen_runtime::reference::Model, common: rc::Common, law: rc::Law) -> Impl {
+    pub fn reference(
+        model: armgen_runtime::reference::Model,
+        common: rc::Common,
+        law: std::sync::Arc<dyn rc::Law>,
+    ) -> Impl {
         let model: &'static armgen_runtime::reference::Model = Box::leak(Box::new(model));
         let ctl: &'static rc::Controller<'static> = Box::leak(Box::new(rc::Controller::new(model, common, law)));
         let v = |x: &[f64]| DVector::from_vec(x.to_vec());

@@ -187,7 +187,7 @@ fn reference_controller(
         None => gen.default_controller(),
     };
     let design = gen.controller_design().ok()??;
-    Some((design.reference_common(), design.reference_law(armgen::control::Kind::Hofa)?))
+    Some((design.reference_common(), design.reference_law(armgen::control::Kind::of("hofa").unwrap())?))
 }
 
 fn all(c: &mut Criterion) {

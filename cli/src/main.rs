@@ -392,7 +392,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 }
                 report(&rep, &robot, "")?;
                 if output.control.is_some() {
-                    report(&armgen::control::verify::check(&output, 1000)?, &robot, "controller ")?;
+                    report(&armgen::check::control::check(&output, 1000)?, &robot, "controller ")?;
                 }
             }
             Ok(())
@@ -433,7 +433,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let output = config.generate().with_context(|| format!("checking {}", robot.display()))?;
             warn(&output);
             if let Some(spec) = &controller {
-                let rep = armgen::control::verify::check(&output, states)
+                let rep = armgen::check::control::check(&output, states)
                     .with_context(|| format!("checking the controllers of {}", spec.display()))?;
                 report(&rep, spec, "controller ")?;
             }

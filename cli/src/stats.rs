@@ -285,14 +285,16 @@ impl Stats {
                 });
             }
         }
-        let hofa = format!("{}_kernel", Kind::Hofa.id());
-        if let (Some(step), Some(id)) = (find(&hofa), find("inverse_dynamics")) {
-            ratios.push(Ratio {
-                what: format!("{hofa} / inverse_dynamics"),
-                total: ratio(step.total, id.total as i64),
-                mul: None,
-                add: None,
-            });
+        for kind in Kind::all() {
+            let kernel = format!("{}_kernel", kind.id());
+            if let (Some(step), Some(id)) = (find(&kernel), find("inverse_dynamics")) {
+                ratios.push(Ratio {
+                    what: format!("{kernel} / inverse_dynamics"),
+                    total: ratio(step.total, id.total as i64),
+                    mul: None,
+                    add: None,
+                });
+            }
         }
         let mut groups: Vec<GroupStats> = Vec::new();
         for f in &functions {

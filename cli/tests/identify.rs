@@ -615,7 +615,7 @@ fn simulate_nominal_and_identified_controllers_on_the_true_arm() {
             if !disturbance {
                 sc.no_disturbance();
             }
-            for law in [Law::Hofa, Law::Ct, Law::Pd, Law::Backstepping] {
+            for law in Law::all().filter(|&l| setup.law(l).is_some()) {
                 let trace = run(&setup, &sc, law, &mut |_| {}).unwrap();
                 let m = Metrics::of(&trace);
                 rows.push(format!(

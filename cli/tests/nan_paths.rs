@@ -52,14 +52,14 @@ fn controller_check_fails_on_nan() {
     let mut config = planar2();
     config.default_controller();
     let clean = config.generate().unwrap();
-    let report = armgen::control::verify::check(&clean, 5).unwrap();
+    let report = armgen::check::control::check(&clean, 5).unwrap();
     assert!(report.passed(), "{report}");
     let laws = clean.control.as_ref().unwrap().laws.len();
     for k in 0..laws {
         let mut out = clean.clone();
         let law = &mut out.control.as_mut().unwrap().laws[k];
         poison(&mut law.kernel);
-        let report = armgen::control::verify::check(&out, 5).unwrap();
+        let report = armgen::check::control::check(&out, 5).unwrap();
         assert!(!report.passed(), "law {k} returning NaN passed:\n{report}");
     }
 }

@@ -82,7 +82,11 @@ fn hofa_step_costs_at_most_three_inverse_dynamics() {
     let out = gen.generate().unwrap();
     let id = ops(&out.unit.functions, "inverse_dynamics");
     let control = out.control.expect("the controller was generated");
-    let law = control.laws.iter().find(|l| l.kind == armgen::control::Kind::Hofa).expect("the HOFA law was generated");
+    let law = control
+        .laws
+        .iter()
+        .find(|l| l.kind == armgen::control::Kind::of("hofa").unwrap())
+        .expect("the HOFA law was generated");
     let hofa = law.kernel.op_count().total() as i64;
     assert!(hofa <= 3 * id, "HOFA + observer step {hofa} ops > 3 × inverse dynamics {id}");
 }

@@ -7,6 +7,11 @@ use nalgebra::DVector;
 use std::path::Path;
 
 /// The bundled arm with its seed spec, controllers generated at run time (no torque limits).
+/// The law with id `id`.
+fn law(id: &str) -> Law {
+    Law::of(id).unwrap()
+}
+
 fn setup() -> Setup {
     Setup::bundled(false).expect("bundled robot and spec design")
 }
@@ -34,7 +39,7 @@ fn hofa_error_decays_at_the_rate_of_f() {
     let mut sc = Scenario::seed();
     sc.no_disturbance();
     sc.duration = 2.0;
-    let trace = run(&setup(), &sc, Law::Hofa, &mut |_| {}).unwrap();
+    let trace = run(&setup(), &sc, law("hofa"), &mut |_| {}).unwrap();
     let (_, qd_ref0, _) = sc.reference(0.0);
     let e_max0 = armgen_runtime::compare::max_abs(&trace.samples[0].e);
     for i in 0..DOF {
@@ -81,7 +86,7 @@ fn deviation_is_discretisation() {
         sc.no_disturbance();
         sc.duration = 1.0;
         sc.dt = dt;
-        let trace = run(&t, &sc, Law::Ct, &mut |_| {}).unwrap();
+        let trace = run(&t, &sc, law("ct"), &mut |_| {}).unwrap();
         let (_, qd_ref0, _) = sc.reference(0.0);
         let mut worst: f64 = 0.0;
         for i in 0..DOF {
@@ -103,8 +108,8 @@ fn deviation_is_discretisation() {
 fn observer_reduces_steady_error_tenfold() {
     let sc = Scenario::seed();
     let t = setup();
-    let hofa = Metrics::of(&run(&t, &sc, Law::Hofa, &mut |_| {}).unwrap());
-    let ct = Metrics::of(&run(&t, &sc, Law::Ct, &mut |_| {}).unwrap());
+    let hofa = Metrics::of(&run(&t, &sc, law("hofa"), &mut |_| {}).unwrap());
+    let ct = Metrics::of(&run(&t, &sc, law("ct"), &mut |_| {}).unwrap());
     assert!(
         hofa.rms_e_2s * 10.0 < ct.rms_e_2s,
         "HOFA+NDO RMS ‖e‖ after 2 s {:.3e} vs computed torque {:.3e}",
@@ -173,7 +178,7 @@ fn settling_time_definition() {
 /// (runtime/src/reference/control.rs) with eigenvalues `p` and observer gain `c`, same loop as
 /// `armgen simulate` (1 ms ZOH, RK4 at 0.1 ms).
 fn reference_hofa_rms_2s(p: &[f64; 12], c: f64) -> f64 {
-    use armgen_runtime::reference::control::{Common, Controller, Law as RLaw, SafeTorque};
+    use armgen_runtime::reference::control::{Common, Controller, SafeTorque};
     use nalgebra::DMatrix;
     let sc = Scenario::seed();
     let t = tree();
@@ -191,7 +196,7 @@ fn reference_hofa_rms_2s(p: &[f64; 12], c: f64) -> f64 {
         limits: vec![f64::INFINITY; DOF],
         safe: SafeTorque::Gravity,
     };
-    let ctl = Controller::new(&model, common, RLaw::Hofa { abar, y });
+    let ctl = Controller::new(&model, common, std::sync::Arc::new(armgen::control::law::hofa::Reference { abar, y }));
     let mut state = ctl.init();
     let mut plant = Plant::new(&t, 1.0, None).unwrap();
     plant.q = DVector::from_column_slice(&sc.q0);
@@ -223,9 +228,9 @@ fn reference_hofa_rms_2s(p: &[f64; 12], c: f64) -> f64 {
 #[test]
 fn steady_error_is_set_by_observer_bandwidth() {
     let seed = reference_hofa_rms_2s(&P, 1.0);
-    let generated = Metrics::of(&run(&setup(), &Scenario::seed(), Law::Hofa, &mut |_| {}).unwrap()).rms_e_2s;
+    let generated = Metrics::of(&run(&setup(), &Scenario::seed(), law("hofa"), &mut |_| {}).unwrap()).rms_e_2s;
     let fast = reference_hofa_rms_2s(&P, 10.0);
-    let pd = Metrics::of(&run(&setup(), &Scenario::seed(), Law::Pd, &mut |_| {}).unwrap()).rms_e_2s;
+    let pd = Metrics::of(&run(&setup(), &Scenario::seed(), law("pd"), &mut |_| {}).unwrap()).rms_e_2s;
     eprintln!(
         "RMS ‖e‖ t ≥ 2 s: generated {generated:.3e}, reference c=1 {seed:.3e}, reference c=10 {fast:.3e}, PD {pd:.3e}"
     );
@@ -272,7 +277,8 @@ fn interpreted_controllers_are_the_generated_code() {
     let setup = setup();
     let mut scen = Scenario::seed();
     scen.duration = 1.0;
-    for law in Law::ALL {
+    // The generated crate holds the seed spec's four laws.
+    for law in ["hofa", "ct", "pd", "backstepping"].map(law) {
         let trace = run(&setup, &scen, law, &mut |_| {}).unwrap();
         let mut ours = Stepper::new(&setup.unit, setup.law(law).unwrap());
         let (mut hofa, mut ct, mut pd, mut bs) =
@@ -289,13 +295,13 @@ fn interpreted_controllers_are_the_generated_code() {
             }
             let (tau, _) = ours.step(&s.q, &qd, &qr, &qdr, &qddr);
             let mut want = [0.0; DOF];
-            let _ = match law {
-                Law::Hofa => {
+            let _ = match law.id() {
+                "hofa" => {
                     sc::hofa::step(&mut hofa, &a(&s.q), &qd, &a(&qr), &a(&qdr), &a(&qddr), &mut want, &mut [0.0; DOF])
                 }
-                Law::Ct => sc::ct::Ct::step(&mut ct, &a(&s.q), &qd, &a(&qr), &a(&qdr), &a(&qddr), &mut want),
-                Law::Pd => sc::pd::Pd::step(&mut pd, &a(&s.q), &qd, &a(&qr), &a(&qdr), &a(&qddr), &mut want),
-                Law::Backstepping => sc::backstepping::Backstepping::step(
+                "ct" => sc::ct::Ct::step(&mut ct, &a(&s.q), &qd, &a(&qr), &a(&qdr), &a(&qddr), &mut want),
+                "pd" => sc::pd::Pd::step(&mut pd, &a(&s.q), &qd, &a(&qr), &a(&qdr), &a(&qddr), &mut want),
+                _ => sc::backstepping::Backstepping::step(
                     &mut bs,
                     &a(&s.q),
                     &qd,
@@ -331,8 +337,8 @@ fn observer_knows_the_saturation() {
     let peak_d_hat = |t: &armgen_cli::simulate::Trace| {
         t.samples.iter().flat_map(|s| s.d_hat.iter().map(|x| x.abs())).fold(0.0, armgen_runtime::compare::nan_max)
     };
-    let old = run(&setup(), &sc, Law::Hofa, &mut |_| {}).unwrap();
-    let new = run(&lim_setup, &sc, Law::Hofa, &mut |_| {}).unwrap();
+    let old = run(&setup(), &sc, law("hofa"), &mut |_| {}).unwrap();
+    let new = run(&lim_setup, &sc, law("hofa"), &mut |_| {}).unwrap();
     let (mo, mn) = (Metrics::of(&old), Metrics::of(&new));
     eprintln!(
         "saturated seed run, 2 s: unaware observer peak |u| {:.3e} N m, peak |d̂| {:.3e}; aware peak |u| {:.3e}, peak |d̂| {:.3e}; saturated steps {}",
@@ -493,9 +499,9 @@ fn delay_shifts_the_actuation() {
     let mut sc = Scenario::seed();
     sc.no_disturbance();
     sc.duration = 2.0;
-    let base = run(&setup, &sc, Law::Ct, &mut |_| {}).unwrap();
+    let base = run(&setup, &sc, law("ct"), &mut |_| {}).unwrap();
     sc.delay = 1;
-    let late = run(&setup, &sc, Law::Ct, &mut |_| {}).unwrap();
+    let late = run(&setup, &sc, law("ct"), &mut |_| {}).unwrap();
     let (mb, ml) = (Metrics::of(&base), Metrics::of(&late));
     eprintln!(
         "computed torque, no disturbance: RMS ‖e‖ t≥1 s {:.3e} (no delay) {:.3e} (1 sample)",
@@ -523,14 +529,13 @@ fn delay_shifts_the_actuation() {
 /// limits) is at least as conservative.
 #[test]
 fn margins_predict_the_simulation() {
-    use armgen::control::margins::compute_at;
     let setup = setup();
     let sc = Scenario::seed();
     let reference = setup.robot.reference().unwrap();
     let at = vec![(DVector::from_column_slice(&sc.q0), DVector::from_column_slice(&sc.qd0))];
-    let m = compute_at(&setup.design, &reference, armgen::control::Kind::Hofa, &at).unwrap();
+    let m = setup.design.margins_at(&reference, law("hofa"), &at).unwrap();
     let (lo, _) = m.inertia_scale.unwrap();
-    let general = setup.design.margins.iter().find(|m| m.kind == armgen::control::Kind::Hofa).unwrap();
+    let general = setup.design.margins.iter().find(|m| m.kind == law("hofa")).unwrap();
     eprintln!(
         "HOFA lower inertia scale: {lo:.4} at q(0) of the seed run, {:?} at the generation-time states",
         general.inertia_scale
@@ -540,7 +545,7 @@ fn margins_predict_the_simulation() {
     sc.duration = 1.0;
     for (scale, diverges) in [(lo * 1.1, false), (lo * 0.9, true)] {
         sc.mass_scale = scale;
-        let t = run(&setup, &sc, Law::Hofa, &mut |_| {}).unwrap();
+        let t = run(&setup, &sc, law("hofa"), &mut |_| {}).unwrap();
         eprintln!("mass scale {scale:.4}: diverged {:?}", t.diverged);
         assert_eq!(t.diverged.is_some(), diverges, "mass scale {scale:.4} (bound {lo:.4}): diverged {:?}", t.diverged);
     }
@@ -592,9 +597,9 @@ fn tuned_spec_beats_the_baselines() {
     let mut sc = Scenario::seed();
     sc.duration = 3.0;
     let m = |setup: &Setup, sc: &Scenario, law| Metrics::of(&run(setup, sc, law, &mut |_| {}).unwrap());
-    let hofa = m(&tuned, &sc, Law::Hofa);
-    let pd = m(&tuned, &sc, Law::Pd);
-    let bs = m(&tuned, &sc, Law::Backstepping);
+    let hofa = m(&tuned, &sc, law("hofa"));
+    let pd = m(&tuned, &sc, law("pd"));
+    let bs = m(&tuned, &sc, law("backstepping"));
     eprintln!("tuned, 3 s: HOFA {:.3e}, PD {:.3e}, backstepping {:.3e}", hofa.rms_e_1s, pd.rms_e_1s, bs.rms_e_1s);
     assert!(hofa.rms_e_1s < 0.6 * pd.rms_e_1s && hofa.rms_e_1s < 0.3 * bs.rms_e_1s);
     for (what, f) in [
@@ -604,8 +609,8 @@ fn tuned_spec_beats_the_baselines() {
         let mut v = sc.clone();
         v.duration = 1.5;
         f(&mut v);
-        assert!(m(&tuned, &v, Law::Hofa).diverged.is_none(), "{what}: tuned HOFA diverged");
-        assert!(m(&tuned, &v, Law::Pd).diverged.is_some(), "{what}: seed PD should diverge");
+        assert!(m(&tuned, &v, law("hofa")).diverged.is_none(), "{what}: tuned HOFA diverged");
+        assert!(m(&tuned, &v, law("pd")).diverged.is_some(), "{what}: seed PD should diverge");
     }
 }
 
@@ -617,10 +622,10 @@ fn velocity_limited_reference_lowers_the_initial_spike() {
     let setup = setup();
     let mut sc = Scenario::seed();
     sc.duration = 1.0;
-    let plain = Metrics::of(&run(&setup, &sc, Law::Hofa, &mut |_| {}).unwrap());
+    let plain = Metrics::of(&run(&setup, &sc, law("hofa"), &mut |_| {}).unwrap());
     let vmax: Vec<f64> = setup.robot.model.bodies.iter().map(|b| b.limits.velocity.unwrap()).collect();
     sc.velocity_limit = Some(vmax.clone());
-    let trace = run(&setup, &sc, Law::Hofa, &mut |_| {}).unwrap();
+    let trace = run(&setup, &sc, law("hofa"), &mut |_| {}).unwrap();
     let limited = Metrics::of(&trace);
     eprintln!(
         "HOFA peak |u| over 1 s: {:.1} N m plain, {:.1} N m velocity-limited reference",
@@ -682,7 +687,7 @@ fn momentum_observer_detects_a_contact() {
     let mut plant = Plant::new(&setup.tree, 1.0, None).unwrap();
     plant.q = DVector::from_column_slice(&sc.q0);
     plant.qd = DVector::from_column_slice(&sc.qd0);
-    let mut ctl = armgen::control::run::Stepper::new(&setup.unit, setup.law(Law::Hofa).unwrap());
+    let mut ctl = armgen::control::run::Stepper::new(&setup.unit, setup.law(law("hofa")).unwrap());
     let mut obs = Observer::new(&setup.robot.model, &[k_o; DOF], sc.dt).unwrap();
     let h = sc.dt / sc.substeps as f64;
     let mut applied = vec![0.0; DOF];
@@ -744,13 +749,13 @@ fn design_from_settling_time_and_bandwidth() {
     let d = &setup.design;
     assert!(d.notes.iter().any(|n| n.contains("chosen from settling_time")), "{:?}", d.notes);
     assert!(d.notes.iter().any(|n| n.contains("chosen for bandwidth 80")), "{:?}", d.notes);
-    let lmin = d.observer.l_range.0;
+    let lmin = d.law::<armgen::control::law::hofa::HofaDesign>().unwrap().observer.l_range.0;
     assert!((lmin - 80.0).abs() < 1e-6 * 80.0, "slowest observer mode {lmin}");
     let mut sc = Scenario::for_robot(&setup.robot, d.dt);
     sc.setpoint = true;
     sc.no_disturbance();
     sc.duration = 2.0;
-    let m = Metrics::of(&run(&setup, &sc, Law::Ct, &mut |_| {}).unwrap());
+    let m = Metrics::of(&run(&setup, &sc, law("ct"), &mut |_| {}).unwrap());
     let (zeta, ts) = (1.5f64, 0.5f64);
     let ratio = (zeta + (zeta * zeta - 1.0).sqrt()) / (zeta - (zeta * zeta - 1.0).sqrt());
     let want = (50.0 * ratio / (ratio - 1.0)).ln() / (50.0f64.ln() / ts);
@@ -787,12 +792,12 @@ fn equal_peak_torque_gains() {
     let (setup, spec) = tuned_setup();
     let mut sc = Scenario::seed();
     sc.duration = 2.0;
-    let laws = [Law::Hofa, Law::Pd, Law::Backstepping];
-    let (scaled, chosen) = equal_peak(&setup, &spec, false, &sc, Law::Hofa, &laws).unwrap();
+    let laws = [law("hofa"), law("pd"), law("backstepping")];
+    let (scaled, chosen) = equal_peak(&setup, &spec, false, &sc, law("hofa"), &laws).unwrap();
     assert_eq!(chosen.len(), 2);
     let again = setup.redesign(&scaled, false).unwrap();
     let m = |law| Metrics::of(&run(&again, &sc, law, &mut |_| {}).unwrap());
-    let hofa = m(Law::Hofa);
+    let hofa = m(law("hofa"));
     for c in &chosen {
         eprintln!("{}", c.note());
         assert!((c.alpha - 1.0).abs() > 1e-3, "{}: the seed gains already matched?", c.law.label());
@@ -807,8 +812,9 @@ fn equal_peak_torque_gains() {
             hofa.rms_e_1s
         );
     }
-    let (pd0, pd1) = (spec.pd.as_ref().unwrap(), scaled.pd.as_ref().unwrap());
-    let a = chosen.iter().find(|c| c.law == Law::Pd).unwrap().alpha;
+    use armgen::control::law::pd::PdSpec;
+    let (pd0, pd1) = (spec.law::<PdSpec>().unwrap(), scaled.law::<PdSpec>().unwrap());
+    let a = chosen.iter().find(|c| c.law == law("pd")).unwrap().alpha;
     for i in 0..DOF {
         assert!((pd1.kp[i] - pd0.kp[i] * a * a).abs() <= 1e-12 * pd0.kp[i].abs());
         assert!((pd1.kd[i] - pd0.kd[i] * a).abs() <= 1e-12 * pd0.kd[i].abs());
@@ -822,14 +828,14 @@ fn equal_peak_torque_gains() {
 fn margins_along_the_reference_predict_the_simulation() {
     let (setup, _) = tuned_setup();
     let mut sc = Scenario::seed();
-    let m = armgen_cli::simulate::margins_along(&setup, &sc, Law::Hofa, 8).unwrap().unwrap();
+    let m = armgen_cli::simulate::margins_along(&setup, &sc, law("hofa"), 8).unwrap().unwrap();
     assert_eq!(m.points, 8);
     let (lo, hi) = m.inertia_scale.unwrap();
     eprintln!("{}", m.note());
     assert!(lo > 0.1 && lo < 1.0 && hi > 1.0, "{lo} {hi}");
     for (scale, diverges) in [(lo * 1.05, false), (lo * 0.9, true)] {
         sc.mass_scale = scale;
-        let t = run(&setup, &sc, Law::Hofa, &mut |_| {}).unwrap();
+        let t = run(&setup, &sc, law("hofa"), &mut |_| {}).unwrap();
         eprintln!("mass scale {scale:.4}: diverged {:?}", t.diverged);
         assert_eq!(t.diverged.is_some(), diverges, "mass scale {scale:.4} (bound {lo:.4}): diverged {:?}", t.diverged);
     }

@@ -62,11 +62,11 @@ fn parse_laws(spec: Option<&str>, option: &str) -> anyhow::Result<Option<Vec<Law
     let Some(spec) = spec else { return Ok(None) };
     let mut laws = Vec::new();
     for part in spec.split(',').filter(|p| !p.trim().is_empty()) {
-        let law = Law::parse(part).ok_or_else(|| {
+        let law = Law::of(part).ok_or_else(|| {
             option_error(
                 option,
                 format!("unknown controller \"{}\" (and no such spec file)", part.trim()),
-                "use a comma-separated list of hofa, ct, pd, backstepping, or a controller spec file (.toml)",
+                &format!("use a comma-separated list of {}, or a controller spec file (.toml)", Law::names()),
             )
         })?;
         if !laws.contains(&law) {
@@ -230,12 +230,12 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
                 return Err(option_error(
                     "--laws",
                     format!("{spec_label} designs no {} controller", missing.label()),
-                    &format!("add its [{}] section to the spec, or leave it out", missing.kind().law().spec_key()),
+                    &format!("add its [{}] section to the spec, or leave it out", missing.spec_key()),
                 ));
             }
             l
         }
-        None => Law::ALL.iter().copied().filter(|l| setup.law(*l).is_some()).collect(),
+        None => Law::all().filter(|l| setup.law(*l).is_some()).collect(),
     };
     let design_dt = setup.design.dt;
     if o.scenarios {
@@ -396,15 +396,15 @@ fn match_peaks(
     scenario: &super::Scenario,
     laws: &[Law],
 ) -> anyhow::Result<String> {
-    if setup.law(Law::Hofa).is_none() {
+    let Some(to) = super::observer_law(setup, &Law::all().collect::<Vec<_>>()) else {
         return Err(option_error(
             "--equal-peak-torque",
             "the spec designs no HOFA + NDO controller, whose peak torque the baselines are matched to".into(),
             "drop --equal-peak-torque, or use a spec with a [hofa] section",
         ));
-    }
+    };
     let t0 = std::time::Instant::now();
-    let (scaled, chosen) = super::equal_peak(setup, spec, torque_limits, scenario, Law::Hofa, laws)?;
+    let (scaled, chosen) = super::equal_peak(setup, spec, torque_limits, scenario, to, laws)?;
     *setup = setup.redesign(&scaled, torque_limits)?;
     let mut out = String::from("Equal peak torque (`--equal-peak-torque`):\n\n");
     for c in &chosen {
@@ -436,8 +436,9 @@ fn margins_notes(setup: &Setup, scenario: &super::Scenario, laws: &[Law]) -> any
 /// When a HOFA + NDO run moved faster than the velocity range its observer's Lyapunov check was
 /// made for (`observer.max_velocity`), a note saying by how much.
 fn velocity_note(setup: &Setup, metrics: &[Metrics]) -> Option<String> {
-    let vmax = &setup.design.observer.max_velocity;
-    let m = metrics.iter().find(|m| m.law == Law::Hofa)?;
+    let law = super::observer_law(setup, &metrics.iter().map(|m| m.law).collect::<Vec<_>>())?;
+    let vmax = &setup.design.get(law)?.design.velocity_bound()?.to_vec();
+    let m = metrics.iter().find(|m| m.law == law)?;
     let over: Vec<String> = m
         .peak_qd
         .iter()

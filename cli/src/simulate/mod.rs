@@ -49,58 +49,14 @@ pub const DIVERGED_ERROR: f64 = 1e3;
 /// A run is taken as diverged once any |q̇_i| exceeds this (rad/s or m/s).
 pub const DIVERGED_VELOCITY: f64 = 1e4;
 
-/// A control law.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Law {
-    /// Fully-actuated state feedback with the nonlinear disturbance observer.
-    Hofa,
-    /// Computed torque: HOFA's feedback without the observer.
-    Ct,
-    /// The PD baseline.
-    Pd,
-    /// The backstepping baseline.
-    Backstepping,
-}
+/// A control law: the generator's handle of it (the laws are listed in
+/// [`armgen::control::registry::LAWS`]; `--laws` takes their ids).
+pub type Law = Kind;
 
-impl Law {
-    /// Every law, in table order.
-    pub const ALL: [Law; 4] = [Law::Hofa, Law::Ct, Law::Pd, Law::Backstepping];
-
-    /// The generator's name of the law.
-    pub fn kind(self) -> Kind {
-        match self {
-            Law::Hofa => Kind::Hofa,
-            Law::Ct => Kind::Ct,
-            Law::Pd => Kind::Pd,
-            Law::Backstepping => Kind::Backstepping,
-        }
-    }
-
-    /// The generated module's name (`hofa`, `ct`, `pd`, `backstepping`).
-    pub fn name(self) -> &'static str {
-        self.kind().id()
-    }
-
-    /// A label for tables and legends.
-    pub fn label(self) -> &'static str {
-        match self {
-            Law::Hofa => "HOFA+NDO",
-            Law::Ct => "computed torque",
-            Law::Pd => "PD",
-            Law::Backstepping => "backstepping",
-        }
-    }
-
-    /// Parses a law name as [`Law::name`] spells it (also `computed-torque`).
-    pub fn parse(s: &str) -> Option<Law> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "hofa" | "hofa+ndo" => Some(Law::Hofa),
-            "ct" | "computed-torque" | "computed_torque" => Some(Law::Ct),
-            "pd" => Some(Law::Pd),
-            "backstepping" | "bs" => Some(Law::Backstepping),
-            _ => None,
-        }
-    }
+/// The first of `laws` whose step exposes a disturbance estimate (HOFA + NDO), the law the
+/// baselines are matched to and the observer plots show.
+pub fn observer_law(setup: &Setup, laws: &[Law]) -> Option<Law> {
+    laws.iter().copied().find(|&l| setup.law(l).is_some_and(|g| g.step.estimate.is_some()))
 }
 
 /// The robot, its plant tree and its controllers generated at run time.
@@ -146,7 +102,7 @@ impl Setup {
 
     /// The generated law, if the spec designs it.
     pub fn law(&self, law: Law) -> Option<&armgen::control::Law> {
-        self.unit.laws.iter().find(|l| l.kind == law.kind())
+        self.unit.laws.iter().find(|l| l.kind == law)
     }
 }
 
@@ -396,6 +352,8 @@ pub struct Trace {
     pub saturated_steps: usize,
     /// Time at which the closed loop diverged (see the module docs), if it did.
     pub diverged: Option<f64>,
+    /// True when the law's step exposes a disturbance estimate (`d_hat` of the samples).
+    pub estimates: bool,
 }
 
 /// Runs one law on the scenario. `progress` is called after each controller sample with the
@@ -407,7 +365,7 @@ pub fn run(setup: &Setup, scenario: &Scenario, law: Law, progress: &mut dyn FnMu
         anyhow::anyhow!(
             "the controller spec designs no {} controller (add its [{}] section)",
             law.label(),
-            law.kind().law().spec_key()
+            law.spec_key()
         )
     })?;
     let mut plant = Plant::new(&setup.tree, scenario.mass_scale, scenario.gravity)?;
@@ -501,7 +459,8 @@ pub fn run(setup: &Setup, scenario: &Scenario, law: Law, progress: &mut dyn FnMu
             plant.rk4(t + j as f64 * h, h, &applied, &dist);
         }
     }
-    Ok(Trace { law, samples, bad_steps, saturated_steps, diverged })
+    let estimates = generated.step.estimate.is_some();
+    Ok(Trace { law, samples, bad_steps, saturated_steps, diverged, estimates })
 }
 
 /// Summary numbers of one trace. "After 1 s" means samples with t ≥ 1 s.
@@ -567,7 +526,7 @@ impl Metrics {
         let en = |x: &Sample| norm(&x.e);
         let max = |it: &mut dyn Iterator<Item = f64>| it.fold(0.0f64, armgen_runtime::compare::nan_max);
         let settling = (0..n).map(|i| if trace.diverged.is_some() { None } else { settling_time(s, i) }).collect();
-        let rms_obs_1s = (trace.law == Law::Hofa).then(|| {
+        let rms_obs_1s = trace.estimates.then(|| {
             rms(after(1.0).map(|x| {
                 let err: Vec<f64> = (0..n).map(|i| x.d[i] - x.d_hat[i]).collect();
                 norm(&err)
@@ -644,15 +603,14 @@ pub struct PeakMatch {
     pub target: f64,
     /// The law whose peak was matched.
     pub to: Law,
+    /// How the gains were scaled ([`armgen::control::law::LawSpec::scaled`]).
+    pub how: &'static str,
 }
 
 impl PeakMatch {
     /// One line saying what was chosen and why.
     pub fn note(&self) -> String {
-        let how = match self.law {
-            Law::Pd => "Kp × α², Kd × α",
-            _ => "c0 × α², c1 × α, c2 × α",
-        };
+        let how = self.how;
         format!(
             "{}: gains scaled by bandwidth factor α = {:.4} ({how}: every closed-loop rate × α, damping kept) so \
              that its peak |u| is {}'s on the base scenario: {:.1} → {:.1} N m (target {:.1} N m)",
@@ -666,31 +624,15 @@ impl PeakMatch {
     }
 }
 
-/// `spec` with `law`'s gains scaled by the bandwidth factor `alpha`: for PD Kp × α² and Kd × α;
-/// for backstepping c0 × α², c1 × α and c2 × α. On a double integrator every closed-loop
-/// eigenvalue is then multiplied by α and the damping ratios are kept (PD: s² + kd s + kp →
-/// α² (σ² + kd σ + kp) with s = α σ; backstepping: z1 decays at c1, z2 at c2/M, and c0 couples
-/// the two as a squared rate).
-pub fn scale_gains(spec: &armgen::control::spec::Spec, law: Law, alpha: f64) -> armgen::control::spec::Spec {
-    let mut s = spec.clone();
-    let a2 = alpha * alpha;
-    match law {
-        Law::Pd => {
-            if let Some(p) = &mut s.pd {
-                p.kp.iter_mut().for_each(|k| *k *= a2);
-                p.kd.iter_mut().for_each(|k| *k *= alpha);
-            }
-        }
-        Law::Backstepping => {
-            if let Some(b) = &mut s.backstepping {
-                b.c0.iter_mut().for_each(|k| *k *= a2);
-                b.c1.iter_mut().for_each(|k| *k *= alpha);
-                b.c2.iter_mut().for_each(|k| *k *= alpha);
-            }
-        }
-        Law::Hofa | Law::Ct => {}
-    }
-    s
+/// `spec` with `law`'s gains scaled by the bandwidth factor `alpha` (every closed-loop rate × α,
+/// damping kept; the law says how, [`armgen::control::law::LawSpec::scaled`]) and how; `None` for
+/// a law whose gains do not scale that way, or that the spec lacks.
+pub fn scale_gains(
+    spec: &armgen::control::spec::Spec,
+    law: Law,
+    alpha: f64,
+) -> Option<(armgen::control::spec::Spec, &'static str)> {
+    spec.scaled(law, alpha)
 }
 
 /// Largest bandwidth factor searched by [`equal_peak`] (and the inverse the smallest).
@@ -729,12 +671,13 @@ pub fn equal_peak(
     }
     let mut spec = spec.clone();
     let mut chosen = Vec::new();
-    for &law in laws.iter().filter(|l| matches!(l, Law::Pd | Law::Backstepping)) {
+    for &law in laws.iter().filter(|&&l| l != to) {
+        let Some((_, how)) = scale_gains(&spec, law, 1.0) else { continue };
         if setup.law(law).is_none() {
             continue;
         }
         let probe = |alpha: f64| -> anyhow::Result<f64> {
-            let s = scale_gains(&spec, law, alpha);
+            let s = scale_gains(&spec, law, alpha).map_or_else(|| spec.clone(), |(s, _)| s);
             peak_of(&setup.redesign(&s, torque_limits)?, scenario, law)
         };
         let before = peak_of(setup, scenario, law)?;
@@ -743,7 +686,7 @@ pub fn equal_peak(
         let (mut lo, mut hi) = (1.0f64, 1.0f64);
         let mut best;
         if close(before) {
-            chosen.push(PeakMatch { law, alpha: 1.0, peak_before: before, peak: before, target, to });
+            chosen.push(PeakMatch { law, alpha: 1.0, peak_before: before, peak: before, target, to, how });
             continue;
         }
         if before > target {
@@ -797,8 +740,8 @@ pub fn equal_peak(
             // largest α that stays below it.
             best = (lo, probe(lo)?);
         }
-        spec = scale_gains(&spec, law, best.0);
-        chosen.push(PeakMatch { law, alpha: best.0, peak_before: before, peak: best.1, target, to });
+        spec = scale_gains(&spec, law, best.0).map_or(spec, |(s, _)| s);
+        chosen.push(PeakMatch { law, alpha: best.0, peak_before: before, peak: best.1, target, to, how });
     }
     Ok((spec, chosen))
 }
@@ -819,5 +762,5 @@ pub fn margins_along(
             (DVector::from_vec(q), DVector::from_vec(qd), DVector::from_vec(qdd))
         })
         .collect();
-    Ok(armgen::control::margins::compute_along(&setup.design, &reference, law.kind(), &at))
+    Ok(setup.design.margins_along(&reference, law, &at))
 }

@@ -21,7 +21,7 @@ pub fn csv(traces: &[Trace]) -> String {
     let none = vec![f64::NAN; n];
     for tr in traces {
         for s in &tr.samples {
-            let _ = write!(out, "{},{}", tr.law.name(), s.t);
+            let _ = write!(out, "{},{}", tr.law.id(), s.t);
             for (v, present) in [
                 (&s.q, true),
                 (&s.q_ref, true),
@@ -61,7 +61,7 @@ pub fn json(metrics: &[Metrics]) -> String {
         .iter()
         .map(|m| {
             serde_json::json!({
-                "controller": m.law.name(),
+                "controller": m.law.id(),
                 "rms_error": jnum(m.rms_e),
                 "rms_error_after_1s": jnum(m.rms_e_1s),
                 "max_error_after_1s": jnum(m.max_e_1s),
@@ -175,13 +175,17 @@ pub(crate) struct Panel {
     pub(crate) lines: Vec<Line>,
 }
 
+/// The colour of a law: its position in the registry picks one of the palette's.
 fn color(law: Law) -> RGBColor {
-    match law {
-        Law::Hofa => RGBColor(214, 39, 40),
-        Law::Ct => RGBColor(44, 160, 44),
-        Law::Pd => RGBColor(31, 119, 180),
-        Law::Backstepping => RGBColor(255, 127, 14),
-    }
+    const PALETTE: [RGBColor; 6] = [
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(140, 86, 75),
+        RGBColor(23, 190, 207),
+    ];
+    PALETTE[law.index() % PALETTE.len()]
 }
 
 const GREY: RGBColor = RGBColor(90, 90, 90);
@@ -301,7 +305,7 @@ fn figures(traces: &[Trace]) -> Vec<(&'static str, String, Vec<Panel>)> {
                 .collect(),
         }],
     ));
-    if let Some(h) = traces.iter().find(|t| t.law == Law::Hofa) {
+    if let Some(h) = traces.iter().find(|t| t.estimates) {
         let per_joint = |f: &dyn Fn(usize) -> Vec<Line>, title: &str, y: &str| {
             (0..dof)
                 .map(|i| Panel { title: format!("{title}, joint {}", i + 1), y_label: y.into(), lines: f(i) })
@@ -314,7 +318,7 @@ fn figures(traces: &[Trace]) -> Vec<(&'static str, String, Vec<Panel>)> {
                 &|i| {
                     vec![
                         Line { name: "d".into(), color: BLACK, points: series(h, |s| s.d[i]) },
-                        Line { name: "d_hat".into(), color: color(Law::Hofa), points: series(h, |s| s.d_hat[i]) },
+                        Line { name: "d_hat".into(), color: color(h.law), points: series(h, |s| s.d_hat[i]) },
                     ]
                 },
                 "d",
@@ -328,7 +332,7 @@ fn figures(traces: &[Trace]) -> Vec<(&'static str, String, Vec<Panel>)> {
                 &|i| {
                     vec![Line {
                         name: "d - d_hat".into(),
-                        color: color(Law::Hofa),
+                        color: color(h.law),
                         points: series(h, |s| s.d[i] - s.d_hat[i]),
                     }]
                 },
@@ -352,7 +356,7 @@ fn figures(traces: &[Trace]) -> Vec<(&'static str, String, Vec<Panel>)> {
                             color: GREY,
                             points: series(h, |s| s.u_c.as_ref().map_or(f64::NAN, |v| v[i])),
                         },
-                        Line { name: "u".into(), color: color(Law::Hofa), points: series(h, |s| s.u[i]) },
+                        Line { name: "u".into(), color: color(h.law), points: series(h, |s| s.u[i]) },
                     ]
                 },
                 "u",

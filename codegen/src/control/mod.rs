@@ -3,17 +3,31 @@
 //! all emitted as allocation-free straight-line code that needs no matrix inversion at run time.
 //!
 //! # Shape
-//! [`spec`] (TOML → [`spec::Spec`], shapes and signs) → [`design`] (f64: Ā, checks, defaults) →
-//! one [`law::ControlLaw`] per law, each in its own file under [`law`] (hofa, ct, pd,
-//! backstepping) → [`law::trace`] turns a law into a straight-line *kernel* ([`Function`]) plus a
-//! [`plan::StepPlan`]: the state fields, where every kernel input comes from and every output goes
-//! (bound by handle, not by position), what an accepted step commits, what a rejected one does
-//! (safe torque, flags), the gain ramps and the exposed estimate → [`ControlUnit`] (laws, safe-torque
-//! kernel, summary) → `back::plan::c` and `back::plan::rust`, which print kernels with the dynamics
-//! printers and steps from the plans, and decide nothing about a law. [`Kind`] names the laws;
-//! adding one is a law file, a [`Kind`] variant and its reference twin. The kernels are traced
-//! once, in exact arithmetic on the IR; [`ControlUnit::precision`] only chooses the scalar the
-//! back ends print (f32 for single-precision FPUs: tests/f32.rs bounds its error against f64). General algorithms the
+//! A one-way stack, each layer importing only those below it:
+//!
+//! 1. [`common`] (spec errors, tables, ramps, the law-independent [`common::Base`], numerics),
+//!    [`eig`], [`plan`] (the [`plan::StepPlan`] data), [`trace`] (tracing helpers, the safe torque);
+//! 2. [`law`]: the traits every law implements and one module per law (`hofa/` with its
+//!    feedback `design` and `observer`, `ct`, `pd`, `backstepping`, `pd_feedforward`), each owning
+//!    its spec tables, its design, its traced torque and its reference implementation;
+//!    [`law::trace`] turns a design into a straight-line *kernel* ([`crate::ir::schedule::Function`])
+//!    plus its step plan: the state fields, where every kernel input comes from and every output
+//!    goes (bound by handle, not by position), what an accepted step commits, what a rejected one
+//!    does (safe torque, flags), the gain ramps and the exposed estimate;
+//! 3. [`registry`]: [`registry::LAWS`], the one list of laws, and the [`Kind`] handle;
+//! 4. [`spec`] (TOML → [`spec::Spec`]: the shared keys, and each asked-for law's tables read by
+//!    the law) and [`momentum`] (the external-torque observer);
+//! 5. [`analysis`] ([`analysis::finite`]: every constant finite, tracing each kernel once;
+//!    [`analysis::margins`]: robustness of the sampled loop);
+//! 6. [`design`] (base, the asked-for laws, the analyses → [`design::Design`]);
+//! 7. [`unit`] ([`ControlUnit`]: laws, safe-torque kernel, summary) and [`run`] (a plan
+//!    interpreted in f64).
+//!
+//! `back::plan::c` and `back::plan::rust` print kernels with the dynamics printers and steps
+//! from the plans, and decide nothing about a law. Adding a law is its module under [`law`] and
+//! its line in [`registry::LAWS`]. The kernels are traced once, in exact arithmetic on the IR;
+//! [`ControlUnit::precision`] only chooses the scalar the back ends print (f32 for
+//! single-precision FPUs: tests/f32.rs bounds its error against f64). General algorithms the
 //! laws use (dense LDLᵀ, C(q, q̇) v) are in [`crate::derive::linear`].
 //!
 //! # The HOFA law and the paper's [K0 K1]
@@ -30,7 +44,7 @@
 //!
 //! and with d̂ = d the error obeys ë = Ā x, i.e. ẋ = A_c x with A_c = `[[0, I], [Ā]]`; A_c V = V F,
 //! so A_c has exactly the eigenvalues of F. Ā is computed once, in f64, when the code is
-//! generated ([`design`]), so the step contains no inverse and no eigenvalue assignment. Neither
+//! generated ([`law::hofa::design`]), so the step contains no inverse and no eigenvalue assignment. Neither
 //! M nor C is formed for the law itself: in the computed-torque law M a + C q̇ + G is **one**
 //! recursive Newton–Euler pass with acceleration a = q̈_ref + Ā x; the HOFA step, whose observer
 //! needs M and C q̇ + G anyway, reuses them (M a + (C q̇ + G), n² multiply-adds, cheaper than a
@@ -73,208 +87,19 @@
 //! where it was (a zero command lets it fall); it is the least surprising torque a controller that
 //! has lost its inputs can apply.
 
+pub mod analysis;
+pub mod common;
 pub mod design;
 pub mod eig;
 pub mod law;
-pub mod margins;
 pub mod momentum;
 pub mod plan;
+pub mod registry;
 pub mod run;
 pub mod spec;
 pub mod trace;
-pub mod verify;
+pub mod unit;
 
-use crate::ir::schedule::Function;
-use crate::model::Model;
-use design::Design;
-use law::ControlLaw;
-
-/// The generated control laws: handles of the [`law::ControlLaw`] implementations.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Kind {
-    /// Fully-actuated feedback with the nonlinear disturbance observer ([`law::hofa`]).
-    Hofa,
-    /// Computed torque, no observer ([`law::ct`]).
-    Ct,
-    /// PD baseline ([`law::pd`]).
-    Pd,
-    /// Backstepping baseline ([`law::backstepping`]).
-    Backstepping,
-}
-
-impl Kind {
-    /// Every kind, in output order.
-    pub const ALL: [Kind; 4] = [Kind::Hofa, Kind::Ct, Kind::Pd, Kind::Backstepping];
-
-    /// The law.
-    pub fn law(self) -> &'static dyn ControlLaw {
-        match self {
-            Kind::Hofa => &law::hofa::Hofa,
-            Kind::Ct => &law::ct::Ct,
-            Kind::Pd => &law::pd::Pd,
-            Kind::Backstepping => &law::backstepping::Backstepping,
-        }
-    }
-
-    /// Identifier used in generated names (`<name>_<id>_step`, module `<id>`).
-    pub fn id(self) -> &'static str {
-        self.law().id()
-    }
-
-    /// Rust type name of the controller.
-    pub fn type_name(self) -> &'static str {
-        self.law().type_name()
-    }
-
-    /// True when the design contains this law.
-    pub fn designed(self, design: &Design) -> bool {
-        self.law().designed(design)
-    }
-
-    /// One-paragraph description of the law with its constants (generated documentation).
-    pub fn law_doc(self, design: &Design) -> String {
-        self.law().doc(design)
-    }
-
-    /// The reference implementation's law (`None` if not designed).
-    pub fn reference(self, design: &Design) -> Option<armgen_runtime::reference::control::Law> {
-        self.law().reference(design)
-    }
-}
-
-fn kernel_doc(law: &dyn ControlLaw, design: &Design) -> String {
-    format!(
-        "The traced step of the {} controller, without the state bookkeeping of `step`: a pure function of \
-         the measurements, the reference and the controller state. {}",
-        law.id(),
-        law.doc(design)
-    )
-}
-
-/// One generated controller: its kernel, the plan of its step, and extra functions.
-#[derive(Clone, Debug)]
-pub struct Law {
-    /// Which law.
-    pub kind: Kind,
-    /// Its documentation.
-    pub doc: String,
-    /// The traced kernel.
-    pub kernel: Function,
-    /// What `step` does around the kernel.
-    pub step: plan::StepPlan,
-    /// The HOFA split u = u_c + u_f (HOFA only).
-    pub split: Option<Function>,
-}
-
-/// Everything the controller back ends print for one robot.
-#[derive(Clone, Debug)]
-pub struct ControlUnit {
-    /// Identifier prefix of the robot (the dynamics unit's name).
-    pub name: String,
-    /// Title line.
-    pub title: String,
-    /// The `@generated` banner.
-    pub banner: String,
-    /// Joint names in order.
-    pub joints: Vec<String>,
-    /// Sample period (s).
-    pub dt: f64,
-    /// Safe-torque kernel (`None`: zero).
-    pub safe: Option<Function>,
-    /// The laws.
-    pub laws: Vec<Law>,
-    /// Design summary lines for the file header.
-    pub summary: Vec<String>,
-    /// The momentum observer's kernel ([`momentum`]), when the spec asks for it.
-    pub momentum: Option<Function>,
-    /// The scalar the back ends print (the kernels are the same IR in either precision).
-    pub precision: crate::back::Precision,
-}
-
-impl ControlUnit {
-    /// Traces every designed law of `design` for `model`; printed in f64 unless
-    /// [`ControlUnit::precision`] is changed.
-    pub fn new(model: &Model, design: &Design, name: &str, banner: String) -> ControlUnit {
-        let laws = Kind::ALL
-            .iter()
-            .filter(|k| k.designed(design))
-            .filter_map(|&kind| {
-                let l = kind.law();
-                let traced = law::trace(l, model, design, &kernel_doc(l, design))?;
-                Some(Law {
-                    kind,
-                    doc: l.doc(design),
-                    kernel: traced.kernel,
-                    step: traced.plan,
-                    split: l.extras(model, design).into_iter().next(),
-                })
-            })
-            .collect();
-        let mut summary = vec![format!(
-            "sample period dt = {} s; safe torque: {}",
-            design.dt,
-            match design.safe_torque {
-                spec::SafeTorque::Gravity => "gravity compensation at the last finite q",
-                spec::SafeTorque::Zero => "zero",
-            }
-        )];
-        summary.extend(design.notes.iter().cloned());
-        summary.push("hofa: closed-loop error dynamics ë = Ā [e; ė], Ā = Z F² V⁻¹:".into());
-        let n = model.dof();
-        for (i, row) in rows(&design.hofa.abar).iter().enumerate() {
-            let mut terms = String::new();
-            for (j, &v) in row.iter().enumerate().filter(|(_, v)| **v != 0.0) {
-                let var = if j < n { format!("e{j}") } else { format!("ė{}", j - n) };
-                let sign = if v < 0.0 { "-" } else { "+" };
-                if terms.is_empty() {
-                    terms = format!("{}{} {var}", if v < 0.0 { "-" } else { "" }, v.abs());
-                } else {
-                    terms.push_str(&format!(" {sign} {} {var}", v.abs()));
-                }
-            }
-            summary.push(format!("  ë{i} = {}", if terms.is_empty() { "0".into() } else { terms }));
-        }
-        ControlUnit {
-            name: name.to_string(),
-            title: crate::back::names::comment_text(&format!(
-                "Tracking controllers of \"{}\" ({} DOF).",
-                model.name,
-                model.dof()
-            )),
-            banner,
-            joints: model.joint_names(),
-            dt: design.dt,
-            safe: trace::safe_torque(model, design),
-            laws,
-            summary,
-            momentum: design.momentum_gain.as_ref().and_then(|k| momentum::kernel(model, k, design.dt).ok()),
-            precision: crate::back::Precision::F64,
-        }
-    }
-}
-
-/// Greedy word wrap of `text` at `width` characters (words longer than `width` stay whole);
-/// leading spaces of `text` indent every line.
-pub fn wrap(text: &str, width: usize) -> Vec<String> {
-    let indent: String = text.chars().take_while(|c| *c == ' ').collect();
-    let mut lines = Vec::new();
-    let mut line = indent.clone();
-    for word in text.split_whitespace() {
-        if line.trim().is_empty() {
-            line.push_str(word);
-        } else if line.chars().count() + 1 + word.chars().count() > width {
-            lines.push(std::mem::replace(&mut line, format!("{indent}  {word}")));
-        } else {
-            line.push(' ');
-            line.push_str(word);
-        }
-    }
-    if !line.trim().is_empty() {
-        lines.push(line);
-    }
-    lines
-}
-
-fn rows(m: &nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
-}
+pub use analysis::margins;
+pub use registry::Kind;
+pub use unit::{wrap, ControlUnit, Law};

@@ -1,9 +1,9 @@
 //! Tracing helpers shared by the laws ([`super::law`]) and the safe-torque kernel. The laws are
 //! traced over [`Sym`] into the IR: M, C, G are inlined (never called), so equal subexpressions
 //! of the law, the observer and the dynamics meet in one node by hash-consing, and every
-//! constant of the [`Design`] is folded in.
+//! constant of the design is folded in.
 
-use super::design::{Design, RampDesign};
+use super::common::{Base, RampDesign, SafeTorque};
 use super::plan::Signal;
 use crate::derive::{joint_trig, rnea};
 use crate::ir::schedule::{Function, Param, Shape};
@@ -15,8 +15,8 @@ use nalgebra::DMatrix;
 pub struct Tracer<'a, 'g> {
     /// The robot.
     pub model: &'a Model,
-    /// The controller design (constants).
-    pub design: &'a Design,
+    /// The law-independent design (B, B⁻¹, limits).
+    pub base: &'a Base,
     /// The expression graph.
     pub g: &'g Graph,
     /// DOF.
@@ -59,16 +59,16 @@ impl<'a, 'g> Tracer<'a, 'g> {
     }
     /// u = B⁻¹ τ, clipped: (clipped u, raw u, applied joint torque B u_clipped).
     pub fn actuate(&self, tau: &[Sym<'g>]) -> (Vec<Sym<'g>>, Vec<Sym<'g>>, Vec<Sym<'g>>) {
-        let raw = match &self.design.input_matrix_inv {
+        let raw = match &self.base.input_matrix_inv {
             Some(binv) => self.cmul(binv, tau),
             None => tau.to_vec(),
         };
         let cmd: Vec<Sym<'g>> = raw
             .iter()
-            .zip(&self.design.limits)
+            .zip(&self.base.limits)
             .map(|(&u, &l)| if l.is_finite() { u.max(self.lit(-l)).min(self.lit(l)) } else { u })
             .collect();
-        let applied = match &self.design.input_matrix {
+        let applied = match &self.base.input_matrix {
             Some(b) => self.cmul(b, &cmd),
             None => cmd.clone(),
         };
@@ -81,13 +81,13 @@ impl<'a, 'g> Tracer<'a, 'g> {
 }
 
 /// The safe-torque kernel: B⁻¹ G(q), clipped (`None` for the zero policy).
-pub fn safe_torque(model: &Model, design: &Design) -> Option<Function> {
-    if design.safe_torque == super::spec::SafeTorque::Zero {
+pub fn safe_torque(model: &Model, base: &Base) -> Option<Function> {
+    if base.safe_torque == SafeTorque::Zero {
         return None;
     }
     let g = Graph::new();
     let n = model.dof();
-    let t = Tracer { model, design, g: &g, n };
+    let t = Tracer { model, base, g: &g, n };
     let q = t.input(0, n);
     let jt = joint_trig(model, &q);
     let grav = rnea(model, &jt, &t.zeros(), &t.zeros(), true);
@@ -105,10 +105,4 @@ pub fn safe_torque(model: &Model, design: &Design) -> Option<Function> {
             (vec("u_applied", "joint torque B u of the clipped command (the observer's next input)"), ids(&applied)),
         ],
     ))
-}
-
-/// The traced kernel of controller `kind` (`None` if the design has no such controller).
-pub fn kernel(model: &Model, design: &Design, kind: super::Kind) -> Option<Function> {
-    let law = kind.law();
-    super::law::trace(law, model, design, &super::kernel_doc(law, design)).map(|t| t.kernel)
 }

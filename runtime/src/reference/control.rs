@@ -1,5 +1,7 @@
-//! Reference implementations of the control laws `armgen` generates, on the numeric reference
-//! dynamics — written from the textbook formulas, independently of the generated code:
+//! The reference controller: the state machine of the control laws `armgen` generates, on the
+//! numeric reference dynamics, and the [`Law`] trait each law's reference implementation (in its
+//! module of `armgen::control::law`) implements — written from the textbook formulas,
+//! independently of the generated code:
 //!
 //! * M(q), the Christoffel C(q, q̇) and G(q) are the reference's matrices ([`Model::mass_matrix`],
 //!   [`Model::coriolis_matrix`], [`Model::gravity_torque`]); the generated code instead uses one
@@ -16,6 +18,7 @@
 use super::Model;
 use crate::control::Status;
 use nalgebra::{DMatrix, DVector};
+use std::sync::Arc;
 
 /// What a controller outputs when it cannot evaluate its law.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -59,71 +62,66 @@ pub struct Common {
     pub safe: SafeTorque,
 }
 
-/// A control law and its gains (all in joint order; e = q − q_ref, ė = q̇ − q̇_ref).
-#[derive(Clone, Debug)]
-pub enum Law {
-    /// Fully-actuated (HOFA) feedback with the nonlinear disturbance observer:
-    /// u = M(q) (q̈_ref + Ā [e; ė]) + C(q, q̇) q̇ + G(q) − d̂.
-    Hofa {
-        /// Ā = Z F² V⁻¹ (n × 2n).
-        abar: DMatrix<f64>,
-        /// Observer gain Y = c m_p (n × n, symmetric positive definite).
-        y: DMatrix<f64>,
-    },
-    /// Computed torque without observer: u = M(q) (q̈_ref + Ā [e; ė]) + C(q, q̇) q̇ + G(q).
-    ComputedTorque {
-        /// Ā = −[Kp Kd] (n × 2n).
-        abar: DMatrix<f64>,
-        /// Ramp of the Kp block (columns 0..n of Ā).
-        kp_ramp: Option<Ramp>,
-        /// Ramp of the Kd block (columns n..2n of Ā).
-        kd_ramp: Option<Ramp>,
-    },
-    /// u = −Kp(t) e − Kd(t) ė (+ G(q)).
-    Pd {
-        /// Position gains (diagonal).
-        kp: DVector<f64>,
-        /// Velocity gains (diagonal).
-        kd: DVector<f64>,
-        /// Ramp of Kp.
-        kp_ramp: Option<Ramp>,
-        /// Ramp of Kd.
-        kd_ramp: Option<Ramp>,
-        /// Add G(q).
-        gravity_compensation: bool,
-    },
-    /// The seed's backstepping law: z1 = e, α = −c1 z1, z2 = ė − α, α̇ = −c1 (z2 − c1 z1),
-    /// u = −c2 z2 − c0 z1 + M (q̈_ref + α̇) + C(q, q̇) (q̇_ref + α) + G.
-    Backstepping {
-        /// c0 (diagonal).
-        c0: DVector<f64>,
-        /// c1 (diagonal).
-        c1: DVector<f64>,
-        /// c2 (diagonal).
-        c2: DVector<f64>,
-        /// Ramp of c0.
-        c0_ramp: Option<Ramp>,
-        /// Ramp of c1.
-        c1_ramp: Option<Ramp>,
-        /// Ramp of c2.
-        c2_ramp: Option<Ramp>,
-    },
+/// What a law's torque is computed from: the measurements, the reference, the state, and the
+/// reference dynamics at the measured state (M, C, G and the drive train's friction), so that
+/// every law is written from the same dense matrices.
+pub struct LawInputs<'a> {
+    /// The reference dynamics.
+    pub model: &'a Model,
+    /// Sample period (s).
+    pub dt: f64,
+    /// The controller state before the step (read only).
+    pub state: &'a State,
+    /// Measured q.
+    pub q: &'a DVector<f64>,
+    /// Measured q̇.
+    pub qd: &'a DVector<f64>,
+    /// Reference q.
+    pub q_ref: &'a DVector<f64>,
+    /// Reference q̇.
+    pub qd_ref: &'a DVector<f64>,
+    /// Reference q̈.
+    pub qdd_ref: &'a DVector<f64>,
+    /// e = q − q_ref.
+    pub e: DVector<f64>,
+    /// ė = q̇ − q̇_ref.
+    pub ed: DVector<f64>,
+    /// x = [e; ė].
+    pub x: DVector<f64>,
+    /// M(q) (with the drive train's armature).
+    pub mass: DMatrix<f64>,
+    /// The Christoffel C(q, q̇).
+    pub cor: DMatrix<f64>,
+    /// G(q).
+    pub g: DVector<f64>,
+    /// G(q) + τ_f(q̇): the model-based laws compensate the drive train's friction with gravity.
+    pub g_f: DVector<f64>,
 }
 
-impl Law {
-    /// The ramps that exist, in state order (Kp, Kd for PD and computed torque; c0, c1, c2 for
-    /// backstepping).
-    pub fn ramps(&self) -> Vec<Ramp> {
-        match self {
-            Law::Pd { kp_ramp, kd_ramp, .. } | Law::ComputedTorque { kp_ramp, kd_ramp, .. } => {
-                [kp_ramp, kd_ramp].into_iter().flatten().copied().collect()
-            }
-            Law::Backstepping { c0_ramp, c1_ramp, c2_ramp, .. } => {
-                [c0_ramp, c1_ramp, c2_ramp].into_iter().flatten().copied().collect()
-            }
-            _ => Vec::new(),
-        }
+impl LawInputs<'_> {
+    /// The factor a + b (1 − ρ^t) of each ramp slot (1 for an absent ramp); present ramps take
+    /// the state's ramp entries in order.
+    pub fn factors(&self, slots: &[Option<Ramp>]) -> Vec<f64> {
+        factors(slots, &self.state.ramp)
     }
+}
+
+/// A control law's reference implementation: its torque from the textbook formula on the
+/// reference dynamics. Each law of `armgen` implements it next to its generated form (in its
+/// module of `armgen::control::law`), written from the formula, not from the traced code.
+pub trait Law: core::fmt::Debug + Send + Sync {
+    /// The ramps that exist, in state order.
+    fn ramps(&self) -> Vec<Ramp> {
+        Vec::new()
+    }
+    /// The observer gain Y = c m_p of a law with the disturbance observer (its state is z,
+    /// d̂ and u_prev; `None`: a law without observer, whose estimate output is zero).
+    fn observer_gain(&self) -> Option<&DMatrix<f64>> {
+        None
+    }
+    /// The desired joint torque (before B⁻¹ and clipping) and, for a law with observer, the
+    /// updated observer state z and estimate d̂. Pure.
+    fn torque(&self, x: &LawInputs<'_>) -> (DVector<f64>, Option<ObserverUpdate>);
 }
 
 /// The state a controller carries between samples.
@@ -170,7 +168,7 @@ pub struct Controller<'a> {
     /// Shared settings.
     pub common: Common,
     /// The law.
-    pub law: Law,
+    pub law: Arc<dyn Law>,
 }
 
 /// The factor of each ramp slot (1 for an absent ramp); present ramps take state entries in order.
@@ -194,7 +192,7 @@ fn all_finite(v: &[&DVector<f64>]) -> bool {
 
 impl<'a> Controller<'a> {
     /// A controller of `model`.
-    pub fn new(model: &'a Model, common: Common, law: Law) -> Self {
+    pub fn new(model: &'a Model, common: Common, law: Arc<dyn Law>) -> Self {
         Controller { model, common, law }
     }
 
@@ -247,58 +245,26 @@ impl<'a> Controller<'a> {
         let e = q - q_ref;
         let ed = qd - qd_ref;
         let x = DVector::from_iterator(2 * n, e.iter().chain(ed.iter()).copied());
-        let mass = m.mass_matrix(q);
-        let cor = m.coriolis_matrix(q, qd);
         let g = m.gravity_torque(q);
-        // The model-based laws compensate the drive train's friction with gravity (PD: gravity only).
         let g_f = &g + m.friction_torque(qd);
-        match &self.law {
-            Law::Hofa { abar, y } => {
-                let p = y * qd;
-                let nle = &cor * qd + &g_f;
-                let dt = self.common.dt;
-                let z = if state.primed {
-                    let z0 = &state.z;
-                    let rhs = &nle - &state.u_prev - &p - z0;
-                    let a = &mass + y * dt;
-                    let w = a.lu().solve(&rhs).unwrap_or_else(|| DVector::from_element(n, f64::NAN));
-                    z0 + y * w * dt
-                } else {
-                    &state.d_hat - &p
-                };
-                let d_hat = &z + &p;
-                let acc = qdd_ref + abar * &x;
-                let tau = &mass * acc + &cor * qd + &g_f - &d_hat;
-                (tau, Some((z, d_hat)))
-            }
-            Law::ComputedTorque { abar, kp_ramp, kd_ramp } => {
-                let f = factors(&[*kp_ramp, *kd_ramp], &state.ramp);
-                let fb = abar.columns(0, n) * &e * f[0] + abar.columns(n, n) * &ed * f[1];
-                let acc = qdd_ref + fb;
-                (&mass * acc + &cor * qd + &g_f, None)
-            }
-            Law::Pd { kp, kd, kp_ramp, kd_ramp, gravity_compensation } => {
-                let f = factors(&[*kp_ramp, *kd_ramp], &state.ramp);
-                let mut tau = -(kp.component_mul(&e) * f[0]) - kd.component_mul(&ed) * f[1];
-                if *gravity_compensation {
-                    tau += &g;
-                }
-                (tau, None)
-            }
-            Law::Backstepping { c0, c1, c2, c0_ramp, c1_ramp, c2_ramp } => {
-                let f = factors(&[*c0_ramp, *c1_ramp, *c2_ramp], &state.ramp);
-                let (c0, c1, c2) = (c0 * f[0], c1 * f[1], c2 * f[2]);
-                let z1 = e.clone();
-                let alpha = -c1.component_mul(&z1);
-                let z2 = &ed - &alpha;
-                let alpha_d = -c1.component_mul(&(&z2 - c1.component_mul(&z1)));
-                let tau = -c2.component_mul(&z2) - c0.component_mul(&z1)
-                    + &mass * (qdd_ref + alpha_d)
-                    + &cor * (qd_ref + alpha)
-                    + &g_f;
-                (tau, None)
-            }
-        }
+        let inputs = LawInputs {
+            model: m,
+            dt: self.common.dt,
+            state,
+            q,
+            qd,
+            q_ref,
+            qd_ref,
+            qdd_ref,
+            e,
+            ed,
+            x,
+            mass: m.mass_matrix(q),
+            cor: m.coriolis_matrix(q, qd),
+            g,
+            g_f,
+        };
+        self.law.torque(&inputs)
     }
 
     /// One step, updating `state` exactly like the generated `<name>_<law>_step`.
@@ -364,35 +330,7 @@ impl<'a> Controller<'a> {
         }
         state.step += 1;
         state.status = status;
-        let d_hat = match self.law {
-            Law::Hofa { .. } => state.d_hat.clone(),
-            _ => DVector::zeros(n),
-        };
+        let d_hat = if self.law.observer_gain().is_some() { state.d_hat.clone() } else { DVector::zeros(n) };
         Output { tau, d_hat, status }
-    }
-
-    /// The paper's split u = u_c + u_f of the HOFA law (joint torques, before B⁻¹ and clipping):
-    /// u_f = M Ā [e; ė] + C(q, q̇) ė (feedback, the paper's [K0 K1] x) and
-    /// u_c = M q̈_ref + C(q, q̇) q̇_ref + G − d̂ (feed-forward and compensation).
-    #[allow(clippy::too_many_arguments)]
-    pub fn hofa_split(
-        &self,
-        abar: &DMatrix<f64>,
-        q: &DVector<f64>,
-        qd: &DVector<f64>,
-        q_ref: &DVector<f64>,
-        qd_ref: &DVector<f64>,
-        qdd_ref: &DVector<f64>,
-        d_hat: &DVector<f64>,
-    ) -> (DVector<f64>, DVector<f64>) {
-        let m = self.model;
-        let e = q - q_ref;
-        let ed = qd - qd_ref;
-        let x = DVector::from_iterator(2 * m.dof(), e.iter().chain(ed.iter()).copied());
-        let mass = m.mass_matrix(q);
-        let cor = m.coriolis_matrix(q, qd);
-        let u_f = &mass * (abar * x) + &cor * &ed;
-        let u_c = &mass * qdd_ref + &cor * qd_ref + m.gravity_torque(q) + m.friction_torque(qd) - d_hat;
-        (u_c, u_f)
     }
 }

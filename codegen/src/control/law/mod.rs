@@ -1,61 +1,157 @@
-//! The control laws, one file each, behind [`ControlLaw`]. A law says which state it keeps, how
-//! its torque is traced, and how it maps onto the reference implementation; the kernel builder
-//! [`KernelCx`] turns that into a kernel [`Function`] and its [`StepPlan`] in one go, so the
-//! kernel's parameter list and the plan's bindings cannot disagree.
+//! The control laws, one module each, behind three traits:
 //!
-//! Adding a law: a file here implementing [`ControlLaw`], a [`super::Kind`] variant naming it,
-//! and its twin in `armgen_runtime::reference::control` (the independent check).
+//! * [`ControlLaw`], the law itself (a unit struct in the registry, [`super::registry`]): its
+//!   names, the spec tables it owns, and how it reads them;
+//! * [`LawSpec`], its parsed and shape-checked spec tables: designing it, and scaling its gains
+//!   (`armgen simulate`'s comparison at equal peak torque);
+//! * [`LawDesign`], its design (every constant computed and checked at generation time): its
+//!   documentation, gain ramps, the traced torque, the extra functions printed next to the step,
+//!   and its reference implementation (`armgen_runtime::reference::control::Law`, written from
+//!   the formula on the reference dynamics, independently of the traced code).
+//!
+//! The kernel builder [`KernelCx`] turns a design into a kernel [`Function`] and its
+//! [`StepPlan`] in one go, so the kernel's parameter list and the plan's bindings cannot
+//! disagree.
+//!
+//! Adding a law: a module here implementing the three traits, and its line in
+//! [`super::registry::LAWS`]. Nothing else names it.
 
 pub mod backstepping;
 pub mod ct;
 pub mod hofa;
 pub mod pd;
+pub mod pd_feedforward;
 
-use super::design::{Design, RampDesign};
+use super::common::{Base, Ctx, RampDesign, SpecText};
 use super::plan::{Field, FieldId, FieldType, RampSlot, Signal, Sink, Source, StepPlan};
 use super::trace::Tracer;
 use crate::derive::{joint_trig, JointTrig};
+use crate::error::Result;
 use crate::ir::schedule::{Function, Param, Shape};
 use crate::ir::{Graph, Id, Sym};
 use crate::model::Model;
 use armgen_runtime::reference::control as rc;
+use armgen_runtime::reference::Model as Reference;
+use nalgebra::DMatrix;
+use std::any::Any;
+use std::borrow::Cow;
+use std::path::Path;
+use std::sync::Arc;
 
-/// One control law.
+/// One control law: a unit struct listed in [`super::registry::LAWS`].
 pub trait ControlLaw: Sync {
-    /// Identifier used in generated names (`<name>_<id>_step`, module `<id>`).
+    /// Identifier used in generated names (`<name>_<id>_step`, module `<id>`) and on the command
+    /// line (`simulate --laws`).
     fn id(&self) -> &'static str;
     /// Rust type name of the generated controller.
     fn type_name(&self) -> &'static str;
-    /// The spec section (TOML table) of the law's gains, named in error messages.
-    fn spec_key(&self) -> &'static str;
-    /// True when `design` contains this law.
-    fn designed(&self, design: &Design) -> bool;
+    /// A label for tables and plot legends.
+    fn label(&self) -> &'static str;
+    /// Other spellings accepted on the command line (lower case).
+    fn aliases(&self) -> &'static [&'static str] {
+        &[]
+    }
+    /// The spec tables the law owns; the first is its own (named in error messages).
+    fn sections(&self) -> &'static [&'static str];
+    /// True when the law is designed from defaults without any of its tables (HOFA and
+    /// computed torque); otherwise only a spec with its table (or listing it in `laws`) gets it.
+    fn by_default(&self) -> bool {
+        false
+    }
+    /// Reads and checks the law's tables of `spec` for `n` joints.
+    fn parse(&self, spec: &SpecText<'_>, n: usize) -> Result<Arc<dyn LawSpec>>;
+}
+
+/// What a law's design may read: the robot, its reference dynamics, the law-independent part of
+/// the design, and the other laws' specs.
+pub struct DesignCx<'a> {
+    /// Spec errors.
+    pub cx: &'a Ctx<'a>,
+    /// The robot.
+    pub model: &'a Model,
+    /// Its numeric reference.
+    pub reference: &'a Reference,
+    /// The robot file (for messages about the robot itself).
+    pub robot: &'a Path,
+    /// dt, B, limits, safe torque.
+    pub base: &'a Base,
+    /// Every law's spec, in registry order.
+    pub specs: &'a [Arc<dyn LawSpec>],
+    /// True for the built-in default spec (no file).
+    pub default_spec: bool,
+    /// What was checked and chosen, one line each (the generated file's header).
+    pub notes: &'a mut Vec<String>,
+}
+
+impl DesignCx<'_> {
+    /// The spec of law type `T` among [`DesignCx::specs`].
+    pub fn spec<T: 'static>(&self) -> Option<&T> {
+        self.specs.iter().find_map(|s| s.as_any().downcast_ref::<T>())
+    }
+}
+
+/// A law's parsed spec tables.
+pub trait LawSpec: std::fmt::Debug + Send + Sync {
+    /// The law.
+    fn law(&self) -> &'static dyn ControlLaw;
+    /// Designs the law (every generation-time check; errors name the spec key).
+    fn design(&self, d: &mut DesignCx<'_>) -> Result<Arc<dyn LawDesign>>;
+    /// The spec with the gains scaled by the bandwidth factor α, so that every closed-loop rate
+    /// is multiplied by α with the damping kept, and how (e.g. "Kp × α², Kd × α"); `None` for a
+    /// law whose gains are not scaled that way.
+    fn scaled(&self, _alpha: f64) -> Option<(Arc<dyn LawSpec>, &'static str)> {
+        None
+    }
+    /// For downcasting to the law's own type.
+    fn as_any(&self) -> &dyn Any;
+}
+
+/// A law's design: everything constant about it, computed and checked.
+pub trait LawDesign: std::fmt::Debug + Send + Sync {
+    /// The law.
+    fn law(&self) -> &'static dyn ControlLaw;
     /// One-paragraph description of the law with its constants (generated documentation).
-    fn doc(&self, design: &Design) -> String;
+    fn doc(&self) -> String;
     /// The law's gain-ramp slots in state order (`None`: that gain has no ramp). The kernel gets
     /// one factor per slot, [`KernelCx::gain_factors`].
-    fn ramp_slots(&self, _design: &Design) -> Vec<(&'static str, Option<RampDesign>)> {
+    fn ramp_slots(&self) -> Vec<(&'static str, Option<RampDesign>)> {
         Vec::new()
     }
     /// Numbers the law derives from its gains at run time, at their largest (e.g. a gain times
     /// its ramp's largest factor), as (spec key, what, value): the design refuses non-finite ones.
-    fn derived_numbers(&self, _design: &Design) -> Vec<(String, String, f64)> {
+    fn derived_numbers(&self) -> Vec<(String, String, f64)> {
+        Vec::new()
+    }
+    /// Constant matrices the law embeds, as (spec key, what, matrix): the design refuses
+    /// non-finite entries.
+    fn constants(&self, _dt: f64) -> Vec<(&'static str, &'static str, Cow<'_, DMatrix<f64>>)> {
         Vec::new()
     }
     /// Traces the law's joint torque (before B⁻¹ and clipping) into `k`, declaring the state it
-    /// reads and commits. `None` when the design has no such law.
-    fn torque<'g>(&self, k: &mut KernelCx<'_, 'g>) -> Option<Vec<Sym<'g>>>;
+    /// reads and commits.
+    fn torque<'g>(&self, k: &mut KernelCx<'_, 'g>) -> Vec<Sym<'g>>;
     /// Extra functions printed next to the step (e.g. the HOFA split), not used by it.
-    fn extras(&self, _model: &Model, _design: &Design) -> Vec<Function> {
+    fn extras(&self, _model: &Model, _base: &Base) -> Vec<Function> {
         Vec::new()
     }
-    /// The reference implementation's law (`None` if not designed).
-    fn reference(&self, design: &Design) -> Option<rc::Law>;
+    /// The reference implementation of the designed law.
+    fn reference(&self) -> Arc<dyn rc::Law>;
+    /// Lines for the generated file's design summary.
+    fn summary(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// The joint-speed bound the design assumed (the observer's), used for the margins'
+    /// operating points.
+    fn velocity_bound(&self) -> Option<&[f64]> {
+        None
+    }
+    /// For downcasting to the law's own type.
+    fn as_any(&self) -> &dyn Any;
 }
 
 /// The ramps that exist, with their names, in state order.
-pub fn ramps(law: &dyn ControlLaw, design: &Design) -> Vec<(&'static str, RampDesign)> {
-    law.ramp_slots(design).into_iter().filter_map(|(n, r)| r.map(|r| (n, r))).collect()
+pub fn ramps(law: &dyn LawDesign) -> Vec<(&'static str, RampDesign)> {
+    law.ramp_slots().into_iter().filter_map(|(n, r)| r.map(|r| (n, r))).collect()
 }
 
 /// The largest factor a + b (1 − ρ^t) of a ramp over t ≥ 0 (1 without a ramp).
@@ -102,7 +198,7 @@ pub fn reference_ramp(r: &Option<RampDesign>) -> Option<rc::Ramp> {
 /// state x = [e; ė] and the ramp inputs are ready before the law traces; state the law reads or
 /// commits is declared through [`KernelCx::field`], [`KernelCx::read`] and [`KernelCx::commit`].
 pub struct KernelCx<'a, 'g> {
-    /// Tracing helpers (graph, model, design).
+    /// Tracing helpers (graph, model, the law-independent design).
     pub t: Tracer<'a, 'g>,
     /// Measured q.
     pub q: Vec<Sym<'g>>,
@@ -186,7 +282,7 @@ impl<'a, 'g> KernelCx<'a, 'g> {
         v
     }
 
-    /// The ramp factor a + b (1 − ρ^t) of every slot of [`ControlLaw::ramp_slots`] (1 where the
+    /// The ramp factor a + b (1 − ρ^t) of every slot of [`LawDesign::ramp_slots`] (1 where the
     /// gain has no ramp).
     pub fn gain_factors(&self) -> Vec<Sym<'g>> {
         let mut k = 0;
@@ -247,6 +343,7 @@ impl<'a, 'g> KernelCx<'a, 'g> {
 }
 
 /// A traced law: the kernel and its step plan.
+#[derive(Clone, Debug)]
 pub struct Traced {
     /// The kernel.
     pub kernel: Function,
@@ -254,13 +351,23 @@ pub struct Traced {
     pub plan: StepPlan,
 }
 
-/// Traces `law` for `model` (`None` if the design has no such law).
-pub fn trace(law: &dyn ControlLaw, model: &Model, design: &Design, doc: &str) -> Option<Traced> {
+/// The documentation of a law's kernel.
+pub fn kernel_doc(law: &dyn LawDesign) -> String {
+    format!(
+        "The traced step of the {} controller, without the state bookkeeping of `step`: a pure function of \
+         the measurements, the reference and the controller state. {}",
+        law.law().id(),
+        law.doc()
+    )
+}
+
+/// Traces `law` for `model`.
+pub fn trace(law: &dyn LawDesign, model: &Model, base: &Base) -> Traced {
     let g = Graph::new();
-    let t = Tracer { model, design, g: &g, n: model.dof() };
-    let slots: Vec<Option<RampDesign>> = law.ramp_slots(design).into_iter().map(|(_, r)| r).collect();
+    let t = Tracer { model, base, g: &g, n: model.dof() };
+    let slots: Vec<Option<RampDesign>> = law.ramp_slots().into_iter().map(|(_, r)| r).collect();
     let mut k = KernelCx::new(t, slots);
-    let tau = law.torque(&mut k)?;
+    let tau = law.torque(&mut k);
     let n = k.t.n;
     let (cmd, raw, applied) = k.t.actuate(&tau);
     let vec = |name: &str, doc: &str| Param { name: name.into(), shape: Shape::Vector(n), doc: doc.into() };
@@ -279,7 +386,7 @@ pub fn trace(law: &dyn ControlLaw, model: &Model, design: &Design, doc: &str) ->
     }
     let plan = StepPlan {
         fields: k.fields,
-        ramps: ramps(law, design).into_iter().map(|(n, r)| RampSlot { name: n.to_string(), rate: r.rate }).collect(),
+        ramps: ramps(law).into_iter().map(|(n, r)| RampSlot { name: n.to_string(), rate: r.rate }).collect(),
         inputs: k.inputs.iter().map(|(_, _, s)| *s).collect(),
         outputs: outputs.iter().map(|(_, _, s)| *s).collect(),
         on_commit: k.on_commit,
@@ -290,70 +397,9 @@ pub fn trace(law: &dyn ControlLaw, model: &Model, design: &Design, doc: &str) ->
     let kernel = Function::build(
         &g,
         "kernel",
-        doc,
+        &kernel_doc(law),
         k.inputs.into_iter().map(|(a, p, _)| (a, p)).collect(),
         outputs.into_iter().map(|(p, v, _)| (p, v)).collect(),
     );
-    Some(Traced { kernel, plan })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::control::plan::FieldType;
-    use crate::control::Kind;
-
-    /// Every kernel parameter has exactly one binding, signals keep their names, state reads
-    /// have the field's length, and the seed spec's laws declare what their step needs.
-    #[test]
-    fn plans_bind_every_kernel_parameter() {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        let mut gen = crate::Config::new(root.join("urdf/sagittarius.toml"));
-        gen.controller(root.join("urdf/sagittarius.control.toml"));
-        let robot = gen.load().unwrap();
-        let design = &gen.design(&robot).unwrap().unwrap();
-        let model = robot.model;
-        let n = model.dof();
-        for kind in Kind::ALL {
-            let t = trace(kind.law(), &model, design, "").expect("the seed spec designs every law");
-            let (k, p) = (&t.kernel, &t.plan);
-            assert_eq!(k.inputs.len(), p.inputs.len(), "{kind:?}");
-            assert_eq!(k.outputs.len(), p.outputs.len(), "{kind:?}");
-            for (param, source) in k.inputs.iter().zip(&p.inputs) {
-                let len = match param.shape {
-                    Shape::Vector(l) => l,
-                    Shape::Matrix(..) => panic!("{kind:?}: matrix input {}", param.name),
-                };
-                match *source {
-                    Source::Signal(s) => assert_eq!((param.name.as_str(), len), (s.name(), n)),
-                    Source::Ramps => assert_eq!(len, p.ramps.len()),
-                    Source::Field(f) => {
-                        let want = if p.field(f).ty == FieldType::Flag { 1 } else { n };
-                        assert_eq!(len, want, "{kind:?} {}", param.name);
-                    }
-                }
-            }
-            assert_eq!(p.output(Sink::Command), Some(0));
-            assert_eq!(p.output(Sink::Raw), Some(1));
-            let observer = kind == Kind::Hofa;
-            assert_eq!(p.estimate.is_some(), observer, "{kind:?}");
-            assert_eq!(p.safe_applied.is_some(), observer, "{kind:?}");
-            // Every committed field is read back by the next step (else the commit is dead).
-            for s in &p.outputs {
-                if let Sink::Commit { field, .. } = *s {
-                    assert!(
-                        p.inputs.contains(&Source::Field(field)),
-                        "{kind:?}: {} is never read",
-                        p.field(field).name
-                    );
-                }
-            }
-            let ramps = match kind {
-                Kind::Pd => 2,           // kp_ramp, kd_ramp
-                Kind::Backstepping => 2, // c0_ramp, c1_ramp (c2 has none)
-                _ => 0,
-            };
-            assert_eq!(p.ramps.len(), ramps, "{kind:?}");
-        }
-    }
+    Traced { kernel, plan }
 }

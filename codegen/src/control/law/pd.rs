@@ -1,16 +1,24 @@
 //! The PD baseline: u = B⁻¹ [−Kp(t) e − Kd(t) ė (+ G(q))], with optional gain ramps
-//! K(t) = K (a + b (1 − ρ^t)). No state besides the ramps.
+//! K(t) = K (a + b (1 − ρ^t)). No state besides the ramps. Spec table `[pd]`:
+//!
+//! ```toml
+//! [pd]
+//! kp = [50.0, 50.0]             # Kp (diagonal, >= 0)
+//! kd = [5.0, 5.0]               # Kd (diagonal, >= 0)
+//! kp_ramp = { a = 0.1, b = 0.9, rho = 0.01 }  # optional, also kd_ramp
+//! gravity_compensation = false  # add G(q)
+//! ```
 
-use super::{ControlLaw, KernelCx};
-use crate::control::design::ramp_design;
-use crate::control::design::{Design, RampDesign};
-use crate::control::spec::{Ctx, Ramp, RawRamp};
+use super::{ControlLaw, DesignCx, KernelCx, LawDesign, LawSpec};
+use crate::control::common::{ramp_design, Ramp, RampDesign, RawRamp, SpecText};
 use crate::derive::rnea;
 use crate::error::Result;
 use crate::ir::Sym;
 use armgen_runtime::reference::control as rc;
 use nalgebra::DVector;
 use serde::Deserialize;
+use std::any::Any;
+use std::sync::Arc;
 
 /// The PD law.
 pub struct Pd;
@@ -24,72 +32,33 @@ impl ControlLaw for Pd {
         "Pd"
     }
 
-    fn spec_key(&self) -> &'static str {
-        "pd"
+    fn label(&self) -> &'static str {
+        "PD"
     }
 
-    fn designed(&self, design: &Design) -> bool {
-        design.pd.is_some()
+    fn sections(&self) -> &'static [&'static str] {
+        &["pd"]
     }
 
-    fn doc(&self, design: &Design) -> String {
-        let Some(p) = &design.pd else { return String::new() };
-        format!(
-            "PD: u = B⁻¹ [−Kp(t) e − Kd(t) ė{}], Kp = {:?}, Kd = {:?}{}.",
-            if p.gravity_compensation { " + G(q)" } else { "" },
-            p.kp,
-            p.kd,
-            super::ramp_doc(&[("Kp", p.kp_ramp), ("Kd", p.kd_ramp)])
-        )
-    }
-
-    fn ramp_slots(&self, design: &Design) -> Vec<(&'static str, Option<RampDesign>)> {
-        design.pd.as_ref().map_or(Vec::new(), |p| vec![("kp", p.kp_ramp), ("kd", p.kd_ramp)])
-    }
-
-    fn derived_numbers(&self, design: &Design) -> Vec<(String, String, f64)> {
-        let Some(p) = &design.pd else { return Vec::new() };
-        let mut v = super::ramped("pd.kp", &p.kp, &p.kp_ramp, 1);
-        v.extend(super::ramped("pd.kd", &p.kd, &p.kd_ramp, 1));
-        v
-    }
-
-    fn torque<'g>(&self, k: &mut KernelCx<'_, 'g>) -> Option<Vec<Sym<'g>>> {
-        let pd = k.t.design.pd.as_ref()?;
-        let f = k.gain_factors();
-        let (t, n, x) = (&k.t, k.t.n, &k.x);
-        let grav =
-            if pd.gravity_compensation { Some(rnea(t.model, &k.jt, &t.zeros(), &t.zeros(), true)) } else { None };
-        Some(
-            (0..n)
-                .map(|i| {
-                    let u = -(t.lit(pd.kp[i]) * x[i] * f[0]) - t.lit(pd.kd[i]) * x[n + i] * f[1];
-                    match &grav {
-                        Some(gr) => u + gr[i],
-                        None => u,
-                    }
-                })
-                .collect(),
-        )
-    }
-
-    fn reference(&self, design: &Design) -> Option<rc::Law> {
-        let p = design.pd.as_ref()?;
-        let v = |x: &[f64]| DVector::from_vec(x.to_vec());
-        Some(rc::Law::Pd {
-            kp: v(&p.kp),
-            kd: v(&p.kd),
-            kp_ramp: super::reference_ramp(&p.kp_ramp),
-            kd_ramp: super::reference_ramp(&p.kd_ramp),
-            gravity_compensation: p.gravity_compensation,
-        })
+    fn parse(&self, spec: &SpecText<'_>, n: usize) -> Result<Arc<dyn LawSpec>> {
+        let cx = &spec.cx;
+        let Some(p) = spec.section::<RawPd>("pd")? else {
+            return Err(cx.err("pd", "the law is listed in `laws` but the spec has no [pd] table", "add [pd] kp, kd"));
+        };
+        Ok(Arc::new(PdSpec {
+            kp: cx.gains("pd.kp", &p.kp, n, false)?,
+            kd: cx.gains("pd.kd", &p.kd, n, false)?,
+            kp_ramp: cx.ramp("pd.kp_ramp", p.kp_ramp)?,
+            kd_ramp: cx.ramp("pd.kd_ramp", p.kd_ramp)?,
+            gravity_compensation: p.gravity_compensation.unwrap_or(false),
+        }))
     }
 }
 
-/// The `[pd]` section as written.
+/// The `[pd]` table as written.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-pub(crate) struct RawPd {
+struct RawPd {
     kp: toml::Value,
     kd: toml::Value,
     kp_ramp: Option<RawRamp>,
@@ -97,7 +66,7 @@ pub(crate) struct RawPd {
     gravity_compensation: Option<bool>,
 }
 
-/// The `[pd]` section.
+/// The `[pd]` table.
 #[derive(Clone, Debug)]
 pub struct PdSpec {
     /// Kp (diagonal).
@@ -110,6 +79,35 @@ pub struct PdSpec {
     pub kd_ramp: Option<Ramp>,
     /// Add G(q).
     pub gravity_compensation: bool,
+}
+
+impl LawSpec for PdSpec {
+    fn law(&self) -> &'static dyn ControlLaw {
+        &Pd
+    }
+
+    fn design(&self, d: &mut DesignCx<'_>) -> Result<Arc<dyn LawDesign>> {
+        let dt = d.base.dt;
+        Ok(Arc::new(PdDesign {
+            kp: self.kp.clone(),
+            kd: self.kd.clone(),
+            kp_ramp: ramp_design(&self.kp_ramp, dt),
+            kd_ramp: ramp_design(&self.kd_ramp, dt),
+            gravity_compensation: self.gravity_compensation,
+        }))
+    }
+
+    /// Kp × α², Kd × α: on a double integrator s² + kd s + kp → α² (σ² + kd σ + kp) with s = α σ.
+    fn scaled(&self, alpha: f64) -> Option<(Arc<dyn LawSpec>, &'static str)> {
+        let mut s = self.clone();
+        s.kp.iter_mut().for_each(|k| *k *= alpha * alpha);
+        s.kd.iter_mut().for_each(|k| *k *= alpha);
+        Some((Arc::new(s), "Kp × α², Kd × α"))
+    }
+
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
 }
 
 /// The PD design.
@@ -127,24 +125,89 @@ pub struct PdDesign {
     pub gravity_compensation: bool,
 }
 
-/// Checks the `[pd]` section for `n` joints.
-pub(crate) fn parse(cx: &Ctx<'_>, p: RawPd, n: usize) -> Result<PdSpec> {
-    Ok(PdSpec {
-        kp: cx.gains("pd.kp", &p.kp, n, false)?,
-        kd: cx.gains("pd.kd", &p.kd, n, false)?,
-        kp_ramp: cx.ramp("pd.kp_ramp", p.kp_ramp)?,
-        kd_ramp: cx.ramp("pd.kd_ramp", p.kd_ramp)?,
-        gravity_compensation: p.gravity_compensation.unwrap_or(false),
-    })
+impl LawDesign for PdDesign {
+    fn law(&self) -> &'static dyn ControlLaw {
+        &Pd
+    }
+
+    fn doc(&self) -> String {
+        format!(
+            "PD: u = B⁻¹ [−Kp(t) e − Kd(t) ė{}], Kp = {:?}, Kd = {:?}{}.",
+            if self.gravity_compensation { " + G(q)" } else { "" },
+            self.kp,
+            self.kd,
+            super::ramp_doc(&[("Kp", self.kp_ramp), ("Kd", self.kd_ramp)])
+        )
+    }
+
+    fn ramp_slots(&self) -> Vec<(&'static str, Option<RampDesign>)> {
+        vec![("kp", self.kp_ramp), ("kd", self.kd_ramp)]
+    }
+
+    fn derived_numbers(&self) -> Vec<(String, String, f64)> {
+        let mut v = super::ramped("pd.kp", &self.kp, &self.kp_ramp, 1);
+        v.extend(super::ramped("pd.kd", &self.kd, &self.kd_ramp, 1));
+        v
+    }
+
+    fn torque<'g>(&self, k: &mut KernelCx<'_, 'g>) -> Vec<Sym<'g>> {
+        let f = k.gain_factors();
+        let (t, n, x) = (&k.t, k.t.n, &k.x);
+        let grav =
+            if self.gravity_compensation { Some(rnea(t.model, &k.jt, &t.zeros(), &t.zeros(), true)) } else { None };
+        (0..n)
+            .map(|i| {
+                let u = -(t.lit(self.kp[i]) * x[i] * f[0]) - t.lit(self.kd[i]) * x[n + i] * f[1];
+                match &grav {
+                    Some(gr) => u + gr[i],
+                    None => u,
+                }
+            })
+            .collect()
+    }
+
+    fn reference(&self) -> Arc<dyn rc::Law> {
+        let v = |x: &[f64]| DVector::from_vec(x.to_vec());
+        Arc::new(Reference {
+            kp: v(&self.kp),
+            kd: v(&self.kd),
+            kp_ramp: super::reference_ramp(&self.kp_ramp),
+            kd_ramp: super::reference_ramp(&self.kd_ramp),
+            gravity_compensation: self.gravity_compensation,
+        })
+    }
+
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
 }
 
-/// The design at sample period `dt`.
-pub(crate) fn design(p: &PdSpec, dt: f64) -> PdDesign {
-    PdDesign {
-        kp: p.kp.clone(),
-        kd: p.kd.clone(),
-        kp_ramp: ramp_design(&p.kp_ramp, dt),
-        kd_ramp: ramp_design(&p.kd_ramp, dt),
-        gravity_compensation: p.gravity_compensation,
+/// The reference implementation: u = −Kp(t) e − Kd(t) ė (+ G(q)) on the reference dynamics.
+#[derive(Clone, Debug)]
+pub struct Reference {
+    /// Position gains (diagonal).
+    pub kp: DVector<f64>,
+    /// Velocity gains (diagonal).
+    pub kd: DVector<f64>,
+    /// Ramp of Kp.
+    pub kp_ramp: Option<rc::Ramp>,
+    /// Ramp of Kd.
+    pub kd_ramp: Option<rc::Ramp>,
+    /// Add G(q).
+    pub gravity_compensation: bool,
+}
+
+impl rc::Law for Reference {
+    fn ramps(&self) -> Vec<rc::Ramp> {
+        [self.kp_ramp, self.kd_ramp].into_iter().flatten().collect()
+    }
+
+    fn torque(&self, x: &rc::LawInputs<'_>) -> (DVector<f64>, Option<rc::ObserverUpdate>) {
+        let f = x.factors(&[self.kp_ramp, self.kd_ramp]);
+        let mut tau = -(self.kp.component_mul(&x.e) * f[0]) - self.kd.component_mul(&x.ed) * f[1];
+        if self.gravity_compensation {
+            tau += &x.g;
+        }
+        (tau, None)
     }
 }

@@ -3,9 +3,9 @@
 //! (`armgen_runtime::reference::control`, dense matrices from the numeric reference) on random
 //! states, references, observer states and ramp phases.
 
-use super::plan::{Signal, Sink, Source};
-use super::Law;
-use crate::check::{Report, Row, TOL_DIRECT};
+use super::{Report, Row, TOL_DIRECT};
+use crate::control::plan::{Signal, Sink, Source};
+use crate::control::Law;
 use crate::error::{Error, Result};
 use crate::generate::Output;
 use armgen_runtime::compare::MaxError;
@@ -52,7 +52,7 @@ impl Samples {
     pub fn new(model: &crate::model::Model, seed: u64, count: usize, ramps: usize) -> Samples {
         Samples {
             rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed),
-            qs: super::design::sample_positions(model, count, seed ^ 0x9e37),
+            qs: crate::control::common::sample_positions(model, count, seed ^ 0x9e37),
             next: 0,
             ramps,
         }
@@ -135,7 +135,7 @@ fn unknown_field(law: &Law, field: &str) -> Error {
         backend: "check (controller)",
         message: format!(
             "the {} controller keeps a state field `{field}` that `check` does not sample: teach \
-             control::verify::run_kernel and the reference state about it",
+             check::control::run_kernel and the reference state about it",
             law.kind.id()
         ),
     }
@@ -176,12 +176,12 @@ pub fn check(out: &Output, states: usize) -> Result<Report> {
         let ctl = Controller::new(
             &reference,
             design.reference_common(),
-            law.kind.reference(design).ok_or_else(|| Error::Backend {
+            design.reference_law(law.kind).ok_or_else(|| Error::Backend {
                 backend: "check (controller)",
                 message: format!("the {} controller has no reference implementation", law.kind.id()),
             })?,
         );
-        let mut samples = Samples::new(model, 0xc0de + law.kind as u64, states.max(1), law.step.ramps.len());
+        let mut samples = Samples::new(model, 0xc0de + law.kind.index() as u64, states.max(1), law.step.ramps.len());
         let (mut tau_acc, mut obs_acc) = (MaxError::new(), MaxError::new());
         for _ in 0..states {
             let s = samples.sample();

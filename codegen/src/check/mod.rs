@@ -9,6 +9,8 @@
 //! line (crate `armgen-cli`) adds rows for the emitted C, compiled and run on the same
 //! [`Sample`]s.
 
+pub mod control;
+
 use crate::error::{Error, Result};
 use crate::generate::Output;
 use crate::ir::schedule::Function;

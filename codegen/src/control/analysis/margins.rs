@@ -24,17 +24,18 @@
 //! linearisation: it does not prove stability along a fast trajectory or under saturation, and
 //! `armgen simulate --mass-scale S --delay K` checks the nonlinear loop.
 
-use super::design::{sample_positions, Design};
-use super::Kind;
+pub use crate::control::common::MAX_DELAY;
+use crate::control::common::{sample_positions, Base, Ctx};
+use crate::control::law::LawDesign;
+use crate::control::registry::Kind;
+use crate::control::spec::MarginSpec;
 use crate::model::Model;
-use armgen_runtime::reference::control::{Controller, Law as RLaw};
+use armgen_runtime::reference::control::Controller;
 use armgen_runtime::reference::Model as Reference;
 use nalgebra::{DMatrix, DVector};
 
 /// Inertia scales are searched within [1 / SCALE_RANGE, SCALE_RANGE].
 pub const SCALE_RANGE: f64 = 1000.0;
-/// Largest delay (samples) searched.
-pub const MAX_DELAY: usize = 10;
 /// Operating points per controller.
 pub const POINTS: usize = 6;
 
@@ -142,16 +143,14 @@ fn linearise(
     qdd: &DVector<f64>,
 ) -> Point {
     let n = q.len();
-    let hofa = matches!(ctl.law, RLaw::Hofa { .. });
+    let observer = ctl.law.observer_gain().cloned();
+    let hofa = observer.is_some();
     let nc = if hofa { 2 * n } else { 0 };
     let b = ctl.common.input_matrix.clone();
     let nle = reference.coriolis_matrix(q, qd) * qd + reference.gravity_torque(q);
     // The torque that makes the frozen reference a trajectory of the plant: τ* = M q̈* + C q̇* + G.
     let tau0 = reference.mass_matrix(q) * qdd + &nle;
-    let y = match &ctl.law {
-        RLaw::Hofa { y, .. } => y.clone(),
-        _ => DMatrix::zeros(n, n),
-    };
+    let y = observer.unwrap_or_else(|| DMatrix::zeros(n, n));
     // The observer's fixed point: u_prev = the law's torque, z = −Y q̇ (d̂ = 0).
     let c0: DVector<f64> = if hofa {
         DVector::from_iterator(nc, (-(&y * qd)).iter().copied().chain(tau0.iter().copied()))
@@ -239,7 +238,7 @@ fn radius(p: &Point, dt: f64, s: f64, delay: usize) -> f64 {
         t.view_mut((last, 0), (n, 2 * n)).copy_from(&p.kp);
         t.view_mut((last, pc), (n, nc)).copy_from(&p.kc);
     }
-    super::eig::eigenvalues(&t).iter().map(|z| z.norm()).fold(0.0, armgen_runtime::compare::nan_max)
+    crate::control::eig::eigenvalues(&t).iter().map(|z| z.norm()).fold(0.0, armgen_runtime::compare::nan_max)
 }
 
 fn stable(points: &[Point], dt: f64, s: f64, delay: usize) -> bool {
@@ -272,21 +271,27 @@ fn boundary(points: &[Point], dt: f64, factor: f64) -> f64 {
     good
 }
 
-/// The margins of `kind`'s controller of `design` on `reference` (the numeric reference of
-/// `model`), at the default operating points.
-pub fn compute(design: &Design, model: &Model, reference: &Reference, kind: Kind) -> Option<Margins> {
-    compute_at(design, reference, kind, &operating_points(model, &design.observer.max_velocity))
+/// The margins of law `law` (designed on `base`) on `reference` (the numeric reference of
+/// `model`), at the default operating points for the joint-speed bound `vmax`.
+pub fn compute(
+    base: &Base,
+    law: &dyn LawDesign,
+    model: &Model,
+    reference: &Reference,
+    vmax: &[f64],
+) -> Option<Margins> {
+    compute_at(base, law, reference, &operating_points(model, vmax))
 }
 
 /// The margins at the operating points (q*, q̇*) given (e.g. states along a simulated run).
 pub fn compute_at(
-    design: &Design,
+    base: &Base,
+    law: &dyn LawDesign,
     reference: &Reference,
-    kind: Kind,
     at: &[(DVector<f64>, DVector<f64>)],
 ) -> Option<Margins> {
     let along: Vec<_> = at.iter().map(|(q, qd)| (q.clone(), qd.clone(), DVector::zeros(q.len()))).collect();
-    compute_along(design, reference, kind, &along)
+    compute_along(base, law, reference, &along)
 }
 
 /// The margins along a reference trajectory: at each sample (q_ref, q̇_ref, q̈_ref) the loop is
@@ -294,43 +299,33 @@ pub fn compute_at(
 /// that makes it a trajectory, and the observer at its fixed point (d̂ = 0, u_prev = τ*). Still a
 /// frozen-time analysis: the loop's time variation along the trajectory is not covered.
 pub fn compute_along(
-    design: &Design,
+    base: &Base,
+    law: &dyn LawDesign,
     reference: &Reference,
-    kind: Kind,
     at: &[(DVector<f64>, DVector<f64>, DVector<f64>)],
 ) -> Option<Margins> {
-    let law = kind.reference(design)?;
-    let mut common = design.reference_common();
-    common.limits = vec![f64::INFINITY; design.dof];
-    let ctl = Controller::new(reference, common, law);
+    let kind = Kind::from_law(law.law());
+    let mut common = base.reference_common();
+    common.limits = vec![f64::INFINITY; base.dof];
+    let ctl = Controller::new(reference, common, law.reference());
     let points: Vec<Point> = at.iter().map(|(q, qd, qdd)| linearise(&ctl, reference, q, qd, qdd)).collect();
-    let nominal_radius =
-        points.iter().map(|p| radius(p, design.dt, 1.0, 0)).fold(0.0, armgen_runtime::compare::nan_max);
+    let nominal_radius = points.iter().map(|p| radius(p, base.dt, 1.0, 0)).fold(0.0, armgen_runtime::compare::nan_max);
     if nominal_radius.partial_cmp(&1.0) != Some(std::cmp::Ordering::Less) {
         return Some(Margins { kind, nominal_radius, inertia_scale: None, delay_samples: None, points: points.len() });
     }
-    let lo = boundary(&points, design.dt, 0.5);
-    let hi = boundary(&points, design.dt, 2.0);
+    let lo = boundary(&points, base.dt, 0.5);
+    let hi = boundary(&points, base.dt, 2.0);
     let mut k = 0;
-    while k < MAX_DELAY && stable(&points, design.dt, 1.0, k + 1) {
+    while k < MAX_DELAY && stable(&points, base.dt, 1.0, k + 1) {
         k += 1;
     }
     Some(Margins { kind, nominal_radius, inertia_scale: Some((lo, hi)), delay_samples: Some(k), points: points.len() })
 }
 
-/// The margins of every designed controller.
-pub fn all(design: &Design, model: &Model, reference: &Reference) -> Vec<Margins> {
-    Kind::ALL.iter().filter_map(|&k| compute(design, model, reference, k)).collect()
-}
-
 /// Fails with an error naming the controller and the spec key when a margin the spec requires
 /// is not met.
-pub(crate) fn require(
-    design: &Design,
-    want: &super::spec::MarginSpec,
-    cx: &super::spec::Ctx<'_>,
-) -> crate::error::Result<()> {
-    for m in &design.margins {
+pub(crate) fn require(margins: &[Margins], want: &MarginSpec, cx: &Ctx<'_>) -> crate::error::Result<()> {
+    for m in margins {
         let id = m.kind.id();
         if let Some((lo, hi)) = want.inertia_scale {
             let ok = m.inertia_scale.is_some_and(|(a, b)| a <= lo && b >= hi);
@@ -365,95 +360,4 @@ pub(crate) fn require(
         }
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::path::Path;
-
-    /// One prismatic joint along z, no gravity: the plant is the double integrator m q̈ = u.
-    fn slider(mass: f64) -> crate::generate::Checked {
-        let text = format!(
-            "name = \"slider\"\nconvention = \"modified\"\ngravity = [0.0, 0.0, 0.0]\n[[link]]\nname = \"l1\"\n\
-             joint = \"j1\"\ntype = \"prismatic\"\na = 0.0\nalpha = 0.0\nd = 0.0\ntheta = 0.0\nmass = {mass}\n\
-             com = [0.0, 0.0, 0.0]\nvelocity = 1.0\ninertia = {{ ixx = 0.01, iyy = 0.01, izz = 0.01 }}\n"
-        );
-        let desc = crate::front::dh::parse(Path::new("slider.toml"), &text).unwrap();
-        crate::generate::Checked::new(desc).unwrap()
-    }
-
-    fn design(robot: &crate::generate::Checked, spec: &str) -> crate::Result<Design> {
-        let path = Path::new("slider.control.toml");
-        let spec = crate::control::spec::Spec::parse(spec, path, &robot.model)?;
-        let reference = robot.reference()?;
-        crate::control::design::design(&spec, &robot.model, &reference, Path::new("slider.toml"))
-    }
-
-    /// PD u = −kp e − kd ė on the sampled double integrator s m q̈ = u (ZOH, period dt): the
-    /// closed-loop characteristic polynomial is z² − (2 − α/2 − β) z + (1 + α/2 − β) with
-    /// α = kp dt² / (s m), β = kd dt / (s m), and Jury's conditions reduce to kd > kp dt / 2
-    /// and β < 2, i.e. s > kd dt / (2 m) with no upper bound. The computed range matches.
-    #[test]
-    fn pd_on_a_double_integrator_matches_jury() {
-        let (m, dt, kp, kd) = (2.0, 0.01, 100.0, 20.0);
-        let robot = slider(m);
-        let d = design(&robot, &format!("dt = {dt}\ntorque_limits = false\n[pd]\nkp = [{kp}]\nkd = [{kd}]\n")).unwrap();
-        let pd = d.margins.iter().find(|x| x.kind == Kind::Pd).unwrap();
-        let (lo, hi) = pd.inertia_scale.unwrap();
-        let want = kd * dt / (2.0 * m);
-        assert!(((lo - want) / want).abs() < 2e-3, "lo = {lo}, Jury {want}");
-        assert_eq!(hi, SCALE_RANGE);
-        // The nominal radius is the largest root's modulus of the polynomial above (s = 1).
-        let (a, b) = (kp * dt * dt / m, kd * dt / m);
-        let (tr, det) = (2.0 - a / 2.0 - b, 1.0 + a / 2.0 - b);
-        let disc = tr * tr - 4.0 * det;
-        let rho = if disc < 0.0 { det.sqrt() } else { (tr.abs() + disc.sqrt()) / 2.0 };
-        assert!((pd.nominal_radius - rho).abs() < 1e-6, "{} vs {rho}", pd.nominal_radius);
-        // One sample of delay: z (z² − T z + D) + … — checked against the same loop stepped.
-        assert!(pd.delay_samples.is_some());
-        assert!(d.notes.iter().any(|n| n.starts_with("pd margins") && n.contains("inertia")), "{:?}", d.notes);
-    }
-
-    /// The delay margin is where the delayed loop, stepped sample by sample (exact ZOH of the
-    /// double integrator, PD, K samples of delay), stops decaying.
-    #[test]
-    fn delay_margin_matches_the_stepped_loop() {
-        let (m, dt, kp, kd) = (1.0, 0.01, 400.0, 15.0);
-        let robot = slider(m);
-        let d = design(&robot, &format!("dt = {dt}\ntorque_limits = false\n[pd]\nkp = [{kp}]\nkd = [{kd}]\n")).unwrap();
-        let k = d.margins.iter().find(|x| x.kind == Kind::Pd).unwrap().delay_samples.unwrap();
-        assert!(k < MAX_DELAY, "the test needs a finite margin: {k}");
-        let grows = |delay: usize| {
-            let (mut x, mut v) = (1.0f64, 0.0f64);
-            let mut buf = std::collections::VecDeque::from(vec![0.0; delay]);
-            let mut peak: f64 = 0.0;
-            for step in 0..20_000 {
-                buf.push_back(-kp * x - kd * v);
-                let u = buf.pop_front().unwrap();
-                x += v * dt + u / m * dt * dt / 2.0;
-                v += u / m * dt;
-                if step > 19_000 {
-                    peak = peak.max(x.abs());
-                }
-            }
-            peak > 1.0
-        };
-        assert!(!grows(k), "delay {k} should be stable");
-        assert!(grows(k + 1), "delay {} should be unstable", k + 1);
-    }
-
-    /// A spec's required margins: met → fine; not met → an error naming the law and the key.
-    #[test]
-    fn required_margins_are_enforced() {
-        let robot = slider(2.0);
-        let base = "dt = 0.01\ntorque_limits = false\n[pd]\nkp = [100.0]\nkd = [20.0]\n";
-        design(&robot, &format!("{base}[margins]\ninertia_scale = [0.4, 2.0]\n")).unwrap();
-        let e = design(&robot, &format!("{base}[margins]\ninertia_scale = [0.01, 2.0]\n")).unwrap_err().to_string();
-        assert!(e.contains("margins.inertia_scale") && e.contains("fix"), "{e}");
-        let e = design(&robot, &format!("{base}[margins]\ninertia_scale = [2.0, 3.0]\n")).unwrap_err().to_string();
-        assert!(e.contains("0 < lo <= 1 <= hi"), "{e}");
-        let e = design(&robot, &format!("{base}[margins]\ndelay_samples = 10\n")).unwrap_err().to_string();
-        assert!(e.contains("margins.delay_samples") && e.contains("samples of actuation delay"), "{e}");
-    }
 }
