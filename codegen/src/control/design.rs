@@ -368,3 +368,67 @@ mod margin_tests {
         assert!(e.contains("margins.delay_samples") && e.contains("samples of actuation delay"), "{e}");
     }
 }
+
+#[cfg(test)]
+mod plan_tests {
+    use crate::control::law::trace;
+    use crate::control::plan::{FieldType, Sink, Source};
+    use crate::control::Kind;
+    use crate::ir::schedule::Shape;
+
+    /// Every kernel parameter has exactly one binding, signals keep their names, state reads
+    /// have the field's length, and the seed spec's laws declare what their step needs.
+    #[test]
+    fn plans_bind_every_kernel_parameter() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let mut gen = crate::Config::new(root.join("urdf/sagittarius.toml"));
+        gen.controller(root.join("urdf/sagittarius.control.toml"));
+        let robot = gen.load().unwrap();
+        let design = &gen.design(&robot).unwrap().unwrap();
+        let model = robot.model;
+        let n = model.dof();
+        assert_eq!(design.laws.len(), 4, "the seed spec designs hofa, ct, pd and backstepping");
+        for l in &design.laws {
+            let kind = l.kind;
+            let t = trace(&*l.design, &model, &design.base);
+            let (k, p) = (&t.kernel, &t.plan);
+            assert_eq!(k.inputs.len(), p.inputs.len(), "{kind:?}");
+            assert_eq!(k.outputs.len(), p.outputs.len(), "{kind:?}");
+            for (param, source) in k.inputs.iter().zip(&p.inputs) {
+                let len = match param.shape {
+                    Shape::Vector(l) => l,
+                    Shape::Matrix(..) => panic!("{kind:?}: matrix input {}", param.name),
+                };
+                match *source {
+                    Source::Signal(s) => assert_eq!((param.name.as_str(), len), (s.name(), n)),
+                    Source::Ramps => assert_eq!(len, p.ramps.len()),
+                    Source::Field(f) => {
+                        let want = if p.field(f).ty == FieldType::Flag { 1 } else { n };
+                        assert_eq!(len, want, "{kind:?} {}", param.name);
+                    }
+                }
+            }
+            assert_eq!(p.output(Sink::Command), Some(0));
+            assert_eq!(p.output(Sink::Raw), Some(1));
+            let observer = kind == Kind::of("hofa").unwrap();
+            assert_eq!(p.estimate.is_some(), observer, "{kind:?}");
+            assert_eq!(p.safe_applied.is_some(), observer, "{kind:?}");
+            // Every committed field is read back by the next step (else the commit is dead).
+            for s in &p.outputs {
+                if let Sink::Commit { field, .. } = *s {
+                    assert!(
+                        p.inputs.contains(&Source::Field(field)),
+                        "{kind:?}: {} is never read",
+                        p.field(field).name
+                    );
+                }
+            }
+            let ramps = match kind.id() {
+                "pd" => 2,           // kp_ramp, kd_ramp
+                "backstepping" => 2, // c0_ramp, c1_ramp (c2 has none)
+                _ => 0,
+            };
+            assert_eq!(p.ramps.len(), ramps, "{kind:?}");
+        }
+    }
+}

@@ -115,9 +115,11 @@ mod tests {
         for k in Kind::all() {
             let l = k.law();
             assert!(l.id().chars().all(|c| c.is_ascii_lowercase() || c == '_'), "{}", l.id());
-            for name in [l.id(), l.type_name(), l.label()].into_iter().chain(l.aliases().iter().copied()) {
+            for name in std::iter::once(l.id()).chain(l.aliases().iter().copied()) {
                 assert!(seen.insert(format!("name {name}")), "{name} named twice");
             }
+            assert!(seen.insert(format!("type {}", l.type_name())), "{} twice", l.type_name());
+            assert!(seen.insert(format!("label {}", l.label())), "{} twice", l.label());
             for t in l.sections() {
                 assert!(seen.insert(format!("table {t}")), "table {t} owned twice");
             }
