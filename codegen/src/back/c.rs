@@ -8,6 +8,9 @@ use serde::Serialize;
 
 const HEADER: &str = include_str!("../../../templates/c/robot.h.tera");
 const SOURCE: &str = include_str!("../../../templates/c/robot.c.tera");
+/// The sine-cosine helpers, included by the dynamics source and rendered alone for the
+/// controllers' ([`crate::back::plan::c`]).
+pub(crate) const SINCOS: &str = include_str!("../../../templates/c/sincos.c.tera");
 
 /// Options of the C back end.
 #[derive(Clone, Debug, Default)]
@@ -36,6 +39,10 @@ pub(crate) struct FnCtx {
     /// The helper functions of a split function ([`Function::split`]), printed before it; empty
     /// when the function is printed whole.
     parts: Vec<PartCtx>,
+    /// Whether the printed body calls `<prefix>_sincos_n` (a run of sines and cosines was
+    /// batched): the source must then define it.
+    #[serde(skip)]
+    pub(crate) calls_sincos_n: bool,
 }
 
 /// One part of a split function: a `static` helper that runs a range of the statements.
@@ -161,8 +168,9 @@ fn used_inputs(f: &Function, range: std::ops::Range<usize>, stores: &[usize]) ->
 
 /// The statements `range` of `f` with their stores (`after`, as [`Function::stores_after`];
 /// `leading`: the stores printed before the first statement), and, in a part of a split
-/// function, the writes of the values later parts read.
-fn statements(pr: &Printer<'_>, range: std::ops::Range<usize>, leading: &[usize], prefix: &str) -> Vec<String> {
+/// function, the writes of the values later parts read. Also says whether a run of sines and
+/// cosines was batched into a `<prefix>_sincos_n` call.
+fn statements(pr: &Printer<'_>, range: std::ops::Range<usize>, leading: &[usize], prefix: &str) -> (Vec<String>, bool) {
     let f = pr.f;
     let store = |i: usize| {
         let s = &f.stores[i];
@@ -245,7 +253,7 @@ fn statements(pr: &Printer<'_>, range: std::ops::Range<usize>, leading: &[usize]
         }
         body.extend(after[k + 1].iter().map(|&i| store(i)));
     }
-    body
+    (body, groups > 0)
 }
 
 /// The run of sine-cosine pairs starting at the `SinCos` statement `start`: the `SinCos`
@@ -307,7 +315,7 @@ fn function_ctx_with(
         f.inputs.iter().zip(used).filter(|(_, u)| !**u).map(|(p, _)| p.name.clone()).collect()
     };
     let sig = signature(f, real, upper, dof, sizes);
-    let (unused, body, parts) = match &split {
+    let (unused, (body, calls_sincos_n), parts) = match &split {
         None => {
             let used = used_inputs(f, 0..f.body.len(), &all_stores);
             (names_of(&used), statements(&pr, 0..f.body.len(), &after[0], prefix), Vec::new())
@@ -337,12 +345,13 @@ fn function_ctx_with(
                 parts.push(PartCtx {
                     signature: format!("{sig}, {real} *restrict {CARRY}"),
                     unused,
-                    body: statements(&ppr, range.clone(), leading, prefix),
+                    // (Parts never batch: `ppr.batch_trig` is false.)
+                    body: statements(&ppr, range.clone(), leading, prefix).0,
                     name: name.clone(),
                 });
                 calls.push(format!("{name}({}, {CARRY});", args.join(", ")));
             }
-            (Vec::new(), calls, parts)
+            (Vec::new(), (calls, false), parts)
         }
     };
     FnCtx {
@@ -361,6 +370,7 @@ fn function_ctx_with(
         ops: ops_comment(&f.op_count()),
         temps: f.temps.len(),
         parts,
+        calls_sincos_n,
     }
 }
 
@@ -377,6 +387,21 @@ struct TableCtx {
     doc: Vec<String>,
     len: String,
     lines: Vec<String>,
+}
+
+/// Whether any of `functions` computes a sine-cosine pair (then the source defines the scalar
+/// `sincos` helper of its precision).
+pub(crate) fn uses_sincos<'f>(functions: impl IntoIterator<Item = &'f Function>) -> bool {
+    functions.into_iter().any(|f| f.body.iter().any(|s| matches!(s.op, Op::SinCos(_))))
+}
+
+/// The flags of `templates/c/sincos.c.tera` but the batched kernel's (`uses_sincos_n`):
+/// the scalar helper of `precision` when `sincos`; `double_helper_at` ends the f32 comment's
+/// "the same steps as the double helper …".
+pub(crate) fn sincos_flags(ctx: &mut tera::Context, sincos: bool, precision: Precision, double_helper_at: &str) {
+    ctx.insert("uses_sincos", &(sincos && precision == Precision::F64));
+    ctx.insert("uses_sincos_f32", &(sincos && precision == Precision::F32));
+    ctx.insert("double_helper_at", double_helper_at);
 }
 
 fn real_type(p: Precision) -> &'static str {
@@ -411,6 +436,7 @@ pub fn emit_with(unit: &Unit, options: &COptions, limits: SplitLimits) -> Result
     let upper = unit.name.to_ascii_uppercase();
     let mut tera = tera::Tera::default();
     let backend_err = |e: tera::Error| Error::Backend { backend: "C", message: format!("{e:?}") };
+    tera.add_raw_template("sincos.c", SINCOS).map_err(backend_err)?;
     tera.add_raw_template("robot.h", HEADER).map_err(backend_err)?;
     tera.add_raw_template("robot.c", SOURCE).map_err(backend_err)?;
     tera.autoescape_on(vec![]);
@@ -450,11 +476,8 @@ pub fn emit_with(unit: &Unit, options: &COptions, limits: SplitLimits) -> Result
         .iter()
         .map(|f| function_ctx_with(f, &unit.name, &upper, options.precision, limits, dof, &named))
         .collect();
-    let batched = format!("{}_sincos_n(", unit.name);
-    ctx.insert("uses_sincos_n", &fns.iter().any(|f| f.body.iter().any(|l| l.contains(&batched))));
-    let sincos = unit.functions.iter().any(|f| f.body.iter().any(|s| matches!(s.op, Op::SinCos(_))));
-    ctx.insert("uses_sincos", &(sincos && options.precision == Precision::F64));
-    ctx.insert("uses_sincos_f32", &(sincos && options.precision == Precision::F32));
+    ctx.insert("uses_sincos_n", &fns.iter().any(|f| f.calls_sincos_n));
+    sincos_flags(&mut ctx, uses_sincos(&unit.functions), options.precision, "above");
     ctx.insert("splits", &fns.iter().any(|f| !f.parts.is_empty()));
     ctx.insert("functions", &fns);
     let h = tera.render("robot.h", &ctx).map_err(backend_err)?;

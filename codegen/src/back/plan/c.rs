@@ -3,37 +3,17 @@
 //! printer as the dynamics (`back::c::function_ctx`); each step's law-specific lines (locals,
 //! kernel call, commits, rejection) are printed here from its [`StepPlan`].
 
-use crate::back::c::{function_ctx, FnCtx};
+use crate::back::c::{function_ctx, sincos_flags, uses_sincos, FnCtx, SINCOS};
 use crate::back::names::comment_text;
 use crate::back::{float_literal, Precision};
 use crate::control::plan::{FieldType, Sink, Source, StepPlan};
 use crate::control::{ControlUnit, Law};
 use crate::error::{Error, Result};
-use crate::ir::schedule::{Function, Op, Shape};
+use crate::ir::schedule::{Function, Shape};
 use serde::Serialize;
 
 const HEADER: &str = include_str!("../../../../templates/c/control.h.tera");
 const SOURCE: &str = include_str!("../../../../templates/c/control.c.tera");
-/// The dynamics template, whose `uses_sincos` block defines the static `<prefix>_sincos` the
-/// kernels call; the controller source gets its own copy (prefix `<name>_control`), taken from
-/// there so that there is one definition to maintain.
-const ROBOT_SOURCE: &str = include_str!("../../../../templates/c/robot.c.tera");
-
-fn sincos_template(precision: Precision) -> Result<String> {
-    let start = match precision {
-        Precision::F64 => "{%- if uses_sincos %}",
-        Precision::F32 => "{%- if uses_sincos_f32 %}",
-    };
-    let end = "{%- endif %}";
-    let missing =
-        || Error::Backend { backend: "C (control)", message: "robot.c.tera has no `uses_sincos` block".into() };
-    let a = ROBOT_SOURCE.find(start).ok_or_else(missing)? + start.len();
-    let b = a + ROBOT_SOURCE[a..].find(end).ok_or_else(missing)?;
-    // (The dynamics source prints the double helper before the float one.)
-    let text = ROBOT_SOURCE[a..b].trim().replace("the double helper above", "the double helper of the dynamics source");
-    Ok(format!("\n{text}"))
-}
-
 #[derive(Serialize)]
 struct RampCtx {
     name: String,
@@ -220,7 +200,9 @@ pub fn emit(unit: &ControlUnit) -> Result<Vec<(String, String)>> {
     tera.add_raw_template("control.h", HEADER).map_err(backend_err)?;
     tera.add_raw_template("control.c", SOURCE).map_err(backend_err)?;
     let precision = unit.precision;
-    tera.add_raw_template("sincos", &sincos_template(precision)?).map_err(backend_err)?;
+    // The sine-cosine helpers of the dynamics source (one definition), under the prefix
+    // `<name>_control`: the kernels call the scalar one of the precision, never the batched.
+    tera.add_raw_template("sincos", SINCOS).map_err(backend_err)?;
     tera.autoescape_on(vec![]);
     let mut ctx = tera::Context::new();
     ctx.insert("banner", &unit.banner);
@@ -256,10 +238,11 @@ pub fn emit(unit: &ControlUnit) -> Result<Vec<(String, String)>> {
         .iter()
         .chain(unit.laws.iter().flat_map(|l| std::iter::once(&l.kernel).chain(&l.split)))
         .chain(&unit.momentum);
-    let uses_sincos = functions.into_iter().any(|f| f.body.iter().any(|s| matches!(s.op, Op::SinCos(_))));
-    let sincos = if uses_sincos {
+    let sincos = if uses_sincos(functions) {
         let mut sc = tera::Context::new();
         sc.insert("name", &prefix);
+        sc.insert("uses_sincos_n", &false);
+        sincos_flags(&mut sc, true, precision, "of the dynamics source");
         tera.render("sincos", &sc).map_err(backend_err)?
     } else {
         String::new()
