@@ -1,7 +1,8 @@
 //! The front ends' common output: a robot description with the semantics of URDF (links with
 //! inertials in their own frames, joints with origins and axes, fixed joints kept), produced by
-//! [`crate::front::urdf`] and [`crate::front::dh`] and consumed by [`crate::model`] and by the
-//! numeric reference. No parser type leaks past this module.
+//! the front ends (URDF, DH, MJCF) and consumed by [`crate::model`] and by the numeric reference.
+//! No parser type leaks past this module, and this module knows no front end: the invariants
+//! every description must hold (e.g. [`Drive::check`]) live here, and the front ends call them.
 
 use crate::error::{Error, Result};
 use nalgebra::{Matrix3, Vector3};
@@ -72,6 +73,62 @@ impl Drive {
     pub fn is_zero(&self) -> bool {
         self.armature == 0.0 && self.viscous == 0.0 && self.coulomb == 0.0 && self.offset == 0.0
     }
+
+    /// The values by key (the drive file's and the DH file's key names), in declaration order.
+    pub fn values(&self) -> [(&'static str, f64); 5] {
+        [
+            ("armature", self.armature),
+            ("viscous", self.viscous),
+            ("coulomb", self.coulomb),
+            ("offset", self.offset),
+            ("velocity_scale", self.velocity_scale),
+        ]
+    }
+
+    /// Checks every value ([`Drive::check_value`]); the error is the first bad value's
+    /// (problem, fix).
+    pub fn check(&self) -> std::result::Result<(), (String, String)> {
+        self.values().into_iter().try_for_each(|(k, v)| Drive::check_value(k, v))
+    }
+
+    /// Checks one drive value: finite; armature, viscous and Coulomb friction nonnegative; the
+    /// velocity scale positive (the offset may have either sign). The error is (problem, fix).
+    pub fn check_value(key: &str, v: f64) -> std::result::Result<(), (String, String)> {
+        if !v.is_finite() {
+            return Err((
+                format!("{key} = {v} is not a finite number"),
+                format!("give a finite number ({})", Drive::unit(key)),
+            ));
+        }
+        match key {
+            "velocity_scale" if v <= 0.0 => Err((
+                format!("velocity_scale = {v} is not positive"),
+                format!(
+                    "give the velocity (rad/s or m/s) over which the Coulomb friction changes sign, > 0 (default \
+                     {DEFAULT_VELOCITY_SCALE})"
+                ),
+            )),
+            "armature" if v < 0.0 => Err((
+                format!("armature = {v} is negative"),
+                format!("give armature >= 0 ({}): the rotor inertia times the gear ratio squared", Drive::unit(key)),
+            )),
+            "viscous" | "coulomb" if v < 0.0 => Err((
+                format!("{key} = {v} is negative"),
+                format!("give {key} >= 0 ({}); friction opposes motion", Drive::unit(key)),
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// The unit of a drive key, for messages.
+    pub fn unit(key: &str) -> &'static str {
+        match key {
+            "armature" => "kg m², kg for a prismatic joint",
+            "viscous" => "N m s/rad, N s/m for a prismatic joint",
+            "coulomb" | "offset" => "N m, N for a prismatic joint",
+            _ => "rad/s, m/s for a prismatic joint",
+        }
+    }
 }
 
 /// A link and its inertial properties.
@@ -129,13 +186,13 @@ pub struct Description {
     /// What the front end snapped to right angles and coordinate axes ([`ANGLE_SNAP`]); empty
     /// when it loaded the file exactly.
     pub snapped: SnapRecord,
-    /// The drive file applied to the joints' drive trains ([`crate::front::drive`]), if any
+    /// The drive file applied to the joints' drive trains (a drive file), if any
     /// (`None`: the drives are the robot file's own, or zero).
     pub drive_source: Option<PathBuf>,
 }
 
 /// Angles (rad) and axis directions this close to a multiple of π/2 or to a coordinate axis are
-/// taken as exact unless the description is loaded exactly ([`crate::front::LoadOptions::exact`]):
+/// taken as exact unless the description is loaded exactly (`front::LoadOptions::exact`):
 /// 1e-5 rad is 2 arc seconds, far below any robot's build tolerance, and catches the rounded π/2
 /// of real files (`1.5708` is 3.7e-6 rad off, `1.570796327` 3e-10), which would otherwise leave
 /// 1e-6-sized entries in every joint transform and cost up to 90% more operations. The change is
@@ -513,7 +570,10 @@ impl Description {
                 }
             }
         }
-        crate::front::drive::validate(self)
+        for j in self.joints.iter().filter(|j| j.kind.is_actuated()) {
+            j.drive.check().map_err(|(p, f)| Error::robot(path, format!("joint \"{}\"", j.name), p, f))?;
+        }
+        Ok(())
     }
 }
 

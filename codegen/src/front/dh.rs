@@ -366,7 +366,7 @@ impl Source<'_> {
             }
         }
         for (key, v) in drive.iter().filter_map(|(k, v)| v.map(|v| (*k, v))) {
-            if let Err((problem, fix)) = crate::front::drive::check_value(key, v) {
+            if let Err((problem, fix)) = crate::desc::Drive::check_value(key, v) {
                 return Err(self.row_error(i, Some(key), problem, fix));
             }
         }

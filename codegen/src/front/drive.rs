@@ -16,7 +16,7 @@
 //! one explicitly (then it must exist). Errors name the file, line:column, the joint and the key,
 //! and say how to fix it: unknown keys and joints (listing the moving joints), fixed joints,
 //! values that are not numbers, not finite, negative (armature, viscous, coulomb) or, for the
-//! velocity scale, not positive.
+//! velocity scale, not positive (the checks of [`Drive::check_value`]).
 
 use crate::desc::{Description, Drive, JointKind};
 use crate::error::{Error, Location, Result};
@@ -135,70 +135,17 @@ pub fn apply(desc: &mut Description, path: &Path, text: &str) -> Result<()> {
                     return Err(err(
                         el,
                         format!("expected a number, found {} {other}", other.type_str()),
-                        format!("write {k} = <number> ({})", unit(k)),
+                        format!("write {k} = <number> ({})", Drive::unit(k)),
                         value.span().start,
                     ))
                 }
             };
-            check_value(k, v).map_err(|(problem, fix)| err(el, problem, fix, value.span().start))?;
+            Drive::check_value(k, v).map_err(|(problem, fix)| err(el, problem, fix, value.span().start))?;
             *slot = v;
         }
         joint.drive = drive;
     }
     desc.drive_source = Some(path.to_path_buf());
-    Ok(())
-}
-
-/// The unit of a drive key, for messages.
-pub fn unit(key: &str) -> &'static str {
-    match key {
-        "armature" => "kg m², kg for a prismatic joint",
-        "viscous" => "N m s/rad, N s/m for a prismatic joint",
-        "coulomb" | "offset" => "N m, N for a prismatic joint",
-        _ => "rad/s, m/s for a prismatic joint",
-    }
-}
-
-/// Checks one drive value: finite; armature, viscous and Coulomb friction nonnegative; the
-/// velocity scale positive (the offset may have either sign). The error is (problem, fix).
-pub fn check_value(key: &str, v: f64) -> std::result::Result<(), (String, String)> {
-    if !v.is_finite() {
-        return Err((format!("{key} = {v} is not a finite number"), format!("give a finite number ({})", unit(key))));
-    }
-    match key {
-        "velocity_scale" if v <= 0.0 => Err((
-            format!("velocity_scale = {v} is not positive"),
-            format!(
-                "give the velocity (rad/s or m/s) over which the Coulomb friction changes sign, > 0 (default {})",
-                crate::desc::DEFAULT_VELOCITY_SCALE
-            ),
-        )),
-        "armature" if v < 0.0 => Err((
-            format!("armature = {v} is negative"),
-            format!("give armature >= 0 ({}): the rotor inertia times the gear ratio squared", unit(key)),
-        )),
-        "viscous" | "coulomb" if v < 0.0 => Err((
-            format!("{key} = {v} is negative"),
-            format!("give {key} >= 0 ({}); friction opposes motion", unit(key)),
-        )),
-        _ => Ok(()),
-    }
-}
-
-/// Checks every joint's drive of a description (the front ends' values), naming the joint.
-pub fn validate(desc: &Description) -> Result<()> {
-    for j in desc.joints.iter().filter(|j| j.kind.is_actuated()) {
-        let Drive { armature, viscous, coulomb, offset, velocity_scale } = j.drive;
-        for (k, v) in [
-            ("armature", armature),
-            ("viscous", viscous),
-            ("coulomb", coulomb),
-            ("offset", offset),
-            ("velocity_scale", velocity_scale),
-        ] {
-            check_value(k, v).map_err(|(p, f)| Error::robot(&desc.source, format!("joint \"{}\"", j.name), p, f))?;
-        }
-    }
     Ok(())
 }
 
