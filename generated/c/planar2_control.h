@@ -78,9 +78,9 @@ extern "C" {
  * State of the hofa controller; initialise it with planar2_hofa_init.
  */
 typedef struct planar2_hofa_state {
-    /** Observer state z = d_hat - c m_p qd (N m). */
+    /** Observer state z = d̂ − c m_p q̇ (N m). */
     double z[PLANAR2_DOF];
-    /** Latest disturbance estimate d_hat (N m). */
+    /** Latest disturbance estimate d̂ (N m). */
     double d_hat[PLANAR2_DOF];
     /** Joint torque B u applied since the previous step: the observer's input (N m). */
     double u_prev[PLANAR2_DOF];
@@ -90,7 +90,7 @@ typedef struct planar2_hofa_state {
     unsigned char saturated[PLANAR2_DOF];
     /** 1 once q_hold holds a finite measurement. */
     unsigned char has_q_hold;
-    /** 1 while the observer runs; 0 after init and after a rejected step (restart from d_hat). */
+    /** True while the observer runs; false after init and after a rejected step (it then restarts from `d_hat`). */
     unsigned char primed;
     /** Steps since init (rejected ones included). */
     uint64_t step;

@@ -5,7 +5,7 @@
 //! | context | function |
 //! |---|---|
 //! | identifier (C and Rust) | [`snake`], [`camel`] |
-//! | comment or doc text (C `/* */`, C and Rust `//`, Rust `///` and `//!`) | [`comment_text`] |
+//! | comment or doc text (C `/* */`, C and Rust `//`, Rust `///` and `//!`) | [`comment_text`]; [`comment_line`] for a text of several lines |
 //! | C string literal | [`c_string`] |
 //! | Rust string literal | [`rust_string`] |
 //!
@@ -140,6 +140,12 @@ pub fn comment_text(text: &str) -> String {
     out
 }
 
+/// A documentation text of several lines (separated by `\n`) as one comment line: the lines
+/// joined by a space, then [`comment_text`].
+pub fn comment_line(text: &str) -> String {
+    comment_text(&text.lines().map(str::trim).collect::<Vec<_>>().join(" "))
+}
+
 /// Control characters, and the Unicode format characters and separators that are invisible or
 /// change the order text is shown in (bidi controls, zero-width characters, the byte-order mark,
 /// tag characters): what a reader of the generated file could not see, or would see reordered.
@@ -237,6 +243,7 @@ mod tests {
         assert_eq!(comment_text("/**/"), "/ ** /");
         assert_eq!(c_string("a\"b\\c?\u{e9}"), "a\\\"b\\\\c\\?\\303\\251");
         assert_eq!(rust_string("a\"\u{202e}"), "\"a\\\"\\u{202e}\"");
+        assert_eq!(comment_line("a d̂\n(b */)"), "a d̂ (b * /)");
         assert_eq!(file_label(std::path::Path::new("./dir/x.urdf")), "x.urdf");
     }
 }

@@ -86,10 +86,9 @@ pub struct Field {
     pub name: &'static str,
     /// Its type.
     pub ty: FieldType,
-    /// Documentation in the Rust output (Unicode; lines separated by `\n`).
+    /// Documentation, for every back end (Unicode; lines separated by `\n`, which the Rust
+    /// output keeps and a C comment joins into one line).
     pub doc: &'static str,
-    /// Documentation in the C output (ASCII).
-    pub doc_c: &'static str,
 }
 
 /// Handle of a [`Field`] in [`StepPlan::fields`].

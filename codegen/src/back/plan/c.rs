@@ -4,7 +4,7 @@
 //! kernel call, commits, rejection) are printed here from its [`StepPlan`].
 
 use crate::back::c::{function_ctx, sincos_flags, uses_sincos, FnCtx, SINCOS};
-use crate::back::names::comment_text;
+use crate::back::names::{comment_line, comment_text};
 use crate::back::{float_literal, Precision};
 use crate::control::plan::{FieldType, Sink, Source, StepPlan};
 use crate::control::{ControlUnit, Law};
@@ -164,7 +164,7 @@ fn law_ctx(law: &Law, name: &str, prefix: &str, upper: &str, dof: usize, precisi
         plan.fields
             .iter()
             .filter(|f| f.ty == ty)
-            .map(|f| FieldCtx { name: f.name.to_string(), doc: comment_text(f.doc_c) })
+            .map(|f| FieldCtx { name: f.name.to_string(), doc: comment_line(f.doc) })
             .collect()
     };
     LawCtx {

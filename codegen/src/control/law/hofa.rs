@@ -48,29 +48,19 @@ impl ControlLaw for Hofa {
     }
 
     fn torque<'g>(&self, k: &mut KernelCx<'_, 'g>) -> Option<Vec<Sym<'g>>> {
-        let z_f = k.field(Field {
-            name: "z",
-            ty: FieldType::Joints,
-            doc: "Observer state z = d̂ − c m_p q̇ (N m).",
-            doc_c: "Observer state z = d_hat - c m_p qd (N m).",
-        });
-        let d_hat_f = k.field(Field {
-            name: "d_hat",
-            ty: FieldType::Joints,
-            doc: "Latest disturbance estimate d̂ (N m).",
-            doc_c: "Latest disturbance estimate d_hat (N m).",
-        });
+        let z_f =
+            k.field(Field { name: "z", ty: FieldType::Joints, doc: "Observer state z = d̂ − c m_p q̇ (N m)." });
+        let d_hat_f =
+            k.field(Field { name: "d_hat", ty: FieldType::Joints, doc: "Latest disturbance estimate d̂ (N m)." });
         let u_prev_f = k.field(Field {
             name: "u_prev",
             ty: FieldType::Joints,
             doc: "Joint torque B u applied since the previous step: the observer's input (N m).",
-            doc_c: "Joint torque B u applied since the previous step: the observer's input (N m).",
         });
         let primed_f = k.field(Field {
             name: "primed",
             ty: FieldType::Flag,
             doc: "True while the observer runs; false after init and after a rejected step\n(it then restarts from `d_hat`).",
-            doc_c: "1 while the observer runs; 0 after init and after a rejected step (restart from d_hat).",
         });
         let z = k.read(z_f, "z", "observer state z = d̂ − c m_p q̇ (N m)");
         let u_prev = k.read(u_prev_f, "u_prev", "joint torque B u applied since the previous step (N m)");
