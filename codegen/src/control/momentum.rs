@@ -37,7 +37,15 @@
 //! `<name>_momentum_observer_step`, Rust `<name>_control::momentum_observer::{State, init, step}`,
 //! in the precision of the output (`--precision f32` too); [`Observer`] runs the same kernel
 //! through the interpreter.
+//!
+//! # The step
+//! What the generated `step` does around the kernel is the observer's [`ObserverPlan`]
+//! ([`plan`]: the state fields, where each kernel input comes from, which field each output is
+//! committed to, the flag set on an accepted sample, the exposed estimate r); the back ends print
+//! it as they print a controller's [`crate::control::plan::StepPlan`], and [`Observer`] executes
+//! it. The kernel's parameters and the plan's bindings come from one list ([`bindings`]).
 
+use super::plan::{Field, FieldId, FieldType, Measured, ObserverPlan, ObserverSource, Sink};
 use crate::derive::{friction, joint_trig, momentum, momentum_jacobian, rnea};
 use crate::error::{Error, Result};
 use crate::ir::schedule::{Function, Param, Shape};
@@ -64,9 +72,79 @@ pub fn check_gain(gain: &[f64], dt: f64, n: usize) -> Result<()> {
     Ok(())
 }
 
-/// The observer kernel for `model` with gains `gain` (1/s, one per joint) at period `dt`.
-/// Inputs: q, q̇, τ (torque held over the last sample), I, r (previous), p_0, primed (one
-/// real). Outputs: r, I', p_0'.
+/// The observer's name in the generated code (`<name>_momentum_observer_step`,
+/// `<name>_control::momentum_observer`).
+pub const ID: &str = "momentum_observer";
+
+/// The observer's state fields, in declaration order.
+const INTEGRAL: FieldId = FieldId(0);
+const R: FieldId = FieldId(1);
+const P0: FieldId = FieldId(2);
+const PRIMED: FieldId = FieldId(3);
+
+fn fields() -> Vec<Field> {
+    vec![
+        Field {
+            name: "integral",
+            ty: FieldType::Joints,
+            doc: "The integral of τ − τ_f + Cᵀ q̇ − G + r since the first sample (N m s).",
+        },
+        Field { name: "r", ty: FieldType::Joints, doc: "The latest estimate r (N m)." },
+        Field {
+            name: "p0",
+            ty: FieldType::Joints,
+            doc: "The generalized momentum (M + armature) q̇ at the first sample.",
+        },
+        Field { name: "primed", ty: FieldType::Flag, doc: "True after the first accepted sample." },
+    ]
+}
+
+/// The kernel's parameters for `n` joints, each with its binding in the plan: the inputs (q, q̇,
+/// τ held over the last sample, I, r of the last sample, p_0, primed as one real) and the
+/// outputs (r, I', p_0').
+#[allow(clippy::type_complexity)]
+fn bindings(n: usize) -> (Vec<(Param, ObserverSource)>, Vec<(Param, Sink)>) {
+    let vec = |name: &str, doc: &str| Param { name: name.into(), shape: Shape::Vector(n), doc: doc.into() };
+    let inputs = vec![
+        (vec("q", "measured joint positions"), ObserverSource::Measured(Measured::Q)),
+        (vec("qd", "measured joint velocities"), ObserverSource::Measured(Measured::Qd)),
+        (vec("tau", "joint torque applied over the last sample (N m)"), ObserverSource::Measured(Measured::Tau)),
+        (vec("integral", "the integral I of the last sample"), ObserverSource::Field(INTEGRAL)),
+        (vec("r_prev", "the estimate of the last sample (N m)"), ObserverSource::Field(R)),
+        (vec("p0", "the momentum at the first sample"), ObserverSource::Field(P0)),
+        (
+            Param { name: "primed".into(), shape: Shape::Vector(1), doc: "1 after the first sample, else 0".into() },
+            ObserverSource::Field(PRIMED),
+        ),
+    ];
+    let outputs = vec![
+        (vec("r", "estimated external joint torques (N m)"), Sink::Commit { field: R, local: "r_new" }),
+        (vec("integral_next", "the integral I after this sample"), Sink::Commit { field: INTEGRAL, local: "integral" }),
+        (vec("p0_next", "p_0 after this sample"), Sink::Commit { field: P0, local: "p0" }),
+    ];
+    (inputs, outputs)
+}
+
+/// The observer's step plan (module documentation, "The step"): its kernel ([`kernel`]) is
+/// bound by position.
+pub fn plan(n: usize) -> ObserverPlan {
+    let (inputs, outputs) = bindings(n);
+    ObserverPlan {
+        fields: fields(),
+        ramps: Vec::new(),
+        inputs: inputs.into_iter().map(|(_, s)| s).collect(),
+        outputs: outputs.into_iter().map(|(_, s)| s).collect(),
+        on_commit: vec![(PRIMED, true)],
+        // A rejected sample holds the state (the next accepted one integrates over both).
+        on_reject: Vec::new(),
+        safe_applied: None,
+        estimate: Some(R),
+    }
+}
+
+/// The observer kernel for `model` with gains `gain` (1/s, one per joint) at period `dt`, with
+/// the parameters of [`bindings`]: inputs q, q̇, τ (torque held over the last sample), I,
+/// r (previous), p_0, primed (one real); outputs r, I', p_0'.
 pub fn kernel(model: &Model, gain: &[f64], dt: f64) -> Result<Function> {
     let n = model.dof();
     check_gain(gain, dt, n)?;
@@ -103,68 +181,116 @@ pub fn kernel(model: &Model, gain: &[f64], dt: f64) -> Result<Function> {
         int_next.push(ii);
         p0_next.push(pp);
     }
-    let vec = |name: &str, doc: &str| Param { name: name.into(), shape: Shape::Vector(n), doc: doc.into() };
-    let ids = |v: &[Sym<'_>]| v.iter().map(|s| s.id()).collect();
+    let ids = |v: &[Sym<'_>]| v.iter().map(|s| s.id()).collect::<Vec<_>>();
+    let (inputs, outputs) = bindings(n);
+    let values = [ids(&r), ids(&int_next), ids(&p0_next)];
     Ok(Function::build(
         &g,
         "kernel",
         "One sample of the generalized-momentum observer: r = K_o (p − p_0 − ∫(τ − τ_f + Cᵀ q̇ − G + r)), \
          the estimated external joint torques (τ_f: the drive train's friction, if any).",
-        vec![
-            (0, vec("q", "measured joint positions")),
-            (1, vec("qd", "measured joint velocities")),
-            (2, vec("tau", "joint torque applied over the last sample (N m)")),
-            (3, vec("integral", "the integral I of the last sample")),
-            (4, vec("r_prev", "the estimate of the last sample (N m)")),
-            (5, vec("p0", "the momentum at the first sample")),
-            (
-                6,
-                Param {
-                    name: "primed".into(),
-                    shape: Shape::Vector(1),
-                    doc: "1 after the first sample, else 0".into(),
-                },
-            ),
-        ],
-        vec![
-            (vec("r", "estimated external joint torques (N m)"), ids(&r)),
-            (vec("integral_next", "the integral I after this sample"), ids(&int_next)),
-            (vec("p0_next", "p_0 after this sample"), ids(&p0_next)),
-        ],
+        inputs.into_iter().enumerate().map(|(i, (p, _))| (i as u16, p)).collect(),
+        outputs.into_iter().zip(values).map(|((p, _), v)| (p, v)).collect(),
     ))
 }
 
-/// The observer stepped through the interpreted kernel.
+/// The observer stepped through the interpreted kernel, as its [`plan`] says (the generated
+/// `step`'s bookkeeping, executed).
 #[derive(Clone, Debug)]
 pub struct Observer {
     kernel: Function,
-    integral: Vec<f64>,
-    r: Vec<f64>,
-    p0: Vec<f64>,
-    primed: bool,
+    plan: ObserverPlan,
+    /// The state fields in plan order (a flag is one entry, 1.0 or 0.0).
+    fields: Vec<Vec<f64>>,
 }
 
 impl Observer {
     /// A fresh observer (the first step primes it).
     pub fn new(model: &Model, gain: &[f64], dt: f64) -> Result<Observer> {
         let n = model.dof();
-        Ok(Observer {
-            kernel: kernel(model, gain, dt)?,
-            integral: vec![0.0; n],
-            r: vec![0.0; n],
-            p0: vec![0.0; n],
-            primed: false,
-        })
+        let plan = plan(n);
+        let fields = plan
+            .fields
+            .iter()
+            .map(|f| match f.ty {
+                FieldType::Joints => vec![0.0; n],
+                FieldType::Flag => vec![0.0],
+            })
+            .collect();
+        Ok(Observer { kernel: kernel(model, gain, dt)?, plan, fields })
     }
 
-    /// One sample: measurements and the torque applied over the last sample; returns r.
+    /// The exposed estimate r.
+    fn estimate(&self) -> &[f64] {
+        self.plan.estimate.map(|f| self.fields[f.0].as_slice()).unwrap_or_default()
+    }
+
+    /// One sample: measurements and the torque applied over the last sample; returns r (the
+    /// last estimate when a measurement or the result is not finite: the state is held).
     pub fn step(&mut self, q: &[f64], qd: &[f64], tau: &[f64]) -> &[f64] {
-        let flag = [if self.primed { 1.0 } else { 0.0 }];
-        let mut out = self.kernel.run(&[q, qd, tau, &self.integral, &self.r, &self.p0, &flag]);
-        self.p0 = out.pop().unwrap_or_default();
-        self.integral = out.pop().unwrap_or_default();
-        self.r = out.pop().unwrap_or_default();
-        self.primed = true;
-        &self.r
+        let finite = |x: &[f64]| x.iter().all(|v| v.is_finite());
+        if !(finite(q) && finite(qd) && finite(tau)) {
+            return self.estimate();
+        }
+        let inputs: Vec<&[f64]> = self
+            .plan
+            .inputs
+            .iter()
+            .map(|s| match *s {
+                ObserverSource::Measured(Measured::Q) => q,
+                ObserverSource::Measured(Measured::Qd) => qd,
+                ObserverSource::Measured(Measured::Tau) => tau,
+                ObserverSource::Field(f) => self.fields[f.0].as_slice(),
+            })
+            .collect();
+        let out = self.kernel.run(&inputs);
+        if out.iter().all(|o| finite(o)) {
+            for (sink, value) in self.plan.outputs.iter().zip(out) {
+                if let Sink::Commit { field, .. } = *sink {
+                    self.fields[field.0] = value;
+                }
+            }
+            for &(f, v) in &self.plan.on_commit {
+                self.fields[f.0] = vec![if v { 1.0 } else { 0.0 }];
+            }
+        } else {
+            for &(f, v) in &self.plan.on_reject {
+                self.fields[f.0] = vec![if v { 1.0 } else { 0.0 }];
+            }
+        }
+        self.estimate()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The plan binds every kernel parameter: inputs and outputs by position, each field read
+    /// as the kernel's parameter of the field's length, every commit read back next sample.
+    #[test]
+    fn plan_binds_the_kernel() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let robot = crate::Config::new(root.join("urdf/sagittarius.toml")).load().unwrap();
+        let model = robot.model;
+        let n = model.dof();
+        let k = kernel(&model, &vec![50.0; n], 0.001).expect("kernel");
+        let p = plan(n);
+        assert_eq!(k.inputs.len(), p.inputs.len());
+        assert_eq!(k.outputs.len(), p.outputs.len());
+        for (param, src) in k.inputs.iter().zip(&p.inputs) {
+            let Shape::Vector(len) = param.shape else { panic!("{}: not a vector", param.name) };
+            match *src {
+                ObserverSource::Measured(m) => assert_eq!((param.name.as_str(), len), (m.name(), n)),
+                ObserverSource::Field(f) => {
+                    assert_eq!(len, if p.field(f).ty == FieldType::Flag { 1 } else { n }, "{}", param.name);
+                }
+            }
+        }
+        for s in &p.outputs {
+            let Sink::Commit { field, .. } = *s else { panic!("an observer output that is not a commit: {s:?}") };
+            assert!(p.inputs.contains(&ObserverSource::Field(field)), "{field:?} committed, never read");
+        }
+        assert!(p.estimate.is_some() && p.ramps.is_empty() && p.safe_applied.is_none());
     }
 }

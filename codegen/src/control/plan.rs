@@ -19,10 +19,27 @@
 //! Every kernel parameter is bound here by its position in the kernel's own parameter list, which
 //! the kernel builder ([`super::law::KernelCx`]) produced together with the binding: there is no
 //! second, hand-written parameter order to keep in step.
+//!
+//! # Observers
+//! An observer (the generalized-momentum observer, [`super::momentum`]) has a plan too, an
+//! [`ObserverPlan`]: the same fields, bindings, commits and flags, with its kernel inputs taken
+//! from [`ObserverSource`]s (its `step` takes the [`Measured`] signals, no reference, and
+//! commands nothing). Its `step`:
+//!
+//! 1. writes the exposed [`StepPlan::estimate`] field to the `step`'s output of that name (so a
+//!    rejected sample returns the last estimate);
+//! 2. if every measured signal is finite, calls the kernel (inputs from their sources, outputs to
+//!    their [`Sink::Commit`] locals), else rejects the sample;
+//! 3. if every kernel output is finite, copies each commit into its field, sets the
+//!    [`StepPlan::on_commit`] flags, writes the estimate's new value to the output and accepts the
+//!    sample (returns true / 1); otherwise rejects it.
+//!
+//! A rejected sample holds the state: only the [`StepPlan::on_reject`] flags are set. An
+//! observer's plan has no ramps and no safe torque, and every output is a [`Sink::Commit`].
 
 use crate::ir::schedule::{Param, Shape};
 
-/// A measured or reference signal (length DOF), an argument of every `step`.
+/// A measured or reference signal (length DOF), an argument of every controller's `step`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Signal {
     /// Measured joint positions q.
@@ -91,6 +108,42 @@ pub struct Field {
     pub doc: &'static str,
 }
 
+/// A measured signal (length DOF), an argument of an observer's `step` ([`ObserverPlan`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Measured {
+    /// Measured joint positions q.
+    Q,
+    /// Measured joint velocities q̇.
+    Qd,
+    /// The joint torque applied over the last sample.
+    Tau,
+}
+
+impl Measured {
+    /// Parameter name (the same in the kernel and in `step`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Measured::Q => Signal::Q.name(),
+            Measured::Qd => Signal::Qd.name(),
+            Measured::Tau => "tau",
+        }
+    }
+
+    /// Parameter documentation.
+    pub fn doc(self) -> &'static str {
+        match self {
+            Measured::Q => Signal::Q.doc(),
+            Measured::Qd => Signal::Qd.doc(),
+            Measured::Tau => "joint torque applied over the last sample (N m; B u with an input matrix B)",
+        }
+    }
+
+    /// The kernel parameter of this signal for `n` joints.
+    pub fn param(self, n: usize) -> Param {
+        Param { name: self.name().into(), shape: Shape::Vector(n), doc: self.doc().into() }
+    }
+}
+
 /// Handle of a [`Field`] in [`StepPlan::fields`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct FieldId(pub usize);
@@ -102,6 +155,15 @@ pub enum Source {
     Signal(Signal),
     /// The gain ramps' ρ^t (the state's `ramp` array).
     Ramps,
+    /// A state field (a flag as 1.0 / 0.0).
+    Field(FieldId),
+}
+
+/// Where an observer kernel's input comes from ([`ObserverPlan`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ObserverSource {
+    /// A `step` argument.
+    Measured(Measured),
     /// A state field (a flag as 1.0 / 0.0).
     Field(FieldId),
 }
@@ -131,15 +193,17 @@ pub struct RampSlot {
     pub rate: f64,
 }
 
-/// Everything `step` does besides calling the kernel (see the module documentation).
+/// Everything `step` does besides calling the kernel (see the module documentation). `S` is
+/// where a kernel input comes from: [`Source`] for a controller, [`ObserverSource`] for an
+/// observer ([`ObserverPlan`]).
 #[derive(Clone, Debug, PartialEq)]
-pub struct StepPlan {
+pub struct StepPlan<S = Source> {
     /// Law-specific state fields, in declaration order.
     pub fields: Vec<Field>,
     /// Gain ramps, in state order (the state's `ramp` array).
     pub ramps: Vec<RampSlot>,
     /// `inputs[i]` feeds the kernel's input parameter i.
-    pub inputs: Vec<Source>,
+    pub inputs: Vec<S>,
     /// `outputs[i]` receives the kernel's output parameter i.
     pub outputs: Vec<Sink>,
     /// Flags set after an accepted step.
@@ -149,11 +213,15 @@ pub struct StepPlan {
     /// The field that receives the safe torque's applied joint torque on a rejected step
     /// (`None`: discarded).
     pub safe_applied: Option<FieldId>,
-    /// A field exposed as the disturbance estimate (`step`'s `d_hat` output).
+    /// A field exposed as the disturbance estimate (a controller `step`'s `d_hat` output, an
+    /// observer `step`'s output named as the field).
     pub estimate: Option<FieldId>,
 }
 
-impl StepPlan {
+/// An observer's step plan (module documentation, "Observers").
+pub type ObserverPlan = StepPlan<ObserverSource>;
+
+impl<S> StepPlan<S> {
     /// The field behind `id`.
     pub fn field(&self, id: FieldId) -> &Field {
         &self.fields[id.0]

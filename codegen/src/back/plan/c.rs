@@ -6,7 +6,7 @@
 use crate::back::c::{function_ctx, sincos_flags, uses_sincos, FnCtx, SINCOS};
 use crate::back::names::{comment_line, comment_text};
 use crate::back::{float_literal, Precision};
-use crate::control::plan::{FieldType, Sink, Source, StepPlan};
+use crate::control::plan::{FieldId, FieldType, ObserverPlan, ObserverSource, Sink, Source, StepPlan};
 use crate::control::{ControlUnit, Law};
 use crate::error::{Error, Result};
 use crate::ir::schedule::{Function, Shape};
@@ -38,6 +38,29 @@ struct LawCtx {
     kernel: FnCtx,
     split: Option<FnCtx>,
     locals: Vec<String>,
+    flag_inputs: Vec<String>,
+    call: String,
+    ok: String,
+    commits: Vec<String>,
+    commit_flags: Vec<String>,
+    reject: Vec<String>,
+}
+
+/// The observer's state, `init` and `step` ([`ObserverPlan`]; module docs of
+/// [`crate::control::plan`], "Observers").
+#[derive(Serialize)]
+struct ObserverCtx {
+    id: String,
+    kernel: FnCtx,
+    joint_fields: Vec<FieldCtx>,
+    flags: Vec<FieldCtx>,
+    /// The step's first parameter after `state`, and the others (the prototype breaks between).
+    params_head: String,
+    params_tail: String,
+    /// The exposed field, and the step's output of the same name.
+    estimate: String,
+    locals: Vec<String>,
+    inputs_finite: String,
     flag_inputs: Vec<String>,
     call: String,
     ok: String,
@@ -110,7 +133,7 @@ fn step_lines(plan: &StepPlan, kernel: &str, name: &str, upper: &str, precision:
     args.extend(plan.outputs.iter().map(|s| local(*s).to_string()));
     let checks: Vec<String> =
         plan.outputs.iter().map(|s| format!("{name}_all_finite({}, {upper}_DOF)", local(*s))).collect();
-    let ok = checks.chunks(2).map(|c| c.join(" && ")).collect::<Vec<_>>().join("\n            && ");
+    let ok = conjunction(&checks);
     let commits = plan
         .joint_fields()
         .filter_map(|(id, f)| plan.commit_of(id).map(|(_, l)| format!("state->{}[i] = {l}[i];", f.name)))
@@ -139,6 +162,106 @@ fn step_lines(plan: &StepPlan, kernel: &str, name: &str, upper: &str, precision:
     }
 }
 
+/// `a && b` over `checks`, two a line (continuation lines indented as a step's condition).
+fn conjunction(checks: &[String]) -> String {
+    checks.chunks(2).map(|c| c.join(" && ")).collect::<Vec<_>>().join("\n            && ")
+}
+
+/// The lines of an observer's `step` and the parts of its prototype.
+#[allow(clippy::too_many_arguments)]
+fn observer_ctx(
+    plan: &ObserverPlan,
+    kernel: FnCtx,
+    id: &str,
+    name: &str,
+    upper: &str,
+    precision: Precision,
+) -> Result<ObserverCtx> {
+    let err = |message: &str| Error::Backend { backend: "C (control)", message: format!("{id}: {message}") };
+    let real = real(precision);
+    let (one, zero) = (literal(1.0, precision), literal(0.0, precision));
+    let estimate = plan.estimate.ok_or_else(|| err("an observer plan exposes no estimate"))?;
+    let estimate = plan.field(estimate).name;
+    let mut locals = Vec::new();
+    let mut flag_inputs = Vec::new();
+    let mut args = Vec::new();
+    let mut params = Vec::new();
+    let mut measured = Vec::new();
+    for source in &plan.inputs {
+        args.push(match *source {
+            ObserverSource::Measured(m) => {
+                params.push(format!("const {real} {}[{upper}_DOF]", m.name()));
+                measured.push(format!("{name}_all_finite({}, {upper}_DOF)", m.name()));
+                m.name().to_string()
+            }
+            ObserverSource::Field(id) => {
+                let f = plan.field(id);
+                match f.ty {
+                    FieldType::Joints => format!("state->{}", f.name),
+                    FieldType::Flag => {
+                        locals.push(format!("{real} {}[1];", f.name));
+                        flag_inputs.push(format!("{0}[0] = state->{0} ? {one} : {zero};", f.name));
+                        f.name.to_string()
+                    }
+                }
+            }
+        });
+    }
+    params.push(format!("{real} {estimate}[{upper}_DOF]"));
+    let mut outputs = Vec::new();
+    let mut commits = Vec::new();
+    let mut estimate_local = None;
+    for sink in &plan.outputs {
+        let Sink::Commit { field, local } = *sink else {
+            return Err(err("an observer's outputs are all commits"));
+        };
+        outputs.push(local);
+        commits.push(format!("state->{}[i] = {local}[i];", plan.field(field).name));
+        if plan.field(field).name == estimate {
+            estimate_local = Some(local);
+        }
+    }
+    let estimate_local = estimate_local.ok_or_else(|| err("the estimate is not committed"))?;
+    commits.push(format!("{estimate}[i] = {estimate_local}[i];"));
+    locals.push(format!(
+        "{real} {};",
+        outputs.iter().map(|l| format!("{l}[{upper}_DOF]")).collect::<Vec<_>>().join(", ")
+    ));
+    args.extend(outputs.iter().map(|l| l.to_string()));
+    let checks: Vec<String> = outputs.iter().map(|l| format!("{name}_all_finite({l}, {upper}_DOF)")).collect();
+    let flag = |&(id, v): &(FieldId, bool)| format!("state->{} = {};", plan.field(id).name, if v { 1 } else { 0 });
+    let (params_head, params_tail) = match params.split_first() {
+        Some((head, tail)) => (head.clone(), tail.join(", ")),
+        None => (String::new(), String::new()),
+    };
+    Ok(ObserverCtx {
+        id: id.to_string(),
+        kernel,
+        joint_fields: field_ctxs(plan, FieldType::Joints),
+        flags: field_ctxs(plan, FieldType::Flag),
+        params_head,
+        params_tail,
+        estimate: estimate.to_string(),
+        locals,
+        inputs_finite: conjunction(&measured),
+        flag_inputs,
+        call: format!("{name}_{id}_kernel({});", args.join(", ")),
+        ok: conjunction(&checks),
+        commits,
+        commit_flags: plan.on_commit.iter().map(flag).collect(),
+        reject: plan.on_reject.iter().map(flag).collect(),
+    })
+}
+
+/// The fields of type `ty` of a plan, for the state's declaration and `init`.
+fn field_ctxs<S>(plan: &StepPlan<S>, ty: FieldType) -> Vec<FieldCtx> {
+    plan.fields
+        .iter()
+        .filter(|f| f.ty == ty)
+        .map(|f| FieldCtx { name: f.name.to_string(), doc: comment_line(f.doc) })
+        .collect()
+}
+
 fn signature(f: &Function, upper: &str, dof: usize, real: &str) -> String {
     let dim = |s: &Shape| match *s {
         Shape::Vector(n) if n == dof => format!("{upper}_DOF"),
@@ -160,18 +283,11 @@ fn law_ctx(law: &Law, name: &str, prefix: &str, upper: &str, dof: usize, precisi
     let plan = &law.step;
     let id = law.kind.id();
     let lines = step_lines(plan, &format!("{name}_{id}_kernel"), name, upper, precision);
-    let fields = |ty: FieldType| {
-        plan.fields
-            .iter()
-            .filter(|f| f.ty == ty)
-            .map(|f| FieldCtx { name: f.name.to_string(), doc: comment_line(f.doc) })
-            .collect()
-    };
     LawCtx {
         id: id.to_string(),
         doc: crate::control::wrap(&comment_text(&law.doc), 96).join("\n * "),
-        joint_fields: fields(FieldType::Joints),
-        flags: fields(FieldType::Flag),
+        joint_fields: field_ctxs(plan, FieldType::Joints),
+        flags: field_ctxs(plan, FieldType::Flag),
         estimate: plan.estimate.map(|f| plan.field(f).name.to_string()),
         ramps: plan.ramps.iter().map(|r| RampCtx { name: r.name.clone(), rate: literal(r.rate, precision) }).collect(),
         ramp_names: plan.ramps.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(", "),
@@ -226,11 +342,15 @@ pub fn emit(unit: &ControlUnit) -> Result<Vec<(String, String)>> {
     ctx.insert("safe", &unit.safe.as_ref().map(|f| fn_ctx(f, &prefix, &upper, dof, precision)));
     let laws: Vec<LawCtx> = unit.laws.iter().map(|l| law_ctx(l, &unit.name, &prefix, &upper, dof, precision)).collect();
     ctx.insert("laws", &laws);
-    let momentum = unit.momentum.as_ref().map(|f| {
-        let mut c = fn_ctx(f, &prefix, &upper, dof, precision);
-        c.doc = crate::control::wrap(&comment_text(&c.doc), 96).join("\n * ");
-        c
-    });
+    let momentum = match &unit.momentum {
+        Some(f) => {
+            let mut c = fn_ctx(f, &prefix, &upper, dof, precision);
+            c.doc = crate::control::wrap(&comment_text(&c.doc), 96).join("\n * ");
+            let plan = crate::control::momentum::plan(dof);
+            Some(observer_ctx(&plan, c, crate::control::momentum::ID, &unit.name, &upper, precision)?)
+        }
+        None => None,
+    };
     ctx.insert("momentum", &momentum);
     let h = tera.render("control.h", &ctx).map_err(backend_err)?;
     let functions = unit

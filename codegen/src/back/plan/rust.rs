@@ -6,7 +6,7 @@
 
 use crate::back::rust::{function, RustOptions};
 use crate::back::{float_literal, Precision};
-use crate::control::plan::{FieldId, FieldType, Sink, Source, StepPlan};
+use crate::control::plan::{FieldId, FieldType, ObserverPlan, ObserverSource, Sink, Source, StepPlan};
 use crate::control::{ControlUnit, Law};
 use crate::error::{Error, Result};
 use proc_macro2::{Literal, TokenStream};
@@ -361,36 +361,107 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize, precision: Precision
     }
 }
 
-/// The `momentum_observer` module: state, `init`, `step` around the traced kernel.
-fn momentum_module(
+/// The state fields of a plan: declarations and initial values.
+fn state_fields<S>(plan: &StepPlan<S>, real: &TokenStream) -> (TokenStream, TokenStream) {
+    let decls = plan.fields.iter().map(|f| {
+        let name = format_ident!("{}", f.name);
+        let doc = doc_lines(f.doc);
+        let ty = match f.ty {
+            FieldType::Joints => quote!([#real; DOF]),
+            FieldType::Flag => quote!(bool),
+        };
+        quote!(#doc pub #name: #ty,)
+    });
+    let inits = plan.fields.iter().map(|f| {
+        let name = format_ident!("{}", f.name);
+        match f.ty {
+            FieldType::Joints => quote!(#name: [0.0; DOF]),
+            FieldType::Flag => quote!(#name: false),
+        }
+    });
+    (quote!(#(#decls)*), quote!(#(#inits),*))
+}
+
+/// An observer's module (the momentum observer's, `id`): state, `init`, `step` around the
+/// traced kernel, printed from its plan (module docs of [`crate::control::plan`], "Observers").
+fn observer_module(
+    id: &str,
     kernel: &crate::ir::schedule::Function,
+    plan: &ObserverPlan,
     runtime: &TokenStream,
     dof: usize,
     precision: Precision,
-) -> TokenStream {
+) -> Result<TokenStream> {
+    let err = |message: &str| Error::Backend { backend: "Rust (control)", message: format!("{id}: {message}") };
     let real = real(precision);
     let kernel = function(kernel, precision, runtime, dof);
-    quote! {
+    let module = format_ident!("{id}");
+    let (fields, inits) = state_fields(plan, &real);
+    let estimate = plan.estimate.ok_or_else(|| err("an observer plan exposes no estimate"))?;
+    let estimate = format_ident!("{}", plan.field(estimate).name);
+    let mut params = Vec::new();
+    let mut measured = Vec::new();
+    let mut prelude = Vec::new();
+    let mut args = Vec::new();
+    for source in &plan.inputs {
+        args.push(match *source {
+            ObserverSource::Measured(m) => {
+                let name = format_ident!("{}", m.name());
+                params.push(quote!(#name: &[#real; DOF]));
+                measured.push(quote!(all_finite(#name)));
+                quote!(#name)
+            }
+            ObserverSource::Field(id) => {
+                let f = plan.field(id);
+                let name = format_ident!("{}", f.name);
+                match f.ty {
+                    FieldType::Joints => quote!(&state.#name),
+                    FieldType::Flag => {
+                        prelude.push(quote!(let #name = [if state.#name { 1.0 } else { 0.0 }];));
+                        quote!(&#name)
+                    }
+                }
+            }
+        });
+    }
+    let mut locals = Vec::new();
+    let mut commits = Vec::new();
+    let mut estimate_local = None;
+    for sink in &plan.outputs {
+        let Sink::Commit { field, local } = *sink else {
+            return Err(err("an observer's outputs are all commits"));
+        };
+        let (f, l) = (format_ident!("{}", plan.field(field).name), format_ident!("{local}"));
+        if f == estimate {
+            estimate_local = Some(l.clone());
+        }
+        commits.push(quote!(state.#f = #l;));
+        args.push(quote!(&mut #l));
+        locals.push(l);
+    }
+    let estimate_local = estimate_local.ok_or_else(|| err("the estimate is not committed"))?;
+    let zeros = locals.iter().map(|_| quote!([0.0; DOF]));
+    let checks = locals.iter().map(|l| quote!(all_finite(&#l)));
+    let flag = |&(id, v): &(FieldId, bool)| {
+        let name = format_ident!("{}", plan.field(id).name);
+        quote!(state.#name = #v;)
+    };
+    let commit_flags = plan.on_commit.iter().map(flag);
+    let reject: Vec<TokenStream> = plan.on_reject.iter().map(flag).collect();
+    Ok(quote! {
         #[doc = " The generalized-momentum observer: r estimates the external joint torques, with the"]
         #[doc = " first-order lag 1/K_o (see the file header for K_o)."]
-        pub mod momentum_observer {
+        pub mod #module {
             use super::{all_finite, DOF};
             #[doc = " The observer's state."]
             #[derive(Clone, Copy, Debug, PartialEq)]
             pub struct State {
-                #[doc = " The integral of τ − τ_f + Cᵀ q̇ − G + r since the first sample (N m s)."]
-                pub integral: [#real; DOF],
-                #[doc = " The latest estimate r (N m)."]
-                pub r: [#real; DOF],
-                #[doc = " The generalized momentum at the first sample."]
-                pub p0: [#real; DOF],
-                #[doc = " True after the first accepted sample."]
-                pub primed: bool,
+                #fields
             }
             impl State {
                 #[doc = " The initial state (the first step primes the observer; its r is zero)."]
                 pub const fn new() -> State {
-                    State { integral: [0.0; DOF], r: [0.0; DOF], p0: [0.0; DOF], primed: false }
+                    State { #inits }
                 }
             }
             impl Default for State {
@@ -406,28 +477,28 @@ fn momentum_module(
             #[doc = " torque `tau` applied over the last sample; writes the estimate `r` (N m). On a"]
             #[doc = " non-finite input or result the state is kept, `r` is the last estimate and the"]
             #[doc = " return value is false."]
-            pub fn step(state: &mut State, q: &[#real; DOF], qd: &[#real; DOF], tau: &[#real; DOF], r: &mut [#real; DOF]) -> bool {
-                *r = state.r;
-                if !(all_finite(q) && all_finite(qd) && all_finite(tau)) {
+            pub fn step(state: &mut State, #(#params,)* #estimate: &mut [#real; DOF]) -> bool {
+                *#estimate = state.#estimate;
+                if !(#(#measured)&&*) {
+                    #(#reject)*
                     return false;
                 }
-                let primed = [if state.primed { 1.0 } else { 0.0 }];
-                let (mut r_new, mut integral, mut p0) = ([0.0; DOF], [0.0; DOF], [0.0; DOF]);
-                kernel(q, qd, tau, &state.integral, &state.r, &state.p0, &primed, &mut r_new, &mut integral, &mut p0);
-                if !(all_finite(&r_new) && all_finite(&integral) && all_finite(&p0)) {
+                #(#prelude)*
+                let (#(mut #locals),*) = (#(#zeros),*);
+                kernel(#(#args),*);
+                if !(#(#checks)&&*) {
+                    #(#reject)*
                     return false;
                 }
-                state.r = r_new;
-                state.integral = integral;
-                state.p0 = p0;
-                state.primed = true;
-                *r = r_new;
+                #(#commits)*
+                #(#commit_flags)*
+                *#estimate = #estimate_local;
                 true
             }
             #[allow(clippy::too_many_arguments)]
             #kernel
         }
-    }
+    })
 }
 
 /// Prints `<name>_control.rs`.
@@ -445,7 +516,13 @@ pub fn emit(unit: &ControlUnit, options: &RustOptions) -> Result<Vec<(String, St
     let precision = unit.precision;
     let real = real(precision);
     let laws = unit.laws.iter().map(|l| law_module(l, &runtime, dof, precision));
-    let momentum = unit.momentum.as_ref().map(|k| momentum_module(k, &runtime, dof, precision));
+    let momentum = match &unit.momentum {
+        Some(k) => {
+            let plan = crate::control::momentum::plan(dof);
+            Some(observer_module(crate::control::momentum::ID, k, &plan, &runtime, dof, precision)?)
+        }
+        None => None,
+    };
     let safe_fn = unit.safe.as_ref().map(|f| function(f, precision, &runtime, dof));
     let safe_body = if unit.safe.is_some() {
         quote! {
