@@ -99,5 +99,6 @@ pub fn random_robot(seed: u64, opt: RandomRobot) -> Description {
         warnings: Vec::new(),
         snapped: Default::default(),
         drive_source: None,
+        included: Vec::new(),
     }
 }

@@ -174,6 +174,11 @@ pub struct Description {
     pub name: String,
     /// The file it came from (for messages and generated headers).
     pub source: PathBuf,
+    /// The other files the front end read for it, each once, in the order first read: an MJCF
+    /// model's `<include>`d files (directly or through other includes); empty for URDF and DH
+    /// files. With [`Description::source`] and [`Description::drive_source`], every file the
+    /// robot was read from (e.g. for a build script's `cargo:rerun-if-changed` lines).
+    pub included: Vec<PathBuf>,
     /// Links in document order.
     pub links: Vec<LinkDesc>,
     /// Joints in document order.
@@ -186,7 +191,7 @@ pub struct Description {
     /// What the front end snapped to right angles and coordinate axes ([`ANGLE_SNAP`]); empty
     /// when it loaded the file exactly.
     pub snapped: SnapRecord,
-    /// The drive file applied to the joints' drive trains (a drive file), if any
+    /// The drive file applied to the joints' drive trains, if any
     /// (`None`: the drives are the robot file's own, or zero).
     pub drive_source: Option<PathBuf>,
 }

@@ -543,15 +543,11 @@ impl Config {
             }
         }
         let mut inputs = self.inputs();
-        // An MJCF file's <include>d files are inputs too (build.rs reruns when one changes).
-        if let Robot::File(path) = &self.robot {
-            if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("xml")) {
-                // (a URDF saved as .xml is no MJCF: files() refuses it, and it has no includes)
-                if let Ok(files) = crate::front::mjcf::files(path, &self.load) {
-                    let new: Vec<PathBuf> = files.into_iter().skip(1).filter(|f| !inputs.contains(f)).collect();
-                    inputs.extend(new);
-                }
-            }
+        // The other files the front end read (an MJCF model's <include>s) are inputs too
+        // (build.rs reruns when one changes).
+        if let Robot::File(_) = &self.robot {
+            let new: Vec<PathBuf> = desc.included.iter().filter(|f| !inputs.contains(f)).cloned().collect();
+            inputs.extend(new);
         }
         if let Robot::Description(_) = self.robot {
             inputs.retain(|p| p != &desc.source);

@@ -420,3 +420,23 @@ fn files_lists_the_model_and_its_includes() {
     assert_eq!(names, ["include.xml", "defaults.xml", "forearm.xml", "hand.xml"]);
     assert!(files.iter().all(|p| p.is_file()), "{files:?}");
 }
+
+/// The front end reports the files it read: the description lists the model's includes (each
+/// once), and generation tracks them as inputs (build.rs reruns when one changes).
+#[test]
+fn the_description_lists_the_included_files_and_generation_tracks_them() {
+    let path = fixture("include.xml");
+    let desc = front::load(&path).unwrap();
+    let names: Vec<String> =
+        desc.included.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, ["defaults.xml", "forearm.xml", "hand.xml"]);
+    let mut config = armgen::Config::new(&path);
+    config.no_controller();
+    let out = config.generate().unwrap();
+    assert_eq!(out.inputs[0], path);
+    for f in &desc.included {
+        assert_eq!(out.inputs.iter().filter(|i| *i == f).count(), 1, "{f:?} not tracked once: {:?}", out.inputs);
+    }
+    let urdf = front::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf/planar2.urdf")).unwrap();
+    assert!(urdf.included.is_empty());
+}

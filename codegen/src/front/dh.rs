@@ -229,6 +229,7 @@ fn build(path: &Path, table: Table, modified: bool, base: String, exact: bool) -
         warnings: Vec::new(),
         snapped: snap.record,
         drive_source: None,
+        included: Vec::new(),
     })
 }
 

@@ -234,6 +234,7 @@ fn convert(path: &Path, robot: urdf_rs::Robot, exact: bool) -> Result<Descriptio
         warnings,
         snapped: snap.record,
         drive_source: None,
+        included: Vec::new(),
     })
 }
 
