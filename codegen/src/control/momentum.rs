@@ -105,10 +105,11 @@ fn fields() -> Vec<Field> {
 #[allow(clippy::type_complexity)]
 fn bindings(n: usize) -> (Vec<(Param, ObserverSource)>, Vec<(Param, Sink)>) {
     let vec = |name: &str, doc: &str| Param { name: name.into(), shape: Shape::Vector(n), doc: doc.into() };
+    let measured = |m: Measured| (m.param(n), ObserverSource::Measured(m));
     let inputs = vec![
-        (vec("q", "measured joint positions"), ObserverSource::Measured(Measured::Q)),
-        (vec("qd", "measured joint velocities"), ObserverSource::Measured(Measured::Qd)),
-        (vec("tau", "joint torque applied over the last sample (N m)"), ObserverSource::Measured(Measured::Tau)),
+        measured(Measured::Q),
+        measured(Measured::Qd),
+        measured(Measured::Tau),
         (vec("integral", "the integral I of the last sample"), ObserverSource::Field(INTEGRAL)),
         (vec("r_prev", "the estimate of the last sample (N m)"), ObserverSource::Field(R)),
         (vec("p0", "the momentum at the first sample"), ObserverSource::Field(P0)),

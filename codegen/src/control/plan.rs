@@ -123,8 +123,8 @@ impl Measured {
     /// Parameter name (the same in the kernel and in `step`).
     pub fn name(self) -> &'static str {
         match self {
-            Measured::Q => Signal::Q.name(),
-            Measured::Qd => Signal::Qd.name(),
+            Measured::Q => "q",
+            Measured::Qd => "qd",
             Measured::Tau => "tau",
         }
     }
@@ -132,9 +132,9 @@ impl Measured {
     /// Parameter documentation.
     pub fn doc(self) -> &'static str {
         match self {
-            Measured::Q => Signal::Q.doc(),
-            Measured::Qd => Signal::Qd.doc(),
-            Measured::Tau => "joint torque applied over the last sample (N m; B u with an input matrix B)",
+            Measured::Q => "measured joint positions",
+            Measured::Qd => "measured joint velocities",
+            Measured::Tau => "joint torque applied over the last sample (N m)",
         }
     }
 

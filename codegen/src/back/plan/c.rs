@@ -217,7 +217,7 @@ fn observer_ctx(
         };
         outputs.push(local);
         commits.push(format!("state->{}[i] = {local}[i];", plan.field(field).name));
-        if plan.field(field).name == estimate {
+        if plan.estimate == Some(field) {
             estimate_local = Some(local);
         }
     }

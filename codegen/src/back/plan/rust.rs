@@ -147,24 +147,8 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize, precision: Precision
     });
     let law_doc = docs(&law.doc);
     let ramp_names = plan.ramps.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(", ");
-    let field_decls = plan.fields.iter().map(|f| {
-        let name = format_ident!("{}", f.name);
-        let doc = doc_lines(f.doc);
-        let ty = match f.ty {
-            FieldType::Joints => quote!([#real; DOF]),
-            FieldType::Flag => quote!(bool),
-        };
-        quote!(#doc pub #name: #ty,)
-    });
-    let obs_fields = quote!(#(#field_decls)*);
-    let field_inits = plan.fields.iter().map(|f| {
-        let name = format_ident!("{}", f.name);
-        match f.ty {
-            FieldType::Joints => quote!(#name: [0.0; DOF],),
-            FieldType::Flag => quote!(#name: false,),
-        }
-    });
-    let obs_init = quote!(#(#field_inits)*);
+    let (obs_fields, field_inits) = state_fields(plan, &real);
+    let obs_init = quote!(#(#field_inits,)*);
     let (ramp_field, ramp_init, ramp_const, ramp_advance) = if nr > 0 {
         let k = Literal::usize_unsuffixed(nr);
         let rates = plan.ramps.iter().map(|r| lit(r.rate, precision));
@@ -362,7 +346,7 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize, precision: Precision
 }
 
 /// The state fields of a plan: declarations and initial values.
-fn state_fields<S>(plan: &StepPlan<S>, real: &TokenStream) -> (TokenStream, TokenStream) {
+fn state_fields<S>(plan: &StepPlan<S>, real: &TokenStream) -> (TokenStream, Vec<TokenStream>) {
     let decls = plan.fields.iter().map(|f| {
         let name = format_ident!("{}", f.name);
         let doc = doc_lines(f.doc);
@@ -379,7 +363,7 @@ fn state_fields<S>(plan: &StepPlan<S>, real: &TokenStream) -> (TokenStream, Toke
             FieldType::Flag => quote!(#name: false),
         }
     });
-    (quote!(#(#decls)*), quote!(#(#inits),*))
+    (quote!(#(#decls)*), inits.collect())
 }
 
 /// An observer's module (the momentum observer's, `id`): state, `init`, `step` around the
@@ -432,7 +416,7 @@ fn observer_module(
             return Err(err("an observer's outputs are all commits"));
         };
         let (f, l) = (format_ident!("{}", plan.field(field).name), format_ident!("{local}"));
-        if f == estimate {
+        if plan.estimate == Some(field) {
             estimate_local = Some(l.clone());
         }
         commits.push(quote!(state.#f = #l;));
@@ -461,7 +445,7 @@ fn observer_module(
             impl State {
                 #[doc = " The initial state (the first step primes the observer; its r is zero)."]
                 pub const fn new() -> State {
-                    State { #inits }
+                    State { #(#inits),* }
                 }
             }
             impl Default for State {
