@@ -229,6 +229,7 @@ fn build(path: &Path, table: Table, modified: bool, base: String, exact: bool) -
         warnings: Vec::new(),
         snapped: snap.record,
         drive_source: None,
+        included: Vec::new(),
     })
 }
 
@@ -366,7 +367,7 @@ impl Source<'_> {
             }
         }
         for (key, v) in drive.iter().filter_map(|(k, v)| v.map(|v| (*k, v))) {
-            if let Err((problem, fix)) = crate::front::drive::check_value(key, v) {
+            if let Err((problem, fix)) = crate::desc::Drive::check_value(key, v) {
                 return Err(self.row_error(i, Some(key), problem, fix));
             }
         }
