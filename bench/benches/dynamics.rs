@@ -179,7 +179,7 @@ impl Visitor for Bench<'_> {
 /// the spec named in the generated file's banner.
 fn reference_controller(
     name: &str,
-) -> Option<(armgen_runtime::reference::control::Common, armgen_runtime::reference::control::Law)> {
+) -> Option<(armgen_runtime::reference::control::Common, std::sync::Arc<dyn armgen_runtime::reference::control::Law>)> {
     let mut gen = armgen::Config::from_description(armgen_bench::description(name));
     gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
     match armgen_bench::controller_spec(name) {

@@ -549,7 +549,7 @@ impl Metrics {
 
     /// The slowest joint's settling time (`None` if a joint did not settle).
     pub fn settling_all(&self) -> Option<f64> {
-        self.settling.iter().try_fold(0.0f64, |acc, s| s.map(|v| acc.max(v)))
+        self.settling.iter().try_fold(0.0f64, |acc, s| s.map(|v| armgen_runtime::compare::nan_max(acc, v)))
     }
 }
 

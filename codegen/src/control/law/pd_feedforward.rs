@@ -210,3 +210,120 @@ impl rc::Law for Reference {
         (tau, None)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! The law against independent references: the generated kernel against the reference
+    //! implementation (`check --controller`), the command at zero error against the numeric
+    //! reference's inverse dynamics, the emitted C under the strict flags, and the closed loop:
+    //! on the exact model the feed-forward removes the tracking error PD with the same gains
+    //! keeps.
+    use crate::control::run::Stepper;
+    use crate::control::Kind;
+    use nalgebra::DVector;
+    use std::path::{Path, PathBuf};
+
+    const SPEC: &str = "dt = 0.001\ntorque_limits = false\nlaws = [\"pd\", \"pd_ff\"]\n\
+        [pd]\nkp = [400.0, 400.0]\nkd = [40.0, 40.0]\ngravity_compensation = true\n\
+        [pd_feedforward]\nkp = [400.0, 400.0]\nkd = [40.0, 40.0]\nkd_ramp = { a = 0.5, b = 0.5, rho = 0.1 }\n";
+
+    fn root() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    }
+
+    fn generate(dir: &Path) -> crate::generate::Output {
+        let spec = dir.join("pd_ff.control.toml");
+        std::fs::write(&spec, SPEC).unwrap();
+        let mut gen = crate::Config::new(root().join("urdf/planar2.urdf"));
+        gen.controller(&spec).langs(&[crate::Lang::C, crate::Lang::Rust]);
+        gen.generate().unwrap()
+    }
+
+    fn reference_of(out: &crate::generate::Output) -> armgen_runtime::reference::Model {
+        out.robot.reference().unwrap()
+    }
+
+    #[test]
+    fn kernel_matches_reference_and_inverse_dynamics() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = generate(dir.path());
+        let design = out.design.as_ref().unwrap();
+        let kinds: Vec<&str> = design.laws.iter().map(|l| l.kind.id()).collect();
+        assert_eq!(kinds, ["pd", "pd_ff"], "`laws` designs exactly the listed laws");
+        // The traced kernel against the reference implementation, ramps and states random.
+        let report = crate::check::control::check(&out, 300).unwrap();
+        let row = report.rows.iter().find(|r| r.name.starts_with("pd_ff ")).expect("a pd_ff row");
+        assert!(report.passed(), "{report}");
+        assert!(row.max_rel.is_finite(), "{report}");
+        // At zero tracking error the command is M(q) q̈_ref + G(q): the numeric reference's
+        // inverse dynamics at zero velocity (its own recursion, not the traced one).
+        let unit = out.control.as_ref().unwrap();
+        let law = unit.laws.iter().find(|l| l.kind == Kind::of("pd_ff").unwrap()).unwrap();
+        let reference = reference_of(&out);
+        for (q, qdd) in [([0.3, -0.7], [1.0, -2.0]), ([-1.2, 2.0], [-3.0, 0.5])] {
+            let mut s = Stepper::new(unit, law);
+            let (tau, _) = s.step(&q, &[0.0; 2], &q, &[0.0; 2], &qdd);
+            let (qv, zero, a) = (DVector::from_row_slice(&q), DVector::zeros(2), DVector::from_row_slice(&qdd));
+            let want = reference.inverse_dynamics(&qv, &zero, &a);
+            for i in 0..2 {
+                let err = (tau[i] - want[i]).abs() / want[i].abs().max(1.0);
+                assert!(err < 1e-12, "joint {i}: {} vs {} (q = {q:?}, q̈ = {qdd:?})", tau[i], want[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn c_compiles_strictly() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = generate(dir.path());
+        out.write(dir.path()).unwrap();
+        let c = dir.path().join("planar2_control.c");
+        assert!(std::fs::read_to_string(&c).unwrap().contains("planar2_pd_ff_step("));
+        let status = std::process::Command::new("cc")
+            .args(["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-c", "-o"])
+            .arg(dir.path().join("control.o"))
+            .arg("-I")
+            .arg(dir.path())
+            .arg(&c)
+            .status()
+            .expect("run cc");
+        assert!(status.success(), "the generated controller C does not compile under the strict flags");
+    }
+
+    /// On the exact model, tracking q_ref = 0.5 sin(2πt) from rest at q_ref(0): PD + G leaves an
+    /// error of the order of M q̈_ref / Kp, the feed-forward leaves the Coriolis term only.
+    #[test]
+    fn feedforward_tracks_better_than_pd() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = generate(dir.path());
+        let unit = out.control.as_ref().unwrap();
+        let reference = reference_of(&out);
+        let rms = |id: &str| {
+            let law = unit.laws.iter().find(|l| l.kind == Kind::of(id).unwrap()).unwrap();
+            let mut s = Stepper::new(unit, law);
+            let w = 2.0 * std::f64::consts::PI;
+            let (mut q, mut qd) = (DVector::zeros(2), DVector::from_element(2, 0.5 * w));
+            let (dt, sub) = (1e-3, 10);
+            let mut sum = 0.0;
+            for k in 0..2000 {
+                let t = k as f64 * dt;
+                let r = [0.5 * (w * t).sin(); 2];
+                let rd = [0.5 * w * (w * t).cos(); 2];
+                let rdd = [-0.5 * w * w * (w * t).sin(); 2];
+                let (tau, _) = s.step(q.as_slice(), qd.as_slice(), &r, &rd, &rdd);
+                let tau = DVector::from_vec(tau);
+                for _ in 0..sub {
+                    let qdd = reference.forward_dynamics(&q, &qd, &tau);
+                    qd += qdd * (dt / sub as f64);
+                    q += &qd * (dt / sub as f64);
+                }
+                sum += (q[0] - r[0]).powi(2) + (q[1] - r[1]).powi(2);
+            }
+            (sum / 2000.0).sqrt()
+        };
+        let (pd, ff) = (rms("pd"), rms("pd_ff"));
+        println!("rms tracking error: PD + G {pd:.3e} rad, PD + G + FF {ff:.3e} rad");
+        assert!(ff.is_finite() && pd.is_finite(), "{pd} {ff}");
+        assert!(ff < 0.5 * pd, "the feed-forward should at least halve the error: PD {pd:.3e}, FF {ff:.3e}");
+    }
+}

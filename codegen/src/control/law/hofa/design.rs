@@ -261,7 +261,7 @@ impl Checker<'_, '_> {
         let sig = complex_eigs(&phi);
         let zoh_radius = radius(&sig);
         if !lt(zoh_radius, 1.0) {
-            let fastest = eigenvalues.iter().fold(0.0f64, |m, l| m.max(l.norm()));
+            let fastest = crate::control::common::nan_max(eigenvalues.iter().map(|l| l.norm()));
             return Err(self.cx.err(
                 "dt",
                 format!(

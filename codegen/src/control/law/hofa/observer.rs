@@ -168,11 +168,12 @@ impl Checker<'_, '_> {
         };
         if let Some(b) = o.bandwidth {
             // The slowest mode of L = c m_p M⁻¹ over the sampled states is c × min eig(m_p M⁻¹).
-            let slowest = masses
-                .iter()
-                .filter_map(|m| m.clone().try_inverse())
-                .flat_map(|minv| crate::control::eig::eigenvalues(&(&mp * minv)).into_iter().map(|z| z.re))
-                .fold(f64::INFINITY, f64::min);
+            let slowest = nan_min(
+                masses
+                    .iter()
+                    .filter_map(|m| m.clone().try_inverse())
+                    .flat_map(|minv| crate::control::eig::eigenvalues(&(&mp * minv)).into_iter().map(|z| z.re)),
+            );
             if !(slowest.is_finite() && slowest > 0.0) {
                 return Err(self.cx.err(
                     "observer.bandwidth",
