@@ -147,7 +147,7 @@ fn parse_raw(text: &str, path: &Path) -> Result<(Raw, BTreeMap<String, usize>)> 
     }
     let keys: BTreeMap<toml::Spanned<String>, serde::de::IgnoredAny> =
         toml::from_str(text).map_err(|e| toml_error(&e, text, path))?;
-    let keys: BTreeMap<String, usize> = keys.into_iter().map(|(k, _)| (k.get_ref().clone(), k.span().start)).collect();
+    let keys: BTreeMap<String, usize> = keys.into_keys().map(|k| (k.get_ref().clone(), k.span().start)).collect();
     let tables: Vec<&str> = LAWS.iter().flat_map(|l| l.sections().iter().copied()).collect();
     if let Some((k, &at)) =
         keys.iter().find(|(k, _)| !COMMON_KEYS.contains(&k.as_str()) && !tables.contains(&k.as_str()))
