@@ -5,6 +5,7 @@
 
 use armgen::control::design::{complex_eigs, Design};
 use armgen::control::Kind;
+use armgen_runtime::compare::{max_abs_of, max_of, min_of, nan_max, nan_min};
 use armgen_tests::control::{committed, reference as reference_impl, Impl, Inputs, Plain};
 use armgen_tests::*;
 use nalgebra::{Complex, DMatrix, DVector};
@@ -544,7 +545,7 @@ fn sampled_closed_loop_matches_its_linear_model() {
     // Its eigenvalues, against the sample-free ideals.
     let sig = complex_eigs(&jac);
     let sig_pred = complex_eigs(&pred);
-    let err = sig.iter().zip(&sig_pred).fold(0.0f64, |w, (a, b)| w.max((a - b).norm()));
+    let err = max_abs_of(sig.iter().zip(&sig_pred).map(|(a, b)| (a - b).norm()));
     let l = y * &minv;
     let mu = complex_eigs(&l);
     let want_fb: Vec<Complex<f64>> = design.hofa.eigenvalues.iter().map(|l| (l * dt).exp()).collect();
@@ -559,9 +560,9 @@ fn sampled_closed_loop_matches_its_linear_model() {
     // Each ideal eigenvalue has an eigenvalue of the sampled loop within the sampling distortion:
     // ZOH distorts the feedback poles by O((λ dt)²) relative to exp(λ dt); the observer's poles
     // shift by the coupling with the plant, O(dt μ · dt |Ā|).
-    let near = |w: &Complex<f64>| sig.iter().map(|s| (s - w).norm()).fold(f64::INFINITY, f64::min);
-    let fb = want_fb.iter().map(near).fold(0.0f64, f64::max);
-    let ob = want_obs.iter().map(|w| near(w) / w.norm()).fold(0.0f64, f64::max);
+    let near = |w: &Complex<f64>| min_of(sig.iter().map(|s| (s - w).norm()));
+    let fb = max_abs_of(want_fb.iter().map(near));
+    let ob = max_abs_of(want_obs.iter().map(|w| near(w) / w.norm()));
     let zero = sig.iter().filter(|s| s.norm() < 1e-6).count();
     println!("  nearest distance: feedback {fb:.2e} (abs), observer {ob:.2e} (rel); {zero} eigenvalues at 0");
     assert!(fb < 2e-3 && ob < 0.05 && zero == n, "sampled eigenvalues far from the ideals");
@@ -755,8 +756,7 @@ fn observer_tracks_a_sinusoidal_disturbance_as_predicted() {
     let period = (2.0 * std::f64::consts::PI / w / dt) as usize;
     let amp_modal = &vinv * &amp;
     for (i, &mi) in mu.iter().enumerate() {
-        let peak =
-            (steps - period..steps).map(|k| (&vinv * (d(k as f64 * dt) - &dh[k]))[i].abs()).fold(0.0f64, f64::max);
+        let peak = max_abs_of((steps - period..steps).map(|k| (&vinv * (d(k as f64 * dt) - &dh[k]))[i]));
         let theory = w / (w * w + mi * mi).sqrt() * amp_modal[i].abs();
         println!("mode {i}: μ = {mi:9.3}: error amplitude {peak:.4e}, continuous theory ω/|jω+μ|·|A| = {theory:.4e}");
         // The continuous theory holds for dt μ ≪ 1; the fast modes are dominated by the half-sample
@@ -779,8 +779,10 @@ fn explicit_in_p_discretisation_diverges_at_the_seed_gains() {
     let (y, abar, dt) = (&design.observer.y, &design.hofa.abar, design.dt);
     let q_star = DVector::from_vec(vec![0.3, -0.8, 0.6, 0.4, -1.1, 0.5]);
     let dist = DVector::from_vec(vec![0.2, 0.3, 0.1, 0.02, 0.005, 0.001]);
-    let mu_max =
-        complex_eigs(&(y * model.mass_matrix(&q_star).try_inverse().unwrap())).iter().fold(0.0f64, |m, z| m.max(z.re));
+    let mu_max = nan_max(
+        0.0,
+        max_of(complex_eigs(&(y * model.mass_matrix(&q_star).try_inverse().unwrap())).iter().map(|z| z.re)),
+    );
     println!("dt · max eig(L) at q* = {:.3}", dt * mu_max);
     let (mut q, mut qd, mut z) = (q_star.clone(), DVector::zeros(6), DVector::zeros(6));
     let mut err = Vec::new();
@@ -1110,7 +1112,7 @@ fn seed_run<C: armgen_runtime::control::Controller<6>>(name: &'static str) -> Ru
     let steps = (5.0 / dt).round() as usize;
     let (mut sq, mut obs_sq, mut max_late, mut last_big) = ([0.0; 6], [0.0; 6], 0.0f64, 0.0f64);
     let [r0, _, _] = armgen_tests::seed::reference(0.0);
-    let band = 0.05 * (0..6).fold(0.0f64, |m, i| m.max((q[i] - r0[i]).abs()));
+    let band = 0.05 * max_abs_of((0..6).map(|i| q[i] - r0[i]));
     let mut diverged = None;
     for k in 0..steps {
         let t = k as f64 * dt;
@@ -1122,7 +1124,7 @@ fn seed_run<C: armgen_runtime::control::Controller<6>>(name: &'static str) -> Ru
             break;
         }
         let e: Vec<f64> = (0..6).map(|i| q[i] - r[i]).collect();
-        let einf = e.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let einf = max_abs_of(e.iter());
         if einf >= band {
             last_big = t;
         }
@@ -1224,7 +1226,7 @@ fn timing() {
                 }
                 t.elapsed().as_secs_f64() / batch as f64 * 1e9
             })
-            .fold(f64::INFINITY, f64::min)
+            .fold(f64::INFINITY, nan_min)
     };
     let id = time(&mut |x| {
         let mut tau = [0.0; 6];
@@ -1820,7 +1822,7 @@ fn momentum_observer_in_c_estimates_a_contact() {
             .iter()
             .zip(&rust)
             .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs() / y.abs().max(1.0)))
-            .fold(0.0, armgen_runtime::compare::nan_max);
+            .fold(0.0, nan_max);
         assert_eq!(rust.len(), STEPS);
         // (Both print the same program; libm's tanh/tanhf and the runtime's may differ in an ulp.)
         let tol = if real == "float" { 1e-5 } else { 1e-12 };
@@ -1829,7 +1831,7 @@ fn momentum_observer_in_c_estimates_a_contact() {
             .iter()
             .zip(&interp)
             .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs() / y.abs().max(1.0)))
-            .fold(0.0, armgen_runtime::compare::nan_max);
+            .fold(0.0, nan_max);
         let (mut worst_lag, mut worst_other, mut fired) = (0.0f64, 0.0f64, None);
         for (k, rk) in r.iter().enumerate() {
             let t = k as f64 * DT;

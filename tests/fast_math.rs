@@ -174,7 +174,7 @@ fn outputs(dir: &Path, robot: &str, f32: bool, cc: &str, flags: &[&str], cases: 
         .collect()
 }
 
-/// max |a − b| over the scale of `b`; infinite on any NaN (the shared NaN-safe comparison).
+/// max |a − b| over the scale of `b`; NaN on any NaN (the shared NaN-safe comparison).
 fn err(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
     armgen_runtime::compare::rel_err(a, b, 1e-12)
@@ -251,7 +251,8 @@ fn f32_c_is_within_its_error_bound_under_fast_math() {
                 let mut ratio = 0.0f64;
                 for ((c, g), b) in cases.iter().zip(&got).zip(&bounds) {
                     for k in 0..5 {
-                        let scale = c.want[k].iter().fold(1e-12f64, |m, x| m.max(x.abs()));
+                        let scale =
+                            armgen_runtime::compare::nan_max(1e-12, armgen_runtime::compare::max_abs_of(&c.want[k]));
                         for i in 0..g[k].len() {
                             let e_abs = (g[k][i] - c.want[k][i]).abs();
                             ratio = ratio.max(e_abs / (b[k][i] + REF_SLACK * scale));

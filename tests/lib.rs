@@ -359,7 +359,7 @@ impl States {
     }
 }
 
-/// max |a − b| / max(max |b|, floor), infinite on any NaN ([`armgen_runtime::compare`]).
+/// max |a − b| / max(max |b|, floor), NaN on any NaN ([`armgen_runtime::compare`]).
 pub fn rel_err(a: &[f64], b: &[f64], floor: f64) -> f64 {
     assert_eq!(a.len(), b.len());
     armgen_runtime::compare::rel_err(a, b, floor)

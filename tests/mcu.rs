@@ -35,7 +35,7 @@ mod f32_bound;
 
 use armgen::back::Precision;
 use armgen::ir::schedule::Function;
-use armgen_runtime::compare::nan_max;
+use armgen_runtime::compare::{max_abs_of, nan_max};
 use armgen_runtime::control::Controller;
 use armgen_tests::*;
 use f32_bound::running_error;
@@ -475,7 +475,7 @@ fn check_loop<C: Controller<N>, const N: usize>(
             &DVector::from_vec(f64s(&ptau)),
         );
         let (_, bound) = running_error(fd, &[&fq, &fqd, &f64s(&ptau)]);
-        let scale = want.iter().fold(1e-12f64, |m, x| m.max(x.abs()));
+        let scale = nan_max(1e-12, max_abs_of(&want));
         for i in 0..N {
             let err = (qdd[i] as f64 - want[i]).abs();
             assert!(
@@ -493,7 +493,7 @@ fn check_loop<C: Controller<N>, const N: usize>(
         let nq: Vec<f32> = (0..N).map(|i| q[i] + dt32 * nqd[i]).collect();
         next = Some((nq, nqd));
         // The all-f64 loop: same controller, reference forward dynamics, f64 state.
-        worst_dev = nan_max(worst_dev, (0..N).map(|i| (sq[i] - q[i] as f64).abs()).fold(0.0, nan_max));
+        worst_dev = nan_max(worst_dev, max_abs_of((0..N).map(|i| sq[i] - q[i] as f64)));
         let mut stau = [0.0; N];
         let _ =
             C::step(&mut sim, &arr(&sq), &arr(&sqd), &arr(&r[..N]), &arr(&r[N..2 * N]), &arr(&r[2 * N..]), &mut stau);
@@ -510,17 +510,16 @@ fn check_loop<C: Controller<N>, const N: usize>(
         last = (f64s(&q), r[..N].to_vec(), d_hat);
     }
     if f32_ctl {
-        let scale = host_taus.iter().flat_map(|(_, h)| h).fold(1e-12f64, |m, x| m.max(x.abs()));
-        worst_tau =
-            host_taus.iter().flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs() / scale)).fold(0.0, nan_max);
+        let scale = nan_max(1e-12, max_abs_of(host_taus.iter().flat_map(|(_, h)| h)));
+        worst_tau = max_abs_of(host_taus.iter().flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y) / scale)));
         assert!(
             worst_tau <= F32_TORQUE_MAX,
             "{}: the f32 HOFA torque on the MCU left the host's f64 one by {worst_tau:.2e} of scale",
             e.name
         );
     }
-    let track = (0..N).map(|i| (last.0[i] - last.1[i]).abs()).fold(0.0, nan_max);
-    let obs = (0..N).map(|i| (last.2[i] - inp.loop_dist[i] as f64).abs()).fold(0.0, nan_max);
+    let track = max_abs_of((0..N).map(|i| last.0[i] - last.1[i]));
+    let obs = max_abs_of((0..N).map(|i| last.2[i] - inp.loop_dist[i] as f64));
     // The f32 plant's rounding (u |q| per sample on the state, the q̈ bound) enters the loop as a
     // disturbance the observer cancels: measured ≤ 5e-7 rad, asserted below 1e-5 rad.
     let dev_max = if f32_ctl { F32_LOOP_DEV_MAX } else { 1e-5 };
@@ -678,7 +677,7 @@ fn run_robot(e: &Entry, work: &Path) -> Report {
                 };
                 assert_eq!(got.len(), want.len(), "{}: {}: wrong number of outputs", e.name, w[1]);
                 let (_, bound) = running_error(&fun(w[1]), &args);
-                let scale = want.iter().fold(1e-12f64, |m, x| m.max(x.abs()));
+                let scale = nan_max(1e-12, max_abs_of(&want));
                 for i in 0..got.len() {
                     let err = (got[i] - want[i]).abs();
                     assert!(

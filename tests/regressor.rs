@@ -98,7 +98,7 @@ fn regressor_times_parameters_is_inverse_dynamics() {
 /// the largest column) are zero columns, not scaled up.
 fn rank(w: &DMatrix<f64>) -> usize {
     let mut w = w.clone();
-    let largest = w.column_iter().map(|c| c.norm()).fold(0.0, f64::max);
+    let largest = armgen_runtime::compare::max_abs_of(w.column_iter().map(|c| c.norm()));
     for mut c in w.column_iter_mut() {
         let norm = c.norm();
         if norm > 1e-13 * largest {
@@ -172,7 +172,7 @@ fn unidentifiable_changes_leave_the_reference_dynamics_unchanged() {
             let dpi: Vec<f64> =
                 armgen::params::standard_vector(&changed_model).iter().zip(&p.standard).map(|(a, b)| a - b).collect();
             let dtheta = p.base_of(&dpi);
-            let scale = dpi.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let scale = armgen_runtime::compare::max_abs_of(dpi.iter());
             let unidentifiable = dtheta.iter().all(|x| x.abs() <= 1e-12 * scale);
             let changed_ref = armgen_runtime::reference::Model::new(&changed.to_reference()).unwrap();
             let mut diff = 0.0f64;

@@ -27,7 +27,7 @@ fn run(cmd: &mut Command) -> Vec<u8> {
     out.stdout
 }
 
-/// max |a − b| over the scale of `b`; infinite on any NaN (the shared NaN-safe comparison).
+/// max |a − b| over the scale of `b`; NaN on any NaN (the shared NaN-safe comparison).
 fn err(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
     armgen_runtime::compare::rel_err(a, b, 1e-12)

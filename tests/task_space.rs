@@ -391,7 +391,7 @@ fn f32_c_of_the_task_functions_is_within_its_error_bound() {
             for (k, f) in fs.iter().enumerate() {
                 let inputs: Vec<&[f64]> = s[..f.inputs.len()].iter().map(|v| v.as_slice()).collect();
                 let (values, bounds) = f32_bound::running_error(f, &inputs);
-                let scale = values.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-30);
+                let scale = armgen_runtime::compare::nan_max(armgen_runtime::compare::max_abs_of(values.iter()), 1e-30);
                 for (i, (v, e)) in values.iter().zip(&bounds).enumerate() {
                     let g = got[at + i];
                     assert!(

@@ -161,7 +161,7 @@ mod tests {
     struct Agree(usize);
 
     fn close(a: &[f64], b: &[f64], what: &str) {
-        let scale = b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+        let scale = armgen_runtime::compare::nan_max(1.0, armgen_runtime::compare::max_abs_of(b));
         for (x, y) in a.iter().zip(b) {
             assert!((x - y).abs() <= 1e-9 * scale, "{what}: {x} vs {y}");
         }

@@ -268,7 +268,10 @@ impl Problem<'_> {
             gram += yb.transpose() * &yb;
         }
         let ev = gram.symmetric_eigenvalues();
-        let (mn, mx) = ev.iter().fold((f64::MAX, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+        let (mn, mx) = (
+            armgen_runtime::compare::min_of(&ev),
+            armgen_runtime::compare::nan_max(0.0, armgen_runtime::compare::max_of(&ev)),
+        );
         if mn.is_nan() || mx.is_nan() || mn <= mx * 1e-28 {
             return 14.0 * std::f64::consts::LN_10; // rank-deficient: cond ≥ 1e14
         }

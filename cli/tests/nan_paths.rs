@@ -67,8 +67,9 @@ fn controller_check_fails_on_nan() {
 #[test]
 fn shared_helpers_fail_on_nan() {
     use armgen_runtime::compare::{abs_err, rel_err, MaxError};
-    assert!(rel_err(&[f64::NAN], &[1.0], 1e-12).is_infinite());
-    assert!(abs_err(&[1.0], &[f64::NAN]).is_infinite());
+    assert!(rel_err(&[f64::NAN], &[1.0], 1e-12).is_nan());
+    assert!(abs_err(&[1.0], &[f64::NAN]).is_nan());
+    assert!(rel_err(&[1.0], &[1.0, 2.0], 1e-12).is_infinite());
     let mut e = MaxError::new();
     e.add(&[0.0, f64::NAN], &[0.0, 0.0]);
     assert!(!e.within(1.0));

@@ -43,11 +43,8 @@ fn hofa_error_decays_at_the_rate_of_f() {
         let v0 = sc.qd0[i] - qd_ref0[i];
         // Whole trajectory against the closed form, within 1% of the largest initial error (the
         // residual is the 1 ms zero-order hold, measured ≈ 0.4%; see `deviation_is_discretisation`).
-        let worst = trace
-            .samples
-            .iter()
-            .map(|s| (s.e[i] - analytic(a, b, e0, v0, s.t)).abs())
-            .fold(0.0, armgen_runtime::compare::nan_max);
+        let worst =
+            armgen_runtime::compare::max_abs_of(trace.samples.iter().map(|s| s.e[i] - analytic(a, b, e0, v0, s.t)));
         assert!(
             worst < 0.01 * e_max0,
             "joint {}: max |e − e_analytic| = {worst:.3e} vs max |e(0)| = {e_max0:.3}",
@@ -329,7 +326,7 @@ fn observer_knows_the_saturation() {
     sc.duration = 2.0;
     sc.torque_limits = Some(limits.clone());
     let peak_d_hat = |t: &armgen_cli::simulate::Trace| {
-        t.samples.iter().flat_map(|s| s.d_hat.iter().map(|x| x.abs())).fold(0.0, armgen_runtime::compare::nan_max)
+        armgen_runtime::compare::max_abs_of(t.samples.iter().flat_map(|s| s.d_hat.iter()))
     };
     let old = run(&setup(), &sc, Law::Hofa, &mut |_| {}).unwrap();
     let new = run(&lim_setup, &sc, Law::Hofa, &mut |_| {}).unwrap();
@@ -344,7 +341,7 @@ fn observer_knows_the_saturation() {
     );
     assert!(mo.peak_u > 1e4, "the unaware design should wind up: peak |u| {:.3e}", mo.peak_u);
     assert!(new.saturated_steps > 100, "the aware run must actually saturate: {} steps", new.saturated_steps);
-    let lmax = limits.iter().copied().fold(0.0, f64::max);
+    let lmax = armgen_runtime::compare::nan_max(0.0, armgen_runtime::compare::max_of(&limits));
     assert!(mn.peak_u <= lmax * (1.0 + 1e-12), "aware command {:.3e} above the largest limit {lmax}", mn.peak_u);
     // Bounded estimate: below the seed disturbance's peak (40 N m) plus the largest model torque
     // the arm can demand at these states (gravity + inertia, well below 100 N m here).

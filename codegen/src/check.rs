@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 use crate::generate::Output;
 use crate::ir::schedule::Function;
 use crate::params::RANK_TOL;
-use armgen_runtime::compare::{nan_max, MaxError};
+use armgen_runtime::compare::{max_abs_of, min_of, nan_max, MaxError};
 use armgen_runtime::reference::Model as Reference;
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
@@ -356,7 +356,7 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
             let mm = DMatrix::from_row_slice(n, n, m);
             acc[r].add(m, &row_major(&mm.transpose()));
             let eig = mm.clone().symmetric_eigenvalues();
-            let (lo, hi) = eig.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &e| (lo.min(e), nan_max(hi, e.abs())));
+            let (lo, hi) = (min_of(eig.iter()), max_abs_of(eig.iter()));
             // NaN-safe: a NaN ratio makes the row fail below.
             min_eig_ratio = if (lo / hi).is_nan() { f64::NAN } else { min_eig_ratio.min(lo / hi) };
         }

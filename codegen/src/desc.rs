@@ -535,7 +535,7 @@ impl Description {
         for s in [0.0, 0.7, -1.9] {
             let q = nalgebra::DVector::from_fn(n, |i, _| s * (1.0 + 0.37 * i as f64));
             let mut m = reference.mass_matrix(&q);
-            let scale = (0..n).fold(0.0f64, |a, i| a.max(m[(i, i)].abs()));
+            let scale = armgen_runtime::compare::max_abs_of((0..n).map(|i| m[(i, i)]));
             for k in (0..n).rev() {
                 let d = m[(k, k)];
                 if d.is_nan() || d <= 1e-12 * scale {

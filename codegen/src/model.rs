@@ -436,7 +436,7 @@ fn regroup_inertia(bodies: &mut [Body]) {
 }
 
 fn snap(values: &mut [f64], rel: f64) {
-    let scale = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = armgen_runtime::compare::max_abs_of(values.iter());
     for v in values.iter_mut() {
         if v.abs() <= rel * scale {
             *v = 0.0;

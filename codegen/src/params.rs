@@ -117,7 +117,7 @@ pub fn base_parameters(model: &Model, regressor: &Function) -> Parameters {
         }
     }
     let norms: Vec<f64> = (0..np).map(|j| w.column(j).norm()).collect();
-    let largest = norms.iter().cloned().fold(0.0, f64::max);
+    let largest = armgen_runtime::compare::max_abs_of(&norms);
     // Gram–Schmidt in the order of π (twice, for orthogonality to working precision).
     let mut basis: Vec<nalgebra::DVector<f64>> = Vec::new();
     let mut base = Vec::new();
@@ -160,7 +160,7 @@ pub fn base_parameters(model: &Model, regressor: &Function) -> Parameters {
     }
     for b in 0..nb {
         let row = &mut map[b * np..(b + 1) * np];
-        let big = row.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let big = armgen_runtime::compare::max_abs_of(row.iter());
         for x in row.iter_mut() {
             if x.abs() <= COEFF_SNAP * big {
                 *x = 0.0;

@@ -7,6 +7,7 @@
 #![allow(clippy::approx_constant)]
 
 use armgen::front::{self, LoadOptions};
+use armgen_runtime::compare::{max_abs_of, max_of, nan_max};
 use armgen_runtime::reference::Model as Reference;
 use nalgebra::{DMatrix, DVector, Rotation3, Vector3};
 use std::path::{Path, PathBuf};
@@ -37,7 +38,7 @@ fn states(n: usize) -> Vec<DVector<f64>> {
 fn rel_diff(a: &Reference, b: &Reference) -> f64 {
     let n = a.joint_names().len();
     assert_eq!(b.joint_names().len(), n);
-    let max = |m: &DMatrix<f64>| m.iter().fold(0.0f64, |acc, x| if x.is_nan() { f64::NAN } else { acc.max(x.abs()) });
+    let max = |m: &DMatrix<f64>| max_abs_of(m.iter());
     let mut diff = [0.0f64; 3];
     let mut scale = [0.0f64; 3];
     for q in states(n) {
@@ -49,19 +50,14 @@ fn rel_diff(a: &Reference, b: &Reference) -> f64 {
             (column(a.gravity_torque(&q)), column(b.gravity_torque(&q))),
         ];
         for (k, (x, y)) in pairs.iter().enumerate() {
-            diff[k] = diff[k].max(max(&(x - y)));
-            scale[k] = scale[k].max(max(x));
+            diff[k] = nan_max(diff[k], max(&(x - y)));
+            scale[k] = nan_max(scale[k], max(x));
         }
     }
-    (0..3).fold(0.0f64, |acc, k| {
+    max_of((0..3).map(|k| {
         assert!(scale[k] > 0.0 && scale[k].is_finite(), "quantity {k} is zero or not finite at every state");
-        let r = diff[k] / scale[k];
-        if r.is_nan() || acc.is_nan() {
-            f64::NAN
-        } else {
-            acc.max(r)
-        }
-    })
+        diff[k] / scale[k]
+    }))
 }
 
 fn reference(desc: &armgen::desc::Description) -> Reference {

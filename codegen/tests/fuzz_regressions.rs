@@ -91,7 +91,7 @@ fn time_is_linear_in_the_number_of_links() {
                 assert!(!urdf(text.as_bytes()));
                 t.elapsed().as_secs_f64()
             })
-            .fold(f64::INFINITY, f64::min)
+            .fold(f64::INFINITY, armgen_runtime::compare::nan_min)
     };
     let (small, large) = (time(1_000), time(8_000));
     assert!(large < 24.0 * small, "8x the links took {:.1}x the time ({small:.3} s vs {large:.3} s)", large / small);

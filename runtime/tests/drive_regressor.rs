@@ -7,7 +7,7 @@
 //!   model's own π reproduces it, of perturbed π it gives a model whose ID is `Y π'`, FD inverts
 //!   ID, M, the kinetic energy and the rigid-body terms are consistent with the drive terms.
 //!
-//! Every comparison goes through `armgen_runtime::compare` (a NaN is an infinite error).
+//! Every comparison goes through `armgen_runtime::compare` (a NaN error stays NaN and fails).
 #![cfg(feature = "reference")]
 
 use armgen_runtime::compare::rel_err;
@@ -104,7 +104,9 @@ fn models(drives: bool) -> Vec<Model> {
 
 /// The scale of `Y π`: the largest row sum of |Y_kj π_j| (what the rounding is relative to).
 fn scale(y: &DMatrix<f64>, pi: &DVector<f64>) -> f64 {
-    (0..y.nrows()).map(|k| (0..y.ncols()).map(|j| (y[(k, j)] * pi[j]).abs()).sum::<f64>()).fold(0.0, f64::max)
+    armgen_runtime::compare::max_abs_of(
+        (0..y.nrows()).map(|k| (0..y.ncols()).map(|j| (y[(k, j)] * pi[j]).abs()).sum::<f64>()),
+    )
 }
 
 #[test]

@@ -329,8 +329,8 @@ mod tests {
         let ys = lp.filtfilt(&slow);
         let yf = lp.filtfilt(&fast);
         // Interior (away from the ends): the slow sine is kept in phase, the fast one is gone.
-        let worst_slow = (500..3500).map(|i| (ys[i] - slow[i]).abs()).fold(0.0, f64::max);
-        let worst_fast = (500..3500).map(|i| yf[i].abs()).fold(0.0, f64::max);
+        let worst_slow = armgen_runtime::compare::max_abs_of((500..3500).map(|i| ys[i] - slow[i]));
+        let worst_fast = armgen_runtime::compare::max_abs_of((500..3500).map(|i| yf[i]));
         assert!(worst_slow < 2e-3, "slow sine changed by {worst_slow}");
         assert!(worst_fast < 1e-3, "fast sine kept {worst_fast}");
         let dc = lp.filtfilt(&[2.5; 100]);

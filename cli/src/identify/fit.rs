@@ -25,6 +25,7 @@
 //!    first: it crawled for hundreds of iterations near thin-rod links, whose J is nearly
 //!    singular; the barrier method converges in a few dozen Newton steps.)
 
+use armgen_runtime::compare::{max_of, min_of, nan_max};
 use nalgebra::{DMatrix, DVector, Matrix4};
 
 /// Weight of the regularisation toward the description (per parameter, in units of its scale,
@@ -143,7 +144,8 @@ pub fn wls(yb: &[DMatrix<f64>], tau: &[Vec<f64>], names: &[String]) -> Result<Wl
     let std_error = DVector::from_fn(nb, |i, _| covariance[(i, i)].max(0.0).sqrt());
     let information = &a / s2;
     let ev = total.symmetric_eigenvalues();
-    let (mn, mx) = ev.iter().fold((f64::MAX, 0.0f64), |(p, q), &v| (p.min(v), q.max(v)));
+    // NaN-propagating: a NaN eigenvalue makes `mn > 0` false and the condition number infinite.
+    let (mn, mx) = (min_of(&ev), nan_max(0.0, max_of(&ev)));
     let cond = if mn > 0.0 { (mx / mn).sqrt() } else { f64::INFINITY };
     Ok(Wls { theta, std_error, covariance, information, sigma, s2, cond, cond_scaled: cond_scaled.sqrt() })
 }
@@ -210,8 +212,8 @@ impl<'a> Consistent<'a> {
     ) -> Self {
         let scale = scales(pi0, n);
         let ka = information * k;
-        let hmax = (0..k.ncols()).map(|i| k.column(i).dot(&ka.column(i))).fold(0.0f64, f64::max);
-        let rmin = scale.iter().map(|s| REGULARISATION / (s * s)).fold(f64::INFINITY, f64::min);
+        let hmax = nan_max(0.0, max_of((0..k.ncols()).map(|i| k.column(i).dot(&ka.column(i)))));
+        let rmin = min_of(scale.iter().map(|s| REGULARISATION / (s * s)));
         let ratio = hmax / rmin;
         let fit_weight = if ratio > MAX_CURVATURE_RATIO { MAX_CURVATURE_RATIO / ratio } else { 1.0 };
         Consistent { k, theta, information, pi0, scale, n, fit_weight }
@@ -221,7 +223,7 @@ impl<'a> Consistent<'a> {
 /// Regularisation scales of every standard parameter (see the module documentation).
 pub fn scales(pi0: &DVector<f64>, n: usize) -> DVector<f64> {
     let mut s = DVector::zeros(pi0.len());
-    let mmax = (0..n).map(|k| pi0[10 * k]).fold(0.0f64, f64::max).max(1e-3);
+    let mmax = nan_max(1e-3, max_of((0..n).map(|k| pi0[10 * k])));
     for k in 0..n {
         let p = pi0.rows(10 * k, 10);
         let m = p[0].abs().max(1e-2 * mmax);

@@ -194,9 +194,9 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
             anyhow::anyhow!("{}: the written robot file does not load (a bug in armgen): {e:#}", path.display())
         })?;
         let theta_back = &k * back.reference.standard_parameters();
-        let worst = (0..nb)
-            .map(|b| (theta_back[b] - theta_c[b]).abs() / theta_c[b].abs().max(w.std_error[b]).max(1e-12))
-            .fold(0.0f64, |a, v| if v.is_nan() { f64::INFINITY } else { a.max(v) });
+        let worst = armgen_runtime::compare::max_abs_of(
+            (0..nb).map(|b| (theta_back[b] - theta_c[b]).abs() / theta_c[b].abs().max(w.std_error[b]).max(1e-12)),
+        );
         if worst.partial_cmp(&1e-6) != Some(std::cmp::Ordering::Less) {
             anyhow::bail!(
                 "{}: read back, its base parameters differ from the identified ones by {worst:.2e} (relative); a bug in armgen",

@@ -83,7 +83,7 @@ mod tests {
             let rows: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| spd[(i, j)]).collect()).collect();
             let x = ldlt_solve(&rows, &b);
             let want = spd.clone().lu().solve(&nalgebra::DVector::from_vec(b)).unwrap();
-            let err = x.iter().zip(want.iter()).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            let err = armgen_runtime::compare::max_abs_of(x.iter().zip(want.iter()).map(|(a, b)| a - b));
             assert!(err <= 1e-10 * want.amax().max(1.0), "n = {n}: {err:e}");
         }
     }
@@ -108,7 +108,7 @@ mod tests {
             let c =
                 reference.coriolis_matrix(&nalgebra::DVector::from_vec(q), &nalgebra::DVector::from_vec(qd.clone()));
             let want = c * nalgebra::DVector::from_vec(w);
-            let err = got.iter().zip(want.iter()).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            let err = armgen_runtime::compare::max_abs_of(got.iter().zip(want.iter()).map(|(a, b)| a - b));
             assert!(err <= 1e-10 * want.amax().max(1.0), "{err:e}");
         }
     }

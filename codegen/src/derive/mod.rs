@@ -119,7 +119,7 @@ fn to_parent<S: Scalar>(b: &Body, j: &JointTrig<S>, v: &V3<S>) -> V3<S> {
 fn split_origin(b: &Body) -> Option<(f64, [f64; 3])> {
     let axis = [b.rot[0][2], b.rot[1][2], b.rot[2][2]];
     let slide = axis[0] * b.pos[0] + axis[1] * b.pos[1] + axis[2] * b.pos[2];
-    let scale = b.pos.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = armgen_runtime::compare::max_abs_of(b.pos);
     let mut normal = [0.0; 3];
     for k in 0..3 {
         let v = b.pos[k] - slide * axis[k];

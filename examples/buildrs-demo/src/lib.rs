@@ -184,7 +184,7 @@ pub fn regulate<R: Dynamics<N>, const N: usize>(
 
 /// Largest |q_i − q*_i| (rad or m).
 pub fn max_error<const N: usize>(s: &State<N>, q_goal: &[f64; N]) -> f64 {
-    s.q.iter().zip(q_goal).fold(0.0, |m, (a, b)| f64::max(m, (a - b).abs()))
+    armgen_runtime::compare::max_abs_of(s.q.iter().zip(q_goal).map(|(a, b)| a - b))
 }
 
 /// The Panda's "ready" pose (rad), inside its joint limits.

@@ -3,6 +3,7 @@
 //! external torque; the generated computed-torque law (the same feedback without the observer)
 //! for contrast.
 
+use armgen_runtime::compare::{max_abs_of, nan_max};
 use armgen_runtime::control::Controller;
 use buildrs_demo::panda::{Panda, DOF};
 use buildrs_demo::panda_control::{ct::Ct, hofa::Hofa};
@@ -36,7 +37,7 @@ fn run<C: Controller<DOF>>(seconds: f64) -> (f64, [f64; DOF]) {
         assert!(status.is_ok(), "{} step {k}: status {status:?}", C::NAME);
         if t >= seconds - 1.0 {
             let [q_ref, ..] = reference(t);
-            late_error = (0..DOF).map(|i| (s.q[i] - q_ref[i]).abs()).fold(late_error, f64::max);
+            late_error = nan_max(late_error, max_abs_of((0..DOF).map(|i| s.q[i] - q_ref[i])));
         }
     });
     (late_error, C::disturbance_estimate(&state))
@@ -45,7 +46,7 @@ fn run<C: Controller<DOF>>(seconds: f64) -> (f64, [f64; DOF]) {
 #[test]
 fn hofa_observer_estimates_the_disturbance_and_the_arm_tracks() {
     let (error, d_hat) = run::<Hofa>(6.0);
-    let estimate_error = (0..DOF).map(|i| (d_hat[i] - D[i]).abs()).fold(0.0, f64::max);
+    let estimate_error = max_abs_of((0..DOF).map(|i| d_hat[i] - D[i]));
     println!("hofa: max |q - q_ref| over the last second {error:.2e} rad, max |d_hat - d| {estimate_error:.2e} N m");
     assert!(estimate_error < 2e-2, "d_hat = {d_hat:?}, d = {D:?}");
     assert!(error < 5e-4, "tracking error {error:e} rad");
