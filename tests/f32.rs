@@ -265,7 +265,7 @@ fn study(e: &Entry) -> Stats {
         let (gr, gc) = (got(&rust), got(&c));
         for k in 0..5 {
             let (v64, bound) = running_error(fns[k], &args[k]);
-            let scale = armgen_runtime::compare::nan_max(1e-12, armgen_runtime::compare::max_abs_of(&want[k]));
+            let scale = armgen_runtime::compare::nan_max(1e-12, armgen_runtime::compare::max_abs_of(want[k].iter()));
             // The interpreter of the schedule agrees with the reference in f64: the bound is
             // computed for the program that was printed.
             let interp = rel_err(&v64, &want[k], 1e-12);
@@ -291,7 +291,7 @@ fn study(e: &Entry) -> Stats {
                 }
                 stats[k][col] = stats[k][col].max(worst / scale);
             }
-            let b = armgen_runtime::compare::nan_max(0.0, armgen_runtime::compare::max_of(&bound)) / scale;
+            let b = armgen_runtime::compare::nan_max(0.0, armgen_runtime::compare::max_of(bound.iter())) / scale;
             stats[k][2] = stats[k][2].max(b);
             stats[k][4] = stats[k][4].max(b / (kappa * U));
         }
@@ -496,7 +496,7 @@ fn f32_controllers_stay_within_the_running_error_bound_of_f64() {
                     }
                     armgen::control::plan::Sink::Raw => continue,
                 };
-                let scale = armgen_runtime::compare::nan_max(1e-12, armgen_runtime::compare::max_abs_of(&want));
+                let scale = armgen_runtime::compare::nan_max(1e-12, armgen_runtime::compare::max_abs_of(want.iter()));
                 for (lang, g) in ["C", "Rust"].iter().zip(got) {
                     assert!(ci[k].status & 6 == 0, "{id}: sample {k}: status {}", ci[k].status);
                     for i in 0..6 {

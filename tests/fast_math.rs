@@ -251,8 +251,10 @@ fn f32_c_is_within_its_error_bound_under_fast_math() {
                 let mut ratio = 0.0f64;
                 for ((c, g), b) in cases.iter().zip(&got).zip(&bounds) {
                     for k in 0..5 {
-                        let scale =
-                            armgen_runtime::compare::nan_max(1e-12, armgen_runtime::compare::max_abs_of(&c.want[k]));
+                        let scale = armgen_runtime::compare::nan_max(
+                            1e-12,
+                            armgen_runtime::compare::max_abs_of(c.want[k].iter()),
+                        );
                         for i in 0..g[k].len() {
                             let e_abs = (g[k][i] - c.want[k][i]).abs();
                             ratio = ratio.max(e_abs / (b[k][i] + REF_SLACK * scale));

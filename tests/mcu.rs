@@ -475,7 +475,7 @@ fn check_loop<C: Controller<N>, const N: usize>(
             &DVector::from_vec(f64s(&ptau)),
         );
         let (_, bound) = running_error(fd, &[&fq, &fqd, &f64s(&ptau)]);
-        let scale = nan_max(1e-12, max_abs_of(&want));
+        let scale = nan_max(1e-12, max_abs_of(want.iter()));
         for i in 0..N {
             let err = (qdd[i] as f64 - want[i]).abs();
             assert!(
@@ -677,7 +677,7 @@ fn run_robot(e: &Entry, work: &Path) -> Report {
                 };
                 assert_eq!(got.len(), want.len(), "{}: {}: wrong number of outputs", e.name, w[1]);
                 let (_, bound) = running_error(&fun(w[1]), &args);
-                let scale = nan_max(1e-12, max_abs_of(&want));
+                let scale = nan_max(1e-12, max_abs_of(want.iter()));
                 for i in 0..got.len() {
                     let err = (got[i] - want[i]).abs();
                     assert!(

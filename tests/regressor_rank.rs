@@ -68,7 +68,7 @@ fn stacked_regressor_rank_and_null_space_of_the_bundled_robots() {
         // threshold, with the gap to the next singular value as evidence that it is clear-cut.
         // (a column at rounding level, e.g. a parameter a joint cannot feel, counts as zero)
         let raw: Vec<f64> = (0..np).map(|c| y.column(c).norm()).collect();
-        let largest = armgen_runtime::compare::nan_max(0.0, armgen_runtime::compare::max_of(&raw));
+        let largest = armgen_runtime::compare::nan_max(0.0, armgen_runtime::compare::max_of(raw.iter()));
         let norms: Vec<f64> = raw.iter().map(|&r| if r > 1e-10 * largest { r } else { 0.0 }).collect();
         let mut ys = y.clone();
         for (c, &nc) in norms.iter().enumerate() {

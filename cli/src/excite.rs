@@ -269,8 +269,8 @@ impl Problem<'_> {
         }
         let ev = gram.symmetric_eigenvalues();
         let (mn, mx) = (
-            armgen_runtime::compare::min_of(&ev),
-            armgen_runtime::compare::nan_max(0.0, armgen_runtime::compare::max_of(&ev)),
+            armgen_runtime::compare::min_of(ev.iter()),
+            armgen_runtime::compare::nan_max(0.0, armgen_runtime::compare::max_of(ev.iter())),
         );
         if mn.is_nan() || mx.is_nan() || mn <= mx * 1e-28 {
             return 14.0 * std::f64::consts::LN_10; // rank-deficient: cond ≥ 1e14

@@ -604,3 +604,32 @@ fn main() -> ExitCode {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+    use clap::CommandFactory;
+
+    /// Every `armgen generate` option is a key of a bundle manifest entry under the same name
+    /// (`-` for `_`; armgen::options::Options defines them), except those that are not generation
+    /// options.
+    #[test]
+    fn generate_options_are_manifest_keys() {
+        // Not options of one generation: where to write, what to run after, and the robot (an
+        // entry's `file`); an entry without `controller` has none (`--no-controller`).
+        let not_options = ["robot", "out", "check", "no_controller", "help"];
+        let cli = Cli::command();
+        let generate = cli.find_subcommand("generate").expect("generate subcommand");
+        let keys = armgen::options::Options::keys();
+        let mut checked = 0;
+        for arg in generate.get_arguments() {
+            let id = arg.get_id().as_str().replace('-', "_");
+            if not_options.contains(&id.as_str()) {
+                continue;
+            }
+            assert!(keys.contains(&id.as_str()), "armgen generate --{id} is not a manifest key ({keys:?})");
+            checked += 1;
+        }
+        assert!(checked >= 11, "only {checked} generate options checked");
+    }
+}

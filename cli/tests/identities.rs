@@ -24,7 +24,7 @@ fn check(opt: RandomRobot, seed: u64) {
         let g = &get(&fs, "gravity").run(&[&q])[0];
         let tau = &get(&fs, "inverse_dynamics").run(&[&q, &qd, &qdd])[0];
         let back = &get(&fs, "forward_dynamics").run(&[&q, &qd, tau])[0];
-        let scale = armgen_runtime::compare::nan_max(1.0, armgen_runtime::compare::max_abs_of(&tau));
+        let scale = armgen_runtime::compare::nan_max(1.0, armgen_runtime::compare::max_abs_of(tau.iter()));
         for i in 0..n {
             let mut s = g[i];
             for j in 0..n {

@@ -341,7 +341,7 @@ fn observer_knows_the_saturation() {
     );
     assert!(mo.peak_u > 1e4, "the unaware design should wind up: peak |u| {:.3e}", mo.peak_u);
     assert!(new.saturated_steps > 100, "the aware run must actually saturate: {} steps", new.saturated_steps);
-    let lmax = armgen_runtime::compare::nan_max(0.0, armgen_runtime::compare::max_of(&limits));
+    let lmax = armgen_runtime::compare::nan_max(0.0, armgen_runtime::compare::max_of(limits.iter()));
     assert!(mn.peak_u <= lmax * (1.0 + 1e-12), "aware command {:.3e} above the largest limit {lmax}", mn.peak_u);
     // Bounded estimate: below the seed disturbance's peak (40 N m) plus the largest model torque
     // the arm can demand at these states (gravity + inertia, well below 100 N m here).

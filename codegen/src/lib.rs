@@ -26,6 +26,7 @@ pub mod functions;
 pub mod generate;
 pub mod ir;
 pub mod model;
+pub mod options;
 pub mod params;
 
 pub use error::{Error, Result};

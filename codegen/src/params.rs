@@ -117,7 +117,7 @@ pub fn base_parameters(model: &Model, regressor: &Function) -> Parameters {
         }
     }
     let norms: Vec<f64> = (0..np).map(|j| w.column(j).norm()).collect();
-    let largest = armgen_runtime::compare::max_abs_of(&norms);
+    let largest = armgen_runtime::compare::max_abs_of(norms.iter());
     // Gram–Schmidt in the order of π (twice, for orthogonality to working precision).
     let mut basis: Vec<nalgebra::DVector<f64>> = Vec::new();
     let mut base = Vec::new();

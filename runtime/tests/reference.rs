@@ -589,7 +589,7 @@ fn two_link_planar_matches_spong_closed_form() {
             rel_v(&model.inverse_dynamics(&q, &qd, &qdd), &tau_ref, 1.0),
             rel_v(&model.forward_dynamics(&q, &qd, &tau_ref), &qdd, 1.0),
         ];
-        worst = armgen_runtime::compare::nan_max(worst, armgen_runtime::compare::max_of(&errs));
+        worst = armgen_runtime::compare::nan_max(worst, armgen_runtime::compare::max_of(errs.iter()));
         // Tip of link 2's frame.
         let (_, p2) = model.link_pose(&q, "link2").unwrap();
         worst = worst.max((p2 - Vector3::new(l1 * c1, l1 * q[0].sin(), 0.0)).norm());
@@ -634,7 +634,7 @@ fn cart_pole_matches_closed_form() {
             rel_v(&model.inverse_dynamics(&q, &qd, &qdd), &tau_ref, 1.0),
             rel_v(&model.forward_dynamics(&q, &qd, &tau_ref), &qdd, 1.0),
         ];
-        worst = armgen_runtime::compare::nan_max(worst, armgen_runtime::compare::max_of(&errs));
+        worst = armgen_runtime::compare::nan_max(worst, armgen_runtime::compare::max_of(errs.iter()));
     }
     eprintln!("cart-pole closed form: worst relative error {worst:e}");
     assert!(worst < 1e-13, "cart-pole closed form error {worst}");
@@ -758,7 +758,7 @@ fn fixed_vs_merged(tree: &Tree, seed: u64) -> f64 {
             (a.kinetic_energy(&qa, &qda) - b.kinetic_energy(&q, &qd)).abs() / b.kinetic_energy(&q, &qd),
             (a.potential_energy(&qa) - b.potential_energy(&q)).abs() / b.potential_energy(&q).abs().max(1.0),
         ];
-        worst = armgen_runtime::compare::nan_max(worst, armgen_runtime::compare::max_of(&errs));
+        worst = armgen_runtime::compare::nan_max(worst, armgen_runtime::compare::max_of(errs.iter()));
         let (dma, dmb) = (a.mass_matrix_derivatives(&qa), b.mass_matrix_derivatives(&q));
         let scale = inf_norm_m(&b.mass_matrix(&q));
         for (i, &p) in perm.iter().enumerate() {

@@ -145,7 +145,7 @@ pub fn wls(yb: &[DMatrix<f64>], tau: &[Vec<f64>], names: &[String]) -> Result<Wl
     let information = &a / s2;
     let ev = total.symmetric_eigenvalues();
     // NaN-propagating: a NaN eigenvalue makes `mn > 0` false and the condition number infinite.
-    let (mn, mx) = (min_of(&ev), nan_max(0.0, max_of(&ev)));
+    let (mn, mx) = (min_of(ev.iter()), nan_max(0.0, max_of(ev.iter())));
     let cond = if mn > 0.0 { (mx / mn).sqrt() } else { f64::INFINITY };
     Ok(Wls { theta, std_error, covariance, information, sigma, s2, cond, cond_scaled: cond_scaled.sqrt() })
 }
