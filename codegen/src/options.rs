@@ -226,8 +226,10 @@ mod tests {
         }
         let o: Options = toml::from_str(text).unwrap();
         assert_ne!(o, Options::default());
-        let mut one = Options::default();
-        one.precision = Some(Precisions::Many(vec![PrecisionName::F64, PrecisionName::F32]));
+        let one = Options {
+            precision: Some(Precisions::Many(vec![PrecisionName::F64, PrecisionName::F32])),
+            ..Default::default()
+        };
         let err = one.apply(&mut Config::new("x.urdf"), Path::new(".")).unwrap_err().to_string();
         assert!(err.contains("precision") && err.contains("fix:"), "{err}");
         let unknown = toml::from_str::<Options>("colour = 1").unwrap_err().to_string();

@@ -157,7 +157,7 @@ mod tests {
     fn extrema_propagate_nan_anywhere() {
         let v = [3.0f64, -7.0, 5.0];
         assert_eq!(max_of(v), 5.0);
-        assert_eq!(max_of(&v), 5.0);
+        assert_eq!(max_of(v.as_slice()), 5.0);
         assert_eq!(min_of(v.iter()), -7.0);
         assert_eq!(max_abs_of(v), 7.0);
         assert_eq!(nan_min(1.0, 2.0), 1.0);
@@ -173,7 +173,7 @@ mod tests {
             w[at + 1..].copy_from_slice(&v[at..]);
             for r in [max_of(w), min_of(w), max_abs_of(w), nan_min(f64::NAN, w[0])] {
                 assert!(r.is_nan(), "NaN at {at} gave {r}");
-                assert!(!(r <= 1e300) && !(r >= -1e300));
+                assert!(r.partial_cmp(&1e300).is_none() && r.partial_cmp(&-1e300).is_none());
             }
         }
     }
