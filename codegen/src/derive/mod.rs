@@ -1,4 +1,4 @@
-//! Recursive dynamics algorithms written once over [`Scalar`], traced with [`crate::ir::Sym`]
+//! Recursive dynamics algorithms written once over [`Scalar`](crate::ir::Scalar), traced with [`crate::ir::Sym`]
 //! to build the IR (and runnable on `f64` for quick checks).
 //!
 //! All quantities are 3-vectors in body coordinates (body frames as defined in
