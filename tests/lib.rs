@@ -359,12 +359,12 @@ impl States {
     }
 }
 
-/// max |a − b| / max(max |b|, floor), infinite on any NaN ([`armgen_runtime::compare`]).
 /// The HOFA design of a controller design (panics without one: tests only).
 pub fn hofa(design: &armgen::control::design::Design) -> &armgen::control::law::hofa::HofaDesign {
     design.law::<armgen::control::law::hofa::HofaDesign>().expect("the design has a HOFA law")
 }
 
+/// max |a − b| / max(max |b|, floor), NaN on any NaN ([`armgen_runtime::compare`]).
 pub fn rel_err(a: &[f64], b: &[f64], floor: f64) -> f64 {
     assert_eq!(a.len(), b.len());
     armgen_runtime::compare::rel_err(a, b, floor)

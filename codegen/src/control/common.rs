@@ -7,6 +7,7 @@
 
 use crate::error::{Error, Result};
 use crate::model::{Model, Motion};
+use armgen_runtime::compare::{max_of, min_of, nan_max};
 use nalgebra::{Complex, DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use serde::de::{DeserializeOwned, DeserializeSeed, IgnoredAny, MapAccess, Visitor};
@@ -353,7 +354,7 @@ pub(crate) fn match_error(want: &[Complex<f64>], got: &[Complex<f64>]) -> (f64, 
 
 pub(crate) fn condition(m: &DMatrix<f64>) -> f64 {
     let s = m.clone().singular_values();
-    let (lo, hi) = (nan_min(s.iter().copied()), nan_max(s.iter().copied()));
+    let (lo, hi) = (min_of(s.iter()), max_of(s.iter()));
     if lo == 0.0 {
         f64::INFINITY
     } else {
@@ -413,16 +414,6 @@ pub(crate) fn lt(a: f64, b: f64) -> bool {
     a < b
 }
 
-/// The smallest value (+∞ for none), NaN if any is NaN (`f64::min` would drop it).
-pub(crate) fn nan_min(v: impl Iterator<Item = f64>) -> f64 {
-    v.fold(f64::INFINITY, |m, x| if m.is_nan() || x.is_nan() { f64::NAN } else { m.min(x) })
-}
-
-/// The largest value (0 for none), +∞ if any is NaN ([`armgen_runtime::compare::nan_max`]).
-pub(crate) fn nan_max(v: impl Iterator<Item = f64>) -> f64 {
-    v.fold(0.0, armgen_runtime::compare::nan_max)
-}
-
 /// `a <= b`, false when either is NaN.
 pub(crate) fn le(a: f64, b: f64) -> bool {
     a <= b
@@ -446,7 +437,7 @@ pub(crate) fn spectral_radius(m: &DMatrix<f64>) -> f64 {
 }
 
 pub(crate) fn radius(eig: &[Complex<f64>]) -> f64 {
-    eig.iter().fold(0.0f64, |r, z| if r.is_nan() || z.norm().is_nan() { f64::NAN } else { r.max(z.norm()) })
+    nan_max(0.0, max_of(eig.iter().map(|z| z.norm())))
 }
 
 /// A vector with 4 decimals, for messages.

@@ -13,13 +13,14 @@
 //! fix. Nothing is written on failure: the design runs before any output is generated.
 
 use super::analysis::{finite, margins};
-use super::common::{condition, lt, nan_max, Base, Ctx, TorqueLimits, DEFAULT_SPEED};
+use super::common::{condition, lt, Base, Ctx, TorqueLimits, DEFAULT_SPEED};
 use super::law::{DesignCx, LawDesign, Traced};
 use super::registry::Kind;
 use super::spec::Spec;
 use crate::error::Result;
 use crate::ir::schedule::Function;
 use crate::model::Model;
+use armgen_runtime::compare::max_of;
 use armgen_runtime::reference::Model as Reference;
 use nalgebra::{DMatrix, DVector};
 use std::path::{Path, PathBuf};
@@ -189,7 +190,7 @@ pub fn design(spec: &Spec, model: &Model, reference: &Reference, robot: &Path) -
     if let Some(k) = &design.momentum_gain {
         design.notes.push(format!(
             "momentum observer: K_o = {k:?} 1/s: r follows an external torque with the lag 1/K_o (K_o dt <= {:.3})",
-            nan_max(k.iter().copied()) * design.dt
+            max_of(k.iter()) * design.dt
         ));
     }
     Ok(design)

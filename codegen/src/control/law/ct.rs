@@ -6,11 +6,12 @@
 
 use super::hofa::{design::feedback, HofaSpec};
 use super::{ControlLaw, DesignCx, KernelCx, LawDesign, LawSpec};
-use crate::control::common::{closed_loop, complex_eigs, fmt_c, lt, nan_max, ramp_design, spectral_radius, zoh_matrix};
+use crate::control::common::{closed_loop, complex_eigs, fmt_c, lt, ramp_design, spectral_radius, zoh_matrix};
 use crate::control::common::{Ramp, RampDesign, RawRamp, SpecText};
 use crate::derive::inverse_dynamics;
 use crate::error::Result;
 use crate::ir::Sym;
+use armgen_runtime::compare::max_abs_of;
 use armgen_runtime::reference::control as rc;
 use nalgebra::{DMatrix, DVector};
 use serde::Deserialize;
@@ -177,7 +178,7 @@ impl LawDesign for CtDesign {
     fn derived_numbers(&self) -> Vec<(String, String, f64)> {
         let (a, n) = (&self.abar, self.abar.nrows());
         let largest = |cols: std::ops::Range<usize>| {
-            nan_max(cols.flat_map(|j| a.column(j).iter().map(|x| x.abs()).collect::<Vec<_>>()))
+            max_abs_of(cols.flat_map(|j| a.column(j).iter().copied().collect::<Vec<_>>()))
         };
         vec![
             (

@@ -4,11 +4,10 @@
 //! 2 c m_p − Ṁ(q, q̇) ≻ 0 over the velocity box (see [`crate::control`]). Also the `[observer]`
 //! table.
 
-use crate::control::common::{
-    complex_eigs, fmt_c, le, lt, nan_max, nan_min, sample_positions, short, Ctx, DEFAULT_SPEED,
-};
+use crate::control::common::{complex_eigs, fmt_c, le, lt, sample_positions, short, Ctx, DEFAULT_SPEED};
 use crate::error::{Error, Result};
 use crate::model::Model;
+use armgen_runtime::compare::{max_abs_of, max_of, min_of};
 use armgen_runtime::reference::Model as Reference;
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
@@ -142,7 +141,7 @@ impl Checker<'_, '_> {
         // Constraint 3: M(q) nonsingular (positive definite) at every sampled state.
         for (q, m) in states.iter().zip(&masses) {
             let eig = m.clone().symmetric_eigenvalues();
-            let (lo, hi) = (nan_min(eig.iter().copied()), nan_max(eig.iter().map(|x| x.abs())));
+            let (lo, hi) = (min_of(eig.iter()), max_abs_of(eig.iter()));
             if !lt(1e-12 * hi, lo) {
                 let k = (0..n).min_by(|&a, &b| m[(a, a)].total_cmp(&m[(b, b)])).unwrap_or(0);
                 return Err(Error::robot(
@@ -168,7 +167,7 @@ impl Checker<'_, '_> {
         };
         if let Some(b) = o.bandwidth {
             // The slowest mode of L = c m_p M⁻¹ over the sampled states is c × min eig(m_p M⁻¹).
-            let slowest = nan_min(
+            let slowest = min_of(
                 masses
                     .iter()
                     .filter_map(|m| m.clone().try_inverse())
@@ -197,7 +196,7 @@ impl Checker<'_, '_> {
             ));
         }
         let eig = mp.clone().symmetric_eigenvalues();
-        let lo = nan_min(eig.iter().copied());
+        let lo = min_of(eig.iter());
         if !lt(0.0, lo) {
             return Err(self.cx.err(
                 "observer.mp",
@@ -324,7 +323,7 @@ impl Checker<'_, '_> {
         let n = self.model.dof();
         let two_y = y * 2.0;
         let two_y = (&two_y + two_y.transpose()) * 0.5;
-        let top = nan_max(two_y.clone().symmetric_eigenvalues().iter().copied());
+        let top = max_of(two_y.clone().symmetric_eigenvalues().iter());
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x1a9u64);
         let mut worst = (f64::INFINITY, (DVector::zeros(n), DVector::zeros(n), 0.0));
         for q in states {
@@ -338,7 +337,7 @@ impl Checker<'_, '_> {
                     mdot += &dm[k] * qd[k];
                 }
                 let s = &two_y - (&mdot + mdot.transpose()) * 0.5;
-                let lmin = nan_min(s.symmetric_eigenvalues().iter().copied());
+                let lmin = min_of(s.symmetric_eigenvalues().iter());
                 let rel = lmin / top;
                 // A NaN margin is kept (and fails the check): `rel < worst` alone would skip it.
                 if !worst.0.is_nan() && !le(worst.0, rel) {
