@@ -516,15 +516,16 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
     Ok((report, samples))
 }
 
-/// Names of the task-space functions of `out` ([`crate::derive::task`]): per frame, pose,
-/// Jacobian and J̇ q̇; the two derivative functions.
+/// Names of the functions of `out` in the `task` and `derivatives` groups
+/// ([`crate::functions::group_of`]): per frame, pose, Jacobian and J̇ q̇; the derivatives of ID and FD.
 pub fn task_function_names(out: &Output) -> Vec<String> {
-    let mut v: Vec<String> = crate::derive::task::frame_identifiers(&out.unit.frames)
+    use crate::functions::{group_of, Group};
+    out.unit
+        .functions
         .iter()
-        .flat_map(|id| [format!("{id}_pose"), format!("{id}_jacobian"), format!("{id}_jdot_qd")])
-        .collect();
-    v.extend(["inverse_dynamics_derivatives".to_string(), "forward_dynamics_derivatives".to_string()]);
-    v
+        .filter(|f| matches!(group_of(&f.name), Some(Group::Task | Group::Derivatives)))
+        .map(|f| f.name.clone())
+        .collect()
 }
 
 /// Rows of the task-space functions, on the states of [`check`]: poses and Jacobians against
