@@ -115,7 +115,6 @@ fn rounded_right_angles_cost_what_exact_ones_cost() {
     }
 }
 
-/// Operation-count ceilings of the dynamics functions, per robot.
 mod ceilings {
     //! Operation-count ceilings of the dynamics functions, per robot: the counts `armgen stats`
     //! reports, rounded up a little, so that a change that makes the generated code larger fails

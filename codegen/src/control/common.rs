@@ -1,6 +1,6 @@
 //! The bottom of the controller stack: what every law and every check shares. Spec errors
 //! that name the file and the key ([`Ctx`]), one spec table read with its positions
-//! ([`section`]), gain ramps, the law-independent part of a design ([`Base`]: dt, B, B⁻¹,
+//! ([`SpecText::section`]), gain ramps, the law-independent part of a design ([`Base`]: dt, B, B⁻¹,
 //! limits, safe torque) and the numeric helpers of the design checks (eigenvalues, the
 //! zero-order hold, NaN-safe extrema, state sampling). It imports nothing else of
 //! [`crate::control`] but the eigenvalue solver.

@@ -9,7 +9,7 @@
 //! * The analyses: every constant finite, with the kernels traced once ([`super::analysis::finite`]),
 //!   and the robustness margins of every law ([`super::analysis::margins`]).
 //!
-//! Every failure is an [`Error::Robot`] naming the spec file and key, the offending value and a
+//! Every failure is an [`crate::error::Error::Robot`] naming the spec file and key, the offending value and a
 //! fix. Nothing is written on failure: the design runs before any output is generated.
 
 use super::analysis::{finite, margins};

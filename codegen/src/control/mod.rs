@@ -20,7 +20,7 @@
 //! 5. [`analysis`] ([`analysis::finite`]: every constant finite, tracing each kernel once;
 //!    [`analysis::margins`]: robustness of the sampled loop);
 //! 6. [`design`] (base, the asked-for laws, the analyses → [`design::Design`]);
-//! 7. [`unit`] ([`ControlUnit`]: laws, safe-torque kernel, summary) and [`run`] (a plan
+//! 7. [`unit`](mod@unit) ([`ControlUnit`]: laws, safe-torque kernel, summary) and [`run`] (a plan
 //!    interpreted in f64).
 //!
 //! `back::plan::c` and `back::plan::rust` print kernels with the dynamics printers and steps

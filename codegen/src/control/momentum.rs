@@ -43,7 +43,7 @@
 //! ([`plan`]: the state fields, where each kernel input comes from, which field each output is
 //! committed to, the flag set on an accepted sample, the exposed estimate r); the back ends print
 //! it as they print a controller's [`crate::control::plan::StepPlan`], and [`Observer`] executes
-//! it. The kernel's parameters and the plan's bindings come from one list ([`bindings`]).
+//! it. The kernel's parameters and the plan's bindings come from one list (`bindings`).
 
 use super::plan::{Field, FieldId, FieldType, Measured, ObserverPlan, ObserverSource, Sink};
 use crate::derive::{friction, joint_trig, momentum, momentum_jacobian, rnea};
@@ -144,7 +144,7 @@ pub fn plan(n: usize) -> ObserverPlan {
 }
 
 /// The observer kernel for `model` with gains `gain` (1/s, one per joint) at period `dt`, with
-/// the parameters of [`bindings`]: inputs q, q̇, τ (torque held over the last sample), I,
+/// the parameters of `bindings`: inputs q, q̇, τ (torque held over the last sample), I,
 /// r (previous), p_0, primed (one real); outputs r, I', p_0'.
 pub fn kernel(model: &Model, gain: &[f64], dt: f64) -> Result<Function> {
     let n = model.dof();

@@ -159,7 +159,7 @@ pub fn max_factor(r: &Option<RampDesign>) -> f64 {
     r.map_or(1.0, |r| r.ramp.a.max(r.ramp.a + r.ramp.b))
 }
 
-/// `gains[i] · max_factor(ramp)` for every joint, as [`ControlLaw::derived_numbers`] entries.
+/// `gains[i] · max_factor(ramp)` for every joint, as [`LawDesign::derived_numbers`] entries.
 pub fn ramped(key: &str, gains: &[f64], ramp: &Option<RampDesign>, power: i32) -> Vec<(String, String, f64)> {
     let f = max_factor(ramp);
     gains
