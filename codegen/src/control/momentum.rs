@@ -28,7 +28,7 @@
 //! **Detection time.** For a contact torque τ_c switched on at t_c, r follows
 //! τ_c (1 − e^{−K_o (t − t_c)}); a threshold h < |τ_c| on |r| is crossed after
 //! ln(τ_c / (τ_c − h)) / K_o, and a detector sampling r fires within that plus 2 dt (the sample
-//! that first measures the contact's effect, and the sample that sees r cross h). tests/control.rs
+//! that first measures the contact's effect, and the sample that sees r cross h). tests/control/hardening.rs
 //! (`momentum_observer_in_c_estimates_a_contact`) checks this for the C observer in f64 and f32,
 //! with a drive train.
 //!
