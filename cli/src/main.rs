@@ -60,6 +60,12 @@ enum Command {
         /// and axis components below 1e-5, are snapped, with a warning saying what was snapped).
         #[arg(long)]
         exact: bool,
+        /// What to do with a link inertia that violates the triangle inequality: strict (refuse),
+        /// balance (raise the two smaller principal moments to the nearest valid inertia, with a
+        /// warning) or accept (take it as written, with a warning). Default: a violation below
+        /// 1e-6 of the robot's largest principal moment is balanced, a larger one refused.
+        #[arg(long, value_name = "strict|balance|accept")]
+        inertia: Option<String>,
         /// Refuse robots with more degrees of freedom than this (generation cost grows faster
         /// than the square of the DOF).
         #[arg(long, value_name = "N", default_value_t = armgen::front::DEFAULT_MAX_DOF)]
@@ -104,6 +110,12 @@ enum Command {
         /// and axis components below 1e-5, are snapped, with a warning saying what was snapped).
         #[arg(long)]
         exact: bool,
+        /// What to do with a link inertia that violates the triangle inequality: strict (refuse),
+        /// balance (raise the two smaller principal moments to the nearest valid inertia, with a
+        /// warning) or accept (take it as written, with a warning). Default: a violation below
+        /// 1e-6 of the robot's largest principal moment is balanced, a larger one refused.
+        #[arg(long, value_name = "strict|balance|accept")]
+        inertia: Option<String>,
         /// Refuse robots with more degrees of freedom than this (generation cost grows faster
         /// than the square of the DOF).
         #[arg(long, value_name = "N", default_value_t = armgen::front::DEFAULT_MAX_DOF)]
@@ -149,6 +161,12 @@ enum Command {
         /// and axis components below 1e-5, are snapped, with a warning saying what was snapped).
         #[arg(long)]
         exact: bool,
+        /// What to do with a link inertia that violates the triangle inequality: strict (refuse),
+        /// balance (raise the two smaller principal moments to the nearest valid inertia, with a
+        /// warning) or accept (take it as written, with a warning). Default: a violation below
+        /// 1e-6 of the robot's largest principal moment is balanced, a larger one refused.
+        #[arg(long, value_name = "strict|balance|accept")]
+        inertia: Option<String>,
         /// Refuse robots with more degrees of freedom than this (generation cost grows faster
         /// than the square of the DOF).
         #[arg(long, value_name = "N", default_value_t = armgen::front::DEFAULT_MAX_DOF)]
@@ -274,12 +292,16 @@ fn parse_precision(s: &str) -> anyhow::Result<Precision> {
 fn base_config(
     robot: &Path,
     exact: bool,
+    inertia: Option<&str>,
     max_dof: usize,
     drive: Option<&Path>,
     frames: &[String],
     functions: &[String],
-) -> Config {
+) -> anyhow::Result<Config> {
     let mut config = Config::new(robot);
+    if let Some(p) = inertia {
+        config.inertia(p.parse()?);
+    }
     if !functions.is_empty() {
         config.functions(functions);
     }
@@ -290,7 +312,7 @@ fn base_config(
     if !frames.is_empty() {
         config.frames(frames);
     }
-    config
+    Ok(config)
 }
 
 /// Prints the front end's and the generator's warnings on stderr.
@@ -324,13 +346,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             no_controller,
             runtime_params,
             exact,
+            inertia,
             max_dof,
             drive,
             frames,
             functions,
         } => {
             let t0 = std::time::Instant::now();
-            let mut config = base_config(&robot, exact, max_dof, drive.as_deref(), &frames, &functions);
+            let mut config =
+                base_config(&robot, exact, inertia.as_deref(), max_dof, drive.as_deref(), &frames, &functions)?;
             config.runtime_params(runtime_params);
             let no_controller = no_controller || runtime_params;
             if let Some(n) = &name {
@@ -405,8 +429,20 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Stats { robot, controller, json, runtime_params, exact, max_dof, drive, frames, functions } => {
-            let mut config = base_config(&robot, exact, max_dof, drive.as_deref(), &frames, &functions);
+        Command::Stats {
+            robot,
+            controller,
+            json,
+            runtime_params,
+            exact,
+            inertia,
+            max_dof,
+            drive,
+            frames,
+            functions,
+        } => {
+            let mut config =
+                base_config(&robot, exact, inertia.as_deref(), max_dof, drive.as_deref(), &frames, &functions)?;
             config.runtime_params(runtime_params);
             if let Some(spec) = &controller {
                 config.controller(spec);
@@ -422,8 +458,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Check { robot, states, gravity, controller, cc, no_c, exact, max_dof, drive, frames, functions } => {
-            let mut config = base_config(&robot, exact, max_dof, drive.as_deref(), &frames, &functions);
+        Command::Check {
+            robot,
+            states,
+            gravity,
+            controller,
+            cc,
+            no_c,
+            exact,
+            inertia,
+            max_dof,
+            drive,
+            frames,
+            functions,
+        } => {
+            let mut config =
+                base_config(&robot, exact, inertia.as_deref(), max_dof, drive.as_deref(), &frames, &functions)?;
             if let Some(g) = &gravity {
                 config.gravity(parse_gravity(g)?);
             }

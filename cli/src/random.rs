@@ -99,6 +99,7 @@ pub fn random_robot(seed: u64, opt: RandomRobot) -> Description {
         warnings: Vec::new(),
         snapped: Default::default(),
         drive_source: None,
+        inertia_policy: Default::default(),
         included: Vec::new(),
     }
 }

@@ -194,6 +194,95 @@ pub struct Description {
     /// The drive file applied to the joints' drive trains, if any
     /// (`None`: the drives are the robot file's own, or zero).
     pub drive_source: Option<PathBuf>,
+    /// The rule the inertias were loaded under ([`Description::apply_inertia_policy`]): under
+    /// [`InertiaPolicy::Accept`], [`Description::validate_numbers`] lets a triangle-inequality
+    /// violation through (a tensor that is not positive semidefinite stays an error).
+    pub inertia_policy: InertiaPolicy,
+}
+
+/// What loading does with a link inertia that violates the triangle inequality (a principal
+/// moment larger than the sum of the other two, beyond [`INERTIA_TOLERANCE`]) but is otherwise
+/// valid (symmetric, positive semidefinite, nonzero mass). Links fixed to the world are never
+/// checked ([`Description::fixed_inertia_warnings`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum InertiaPolicy {
+    /// No option given: a violation up to [`INERTIA_BALANCE_AUTO`] of the largest principal
+    /// moment in the whole robot is balanced ([`InertiaPolicy::Balance`]) with a warning; a larger
+    /// one is an error, as under [`InertiaPolicy::Strict`].
+    #[default]
+    Auto,
+    /// Every violation is an error (`--inertia strict`).
+    Strict,
+    /// Every violation is balanced ([`balance_moments`]) with a warning naming the link, the old
+    /// and the new principal moments (`--inertia balance`).
+    Balance,
+    /// The inertia is taken as written, with a warning (`--inertia accept`).
+    Accept,
+}
+
+impl InertiaPolicy {
+    /// The option value (`strict`, `balance`, `accept`; `auto` for the default, which has no
+    /// option value: leave the option out).
+    pub fn name(self) -> &'static str {
+        match self {
+            InertiaPolicy::Auto => "auto",
+            InertiaPolicy::Strict => "strict",
+            InertiaPolicy::Balance => "balance",
+            InertiaPolicy::Accept => "accept",
+        }
+    }
+}
+
+impl std::str::FromStr for InertiaPolicy {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<InertiaPolicy> {
+        match s {
+            "strict" => Ok(InertiaPolicy::Strict),
+            "balance" => Ok(InertiaPolicy::Balance),
+            "accept" => Ok(InertiaPolicy::Accept),
+            other => Err(Error::Option {
+                option: "--inertia".into(),
+                problem: format!("unknown inertia policy \"{other}\""),
+                fix: "use strict, balance or accept (or leave the option out: tiny violations balanced, others \
+                      refused)"
+                    .into(),
+            }),
+        }
+    }
+}
+
+/// Without an [`InertiaPolicy`] option, a triangle-inequality violation this small relative to
+/// the largest principal moment in the whole robot is balanced with a warning: it is negligible
+/// in the dynamics (e.g. HyQ's feet: 3e-6 kg m² against a 9.2 kg m² trunk), while a mistyped or
+/// mis-scaled entry is off by far more.
+pub const INERTIA_BALANCE_AUTO: f64 = 1e-6;
+
+/// The principal moments `m` (any order) raised to the nearest ones satisfying the triangle
+/// inequality: when the largest `c` exceeds the sum of the other two `a + b`, both smaller ones
+/// are raised by the same `(c − a − b)/2`, so that `a + b = c`. The largest moment is kept, no
+/// moment is lowered, the total change `c − a − b` is the least any raising fix needs, and of
+/// those fixes the equal split changes the moments least in the Euclidean sense. (MuJoCo's
+/// `balanceinertia` instead sets all three to their mean, which changes every moment, the
+/// largest included.) Moments already satisfying the inequality come back unchanged.
+pub fn balance_moments(m: [f64; 3]) -> [f64; 3] {
+    let mut order = [0, 1, 2];
+    order.sort_by(|&i, &j| m[i].total_cmp(&m[j]));
+    let [ia, ib, ic] = order;
+    let d = m[ic] - m[ia] - m[ib];
+    if !(d > 0.0) {
+        return m;
+    }
+    let mut out = m;
+    out[ia] += d / 2.0;
+    out[ib] += d / 2.0;
+    out
+}
+
+/// How far principal moments `m` are from the triangle inequality: largest − sum of the other
+/// two, positive when violated.
+pub fn triangle_violation(m: [f64; 3]) -> f64 {
+    let (a, b, c) = (m[0], m[1], m[2]);
+    (c - a - b).max(b - a - c).max(a - b - c)
 }
 
 /// Angles (rad) and axis directions this close to a multiple of π/2 or to a coordinate axis are
@@ -488,6 +577,79 @@ impl Description {
             .collect()
     }
 
+    /// Applies `policy` to the links whose inertia violates the triangle inequality (see
+    /// [`InertiaPolicy`]): balances them ([`balance_moments`], rotated back to the link frame) or
+    /// records that they are taken as written, with one warning per link in
+    /// [`Description::warnings`]. Links left as they are (strict, or a large violation by
+    /// default) fail [`Description::validate_numbers`] with an error naming the options. Skips
+    /// links fixed to the world and inertias that fail another check (non-finite, asymmetric,
+    /// zero mass, not positive semidefinite), which [`Description::validate_numbers`] reports.
+    pub fn apply_inertia_policy(&mut self, policy: InertiaPolicy) {
+        self.inertia_policy = policy;
+        if policy == InertiaPolicy::Strict {
+            return;
+        }
+        let fixed = self.fixed_to_world();
+        let usable = |l: &LinkDesc| l.mass > 0.0 && l.inertia.iter().all(|x| x.is_finite());
+        let largest = self
+            .links
+            .iter()
+            .filter(|l| usable(l))
+            .flat_map(|l| l.inertia.symmetric_eigenvalues().iter().copied().collect::<Vec<_>>())
+            .fold(0.0, f64::max);
+        let path = self.source.display().to_string();
+        for (k, l) in self.links.iter_mut().enumerate() {
+            if fixed[k] || !usable(l) {
+                continue;
+            }
+            let el = format!("link \"{}\"", l.name);
+            if check_inertia(&self.source, &el, l.mass, &l.inertia).is_ok() {
+                continue;
+            }
+            let eig = l.inertia.symmetric_eigen();
+            let m = [eig.eigenvalues[0], eig.eigenvalues[1], eig.eigenvalues[2]];
+            let tol = INERTIA_TOLERANCE * m.iter().fold(0.0, |a: f64, &b| a.max(b));
+            let asym = (l.inertia - l.inertia.transpose()).abs().max();
+            if m.iter().any(|&x| x < -tol) || asym > 1e-12 * l.inertia.abs().max() {
+                continue; // not positive semidefinite or not symmetric: an error whatever the policy
+            }
+            let d = triangle_violation(m);
+            let moments = |m: [f64; 3]| format!("{:.6e}, {:.6e}, {:.6e}", m[0], m[1], m[2]);
+            let balance = match policy {
+                InertiaPolicy::Balance => true,
+                InertiaPolicy::Auto => d <= INERTIA_BALANCE_AUTO * largest,
+                _ => false,
+            };
+            if balance {
+                let new = balance_moments(m);
+                let v = &eig.eigenvectors;
+                let i = v * Matrix3::from_diagonal(&Vector3::from(new)) * v.transpose();
+                l.inertia = (i + i.transpose()) / 2.0;
+                let why = if policy == InertiaPolicy::Auto {
+                    format!(
+                        " (the violation, {d:.3e} kg m², is below {INERTIA_BALANCE_AUTO:e} of the robot's largest \
+                         principal moment, {largest:.3e} kg m²; --inertia strict refuses it, --inertia accept takes \
+                         it as written)"
+                    )
+                } else {
+                    " (--inertia balance)".to_string()
+                };
+                self.warnings.push(format!(
+                    "{path}: {el}: inertia violates the triangle inequality (principal moments {}): balanced to \
+                     principal moments {}{why}",
+                    moments(m),
+                    moments(new)
+                ));
+            } else if policy == InertiaPolicy::Accept {
+                self.warnings.push(format!(
+                    "{path}: {el}: inertia violates the triangle inequality (principal moments {}): taken as \
+                     written (--inertia accept); no rigid body has this inertia",
+                    moments(m)
+                ));
+            }
+        }
+    }
+
     /// Checks numbers that every front end must guarantee: finite values, nonnegative masses,
     /// physically valid inertia tensors (within [`INERTIA_TOLERANCE`]; not for links fixed to the
     /// world, see [`Description::fixed_to_world`]), unit axes, limits with lower < upper and
@@ -519,7 +681,11 @@ impl Description {
                 ));
             }
             if !fixed[k] {
-                check_inertia(path, &el, l.mass, &l.inertia)?;
+                match check_inertia(path, &el, l.mass, &l.inertia) {
+                    Err(Error::Robot { problem, .. })
+                        if self.inertia_policy == InertiaPolicy::Accept && problem.contains(TRIANGLE) => {}
+                    r => r?,
+                }
             }
         }
         for j in &self.joints {
@@ -666,6 +832,9 @@ pub fn unit_axis_exact(path: &std::path::Path, joint: &str, xyz: [f64; 3]) -> Re
 /// (I, I, −1e-22)); a mistyped entry is off by far more.
 pub const INERTIA_TOLERANCE: f64 = 1e-9;
 
+/// The start of the triangle-inequality error's problem text.
+const TRIANGLE: &str = "inertia violates the triangle inequality";
+
 fn check_inertia(path: &std::path::Path, el: &str, mass: f64, i: &Matrix3<f64>) -> Result<()> {
     let asym = (i - i.transpose()).abs().max();
     let scale = i.abs().max();
@@ -700,9 +869,11 @@ fn check_inertia(path: &std::path::Path, el: &str, mass: f64, i: &Matrix3<f64>) 
         return Err(Error::robot(
             path,
             el,
-            format!("inertia violates the triangle inequality (principal moments {a:.6e}, {b:.6e}, {c:.6e})"),
+            format!("{TRIANGLE} (principal moments {a:.6e}, {b:.6e}, {c:.6e})"),
             "each principal moment must be at most the sum of the other two (a rigid body's inertia always is); \
-             check for a mistyped or mis-scaled entry",
+             check for a mistyped or mis-scaled entry, or load the file anyway: --inertia balance raises the two \
+             smaller moments to the nearest valid inertia, --inertia accept takes it as written (build.rs: \
+             Config::inertia)",
         ));
     }
     Ok(())

@@ -319,6 +319,14 @@ impl Config {
         Ok(sel)
     }
 
+    /// What to do with link inertias that violate the triangle inequality
+    /// ([`crate::desc::InertiaPolicy`]; default `Auto`: negligible violations balanced with a
+    /// warning, others refused; `--inertia` of the command line).
+    pub fn inertia(&mut self, policy: crate::desc::InertiaPolicy) -> &mut Self {
+        self.load.inertia = policy;
+        self
+    }
+
     /// Refuses robots with more actuated joints than `max_dof` before any work (default
     /// [`crate::front::DEFAULT_MAX_DOF`]).
     pub fn max_dof(&mut self, max_dof: usize) -> &mut Self {
@@ -373,6 +381,12 @@ impl Config {
             Robot::Description(d) => {
                 crate::front::check_size(d, &self.load)?;
                 let mut desc = (**d).clone();
+                // The description's own rule (e.g. loaded with accept) stands unless one is set here.
+                if self.load.inertia != crate::desc::InertiaPolicy::Auto
+                    || desc.inertia_policy == crate::desc::InertiaPolicy::Auto
+                {
+                    desc.apply_inertia_policy(self.load.inertia);
+                }
                 // An explicit drive file applies to a given description too (the default one
                 // next to its source is not looked for: the description is taken as given).
                 if self.load.drive.is_some() {

@@ -46,6 +46,10 @@ pub struct Options {
     pub max_dof: Option<usize>,
     /// A drive file: joint armature and friction ([`Config::drive`], `--drive`).
     pub drive: Option<PathBuf>,
+    /// `"strict"`, `"balance"` or `"accept"`: what to do with link inertias that violate the
+    /// triangle inequality ([`Config::inertia`], `--inertia`; absent: negligible violations
+    /// balanced, others refused).
+    pub inertia: Option<String>,
 }
 
 /// The `precision` option: one precision, or (in a bundle entry) a list of variants.
@@ -162,6 +166,9 @@ impl Options {
         if let Some(d) = &self.drive {
             config.drive(base.join(d));
         }
+        if let Some(p) = &self.inertia {
+            config.inertia(p.parse()?);
+        }
         Ok(())
     }
 }
@@ -218,6 +225,7 @@ mod tests {
             exact = true
             max_dof = 12
             drive = "arm.drive.toml"
+            inertia = "balance"
         "#;
         let table: toml::Table = toml::from_str(text).unwrap();
         assert_eq!(table.len(), keys.len(), "the sample sets every key once");
@@ -232,6 +240,9 @@ mod tests {
         };
         let err = one.apply(&mut Config::new("x.urdf"), Path::new(".")).unwrap_err().to_string();
         assert!(err.contains("precision") && err.contains("fix:"), "{err}");
+        let bad = Options { inertia: Some("loose".into()), ..Default::default() };
+        let err = bad.apply(&mut Config::new("x.urdf"), Path::new(".")).unwrap_err().to_string();
+        assert!(err.contains("loose") && err.contains("strict, balance or accept"), "{err}");
         let unknown = toml::from_str::<Options>("colour = 1").unwrap_err().to_string();
         assert!(unknown.contains("colour"), "{unknown}");
     }

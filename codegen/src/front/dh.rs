@@ -145,6 +145,7 @@ pub fn parse_with(path: &Path, text: &str, opts: &LoadOptions) -> Result<Descrip
     if let Some(w) = desc.snapped.warning(path) {
         desc.warnings.push(w);
     }
+    desc.apply_inertia_policy(opts.inertia);
     desc.validate().map_err(|e| {
         // Errors about link i (link 0 is the base) concern the inertial numbers of row i.
         let row =
@@ -229,6 +230,7 @@ fn build(path: &Path, table: Table, modified: bool, base: String, exact: bool) -
         warnings: Vec::new(),
         snapped: snap.record,
         drive_source: None,
+        inertia_policy: Default::default(),
         included: Vec::new(),
     })
 }

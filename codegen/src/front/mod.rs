@@ -10,7 +10,7 @@ pub mod drive;
 pub mod mjcf;
 pub mod urdf;
 
-use crate::desc::Description;
+use crate::desc::{Description, InertiaPolicy};
 use crate::error::{Error, Location, Result};
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -40,11 +40,20 @@ pub struct LoadOptions {
     /// The drive file to apply ([`drive`]); it must exist. `None` (default): the robot's
     /// `<stem>.drive.toml` next to it ([`drive::default_path`]) when that exists, else none.
     pub drive: Option<PathBuf>,
+    /// What to do with inertias that violate the triangle inequality (default
+    /// [`InertiaPolicy::Auto`]: balance negligible violations, refuse the others).
+    pub inertia: InertiaPolicy,
 }
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        LoadOptions { exact: false, max_dof: DEFAULT_MAX_DOF, max_input_bytes: MAX_INPUT_BYTES, drive: None }
+        LoadOptions {
+            exact: false,
+            max_dof: DEFAULT_MAX_DOF,
+            max_input_bytes: MAX_INPUT_BYTES,
+            drive: None,
+            inertia: InertiaPolicy::Auto,
+        }
     }
 }
 
@@ -57,6 +66,11 @@ impl LoadOptions {
     /// Sets [`LoadOptions::max_dof`].
     pub fn max_dof(mut self, max_dof: usize) -> Self {
         self.max_dof = max_dof;
+        self
+    }
+    /// Sets [`LoadOptions::inertia`].
+    pub fn inertia(mut self, policy: InertiaPolicy) -> Self {
+        self.inertia = policy;
         self
     }
     /// Sets [`LoadOptions::drive`].

@@ -115,6 +115,7 @@ pub fn parse_with(path: &Path, text: &str, opts: &LoadOptions) -> Result<Descrip
         desc.warnings.push(w);
     }
     desc.warnings.extend(desc.fixed_inertia_warnings());
+    desc.apply_inertia_policy(opts.inertia);
     // Number errors about a link concern its <inertial>.
     desc.validate().map_err(|e| {
         let loc = e.element().and_then(|el| locs.inertials.get(el).or_else(|| locs.elements.get(el)));
@@ -234,6 +235,7 @@ fn convert(path: &Path, robot: urdf_rs::Robot, exact: bool) -> Result<Descriptio
         warnings,
         snapped: snap.record,
         drive_source: None,
+        inertia_policy: Default::default(),
         included: Vec::new(),
     })
 }

@@ -128,6 +128,7 @@ pub fn parse_with(path: &Path, text: &str, opts: &LoadOptions) -> Result<Descrip
         desc.warnings.push(w);
     }
     desc.warnings.extend(desc.fixed_inertia_warnings());
+    desc.apply_inertia_policy(opts.inertia);
     desc.validate().map_err(locate)?;
     crate::model::Model::from_description(&desc).map_err(locate)?;
     desc.check_mass_matrix().map_err(locate)?;
@@ -402,6 +403,7 @@ impl<'e> Builder<'e> {
             warnings: std::mem::take(&mut self.warnings),
             snapped: std::mem::take(&mut self.snap.record),
             drive_source: None,
+            inertia_policy: Default::default(),
             included: self.files[1..].iter().fold(Vec::new(), |mut v, f| {
                 if !v.contains(&f.path) {
                     v.push(f.path.clone());
