@@ -6,6 +6,7 @@
 // The rounded right angles below (1.5708, 1.57079) are the point: they are what real files write.
 #![allow(clippy::approx_constant)]
 
+use armgen::desc::{balance_moments, triangle_violation, InertiaPolicy, INERTIA_TOLERANCE};
 use armgen::front::{self, LoadOptions};
 use armgen_runtime::compare::{max_abs_of, max_of, nan_max};
 use armgen_runtime::reference::Model as Reference;
@@ -203,7 +204,8 @@ fn inertia_beyond_the_tolerance_is_rejected() {
         .replace("izz=\"0.004000000000004\"", "izz=\"0.004000004\"");
     let p = dir.path().join("rod.urdf");
     std::fs::write(&p, text).expect("write");
-    let e = front::load(&p).expect_err("outside the tolerance").to_string();
+    let strict = LoadOptions::default().inertia(InertiaPolicy::Strict);
+    let e = front::load_with(&p, &strict).expect_err("outside the tolerance").to_string();
     assert!(e.contains("link \"l2\"") && e.contains("triangle inequality"), "{e}");
     // A moving link with the fixed root's impossible tensor is still rejected.
     let text = std::fs::read_to_string(bad("negative_mass.urdf")).expect("fixture").replace(
@@ -214,6 +216,146 @@ fn inertia_beyond_the_tolerance_is_rejected() {
     std::fs::write(&p, text).expect("write");
     let e = front::load(&p).expect_err("a moving link's inertia is checked").to_string();
     assert!(e.contains("link \"l2\"") && e.contains("triangle inequality"), "{e}");
+}
+
+/// The 2-DOF arm (largest principal moment 0.01 kg m², the base's) with link l2's inertial
+/// replaced: `inertia` is the `<inertia .../>` attributes, `rpy` the inertial origin's.
+fn arm_with_l2_inertia(dir: &Path, inertia: &str, rpy: &str) -> PathBuf {
+    let text = std::fs::read_to_string(bad("negative_mass.urdf")).expect("fixture").replace(
+        "<origin xyz=\"0.1 0 0\"/>\n      <mass value=\"-0.5\"/>\n      <inertia ixx=\"0.002\" ixy=\"0\" ixz=\"0\" iyy=\"0.004\" iyz=\"0\" izz=\"0.004\"/>",
+        &format!("<origin xyz=\"0.1 0 0\" rpy=\"{rpy}\"/>\n      <mass value=\"0.5\"/>\n      <inertia {inertia}/>"),
+    );
+    assert!(text.contains(inertia), "fixture changed");
+    let p = dir.join("arm.urdf");
+    std::fs::write(&p, text).expect("write");
+    p
+}
+
+fn l2(desc: &armgen::desc::Description) -> &armgen::desc::LinkDesc {
+    desc.links.iter().find(|l| l.name == "l2").expect("link l2")
+}
+
+fn sorted_moments(i: &nalgebra::Matrix3<f64>) -> [f64; 3] {
+    let mut m: Vec<f64> = i.symmetric_eigenvalues().iter().copied().collect();
+    m.sort_by(f64::total_cmp);
+    [m[0], m[1], m[2]]
+}
+
+fn load_policy(p: &Path, policy: InertiaPolicy) -> armgen::Result<armgen::desc::Description> {
+    front::load_with(p, &LoadOptions::default().inertia(policy))
+}
+
+#[test]
+fn tiny_triangle_violation_is_balanced_by_default_with_a_warning() {
+    // Violation 4e-9 kg m²: 4e-7 of the robot's largest principal moment (0.01), below 1e-6.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = arm_with_l2_inertia(
+        dir.path(),
+        "ixx=\"1e-12\" ixy=\"0\" ixz=\"0\" iyy=\"0.004\" iyz=\"0\" izz=\"0.004000004\"",
+        "0 0 0",
+    );
+    let desc = front::load(&p).expect("a negligible violation loads by default");
+    let w: Vec<_> = desc.warnings.iter().filter(|w| w.contains("link \"l2\"")).collect();
+    assert_eq!(w.len(), 1, "{:?}", desc.warnings);
+    assert!(
+        w[0].contains("triangle inequality") && w[0].contains("balanced to") && w[0].contains("4.000004e-3"),
+        "{}",
+        w[0]
+    );
+    let m = sorted_moments(&l2(&desc).inertia);
+    assert!(m[0] + m[1] >= m[2] * (1.0 - 1e-12), "{m:?}");
+    // Strict refuses the same file; so does the default once the rest of the robot is as light.
+    let e = load_policy(&p, InertiaPolicy::Strict).expect_err("strict").to_string();
+    assert!(e.contains("link \"l2\"") && e.contains("triangle inequality"), "{e}");
+    let heavier = arm_with_l2_inertia(
+        dir.path(),
+        "ixx=\"1e-12\" ixy=\"0\" ixz=\"0\" iyy=\"0.004\" iyz=\"0\" izz=\"0.004001\"",
+        "0 0 0",
+    );
+    let e = front::load(&heavier).expect_err("1e-4 of the largest moment is refused by default").to_string();
+    assert!(e.contains("triangle inequality"), "{e}");
+}
+
+#[test]
+fn large_triangle_violation_is_an_error_naming_both_options() {
+    let e = front::load(&bad("inertia_triangle.urdf")).expect_err("0.02 > 0.004 + 0.004").to_string();
+    assert!(e.contains("link \"l2\"") && e.contains("violates the triangle inequality"), "{e}");
+    let fix = e.split("fix:").nth(1).unwrap_or_else(|| panic!("no fix line: {e}"));
+    assert!(fix.contains("--inertia balance") && fix.contains("--inertia accept"), "{e}");
+}
+
+#[test]
+fn balance_raises_the_two_smaller_moments_by_the_least_and_rotates_back() {
+    // Principal moments (0.02, 0.004, 0.003) about axes rotated by rpy: balanced, the two smaller
+    // become 0.004 + 0.0065 and 0.003 + 0.0065 (sum 0.02), the largest and the axes unchanged.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let rpy = [0.3, -0.7, 1.1];
+    let p = arm_with_l2_inertia(
+        dir.path(),
+        "ixx=\"0.02\" ixy=\"0\" ixz=\"0\" iyy=\"0.004\" iyz=\"0\" izz=\"0.003\"",
+        &format!("{} {} {}", rpy[0], rpy[1], rpy[2]),
+    );
+    let desc = load_policy(&p, InertiaPolicy::Balance).expect("balance loads it");
+    let r = Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]).into_inner();
+    let want = r * nalgebra::Matrix3::from_diagonal(&Vector3::new(0.02, 0.0105, 0.0095)) * r.transpose();
+    let got = l2(&desc).inertia;
+    assert!((got - want).abs().max() < 1e-15, "balanced inertia\n{got}\nwanted\n{want}");
+    let m = sorted_moments(&got);
+    assert!((m[0] + m[1] - m[2]).abs() < 1e-15 && triangle_violation(m) <= INERTIA_TOLERANCE * m[2], "{m:?}");
+    let w = desc.warnings.iter().find(|w| w.contains("link \"l2\"")).expect("a warning about l2");
+    assert!(
+        w.contains("--inertia balance")
+            && w.contains("2.000000e-2, 4.000000e-3, 3.000000e-3")
+            && w.contains("1.050000e-2"),
+        "{w}"
+    );
+    // The same rule in closed form, whatever the order, and nothing changes when it holds.
+    let b = balance_moments([0.004, 0.02, 0.003]);
+    assert!(b.iter().zip([0.0105, 0.02, 0.0095]).all(|(x, y)| (x - y).abs() < 1e-17), "{b:?}");
+    let valid = [0.01, 0.02, 0.015];
+    assert_eq!(balance_moments(valid), valid);
+    // The least total raise: any raise-only fix adds at least c − a − b; this one adds exactly that.
+    let (old, new) = ([1e-6, 0.0, 3e-6], balance_moments([1e-6, 0.0, 3e-6]));
+    let raised: f64 = old.iter().zip(new).map(|(o, n)| n - o).sum();
+    assert!(new.iter().zip(old).all(|(n, o)| *n >= o), "{new:?}");
+    assert!(
+        (raised - (3e-6 - 1e-6)).abs() < 1e-20
+            && new[2] == 3e-6
+            && (new[0] - 2e-6).abs() < 1e-20
+            && (new[1] - 1e-6).abs() < 1e-20,
+        "{new:?}"
+    );
+    assert!(front::load(&p).is_err(), "by default the large violation is refused");
+}
+
+#[test]
+fn accept_takes_the_inertia_as_written_with_a_warning() {
+    let p = bad("inertia_triangle.urdf");
+    let desc = load_policy(&p, InertiaPolicy::Accept).expect("accept loads it");
+    let w = desc.warnings.iter().find(|w| w.contains("link \"l2\"")).expect("a warning about l2");
+    assert!(w.contains("taken as written") && w.contains("--inertia accept"), "{w}");
+    let i = l2(&desc).inertia;
+    assert_eq!(i, nalgebra::Matrix3::from_diagonal(&Vector3::new(0.02, 0.004, 0.004)));
+    // Generation takes it through too (the description remembers the rule).
+    let mut config = armgen::Config::new(&p);
+    config.inertia(InertiaPolicy::Accept);
+    config.load().expect("Config::inertia(Accept) loads it");
+    config.inertia(InertiaPolicy::Strict);
+    assert!(config.load().is_err());
+}
+
+#[test]
+fn an_inertia_that_is_not_positive_semidefinite_fails_under_every_policy() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = arm_with_l2_inertia(
+        dir.path(),
+        "ixx=\"0.004\" ixy=\"0\" ixz=\"0\" iyy=\"0.004\" iyz=\"0\" izz=\"-0.001\"",
+        "0 0 0",
+    );
+    for policy in [InertiaPolicy::Auto, InertiaPolicy::Strict, InertiaPolicy::Balance, InertiaPolicy::Accept] {
+        let e = load_policy(&p, policy).expect_err("not PSD").to_string();
+        assert!(e.contains("link \"l2\"") && e.contains("not positive semidefinite"), "{policy:?}: {e}");
+    }
 }
 
 #[test]

@@ -440,3 +440,33 @@ fn the_description_lists_the_included_files_and_generation_tracks_them() {
     let urdf = front::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf/planar2.urdf")).unwrap();
     assert!(urdf.included.is_empty());
 }
+
+#[test]
+fn inertia_triangle_violations_follow_the_urdf_rule() {
+    // A diaginertia 4e-8 off the triangle inequality in a robot whose largest moment is 0.3:
+    // balanced by default; 0.003 off: refused, with both options in the fix, and each option works.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let p = dir.path().join("model.xml");
+    let model = |l2: &str| {
+        wrap(&format!(
+            "<body name=\"l1\"><joint name=\"j1\" axis=\"0 0 1\"/>\
+             <inertial pos=\"0.1 0 0\" mass=\"1\" diaginertia=\"0.1 0.2 0.3\"/>\
+             <body name=\"l2\" pos=\"0.3 0 0\"><joint name=\"j2\" axis=\"0 1 0\"/>\
+             <inertial pos=\"0.1 0 0\" mass=\"0.5\" quat=\"0.9 0.1 0.3 -0.2\" diaginertia=\"{l2}\"/></body></body>"
+        ))
+    };
+    std::fs::write(&p, model("0.001 0.002 0.00300004")).expect("write");
+    let d = front::load(&p).expect("a negligible violation is balanced");
+    assert!(d.warnings.iter().any(|w| w.contains("link \"l2\"") && w.contains("balanced to")), "{:?}", d.warnings);
+    let l2 = d.links.iter().find(|l| l.name == "l2").expect("l2");
+    let mut m: Vec<f64> = l2.inertia.symmetric_eigenvalues().iter().copied().collect();
+    m.sort_by(f64::total_cmp);
+    assert!((m[0] - 0.00100002).abs() < 1e-14 && (m[1] - 0.00200002).abs() < 1e-14, "{m:?}");
+    std::fs::write(&p, model("0.001 0.002 0.006")).expect("write");
+    let e = front::load(&p).expect_err("a large violation is refused").to_string();
+    assert!(e.contains("link \"l2\"") && e.contains("--inertia balance") && e.contains("--inertia accept"), "{e}");
+    for policy in [armgen::desc::InertiaPolicy::Balance, armgen::desc::InertiaPolicy::Accept] {
+        let d = front::load_with(&p, &LoadOptions::default().inertia(policy)).unwrap_or_else(|e| panic!("{e}"));
+        assert!(d.warnings.iter().any(|w| w.contains("link \"l2\"") && w.contains("triangle")), "{:?}", d.warnings);
+    }
+}
