@@ -222,7 +222,63 @@ fn urdf_inertia_not_positive_semidefinite() {
 
 #[test]
 fn urdf_inertia_triangle_inequality() {
-    rejects("inertia_triangle.urdf", Some((13, 5)), "link \"l2\"", &["violates the triangle inequality"]);
+    let e = rejects("inertia_triangle.urdf", Some((13, 5)), "link \"l2\"", &["violates the triangle inequality"]);
+    let fix = e.split("\n  fix: ").nth(1).expect("fix line");
+    assert!(fix.contains("--inertia balance") && fix.contains("--inertia accept"), "{e}");
+}
+
+/// `--inertia balance` and `accept` load the large violation with a warning naming the link;
+/// `strict` and an unknown value fail; a tensor that is not positive semidefinite fails even
+/// under accept.
+#[test]
+fn urdf_inertia_policies() {
+    let file = fixture("inertia_triangle.urdf");
+    for (policy, says) in [("balance", "balanced to principal moments"), ("accept", "taken as written")] {
+        let dir = scratch();
+        let out = dir.path().join("out");
+        let r = armgen(&[
+            "generate".as_ref(),
+            file.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--no-controller".as_ref(),
+            "--inertia".as_ref(),
+            policy.as_ref(),
+        ]);
+        assert!(r.success, "--inertia {policy} failed:\n{}", r.stderr);
+        assert!(
+            r.stderr.lines().any(|l| l.starts_with("warning: ") && l.contains("link \"l2\"") && l.contains(says)),
+            "--inertia {policy}: no warning saying {says:?}:\n{}",
+            r.stderr
+        );
+        assert!(fs::read_dir(&out).map(|d| d.count() > 0).unwrap_or(false), "--inertia {policy}: nothing written");
+    }
+    let dir = scratch();
+    let out = dir.path().join("out");
+    for (policy, says) in [("strict", "triangle inequality"), ("loose", "unknown inertia policy")] {
+        let r = armgen(&[
+            "generate".as_ref(),
+            file.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--inertia".as_ref(),
+            policy.as_ref(),
+        ]);
+        assert!(!r.success && r.stderr.contains(says) && r.stderr.contains("fix:"), "{policy}: {}", r.stderr);
+        assert!(!out.exists(), "{policy}: output written");
+    }
+    let text = fs::read_to_string(&file).expect("fixture").replace("izz=\"0.004\"", "izz=\"-0.004\"");
+    let psd = dir.path().join("not_psd.urdf");
+    fs::write(&psd, text).expect("write");
+    let r = armgen(&[
+        "check".as_ref(),
+        psd.as_os_str(),
+        "--states".as_ref(),
+        "10".as_ref(),
+        "--inertia".as_ref(),
+        "accept".as_ref(),
+    ]);
+    assert!(!r.success && r.stderr.contains("not positive semidefinite"), "{}", r.stderr);
 }
 
 #[test]
