@@ -269,7 +269,7 @@ pub fn balance_moments(m: [f64; 3]) -> [f64; 3] {
     order.sort_by(|&i, &j| m[i].total_cmp(&m[j]));
     let [ia, ib, ic] = order;
     let d = m[ic] - m[ia] - m[ib];
-    if !(d > 0.0) {
+    if d.is_nan() || d <= 0.0 {
         return m;
     }
     let mut out = m;
@@ -282,7 +282,7 @@ pub fn balance_moments(m: [f64; 3]) -> [f64; 3] {
 /// two, positive when violated.
 pub fn triangle_violation(m: [f64; 3]) -> f64 {
     let (a, b, c) = (m[0], m[1], m[2]);
-    (c - a - b).max(b - a - c).max(a - b - c)
+    armgen_runtime::compare::max_of([c - a - b, b - a - c, a - b - c])
 }
 
 /// Angles (rad) and axis directions this close to a multiple of π/2 or to a coordinate axis are
@@ -591,12 +591,14 @@ impl Description {
         }
         let fixed = self.fixed_to_world();
         let usable = |l: &LinkDesc| l.mass > 0.0 && l.inertia.iter().all(|x| x.is_finite());
-        let largest = self
-            .links
-            .iter()
-            .filter(|l| usable(l))
-            .flat_map(|l| l.inertia.symmetric_eigenvalues().iter().copied().collect::<Vec<_>>())
-            .fold(0.0, f64::max);
+        // (usable links have finite tensors, so no NaN is dropped; 0 for a robot without one)
+        let largest = armgen_runtime::compare::max_of(
+            self.links
+                .iter()
+                .filter(|l| usable(l))
+                .flat_map(|l| l.inertia.symmetric_eigenvalues().iter().copied().collect::<Vec<_>>())
+                .chain([0.0]),
+        );
         let path = self.source.display().to_string();
         for (k, l) in self.links.iter_mut().enumerate() {
             if fixed[k] || !usable(l) {
@@ -608,7 +610,7 @@ impl Description {
             }
             let eig = l.inertia.symmetric_eigen();
             let m = [eig.eigenvalues[0], eig.eigenvalues[1], eig.eigenvalues[2]];
-            let tol = INERTIA_TOLERANCE * m.iter().fold(0.0, |a: f64, &b| a.max(b));
+            let tol = INERTIA_TOLERANCE * armgen_runtime::compare::max_of(m.iter().chain(&[0.0]));
             let asym = (l.inertia - l.inertia.transpose()).abs().max();
             if m.iter().any(|&x| x < -tol) || asym > 1e-12 * l.inertia.abs().max() {
                 continue; // not positive semidefinite or not symmetric: an error whatever the policy
