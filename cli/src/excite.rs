@@ -68,6 +68,11 @@ pub struct Options {
     /// next to the robot file if it exists.
     #[arg(long, value_name = "FILE")]
     pub drive: Option<PathBuf>,
+    /// What to do with a link inertia that violates the triangle inequality, as `generate
+    /// --inertia`: strict, balance or accept (default: negligible violations balanced, others
+    /// refused).
+    #[arg(long, value_name = "strict|balance|accept")]
+    pub inertia: Option<String>,
 }
 
 /// A Fourier trajectory: per joint q0 and H pairs (a, b).
@@ -406,7 +411,7 @@ pub fn csv(joints: &[String], f: &Fourier, duration: f64, dt: f64) -> String {
 /// `armgen excite`: optimise, write the CSV, print the condition numbers.
 pub fn run(o: &Options) -> anyhow::Result<Summary> {
     check_options(o)?;
-    let robot = Robot::load(&o.robot, o.drive.as_deref())?;
+    let robot = Robot::load_with(&o.robot, o.drive.as_deref(), o.inertia.as_deref())?;
     for name in robot.joints() {
         if name.contains(',') || name.contains('"') || name.contains('\n') {
             anyhow::bail!(

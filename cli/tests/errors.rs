@@ -279,6 +279,19 @@ fn urdf_inertia_policies() {
         "accept".as_ref(),
     ]);
     assert!(!r.success && r.stderr.contains("not positive semidefinite"), "{}", r.stderr);
+    // excite (and identify, through the same loader) take the option and print what it did.
+    let traj = dir.path().join("traj.csv");
+    let excite = |extra: &[&str]| {
+        let mut args: Vec<&std::ffi::OsStr> =
+            vec!["excite".as_ref(), file.as_os_str(), "--out".as_ref(), traj.as_os_str(), "--evaluations".as_ref()];
+        args.push("5".as_ref());
+        args.extend(extra.iter().map(|a| std::ffi::OsStr::new(*a)));
+        armgen(&args)
+    };
+    let r = excite(&[]);
+    assert!(!r.success && r.stderr.contains("--inertia balance"), "{}", r.stderr);
+    let r = excite(&["--inertia", "balance"]);
+    assert!(r.success && r.stderr.contains("warning: ") && r.stderr.contains("balanced to"), "{}", r.stderr);
 }
 
 #[test]

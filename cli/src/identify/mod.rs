@@ -44,6 +44,11 @@ pub struct Options {
     /// exists.
     #[arg(long, value_name = "FILE")]
     pub drive: Option<PathBuf>,
+    /// What to do with a link inertia that violates the triangle inequality, as `generate
+    /// --inertia`: strict, balance or accept (default: negligible violations balanced, others
+    /// refused).
+    #[arg(long, value_name = "strict|balance|accept")]
+    pub inertia: Option<String>,
 }
 
 /// The numbers of a finished identification.
@@ -93,7 +98,7 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
         }
         .into());
     }
-    let robot = Robot::load(&o.robot, o.drive.as_deref())?;
+    let robot = Robot::load_with(&o.robot, o.drive.as_deref(), o.inertia.as_deref())?;
     let joints = robot.joints();
     let n = robot.dof();
     let nb = robot.params.base_count();
@@ -190,7 +195,7 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
         write_file(path, t)?;
         files.push(path.clone());
         // Read it back: its base parameters must be the consistent set's.
-        let back = Robot::load(path, Some(&drive_path)).map_err(|e| {
+        let back = Robot::load_with(path, Some(&drive_path), o.inertia.as_deref()).map_err(|e| {
             anyhow::anyhow!("{}: the written robot file does not load (a bug in armgen): {e:#}", path.display())
         })?;
         let theta_back = &k * back.reference.standard_parameters();

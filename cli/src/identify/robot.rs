@@ -25,11 +25,24 @@ impl Robot {
     /// Loads `path` (URDF or DH TOML; `drive` as `generate --drive`, else the default
     /// `<stem>.drive.toml` beside it), builds the reference and finds the base parameters.
     pub fn load(path: &Path, drive: Option<&Path>) -> anyhow::Result<Robot> {
+        Robot::load_with(path, drive, None)
+    }
+
+    /// [`Robot::load`] with an inertia policy (`strict`, `balance`, `accept`, as `generate
+    /// --inertia`; `None`: the default).
+    pub fn load_with(path: &Path, drive: Option<&Path>, inertia: Option<&str>) -> anyhow::Result<Robot> {
         let mut config = armgen::Config::new(path);
+        if let Some(p) = inertia {
+            config.inertia(p.parse()?);
+        }
         if let Some(d) = drive {
             config.drive(d);
         }
         let checked = config.load()?;
+        // What the inertia policy changed or let through (as `generate` prints it).
+        for w in checked.desc.warnings.iter().filter(|w| w.contains("balanced to") || w.contains("--inertia accept")) {
+            eprintln!("warning: {w}");
+        }
         if checked.model.dof() == 0 {
             return Err(armgen::error::Error::robot(
                 path,
