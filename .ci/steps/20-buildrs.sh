@@ -82,17 +82,29 @@ echo "-- 3. armgen check with the emitted C compiled and run"
 cargo build --release -p armgen-cli --quiet
 robots=$( (ls urdf/*.urdf; grep -l '^\[\[link\]\]' urdf/*.toml) | sort -u)
 # (the ASan + UBSan sweep under clang and gcc is .ci/steps/31-sanitizers.sh)
-for cc in "gcc -O2"; do
-  for r in $robots; do
-    if ! report=$(target/release/armgen check "$r" --states 300 --cc "$cc" --functions all 2>&1); then
-      echo "$report"; echo "armgen check $r --cc \"$cc\" failed"; exit 1
-    fi
-    c=$(grep -c "^  C .* ok$" <<<"$report" || true)
-    [ "$c" -ge 6 ] || { echo "$report"; echo "$r: expected the C rows"; exit 1; }
-    for row in "regressor: Y pi" "frame Jacobians" "forward_dynamics_derivatives vs central"; do
-      grep -q "$row.* ok$" <<<"$report" || { echo "$report"; echo "$r: no passing row \"$row\""; exit 1; }
-    done
-  done
-  lap "$cc: $(wc -w <<<"$robots") robots, every function group, every row ok (C rows included)"
+# Two robots at a time (one process each, two cores); the reports are checked in robot order.
+cc="gcc -O2"
+logs=$(mktemp -d)
+i=0
+for r in $robots; do
+  (if target/release/armgen check "$r" --states 300 --cc "$cc" --functions all >"$logs/$i.log" 2>&1; then echo 0; else echo 1; fi >"$logs/$i.rc") &
+  i=$((i + 1))
+  if (( i % 2 == 0 )); then wait; fi
 done
+wait
+i=0
+for r in $robots; do
+  report=$(cat "$logs/$i.log")
+  if [ "$(cat "$logs/$i.rc")" != 0 ]; then
+    echo "$report"; echo "armgen check $r --cc \"$cc\" failed"; exit 1
+  fi
+  c=$(grep -c "^  C .* ok$" <<<"$report" || true)
+  [ "$c" -ge 6 ] || { echo "$report"; echo "$r: expected the C rows"; exit 1; }
+  for row in "regressor: Y pi" "frame Jacobians" "forward_dynamics_derivatives vs central"; do
+    grep -q "$row.* ok$" <<<"$report" || { echo "$report"; echo "$r: no passing row \"$row\""; exit 1; }
+  done
+  i=$((i + 1))
+done
+rm -rf "$logs"
+lap "$cc: $(wc -w <<<"$robots") robots, every function group, every row ok (C rows included)"
 echo "20-buildrs: all passed in $(( $(date +%s) - t0 )) s"
