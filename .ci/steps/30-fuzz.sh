@@ -1,13 +1,18 @@
 #!/usr/bin/env bash
-# Coverage-guided fuzzing of the URDF, DH and MJCF front ends and the controller-spec parser: libFuzzer (libfuzzer-sys) built on
-# STABLE Rust with the SanitizerCoverage flags that cargo-fuzz passes (cargo-fuzz itself is only
+# Coverage-guided fuzzing of the URDF, DH and MJCF front ends, the drive-file reader, the
+# identification log reader (csv) and the controller-spec parser (every [[bin]] of
+# codegen/fuzz/Cargo.toml): libFuzzer (libfuzzer-sys) built on STABLE Rust with the SanitizerCoverage flags that cargo-fuzz passes (cargo-fuzz itself is only
 # a wrapper; what needs nightly is -Zsanitizer=address, which safe Rust code does not need).
-# FUZZ_SECONDS per target (default 45). Properties: no panic (a panic aborts = crash), no hang
-# (-timeout), bounded memory (-rss_limit_mb). A crash fails the step and prints
+# FUZZ_SECONDS per target (default: a fixed wall-time budget of FUZZ_BUDGET = 60 s shared by the
+# targets, one per core at a time, so a new target does not lengthen the step). Properties: no
+# panic (a panic aborts = crash), no hang (-timeout), bounded memory (-rss_limit_mb). A crash fails the step and prints
 # the input; add it to codegen/fuzz/regressions/<target>/ (tests/fuzz_regressions.rs replays it).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-secs=${FUZZ_SECONDS:-45}
+targets=($(sed -n 's/^name = "\(.*\)"$/\1/p' codegen/fuzz/Cargo.toml | grep -vx armgen-fuzz))
+njobs=$(nproc 2>/dev/null || echo 1)
+rounds=$(( (${#targets[@]} + njobs - 1) / njobs ))
+secs=${FUZZ_SECONDS:-$(( ${FUZZ_BUDGET:-60} / rounds ))}
 fuzz=codegen/fuzz
 triple=$(rustc -vV | sed -n 's/^host: //p')
 export CARGO_TARGET_DIR="$PWD/target/fuzz"
@@ -49,8 +54,6 @@ report() {
   cov=$(grep -E '^#[0-9]+[[:space:]]+DONE' "$work/$t.log" | sed -n 's/.*\(cov: [0-9]*\) \(ft: [0-9]*\).*/\1 \2/p' | tail -n 1)
   echo "fuzz $t: $runs executions in $secs s, no crash, no hang (timeout 5 s), peak RSS $rss MB, $cov"
 }
-njobs=$(nproc 2>/dev/null || echo 1)
-targets=(urdf dh control mjcf)
 for ((k = 0; k < ${#targets[@]}; k += njobs)); do
   batch=("${targets[@]:k:njobs}")
   pids=()

@@ -64,6 +64,9 @@ pub struct Options {
     /// Samples of the trajectory the regressor is stacked on for the condition number.
     #[arg(long, default_value_t = 60)]
     pub points: usize,
+    /// Fail (writing nothing) when the optimised trajectory's condition number is above this.
+    #[arg(long, default_value_t = MAX_CONDITION)]
+    pub max_condition: f64,
     /// Drive file (TOML: joint armature and friction). Default: `<robot stem>.drive.toml`
     /// next to the robot file if it exists.
     #[arg(long, value_name = "FILE")]
@@ -135,34 +138,90 @@ fn option_error(option: &str, problem: String, fix: &str) -> anyhow::Error {
     Error::Option { option: option.into(), problem, fix: fix.into() }.into()
 }
 
+/// Default `--max-condition`: an optimised trajectory of a bundled arm reaches a few tens; one
+/// past this identifies some base parameter with errors amplified beyond use.
+pub const MAX_CONDITION: f64 = 1e4;
+/// Most rows of the CSV (it is written as it is computed, never held in memory).
+pub const MAX_ROWS: f64 = 1e6;
+/// Most work of the optimiser, in units of one joint's Fourier series at one time (the grid of
+/// the limit checks) or a fiftieth of one regressor row (the stacked points); a bundled arm's
+/// default run is below 1e9. About 10 minutes on one core of a laptop.
+pub const MAX_WORK: f64 = 1.5e10;
+
+/// The ranges of the options: (option, value, low, high, example).
+const RANGES: [(&str, f64, f64, &str); 3] = [
+    ("--duration", 1e-3, 1e5, "--duration 10"),
+    ("--max-acceleration", 1e-3, 1e5, "--max-acceleration 10"),
+    ("--max-velocity", 1e-3, 1e4, "--max-velocity 2"),
+];
+
+/// `x` for a message: plain for ordinary magnitudes, `1e300`-style otherwise.
+pub fn num(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-4..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// The optimiser's work (see [`MAX_WORK`]) for `o` on a robot of `dof` joints.
+fn work(o: &Options, dof: usize) -> f64 {
+    let grid = (window(o) / 0.01).ceil() + 1.0;
+    o.evaluations as f64 * dof as f64 * (grid * o.harmonics as f64 + 50.0 * o.points as f64 * dof as f64)
+}
+
+/// The time window the limits are checked and the regressor stacked on: the trajectory is
+/// periodic, so one period (or the whole duration when it is shorter) holds all of it.
+fn window(o: &Options) -> f64 {
+    o.duration.min(1.0 / o.base_frequency)
+}
+
 fn check_options(o: &Options) -> anyhow::Result<()> {
-    let positive = |name: &str, v: f64, fix: &str| {
-        if v.is_finite() && v > 0.0 {
-            Ok(())
-        } else {
-            Err(option_error(name, format!("{v} is not a positive number"), fix))
+    let values = [o.duration, o.max_acceleration, o.max_velocity];
+    for ((name, lo, hi, example), v) in RANGES.iter().zip(values) {
+        if !(v.is_finite() && v >= *lo && v <= *hi) {
+            return Err(option_error(
+                name,
+                format!("{} is not in [{}, {}]", num(v), num(*lo), num(*hi)),
+                &format!("give a value in that range, e.g. {example}"),
+            ));
         }
-    };
-    positive("--duration", o.duration, "give the duration in s, e.g. --duration 10")?;
-    positive("--base-frequency", o.base_frequency, "give the fundamental in Hz, e.g. --base-frequency 0.1")?;
-    positive("--dt", o.dt, "give the sample time in s, e.g. --dt 0.001")?;
-    positive("--max-acceleration", o.max_acceleration, "e.g. --max-acceleration 10")?;
-    positive("--max-velocity", o.max_velocity, "e.g. --max-velocity 2")?;
+    }
+    if !(o.dt.is_finite() && o.dt >= 1e-6 && o.dt <= o.duration / 100.0) {
+        return Err(option_error(
+            "--dt",
+            format!(
+                "{} s is not in [1e-6 s, duration / 100 = {} s] (the CSV needs at least 100 rows)",
+                num(o.dt),
+                num(o.duration / 100.0)
+            ),
+            "give the sample time in s, e.g. --dt 0.001",
+        ));
+    }
     if o.harmonics == 0 || o.harmonics > 50 {
         return Err(option_error("--harmonics", format!("{} is not in 1..=50", o.harmonics), "e.g. --harmonics 5"));
     }
-    if o.duration / o.dt > 1e7 {
+    // At least one whole period in the duration, and 20 samples per period of the highest
+    // harmonic (else the limit checks and the CSV miss its peaks).
+    let (f_lo, f_hi) = (1.0 / o.duration, 0.05 / (o.dt.min(1e-3) * o.harmonics as f64));
+    if !(o.base_frequency.is_finite() && o.base_frequency * o.duration >= 1.0 - 1e-9 && o.base_frequency <= f_hi) {
         return Err(option_error(
-            "--dt",
-            format!("{} s at {} s gives more than 1e7 rows", o.duration, o.dt),
-            "use a larger --dt or a shorter --duration",
+            "--base-frequency",
+            format!(
+                "{} Hz is not in [1 / duration, 1 / (20 harmonics min(dt, 1 ms))] = [{}, {}] Hz: the duration must hold a whole period, \
+                 and a period of the highest harmonic 20 samples",
+                num(o.base_frequency),
+                num(f_lo),
+                num(f_hi)
+            ),
+            "e.g. --base-frequency 0.1 with --duration 10 (or a longer --duration for a lower frequency)",
         ));
     }
-    if o.duration / o.dt.min(1e-3) > 1e7 {
+    if o.duration / o.dt > MAX_ROWS {
         return Err(option_error(
-            "--duration",
-            format!("{} s is more than 1e7 limit-check steps of min(dt, 1 ms)", o.duration),
-            "use a duration of at most 10000 s",
+            "--duration / --dt",
+            format!("{} s at {} s gives more than {} rows", num(o.duration), num(o.dt), num(MAX_ROWS)),
+            "use a larger --dt or a shorter --duration",
         ));
     }
     if !(2..=100_000).contains(&o.points) {
@@ -173,6 +232,13 @@ fn check_options(o: &Options) -> anyhow::Result<()> {
             "--evaluations",
             format!("{} is not in 1..=1000000", o.evaluations),
             "e.g. --evaluations 5000",
+        ));
+    }
+    if !(o.max_condition.is_finite() && o.max_condition > 1.0) {
+        return Err(option_error(
+            "--max-condition",
+            format!("{} is not a number above 1", num(o.max_condition)),
+            &format!("e.g. --max-condition {}", num(MAX_CONDITION)),
         ));
     }
     Ok(())
@@ -285,14 +351,15 @@ impl Problem<'_> {
 }
 
 /// Condition number of the stacked base regressor of trajectory `f` on `points` samples evenly
-/// spread over `duration` (the cost `excite` minimises, as a number).
+/// spread over `duration`, or over one period when that is shorter (the cost `excite`
+/// minimises, as a number).
 pub fn condition_number(robot: &Robot, f: &Fourier, duration: f64, points: usize) -> f64 {
     let p = Problem {
         robot,
         omega: f.omega,
         harmonics: f.a.first().map_or(0, Vec::len),
         grid: vec![],
-        points: (0..points).map(|i| duration * i as f64 / points as f64).collect(),
+        points: (0..points).map(|i| duration.min(std::f64::consts::TAU / f.omega) * i as f64 / points as f64).collect(),
         pos: vec![],
         vel: vec![],
         acc: 0.0,
@@ -305,10 +372,25 @@ pub fn optimise(robot: &Robot, o: &Options) -> anyhow::Result<Summary> {
     check_options(o)?;
     let t0 = std::time::Instant::now();
     let n = robot.dof();
+    let w = work(o, n);
+    if w > MAX_WORK {
+        return Err(option_error(
+            "--evaluations / --points",
+            format!(
+                "{} evaluations of {} points on {n} joints are {} units of work, more than the limit of {} (about 10 minutes)",
+                o.evaluations,
+                o.points,
+                num(w),
+                num(MAX_WORK)
+            ),
+            "lower --evaluations or --points (the defaults, 5000 and 60, reach a condition number of a few tens on the bundled arms)",
+        ));
+    }
     let step = o.dt.min(1e-3);
-    let steps = (o.duration / step).ceil() as usize;
-    let grid = (0..=steps).map(|i| (i as f64 * step).min(o.duration)).collect();
-    let points = (0..o.points).map(|i| o.duration * (i as f64 + 0.5) / o.points as f64).collect();
+    let span = window(o);
+    let steps = (span / step).ceil() as usize;
+    let grid = (0..=steps).map(|i| (i as f64 * step).min(span)).collect();
+    let points = (0..o.points).map(|i| span * (i as f64 + 0.5) / o.points as f64).collect();
     let vel = robot.velocity_limits().iter().map(|v| v.unwrap_or(o.max_velocity)).collect();
     let p = Problem {
         robot,
@@ -345,6 +427,7 @@ pub fn optimise(robot: &Robot, o: &Options) -> anyhow::Result<Summary> {
     // Compass search: every coordinate ± step, step halved after a sweep without improvement.
     let mut h = 0.5;
     let mut next_report = o.evaluations.div_ceil(5);
+    let mut last_report = std::time::Instant::now();
     let mut order: Vec<usize> = (0..dim).collect();
     'search: while evals < o.evaluations && h > 1e-4 {
         let mut improved = false;
@@ -370,12 +453,20 @@ pub fn optimise(robot: &Robot, o: &Options) -> anyhow::Result<Summary> {
         if !improved {
             h *= 0.5;
         }
-        if evals >= next_report {
-            eprintln!("excite: {evals}/{} evaluations, condition number {:.4}", o.evaluations, best_cost.exp());
-            next_report += o.evaluations.div_ceil(5);
+        if evals >= next_report || last_report.elapsed().as_secs_f64() > 5.0 {
+            let left = t0.elapsed().as_secs_f64() * (o.evaluations - evals.min(o.evaluations)) as f64 / evals as f64;
+            eprintln!(
+                "excite: {evals}/{} evaluations, condition number {:.4}, at most {left:.0} s left",
+                o.evaluations,
+                best_cost.exp()
+            );
+            while next_report <= evals {
+                next_report += o.evaluations.div_ceil(5);
+            }
+            last_report = std::time::Instant::now();
         }
     }
-    let full = Problem { grid: (0..=steps).map(|i| (i as f64 * step).min(o.duration)).collect(), ..coarse };
+    let full = Problem { grid: (0..=steps).map(|i| (i as f64 * step).min(span)).collect(), ..coarse };
     let start_traj = full.decode(&random(&mut rand_chacha::ChaCha8Rng::seed_from_u64(o.seed)));
     let traj = full.decode(&best);
     let cond_start = full.cost(&start_traj).exp();
@@ -386,26 +477,42 @@ pub fn optimise(robot: &Robot, o: &Options) -> anyhow::Result<Summary> {
 
 /// The CSV of a trajectory: `t, q_<joint>…, qd_<joint>…, qdd_<joint>…`, one row per dt.
 pub fn csv(joints: &[String], f: &Fourier, duration: f64, dt: f64) -> String {
-    let mut out = String::from("t");
+    let mut out = Vec::new();
+    let _ = write_csv(&mut out, joints, f, duration, dt);
+    String::from_utf8(out).unwrap_or_default()
+}
+
+/// [`csv`] into a writer, row by row (the excitation CSV is never held in memory whole).
+pub fn write_csv(
+    out: &mut dyn std::io::Write,
+    joints: &[String],
+    f: &Fourier,
+    duration: f64,
+    dt: f64,
+) -> std::io::Result<()> {
+    let mut line = String::from("t");
     for p in ["q", "qd", "qdd"] {
         for j in joints {
-            let _ = write!(out, ",{p}_{j}");
+            let _ = write!(line, ",{p}_{j}");
         }
     }
-    out.push('\n');
+    line.push('\n');
+    out.write_all(line.as_bytes())?;
     let rows = (duration / dt + 1e-9).floor() as usize + 1;
     for i in 0..rows {
+        line.clear();
         let t = i as f64 * dt;
         let s = f.state(t);
-        let _ = write!(out, "{t}");
+        let _ = write!(line, "{t}");
         for v in &s {
             for x in v.iter() {
-                let _ = write!(out, ",{x}");
+                let _ = write!(line, ",{x}");
             }
         }
-        out.push('\n');
+        line.push('\n');
+        out.write_all(line.as_bytes())?;
     }
-    out
+    Ok(())
 }
 
 /// `armgen excite`: optimise, write the CSV, print the condition numbers.
@@ -430,9 +537,23 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
         o.base_frequency,
         o.duration
     );
+    armgen::files::check_output(&o.out)?;
     let s = optimise(&robot, o)?;
-    let text = csv(&robot.joints(), &s.trajectory, o.duration, o.dt);
-    write_file(&o.out, &text)?;
+    if s.cond.partial_cmp(&o.max_condition) != Some(std::cmp::Ordering::Less) {
+        return Err(option_error(
+            "--max-condition",
+            format!(
+                "the optimised trajectory's condition number is {}, above {} (unoptimised start {}): data along it would leave some base parameter unidentified; {} not written",
+                num(s.cond),
+                num(o.max_condition),
+                num(s.cond_start),
+                o.out.display()
+            ),
+            "give the optimiser more room: the defaults of --duration, --base-frequency, --max-acceleration and --max-velocity, more --evaluations, or wider joint limits; raise --max-condition only if you mean it",
+        ));
+    }
+    let joints = robot.joints();
+    armgen::files::write_stream(&o.out, |w| write_csv(w, &joints, &s.trajectory, o.duration, o.dt))?;
     println!(
         "excite: condition number {:.4e} (unoptimised start {:.4e}) after {} evaluations in {:.1} s; wrote {} rows to {}",
         s.cond,
@@ -445,15 +566,9 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     Ok(s)
 }
 
-/// Writes `text` to `path` through a temporary file in the same folder (no half-written file).
+/// Writes `text` to `path` through a temporary file in the same folder (no half-written file;
+/// a special file in the way is refused; a new file gets mode 0644): [`armgen::files::write_all`].
 pub fn write_file(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
-    use anyhow::Context;
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the folder", dir.display()))?;
-    let mut tmp =
-        tempfile::NamedTempFile::new_in(dir).with_context(|| format!("{}: cannot write here", dir.display()))?;
-    std::io::Write::write_all(&mut tmp, text.as_bytes())
-        .with_context(|| format!("{}: write failed", path.display()))?;
-    tmp.persist(path).map_err(|e| anyhow::anyhow!("{}: cannot write the file: {}", path.display(), e.error))?;
+    armgen::files::write_all(&[(path.to_path_buf(), text.as_bytes())])?;
     Ok(())
 }

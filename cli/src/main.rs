@@ -52,9 +52,9 @@ enum Command {
         no_controller: bool,
         /// Dynamics functions take the base parameters `theta[NBASE]` (order of
         /// `<name>_base_params`) as their first argument instead of folding the robot file's
-        /// values in, so identified parameters drop in without regenerating. Implies
-        /// --no-controller (controllers are not generated with run-time parameters yet).
-        #[arg(long, conflicts_with = "controller")]
+        /// values in, so identified parameters drop in without regenerating. The controllers keep
+        /// θ in their state (initially the robot file's) and take new values from `set_params`.
+        #[arg(long)]
         runtime_params: bool,
         /// Take every angle and axis as written (default: angles within 1e-5 rad of a right angle,
         /// and axis components below 1e-5, are snapped, with a warning saying what was snapped).
@@ -104,7 +104,7 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Count the run-time-parameter variant (see `generate --runtime-params`).
-        #[arg(long, conflicts_with = "controller")]
+        #[arg(long)]
         runtime_params: bool,
         /// Take every angle and axis as written (default: angles within 1e-5 rad of a right angle,
         /// and axis components below 1e-5, are snapped, with a warning saying what was snapped).
@@ -138,7 +138,8 @@ enum Command {
     Check {
         /// Robot description: a .urdf, a DH .toml or an MJCF .xml.
         robot: PathBuf,
-        /// Number of random states.
+        /// Number of random states (at most 100000: each is kept, with its reference values, for
+        /// the C harness).
         #[arg(long, default_value_t = 1000)]
         states: usize,
         /// Gravity in the root frame, m/s².
@@ -261,11 +262,19 @@ enum Command {
     },
 }
 
+/// Most random states of `armgen check`.
+const MAX_STATES: usize = 100_000;
+
 fn parse_gravity(s: &str) -> anyhow::Result<[f64; 3]> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let nums: Result<Vec<f64>, _> = parts.iter().map(|p| p.parse::<f64>()).collect();
     match nums {
-        Ok(v) if v.len() == 3 && v.iter().all(|x| x.is_finite()) => Ok([v[0], v[1], v[2]]),
+        Ok(v) if v.len() == 3 && v.iter().all(|x| x.is_finite()) => {
+            match armgen::desc::gravity_problem([v[0], v[1], v[2]]) {
+                None => Ok([v[0], v[1], v[2]]),
+                Some((problem, fix)) => Err(armgen::Error::Option { option: "--gravity".into(), problem, fix }.into()),
+            }
+        }
         _ => Err(armgen::Error::Option {
             option: "--gravity".into(),
             problem: format!("\"{s}\" is not three finite numbers"),
@@ -356,7 +365,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let mut config =
                 base_config(&robot, exact, inertia.as_deref(), max_dof, drive.as_deref(), &frames, &functions)?;
             config.runtime_params(runtime_params);
-            let no_controller = no_controller || runtime_params;
             if let Some(n) = &name {
                 config.name(n);
             }
@@ -472,6 +480,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             frames,
             functions,
         } => {
+            if !(1..=MAX_STATES).contains(&states) {
+                anyhow::bail!(armgen::Error::Option {
+                    option: "--states".into(),
+                    problem: format!("{states} is not in 1..={MAX_STATES} (every state is kept for the C harness)"),
+                    fix:
+                        "e.g. --states 1000 (the default); run check several times with other robots or seeds for more"
+                            .into(),
+                });
+            }
             let mut config =
                 base_config(&robot, exact, inertia.as_deref(), max_dof, drive.as_deref(), &frames, &functions)?;
             if let Some(g) = &gravity {

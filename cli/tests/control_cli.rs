@@ -88,6 +88,30 @@ fn check_with_controller_validates_the_laws() {
     }
 }
 
+/// `generate --runtime-params` writes the controllers (it used to drop them without a word), with
+/// θ in their state and `set_params`, and `--check` validates them at the file's and a perturbed θ.
+#[test]
+fn runtime_params_generates_and_checks_the_controllers() {
+    let dir = temp("rtparams");
+    let o = armgen(&[
+        "generate",
+        "urdf/planar2.toml",
+        "--runtime-params",
+        "--lang",
+        "c",
+        "--check",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    let h = std::fs::read_to_string(dir.join("planar2_control.h")).unwrap();
+    assert!(h.contains("int planar2_hofa_set_params(planar2_hofa_state *state, const double theta[PLANAR2_NBASE]);"));
+    for row in ["hofa command vs reference law (perturbed θ)", "ct command vs reference law (perturbed θ)"] {
+        assert!(stdout.contains(row), "{row} missing:\n{stdout}");
+    }
+}
+
 /// The runtime's rlib and the folder of its dependencies, from this test binary's build.
 fn runtime_rlib() -> (PathBuf, PathBuf) {
     let exe = std::env::current_exe().unwrap();

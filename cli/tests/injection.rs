@@ -268,3 +268,90 @@ fn hostile_names_and_paths_cannot_inject_code() {
     assert!(generate(&bad, &dir.path().join("bad")).unwrap().is_none());
     assert!(accepted >= 12, "most hostile names must be accepted (escaped), not refused: {accepted} accepted");
 }
+
+/// A two-body MJCF model with the given model, body, joint and site names, and its drive file
+/// (`<stem>.drive.toml`, read by default) naming the joints.
+fn mjcf(model: &str, bodies: [&str; 2], joints: [&str; 2], site: &str) -> (String, String) {
+    let a = xml_attr;
+    let xml = format!(
+        "<mujoco model=\"{}\">\n<compiler angle=\"radian\"/>\n<worldbody>\n<body name=\"{}\">\n\
+         <joint name=\"{}\" axis=\"0 1 0\" range=\"-1 1\"/>\n\
+         <inertial pos=\"0.1 0 0\" mass=\"1\" diaginertia=\"0.01 0.02 0.02\"/>\n<site name=\"{}\"/>\n\
+         <body name=\"{}\" pos=\"0.3 0 0\">\n<joint name=\"{}\" axis=\"0 1 0\"/>\n\
+         <inertial pos=\"0.1 0 0\" mass=\"0.5\" diaginertia=\"0.005 0.01 0.01\"/>\n</body>\n</body>\n\
+         </worldbody>\n<actuator><motor joint=\"{}\" forcerange=\"-5 5\"/></actuator>\n</mujoco>\n",
+        a(model),
+        a(bodies[0]),
+        a(joints[0]),
+        a(site),
+        a(bodies[1]),
+        a(joints[1]),
+        a(joints[0]),
+    );
+    let key = |s: &str| format!("\"{}\"", s.replace('\\', "\\\\").replace('"', "\\\""));
+    let drive = format!(
+        "[joint.{}]\narmature = 0.01\n\n[joint.{}]\nviscous = 0.2\ncoulomb = 0.1\n",
+        key(joints[0]),
+        key(joints[1])
+    );
+    (xml, drive)
+}
+
+/// The same property for every name that reaches generated code from an MJCF model (model,
+/// body and joint names; site names, which armgen ignores) and from its drive file (the joint
+/// keys and the drive file's own name).
+#[test]
+fn hostile_mjcf_and_drive_names_cannot_inject_code() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |sub: &Path, stem: &str, (xml, drive): (String, String)| -> PathBuf {
+        let p = sub.join(format!("{stem}.xml"));
+        std::fs::write(&p, xml).unwrap();
+        std::fs::write(sub.join(format!("{stem}.drive.toml")), drive).unwrap();
+        p
+    };
+    let plain_path = write(dir.path(), "plain", mjcf("plainbot", ["upper", "fore"], ["shoulder", "elbow"], "tip"));
+    let plain = generate(&plain_path, &dir.path().join("plain")).unwrap().expect("the plain model generates");
+    let frame_kind = |s: &String| -> String {
+        ["_pose", "_jacobian", "_jdot_qd"].iter().find(|k| s.ends_with(*k)).map_or(s.clone(), |k| format!("<frame>{k}"))
+    };
+    let kinds = |v: &[String]| -> Vec<String> {
+        let mut k: Vec<String> = v.iter().map(frame_kind).collect();
+        k.sort();
+        k
+    };
+    let plain_c = kinds(&plain.c.iter().map(|s| s.replacen("plainbot", "@", 1)).collect::<Vec<_>>());
+    let plain_rust = kinds(&plain.rust);
+    let mut runner = TestRunner::new_with_rng(
+        PtConfig { cases: 8, failure_persistence: None, ..PtConfig::default() },
+        TestRng::deterministic_rng(RngAlgorithm::ChaCha),
+    );
+    use std::cell::Cell;
+    let (case, accepted) = (Cell::new(0usize), Cell::new(0usize));
+    let strategy = (hostile(), hostile(), hostile(), hostile(), hostile(), hostile(), hostile_file());
+    runner
+        .run(&strategy, |(model, b0, b1, j0, j1, site, file)| {
+            case.set(case.get() + 1);
+            let sub = dir.path().join(format!("mjcf{}", case.get()));
+            std::fs::create_dir_all(&sub).unwrap();
+            let stem = file.replace(['/', '\0'], "_");
+            let path = write(&sub, &stem, mjcf(&model, [&b0, &b1], [&j0, &j1], &site));
+            let out = sub.join("out");
+            if let Some(g) = generate(&path, &out).map_err(TestCaseError::fail)? {
+                accepted.set(accepted.get() + 1);
+                // (an MJCF model name that is blank falls back to the file stem)
+                let name = if model.trim().is_empty() { stem.clone() } else { model.clone() };
+                let prefix = armgen::back::names::snake(&name);
+                let c = kinds(&g.c.iter().map(|s| s.replacen(&prefix, "@", 1)).collect::<Vec<_>>());
+                prop_assert_eq!(&c, &plain_c, "C symbols of model {:?}", model);
+                prop_assert_eq!(&kinds(&g.rust), &plain_rust, "Rust items of model {:?}", model);
+            }
+            Ok(())
+        })
+        .unwrap();
+    println!(
+        "hostile MJCF and drive names: {} of {} accepted and compiled, the rest refused cleanly",
+        accepted.get(),
+        case.get()
+    );
+    assert!(accepted.get() >= 4, "most hostile names must be accepted (escaped): {} accepted", accepted.get());
+}

@@ -112,6 +112,31 @@ fn mjcf_no_inertia() {
     rejects("no_inertia.xml", (5, 7), "joint \"shoulder\"", &["zero mass and inertia"]);
 }
 
+#[test]
+fn mjcf_misspelt_attribute() {
+    rejects("misspelt_attribute.xml", (4, 37), "<joint>", &["unknown attribute rnage=\"-1 1\"", "did you mean range="]);
+}
+
+#[test]
+fn mjcf_unknown_element() {
+    rejects("unknown_element.xml", (6, 7), "<bodyy>", &["unknown element <bodyy> in <body>", "did you mean <body>?"]);
+}
+
+#[test]
+fn mjcf_motor_unknown_joint() {
+    rejects("motor_unknown_joint.xml", (9, 19), "<motor>", &["joint=\"nope\" names no joint", "shoulder"]);
+}
+
+#[test]
+fn mjcf_huge_mass() {
+    rejects("huge_mass.xml", (5, 7), "link \"arm\"", &["mass 1e308 kg is beyond the bound of 1e6 kg", "in kg"]);
+}
+
+#[test]
+fn mjcf_doctype() {
+    rejects("doctype.xml", (1, 1), "XML", &["not well-formed", "MJCF files do not use one"]);
+}
+
 /// Every bad MJCF fixture has a row above (a new fixture without one fails here).
 #[test]
 fn every_bad_mjcf_fixture_has_a_row() {

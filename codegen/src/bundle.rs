@@ -105,12 +105,17 @@ pub fn generate(manifest: &Path) -> Result<Bundle> {
     let text = crate::front::read_input(manifest, "bundle manifest")?;
     let m: Manifest =
         toml::from_str(&text).map_err(|e| Error::Syntax { path: manifest.into(), message: e.to_string() })?;
+    for (key, value) in [("rust_dir", &m.rust_dir), ("c_dir", &m.c_dir)] {
+        inside(manifest, key, value)?;
+    }
     let dir = manifest.parent().unwrap_or(Path::new(".")).to_path_buf();
     let root = dir.parent().unwrap_or(Path::new(".")).to_path_buf();
     let mut files = Vec::new();
     let mut inputs = vec![manifest.to_path_buf()];
     let mut mods = Vec::new();
     let mut controls = Vec::new();
+    // The entry each file of `files` comes from.
+    let mut owners: Vec<(PathBuf, String)> = Vec::new();
     for (index, table) in m.robot.into_iter().enumerate() {
         let e = Entry::read(manifest, index, table)?;
         let entry = e_name(&e.name);
@@ -147,6 +152,7 @@ pub fn generate(manifest: &Path) -> Result<Bundle> {
                 controls.push((module.clone(), spec));
             }
             let rust = has(format!("{module}.rs"));
+            let first_file = files.len();
             if let Some(params) = &out.params {
                 let json = params.to_json(&out.robot.desc.name);
                 files.push((
@@ -158,6 +164,7 @@ pub fn generate(manifest: &Path) -> Result<Bundle> {
                 let sub = if f.name.ends_with(".rs") { &m.rust_dir } else { &m.c_dir };
                 files.push((Path::new(sub).join(&f.name), f));
             }
+            owners.extend(files[first_file..].iter().map(|(p, _)| (p.clone(), entry.clone())));
             if rust {
                 mods.push((module, format!("{}{note}", e.file), out.robot.model.dof()));
             }
@@ -185,7 +192,49 @@ pub fn generate(manifest: &Path) -> Result<Bundle> {
         ));
     }
     files.push((Path::new(&m.rust_dir).join("lib.rs"), File { name: "lib.rs".into(), contents: lib }));
+    collisions(manifest, &files, &owners)?;
     Ok(Bundle { dir, files, inputs })
+}
+
+/// Refuses a `rust_dir` or `c_dir` that leaves the manifest's folder: an absolute path, a `..`
+/// component, or a drive prefix.
+fn inside(manifest: &Path, key: &str, value: &str) -> Result<()> {
+    use std::path::Component;
+    let bad = value.is_empty()
+        || Path::new(value).components().any(|c| !matches!(c, Component::Normal(_) | Component::CurDir));
+    if bad {
+        return Err(Error::Option {
+            option: format!("{}: key `{key}`", manifest.display()),
+            problem: format!(
+                "\"{}\" is not a folder inside the manifest's folder (the bundle writes only there)",
+                names::comment_text(value)
+            ),
+            fix: format!("give a relative path without `..`, e.g. {key} = \"src\""),
+        });
+    }
+    Ok(())
+}
+
+/// Refuses two outputs with one path, compared without case (as a case-insensitive file system
+/// would): e.g. entries `p2` and `P2` (both give module `p2`), an entry `p` and an entry `p_f32`
+/// beside `p`'s f32 variant, or an entry named `lib` (its `lib.rs` would be the crate root).
+fn collisions(manifest: &Path, files: &[(PathBuf, File)], owners: &[(PathBuf, String)]) -> Result<()> {
+    let owner = |k: usize| owners.get(k).map_or("the crate root lib.rs".to_string(), |(_, e)| e.clone());
+    for (k, (path, _)) in files.iter().enumerate() {
+        let key = path.to_string_lossy().to_lowercase();
+        if let Some(first) = files[..k].iter().position(|(p, _)| p.to_string_lossy().to_lowercase() == key) {
+            let (a, b) = (owner(first), owner(k));
+            return Err(Error::Option {
+                option: format!("{} [[robot]] {b}", manifest.display()),
+                problem: format!(
+                    "its output {} is also an output of {a} (names are compared after making them identifiers, and without case)",
+                    path.display()
+                ),
+                fix: "give the entries names that differ in more than case, and none named `lib`".into(),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// The error of one manifest entry, with the entry named.
@@ -215,14 +264,12 @@ impl Bundle {
 
     /// Writes every file into `dir` instead (e.g. a build script's `OUT_DIR`), with the same
     /// layout.
+    /// Every file is written before any is renamed into place (see [`crate::files::write_all`]):
+    /// an error leaves no output file created or changed.
     pub fn write_into(&self, dir: &Path) -> Result<Vec<crate::generate::Written>> {
-        let mut done = Vec::new();
-        for (rel, f) in &self.files {
-            let path = dir.join(rel);
-            let folder = path.parent().unwrap_or(Path::new("."));
-            done.extend(crate::generate::write_files(std::slice::from_ref(f), folder)?);
-        }
-        Ok(done)
+        let set: Vec<(PathBuf, &[u8])> =
+            self.files.iter().map(|(rel, f)| (dir.join(rel), f.contents.as_bytes())).collect();
+        crate::files::write_all(&set)
     }
 }
 

@@ -96,25 +96,43 @@ impl Drive {
     pub fn check_value(key: &str, v: f64) -> std::result::Result<(), (String, String)> {
         if !v.is_finite() {
             return Err((
-                format!("{key} = {v} is not a finite number"),
+                format!("{key} = {} is not a finite number", num(v)),
                 format!("give a finite number ({})", Drive::unit(key)),
             ));
         }
         match key {
             "velocity_scale" if v <= 0.0 => Err((
-                format!("velocity_scale = {v} is not positive"),
+                format!("velocity_scale = {} is not positive", num(v)),
                 format!(
                     "give the velocity (rad/s or m/s) over which the Coulomb friction changes sign, > 0 (default \
                      {DEFAULT_VELOCITY_SCALE})"
                 ),
             )),
             "armature" if v < 0.0 => Err((
-                format!("armature = {v} is negative"),
+                format!("armature = {} is negative", num(v)),
                 format!("give armature >= 0 ({}): the rotor inertia times the gear ratio squared", Drive::unit(key)),
             )),
             "viscous" | "coulomb" if v < 0.0 => Err((
-                format!("{key} = {v} is negative"),
+                format!("{key} = {} is negative", num(v)),
                 format!("give {key} >= 0 ({}); friction opposes motion", Drive::unit(key)),
+            )),
+            "velocity_scale" if !(bounds::VELOCITY_SCALE_MIN..=bounds::VELOCITY).contains(&v) => Err((
+                format!(
+                    "velocity_scale = {} is outside {} to {} (rad/s or m/s)",
+                    num(v),
+                    num(bounds::VELOCITY_SCALE_MIN),
+                    num(bounds::VELOCITY)
+                ),
+                format!(
+                    "give the velocity over which the Coulomb friction changes sign (default {DEFAULT_VELOCITY_SCALE})"
+                ),
+            )),
+            "armature" | "viscous" | "coulomb" | "offset" if v.abs() > bounds::DRIVE => Err((
+                format!("{key} = {} is beyond the bound of {} armgen accepts", num(v), num(bounds::DRIVE)),
+                format!(
+                    "give {key} in {} (a value this large is a unit or typing mistake; real drives are far below)",
+                    Drive::unit(key)
+                ),
             )),
             _ => Ok(()),
         }
@@ -129,6 +147,67 @@ impl Drive {
             _ => "rad/s, m/s for a prismatic joint",
         }
     }
+}
+
+/// Bounds on the magnitude of every quantity a description holds, checked once for every front
+/// end (URDF, DH, MJCF, a drive file, [`crate::Config::gravity`]) by
+/// [`Description::validate_numbers`], after the drive file is applied. Each is far beyond any
+/// robot (and documented in docs/inputs.md); a value past it is a unit or typing mistake, and
+/// would overflow the dynamics (the mass matrix sums products of masses and squared lengths over
+/// the chain) or make the later numerics meaningless.
+pub mod bounds {
+    /// Largest length (m): joint origins, centres of mass, prismatic position limits.
+    pub const LENGTH: f64 = 1e4;
+    /// Largest link mass (kg).
+    pub const MASS: f64 = 1e6;
+    /// Largest inertia-tensor entry (kg m²).
+    pub const INERTIA: f64 = 1e10;
+    /// Largest gravity magnitude (m/s²).
+    pub const GRAVITY: f64 = 1e4;
+    /// Largest revolute position limit (rad).
+    pub const ANGLE: f64 = 1e4;
+    /// Largest effort limit (N m or N).
+    pub const EFFORT: f64 = 1e9;
+    /// Largest velocity limit (rad/s or m/s), also of a drive's velocity scale.
+    pub const VELOCITY: f64 = 1e6;
+    /// Smallest drive velocity scale (rad/s or m/s).
+    pub const VELOCITY_SCALE_MIN: f64 = 1e-9;
+    /// Largest armature (kg m² or kg) and friction value (N m s/rad, N m, or N s/m, N).
+    pub const DRIVE: f64 = 1e9;
+    /// Largest number of links (bodies and frames) in a description; each moving or fixed link
+    /// is a possible task-space frame. Real robots have a few hundred at most.
+    pub const LINKS: usize = 4096;
+}
+
+/// `v` in a short form for messages: plain decimals for ordinary magnitudes, scientific notation
+/// (`1e300`, `-2.5e-12`) for very large or small ones, so a huge value is never printed as
+/// hundreds of digits.
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-4..1e4).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// The error (problem, fix) when gravity `g` is not finite or its magnitude is beyond
+/// [`bounds::GRAVITY`]; `None` when it is usable. The magnitude is computed without overflow.
+pub fn gravity_problem(g: [f64; 3]) -> Option<(String, String)> {
+    let shown = || format!("[{}, {}, {}]", num(g[0]), num(g[1]), num(g[2]));
+    if !g.iter().all(|x| x.is_finite()) {
+        return Some((
+            format!("gravity {} is not three finite numbers", shown()),
+            "give gravity in m/s², e.g. 0,0,-9.81".into(),
+        ));
+    }
+    if !g.iter().all(|x| x.abs() <= bounds::GRAVITY) || Vector3::from(g).norm() > bounds::GRAVITY {
+        return Some((
+            format!("gravity {} has a magnitude beyond {} m/s²", shown(), num(bounds::GRAVITY)),
+            "give gravity in m/s² (Earth's is 9.81), e.g. 0,0,-9.81".into(),
+        ));
+    }
+    None
 }
 
 /// A link and its inertial properties.
@@ -311,6 +390,9 @@ pub struct SnapRecord {
     pub largest: f64,
     /// The elements with a snapped number (`joint "j1"`, `link "l2"`), in first-seen order.
     pub elements: Vec<String>,
+    /// The first angle (element, rad) beyond [`bounds::ANGLE`] met, whose sine and cosine are
+    /// rounding noise: [`Description::validate_numbers`] refuses the description.
+    pub huge_angle: Option<(String, f64)>,
 }
 
 impl SnapRecord {
@@ -374,6 +456,9 @@ impl Snapper {
 
     /// `(sin a, cos a)` of an angle of `element`, snapped as [`sin_cos_snapped`] unless exact.
     pub fn sin_cos(&mut self, element: &str, a: f64) -> (f64, f64) {
+        if a.abs() > bounds::ANGLE && self.record.huge_angle.is_none() {
+            self.record.huge_angle = Some((element.to_string(), a));
+        }
         if self.exact {
             return a.sin_cos();
         }
@@ -475,6 +560,39 @@ impl Description {
                 })
                 .collect(),
             gravity: self.gravity,
+        }
+    }
+
+    /// Takes a finite limit beyond its bound ([`bounds`]) as no limit, with a warning: exporters
+    /// write an unlimited joint as one with huge limits (SDF and Gazebo: ±1e16), and a limit that
+    /// large constrains nothing. Called by every front end before [`Description::validate`];
+    /// infinite or NaN limits stay errors there.
+    pub fn drop_unbounded_limits(&mut self) {
+        for j in self.joints.iter_mut().filter(|j| j.kind.is_actuated()) {
+            let (position, unit, speed, force) = match j.kind {
+                JointKind::Prismatic => (bounds::LENGTH, "m", "m/s", "N"),
+                _ => (bounds::ANGLE, "rad", "rad/s", "N m"),
+            };
+            let lim = &mut j.limits;
+            let mut dropped = Vec::new();
+            let mut drop = |slot: &mut Option<f64>, what: &str, max: f64, unit: &str| {
+                if let Some(v) = slot.filter(|v| v.is_finite() && v.abs() > max) {
+                    dropped.push(format!("{what} {} {unit}", num(v)));
+                    *slot = None;
+                }
+            };
+            drop(&mut lim.lower, "lower position limit", position, unit);
+            drop(&mut lim.upper, "upper position limit", position, unit);
+            drop(&mut lim.effort, "effort limit", bounds::EFFORT, force);
+            drop(&mut lim.velocity, "velocity limit", bounds::VELOCITY, speed);
+            if !dropped.is_empty() {
+                self.warnings.push(format!(
+                    "{}: joint \"{}\": {} beyond what armgen takes as a limit: taken as no limit",
+                    self.source.display(),
+                    j.name,
+                    dropped.join(", ")
+                ));
+            }
         }
     }
 
@@ -658,8 +776,29 @@ impl Description {
     /// positive effort and velocity.
     pub fn validate_numbers(&self) -> Result<()> {
         let path = &self.source;
-        if !self.gravity.iter().all(|g| g.is_finite()) {
-            return Err(Error::robot(path, "gravity", "gravity is not finite", "give three finite numbers"));
+        if let Some((problem, fix)) = gravity_problem(self.gravity.into()) {
+            return Err(Error::robot(path, "gravity", problem, fix));
+        }
+        let beyond = |el: &str, what: &str, v: f64, max: f64, unit: &str, fix: &str| {
+            Error::robot(
+                path,
+                el,
+                format!("{what} {} {unit} is beyond the bound of {} {unit} armgen accepts", num(v), num(max)),
+                format!("{fix} (a value this large is a unit or typing mistake; docs/inputs.md lists the bounds)"),
+            )
+        };
+        let largest = |v: &[f64]| armgen_runtime::compare::max_abs_of(v.iter().copied());
+        if let Some((el, a)) = &self.snapped.huge_angle {
+            return Err(Error::robot(
+                path,
+                el.as_str(),
+                format!(
+                    "an angle of {} rad is beyond the bound of {} rad; its sine and cosine would be rounding noise",
+                    num(*a),
+                    num(bounds::ANGLE)
+                ),
+                "give angles in rad within a turn (URDF rpy and DH alpha/theta are in rad)",
+            ));
         }
         let fixed = self.fixed_to_world();
         for (k, l) in self.links.iter().enumerate() {
@@ -678,9 +817,27 @@ impl Description {
                 return Err(Error::robot(
                     path,
                     el,
-                    format!("negative mass {} kg", l.mass),
+                    format!("negative mass {} kg", num(l.mass)),
                     "give a mass > 0 kg (or drop the <inertial> of a massless frame link)",
                 ));
+            }
+            if l.mass > bounds::MASS {
+                return Err(beyond(&el, "mass", l.mass, bounds::MASS, "kg", "give the link's mass in kg"));
+            }
+            let c = largest(l.com.as_slice());
+            if c > bounds::LENGTH {
+                return Err(beyond(
+                    &el,
+                    "centre of mass offset",
+                    c,
+                    bounds::LENGTH,
+                    "m",
+                    "give the centre of mass in m",
+                ));
+            }
+            let i = largest(l.inertia.as_slice());
+            if i > bounds::INERTIA {
+                return Err(beyond(&el, "inertia entry", i, bounds::INERTIA, "kg m²", "give the inertia in kg m²"));
             }
             if !fixed[k] {
                 match check_inertia(path, &el, l.mass, &l.inertia) {
@@ -703,6 +860,10 @@ impl Description {
                     "give finite numbers",
                 ));
             }
+            let t = largest(j.translation.as_slice());
+            if t > bounds::LENGTH {
+                return Err(beyond(&el, "origin coordinate", t, bounds::LENGTH, "m", "give the joint origin in m"));
+            }
             if j.kind.is_actuated() && (j.axis.norm() - 1.0).abs() > 1e-9 {
                 return Err(Error::robot(
                     path,
@@ -712,23 +873,51 @@ impl Description {
                 ));
             }
             let lim = &j.limits;
-            for (what, v) in [("effort", lim.effort), ("velocity", lim.velocity)] {
+            let (unit, speed, force) = match j.kind {
+                JointKind::Prismatic => ("m", "m/s", "N"),
+                _ => ("rad", "rad/s", "N m"),
+            };
+            for (what, v, max, unit) in
+                [("effort", lim.effort, bounds::EFFORT, force), ("velocity", lim.velocity, bounds::VELOCITY, speed)]
+            {
                 if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
                     return Err(Error::robot(
                         path,
                         el,
-                        format!("{what} limit {v} is not a positive finite number"),
+                        format!("{what} limit {} is not a positive finite number", num(v)),
                         format!("give {what} > 0, or leave it out for no limit"),
                     ));
                 }
+                if let Some(v) = v.filter(|v| *v > max) {
+                    return Err(beyond(
+                        &el,
+                        &format!("{what} limit"),
+                        v,
+                        max,
+                        unit,
+                        &format!("give the {what} limit in {unit}, or leave it out for no limit"),
+                    ));
+                }
             }
+            let max = if j.kind == JointKind::Prismatic { bounds::LENGTH } else { bounds::ANGLE };
             for (what, v) in [("lower", lim.lower), ("upper", lim.upper)] {
                 if let Some(v) = v.filter(|v| !v.is_finite()) {
                     return Err(Error::robot(
                         path,
                         el,
-                        format!("{what} position limit {v} is not finite"),
+                        format!("{what} position limit {} is not finite", num(v)),
                         "give a finite limit, or leave both lower and upper out for no limit",
+                    ));
+                }
+                if let Some(v) = v.filter(|v| v.abs() > max) {
+                    return Err(beyond(
+                        &el,
+                        &format!("{what} position limit"),
+                        v,
+                        max,
+                        unit,
+                        "for a joint without position limits leave them out (URDF: type=\"continuous\"; MJCF: \
+                         limited=\"false\"; DH: no lower/upper)",
                     ));
                 }
             }
@@ -737,7 +926,7 @@ impl Description {
                     return Err(Error::robot(
                         path,
                         el,
-                        format!("lower position limit {lo} is not below the upper limit {hi}"),
+                        format!("lower position limit {} is not below the upper limit {}", num(lo), num(hi)),
                         "give lower < upper",
                     ));
                 }
@@ -769,9 +958,27 @@ impl Description {
             let q = nalgebra::DVector::from_fn(n, |i, _| s * (1.0 + 0.37 * i as f64));
             let mut m = reference.mass_matrix(&q);
             let scale = armgen_runtime::compare::max_abs_of((0..n).map(|i| m[(i, i)]));
+            if !m.iter().all(|x| x.is_finite()) || !scale.is_finite() {
+                let k = (0..n).find(|&k| !m.row(k).iter().all(|x| x.is_finite())).unwrap_or(0);
+                return Err(Error::robot(
+                    path,
+                    format!("joint \"{}\"", names.get(k).map_or("?", |s| s.as_str())),
+                    "the mass matrix overflows (its row for this joint is not finite): the masses, inertias, \
+                     lengths or armatures of what this joint moves are too large to compute with",
+                    "give masses in kg, lengths in m and inertias in kg m² (docs/inputs.md lists the bounds)",
+                ));
+            }
             for k in (0..n).rev() {
                 let d = m[(k, k)];
-                if d.is_nan() || d <= 1e-12 * scale {
+                if !d.is_finite() {
+                    return Err(Error::robot(
+                        path,
+                        format!("joint \"{}\"", names[k]),
+                        "the mass matrix factorisation overflows at this joint (its pivot is not finite)",
+                        "give masses in kg, lengths in m and inertias in kg m² (docs/inputs.md lists the bounds)",
+                    ));
+                }
+                if d <= 1e-12 * scale {
                     return Err(Error::robot(
                         path,
                         format!("joint \"{}\"", names[k]),
@@ -802,25 +1009,48 @@ impl Description {
 /// to zero; [`unit_axis_exact`] keeps them.
 pub fn unit_axis(path: &std::path::Path, joint: &str, xyz: [f64; 3]) -> Result<Vector3<f64>> {
     unit_axis_exact(path, joint, xyz)?;
-    let a = Vector3::from(xyz);
+    let a = without_overflow(Vector3::from(xyz));
     let n = a.norm();
     let a = a.map(|x| if x.abs() <= ANGLE_SNAP * n { 0.0 } else { x });
     Ok(a / a.norm())
 }
 
-/// A normalised axis as written, or an error naming the joint when it has zero length.
-pub fn unit_axis_exact(path: &std::path::Path, joint: &str, xyz: [f64; 3]) -> Result<Vector3<f64>> {
-    let a = Vector3::from(xyz);
-    let n = a.norm();
-    let el = format!("joint \"{joint}\" <axis>");
-    if !n.is_finite() {
-        return Err(Error::robot(path, el, format!("axis {xyz:?} is not finite"), "give three finite numbers"));
+/// `v` itself when its length is finite, else `v` divided by its largest component: the same
+/// direction, with a length that can be computed (a finite vector such as `[1e200, 0, 0]` has a
+/// direction although its squared length overflows). Front ends normalise directions and
+/// quaternions through it.
+pub fn without_overflow<const N: usize>(v: nalgebra::SVector<f64, N>) -> nalgebra::SVector<f64, N> {
+    if v.norm().is_finite() {
+        return v;
     }
+    let big = armgen_runtime::compare::max_abs_of(v.iter());
+    if big.is_finite() && big > 0.0 {
+        v / big
+    } else {
+        v
+    }
+}
+
+/// A normalised axis as written, or an error naming the joint when it is not finite or has zero
+/// length.
+pub fn unit_axis_exact(path: &std::path::Path, joint: &str, xyz: [f64; 3]) -> Result<Vector3<f64>> {
+    let el = format!("joint \"{joint}\" <axis>");
+    let shown = format!("[{}, {}, {}]", num(xyz[0]), num(xyz[1]), num(xyz[2]));
+    if !xyz.iter().all(|x| x.is_finite()) {
+        return Err(Error::robot(
+            path,
+            el,
+            format!("axis {shown} is not three finite numbers"),
+            "give three finite numbers",
+        ));
+    }
+    let a = without_overflow(Vector3::from(xyz));
+    let n = a.norm();
     if n < 1e-12 {
         return Err(Error::robot(
             path,
             el,
-            format!("axis {xyz:?} has zero length, so the joint has no direction"),
+            format!("axis {shown} has zero length, so the joint has no direction"),
             "give a nonzero axis, e.g. xyz=\"0 0 1\" (armgen normalises it)",
         ));
     }

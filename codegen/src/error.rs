@@ -66,7 +66,8 @@ pub enum Error {
     },
     /// An output file could not be written; nothing was left half-written.
     #[error(
-        "{}: cannot write: {source}\n  fix: give --out a folder you can write to (created if missing); \
+        "{}: cannot write: {source}\n  fix: write into a folder you can write to (created if missing), with no folder or special file \
+         in the way of an output file; \
          no output file was created or changed",
         path.display()
     )]

@@ -11,7 +11,7 @@
 use crate::back::{self, c::COptions, names, rust::RustOptions, Precision, Unit};
 use crate::back::{Size, Table};
 use crate::control::{design::Design, spec::Spec, ControlUnit};
-use crate::derive::functions::{base_regressor_function, dynamics_functions_selected, regressor_function};
+use crate::derive::functions::{base_regressor_function, dynamics_functions_selected, regressor_function, size};
 use crate::desc::Description;
 use crate::error::{Error, Result};
 use crate::front::LoadOptions;
@@ -111,6 +111,8 @@ impl Checked {
     fn with_as_written(desc: Description, as_written: Option<Description>) -> Result<Checked> {
         desc.validate()?;
         let model = Model::from_description(&desc)?;
+        // (again after the drive file and the options: one path of checks for every front end)
+        desc.check_mass_matrix()?;
         Ok(Checked { desc, model, as_written })
     }
 
@@ -226,6 +228,37 @@ impl Config {
     pub fn name(&mut self, name: &str) -> &mut Self {
         self.name = Some(name.to_string());
         self
+    }
+
+    /// Refuses a given name with no ASCII letter or digit (it would silently become `robot`) and a
+    /// module name longer than [`MAX_NAME`] (file names past the file system's limit); the note
+    /// saying what a given name became when it is not already an identifier.
+    fn check_name(&self, robot_name: &str, name: &str) -> Result<Option<String>> {
+        let (given, option) = match &self.name {
+            Some(n) => (n.as_str(), "--name (Config::name)"),
+            None => (robot_name, "the robot's name"),
+        };
+        let shown = names::comment_text(&given.chars().take(80).collect::<String>());
+        if self.name.is_some() && !given.chars().any(|c| c.is_ascii_alphanumeric()) {
+            return Err(option_error(
+                option,
+                format!("\"{shown}\" has no ASCII letter or digit, so it gives no C or Rust identifier"),
+                "give a name made of ASCII letters, digits and `_`, e.g. --name arm",
+            ));
+        }
+        if name.len() > MAX_NAME {
+            return Err(option_error(
+                option,
+                format!(
+                    "\"{shown}…\" gives a module name of {} characters, more than {MAX_NAME} (it is the stem of every output file)",
+                    name.len()
+                ),
+                format!("give a shorter name, at most {MAX_NAME} characters, e.g. --name arm"),
+            ));
+        }
+        Ok((self.name.is_some() && given != name).then(|| {
+            format!("--name \"{shown}\" is not a C and Rust identifier: the module and files are named `{name}`")
+        }))
     }
 
     /// Overrides gravity (m/s², root-link coordinates).
@@ -367,14 +400,8 @@ impl Config {
     /// Reads the robot (or takes the description), applies the options that change the model
     /// (gravity) and runs every check once.
     pub fn load(&self) -> Result<Checked> {
-        if let Some(g) = self.gravity {
-            if !g.iter().all(|x| x.is_finite()) {
-                return Err(option_error(
-                    "Config::gravity",
-                    format!("{g:?} is not three finite numbers"),
-                    "give gravity in m/s^2, e.g. [0.0, 0.0, -9.81]",
-                ));
-            }
+        if let Some((problem, fix)) = self.gravity.and_then(crate::desc::gravity_problem) {
+            return Err(option_error("Config::gravity", problem, fix));
         }
         let (mut desc, mut as_written) = match &self.robot {
             Robot::File(p) => crate::front::load_with_as_written(p, &self.load)?,
@@ -444,20 +471,15 @@ impl Config {
     pub fn generate_from(&self, robot: Checked, design: Option<Design>) -> Result<Output> {
         let model = &robot.model;
         let desc = &robot.desc;
-        if self.runtime_params && design.is_some() {
-            return Err(option_error(
-                "Config::runtime_params",
-                "controllers are not generated with run-time parameters yet",
-                "generate the controller without --runtime-params (its model is then folded), or drop the controller",
-            ));
-        }
         let name = names::snake(self.name.as_deref().unwrap_or(&desc.name));
+        let name_note = self.check_name(&desc.name, &name)?;
         let source = match &desc.drive_source {
             Some(d) => format!("{} and the drive file {}", names::file_label(&desc.source), names::file_label(d)),
             None => names::file_label(&desc.source),
         };
         let mut sel = self.selection()?;
         let mut warnings = desc.warnings.clone();
+        warnings.extend(name_note);
         if self.runtime_params && sel.has(Group::Derivatives) {
             // The derivatives are traced on the folded parameters: not offered with θ.
             if !sel.everything {
@@ -472,11 +494,14 @@ impl Config {
         }
         // The regressor (and with it the base parameters) is traced only when its group or the
         // run-time parameters ask for it.
-        let params = (sel.has(Group::Regressor) || self.runtime_params).then(|| {
+        let params = if sel.has(Group::Regressor) || self.runtime_params {
             let regressor = regressor_function(model);
-            let params = crate::params::base_parameters(model, &regressor);
-            (regressor, params)
-        });
+            let params = crate::params::base_parameters(model, &regressor, &desc.source)?;
+            warnings.extend(params.warnings.iter().cloned());
+            Some((regressor, params))
+        } else {
+            None
+        };
         let runtime = match (&params, self.runtime_params) {
             (Some((_, p)), true) => Some(p.base.as_slice()),
             _ => None,
@@ -535,7 +560,8 @@ impl Config {
                     env!("CARGO_PKG_VERSION"),
                 ));
                 // The same traced kernels in either precision: the back ends print the scalar.
-                let mut unit = ControlUnit::new(model, design, &name, banner);
+                let runtime = if self.runtime_params { params.as_ref() } else { None };
+                let mut unit = ControlUnit::with_params(model, design, &name, banner, runtime);
                 unit.precision = self.precision;
                 Some(unit)
             }
@@ -642,12 +668,12 @@ fn parameter_tables(params: &Parameters) -> (Vec<Size>, Vec<Table>) {
     let np = params.count();
     let sizes = vec![
         Size {
-            name: "NPARAMS".into(),
+            name: size::NPARAMS.into(),
             value: np,
             doc: "Number of standard parameters: 10 per moving body, then 4 drive-train parameters per joint.".into(),
         },
         Size {
-            name: "NBASE".into(),
+            name: size::NBASE.into(),
             value: params.base_count(),
             doc: "Number of base parameters (independent combinations of the standard ones).".into(),
         },
@@ -668,7 +694,7 @@ fn parameter_tables(params: &Parameters) -> (Vec<Size>, Vec<Table>) {
                 "then per joint [armature, viscous, coulomb, offset] (kg m^2, N m s/rad, N m, N m).".into(),
                 format!("Names in order: {}.", params.names.join(", ")),
             ],
-            dims: vec!["NPARAMS".into()],
+            dims: vec![size::NPARAMS.into()],
             values: params.standard.clone(),
         },
         Table {
@@ -677,70 +703,22 @@ fn parameter_tables(params: &Parameters) -> (Vec<Size>, Vec<Table>) {
                 "The description's base parameters, base_params = base_map * params (the theta argument of".into(),
                 "the run-time-parameter variants).".into(),
             ],
-            dims: vec!["NBASE".into()],
+            dims: vec![size::NBASE.into()],
             values: params.base_values.clone(),
         },
         Table {
             name: "base_map".into(),
             doc: map_doc,
-            dims: vec!["NBASE".into(), "NPARAMS".into()],
+            dims: vec![size::NBASE.into(), size::NPARAMS.into()],
             values: params.map.clone(),
         },
     ];
     (sizes, tables)
 }
 
-/// Mode of a newly written output file: the usual `rw-r--r--`.
-#[cfg(unix)]
-fn set_default_permissions(f: &std::fs::File) -> std::io::Result<()> {
-    use std::os::unix::fs::PermissionsExt;
-    f.set_permissions(std::fs::Permissions::from_mode(0o644))
-}
-#[cfg(not(unix))]
-fn set_default_permissions(_: &std::fs::File) -> std::io::Result<()> {
-    Ok(())
-}
-
-/// Refuses anything at `path` that is not a regular file (a FIFO would block the read, a device
-/// or socket is no output file); nothing there is fine.
-fn check_regular(path: &Path) -> Result<()> {
-    let werr = |source| Error::Write { path: path.into(), source };
-    match std::fs::metadata(path) {
-        Ok(m) if m.is_file() => Ok(()),
-        Ok(m) if m.is_dir() => Err(werr(std::io::Error::other("a folder is in the way of this file"))),
-        Ok(_) => Err(werr(std::io::Error::other(
-            "a special file (FIFO, device or socket) is in the way of this file; remove it or choose another --out",
-        ))),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(werr(e)),
-    }
-}
-
-/// A temporary file beside `path`, created exclusively: `.<name>.<pid>-<n>.armgen-tmp`.
-fn create_temporary(dir: &Path, name: &str) -> std::io::Result<(PathBuf, std::fs::File)> {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    loop {
-        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-        let tmp = dir.join(format!(".{name}.{}-{n}.armgen-tmp", std::process::id()));
-        match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
-            Ok(f) => return Ok((tmp, f)),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
-            Err(e) => return Err(e),
-        }
-    }
-}
-
-/// Removes the temporary files of a write that failed (or was interrupted) when dropped.
-struct Staged(Vec<(PathBuf, PathBuf)>);
-
-impl Drop for Staged {
-    fn drop(&mut self) {
-        for (tmp, _) in &self.0 {
-            let _ = std::fs::remove_file(tmp);
-        }
-    }
-}
+/// Longest module name (the stem of every output file, e.g. `<name>_f32_control.rs`, and the
+/// prefix of every C identifier).
+pub const MAX_NAME: usize = 64;
 
 /// Writes `files` into `dir` (created if missing). Each file is written to a temporary file in
 /// the same folder and renamed into place, so a reader never sees half a file; a file whose
@@ -755,39 +733,6 @@ impl Drop for Staged {
 /// set of one of them, never a mix. The command line also holds SIGINT and SIGTERM while this
 /// runs, so an interrupt leaves no temporary file behind.
 pub fn write_files(files: &[File], dir: &Path) -> Result<Vec<Written>> {
-    std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: dir.into(), source })?;
-    let lock = std::fs::File::open(dir).map_err(|source| Error::Write { path: dir.into(), source })?;
-    lock.lock().map_err(|source| Error::Write { path: dir.into(), source })?;
-    let mut staged = Staged(Vec::new());
-    let mut done = Vec::new();
-    for f in files {
-        let path = dir.join(&f.name);
-        check_regular(&path)?;
-        if std::fs::read(&path).map(|old| old == f.contents.as_bytes()).unwrap_or(false) {
-            done.push(Written { path, changed: false });
-            continue;
-        }
-        let werr = |source| Error::Write { path: path.clone(), source };
-        let (tmp, mut file) = create_temporary(dir, &f.name).map_err(werr)?;
-        staged.0.push((tmp, path.clone()));
-        std::io::Write::write_all(&mut file, f.contents.as_bytes()).map_err(werr)?;
-        // The output keeps the permissions of the file it replaces, or gets the usual 0644.
-        match std::fs::metadata(&path) {
-            Ok(old) => file.set_permissions(old.permissions()).map_err(werr)?,
-            Err(_) => set_default_permissions(&file).map_err(werr)?,
-        }
-        file.sync_all().map_err(werr)?;
-        done.push(Written { path, changed: true });
-    }
-    let items = std::mem::take(&mut staged.0);
-    for (k, (tmp, path)) in items.iter().enumerate() {
-        if let Err(source) = std::fs::rename(tmp, path) {
-            for (t, _) in &items[k..] {
-                let _ = std::fs::remove_file(t);
-            }
-            return Err(Error::Write { path: path.clone(), source });
-        }
-    }
-    drop(lock);
-    Ok(done)
+    let set: Vec<(PathBuf, &[u8])> = files.iter().map(|f| (dir.join(&f.name), f.contents.as_bytes())).collect();
+    crate::files::write_all(&set)
 }

@@ -21,6 +21,7 @@ pub mod control;
 pub mod derive;
 pub mod desc;
 pub mod error;
+pub mod files;
 pub mod front;
 pub mod functions;
 pub mod generate;

@@ -15,9 +15,12 @@
 //! over random states and its columns are visited in the order of π; a column that is (to a
 //! relative 1e-9) a linear combination of the earlier independent ones is dependent, and its
 //! parameter is regrouped into those: θ_b = π_{k_b} + Σ_d K_bd π_d, where k_b is the b-th
-//! independent column. Visiting bodies from the root out regroups a body's parameters into its
-//! ancestors' (Khalil–Gautier's rules), and drive-train parameters into the link inertias they
-//! duplicate (the armature of a joint whose axis no ancestor moves adds to that link's I_zz).
+//! independent column. The kept columns are then tested together: while the stacked base
+//! regressor's σ_min / σ_max is below [`KEEP_TOL`], its weakest combination is regrouped too (the
+//! rank rule and its gap test: [`base_parameters`]). Visiting bodies from the root out regroups
+//! a body's parameters into its ancestors' (Khalil–Gautier's rules), and drive-train parameters
+//! into the link inertias they duplicate (the armature of a joint whose axis no ancestor moves
+//! adds to that link's I_zz).
 
 use crate::ir::schedule::Function;
 use crate::model::{Model, BODY_PARAMS, DRIVE_PARAMS};
@@ -56,6 +59,8 @@ pub struct Parameters {
     /// leave combinations that differ from exact dependence by terms of 1e-6 rad), which the
     /// regrouping neglects on purpose: such a combination could not be identified anyway.
     pub regroup_error: f64,
+    /// What the rank decision could not settle cleanly (printed as warnings by `generate`).
+    pub warnings: Vec<String>,
 }
 
 /// The standard parameter vector of the model's description (before the model's own regrouping).
@@ -78,33 +83,114 @@ pub fn parameter_names(model: &Model) -> Vec<String> {
     names
 }
 
-/// Random states for the numerical rank: q within the joint limits (or a full turn), q̇ and q̈ in
-/// ±2 and ±5 (units of the joint), seeded.
+/// Limits beyond this (in rad or m) are not sampled: the states then take q in ±π. The base
+/// parameters do not depend on where the states are (the regressor is analytic in q: a
+/// dependence that holds on an open set of states holds on all).
+pub const LIMIT_SAMPLED: f64 = 1e3;
+
+/// The gravity (largest component, m/s²) beyond which the sampled speeds and accelerations grow
+/// with it.
+const GRAVITY_SCALE: f64 = 10.0;
+
+/// Random states for the numerical rank: q within the joint limits (or a full turn when a joint
+/// has none, or limits beyond ±[`LIMIT_SAMPLED`]), q̇ and q̈ in ±2 and ±5 (units of the joint),
+/// seeded. Under a gravity stronger than [`GRAVITY_SCALE`], q̈ grows with it and q̇ with its
+/// square root, so that the inertial, Coriolis and gravity columns stay of one size.
 fn states(model: &Model, count: usize) -> Vec<[Vec<f64>; 3]> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0xba5e);
     let n = model.dof();
+    // The largest component: a sum of squares overflows for a huge gravity.
+    let g = armgen_runtime::compare::max_abs_of(model.gravity.iter());
+    let f = if g > GRAVITY_SCALE { g / GRAVITY_SCALE } else { 1.0 };
+    let (sv, sa) = (f.sqrt(), f);
     (0..count)
         .map(|_| {
             let q = model
                 .bodies
                 .iter()
                 .map(|b| match (b.limits.lower, b.limits.upper) {
-                    (Some(lo), Some(hi)) if lo < hi => rng.random_range(lo..hi),
+                    (Some(lo), Some(hi)) if lo < hi && lo >= -LIMIT_SAMPLED && hi <= LIMIT_SAMPLED => {
+                        rng.random_range(lo..hi)
+                    }
                     _ => rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
                 })
                 .collect();
-            let qd = (0..n).map(|_| rng.random_range(-2.0..2.0)).collect();
-            let qdd = (0..n).map(|_| rng.random_range(-5.0..5.0)).collect();
+            let qd = (0..n).map(|_| rng.random_range(-2.0..2.0) * sv).collect();
+            let qdd = (0..n).map(|_| rng.random_range(-5.0..5.0) * sa).collect();
             [q, qd, qdd]
         })
         .collect()
 }
 
+/// The kept base columns' singular values relative to the largest, σ_min / σ_max, below which a
+/// combination is dropped: the stacked base regressor stays this well conditioned.
+pub const KEEP_TOL: f64 = 1e-7;
+
+/// Singular values of the stacked regressor (relative to the largest) below this are round-off:
+/// dropping them is a clear decision. A dropped one between this and [`KEEP_TOL`] makes the gap
+/// unclear, and the generator says so.
+pub const NULL_TOL: f64 = 1e-12;
+
+/// Singular values (decreasing) and right singular vectors (as rows, same order) of `m`.
+fn sorted_svd(m: &DMatrix<f64>) -> (Vec<f64>, Vec<nalgebra::DVector<f64>>) {
+    let svd = m.clone().svd(false, true);
+    let v_t = svd.v_t.expect("V requested");
+    let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
+    // Non-finite values cannot reach this: the matrix is checked finite first.
+    order.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
+    let sv = order.iter().map(|&k| svd.singular_values[k]).collect();
+    let vs = order.iter().map(|&k| v_t.row(k).transpose()).collect();
+    (sv, vs)
+}
+
+/// Names of the parameters a singular vector involves (components of at least a tenth of its
+/// largest), the largest first, at most six.
+fn involved(v: &nalgebra::DVector<f64>, cols: &[usize], names: &[String]) -> String {
+    let big = armgen_runtime::compare::max_abs_of(v.iter());
+    let mut parts: Vec<(f64, usize)> =
+        v.iter().zip(cols).filter(|(x, _)| x.abs() >= 0.1 * big).map(|(x, &c)| (x.abs(), c)).collect();
+    parts.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut text: Vec<String> = parts.iter().take(6).map(|&(_, c)| names[c].clone()).collect();
+    if parts.len() > 6 {
+        text.push(format!("and {} more", parts.len() - 6));
+    }
+    text.join(", ")
+}
+
+/// `sv` relative to `top`, as a list.
+fn relative_list(sv: &[f64], top: f64) -> String {
+    sv.iter().map(|s| format!("{:.1e}", s / top)).collect::<Vec<_>>().join(", ")
+}
+
 /// Finds the base parameters from `regressor` (the traced Y(q, q̇, q̈), output row-major
-/// DOF × NPARAMS), evaluated as scheduled on random states.
-pub fn base_parameters(model: &Model, regressor: &Function) -> Parameters {
+/// DOF × NPARAMS), evaluated as scheduled on random states. `source` is the robot file (named in
+/// the error when the regressor is not finite on those states: gravity, lengths or limits too
+/// large for f64).
+///
+/// The rank rule, in two steps on Y stacked over the states (SI units):
+/// 1. the columns are visited in the order of π; one whose residual after the earlier kept
+///    columns is below [`RANK_TOL`] of its own norm is dependent;
+/// 2. the kept columns' singular values are tested: while the smallest is below [`KEEP_TOL`] of
+///    the largest, its combination is dropped (the last parameter in π order that takes part in
+///    it is regrouped into the others). A dropped combination above [`NULL_TOL`] of the largest
+///    singular value of the whole stacked Y is a gap that is not clear: [`Parameters::warnings`]
+///    says so, with the singular values around the cut and the parameters involved.
+pub fn base_parameters(model: &Model, regressor: &Function, source: &std::path::Path) -> crate::Result<Parameters> {
     let n = model.dof();
     let np = (BODY_PARAMS + DRIVE_PARAMS) * n;
+    let standard = standard_vector(model);
+    let names = parameter_names(model);
+    if n == 0 {
+        return Ok(Parameters {
+            names,
+            standard,
+            base: Vec::new(),
+            map: Vec::new(),
+            base_values: Vec::new(),
+            regroup_error: 0.0,
+            warnings: Vec::new(),
+        });
+    }
     // Enough rows for every column several times over.
     let count = (3 * np).div_ceil(n).max(30);
     let mut w = DMatrix::<f64>::zeros(count * n, np);
@@ -115,6 +201,25 @@ pub fn base_parameters(model: &Model, regressor: &Function) -> Parameters {
                 w[(s * n + i, j)] = y[i * np + j];
             }
         }
+    }
+    if w.iter().any(|x| !x.is_finite()) {
+        let g = model.gravity;
+        return Err(crate::Error::robot(
+            source,
+            "gravity, joint origins and limits",
+            format!(
+                "the joint torque regressor overflows (is not finite) on the random states the base parameters are \
+                 found on (gravity [{:e}, {:e}, {:e}] m/s^2): the robot's sizes are beyond what f64 dynamics can hold",
+                g[0], g[1], g[2]
+            ),
+            "give the gravity (--gravity, m/s^2), the joint origins (m) and the limits (rad or m) physical sizes",
+        ));
+    }
+    // Entries of this size would overflow the sums of squares below: an exact power-of-two
+    // scaling (which changes no decision) brings them near 1.
+    let amax = armgen_runtime::compare::max_abs_of(w.iter());
+    if amax > 1e100 {
+        w *= 2f64.powi(-(amax.log2().ceil() as i32));
     }
     let norms: Vec<f64> = (0..np).map(|j| w.column(j).norm()).collect();
     let largest = armgen_runtime::compare::max_abs_of(norms.iter());
@@ -138,23 +243,65 @@ pub fn base_parameters(model: &Model, regressor: &Function) -> Parameters {
             base.push(j);
         }
     }
+    // The kept columns must be well conditioned together, not only one by one: drop the
+    // combination of the smallest singular value while it is below KEEP_TOL.
+    let mut warnings = Vec::new();
+    let (full_sv, full_v) = sorted_svd(&w);
+    let top = full_sv.first().copied().unwrap_or(0.0);
+    loop {
+        if base.is_empty() {
+            break;
+        }
+        let wb = DMatrix::from_fn(w.nrows(), base.len(), |r, c| w[(r, base[c])]);
+        let (sv, vs) = sorted_svd(&wb);
+        let last = sv.len() - 1;
+        if sv[last] >= KEEP_TOL * sv[0] {
+            break;
+        }
+        let v = &vs[last];
+        let big = armgen_runtime::compare::max_abs_of(v.iter());
+        let drop = (0..base.len()).rev().find(|&c| v[c].abs() >= 0.1 * big).unwrap_or(last);
+        base.remove(drop);
+    }
+    // The gap test on the whole stacked Y: the first dropped singular value must be round-off.
+    let nb = base.len();
+    if let Some(&next) = full_sv.get(nb) {
+        if next > NULL_TOL * top {
+            let cols: Vec<usize> = (0..np).collect();
+            let around = &full_sv[nb.saturating_sub(2)..(nb + 3).min(full_sv.len())];
+            let dropped: Vec<String> = (nb..full_sv.len())
+                .take_while(|&k| full_sv[k] > NULL_TOL * top)
+                .take(4)
+                .map(|k| format!("{:.1e}: {}", full_sv[k] / top, involved(&full_v[k], &cols, &names)))
+                .collect();
+            warnings.push(format!(
+                "base parameters: the rank gap is not clear: the stacked regressor's singular values around the \
+                 cut at {nb} are {} (relative to the largest); kept {nb} base parameters, so that the stacked base \
+                 regressor keeps sigma_min/sigma_max >= {KEEP_TOL:e}; the combinations dropped (regrouped, not \
+                 identifiable beyond that) involve {}",
+                relative_list(around, top),
+                dropped.join("; ")
+            ));
+        }
+    }
     // K: the independent columns' own coefficient is 1; a dependent column's coefficients come
     // from least squares on the independent ones.
-    let nb = base.len();
     let wb = DMatrix::from_fn(w.nrows(), nb, |r, c| w[(r, base[c])]);
-    let svd = wb.clone().svd(true, true);
     let mut map = vec![0.0; nb * np];
     for (b, &j) in base.iter().enumerate() {
         map[b * np + j] = 1.0;
     }
-    for j in (0..np).filter(|j| !base.contains(j)) {
-        if norms[j] <= 1e-13 * largest {
-            continue; // a parameter nothing depends on
-        }
-        let beta = svd.solve(&w.column(j).into_owned(), 1e-14).expect("SVD with U and V");
-        for b in 0..nb {
-            if base[b] < j {
-                map[b * np + j] = beta[b];
+    if nb > 0 {
+        let svd = wb.clone().svd(true, true);
+        for j in (0..np).filter(|j| !base.contains(j)) {
+            if norms[j] <= 1e-13 * largest {
+                continue; // a parameter nothing depends on
+            }
+            let beta = svd.solve(&w.column(j).into_owned(), 1e-14).expect("SVD with U and V");
+            for b in 0..nb {
+                if base[b] < j {
+                    map[b * np + j] = beta[b];
+                }
             }
         }
     }
@@ -169,7 +316,6 @@ pub fn base_parameters(model: &Model, regressor: &Function) -> Parameters {
             }
         }
     }
-    let standard = standard_vector(model);
     let base_values: Vec<f64> = (0..nb).map(|b| (0..np).map(|j| map[b * np + j] * standard[j]).sum()).collect();
     let full = &w * nalgebra::DVector::from_column_slice(&standard);
     let grouped = &wb * nalgebra::DVector::from_column_slice(&base_values);
@@ -179,7 +325,7 @@ pub fn base_parameters(model: &Model, regressor: &Function) -> Parameters {
         regroup.add(&grouped.as_slice()[rows.clone()], &full.as_slice()[rows]);
     }
     let regroup_error = regroup.rel;
-    Parameters { names: parameter_names(model), standard, base, map, base_values, regroup_error }
+    Ok(Parameters { names, standard, base, map, base_values, regroup_error, warnings })
 }
 
 impl Parameters {

@@ -153,3 +153,27 @@ fn control_spec_seeds_and_findings_do_not_panic() {
     // Most seeds are not specs; the property is that none of them panics.
     assert!(accepted < all.len(), "{accepted} of {} accepted", all.len());
 }
+
+/// What `fuzz_targets/drive.rs` does: a drive file applied to planar2, with the checks it re-runs.
+fn drive(data: &[u8]) -> bool {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf/planar2.urdf");
+    let text = std::fs::read_to_string(&root).expect("planar2");
+    let mut desc = armgen::front::urdf::parse(Path::new("planar2.urdf"), &text).expect("planar2 loads");
+    std::str::from_utf8(data)
+        .is_ok_and(|t| armgen::front::apply_drive(&mut desc, Path::new("fuzz.drive.toml"), t).is_ok())
+}
+
+#[test]
+fn drive_seeds_and_findings_do_not_panic() {
+    let all = inputs(&["fuzz/corpus/drive", "fuzz/regressions/drive", "tests/fixtures/bad"]);
+    assert!(all.iter().any(|(n, d)| n.ends_with("planar2.drive.toml") && drive(d)), "the valid seed was refused");
+    for (name, d) in &all {
+        if name.contains("fixtures/bad/drive_") {
+            assert!(!drive(d), "{name} was accepted");
+        }
+    }
+    // Past the bounds, or overflowing: refused, never NaN in the description.
+    for bad in ["[joint.joint1]\narmature = 1e308\n", "[joint.joint2]\ncoulomb = 1.7976931348623157e308\n"] {
+        assert!(!drive(bad.as_bytes()), "{bad:?} was accepted");
+    }
+}

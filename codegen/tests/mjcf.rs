@@ -192,7 +192,11 @@ fn the_input_budget_counts_every_included_file() {
     std::fs::write(&main, "<mujoco><include file=\"big.xml\"/></mujoco>").unwrap();
     let opts = LoadOptions { max_input_bytes: 2000, ..LoadOptions::default() };
     let e = front::load_with(&main, &opts).unwrap_err().to_string();
-    assert!(e.contains("larger than the input limit"), "{e}");
+    assert!(
+        e.contains("with the 42 bytes of the files read before it")
+            && e.contains("input limit of 2.0 KiB for all of them"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -283,7 +287,7 @@ fn errors_name_file_line_column_element_and_fix() {
         ),
         (
             r#"<body name="a"><joint name="j" axis="0 0 0"/></body>"#,
-            "model.xml:4:38: joint \"j\" <axis>: axis [0.0, 0.0, 0.0] has zero length",
+            "model.xml:4:38: joint \"j\" <axis>: axis [0, 0, 0] has zero length",
         ),
         (
             r#"<body name="a"><joint/><inertial mass="1" diaginertia="1 1 1"/></body>"#,
@@ -469,4 +473,65 @@ fn inertia_triangle_violations_follow_the_urdf_rule() {
         let d = front::load_with(&p, &LoadOptions::default().inertia(policy)).unwrap_or_else(|e| panic!("{e}"));
         assert!(d.warnings.iter().any(|w| w.contains("link \"l2\"") && w.contains("triangle")), "{:?}", d.warnings);
     }
+}
+
+/// Finite but huge orientation numbers give the rotation of the same direction scaled down
+/// (normalised without overflow), never a zero block, a half turn or the identity.
+#[test]
+fn huge_orientation_numbers_give_the_scaled_rotation() {
+    let rot = |orient: &str| {
+        let d = parse(&wrap(&format!("<body name=\"a\" {orient}><joint name=\"j\" axis=\"0 1 0\"/>{INERTIAL}</body>")))
+            .unwrap_or_else(|e| panic!("{orient}: {e}"));
+        joint(&d, "j").rotation
+    };
+    for (huge, small) in [
+        ("quat=\"1e200 1e200 0 0\"", "quat=\"1 1 0 0\""),
+        ("zaxis=\"1e200 0 1e200\"", "zaxis=\"1 0 1\""),
+        ("axisangle=\"1e200 0 0 0.5\"", "axisangle=\"1 0 0 0.5\""),
+        ("xyaxes=\"1e200 1e200 0 -1e300 1e300 0\"", "xyaxes=\"1 1 0 -1 1 0\""),
+    ] {
+        let (a, b) = (rot(huge), rot(small));
+        // Both are rotations, and the same one (to rounding).
+        let diff = armgen_runtime::compare::max_abs_of((a - b).iter());
+        assert!(diff < 1e-12, "{huge} vs {small}: differ by {diff:e}\n{a}{b}");
+        let orth = armgen_runtime::compare::max_abs_of((a * a.transpose() - Matrix3::identity()).iter());
+        assert!(orth < 1e-12 && (a.determinant() - 1.0).abs() < 1e-12, "{huge}: not a rotation\n{a}");
+    }
+    // An angle past the bound is refused, not turned into rounding noise.
+    let e = parse(&wrap(&format!("<body name=\"a\" euler=\"0 0 1e200\"><joint name=\"j\"/>{INERTIAL}</body>")))
+        .unwrap_err();
+    assert!(e.contains("model.xml:4:") && e.contains("euler=\"0 0 1e200\" has an angle beyond 1e4 rad"), "{e}");
+}
+
+/// Every element and attribute of the bundled arms and the feature fixtures is one MuJoCo knows
+/// (the schema check refuses only names MuJoCo refuses), and a misspelt one is refused with a
+/// "did you mean".
+#[test]
+fn unknown_names_are_refused_known_ones_kept() {
+    for f in ["panda.xml", "ur5e.xml", "gen3.xml", "xarm7.xml"] {
+        load(&arm(f));
+    }
+    let e = parse(&wrap(&format!("<body name=\"a\"><joint name=\"j\" dampign=\"1\"/>{INERTIAL}</body>"))).unwrap_err();
+    assert!(
+        e.contains("model.xml:4:")
+            && e.contains("<joint>: unknown attribute dampign")
+            && e.contains("did you mean damping="),
+        "{e}"
+    );
+    // Sections armgen ignores are not checked (MuJoCo's own validation covers them).
+    let ok = format!(
+        "<mujoco model=\"t\"><visual><anything foo=\"1\"/></visual><worldbody><body name=\"a\"><joint name=\"j\"/>{INERTIAL}<site name=\"s\" rgba=\"1 0 0 1\"/></body></worldbody></mujoco>"
+    );
+    parse(&ok).unwrap_or_else(|e| panic!("{e}"));
+}
+
+/// A body with more children than the link bound is refused before the work grows with them.
+#[test]
+fn the_number_of_bodies_is_bounded() {
+    let n = armgen::desc::bounds::LINKS + 1;
+    let kids: String = (0..n).map(|k| format!("<body name=\"f{k}\"/>")).collect();
+    let t = std::time::Instant::now();
+    let e = parse(&wrap(&format!("<body name=\"a\"><joint name=\"j\"/>{INERTIAL}{kids}</body>"))).unwrap_err();
+    assert!(e.contains("more than 4096 bodies") && e.contains("fix:"), "{e}");
+    assert!(t.elapsed().as_secs_f64() < 10.0, "took {:?}", t.elapsed());
 }

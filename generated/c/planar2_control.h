@@ -38,13 +38,26 @@
  *   observer: 2 c m_p − Ṁ(q, q̇) ≻ 0 for |q̇| <= [5.0, 5.0]: min λ_min / λ_max(2 c m_p) = 3.731e-1;
  *     (M + dt c m_p) w = r solved by the sparse LᵀDL of the tree
  *   hofa margins (linearised sampled loop at 6 operating points): stable for plant/model inertia
- *     scale 0.1016 to 6.8919, delay margin 6 samples; nominal spectral radius 0.992052
+ *     scale 0.1016 to 6.8919, delay margin 6 samples; nominal spectral radius 0.992052; worst of the
+ *     6 operating points: #2 q = [-0.9288, 0.1012] rad, q̇ = [2.5000, -2.5000] rad/s (radius
+ *     0.992052, eigenvalue 0.9920-0.0059i, mode dominated by joint 2 with 50% of it); at inertia
+ *     scale 0.1015 point #4 escapes through joint 2; at inertia scale 6.8988 point #1 escapes
+ *     through joint 1
  *   ct margins (linearised sampled loop at 6 operating points): stable for plant/model inertia scale
- *     0.0216 to 5.1350, delay margin >= 10 samples; nominal spectral radius 0.982412
+ *     0.0216 to 5.1350, delay margin >= 10 samples; nominal spectral radius 0.982412; worst of the 6
+ *     operating points: #2 q = [-0.9288, 0.1012] rad, q̇ = [2.5000, -2.5000] rad/s (radius 0.982412,
+ *     eigenvalue 0.9824, mode dominated by joint 2 with 95% of it); at inertia scale 0.0216 point #6
+ *     escapes through joint 2; at inertia scale 5.1401 point #6 escapes through joint 2
  *   pd margins (linearised sampled loop at 6 operating points): stable for plant/model inertia scale
- *     0.0320 to 2.6113, delay margin >= 10 samples; nominal spectral radius 0.998803
+ *     0.0320 to 2.6113, delay margin >= 10 samples; nominal spectral radius 0.998803; worst of the 6
+ *     operating points: #5 q = [-0.1624, -0.1093] rad, at rest (radius 0.998803, eigenvalue
+ *     0.9988-0.0068i, mode dominated by joint 1 with 84% of it); at inertia scale 0.0320 point #4
+ *     escapes through joint 2; at inertia scale 2.6139 point #3 escapes through joint 1
  *   backstepping margins (linearised sampled loop at 6 operating points): stable for plant/model
- *     inertia scale 0.1939 to 1.6716, delay margin >= 10 samples; nominal spectral radius 0.997688
+ *     inertia scale 0.1939 to 1.6716, delay margin >= 10 samples; nominal spectral radius 0.997688;
+ *     worst of the 6 operating points: #5 q = [-0.1624, -0.1093] rad, at rest (radius 0.997688,
+ *     eigenvalue 0.9977, mode dominated by joint 1 with 94% of it); at inertia scale 0.1937 point #2
+ *     escapes through joint 1; at inertia scale 1.6732 point #3 escapes through joint 1
  *   hofa: closed-loop error dynamics ë = Ā [e; ė], Ā = Z F² V⁻¹:
  *     ë0 = -82.6086956521739 e0 + 57.60869565217392 e1 - 24.130434782608695 ė0 + 2.3043478260869565
  *       ė1

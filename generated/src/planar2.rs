@@ -415,7 +415,7 @@ pub mod planar2 {
         q: &[f64; DOF],
         qd: &[f64; DOF],
         qdd: &[f64; DOF],
-        y: &mut [[f64; 28]; DOF],
+        y: &mut [[f64; NPARAMS]; DOF],
     ) {
         y[0][0] = 0.0;
         y[0][2] = 0.0;
@@ -521,7 +521,7 @@ pub mod planar2 {
         q: &[f64; DOF],
         qd: &[f64; DOF],
         qdd: &[f64; DOF],
-        yb: &mut [[f64; 13]; DOF],
+        yb: &mut [[f64; NBASE]; DOF],
     ) {
         yb[0][2] = qdd[0];
         yb[0][6] = qd[0];

@@ -377,7 +377,7 @@ pub mod planar2_f32 {
         q: &[f32; DOF],
         qd: &[f32; DOF],
         qdd: &[f32; DOF],
-        y: &mut [[f32; 28]; DOF],
+        y: &mut [[f32; NPARAMS]; DOF],
     ) {
         y[0][0] = 0.0;
         y[0][2] = 0.0;
@@ -483,7 +483,7 @@ pub mod planar2_f32 {
         q: &[f32; DOF],
         qd: &[f32; DOF],
         qdd: &[f32; DOF],
-        yb: &mut [[f32; 13]; DOF],
+        yb: &mut [[f32; NBASE]; DOF],
     ) {
         yb[0][2] = qdd[0];
         yb[0][6] = qd[0];

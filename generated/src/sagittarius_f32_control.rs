@@ -19,13 +19,31 @@
 /// * observer: 2 c m_p − Ṁ(q, q̇) ≻ 0 for |q̇| \<= \[3.14, 3.14, 3.14, 3.14, 3.14, 3.14\]: min λ_min /
 ///   λ_max(2 c m_p) = 4.000e-3; (M + dt c m_p) w = r solved by the sparse LᵀDL of the tree
 /// * hofa margins (linearised sampled loop at 6 operating points): stable for plant/model inertia
-///   scale 0.3825 to 19.5396, delay margin 1 samples; nominal spectral radius 0.995138
+///   scale 0.3825 to 19.5396, delay margin 1 samples; nominal spectral radius 0.995138; worst of
+///   the 6 operating points: #1 q = \[1.8764, 1.1375, -0.9288, 0.1012, 1.1346, 0.6038\] rad, at rest
+///   (radius 0.995138, eigenvalue 0.9951, mode dominated by joint 4 with 94% of it); at inertia
+///   scale 0.3821 point #4 escapes through joint 4; at inertia scale 19.5592 point #6 escapes
+///   through joint 2
 /// * ct margins (linearised sampled loop at 6 operating points): stable for plant/model inertia
-///   scale 0.0210 to 4.3304, delay margin \>= 10 samples; nominal spectral radius 0.995079
+///   scale 0.0210 to 4.3304, delay margin \>= 10 samples; nominal spectral radius 0.995079; worst of
+///   the 6 operating points: #1 q = \[1.8764, 1.1375, -0.9288, 0.1012, 1.1346, 0.6038\] rad, at rest
+///   (radius 0.995079, eigenvalue 0.9951, mode dominated by joint 4 with 94% of it); at inertia
+///   scale 0.0210 point #1 escapes through joint 4; at inertia scale 4.3347 point #2 escapes
+///   through joint 4
 /// * pd margins: the linearised sampled loop is NOT stable at the nominal model (spectral radius
-///   1.940951)
+///   1.940951); worst of the 6 operating points: #5 q = \[1.1303, -1.6242, 2.1526, -1.1871, -0.3422,
+///   -0.3278\] rad, at rest (radius 1.940951, eigenvalue -1.9410, mode dominated by joint 4 with 44%
+///   of it); the same analysis is stable with gains scaled by α = 0.6813 or less (Kp × α², Kd × α),
+///   or with dt = 0.00068127 s or shorter; the spec's numbers come from: the seed paper's
+///   experiment (../shared/seed/EXPERIMENT.md, paper.txt 4.2): its gains and dt, as its script ran
+///   them, not retuned for this sampled loop
 /// * backstepping margins: the linearised sampled loop is NOT stable at the nominal model (spectral
-///   radius 1.569128)
+///   radius 1.569128); worst of the 6 operating points: #5 q = \[1.1303, -1.6242, 2.1526, -1.1871,
+///   -0.3422, -0.3278\] rad, at rest (radius 1.569128, eigenvalue -1.5691, mode dominated by joint 5
+///   with 92% of it); the same analysis is stable with gains scaled by α = 0.7880 or less (c0 × α²,
+///   c1 × α, c2 × α), or with dt = 0.00078799 s or shorter; the spec's numbers come from: the seed
+///   paper's experiment (../shared/seed/EXPERIMENT.md, paper.txt 4.2): its gains and dt, as its
+///   script ran them, not retuned for this sampled loop
 /// * hofa: closed-loop error dynamics ë = Ā \[e; ė\], Ā = Z F² V⁻¹:
 ///   - ë0 = -150 e0 - 35 ė0
 ///   - ë1 = -150 e1 - 35 ė1

@@ -225,22 +225,22 @@ fn f32_generation_emits_f32_controllers() {
     assert!(out.warnings.iter().all(|w| !w.contains("controller")), "{:?}", out.warnings);
 }
 
-/// Every derived number is checked finite and every check fails closed on NaN: a huge dt (whose
-/// sampled loop has NaN eigenvalues), gains whose ramped products overflow, and malformed TOML
-/// all give an error naming the file, the key and a fix.
+/// Huge spec numbers are refused where they are read (dt beyond a second, gains beyond
+/// `SPEC_MAX`), before a derived number could overflow; a ramp whose a + b overflows by itself
+/// and malformed TOML give an error naming the file, the key and a fix. (Derived numbers are
+/// still checked finite in the design, `derived_numbers`, behind the range check.)
 #[test]
 fn check_derived_numbers_finite_and_toml_errors() {
-    // dt = 1e100: the sampled loop's spectral radius is NaN; `NaN >= 1` is false, so the check
-    // must ask for the good case.
+    // dt = 1e100 once gave a NaN spectral radius; now the range of dt refuses it.
     let t = with_line(&seed_spec(), "dt =", "dt = 1e100");
-    expect(&spec_error(&t), &["bad.control.toml", "key `dt`", "spectral radius NaN"]);
-    // Kp times its largest ramp factor overflows.
+    expect(&spec_error(&t), &["bad.control.toml", "key `dt`", "1e100", "(0, 1] s"]);
+    // Kp times its largest ramp factor would overflow: Kp itself is out of range.
     let t = with_line(&seed_spec(), "kp =", "kp = [1e200, 1600.0, 400.0, 100.0, 40.0, 20.0]");
     let t = with_line(&t, "kp_ramp", "kp_ramp = { a = 0.0, b = 1e200, rho = 0.2 }");
-    expect(&spec_error(&t), &["key `pd.kp`", "entry 0", "inf"]);
-    // Backstepping's α̇ has c1²: 1e200² overflows.
+    expect(&spec_error(&t), &["key `pd.kp`", "entry 0 is 1e200", "1e9"]);
+    // Backstepping's α̇ has c1²: 1e200² would overflow; c1 is out of range.
     let t = with_line(&seed_spec(), "c1 =", "c1 = [1e200, 300.0, 3.0, 0.03, 15.0, 0.3]");
-    expect(&spec_error(&t), &["key `backstepping.c1`", "entry 0", "inf"]);
+    expect(&spec_error(&t), &["key `backstepping.c1`", "entry 0 is 1e200", "1e9"]);
     // a + b of a ramp overflows by itself.
     let t = with_line(&seed_spec(), "kd_ramp", "kd_ramp = { a = 1e308, b = 1e308, rho = 0.2 }");
     expect(&spec_error(&t), &["key `pd.kd_ramp`", "finite"]);
@@ -296,9 +296,9 @@ fn computed_torque_gain_ramps() {
     for _ in 0..20 {
         let mut s = samples.sample();
         s.ramp = vec![1.0, 1.0];
-        let a = armgen::check::control::run_kernel(ct, &s).unwrap().tau;
+        let a = armgen::check::control::run_kernel(ct, &s, &[]).unwrap().tau;
         s.ramp = Vec::new();
-        let b = armgen::check::control::run_kernel(ct0, &s).unwrap().tau;
+        let b = armgen::check::control::run_kernel(ct0, &s, &[]).unwrap().tau;
         assert!(rel(&a, &b) <= 1e-12, "{a:?} vs {b:?}");
     }
     // The printed controllers: the C compiles strictly, the Rust has the rates.

@@ -60,7 +60,9 @@ fn rel(a: &[f64], b: &[f64]) -> f64 {
 mod agreement;
 mod eigenvalues;
 mod hardening;
+mod margins;
 mod observer;
+mod runtime_params;
 mod seed;
 mod spec_errors;
 

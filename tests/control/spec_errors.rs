@@ -262,3 +262,27 @@ fn default_controller_for_every_robot() {
         );
     }
 }
+
+/// Huge but finite numbers never panic and never print NaN: every finite spec number beyond
+/// `SPEC_MAX` is refused with the file, the key and the entry; so is a dt beyond a second.
+#[test]
+fn check_huge_finite_numbers() {
+    let seed = seed_spec();
+    let cases: [(&str, &str, &[&str]); 6] = [
+        ("kp =", "kp = [1e308, 1600.0, 400.0, 100.0, 40.0, 20.0]", &["key `pd.kp`", "entry 0 is 1e308", "1e9"]),
+        ("c0 =", "c0 = [1e10, 4000.0, 1000.0, 200.0, 10.0, 10.0]", &["key `backstepping.c0`", "entry 0 is 1e10"]),
+        (
+            "eigenvalues",
+            "eigenvalues = [-1e300, -5.0, -5.0, -5.0, -5.0, -5.0, -30.0, -30.0, -30.0, -15.0, -35.0, -35.0]",
+            &["key `hofa.eigenvalues`", "entry 0 is -1e300"],
+        ),
+        ("mp =", "mp = [25.0, 20.0, 15.0, 5.0, 1.0, 1e200]", &["key `observer.mp`", "entry 5 is 1e200"]),
+        ("kp_ramp", "kp_ramp = { a = 1e300, b = 0.99, rho = 0.2 }", &["key `pd.kp_ramp`", "a is 1e300"]),
+        ("dt =", "dt = 1e300", &["key `dt`", "1e300", "(0, 1] s"]),
+    ];
+    for (key, line, parts) in cases {
+        let msg = spec_error(&with_line(&seed, key, line));
+        expect(&msg, parts);
+        assert!(msg.contains("bad.control.toml") && !msg.contains("NaN"), "{msg}");
+    }
+}

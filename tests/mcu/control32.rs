@@ -63,6 +63,7 @@ impl<'a> PlanStep<'a> {
             .map(|s| match *s {
                 Source::Signal(sig) => signals[Signal::ALL.iter().position(|x| *x == sig).unwrap()].clone(),
                 Source::Ramps => state.ramp.clone(),
+                Source::Params => panic!("{}: the MCU harness runs folded kernels (no θ input)", law.kind.id()),
                 Source::Field(id) => match law.step.field(id).ty {
                     FieldType::Joints => state.joints[id.0].clone(),
                     FieldType::Flag => vec![if state.flags[id.0] { 1.0 } else { 0.0 }],

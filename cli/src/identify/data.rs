@@ -6,6 +6,11 @@
 //! `qd_<joint>` and `qdd_<joint>`; other columns are ignored (and listed). Time must increase
 //! strictly.
 //!
+//! A byte-order mark before the header is skipped. Bounds: the file is read only if it is a
+//! regular file of at most [`MAX_BYTES`], and holds at most [`MAX_SAMPLES`] rows; a value of a
+//! used column above [`MAX_MAGNITUDE`] in magnitude is refused (a unit or logging error, and it
+//! would overflow the regressor), as is a torque column that is zero in every row.
+//!
 //! **NaN policy: refuse.** A field that is empty, `nan` or infinite is an error naming the first
 //! such row and column and the number of rows that have one; the fix is to drop or interpolate
 //! them (skipping would make the differentiation below mix samples across the gap).
@@ -23,6 +28,34 @@ use armgen::error::{Error, Location};
 use std::collections::HashMap;
 use std::path::Path;
 
+/// Largest identification log read (64 MiB): a 6-joint log with q, q̇, q̈ and τ at 1 kHz holds
+/// minutes of motion in it.
+pub const MAX_BYTES: u64 = 64 << 20;
+/// Most samples (rows) of a log: the base regressor of every sample is kept for the fit
+/// (DOF × base parameters numbers each).
+pub const MAX_SAMPLES: usize = 200_000;
+/// Largest magnitude accepted in a used column (q, q̇, q̈, τ, t).
+pub const MAX_MAGNITUDE: f64 = 1e10;
+
+/// Reads the log at `path` for [`parse`]: a regular file of at most [`MAX_BYTES`], UTF-8.
+pub fn read(path: &Path) -> anyhow::Result<String> {
+    let bytes = armgen::files::read_regular(
+        path,
+        "identification log",
+        MAX_BYTES,
+        "give a shorter log (resample it, or cut it to the excitation), at most 64 MiB",
+    )?;
+    String::from_utf8(bytes).map_err(|e| {
+        err(
+            path,
+            None,
+            "text",
+            format!("not UTF-8 text: byte {} is not valid UTF-8", e.utf8_error().valid_up_to()),
+            "save the log as UTF-8 (or plain ASCII) CSV",
+        )
+    })
+}
+
 /// Samples read from the CSV (per joint in the robot's joint order).
 #[derive(Clone, Debug)]
 pub struct Data {
@@ -38,6 +71,8 @@ pub struct Data {
     pub tau: Vec<Vec<f64>>,
     /// What was computed and filtered, for the report.
     pub notes: Vec<String>,
+    /// The line of the file each sample is on.
+    pub lines: Vec<usize>,
 }
 
 fn err(
@@ -53,6 +88,7 @@ fn err(
 /// Parses the CSV text of `path` for the joints `joints`; `min_samples` is the fewest rows the fit
 /// needs; `cutoff` the filter's cut-off (Hz) where derivatives are computed.
 pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cutoff: f64) -> anyhow::Result<Data> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim_end_matches('\r'))).filter(|(_, l)| {
         let t = l.trim();
         !t.is_empty() && !t.starts_with('#')
@@ -124,6 +160,15 @@ pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cut
     let mut bad: Option<(usize, String)> = None;
     let mut bad_rows = 0usize;
     for (line, l) in lines {
+        if rows.len() >= MAX_SAMPLES {
+            return Err(err(
+                path,
+                Some(line),
+                format!("row {line}"),
+                format!("more than {MAX_SAMPLES} samples (the fit keeps every sample's regressor in memory)"),
+                format!("give at most {MAX_SAMPLES} rows: resample the log or cut it to the excitation"),
+            ));
+        }
         let fields: Vec<&str> = l.split(',').collect();
         if fields.len() != names.len() {
             return Err(err(
@@ -151,6 +196,15 @@ pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cut
                     )
                 })?
             };
+            if v.abs() > MAX_MAGNITUDE && v.is_finite() && known.contains(&c) {
+                return Err(err(
+                    path,
+                    Some(line),
+                    format!("row {line}, column \"{}\"", names[c]),
+                    format!("{v:e} is larger in magnitude than {MAX_MAGNITUDE:e}"),
+                    "check the units and the logging of that column (SI units: rad, m, s, N m, N)",
+                ));
+            }
             if !v.is_finite() && known.contains(&c) {
                 row_bad = true;
                 if bad.is_none() {
@@ -197,6 +251,18 @@ pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cut
                 format!("row {}, column \"t\"", w[1].0),
                 format!("time {} does not increase (previous row: {})", w[1].1[tc], w[0].1[tc]),
                 "sort the samples by time and remove duplicates",
+            ));
+        }
+    }
+    for j in joints {
+        let c = col[format!("tau_{j}").as_str()];
+        if rows.iter().all(|r| r.1[c] == 0.0) {
+            return Err(err(
+                path,
+                None,
+                format!("column \"tau_{j}\""),
+                "the torque is zero in every row: there is nothing to fit the parameters to",
+                "log the measured joint torques (or motor currents times the torque constant) in that column",
             ));
         }
     }
@@ -256,7 +322,8 @@ pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cut
         (qd, qdd)
     };
     let tr = |v: &Vec<Vec<f64>>| (0..t.len()).map(|i| (0..n).map(|j| v[j][i]).collect()).collect::<Vec<Vec<f64>>>();
-    Ok(Data { q: tr(&q), qd: tr(&qd), qdd: tr(&qdd), tau: tr(&tau), t, notes })
+    let lines = rows.iter().map(|r| r.0).collect();
+    Ok(Data { q: tr(&q), qd: tr(&qd), qdd: tr(&qdd), tau: tr(&tau), t, notes, lines })
 }
 
 /// Central differences (one-sided at the ends) of uniformly sampled `x`.

@@ -17,7 +17,6 @@ mod plot;
 pub mod robot;
 pub mod write;
 
-use crate::excite::write_file;
 use nalgebra::{DMatrix, DVector};
 use robot::Robot;
 use std::fmt::Write as _;
@@ -105,7 +104,11 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     let np = robot.params.count();
     let stem = o.robot.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "robot".into());
     eprintln!("identify: {} ({n} DOF, {nb} base parameters of {np})", o.robot.display());
-    let text = robot::read(&o.data)?;
+    // Every output path is checked before the work (a FIFO or folder in the way is refused).
+    for name in ["identified.toml", "report.md", "torque.png"] {
+        armgen::files::check_output(&o.out.join(name))?;
+    }
+    let text = data::read(&o.data)?;
     let min_samples = (2 * nb).div_ceil(n).max(3);
     let d = data::parse(&o.data, &text, &joints, min_samples, o.cutoff)?;
     let ns = d.t.len();
@@ -114,11 +117,41 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     }
     eprintln!("identify: {ns} samples from {}; building the base regressor", o.data.display());
     let mut yb = Vec::with_capacity(ns);
+    let limits = robot.position_limits();
     for i in 0..ns {
+        // q far outside the joint's range: a unit or offset error (the model is not valid there).
+        for (j, lim) in limits.iter().enumerate() {
+            if let Some((lo, hi)) = *lim {
+                let slack = 0.05 * (hi - lo) + 1e-3;
+                if !(d.q[i][j] >= lo - slack && d.q[i][j] <= hi + slack) {
+                    return Err(armgen::error::Error::robot(
+                        &o.data,
+                        format!("row {}, column \"q_{}\"", d.lines[i], joints[j]),
+                        format!(
+                            "q = {} is outside the joint's range [{lo}, {hi}] of {} by more than 5% of the range",
+                            crate::excite::num(d.q[i][j]),
+                            o.robot.display()
+                        ),
+                        "check the units (rad, m), the zero offset and the joint order of the log",
+                    )
+                    .at(Some(armgen::error::Location { line: d.lines[i] as u32, column: 1 }))
+                    .into());
+                }
+            }
+        }
         let q = DVector::from_column_slice(&d.q[i]);
         let qd = DVector::from_column_slice(&d.qd[i]);
         let qdd = DVector::from_column_slice(&d.qdd[i]);
-        yb.push(robot.base_regressor(&q, &qd, &qdd));
+        let y = robot.base_regressor(&q, &qd, &qdd);
+        if y.iter().any(|v| !v.is_finite()) {
+            anyhow::bail!(
+                "{}:{}: row {}: the regressor overflows at this sample (q, qd, qdd too large for the model)\n  fix: check the units and the logging of that row",
+                o.data.display(),
+                d.lines[i],
+                d.lines[i]
+            );
+        }
+        yb.push(y);
         if ns >= 1000 && (i + 1) % (ns / 4) == 0 {
             eprintln!("identify:   {}/{ns} samples", i + 1);
         }
@@ -162,12 +195,40 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     let res_c: Vec<f64> = (0..n).map(|j| res(&pred_c, Some(j))).collect();
     let res_0: Vec<f64> = (0..n).map(|j| res(&pred_0, Some(j))).collect();
     let (all_u, all_c, all_0) = (res(&pred_u, None), res(&pred_c, None), res(&pred_0, None));
-    // Files.
-    std::fs::create_dir_all(&o.out)
-        .map_err(|e| anyhow::anyhow!("{}: cannot create the folder: {e}", o.out.display()))?;
+    // Every number written must be finite (a NaN is no TOML value, an infinity no estimate).
+    let finite = |what: &str, v: &mut dyn Iterator<Item = f64>| -> anyhow::Result<()> {
+        for x in v {
+            if !x.is_finite() {
+                anyhow::bail!(
+                    "{}: the fit gives a non-finite {what} (overflow or a degenerate log); nothing was written\n  fix: check the log's units and values (torques, accelerations), or log a richer motion (armgen excite {})",
+                    o.data.display(),
+                    o.robot.display()
+                )
+            }
+        }
+        Ok(())
+    };
+    finite("base parameter", &mut w.theta.iter().copied())?;
+    finite("standard error", &mut w.std_error.iter().copied())?;
+    finite("consistent parameter", &mut pi.iter().copied().chain(theta_c.iter().copied()))?;
+    finite(
+        "fit statistic",
+        &mut [w.cond, w.cond_scaled, tau_rms, all_u, all_c, all_0, misfit, problem.fit_weight]
+            .into_iter()
+            .chain(w.sigma.iter().copied()),
+    )?;
+    // Files: every one in memory first (the written robot file read back from a scratch
+    // folder), then all written at once.
+    let scratch = tempfile::tempdir().map_err(|e| anyhow::anyhow!("cannot create a temporary folder: {e}"))?;
+    let mut outputs: Vec<(PathBuf, Vec<u8>)> = Vec::new();
     let mut files = Vec::new();
     let mut notes: Vec<String> = d.notes.clone();
-    let robot_text = robot::read(&o.robot)?;
+    let robot_text = String::from_utf8(armgen::files::read_regular(
+        &o.robot,
+        "robot file",
+        armgen::front::MAX_INPUT_BYTES,
+        "give the robot description itself",
+    )?)?;
     let ext = o.robot.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let pis: Vec<f64> = pi.iter().copied().collect();
     let written_robot = match ext.as_str() {
@@ -188,14 +249,20 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
         }
     };
     let velocity_scales: Vec<f64> = robot.reference.drives().iter().map(|d| d.velocity_scale).collect();
-    let drive_path = o.out.join(format!("{stem}.identified.drive.toml"));
-    write_file(&drive_path, &write::drive(&joints, &pis, &velocity_scales, &o.data.display().to_string()))?;
+    let drive_name = format!("{stem}.identified.drive.toml");
+    let drive_path = o.out.join(&drive_name);
+    let drive_text = write::drive(&joints, &pis, &velocity_scales, &o.data.display().to_string());
+    let scratch_drive = scratch.path().join(&drive_name);
+    std::fs::write(&scratch_drive, &drive_text).map_err(|e| anyhow::anyhow!("{}: {e}", scratch_drive.display()))?;
+    outputs.push((drive_path.clone(), drive_text.into_bytes()));
     files.push(drive_path.clone());
     if let Some((path, t)) = &written_robot {
-        write_file(path, t)?;
+        let scratch_robot = scratch.path().join(path.file_name().unwrap_or_default());
+        std::fs::write(&scratch_robot, t).map_err(|e| anyhow::anyhow!("{}: {e}", scratch_robot.display()))?;
+        outputs.push((path.clone(), t.clone().into_bytes()));
         files.push(path.clone());
         // Read it back: its base parameters must be the consistent set's.
-        let back = Robot::load_with(path, Some(&drive_path), o.inertia.as_deref()).map_err(|e| {
+        let back = Robot::load_with(&scratch_robot, Some(&scratch_drive), o.inertia.as_deref()).map_err(|e| {
             anyhow::anyhow!("{}: the written robot file does not load (a bug in armgen): {e:#}", path.display())
         })?;
         let theta_back = &k * back.reference.standard_parameters();
@@ -239,17 +306,11 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
         let _ = writeln!(toml_text, "value = {:?}", w.theta[b]);
         let _ = writeln!(toml_text, "std_error = {:?}", w.std_error[b]);
         let rel = 100.0 * w.std_error[b] / w.theta[b].abs();
-        let _ = writeln!(
-            toml_text,
-            "relative_std_percent = {}",
-            if rel.is_finite() {
-                format!("{rel:?}")
-            } else if rel.is_nan() {
-                "nan".into()
-            } else {
-                "inf".into()
-            }
-        );
+        if rel.is_finite() {
+            let _ = writeln!(toml_text, "relative_std_percent = {rel:?}");
+        } else {
+            let _ = writeln!(toml_text, "# relative_std_percent: undefined (the value is 0)");
+        }
         let _ = writeln!(toml_text, "consistent = {:?}", theta_c[b]);
     }
     for (j, name) in joints.iter().enumerate() {
@@ -270,15 +331,18 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
         );
     }
     let toml_path = o.out.join("identified.toml");
-    write_file(&toml_path, &toml_text)?;
+    outputs.push((toml_path.clone(), toml_text.into_bytes()));
     files.push(toml_path);
-    // Plot.
+    // Plot (drawn in the scratch folder, written with the others).
     #[cfg(feature = "simulate")]
     let plot_line = {
-        let png = o.out.join("torque.png");
-        match plot::torques(&png, &joints, &d.t, &d.tau, &pred_c) {
-            Ok(()) => {
-                files.push(png);
+        let png = scratch.path().join("torque.png");
+        match plot::torques(&png, &joints, &d.t, &d.tau, &pred_c)
+            .and_then(|()| std::fs::read(&png).map_err(|e| format!("{}: {e}", o.out.join("torque.png").display())))
+        {
+            Ok(bytes) => {
+                outputs.push((o.out.join("torque.png"), bytes));
+                files.push(o.out.join("torque.png"));
                 "![measured vs predicted torque](torque.png)\n".to_string()
             }
             Err(e) => {
@@ -352,8 +416,10 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
         }
     }
     let rep_path = o.out.join("report.md");
-    write_file(&rep_path, &rep)?;
+    outputs.push((rep_path.clone(), rep.into_bytes()));
     files.push(rep_path);
+    let set: Vec<(PathBuf, &[u8])> = outputs.iter().map(|(p, b)| (p.clone(), b.as_slice())).collect();
+    armgen::files::write_all(&set)?;
     for note in &notes {
         eprintln!("identify: {note}");
     }

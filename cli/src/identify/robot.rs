@@ -54,7 +54,10 @@ impl Robot {
         }
         let reference = checked.reference()?;
         let regressor = armgen::derive::functions::regressor_function(&checked.model);
-        let params = armgen::params::base_parameters(&checked.model, &regressor);
+        let params = armgen::params::base_parameters(&checked.model, &regressor, path)?;
+        for w in &params.warnings {
+            eprintln!("warning: {w}");
+        }
         let (a, b) = (checked.model.joint_names(), reference.joint_names());
         if a != b {
             anyhow::bail!(
@@ -107,5 +110,6 @@ impl Robot {
 
 /// Reads a whole text file with the path in the error.
 pub fn read(path: &Path) -> anyhow::Result<String> {
-    std::fs::read_to_string(path).with_context(|| format!("{}: cannot read the file", path.display()))
+    let bytes = armgen::files::read_regular(path, "input file", armgen::front::MAX_INPUT_BYTES, "give a smaller file")?;
+    String::from_utf8(bytes).with_context(|| format!("{}: not UTF-8 text", path.display()))
 }

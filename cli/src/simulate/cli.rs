@@ -171,8 +171,20 @@ fn validate(o: &Options) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn write(path: &Path, text: &str) -> anyhow::Result<()> {
-    std::fs::write(path, text).map_err(|source| Error::Write { path: path.into(), source }.into())
+/// Writes every file of `files` at once ([`armgen::files::write_all`]: nothing is written if one
+/// cannot be).
+fn write(files: &[(PathBuf, Vec<u8>)]) -> anyhow::Result<()> {
+    let set: Vec<(PathBuf, &[u8])> = files.iter().map(|(p, b)| (p.clone(), b.as_slice())).collect();
+    armgen::files::write_all(&set)?;
+    Ok(())
+}
+
+/// Refuses, before any work, an output path with a folder or special file in the way.
+fn check_outputs(dir: &Path, names: &[&str]) -> anyhow::Result<()> {
+    for n in names {
+        armgen::files::check_output(&dir.join(n))?;
+    }
+    Ok(())
 }
 
 /// Runs the command.
@@ -239,7 +251,7 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
     };
     let design_dt = setup.design.dt;
     if o.scenarios {
-        std::fs::create_dir_all(&o.out).map_err(|source| Error::Write { path: o.out.clone(), source })?;
+        check_outputs(&o.out, &["scenarios.md", "scenarios.json"])?;
         let mut base = Scenario::for_robot(&setup.robot, design_dt);
         base.duration = o.duration;
         base.velocity_limit = velocity;
@@ -259,9 +271,8 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
         );
         print!("{md}");
         let md_path = o.out.join("scenarios.md");
-        write(&md_path, &md)?;
         let json_path = o.out.join("scenarios.json");
-        write(&json_path, &output::scenario_json(&rows))?;
+        write(&[(md_path.clone(), md.into_bytes()), (json_path.clone(), output::scenario_json(&rows).into_bytes())])?;
         println!("\nwrote {}\nwrote {}", md_path.display(), json_path.display());
         return Ok(());
     }
@@ -293,7 +304,7 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
     if setup.design.limits.iter().any(|l| l.is_finite()) {
         scenario.torque_limits = Some(setup.design.limits.clone());
     }
-    std::fs::create_dir_all(&o.out).map_err(|source| Error::Write { path: o.out.clone(), source })?;
+    check_outputs(&o.out, &["simulate.csv", "simulate.md", "simulate.json"])?;
     let peak_notes = match &spec_kept {
         Some(spec) => match_peaks(&mut setup, spec, o.torque_limits, &scenario, &laws)?,
         None => String::new(),
@@ -365,24 +376,33 @@ pub fn run(o: &Options) -> anyhow::Result<()> {
         }
     }
     print!("{table}");
-    let csv_path = o.out.join("simulate.csv");
-    write(&csv_path, &output::csv(&traces))?;
-    let md_path = o.out.join("simulate.md");
-    write(&md_path, &table)?;
-    let json_path = o.out.join("simulate.json");
-    write(&json_path, &output::json(&metrics))?;
-    println!("\nwrote {}\nwrote {}\nwrote {}", csv_path.display(), md_path.display(), json_path.display());
+    let mut files = vec![
+        (o.out.join("simulate.csv"), output::csv(&traces).into_bytes()),
+        (o.out.join("simulate.md"), table.into_bytes()),
+        (o.out.join("simulate.json"), output::json(&metrics).into_bytes()),
+    ];
     if output::register_font() {
-        let files = output::plots(&traces, &o.out)
-            .map_err(|e| anyhow::anyhow!("{}: cannot draw the plots: {e}", o.out.display()))?;
-        for f in files {
-            println!("wrote {}", f.display());
+        // Drawn in a scratch folder, then written with the others.
+        let scratch = tempfile::tempdir().map_err(|e| anyhow::anyhow!("cannot create a temporary folder: {e}"))?;
+        let drawn = output::plots(&traces, scratch.path())
+            .map_err(|e| anyhow::anyhow!("{}: cannot draw the plots: {e}; nothing was written", o.out.display()))?;
+        for f in drawn {
+            let name = f.file_name().unwrap_or_default();
+            let target = o.out.join(name);
+            let bytes = std::fs::read(&f)
+                .map_err(|e| anyhow::anyhow!("{}: cannot draw the plot: {e}; nothing was written", target.display()))?;
+            files.push((target, bytes));
         }
     } else {
         println!(
             "note: no TrueType font found (tried DejaVu Sans, Liberation Sans, Arial): plots skipped; \
              set ARMGEN_FONT=/path/to/font.ttf to draw them"
         );
+    }
+    write(&files)?;
+    println!();
+    for (f, _) in &files {
+        println!("wrote {}", f.display());
     }
     Ok(())
 }
@@ -423,7 +443,8 @@ pub const MARGIN_POINTS: usize = 8;
 fn margins_notes(setup: &Setup, scenario: &super::Scenario, laws: &[Law]) -> anyhow::Result<String> {
     let mut out = format!(
         "Margins along the reference ({MARGIN_POINTS} instants over the run, reference frozen at each; \
-         `armgen generate` prints the ones at fixed operating points):\n\n"
+         `armgen generate` prints the ones at fixed operating points within the joint limits, so the two can differ; \
+         each line names its worst point):\n\n"
     );
     for &law in laws {
         if let Some(m) = super::margins_along(setup, scenario, law, MARGIN_POINTS)? {

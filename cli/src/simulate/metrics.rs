@@ -12,9 +12,9 @@ pub struct Metrics {
     pub rms_e: f64,
     /// Max of ‖e(t)‖, whole run.
     pub max_e: f64,
-    /// RMS of ‖e(t)‖ for t ≥ 1 s.
+    /// RMS of ‖e(t)‖ for t ≥ 1 s (NaN when the run is shorter).
     pub rms_e_1s: f64,
-    /// Max of ‖e(t)‖ for t ≥ 1 s.
+    /// Max of ‖e(t)‖ for t ≥ 1 s (NaN when the run is shorter).
     pub max_e_1s: f64,
     /// RMS of ‖e(t)‖ for t ≥ 2 s (the steady state of the tests).
     pub rms_e_2s: f64,
@@ -77,7 +77,8 @@ impl Metrics {
             rms_e: rms(s.iter().map(en)),
             max_e: max(&mut s.iter().map(en)),
             rms_e_1s: rms(after(1.0).map(en)),
-            max_e_1s: max(&mut after(1.0).map(en)),
+            // NaN (reported as n/a, JSON null) when the run is shorter than 1 s.
+            max_e_1s: if after(1.0).next().is_some() { max(&mut after(1.0).map(en)) } else { f64::NAN },
             rms_e_2s: rms(after(2.0).map(en)),
             settling,
             peak_u: max(&mut s.iter().flat_map(|x| x.u.iter().map(|u| u.abs()))),

@@ -79,6 +79,15 @@ pub fn json(metrics: &[Metrics]) -> String {
     text
 }
 
+/// `x` as `{:.3e}`, or `n/a` when it is not a number (a "t ≥ 1 s" column of a shorter run).
+fn e3(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.3e}")
+    } else {
+        "n/a".into()
+    }
+}
+
 fn fmt_opt(x: Option<f64>, digits: usize) -> String {
     x.map_or_else(|| "not settled".to_string(), |v| format!("{v:.digits$}"))
 }
@@ -99,15 +108,15 @@ pub fn table(metrics: &[Metrics], duration: f64, dt: f64) -> String {
         let settle: Vec<String> = m.settling.iter().map(|s| fmt_opt(*s, 3)).collect();
         let _ = writeln!(
             out,
-            "| {} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {} | {:.1} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {:.1} | {} |",
             m.law.label(),
-            m.rms_e,
-            m.max_e,
-            m.rms_e_1s,
-            m.max_e_1s,
+            e3(m.rms_e),
+            e3(m.max_e),
+            e3(m.rms_e_1s),
+            e3(m.max_e_1s),
             settle.join(" / "),
             m.peak_u,
-            m.rms_obs_1s.map_or_else(|| "—".to_string(), |v| format!("{v:.3e}")),
+            m.rms_obs_1s.map_or_else(|| "—".to_string(), e3),
         );
     }
     let _ = write!(
@@ -115,6 +124,9 @@ pub fn table(metrics: &[Metrics], duration: f64, dt: f64) -> String {
         "\n‖e‖: Euclidean norm of the {n} joint errors (rad) at each {dt} s sample, over {duration} s. \
          Settling: first time after which |e_i| stays within 2% of |e_i(0)| until the end of the run.\n"
     );
+    if duration < 1.0 {
+        let _ = writeln!(out, "The t≥1 s columns are n/a (null in simulate.json): the run is shorter than 1 s.");
+    }
     out
 }
 
@@ -131,9 +143,9 @@ pub fn scenario_table(rows: &[(String, Vec<Metrics>)]) -> String {
             } else {
                 let _ = writeln!(
                     out,
-                    "| {name} | {} | {:.3e} | {} | {:.1} |",
+                    "| {name} | {} | {} | {} | {:.1} |",
                     m.law.label(),
-                    m.rms_e_1s,
+                    e3(m.rms_e_1s),
                     fmt_opt(m.settling_all(), 3),
                     m.peak_u
                 );

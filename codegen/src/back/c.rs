@@ -3,7 +3,7 @@
 
 use super::{float_literal, ops_comment, Precision, Unit};
 use crate::error::{Error, Result};
-use crate::ir::schedule::{Function, Op, Operand, Shape, Split, SplitLimits};
+use crate::ir::schedule::{Dim, Function, Op, Operand, Param, Split, SplitLimits};
 use serde::Serialize;
 
 const HEADER: &str = include_str!("../../../templates/c/robot.h.tera");
@@ -119,34 +119,27 @@ impl Printer<'_> {
     }
 }
 
-/// The C parameter list of `f`. With the robot's `dof` known, a dimension equal to it prints as
-/// `<NAME>_DOF`, one equal to a named size of the unit (`sizes`: value, name) as `<NAME>_<size>`,
-/// and any other as its number (`pose[16]`, `jac[6 * <NAME>_DOF]`); without it every vector and
-/// matrix is taken to be of the robot's size.
-fn signature(f: &Function, real: &str, upper: &str, dof: Option<usize>, sizes: &[(usize, String)]) -> String {
-    let named = |n: usize| {
-        if Some(n) == dof {
-            Some(format!("{upper}_DOF"))
-        } else {
-            sizes.iter().find(|(v, _)| *v == n).map(|(_, name)| format!("{upper}_{name}"))
-        }
-    };
-    let side = |n: usize| named(n).unwrap_or_else(|| n.to_string());
-    let dim = |s: &Shape| match (*s, dof) {
-        (Shape::Vector(n), None) if n > 0 => format!("{upper}_DOF"),
-        (Shape::Matrix(..), None) => format!("{upper}_DOF * {upper}_DOF"),
-        (Shape::Vector(n), _) => side(n),
-        (Shape::Matrix(r, c), Some(_)) if named(r).is_none() && named(c).is_none() => (r * c).to_string(),
-        (Shape::Matrix(r, c), Some(_)) => format!("{} * {}", side(r), side(c)),
-    };
-    let mut parts = Vec::new();
-    for p in &f.inputs {
-        parts.push(format!("const {real} {}[{}]", p.name, dim(&p.shape)));
+/// The C length of array `p`, from its [`Dim`]s: `<NAME>_DOF` for the robot's size,
+/// `<NAME>_<size>` for a named size of the unit, the number otherwise (`pose[16]`,
+/// `jac[6 * <NAME>_DOF]`).
+fn array_len(p: &Param, upper: &str) -> String {
+    let dims = p.sized_dims();
+    if dims.iter().all(|(_, d)| **d == Dim::Fixed) {
+        return p.shape.len().to_string();
     }
-    for p in &f.outputs {
-        parts.push(format!("{real} {}[{}]", p.name, dim(&p.shape)));
-    }
-    parts.join(", ")
+    let side = |&(n, d): &(usize, &Dim)| match d {
+        Dim::Dof => format!("{upper}_DOF"),
+        Dim::Size(name) => format!("{upper}_{name}"),
+        Dim::Fixed => n.to_string(),
+    };
+    dims.iter().map(side).collect::<Vec<_>>().join(" * ")
+}
+
+/// The C parameter list of `f` (lengths by [`array_len`]).
+fn signature(f: &Function, real: &str, upper: &str) -> String {
+    let ins = f.inputs.iter().map(|p| format!("const {real} {}[{}]", p.name, array_len(p, upper)));
+    let outs = f.outputs.iter().map(|p| format!("{real} {}[{}]", p.name, array_len(p, upper)));
+    ins.chain(outs).collect::<Vec<_>>().join(", ")
 }
 
 /// Marks the inputs read by statements `range` and by the stores `stores`.
@@ -289,7 +282,7 @@ fn sincos_run(f: &Function, start: usize, end: usize) -> (Vec<usize>, usize) {
 }
 
 pub(crate) fn function_ctx(f: &Function, prefix: &str, upper: &str, precision: Precision) -> FnCtx {
-    function_ctx_with(f, prefix, upper, precision, SplitLimits::default(), None, &[])
+    function_ctx_with(f, prefix, upper, precision, SplitLimits::default(), false)
 }
 
 fn function_ctx_with(
@@ -298,11 +291,10 @@ fn function_ctx_with(
     upper: &str,
     precision: Precision,
     limits: SplitLimits,
-    dof: Option<usize>,
-    sizes: &[(usize, String)],
+    batch_trig: bool,
 ) -> FnCtx {
-    // The dynamics source (`dof` given) defines `<prefix>_sincos_n`; the controller's does not.
-    let batch_trig = dof.is_some();
+    // `batch_trig`: the source defines `<prefix>_sincos_n` (the dynamics source; the
+    // controller's does not).
     let real = match precision {
         Precision::F64 => "double",
         Precision::F32 => "float",
@@ -314,7 +306,7 @@ fn function_ctx_with(
     let names_of = |used: &[bool]| -> Vec<String> {
         f.inputs.iter().zip(used).filter(|(_, u)| !**u).map(|(p, _)| p.name.clone()).collect()
     };
-    let sig = signature(f, real, upper, dof, sizes);
+    let sig = signature(f, real, upper);
     let (unused, (body, calls_sincos_n), parts) = match &split {
         None => {
             let used = used_inputs(f, 0..f.body.len(), &all_stores);
@@ -467,14 +459,15 @@ pub fn emit_with(unit: &Unit, options: &COptions, limits: SplitLimits) -> Result
         .collect();
     ctx.insert("tables", &tables);
     ctx.insert("real", real_type(options.precision));
-    let named: Vec<(usize, String)> = unit.sizes.iter().map(|z| (z.value, z.name.clone())).collect();
     ctx.insert("frame_count", &unit.frames.len());
     ctx.insert("frames", &unit.frames.iter().map(|j| super::names::c_string(j)).collect::<Vec<_>>());
-    let dof = Some(unit.joints.len());
+    for f in &unit.functions {
+        super::check_dims(f, unit.joints.len(), &unit.sizes, "C")?;
+    }
     let fns: Vec<FnCtx> = unit
         .functions
         .iter()
-        .map(|f| function_ctx_with(f, &unit.name, &upper, options.precision, limits, dof, &named))
+        .map(|f| function_ctx_with(f, &unit.name, &upper, options.precision, limits, true))
         .collect();
     ctx.insert("uses_sincos_n", &fns.iter().any(|f| f.calls_sincos_n));
     sincos_flags(&mut ctx, uses_sincos(&unit.functions), options.precision, "above");

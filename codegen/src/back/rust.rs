@@ -7,7 +7,7 @@
 
 use super::{float_literal, names, ops_comment, Precision, Unit};
 use crate::error::{Error, Result};
-use crate::ir::schedule::{Function, Op, Operand, Shape, Slots, Split};
+use crate::ir::schedule::{Dim, Function, Op, Operand, Param, Shape, Slots, Split};
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote, ToTokens};
 
@@ -152,19 +152,16 @@ fn compound(ctx: &Ctx<'_>, op: Op, slot: usize) -> Option<String> {
     Some(format!("{} {tok} {};", ctx.slot_ref(slot), ctx.operand(other)))
 }
 
-/// `[real; DOF]` for arrays of the robot's size, `[real; n]` for others (e.g. controller state).
-fn param_type(shape: Shape, real: &TokenStream, dof: usize) -> TokenStream {
-    let len = |n: usize| if n == dof { quote!(DOF) } else { Literal::usize_unsuffixed(n).into_token_stream() };
-    match shape {
-        Shape::Vector(n) => {
-            let n = len(n);
-            quote!([#real; #n])
-        }
-        Shape::Matrix(r, c) => {
-            let (r, c) = (len(r), len(c));
-            quote!([[#real; #c]; #r])
-        }
-    }
+/// The array type of `p`, from its [`Dim`]s: `DOF` for the robot's size, the unit's size constant
+/// (`NBASE`, …) for a named size, the number otherwise (`[[real; DOF]; 6]`, `[real; 6]`).
+fn param_type(p: &Param, real: &TokenStream) -> TokenStream {
+    let len = |(n, d): (usize, &Dim)| match d {
+        Dim::Dof => quote!(DOF),
+        Dim::Size(name) => format_ident!("{}", name).into_token_stream(),
+        Dim::Fixed => Literal::usize_unsuffixed(n).into_token_stream(),
+    };
+    // Rows outermost: `[[real; cols]; rows]`.
+    p.sized_dims().into_iter().rev().map(len).fold(real.clone(), |inner, n| quote!([#inner; #n]))
 }
 
 /// The inputs read by statements `range` and by the stores `stores`.
@@ -261,11 +258,10 @@ pub(crate) fn function_parts(
     f: &Function,
     precision: Precision,
     runtime: &str,
-    dof: usize,
     marker: usize,
 ) -> (TokenStream, Vec<String>) {
     let mut bodies = Vec::new();
-    let tokens = function_items(f, precision, runtime, dof, marker, &mut bodies, false);
+    let tokens = function_items(f, precision, runtime, marker, &mut bodies, false);
     (tokens, bodies.into_iter().next().unwrap_or_default())
 }
 
@@ -276,7 +272,6 @@ fn function_items(
     f: &Function,
     precision: Precision,
     runtime: &str,
-    dof: usize,
     marker: usize,
     bodies: &mut Vec<Vec<String>>,
     split: bool,
@@ -294,12 +289,12 @@ fn function_items(
             .zip(used)
             .map(|(p, &u)| {
                 let id = if u { format_ident!("{}", p.name) } else { format_ident!("_{}", p.name) };
-                let ty = param_type(p.shape, &real, dof);
+                let ty = param_type(p, &real);
                 quote!(#id: &#ty)
             })
             .chain(f.outputs.iter().zip(written).map(|(p, &w)| {
                 let id = if w { format_ident!("{}", p.name) } else { format_ident!("_{}", p.name) };
-                let ty = param_type(p.shape, &real, dof);
+                let ty = param_type(p, &real);
                 quote!(#id: &mut #ty)
             }))
             .collect()
@@ -382,11 +377,11 @@ fn function_items(
 }
 
 /// Prints `f` as a complete `pub fn` token tree (statements parsed back into tokens): for small
-/// functions composed into other items, e.g. controller kernels. Array parameters of length
-/// `dof` are typed with the `DOF` constant.
+/// functions composed into other items, e.g. controller kernels. Array types as
+/// [`param_type`].
 #[allow(dead_code)] // used by the controller back end (back/control_rust.rs)
-pub(crate) fn function(f: &Function, precision: Precision, runtime: &TokenStream, dof: usize) -> TokenStream {
-    let (tokens, lines) = function_parts(f, precision, &runtime.to_string().replace(' ', ""), dof, 0);
+pub(crate) fn function(f: &Function, precision: Precision, runtime: &TokenStream) -> TokenStream {
+    let (tokens, lines) = function_parts(f, precision, &runtime.to_string().replace(' ', ""), 0);
     let body: TokenStream = lines.join("\n").parse().unwrap_or_else(|e| panic!("generated statements do not lex: {e}"));
     let text = tokens.to_string().replacen("armgen_body ! (0) ;", &body.to_string(), 1);
     text.parse().unwrap_or_else(|e| panic!("generated function does not lex: {e}"))
@@ -489,11 +484,14 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
             pub const FRAME_NAMES: [&str; FRAMES] = [#(#frames),*];
         }
     };
+    for f in &unit.functions {
+        super::check_dims(f, unit.joints.len(), &unit.sizes, "Rust")?;
+    }
     let mut bodies: Vec<Vec<String>> = Vec::new();
     let fns: Vec<TokenStream> = unit
         .functions
         .iter()
-        .map(|f| function_items(f, options.precision, runtime_text, unit.joints.len(), 0, &mut bodies, true))
+        .map(|f| function_items(f, options.precision, runtime_text, 0, &mut bodies, true))
         .collect();
     let has = |n: &str| unit.functions.iter().any(|f| f.name == n);
     let fused = if has("mass_coriolis_gravity") {
@@ -505,7 +503,10 @@ fn emit_with(unit: &Unit, options: &RustOptions, all_through_prettyplease: bool)
     } else {
         quote!()
     };
+    // The `Dynamics` trait has no θ: the run-time-parameter functions do not implement it.
+    let takes_theta = unit.functions.iter().any(|f| f.inputs.first().is_some_and(|p| p.name == "theta"));
     let dynamics_impl = if options.precision == Precision::F64
+        && !takes_theta
         && ["mass_matrix", "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics"].iter().all(|n| has(n))
     {
         quote! {
@@ -629,7 +630,7 @@ mod tests {
         let out = Config::new(root.join("urdf/planar2.urdf")).generate().unwrap();
         let runtime: TokenStream = "::armgen_runtime".parse().unwrap();
         for f in &out.unit.functions {
-            let item: syn::ItemFn = syn::parse2(function(f, Precision::F64, &runtime, 2)).unwrap();
+            let item: syn::ItemFn = syn::parse2(function(f, Precision::F64, &runtime)).unwrap();
             assert_eq!(item.sig.ident, f.name);
             assert!(!item.block.stmts.is_empty());
         }

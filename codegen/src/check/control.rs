@@ -2,6 +2,13 @@
 //! [`Function::run`](crate::ir::schedule::Function::run)) against the reference implementation of the same laws
 //! (`armgen_runtime::reference::control`, dense matrices from the numeric reference) on random
 //! states, references, observer states and ramp phases.
+//!
+//! With run-time parameters (`generate --runtime-params`) every kernel takes the base parameters
+//! θ; they are checked at the robot file's θ and at a perturbed θ ([`perturbed_parameters`]: every
+//! body's parameters scaled, its rotational inertia and its drive train's separately, so the
+//! robot stays physically consistent), each against the reference law built on the reference
+//! model of the same standard parameters (`with_parameters`), together with the safe torque
+//! (gravity compensation) and the momentum observer's first sample.
 
 use super::{Report, Row, TOL_DIRECT};
 use crate::control::plan::{Signal, Sink, Source};
@@ -90,9 +97,10 @@ pub struct KernelOut {
     pub z_next: Vec<f64>,
 }
 
-/// Runs `law`'s kernel on `s`, each input taken where the law's step plan takes it from. Errors
-/// on a state field this checker does not know how to sample.
-pub fn run_kernel(law: &Law, s: &Sample) -> Result<KernelOut> {
+/// Runs `law`'s kernel on `s`, each input taken where the law's step plan takes it from (θ:
+/// `theta`, for a unit with run-time parameters). Errors on a state field this checker does not
+/// know how to sample.
+pub fn run_kernel(law: &Law, s: &Sample, theta: &[f64]) -> Result<KernelOut> {
     let plan = &law.step;
     let primed = [if s.primed { 1.0 } else { 0.0 }];
     let mut inputs: Vec<&[f64]> = Vec::new();
@@ -104,6 +112,7 @@ pub fn run_kernel(law: &Law, s: &Sample) -> Result<KernelOut> {
             Source::Signal(Signal::QdRef) => &s.qd_ref,
             Source::Signal(Signal::QddRef) => &s.qdd_ref,
             Source::Ramps => &s.ramp,
+            Source::Params => theta,
             Source::Field(f) => match plan.field(f).name {
                 "z" => &s.z,
                 "u_prev" => &s.u_prev,
@@ -153,8 +162,56 @@ pub fn reference_state(ctl: &Controller<'_>, s: &Sample) -> State {
     st
 }
 
+/// Standard parameters π near the robot file's `pi` (the reference's order: per joint
+/// [m, h, I] then the drive trains [armature, viscous, Coulomb, offset]), physically consistent:
+/// each body's ten parameters scaled by s ∈ [0.8, 1.25] (mass, centre of mass kept), its rotational
+/// inertia about the joint frame further by t ∈ [1, 1.3] (I_c grows by (t − 1) I_O, positive
+/// semidefinite), each drive parameter by its own factor in [0.8, 1.25]. Reproducible (`seed`).
+pub fn perturbed_parameters(pi: &[f64], dof: usize, seed: u64) -> Vec<f64> {
+    use crate::model::{BODY_PARAMS, DRIVE_PARAMS};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut out = pi.to_vec();
+    for k in 0..dof {
+        let s = rng.random_range(0.8..1.25);
+        let t = rng.random_range(1.0..1.3);
+        for (i, p) in out[BODY_PARAMS * k..BODY_PARAMS * (k + 1)].iter_mut().enumerate() {
+            *p *= if i >= 4 { s * t } else { s };
+        }
+    }
+    for p in &mut out[BODY_PARAMS * dof..(BODY_PARAMS + DRIVE_PARAMS) * dof] {
+        *p *= rng.random_range(0.8..1.25);
+    }
+    out
+}
+
+/// The parameter sets a check runs: (label suffix, θ, reference model). Without run-time
+/// parameters one, the robot file's (θ empty); with them also the perturbed one.
+fn parameter_sets(out: &Output, reference: Reference) -> Result<Vec<(&'static str, Vec<f64>, Reference)>> {
+    let (Some(theta0), Some(params)) = (out.control.as_ref().and_then(|u| u.theta.clone()), &out.params) else {
+        return Ok(vec![("", Vec::new(), reference)]);
+    };
+    let pi0: Vec<f64> = reference.standard_parameters().iter().copied().collect();
+    // The reference's standard parameters must be the ones θ is regrouped from (same order).
+    let back = params.base_of(&pi0);
+    let scale = armgen_runtime::compare::max_abs_of(theta0.iter().copied()).max(1.0);
+    let gap = armgen_runtime::compare::max_abs_of(back.iter().zip(&theta0).map(|(a, b)| a - b));
+    if !crate::control::common::le(gap, 1e-9 * scale) {
+        return Err(Error::Backend {
+            backend: "check (controller)",
+            message: format!(
+                "the reference's standard parameters regroup to base parameters {gap:.3e} away from the generated \
+                 θ: the parameter orders disagree"
+            ),
+        });
+    }
+    let pi = perturbed_parameters(&pi0, reference.dof(), 0x7e7a);
+    let theta = params.base_of(&pi);
+    let perturbed = reference.with_parameters(&DVector::from_vec(pi));
+    Ok(vec![(" (robot file's θ)", theta0, reference), (" (perturbed θ)", theta, perturbed)])
+}
+
 /// Checks every controller kernel that `out` emitted (it must have a controller) on `states`
-/// samples.
+/// samples; with run-time parameters at the robot file's θ and at a perturbed one.
 pub fn check(out: &Output, states: usize) -> Result<Report> {
     let no_controller = || Error::Option {
         option: "--controller".into(),
@@ -170,36 +227,83 @@ pub fn check(out: &Output, states: usize) -> Result<Report> {
     }
     let desc = &out.robot.desc;
     let model = &out.robot.model;
-    let reference: Reference = out.robot.reference()?;
     let mut rows = Vec::new();
-    for law in &unit.laws {
-        let ctl = Controller::new(
-            &reference,
-            design.reference_common(),
-            design.reference_law(law.kind).ok_or_else(|| Error::Backend {
-                backend: "check (controller)",
-                message: format!("the {} controller has no reference implementation", law.kind.id()),
-            })?,
-        );
-        let mut samples = Samples::new(model, 0xc0de + law.kind.index() as u64, states.max(1), law.step.ramps.len());
-        let (mut tau_acc, mut obs_acc) = (MaxError::new(), MaxError::new());
-        for _ in 0..states {
-            let s = samples.sample();
-            let KernelOut { tau, d_hat, z_next, .. } = run_kernel(law, &s)?;
-            let st = reference_state(&ctl, &s);
-            let v = |x: &[f64]| DVector::from_vec(x.to_vec());
-            let (want, obs) = ctl.law_torque(&st, &v(&s.q), &v(&s.qd), &v(&s.q_ref), &v(&s.qd_ref), &v(&s.qdd_ref));
-            let want = ctl.command(&want);
-            tau_acc.add(&tau, want.as_slice());
-            if let Some((z, d)) = obs {
-                for (got, want) in [(&d_hat, &d), (&z_next, &z)] {
-                    obs_acc.add(got, want.as_slice());
+    for (tag, theta, reference) in parameter_sets(out, out.robot.reference()?)? {
+        for law in &unit.laws {
+            let ctl = Controller::new(
+                &reference,
+                design.reference_common(),
+                design.reference_law(law.kind).ok_or_else(|| Error::Backend {
+                    backend: "check (controller)",
+                    message: format!("the {} controller has no reference implementation", law.kind.id()),
+                })?,
+            );
+            let mut samples =
+                Samples::new(model, 0xc0de + law.kind.index() as u64, states.max(1), law.step.ramps.len());
+            let (mut tau_acc, mut obs_acc) = (MaxError::new(), MaxError::new());
+            for _ in 0..states {
+                let s = samples.sample();
+                let KernelOut { tau, d_hat, z_next, .. } = run_kernel(law, &s, &theta)?;
+                let st = reference_state(&ctl, &s);
+                let v = |x: &[f64]| DVector::from_vec(x.to_vec());
+                let (want, obs) = ctl.law_torque(&st, &v(&s.q), &v(&s.qd), &v(&s.q_ref), &v(&s.qd_ref), &v(&s.qdd_ref));
+                let want = ctl.command(&want);
+                tau_acc.add(&tau, want.as_slice());
+                if let Some((z, d)) = obs {
+                    for (got, want) in [(&d_hat, &d), (&z_next, &z)] {
+                        obs_acc.add(got, want.as_slice());
+                    }
                 }
             }
+            rows.push(Row::new(&format!("{} command vs reference law{tag}", law.kind.id()), &tau_acc, TOL_DIRECT));
+            if law.step.estimate.is_some() {
+                rows.push(Row::new(
+                    &format!("{} observer (d_hat, z) vs reference{tag}", law.kind.id()),
+                    &obs_acc,
+                    TOL_DIRECT,
+                ));
+            }
         }
-        rows.push(Row::new(&format!("{} command vs reference law", law.kind.id()), &tau_acc, TOL_DIRECT));
-        if law.step.estimate.is_some() {
-            rows.push(Row::new(&format!("{} observer (d_hat, z) vs reference", law.kind.id()), &obs_acc, TOL_DIRECT));
+        if theta.is_empty() {
+            continue;
+        }
+        // The kernels that only exist around the laws, at this θ.
+        let mut samples = Samples::new(model, 0x5afe, states.max(1), 0);
+        if let Some(safe) = &unit.safe {
+            let ctl = Controller::new(&reference, design.reference_common(), design.laws[0].design.reference());
+            let mut acc = MaxError::new();
+            for _ in 0..states {
+                let s = samples.sample();
+                let got = safe.run(&[&s.q, &theta]);
+                let want = ctl.command(&reference.gravity_torque(&DVector::from_vec(s.q.clone())));
+                acc.add(&got[0], want.as_slice());
+            }
+            rows.push(Row::new(&format!("safe torque B⁻¹ G(q) vs reference{tag}"), &acc, TOL_DIRECT));
+        }
+        if let Some(k) = &unit.momentum {
+            // A primed sample from a zero integral and p_0 = 0: r = K_o (p − dt (τ + Cᵀ q̇ − G − τ_f + r_prev)),
+            // Cᵀ q̇ − G from the reference's Ṁ q̇ − C q̇ − G.
+            let gains = design.momentum_gain.clone().unwrap_or_default();
+            let mut acc = MaxError::new();
+            for _ in 0..states {
+                let s = samples.sample();
+                let v = |x: &[f64]| DVector::from_vec(x.to_vec());
+                let (q, qd, tau, r_prev) = (v(&s.q), v(&s.qd), v(&s.u_prev), v(&s.z));
+                let zero = vec![0.0; q.len()];
+                let got = k.run(&[&s.q, &s.qd, &s.u_prev, &zero, &s.z, &zero, &[1.0], &theta]);
+                let mass = reference.mass_matrix(&q);
+                let mdot = reference
+                    .mass_matrix_derivatives(&q)
+                    .iter()
+                    .zip(qd.iter())
+                    .fold(nalgebra::DMatrix::zeros(q.len(), q.len()), |acc, (d, &v)| acc + d * v);
+                let beta = &mdot * &qd - reference.coriolis_matrix(&q, &qd) * &qd - reference.gravity_torque(&q);
+                let p = &mass * &qd;
+                let integral = (&tau - reference.friction_torque(&qd) + beta + &r_prev) * design.dt;
+                let want: Vec<f64> = (0..q.len()).map(|i| gains[i] * (p[i] - integral[i])).collect();
+                acc.add(&got[0], &want);
+            }
+            rows.push(Row::new(&format!("momentum observer r vs reference{tag}"), &acc, TOL_DIRECT));
         }
     }
     Ok(Report {

@@ -14,7 +14,7 @@ pub mod control;
 use crate::error::{Error, Result};
 use crate::generate::Output;
 use crate::ir::schedule::Function;
-use crate::params::RANK_TOL;
+use crate::params::{KEEP_TOL, LIMIT_SAMPLED, RANK_TOL};
 use armgen_runtime::compare::{max_abs_of, min_of, nan_max, MaxError};
 use armgen_runtime::reference::Model as Reference;
 use nalgebra::{DMatrix, DVector};
@@ -205,10 +205,12 @@ fn central(f: &dyn Fn(f64) -> Vec<f64>, h: f64) -> (Vec<f64>, Vec<f64>) {
 
 /// Tolerance of the base regressor against the reference: [`TOL_DIRECT`], or a hundred times the error
 /// the regrouping itself accepted on its own states ([`crate::params::Parameters::regroup_error`])
-/// when that is larger, capped at 100 [`RANK_TOL`]: neglected near-dependences explain errors of
-/// about [`RANK_TOL`] per regrouped column, and a regrouping that is worse than the cap fails.
+/// when that is larger, capped at 100 [`KEEP_TOL`]: neglected near-dependences explain errors of
+/// about [`RANK_TOL`] per regrouped column, combinations dropped for conditioning (an unclear rank
+/// gap, which generation warns about) up to about [`KEEP_TOL`], and a regrouping that is worse
+/// than the cap fails.
 fn base_tolerance(regroup_error: f64) -> f64 {
-    TOL_DIRECT.max((100.0 * regroup_error).min(100.0 * RANK_TOL))
+    TOL_DIRECT.max((100.0 * regroup_error).min(100.0 * KEEP_TOL))
 }
 
 /// Adds the error of `got` against a finite-difference `fd` with error estimate `fd_err` to
@@ -311,7 +313,9 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
             .bodies
             .iter()
             .map(|b| match (b.limits.lower, b.limits.upper) {
-                (Some(lo), Some(hi)) if lo < hi => rng.random_range(lo..hi),
+                (Some(lo), Some(hi)) if lo < hi && lo >= -LIMIT_SAMPLED && hi <= LIMIT_SAMPLED => {
+                    rng.random_range(lo..hi)
+                }
                 _ => rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
             })
             .collect();
@@ -483,8 +487,9 @@ pub fn check(out: &Output, states: usize) -> Result<(Report, Vec<Sample>)> {
     if let Some(params) = params.filter(|p| has(fyb) && base_tolerance(p.regroup_error) > TOL_DIRECT) {
         notes.push(format!(
             "base parameters: {} dependent columns of the regressor are regrouped, some of them dependent only to a \
-             relative {RANK_TOL:e} (e.g. angles taken as written, a few 1e-6 rad from a right angle); on the states the \
-             rank was found on, Yb theta differs from Y pi by {:.2e}, so its row's tolerance is {:.0e}",
+             relative {RANK_TOL:e} (e.g. angles taken as written, a few 1e-6 rad from a right angle) or dropped so that \
+             the base regressor stays well conditioned (an unclear rank gap, see the warning); on the states the rank \
+             was found on, Yb theta differs from Y pi by {:.2e}, so its row's tolerance is {:.0e}",
             params.count() - params.base_count(),
             params.regroup_error,
             base_tolerance(params.regroup_error)

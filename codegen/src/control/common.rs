@@ -19,6 +19,38 @@ use std::path::{Path, PathBuf};
 pub const DEFAULT_SPEED: f64 = std::f64::consts::TAU;
 /// Largest delay (samples) the margin search covers.
 pub const MAX_DELAY: usize = 10;
+/// Largest magnitude of a finite number in a controller spec (gains, eigenvalues, matrix
+/// entries, ramp coefficients, limits other than `inf`): squares and products of such numbers,
+/// and the sampled loop's matrices built from them, stay far from overflow, and a value beyond
+/// it is refused with the key that holds it (docs/controllers.md, "Controller spec").
+pub const SPEC_MAX: f64 = 1e9;
+/// Longest sample period `dt` (s) a controller spec may give.
+pub const MAX_DT: f64 = 1.0;
+
+/// A number for messages: plain when moderate, else in exponent form (never 300 digits).
+pub(crate) fn fmt_num(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// Fails unless |x| <= [`SPEC_MAX`] (x finite), naming `key` and `what` (e.g. "entry 2").
+fn in_range(cx: &Ctx<'_>, key: &str, what: &str, x: f64) -> Result<()> {
+    if x.is_finite() && x.abs() <= SPEC_MAX {
+        return Ok(());
+    }
+    Err(cx.err(
+        key,
+        format!(
+            "{what} is {}, outside the range |x| <= {SPEC_MAX:e} of a controller spec's numbers (beyond it the \
+             design's products and the sampled loop overflow)",
+            fmt_num(x)
+        ),
+        format!("give a value of magnitude at most {SPEC_MAX:e} in SI units (N m/rad, 1/s, s)"),
+    ))
+}
 
 /// Where the torque limits come from.
 #[derive(Clone, Debug, PartialEq)]
@@ -165,6 +197,11 @@ impl Ctx<'_> {
     }
 
     pub(crate) fn number(&self, key: &str, v: &toml::Value) -> Result<f64> {
+        self.number_named(key, v, "the value")
+    }
+
+    /// [`Ctx::number`], naming the value `what` (e.g. "entry 2") in a range error.
+    fn number_named(&self, key: &str, v: &toml::Value, what: &str) -> Result<f64> {
         let x = match v {
             toml::Value::Float(f) => *f,
             toml::Value::Integer(i) => *i as f64,
@@ -175,12 +212,23 @@ impl Ctx<'_> {
         if x.is_nan() {
             return Err(self.err(key, "the value is NaN", "write a finite number"));
         }
+        if x.is_finite() {
+            in_range(self, key, what, x)?;
+        }
         Ok(x)
+    }
+
+    /// The spec number `x` of `key` read outside [`Ctx::number`], if within [`SPEC_MAX`] (the one
+    /// range check every spec number goes through).
+    pub(crate) fn bounded(&self, key: &str, x: f64) -> Result<f64> {
+        in_range(self, key, "the value", x).map(|()| x)
     }
 
     pub(crate) fn list(&self, key: &str, v: &toml::Value) -> Result<Vec<f64>> {
         match v {
-            toml::Value::Array(a) => a.iter().map(|x| self.number(key, x)).collect(),
+            toml::Value::Array(a) => {
+                a.iter().enumerate().map(|(i, x)| self.number_named(key, x, &format!("entry {i}"))).collect()
+            }
             other => Err(self.err(key, format!("{other} is not a list of numbers"), "write a list, e.g. [1.0, 2.0]")),
         }
     }
@@ -196,6 +244,9 @@ impl Ctx<'_> {
         }
         if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
             return Err(self.err(key, format!("entry {i} is {x}"), "give finite numbers"));
+        }
+        for (i, &x) in v.iter().enumerate() {
+            in_range(self, key, &format!("entry {i}"), x)?;
         }
         Ok(v.to_vec())
     }
@@ -248,6 +299,7 @@ impl Ctx<'_> {
                     if !x.is_finite() {
                         return Err(self.err(key, format!("entry [{i}][{j}] is {x}"), "give finite numbers"));
                     }
+                    in_range(self, key, &format!("entry [{i}][{j}]"), *x)?;
                     m[(i, j)] = *x;
                 }
             }
@@ -276,6 +328,8 @@ impl Ctx<'_> {
         if ![r.a, r.b, r.rho, r.a + r.b].iter().all(|x| x.is_finite()) {
             return Err(self.err(key, "a, b, rho and a + b must be finite", "give finite numbers of moderate size"));
         }
+        in_range(self, key, "a", r.a)?;
+        in_range(self, key, "b", r.b)?;
         if !(r.rho > 0.0 && r.rho <= 1.0) {
             return Err(self.err(
                 key,
@@ -319,7 +373,9 @@ pub fn complex_eigs(m: &DMatrix<f64>) -> Vec<Complex<f64>> {
 }
 
 pub(crate) fn fmt_c(z: Complex<f64>) -> String {
-    if z.im == 0.0 {
+    if z.re.is_nan() || z.im.is_nan() {
+        "NaN (the eigenvalue solver did not converge or its input overflowed)".to_string()
+    } else if z.im == 0.0 {
         format!("{}", z.re)
     } else {
         format!("{}{:+}i", z.re, z.im)
@@ -390,15 +446,34 @@ pub fn closed_loop(abar: &DMatrix<f64>) -> DMatrix<f64> {
     a
 }
 
-/// Random joint positions within the limits (±π where none), deterministic.
+/// Random joint positions within the limits (±π where none), deterministic. A revolute joint
+/// whose limits span more than a turn is sampled over one turn (the same configurations); a
+/// prismatic joint whose limits span more than [`WIDE_SLIDE`] m is sampled over the metre around
+/// the point of its range nearest zero (limits like ±1e308 would overflow the sampler).
 pub fn sample_positions(model: &Model, count: usize, seed: u64) -> Vec<DVector<f64>> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let range = |motion: Motion, lo: f64, hi: f64| -> (f64, f64) {
+        let span = hi - lo;
+        match motion {
+            Motion::Revolute if span.is_nan() || span > std::f64::consts::TAU => {
+                (-std::f64::consts::PI, std::f64::consts::PI)
+            }
+            Motion::Prismatic if span.is_nan() || span > WIDE_SLIDE => {
+                let c = 0.0f64.clamp(lo, hi);
+                ((c - 0.5).max(lo), (c + 0.5).min(hi))
+            }
+            _ => (lo, hi),
+        }
+    };
     (0..count)
         .map(|_| {
             DVector::from_iterator(
                 model.dof(),
                 model.bodies.iter().map(|b| match (b.limits.lower, b.limits.upper) {
-                    (Some(lo), Some(hi)) if lo < hi => rng.random_range(lo..hi),
+                    (Some(lo), Some(hi)) if lo < hi => match range(b.motion, lo, hi) {
+                        (lo, hi) if lo < hi && (hi - lo).is_finite() => rng.random_range(lo..hi),
+                        (lo, _) => lo,
+                    },
                     _ => match b.motion {
                         Motion::Revolute => rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
                         Motion::Prismatic => rng.random_range(-0.5..0.5),
@@ -408,6 +483,9 @@ pub fn sample_positions(model: &Model, count: usize, seed: u64) -> Vec<DVector<f
         })
         .collect()
 }
+
+/// Widest prismatic range (m) [`sample_positions`] samples as given.
+pub const WIDE_SLIDE: f64 = 1e3;
 
 /// `a < b`, false when either is NaN (the checks below refuse NaN by asking for the good case).
 pub(crate) fn lt(a: f64, b: f64) -> bool {

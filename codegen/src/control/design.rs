@@ -14,7 +14,7 @@
 
 use super::analysis::{finite, margins};
 use super::common::{condition, lt, Base, Ctx, TorqueLimits, DEFAULT_SPEED};
-use super::law::{DesignCx, LawDesign, Traced};
+use super::law::{DesignCx, LawDesign, LawSpec, Traced};
 use super::registry::Kind;
 use super::spec::Spec;
 use crate::error::Result;
@@ -52,6 +52,59 @@ pub struct Design {
     pub margins: Vec<margins::Margins>,
     /// Gains K_o of the momentum observer (`None`: not generated).
     pub momentum_gain: Option<Vec<f64>>,
+    /// What redesigning one law needs (the margins' remedy search).
+    redo: Arc<Redo>,
+}
+
+/// The inputs of a law's design, kept to redesign it with scaled gains or another dt.
+#[derive(Debug)]
+struct Redo {
+    specs: Vec<Arc<dyn LawSpec>>,
+    model: Model,
+    robot: PathBuf,
+    default_spec: bool,
+    source: Option<String>,
+}
+
+impl Redo {
+    /// Law `kind` designed again with its gains' bandwidth × α ([`LawSpec::scaled`]) and sample
+    /// period `dt` (`None`: the law does not scale, or the design fails).
+    fn redesign(
+        &self,
+        base: &Base,
+        reference: &Reference,
+        kind: Kind,
+        alpha: f64,
+        dt: f64,
+    ) -> Option<(Base, Arc<dyn LawDesign>)> {
+        let mut specs = self.specs.clone();
+        let i = specs.iter().position(|s| Kind::from_law(s.law()) == kind)?;
+        if alpha != 1.0 {
+            specs[i] = specs[i].scaled(alpha)?.0;
+        }
+        let base = Base { dt, ..base.clone() };
+        let path = base.spec.clone().unwrap_or_else(|| PathBuf::from("(default controller)"));
+        let cx = Ctx { path: &path };
+        let mut notes = Vec::new();
+        let mut d = DesignCx {
+            cx: &cx,
+            model: &self.model,
+            reference,
+            robot: &self.robot,
+            base: &base,
+            specs: &specs,
+            default_spec: self.default_spec,
+            notes: &mut notes,
+        };
+        let law = specs[i].design(&mut d).ok()?;
+        Some((base, law))
+    }
+
+    /// How law `kind`'s gains scale ([`LawSpec::scaled`]; `None`: they do not).
+    fn gain_how(&self, kind: Kind) -> Option<&'static str> {
+        let s = self.specs.iter().find(|s| Kind::from_law(s.law()) == kind)?;
+        s.scaled(1.0).map(|(_, how)| how)
+    }
 }
 
 impl std::ops::Deref for Design {
@@ -102,7 +155,9 @@ impl Design {
         kind: Kind,
         at: &[(DVector<f64>, DVector<f64>)],
     ) -> Option<margins::Margins> {
-        margins::compute_at(&self.base, &*self.get(kind)?.design, reference, at)
+        let redesign = |alpha: f64, dt: f64| self.redo.redesign(&self.base, reference, kind, alpha, dt);
+        let search = self.search(kind, &redesign);
+        margins::compute_at(&self.base, &*self.get(kind)?.design, reference, at, Some(&search))
     }
 
     /// The margins of law `kind` along a reference trajectory; see [`margins::compute_along`].
@@ -112,7 +167,26 @@ impl Design {
         kind: Kind,
         at: &[(DVector<f64>, DVector<f64>, DVector<f64>)],
     ) -> Option<margins::Margins> {
-        margins::compute_along(&self.base, &*self.get(kind)?.design, reference, at)
+        let redesign = |alpha: f64, dt: f64| self.redo.redesign(&self.base, reference, kind, alpha, dt);
+        let search = self.search(kind, &redesign);
+        margins::compute_along(&self.base, &*self.get(kind)?.design, reference, at, Some(&search))
+    }
+
+    /// Law `kind` designed again with its gains' bandwidth × α and sample period `dt` (what the
+    /// margins' remedy search analyses); `None` when the law's gains do not scale or the design
+    /// fails.
+    pub fn redesigned(
+        &self,
+        reference: &Reference,
+        kind: Kind,
+        alpha: f64,
+        dt: f64,
+    ) -> Option<(Base, Arc<dyn LawDesign>)> {
+        self.redo.redesign(&self.base, reference, kind, alpha, dt)
+    }
+
+    fn search<'a>(&self, kind: Kind, redesign: &'a margins::Redesign<'a>) -> margins::Search<'a> {
+        margins::Search { redesign, gain_how: self.redo.gain_how(kind), source: self.redo.source.clone() }
     }
 }
 
@@ -176,12 +250,24 @@ pub fn design(spec: &Spec, model: &Model, reference: &Reference, robot: &Path) -
             extras,
         })
         .collect();
-    let mut design = Design { base, laws, notes, margins: Vec::new(), momentum_gain: spec.momentum_observer.clone() };
+    let redo = Arc::new(Redo {
+        specs: spec.laws.clone(),
+        model: model.clone(),
+        robot: robot.to_path_buf(),
+        default_spec: spec.path.is_none(),
+        source: spec.source.clone(),
+    });
+    let mut design =
+        Design { base, laws, notes, margins: Vec::new(), momentum_gain: spec.momentum_observer.clone(), redo };
     let vmax = design.velocity_bound(model);
     design.margins = design
         .laws
         .iter()
-        .filter_map(|l| margins::compute(&design.base, &*l.design, model, reference, &vmax))
+        .filter_map(|l| {
+            let redesign = |alpha: f64, dt: f64| design.redo.redesign(&design.base, reference, l.kind, alpha, dt);
+            let search = design.search(l.kind, &redesign);
+            margins::compute(&design.base, &*l.design, model, reference, &vmax, Some(&search))
+        })
         .collect();
     for m in &design.margins {
         design.notes.push(m.note());
@@ -355,6 +441,24 @@ mod margin_tests {
         assert!(grows(k + 1), "delay {} should be unstable", k + 1);
     }
 
+    /// Joint limits spanning ±1e308 reach the design's state sampling without a panic: a slide is
+    /// sampled over the metre around zero, a revolute joint over one turn, and the design runs.
+    #[test]
+    fn huge_joint_limits_are_sampled_within_reach() {
+        use crate::control::common::sample_positions;
+        use crate::model::Motion;
+        let mut robot = slider(2.0);
+        robot.model.bodies[0].limits.lower = Some(-1e308);
+        robot.model.bodies[0].limits.upper = Some(1e308);
+        let qs = sample_positions(&robot.model, 16, 7);
+        assert!(qs.iter().all(|q| q[0].abs() <= 0.5), "{qs:?}");
+        let d = design(&robot, "dt = 0.01\ntorque_limits = false\n[pd]\nkp = [100.0]\nkd = [20.0]\n").unwrap();
+        assert!(d.margins.iter().all(|m| m.nominal_radius < 1.0), "{:?}", d.margins);
+        robot.model.bodies[0].motion = Motion::Revolute;
+        let qs = sample_positions(&robot.model, 16, 7);
+        assert!(qs.iter().all(|q| q[0].abs() <= std::f64::consts::PI), "{qs:?}");
+    }
+
     /// A spec's required margins: met → fine; not met → an error naming the law and the key.
     #[test]
     fn required_margins_are_enforced() {
@@ -389,9 +493,16 @@ mod plan_tests {
         let model = robot.model;
         let n = model.dof();
         assert_eq!(design.laws.len(), 4, "the seed spec designs hofa, ct, pd and backstepping");
-        for l in &design.laws {
+        let params = crate::params::base_parameters(
+            &model,
+            &crate::derive::functions::regressor_function(&model),
+            &robot.desc.source,
+        )
+        .unwrap();
+        let runtimes = [None, Some(params.base.as_slice())];
+        for (l, runtime) in design.laws.iter().flat_map(|l| runtimes.iter().map(move |r| (l, *r))) {
             let kind = l.kind;
-            let t = trace(&*l.design, &model, &design.base);
+            let t = trace(&*l.design, &model, &design.base, runtime);
             let (k, p) = (&t.kernel, &t.plan);
             assert_eq!(k.inputs.len(), p.inputs.len(), "{kind:?}");
             assert_eq!(k.outputs.len(), p.outputs.len(), "{kind:?}");
@@ -403,6 +514,9 @@ mod plan_tests {
                 match *source {
                     Source::Signal(s) => assert_eq!((param.name.as_str(), len), (s.name(), n)),
                     Source::Ramps => assert_eq!(len, p.ramps.len()),
+                    Source::Params => {
+                        assert_eq!((param.name.as_str(), Some(len)), ("theta", runtime.map(<[usize]>::len)))
+                    }
                     Source::Field(f) => {
                         let want = if p.field(f).ty == FieldType::Flag { 1 } else { n };
                         assert_eq!(len, want, "{kind:?} {}", param.name);

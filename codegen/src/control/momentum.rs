@@ -46,9 +46,12 @@
 //! it. The kernel's parameters and the plan's bindings come from one list (`bindings`).
 
 use super::plan::{Field, FieldId, FieldType, Measured, ObserverPlan, ObserverSource, Sink};
-use crate::derive::{friction, joint_trig, momentum, momentum_jacobian, rnea};
+use crate::derive::{
+    friction, friction_with, joint_trig, momentum, momentum_jacobian, momentum_jacobian_with, momentum_parts_with,
+    rnea, rnea_with,
+};
 use crate::error::{Error, Result};
-use crate::ir::schedule::{Function, Param, Shape};
+use crate::ir::schedule::{Dim, Function, Param, Shape};
 use crate::ir::{Graph, Sym};
 use crate::model::Model;
 
@@ -101,12 +104,17 @@ fn fields() -> Vec<Field> {
 
 /// The kernel's parameters for `n` joints, each with its binding in the plan: the inputs (q, q̇,
 /// τ held over the last sample, I, r of the last sample, p_0, primed as one real) and the
-/// outputs (r, I', p_0').
+/// outputs (r, I', p_0'); with run-time parameters (`nbase` of them) the last input is θ.
 #[allow(clippy::type_complexity)]
-fn bindings(n: usize) -> (Vec<(Param, ObserverSource)>, Vec<(Param, Sink)>) {
-    let vec = |name: &str, doc: &str| Param { name: name.into(), shape: Shape::Vector(n), doc: doc.into() };
+fn bindings(n: usize, nbase: Option<usize>) -> (Vec<(Param, ObserverSource)>, Vec<(Param, Sink)>) {
+    let vec = |name: &str, doc: &str| Param {
+        name: name.into(),
+        shape: Shape::Vector(n),
+        dims: vec![Dim::Dof],
+        doc: doc.into(),
+    };
     let measured = |m: Measured| (m.param(n), ObserverSource::Measured(m));
-    let inputs = vec![
+    let mut inputs = vec![
         measured(Measured::Q),
         measured(Measured::Qd),
         measured(Measured::Tau),
@@ -114,10 +122,18 @@ fn bindings(n: usize) -> (Vec<(Param, ObserverSource)>, Vec<(Param, Sink)>) {
         (vec("r_prev", "the estimate of the last sample (N m)"), ObserverSource::Field(R)),
         (vec("p0", "the momentum at the first sample"), ObserverSource::Field(P0)),
         (
-            Param { name: "primed".into(), shape: Shape::Vector(1), doc: "1 after the first sample, else 0".into() },
+            Param {
+                name: "primed".into(),
+                shape: Shape::Vector(1),
+                dims: vec![Dim::Fixed],
+                doc: "1 after the first sample, else 0".into(),
+            },
             ObserverSource::Field(PRIMED),
         ),
     ];
+    if let Some(nb) = nbase {
+        inputs.push((crate::derive::functions::theta_param(nb), ObserverSource::Params));
+    }
     let outputs = vec![
         (vec("r", "estimated external joint torques (N m)"), Sink::Commit { field: R, local: "r_new" }),
         (vec("integral_next", "the integral I after this sample"), Sink::Commit { field: INTEGRAL, local: "integral" }),
@@ -127,9 +143,9 @@ fn bindings(n: usize) -> (Vec<(Param, ObserverSource)>, Vec<(Param, Sink)>) {
 }
 
 /// The observer's step plan (module documentation, "The step"): its kernel ([`kernel`]) is
-/// bound by position.
-pub fn plan(n: usize) -> ObserverPlan {
-    let (inputs, outputs) = bindings(n);
+/// bound by position; `nbase`: the number of run-time base parameters (`None`: folded).
+pub fn plan(n: usize, nbase: Option<usize>) -> ObserverPlan {
+    let (inputs, outputs) = bindings(n, nbase);
     ObserverPlan {
         fields: fields(),
         ramps: Vec::new(),
@@ -145,8 +161,9 @@ pub fn plan(n: usize) -> ObserverPlan {
 
 /// The observer kernel for `model` with gains `gain` (1/s, one per joint) at period `dt`, with
 /// the parameters of `bindings`: inputs q, q̇, τ (torque held over the last sample), I,
-/// r (previous), p_0, primed (one real); outputs r, I', p_0'.
-pub fn kernel(model: &Model, gain: &[f64], dt: f64) -> Result<Function> {
+/// r (previous), p_0, primed (one real) and, with `runtime` (the base parameter columns), θ;
+/// outputs r, I', p_0'.
+pub fn kernel(model: &Model, gain: &[f64], dt: f64, runtime: Option<&[usize]>) -> Result<Function> {
     let n = model.dof();
     check_gain(gain, dt, n)?;
     let g = Graph::new();
@@ -158,16 +175,37 @@ pub fn kernel(model: &Model, gain: &[f64], dt: f64) -> Result<Function> {
     let zeros = vec![lit(0.0); n];
     // p = M q̇ with the drive train's armature; the friction τ_f(q̇) is taken off the applied
     // torque (so a drive file's friction is not reported as an external torque).
-    let p: Vec<Sym> = momentum(model, &jt, &qd)
-        .into_iter()
-        .zip(&model.bodies)
-        .zip(&qd)
-        .map(|((p, b), &v)| p + v * lit(b.drive.armature))
-        .collect();
-    let tau_f = friction(model, &qd);
-    let dp = momentum_jacobian(model, &jt, &qd);
-    let cqd = rnea(model, &jt, &qd, &zeros, false);
-    let grav = rnea(model, &jt, &zeros, &zeros, true);
+    let params = runtime.map(|columns| {
+        let theta = input(7, columns.len());
+        crate::derive::functions::params_of_theta(&g, model, columns, &theta)
+    });
+    let (p, tau_f, dp, cqd, grav) = match &params {
+        None => (
+            momentum(model, &jt, &qd)
+                .into_iter()
+                .zip(&model.bodies)
+                .zip(&qd)
+                .map(|((p, b), &v)| p + v * lit(b.drive.armature))
+                .collect::<Vec<Sym>>(),
+            friction(model, &qd),
+            momentum_jacobian(model, &jt, &qd),
+            rnea(model, &jt, &qd, &zeros, false),
+            rnea(model, &jt, &zeros, &zeros, true),
+        ),
+        Some(pr) => (
+            momentum_parts_with(model, pr, &jt, &qd)
+                .p
+                .into_iter()
+                .zip(&pr.0)
+                .zip(&qd)
+                .map(|((p, b), &v)| p + v * b.drive[0])
+                .collect(),
+            friction_with(model, pr, &qd),
+            momentum_jacobian_with(model, pr, &jt, &qd),
+            rnea_with(model, pr, &jt, &qd, &zeros, false),
+            rnea_with(model, pr, &jt, &zeros, &zeros, true),
+        ),
+    };
     let (mut r, mut int_next, mut p0_next) = (Vec::new(), Vec::new(), Vec::new());
     let one_minus = lit(1.0) - primed;
     for i in 0..n {
@@ -183,7 +221,7 @@ pub fn kernel(model: &Model, gain: &[f64], dt: f64) -> Result<Function> {
         p0_next.push(pp);
     }
     let ids = |v: &[Sym<'_>]| v.iter().map(|s| s.id()).collect::<Vec<_>>();
-    let (inputs, outputs) = bindings(n);
+    let (inputs, outputs) = bindings(n, runtime.map(|c| c.len()));
     let values = [ids(&r), ids(&int_next), ids(&p0_next)];
     Ok(Function::build(
         &g,
@@ -209,7 +247,7 @@ impl Observer {
     /// A fresh observer (the first step primes it).
     pub fn new(model: &Model, gain: &[f64], dt: f64) -> Result<Observer> {
         let n = model.dof();
-        let plan = plan(n);
+        let plan = plan(n, None);
         let fields = plan
             .fields
             .iter()
@@ -218,7 +256,7 @@ impl Observer {
                 FieldType::Flag => vec![0.0],
             })
             .collect();
-        Ok(Observer { kernel: kernel(model, gain, dt)?, plan, fields })
+        Ok(Observer { kernel: kernel(model, gain, dt, None)?, plan, fields })
     }
 
     /// The exposed estimate r.
@@ -242,6 +280,8 @@ impl Observer {
                 ObserverSource::Measured(Measured::Qd) => qd,
                 ObserverSource::Measured(Measured::Tau) => tau,
                 ObserverSource::Field(f) => self.fields[f.0].as_slice(),
+                // Observer::new traces the folded kernel: it has no θ input.
+                ObserverSource::Params => &[],
             })
             .collect();
         let out = self.kernel.run(&inputs);
@@ -275,14 +315,15 @@ mod tests {
         let robot = crate::Config::new(root.join("urdf/sagittarius.toml")).load().unwrap();
         let model = robot.model;
         let n = model.dof();
-        let k = kernel(&model, &vec![50.0; n], 0.001).expect("kernel");
-        let p = plan(n);
+        let k = kernel(&model, &vec![50.0; n], 0.001, None).expect("kernel");
+        let p = plan(n, None);
         assert_eq!(k.inputs.len(), p.inputs.len());
         assert_eq!(k.outputs.len(), p.outputs.len());
         for (param, src) in k.inputs.iter().zip(&p.inputs) {
             let Shape::Vector(len) = param.shape else { panic!("{}: not a vector", param.name) };
             match *src {
                 ObserverSource::Measured(m) => assert_eq!((param.name.as_str(), len), (m.name(), n)),
+                ObserverSource::Params => panic!("a folded kernel with a θ input"),
                 ObserverSource::Field(f) => {
                     assert_eq!(len, if p.field(f).ty == FieldType::Flag { 1 } else { n }, "{}", param.name);
                 }

@@ -37,7 +37,7 @@
 //! A rejected sample holds the state: only the [`StepPlan::on_reject`] flags are set. An
 //! observer's plan has no ramps and no safe torque, and every output is a [`Sink::Commit`].
 
-use crate::ir::schedule::{Param, Shape};
+use crate::ir::schedule::{Dim, Param, Shape};
 
 /// A measured or reference signal (length DOF), an argument of every controller's `step`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -82,7 +82,7 @@ impl Signal {
 
     /// The kernel parameter of this signal for `n` joints.
     pub fn param(self, n: usize) -> Param {
-        Param { name: self.name().into(), shape: Shape::Vector(n), doc: self.doc().into() }
+        Param { name: self.name().into(), shape: Shape::Vector(n), dims: vec![Dim::Dof], doc: self.doc().into() }
     }
 }
 
@@ -140,7 +140,7 @@ impl Measured {
 
     /// The kernel parameter of this signal for `n` joints.
     pub fn param(self, n: usize) -> Param {
-        Param { name: self.name().into(), shape: Shape::Vector(n), doc: self.doc().into() }
+        Param { name: self.name().into(), shape: Shape::Vector(n), dims: vec![Dim::Dof], doc: self.doc().into() }
     }
 }
 
@@ -155,6 +155,8 @@ pub enum Source {
     Signal(Signal),
     /// The gain ramps' ρ^t (the state's `ramp` array).
     Ramps,
+    /// The base parameters θ (the state's `theta` array, run-time parameters only).
+    Params,
     /// A state field (a flag as 1.0 / 0.0).
     Field(FieldId),
 }
@@ -164,6 +166,8 @@ pub enum Source {
 pub enum ObserverSource {
     /// A `step` argument.
     Measured(Measured),
+    /// The base parameters θ (the state's `theta` array, run-time parameters only).
+    Params,
     /// A state field (a flag as 1.0 / 0.0).
     Field(FieldId),
 }

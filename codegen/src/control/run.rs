@@ -21,6 +21,8 @@ pub struct Stepper<'u> {
     /// Law-specific fields in plan order (a flag is one entry, 1.0 or 0.0).
     fields: Vec<Vec<f64>>,
     ramp: Vec<f64>,
+    /// The base parameters θ (run-time parameters; empty otherwise).
+    theta: Vec<f64>,
     q_hold: Vec<f64>,
     has_q_hold: bool,
     /// Joints clipped by the last step.
@@ -53,12 +55,24 @@ impl<'u> Stepper<'u> {
             law,
             fields,
             ramp: vec![1.0; law.step.ramps.len()],
+            theta: unit.theta.clone().unwrap_or_default(),
             q_hold: vec![0.0; n],
             has_q_hold: false,
             saturated: vec![false; n],
             step: 0,
             status: Status::OK,
         }
+    }
+
+    /// As the generated `set_params`: the base parameters θ of the next steps (a unit generated
+    /// with run-time parameters; false, and nothing changes, for another length or a non-finite
+    /// entry).
+    pub fn set_params(&mut self, theta: &[f64]) -> bool {
+        if self.unit.theta.is_none() || theta.len() != self.theta.len() || !finite(theta) {
+            return false;
+        }
+        self.theta = theta.to_vec();
+        true
     }
 
     /// The law.
@@ -105,6 +119,7 @@ impl<'u> Stepper<'u> {
                 .map(|src| match *src {
                     Source::Signal(s) => signals(s),
                     Source::Ramps => self.ramp.as_slice(),
+                    Source::Params => self.theta.as_slice(),
                     Source::Field(f) => self.fields[f.0].as_slice(),
                 })
                 .collect();
@@ -139,7 +154,11 @@ impl<'u> Stepper<'u> {
         if !ok {
             let (cmd, raw, applied) = match (&self.unit.safe, self.has_q_hold) {
                 (Some(safe), true) => {
-                    let mut o = safe.run(&[&self.q_hold]);
+                    let mut o = if self.unit.theta.is_some() {
+                        safe.run(&[&self.q_hold, &self.theta])
+                    } else {
+                        safe.run(&[&self.q_hold])
+                    };
                     let applied = o.pop().unwrap_or_default();
                     let raw = o.pop().unwrap_or_default();
                     let cmd = o.pop().unwrap_or_default();
@@ -173,7 +192,11 @@ impl<'u> Stepper<'u> {
     pub fn split(&self, signals: [&[f64]; 5], d_hat: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
         let f = self.law.split.as_ref()?;
         let [a, b, c, d, e] = signals;
-        let mut out = f.run(&[a, b, c, d, e, d_hat]);
+        let mut out = if self.unit.theta.is_some() {
+            f.run(&[a, b, c, d, e, d_hat, &self.theta])
+        } else {
+            f.run(&[a, b, c, d, e, d_hat])
+        };
         let u_f = out.pop()?;
         let u_c = out.pop()?;
         Some((u_c, u_f))

@@ -8,7 +8,8 @@
 //! torque (designed from defaults) plus every law whose table the spec has.
 //!
 //! ```toml
-//! dt = 0.001                    # sample period (s), required
+//! dt = 0.001                    # sample period (s), required, in (0, 1]
+//! # source = "the seed paper"   # optional: where the numbers come from (printed with margins)
 //! # laws = ["hofa", "pd"]       # optional: exactly these laws (ids as in `simulate --laws`)
 //! torque_limits = true          # true: the robot file's <limit effort> (default);
 //!                               # false: no saturation; or a list of n limits (inf = none)
@@ -63,7 +64,7 @@
 //! kd = [40.0, 40.0]             # optional kp_ramp, kd_ramp as PD's
 //! ```
 
-use super::common::{toml_error, Ctx, SpecText, MAX_DELAY};
+use super::common::{fmt_num, toml_error, Ctx, SpecText, MAX_DELAY, MAX_DT};
 pub use super::common::{Ramp, SafeTorque, TorqueLimits};
 use super::law::LawSpec;
 use super::registry::{Kind, LAWS};
@@ -75,8 +76,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// The keys of the spec every law shares (besides the laws' own tables).
-const COMMON_KEYS: [&str; 7] =
-    ["dt", "laws", "torque_limits", "safe_torque", "input_matrix", "margins", "momentum_observer"];
+const COMMON_KEYS: [&str; 8] =
+    ["dt", "laws", "torque_limits", "safe_torque", "input_matrix", "margins", "momentum_observer", "source"];
 
 /// The shared keys as written (the laws' tables are read by the laws).
 #[derive(Deserialize)]
@@ -88,6 +89,7 @@ struct Raw {
     input_matrix: Option<toml::Value>,
     margins: Option<RawMargins>,
     momentum_observer: Option<RawMomentum>,
+    source: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -132,6 +134,8 @@ pub struct Spec {
     pub margins: MarginSpec,
     /// `[momentum_observer] gain`: K_o per joint (1/s), when the unit is requested.
     pub momentum_observer: Option<Vec<f64>>,
+    /// `source`: where the spec's numbers come from (printed with a margin verdict).
+    pub source: Option<String>,
 }
 
 /// The raw shared keys, and the spec's top-level keys with their byte offsets; or a TOML error
@@ -181,6 +185,7 @@ impl Spec {
             laws: LAWS.iter().filter(|l| l.by_default()).filter_map(|l| l.parse(&text, 0).ok()).collect(),
             margins: MarginSpec::default(),
             momentum_observer: None,
+            source: None,
         }
     }
 
@@ -216,13 +221,27 @@ impl Spec {
         let (raw, keys) = parse_raw(text, path)?;
         let cx = Ctx { path };
         let n = model.dof();
-        if !(raw.dt.is_finite() && raw.dt > 0.0) {
+        if !(raw.dt.is_finite() && raw.dt > 0.0 && raw.dt <= MAX_DT) {
             return Err(cx.err(
                 "dt",
-                format!("dt = {} is not a positive sample period", raw.dt),
+                format!("dt = {} is not a sample period in (0, {MAX_DT}] s", fmt_num(raw.dt)),
                 "give dt in s, e.g. 0.001",
             ));
         }
+        let source = match raw.source {
+            None => None,
+            Some(s) => {
+                let t = s.trim();
+                if t.is_empty() || t.chars().count() > 300 || t.chars().any(char::is_control) {
+                    return Err(cx.err(
+                        "source",
+                        "is empty, longer than 300 characters or spans lines",
+                        "give one line saying where the spec's numbers come from, e.g. \"the seed paper, section 4\"",
+                    ));
+                }
+                Some(t.to_string())
+            }
+        };
         let torque_limits = match &raw.torque_limits {
             None | Some(toml::Value::Boolean(true)) => TorqueLimits::Robot,
             Some(toml::Value::Boolean(false)) => TorqueLimits::Off,
@@ -324,6 +343,7 @@ impl Spec {
             laws,
             margins,
             momentum_observer,
+            source,
         })
     }
 }

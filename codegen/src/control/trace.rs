@@ -5,8 +5,11 @@
 
 use super::common::{Base, RampDesign, SafeTorque};
 use super::plan::Signal;
-use crate::derive::{joint_trig, rnea};
-use crate::ir::schedule::{Function, Param, Shape};
+use crate::derive::{
+    coriolis_times, coriolis_times_with, friction, friction_with, inverse_dynamics, inverse_dynamics_with, joint_trig,
+    mass_matrix, mass_matrix_with, mass_times, mass_times_with, rnea, rnea_with, JointTrig, Params,
+};
+use crate::ir::schedule::{Dim, Function, Param, Shape};
 use crate::ir::{Graph, Sym};
 use crate::model::Model;
 use nalgebra::DMatrix;
@@ -21,9 +24,69 @@ pub struct Tracer<'a, 'g> {
     pub g: &'g Graph,
     /// DOF.
     pub n: usize,
+    /// With run-time parameters, the model's parameters as functions of the input θ
+    /// ([`crate::derive::functions::params_of_theta`]); `None`: the model's own, folded in.
+    pub params: Option<Params<Sym<'g>>>,
 }
 
 impl<'a, 'g> Tracer<'a, 'g> {
+    /// A tracer on the model's own (folded) parameters.
+    pub fn new(model: &'a Model, base: &'a Base, g: &'g Graph) -> Tracer<'a, 'g> {
+        Tracer { model, base, g, n: model.dof(), params: None }
+    }
+    /// From now on, the model's parameters are those of the base parameters `theta` (the base
+    /// parameter columns `columns`), a kernel input.
+    pub fn set_theta(&mut self, columns: &[usize], theta: &[Sym<'g>]) {
+        self.params = Some(crate::derive::functions::params_of_theta(self.g, self.model, columns, theta));
+    }
+    /// Recursive Newton–Euler of the rigid bodies ([`rnea`]) on the traced parameters.
+    pub fn rnea(&self, jt: &[JointTrig<Sym<'g>>], qd: &[Sym<'g>], qdd: &[Sym<'g>], gravity: bool) -> Vec<Sym<'g>> {
+        match &self.params {
+            None => rnea(self.model, jt, qd, qdd, gravity),
+            Some(p) => rnea_with(self.model, p, jt, qd, qdd, gravity),
+        }
+    }
+    /// Inverse dynamics with the drive train ([`inverse_dynamics`]) on the traced parameters.
+    pub fn inverse_dynamics(
+        &self,
+        jt: &[JointTrig<Sym<'g>>],
+        qd: &[Sym<'g>],
+        qdd: &[Sym<'g>],
+        gravity: bool,
+    ) -> Vec<Sym<'g>> {
+        match &self.params {
+            None => inverse_dynamics(self.model, jt, qd, qdd, gravity),
+            Some(p) => inverse_dynamics_with(self.model, p, jt, qd, qdd, gravity),
+        }
+    }
+    /// M(q) with the armature ([`mass_matrix`]) on the traced parameters.
+    pub fn mass_matrix(&self, jt: &[JointTrig<Sym<'g>>]) -> Vec<Vec<Sym<'g>>> {
+        match &self.params {
+            None => mass_matrix(self.model, jt),
+            Some(p) => mass_matrix_with(self.model, p, jt),
+        }
+    }
+    /// M(q) v with the armature ([`mass_times`]) on the traced parameters.
+    pub fn mass_times(&self, jt: &[JointTrig<Sym<'g>>], v: &[Sym<'g>]) -> Vec<Sym<'g>> {
+        match &self.params {
+            None => mass_times(self.model, jt, v),
+            Some(p) => mass_times_with(self.model, p, jt, v),
+        }
+    }
+    /// The drive train's friction ([`friction`]) on the traced parameters.
+    pub fn friction(&self, qd: &[Sym<'g>]) -> Vec<Sym<'g>> {
+        match &self.params {
+            None => friction(self.model, qd),
+            Some(p) => friction_with(self.model, p, qd),
+        }
+    }
+    /// C(q, q̇) v ([`coriolis_times`]) on the traced parameters.
+    pub fn coriolis_times(&self, jt: &[JointTrig<Sym<'g>>], qd: &[Sym<'g>], v: &[Sym<'g>]) -> Vec<Sym<'g>> {
+        match &self.params {
+            None => coriolis_times(self.model, jt, qd, v),
+            Some(p) => coriolis_times_with(self.model, p, jt, qd, v),
+        }
+    }
     /// The `len` elements of graph argument `arg`.
     pub fn input(&self, arg: u16, len: usize) -> Vec<Sym<'g>> {
         (0..len).map(|i| self.g.sym(self.g.input(arg, i as u16))).collect()
@@ -80,25 +143,40 @@ impl<'a, 'g> Tracer<'a, 'g> {
     }
 }
 
-/// The safe-torque kernel: B⁻¹ G(q), clipped (`None` for the zero policy).
-pub fn safe_torque(model: &Model, base: &Base) -> Option<Function> {
+/// The safe-torque kernel: B⁻¹ G(q), clipped (`None` for the zero policy). With run-time
+/// parameters (`runtime`: the base parameter columns) G is that of the input `theta` (its second
+/// parameter).
+pub fn safe_torque(model: &Model, base: &Base, runtime: Option<&[usize]>) -> Option<Function> {
     if base.safe_torque == SafeTorque::Zero {
         return None;
     }
     let g = Graph::new();
     let n = model.dof();
-    let t = Tracer { model, base, g: &g, n };
+    let mut t = Tracer::new(model, base, &g);
     let q = t.input(0, n);
+    let mut theta_param = None;
+    if let Some(columns) = runtime {
+        let theta = t.input(1, columns.len());
+        t.set_theta(columns, &theta);
+        theta_param = Some((1, crate::derive::functions::theta_param(columns.len())));
+    }
     let jt = joint_trig(model, &q);
-    let grav = rnea(model, &jt, &t.zeros(), &t.zeros(), true);
+    let grav = t.rnea(&jt, &t.zeros(), &t.zeros(), true);
     let (cmd, raw, applied) = t.actuate(&grav);
-    let vec = |name: &str, doc: &str| Param { name: name.into(), shape: Shape::Vector(n), doc: doc.into() };
+    let vec = |name: &str, doc: &str| Param {
+        name: name.into(),
+        shape: Shape::Vector(n),
+        dims: vec![Dim::Dof],
+        doc: doc.into(),
+    };
     let ids = |v: &[Sym<'_>]| v.iter().map(|s| s.id()).collect();
     Some(Function::build(
         &g,
         "safe_torque",
         "The safe command: gravity compensation B⁻¹ G(q) at the last finite measured q, clipped.",
-        vec![(0, vec(Signal::Q.name(), "last finite measured joint positions"))],
+        std::iter::once((0, vec(Signal::Q.name(), "last finite measured joint positions")))
+            .chain(theta_param)
+            .collect(),
         vec![
             (vec("tau", "command u, clipped to the torque limits"), ids(&cmd)),
             (vec("tau_raw", "command before clipping"), ids(&raw)),

@@ -46,21 +46,53 @@ pub struct ControlUnit {
     pub momentum: Option<Function>,
     /// The scalar the back ends print (the kernels are the same IR in either precision).
     pub precision: crate::back::Precision,
+    /// With run-time parameters ([`ControlUnit::with_params`]): the robot file's base parameters
+    /// θ, what `init` puts in the state's `theta` (every kernel reads θ from there; `set_params`
+    /// replaces it). `None`: the model's parameters are folded into the kernels.
+    pub theta: Option<Vec<f64>>,
 }
 
 impl ControlUnit {
     /// The unit of every designed law of `design` for `model` (their kernels were traced by the
     /// design); printed in f64 unless [`ControlUnit::precision`] is changed.
     pub fn new(model: &Model, design: &Design, name: &str, banner: String) -> ControlUnit {
+        ControlUnit::with_params(model, design, name, banner, None)
+    }
+
+    /// [`ControlUnit::new`], with `params` the kernels (laws, HOFA split, safe torque, momentum
+    /// observer) traced on the base parameters θ as an input (the state's `theta`, in the order
+    /// of `params.base`), started at the robot file's `params.base_values`. The design's
+    /// constants (gains, observer gain, the checks and margins) stay those of the robot file's
+    /// parameters: they are design choices made once, at generation time.
+    pub fn with_params(
+        model: &Model,
+        design: &Design,
+        name: &str,
+        banner: String,
+        params: Option<&crate::params::Parameters>,
+    ) -> ControlUnit {
+        let runtime = params.map(|p| p.base.as_slice());
         let laws = design
             .laws
             .iter()
-            .map(|l| Law {
-                kind: l.kind,
-                doc: l.design.doc(),
-                kernel: l.traced.kernel.clone(),
-                step: l.traced.plan.clone(),
-                split: l.extras.first().cloned(),
+            .map(|l| match runtime {
+                None => Law {
+                    kind: l.kind,
+                    doc: l.design.doc(),
+                    kernel: l.traced.kernel.clone(),
+                    step: l.traced.plan.clone(),
+                    split: l.extras.first().cloned(),
+                },
+                Some(columns) => {
+                    let traced = super::law::trace(&*l.design, model, &design.base, Some(columns));
+                    Law {
+                        kind: l.kind,
+                        doc: l.design.doc(),
+                        kernel: traced.kernel,
+                        step: traced.plan,
+                        split: l.design.extras(model, &design.base, Some(columns)).into_iter().next(),
+                    }
+                }
             })
             .collect();
         let mut summary = vec![format!(
@@ -85,11 +117,12 @@ impl ControlUnit {
             banner,
             joints: model.joint_names(),
             dt: design.dt,
-            safe: trace::safe_torque(model, &design.base),
+            safe: trace::safe_torque(model, &design.base, runtime),
             laws,
             summary,
-            momentum: design.momentum_gain.as_ref().and_then(|k| momentum::kernel(model, k, design.dt).ok()),
+            momentum: design.momentum_gain.as_ref().and_then(|k| momentum::kernel(model, k, design.dt, runtime).ok()),
             precision: crate::back::Precision::F64,
+            theta: params.map(|p| p.base_values.clone()),
         }
     }
 }

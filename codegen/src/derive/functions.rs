@@ -16,7 +16,7 @@ use super::{
     InertiaRate, JointTrig, Params,
 };
 use crate::ir::diff::jvp;
-use crate::ir::schedule::{Function, Param, Shape};
+use crate::ir::schedule::{Dim, Function, Param, Shape};
 use crate::ir::{Graph, Id, Sym};
 use crate::model::Model;
 
@@ -36,7 +36,16 @@ pub mod arg {
     pub const THETA: u16 = 5;
 }
 
-/// An input/output parameter of the standard API.
+/// Names of the unit sizes the regressor group defines (`#define <NAME>_NPARAMS`, …), the
+/// dimensions [`Dim::Size`] of its parameters.
+pub mod size {
+    /// Number of standard parameters π.
+    pub const NPARAMS: &str = "NPARAMS";
+    /// Number of base parameters θ.
+    pub const NBASE: &str = "NBASE";
+}
+
+/// An input/output parameter of the standard API: a vector or square matrix of the `n` joints.
 pub fn param(name: &str, n: usize) -> Param {
     let (shape, doc) = match name {
         "q" => (Shape::Vector(n), "joint positions (rad for revolute, m for prismatic joints)"),
@@ -50,7 +59,11 @@ pub fn param(name: &str, n: usize) -> Param {
         "h" => (Shape::Vector(n), "nonlinear effects C(q, q̇) q̇ + G(q) + τ_f(q̇) (N m or N)"),
         _ => (Shape::Vector(n), ""),
     };
-    Param { name: name.to_string(), shape, doc: doc.to_string() }
+    let dims = match shape {
+        Shape::Vector(_) => vec![Dim::Dof],
+        Shape::Matrix(..) => vec![Dim::Dof, Dim::Dof],
+    };
+    Param { name: name.to_string(), shape, dims, doc: doc.to_string() }
 }
 
 fn inputs<'g>(g: &'g Graph, arg: u16, n: usize) -> Vec<Sym<'g>> {
@@ -127,8 +140,22 @@ pub fn theta_param(nbase: usize) -> Param {
     Param {
         name: "theta".into(),
         shape: Shape::Vector(nbase),
+        dims: vec![Dim::Size(size::NBASE.into())],
         doc: "base parameters, in the order and units of the base_params table".into(),
     }
+}
+
+/// The parameters of base parameters `theta` (graph symbols, the base parameter columns `base`):
+/// θ_b at the standard parameter each base parameter is based on, zero elsewhere — exact for
+/// everything that depends on π only through θ = K π (the dynamics, the controllers' laws).
+pub fn params_of_theta<'g>(g: &'g Graph, model: &Model, base: &[usize], theta: &[Sym<'g>]) -> Params<Sym<'g>> {
+    use crate::model::{BODY_PARAMS, DRIVE_PARAMS};
+    let zero = g.sym(g.constant(0.0));
+    let mut pi = vec![zero; (BODY_PARAMS + DRIVE_PARAMS) * model.dof()];
+    for (b, &j) in base.iter().enumerate() {
+        pi[j] = theta[b];
+    }
+    Params::from_standard(model, &pi)
 }
 
 /// The parameters the dynamics are traced with in `g`: the model's own as constants, or with
@@ -311,6 +338,7 @@ pub fn regressor_function(model: &Model) -> Function {
         "regressor",
         "Joint torque regressor Y(q, q̇, q̈): τ = Y π for the standard parameters π (order of the params table), row-major DOF × NPARAMS.",
         ("y", "the regressor, row-major DOF × NPARAMS"),
+        size::NPARAMS,
     )
 }
 
@@ -323,12 +351,13 @@ pub fn base_regressor_function(model: &Model, base: &[usize]) -> Function {
         "base_regressor",
         "Base regressor Y_b(q, q̇, q̈): τ = Y_b θ for the base parameters θ (order of the base_params table), row-major DOF × NBASE, full column rank.",
         ("yb", "the base regressor, row-major DOF × NBASE"),
+        size::NBASE,
     )
 }
 
 /// The columns `cols` of the regressor as one function: τ(π) traced with π as symbols, one
-/// forward-mode derivative per column.
-fn regressor_columns(model: &Model, cols: &[usize], name: &str, doc: &str, out: (&str, &str)) -> Function {
+/// forward-mode derivative per column; `count`: the unit size that counts the columns.
+fn regressor_columns(model: &Model, cols: &[usize], name: &str, doc: &str, out: (&str, &str), count: &str) -> Function {
     use crate::model::{BODY_PARAMS, DRIVE_PARAMS};
     let n = model.dof();
     let np = (BODY_PARAMS + DRIVE_PARAMS) * n;
@@ -351,6 +380,14 @@ fn regressor_columns(model: &Model, cols: &[usize], name: &str, doc: &str, out: 
         name,
         doc,
         vec![(arg::Q, param("q", n)), (arg::QD, param("qd", n)), (arg::QDD, param("qdd", n))],
-        vec![(Param { name: out.0.into(), shape: Shape::Matrix(n, cols.len()), doc: out.1.into() }, y)],
+        vec![(
+            Param {
+                name: out.0.into(),
+                shape: Shape::Matrix(n, cols.len()),
+                dims: vec![Dim::Dof, Dim::Size(count.into())],
+                doc: out.1.into(),
+            },
+            y,
+        )],
     )
 }

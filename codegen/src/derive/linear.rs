@@ -67,6 +67,23 @@ pub fn coriolis_times<S: Scalar>(model: &Model, jt: &[JointTrig<S>], qd: &[S], v
     hp.iter().zip(&hm).map(|(&a, &b)| quarter * (a - b)).collect()
 }
 
+/// [`coriolis_times`] on the parameters `params`.
+pub fn coriolis_times_with<S: Scalar>(
+    model: &Model,
+    params: &super::Params<S>,
+    jt: &[JointTrig<S>],
+    qd: &[S],
+    v: &[S],
+) -> Vec<S> {
+    let plus: Vec<S> = qd.iter().zip(v).map(|(&a, &b)| a + b).collect();
+    let minus: Vec<S> = qd.iter().zip(v).map(|(&a, &b)| a - b).collect();
+    let zero = vec![qd[0].zero(); qd.len()];
+    let hp = super::rnea_with(model, params, jt, &plus, &zero, false);
+    let hm = super::rnea_with(model, params, jt, &minus, &zero, false);
+    let quarter = qd[0].lit(0.25);
+    hp.iter().zip(&hm).map(|(&a, &b)| quarter * (a - b)).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -19,7 +19,7 @@ pub mod kinematics;
 pub mod linear;
 pub mod task;
 
-pub use linear::{coriolis_times, ldlt_solve};
+pub use linear::{coriolis_times, coriolis_times_with, ldlt_solve};
 
 mod body_params;
 mod coriolis;
@@ -36,7 +36,10 @@ pub use ltdl::ltdl_solve;
 pub use momentum::{
     momentum, momentum_jacobian, momentum_jacobian_with, momentum_parts, momentum_parts_with, MomentumParts,
 };
-pub use rnea::{drive_torque, friction, inverse_dynamics, mass_times, rnea, rnea_with};
+pub use rnea::{
+    drive_torque, friction, friction_with, inverse_dynamics, inverse_dynamics_with, mass_times, mass_times_with, rnea,
+    rnea_with,
+};
 pub use spatial::{joint_trig, Force, JointTrig, V3};
 
 // The vector helpers the kinematics share with the dynamics.

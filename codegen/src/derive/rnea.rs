@@ -56,6 +56,32 @@ pub fn friction<S: Scalar>(model: &Model, qd: &[S]) -> Vec<S> {
     drive_torque(model, &Params::folded(model, &qd[0]), qd, &z)
 }
 
+/// [`inverse_dynamics`] on the parameters `params`.
+pub fn inverse_dynamics_with<S: Scalar>(
+    model: &Model,
+    params: &Params<S>,
+    jt: &[JointTrig<S>],
+    qd: &[S],
+    qdd: &[S],
+    with_gravity: bool,
+) -> Vec<S> {
+    let drive = drive_torque(model, params, qd, qdd);
+    rnea_with(model, params, jt, qd, qdd, with_gravity).into_iter().zip(drive).map(|(r, d)| r + d).collect()
+}
+
+/// [`mass_times`] on the parameters `params` (the armature is `params`' too).
+pub fn mass_times_with<S: Scalar>(model: &Model, params: &Params<S>, jt: &[JointTrig<S>], v: &[S]) -> Vec<S> {
+    let z = vec![jt[0].q.zero(); v.len()];
+    let rigid = rnea_with(model, params, jt, &z, v, false);
+    rigid.into_iter().zip(&params.0).zip(v).map(|((r, p), &x)| r + x * p.drive[0]).collect()
+}
+
+/// [`friction`] on the parameters `params`.
+pub fn friction_with<S: Scalar>(model: &Model, params: &Params<S>, qd: &[S]) -> Vec<S> {
+    let z = vec![qd[0].zero(); qd.len()];
+    drive_torque(model, params, qd, &z)
+}
+
 /// [`rnea`] on the parameters `params`.
 pub fn rnea_with<S: Scalar>(
     model: &Model,

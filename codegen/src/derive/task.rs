@@ -28,7 +28,7 @@ use super::{inverse_dynamics, joint_trig, ltdl_solve, mass_matrix};
 use crate::back::names;
 use crate::error::{Error, Result};
 use crate::ir::diff::jvp;
-use crate::ir::schedule::{Function, Param, Shape};
+use crate::ir::schedule::{Dim, Function, Param, Shape};
 use crate::ir::{Graph, Id, Node, Sym};
 use crate::model::Model;
 
@@ -85,8 +85,8 @@ fn ids(v: &[Sym<'_>]) -> Vec<Id> {
     v.iter().map(|s| s.id()).collect()
 }
 
-fn out_param(name: &str, shape: Shape, doc: &str) -> Param {
-    Param { name: name.into(), shape, doc: doc.into() }
+fn out_param(name: &str, shape: Shape, dims: Vec<Dim>, doc: &str) -> Param {
+    Param { name: name.into(), shape, dims, doc: doc.into() }
 }
 
 /// The roots with every `Input { arg, index }` for which `map` gives a node replaced by it, and
@@ -170,7 +170,7 @@ pub fn task_functions(model: &Model, frames: &[String], derivatives: bool) -> Ve
             &format!("{ident}_pose"),
             &format!("Pose of link \"{label}\" in the root link frame: row-major 4 x 4 homogeneous transform [R p; 0 1], R's columns the link axes, p the origin (m)."),
             vec![pq()],
-            vec![(out_param("pose", Shape::Matrix(4, 4), "link pose, row-major 4 x 4 (rotation, translation in m)"), h)],
+            vec![(out_param("pose", Shape::Matrix(4, 4), vec![Dim::Fixed, Dim::Fixed], "link pose, row-major 4 x 4 (rotation, translation in m)"), h)],
         ));
         let jac = jacobian(model, &bodies, placement, &pose);
         let jac_flat: Vec<Id> = jac.iter().flat_map(|row| ids(row)).collect();
@@ -179,7 +179,7 @@ pub fn task_functions(model: &Model, frames: &[String], derivatives: bool) -> Ve
             &format!("{ident}_jacobian"),
             &format!("Geometric Jacobian of link \"{label}\", row-major 6 x DOF: rows 0-2 the linear velocity of the link origin (m/s), rows 3-5 the angular velocity (rad/s), root-frame axes (Pinocchio's LOCAL_WORLD_ALIGNED)."),
             vec![pq()],
-            vec![(out_param("jac", Shape::Matrix(6, n), "Jacobian, row-major 6 x DOF (linear rows, then angular)"), jac_flat)],
+            vec![(out_param("jac", Shape::Matrix(6, n), vec![Dim::Fixed, Dim::Dof], "Jacobian, row-major 6 x DOF (linear rows, then angular)"), jac_flat)],
         ));
         let jdot_qd = ids(&kinematics::jdot_qd(model, &bodies, placement, &pose, &qd));
         out.push(Function::build(
@@ -187,7 +187,7 @@ pub fn task_functions(model: &Model, frames: &[String], derivatives: bool) -> Ve
             &format!("{ident}_jdot_qd"),
             &format!("Jdot qd of link \"{label}\": the classical acceleration of the link origin (m/s^2, rows 0-2) and the angular acceleration (rad/s^2, rows 3-5) at qdd = 0, root-frame axes, so that the frame's acceleration is J qdd + Jdot qd."),
             vec![pq(), pqd()],
-            vec![(out_param("acc", Shape::Vector(6), "Jdot qd: linear (m/s^2) then angular (rad/s^2), root-frame axes"), jdot_qd)],
+            vec![(out_param("acc", Shape::Vector(6), vec![Dim::Fixed], "Jdot qd: linear (m/s^2) then angular (rad/s^2), root-frame axes"), jdot_qd)],
         ));
     }
 
@@ -201,7 +201,7 @@ pub fn task_functions(model: &Model, frames: &[String], derivatives: bool) -> Ve
     let id = ids(&inverse_dynamics(model, &jt, &qd, &qdd, true));
     let dtau_dq = jacobian_of(&g, &id, arg::Q, n);
     let dtau_dqd = jacobian_of(&g, &id, arg::QD, n);
-    let mat = |name: &str, doc: &str| out_param(name, Shape::Matrix(n, n), doc);
+    let mat = |name: &str, doc: &str| out_param(name, Shape::Matrix(n, n), vec![Dim::Dof, Dim::Dof], doc);
     out.push(Function::build(
         &g,
         "inverse_dynamics_derivatives",

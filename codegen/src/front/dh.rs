@@ -145,6 +145,7 @@ pub fn parse_with(path: &Path, text: &str, opts: &LoadOptions) -> Result<Descrip
     if let Some(w) = desc.snapped.warning(path) {
         desc.warnings.push(w);
     }
+    desc.drop_unbounded_limits();
     desc.apply_inertia_policy(opts.inertia);
     desc.validate().map_err(|e| {
         // Errors about link i (link 0 is the base) concern the inertial numbers of row i.
@@ -386,7 +387,7 @@ impl Source<'_> {
                 return Err(self.row_error(
                     i,
                     Some(key),
-                    format!("{key} limit {v} is not positive"),
+                    format!("{key} limit {} is not positive", crate::desc::num(v)),
                     format!("give {key} > 0, or leave it out for no limit"),
                 ));
             }
@@ -396,7 +397,7 @@ impl Source<'_> {
                 return Err(self.row_error(
                     i,
                     Some("lower"),
-                    format!("lower limit {lo} is not below upper limit {hi}"),
+                    format!("lower limit {} is not below upper limit {}", crate::desc::num(lo), crate::desc::num(hi)),
                     "give lower < upper",
                 ));
             }

@@ -95,7 +95,7 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Description> {
     let text = read_input_limited(path, "robot file", opts.max_input_bytes)?;
     let mut desc = kind.parse(path, &text, opts)?;
     if let Some((drive_path, drive_text)) = read_drive(path, opts)? {
-        drive::apply(&mut desc, &drive_path, &drive_text)?;
+        apply_drive(&mut desc, &drive_path, &drive_text)?;
     }
     Ok(desc)
 }
@@ -142,16 +142,25 @@ pub fn load_with_as_written(path: &Path, opts: &LoadOptions) -> Result<(Descript
     let drive_file = read_drive(path, opts)?;
     let mut desc = kind.parse(path, &text, opts)?;
     if let Some((p, t)) = &drive_file {
-        drive::apply(&mut desc, p, t)?;
+        apply_drive(&mut desc, p, t)?;
     }
     if opts.exact || desc.snapped.is_empty() {
         return Ok((desc, None));
     }
     let mut exact = kind.parse(path, &text, &LoadOptions { exact: true, ..opts.clone() })?;
     if let Some((p, t)) = &drive_file {
-        drive::apply(&mut exact, p, t)?;
+        apply_drive(&mut exact, p, t)?;
     }
     Ok((desc, Some(exact)))
+}
+
+/// Applies a drive file ([`drive::apply`]) and runs the description checks again on the result
+/// (the numbers' bounds and the mass matrix): the drive file's values pass the same checks as
+/// the robot file's own.
+pub fn apply_drive(desc: &mut Description, path: &Path, text: &str) -> Result<()> {
+    drive::apply(desc, path, text)?;
+    desc.validate()?;
+    desc.check_mass_matrix()
 }
 
 /// The numeric reference of the robot in `path` taken as written (no snapping), whatever
@@ -209,6 +218,18 @@ impl Kind {
 /// Refuses a description with more degrees of freedom than `opts.max_dof`, before any work that
 /// grows with them is done. Front ends call it right after building the description.
 pub fn check_size(desc: &Description, opts: &LoadOptions) -> Result<()> {
+    if desc.links.len() > crate::desc::bounds::LINKS {
+        return Err(Error::robot(
+            &desc.source,
+            "kinematic tree",
+            format!(
+                "the robot has {} links, more than the limit of {} (each link is a possible task-space frame)",
+                desc.links.len(),
+                crate::desc::bounds::LINKS
+            ),
+            "merge links fixed to each other (their inertia adds up), or split the robot into smaller subtrees",
+        ));
+    }
     let dof = desc.joints.iter().filter(|j| j.kind.is_actuated()).count();
     if dof > opts.max_dof {
         return Err(Error::robot(
@@ -243,6 +264,14 @@ pub fn read_input(path: &Path, what: &str) -> Result<String> {
 /// (naming the first bad byte and its line:column). Errors opening or reading are
 /// [`Error::Read`].
 pub fn read_input_limited(path: &Path, what: &str, limit: u64) -> Result<String> {
+    read_input_budget(path, what, limit, 0)
+}
+
+/// [`read_input_limited`] for one of several files that share the limit `limit` (an MJCF model
+/// and its includes): `used` bytes of it went to the files read before, and the error says so.
+pub fn read_input_budget(path: &Path, what: &str, limit: u64, used: u64) -> Result<String> {
+    let total = limit;
+    let limit = total.saturating_sub(used);
     let read_err = |source| Error::Read { path: path.into(), source };
     let input_err = |problem: String, fix: &str| Error::Input {
         path: path.into(),
@@ -264,13 +293,23 @@ pub fn read_input_limited(path: &Path, what: &str, limit: u64) -> Result<String>
     let meta = file.metadata().map_err(read_err)?;
     if !meta.is_file() {
         return Err(input_err(
-            format!("is {}, not a regular file", file_type_name(&meta.file_type())),
+            format!("is {}, not a regular file", crate::files::file_type_name(&meta.file_type())),
             "give the path of a file (armgen reads regular files only, so that reading is bounded)",
         ));
     }
     let too_large = |size: String| {
+        let problem = if used == 0 {
+            format!("is {size}, larger than the input limit of {}", bytes(total))
+        } else {
+            format!(
+                "is {size}: with the {} of the files read before it for this model, more than the input limit \
+                 of {} for all of them together",
+                bytes(used),
+                bytes(total)
+            )
+        };
         input_err(
-            format!("is {size}, larger than the input limit of {}", bytes(limit)),
+            problem,
             "give the robot description itself (strip inline meshes or generated content), or raise the limit \
              (library: LoadOptions::max_input_bytes)",
         )
@@ -300,29 +339,6 @@ pub fn read_input_limited(path: &Path, what: &str, limit: u64) -> Result<String>
                 .into(),
         }
     })
-}
-
-fn file_type_name(t: &std::fs::FileType) -> &'static str {
-    if t.is_dir() {
-        return "a folder";
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if t.is_fifo() {
-            return "a FIFO (named pipe)";
-        }
-        if t.is_char_device() {
-            return "a character device";
-        }
-        if t.is_block_device() {
-            return "a block device";
-        }
-        if t.is_socket() {
-            return "a socket";
-        }
-    }
-    "a special file"
 }
 
 /// `n` bytes in the largest binary unit that keeps it readable.

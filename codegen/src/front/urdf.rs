@@ -115,6 +115,7 @@ pub fn parse_with(path: &Path, text: &str, opts: &LoadOptions) -> Result<Descrip
         desc.warnings.push(w);
     }
     desc.warnings.extend(desc.fixed_inertia_warnings());
+    desc.drop_unbounded_limits();
     desc.apply_inertia_policy(opts.inertia);
     // Number errors about a link concern its <inertial>.
     desc.validate().map_err(|e| {

@@ -35,6 +35,21 @@ impl Shape {
     }
 }
 
+/// What one dimension of a [`Param`] counts. Back ends print a dimension's size from this, never
+/// by comparing its value with the unit's sizes: a 6-row Jacobian stays `6` on a robot whose
+/// number of base parameters is 6.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Dim {
+    /// The robot's degrees of freedom (`<NAME>_DOF` in C, `DOF` in Rust).
+    Dof,
+    /// A named size of the unit (one of `Unit::sizes`, e.g. `NBASE`): `<NAME>_<size>` in C, the
+    /// constant `<size>` in Rust.
+    Size(String),
+    /// A number of its own, printed as the number: the 6 rows of a twist, the 4 × 4 of a pose, a
+    /// controller's own counts.
+    Fixed,
+}
+
 /// An input or output array of a generated function.
 #[derive(Clone, Debug)]
 pub struct Param {
@@ -42,8 +57,22 @@ pub struct Param {
     pub name: String,
     /// Array shape.
     pub shape: Shape,
+    /// The meaning of each dimension of `shape`: one for a vector, rows then columns for a matrix.
+    pub dims: Vec<Dim>,
     /// One-line description with units.
     pub doc: String,
+}
+
+impl Param {
+    /// The dimensions of `shape` with their meanings: `(size, meaning)` for each, one for a vector,
+    /// rows then columns for a matrix.
+    pub fn sized_dims(&self) -> Vec<(usize, &Dim)> {
+        let sizes = match self.shape {
+            Shape::Vector(n) => vec![n],
+            Shape::Matrix(r, c) => vec![r, c],
+        };
+        sizes.into_iter().zip(&self.dims).collect()
+    }
 }
 
 /// An operand of a statement.
@@ -187,6 +216,13 @@ impl Function {
         inputs: Vec<(u16, Param)>,
         outputs: Vec<(Param, Vec<Id>)>,
     ) -> Function {
+        for p in inputs.iter().map(|(_, p)| p).chain(outputs.iter().map(|(p, _)| p)) {
+            let rank = match p.shape {
+                Shape::Vector(_) => 1,
+                Shape::Matrix(..) => 2,
+            };
+            assert_eq!(p.dims.len(), rank, "function {name}: parameter {} needs one Dim per dimension", p.name);
+        }
         let arg_ids: Vec<u16> = inputs.iter().map(|(a, _)| *a).collect();
         let inputs: Vec<Param> = inputs.into_iter().map(|(_, p)| p).collect();
         let roots: Vec<Id> = outputs.iter().flat_map(|(_, ids)| ids.iter().copied()).collect();

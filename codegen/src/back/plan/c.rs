@@ -9,7 +9,7 @@ use crate::back::{float_literal, Precision};
 use crate::control::plan::{FieldId, FieldType, ObserverPlan, ObserverSource, Sink, Source, StepPlan};
 use crate::control::{ControlUnit, Law};
 use crate::error::{Error, Result};
-use crate::ir::schedule::{Function, Shape};
+use crate::ir::schedule::Function;
 use serde::Serialize;
 
 const HEADER: &str = include_str!("../../../../templates/c/control.h.tera");
@@ -107,7 +107,7 @@ struct StepLines {
     reject: Vec<String>,
 }
 
-fn step_lines(plan: &StepPlan, kernel: &str, name: &str, upper: &str, precision: Precision) -> StepLines {
+fn step_lines(plan: &StepPlan, kernel: &str, name: &str, upper: &str, precision: Precision, theta: bool) -> StepLines {
     let real = real(precision);
     let (one, zero) = (literal(1.0, precision), literal(0.0, precision));
     let mut locals: Vec<String> = plan.outputs.iter().map(|s| format!("{real} {}[{upper}_DOF];", local(*s))).collect();
@@ -117,6 +117,7 @@ fn step_lines(plan: &StepPlan, kernel: &str, name: &str, upper: &str, precision:
         args.push(match *source {
             Source::Signal(s) => s.name().to_string(),
             Source::Ramps => "state->ramp".into(),
+            Source::Params => "state->theta".into(),
             Source::Field(id) => {
                 let f = plan.field(id);
                 match f.ty {
@@ -149,7 +150,10 @@ fn step_lines(plan: &StepPlan, kernel: &str, name: &str, upper: &str, precision:
             "unused".into()
         }
     };
-    reject.push(format!("status |= {name}_safe(state->q_hold, state->has_q_hold, tau, {applied}, state->saturated);"));
+    let theta_arg = if theta { "state->theta, " } else { "" };
+    reject.push(format!(
+        "status |= {name}_safe({theta_arg}state->q_hold, state->has_q_hold, tau, {applied}, state->saturated);"
+    ));
     reject.extend(plan.on_reject.iter().map(flag));
     StepLines {
         locals,
@@ -194,6 +198,7 @@ fn observer_ctx(
                 measured.push(format!("{name}_all_finite({}, {upper}_DOF)", m.name()));
                 m.name().to_string()
             }
+            ObserverSource::Params => "state->theta".into(),
             ObserverSource::Field(id) => {
                 let f = plan.field(id);
                 match f.ty {
@@ -262,27 +267,16 @@ fn field_ctxs<S>(plan: &StepPlan<S>, ty: FieldType) -> Vec<FieldCtx> {
         .collect()
 }
 
-fn signature(f: &Function, upper: &str, dof: usize, real: &str) -> String {
-    let dim = |s: &Shape| match *s {
-        Shape::Vector(n) if n == dof => format!("{upper}_DOF"),
-        Shape::Vector(n) => n.to_string(),
-        Shape::Matrix(r, c) => (r * c).to_string(),
-    };
-    let ins = f.inputs.iter().map(|p| format!("const {real} {}[{}]", p.name, dim(&p.shape)));
-    let outs = f.outputs.iter().map(|p| format!("{real} {}[{}]", p.name, dim(&p.shape)));
-    ins.chain(outs).collect::<Vec<_>>().join(", ")
+/// The kernel's template context; its signature's lengths come from the parameters'
+/// dimensions (`back::c::array_len`).
+fn fn_ctx(f: &Function, prefix: &str, upper: &str, precision: Precision) -> FnCtx {
+    function_ctx(f, prefix, upper, precision)
 }
 
-fn fn_ctx(f: &Function, prefix: &str, upper: &str, dof: usize, precision: Precision) -> FnCtx {
-    let mut ctx = function_ctx(f, prefix, upper, precision);
-    ctx.signature = signature(f, upper, dof, real(precision));
-    ctx
-}
-
-fn law_ctx(law: &Law, name: &str, prefix: &str, upper: &str, dof: usize, precision: Precision) -> LawCtx {
+fn law_ctx(law: &Law, name: &str, prefix: &str, upper: &str, precision: Precision, theta: bool) -> LawCtx {
     let plan = &law.step;
     let id = law.kind.id();
-    let lines = step_lines(plan, &format!("{name}_{id}_kernel"), name, upper, precision);
+    let lines = step_lines(plan, &format!("{name}_{id}_kernel"), name, upper, precision, theta);
     LawCtx {
         id: id.to_string(),
         doc: crate::control::wrap(&comment_text(&law.doc), 96).join("\n * "),
@@ -291,9 +285,9 @@ fn law_ctx(law: &Law, name: &str, prefix: &str, upper: &str, dof: usize, precisi
         estimate: plan.estimate.map(|f| plan.field(f).name.to_string()),
         ramps: plan.ramps.iter().map(|r| RampCtx { name: r.name.clone(), rate: literal(r.rate, precision) }).collect(),
         ramp_names: plan.ramps.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(", "),
-        kernel: fn_ctx(&law.kernel, prefix, upper, dof, precision),
+        kernel: fn_ctx(&law.kernel, prefix, upper, precision),
         split: law.split.as_ref().map(|f| {
-            let mut c = fn_ctx(f, prefix, upper, dof, precision);
+            let mut c = fn_ctx(f, prefix, upper, precision);
             c.doc = crate::control::wrap(&c.doc, 96).join("\n * ");
             c
         }),
@@ -313,6 +307,7 @@ pub fn emit(unit: &ControlUnit) -> Result<Vec<(String, String)>> {
     let dof = unit.joints.len();
     let mut tera = tera::Tera::default();
     let backend_err = |e: tera::Error| Error::Backend { backend: "C (control)", message: format!("{e:?}") };
+    super::check_dims(unit, "C (control)")?;
     tera.add_raw_template("control.h", HEADER).map_err(backend_err)?;
     tera.add_raw_template("control.c", SOURCE).map_err(backend_err)?;
     let precision = unit.precision;
@@ -339,14 +334,22 @@ pub fn emit(unit: &ControlUnit) -> Result<Vec<(String, String)>> {
     let summary: Vec<String> = unit.summary.iter().flat_map(|s| crate::control::wrap(&comment_text(s), 96)).collect();
     ctx.insert("summary", &summary);
     let prefix = format!("{}_control", unit.name);
-    ctx.insert("safe", &unit.safe.as_ref().map(|f| fn_ctx(f, &prefix, &upper, dof, precision)));
-    let laws: Vec<LawCtx> = unit.laws.iter().map(|l| law_ctx(l, &unit.name, &prefix, &upper, dof, precision)).collect();
+    ctx.insert("safe", &unit.safe.as_ref().map(|f| fn_ctx(f, &prefix, &upper, precision)));
+    let theta = unit.theta.is_some();
+    let laws: Vec<LawCtx> =
+        unit.laws.iter().map(|l| law_ctx(l, &unit.name, &prefix, &upper, precision, theta)).collect();
+    // With run-time parameters: the robot file's base parameters, what init puts in theta.
+    let theta0: Option<Vec<String>> = unit.theta.as_ref().map(|t| {
+        let lits: Vec<String> = t.iter().map(|&v| literal(v, precision)).collect();
+        lits.chunks(4).map(|c| c.join(", ")).collect()
+    });
+    ctx.insert("theta", &theta0);
     ctx.insert("laws", &laws);
     let momentum = match &unit.momentum {
         Some(f) => {
-            let mut c = fn_ctx(f, &prefix, &upper, dof, precision);
+            let mut c = fn_ctx(f, &prefix, &upper, precision);
             c.doc = crate::control::wrap(&comment_text(&c.doc), 96).join("\n * ");
-            let plan = crate::control::momentum::plan(dof);
+            let plan = crate::control::momentum::plan(dof, unit.theta.as_ref().map(|t| t.len()));
             Some(observer_ctx(&plan, c, crate::control::momentum::ID, &unit.name, &upper, precision)?)
         }
         None => None,

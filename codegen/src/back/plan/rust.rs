@@ -61,6 +61,7 @@ fn call_and_commit(plan: &StepPlan) -> TokenStream {
                 quote!(#id)
             }
             Source::Ramps => quote!(&state.ramp),
+            Source::Params => quote!(&state.theta),
             Source::Field(id) => {
                 let f = plan.field(id);
                 let name = format_ident!("{}", f.name);
@@ -128,7 +129,7 @@ fn real(precision: Precision) -> TokenStream {
     }
 }
 
-fn law_module(law: &Law, runtime: &TokenStream, dof: usize, precision: Precision) -> TokenStream {
+fn law_module(law: &Law, runtime: &TokenStream, precision: Precision, theta: bool) -> TokenStream {
     let plan = &law.step;
     let real = real(precision);
     // `Controller<DOF>` is `Controller<DOF, f64>`: the f64 output keeps its spelling.
@@ -140,9 +141,9 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize, precision: Precision
     let ty = format_ident!("{}", law.kind.type_name());
     let name_str = law.kind.id();
     let nr = plan.ramps.len();
-    let kernel = function(&law.kernel, precision, runtime, dof);
+    let kernel = function(&law.kernel, precision, runtime);
     let split = law.split.as_ref().map(|f| {
-        let tokens = function(f, precision, runtime, dof);
+        let tokens = function(f, precision, runtime);
         quote!(#[allow(clippy::too_many_arguments)] #tokens)
     });
     let law_doc = docs(&law.doc);
@@ -171,6 +172,25 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize, precision: Precision
     } else {
         (quote!(), quote!(), quote!(), quote!())
     };
+    let tp = ThetaParts::new(theta, &real, "controller");
+    let (theta_field, theta_init, theta_fns, theta_arg, theta_use) =
+        (&tp.field, &tp.init, &tp.fns, &tp.arg, quote!(, THETA0, NBASE));
+    let reset = if theta {
+        quote! {
+            /// Puts `state` back to time zero, keeping its base parameters θ.
+            pub fn reset(state: &mut State) {
+                *state = State { theta: state.theta, ..State::new() };
+            }
+        }
+    } else {
+        quote! {
+            /// Puts `state` back to time zero.
+            pub fn reset(state: &mut State) {
+                *state = State::new();
+            }
+        }
+    };
+    let theta_use = if theta { theta_use } else { quote!() };
     let estimate_field = plan.estimate.map(|f| format_ident!("{}", plan.field(f).name));
     let (d_hat_param, d_hat_doc, d_hat_out) = match &estimate_field {
         Some(f) => (
@@ -189,13 +209,13 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize, precision: Precision
         Some(f) => {
             let f = format_ident!("{}", plan.field(f).name);
             quote! {
-                status |= super::safe(&state.q_hold, state.has_q_hold, tau, &mut state.#f, &mut state.saturated);
+                status |= super::safe(#theta_arg &state.q_hold, state.has_q_hold, tau, &mut state.#f, &mut state.saturated);
                 #(#reject_flags)*
             }
         }
         None => quote! {
             let mut unused = [0.0; DOF];
-            status |= super::safe(&state.q_hold, state.has_q_hold, tau, &mut unused, &mut state.saturated);
+            status |= super::safe(#theta_arg &state.q_hold, state.has_q_hold, tau, &mut unused, &mut state.saturated);
             #(#reject_flags)*
         },
     };
@@ -216,13 +236,14 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize, precision: Precision
     quote! {
         #law_doc
         pub mod #id {
-            use super::{all_finite, Status, DOF};
+            use super::{all_finite, Status, DOF #theta_use};
             #ramp_const
             /// The controller's state; start from [`init`] (or [`State::new`]).
             #[derive(Clone, Copy, Debug, PartialEq)]
             pub struct State {
                 #obs_fields
                 #ramp_field
+                #theta_field
                 /// Last finite measured q (the safe torque is computed there).
                 pub q_hold: [#real; DOF],
                 /// True once `q_hold` holds a finite measurement.
@@ -240,6 +261,7 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize, precision: Precision
                     State {
                         #obs_init
                         #ramp_init
+                        #theta_init
                         q_hold: [0.0; DOF],
                         has_q_hold: false,
                         saturated: [false; DOF],
@@ -257,10 +279,8 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize, precision: Precision
             pub const fn init() -> State {
                 State::new()
             }
-            /// Puts `state` back to time zero.
-            pub fn reset(state: &mut State) {
-                *state = State::new();
-            }
+            #reset
+            #theta_fns
             #[doc = #step_doc]
             #[doc = ""]
             #[doc = " * `q`, `qd`: measured joint positions and velocities (rad, rad/s or m, m/s)"]
@@ -345,6 +365,47 @@ fn law_module(law: &Law, runtime: &TokenStream, dof: usize, precision: Precision
     }
 }
 
+/// The θ parts of a state with run-time parameters (all empty without): the field, its initial
+/// value, `set_params` and the argument that passes θ to `safe`.
+struct ThetaParts {
+    field: TokenStream,
+    init: TokenStream,
+    fns: TokenStream,
+    arg: TokenStream,
+}
+
+impl ThetaParts {
+    fn new(theta: bool, real: &TokenStream, what: &str) -> ThetaParts {
+        if !theta {
+            return ThetaParts { field: quote!(), init: quote!(), fns: quote!(), arg: quote!() };
+        }
+        let doc = format!(
+            " Sets the base parameters θ the next steps use (the order and units of the dynamics \
+             module's `BASE_PARAMS`); call it between two steps. The rest of the {what}'s state is kept. \
+             Returns false, and changes nothing, if an entry is NaN or infinite."
+        );
+        ThetaParts {
+            field: quote! {
+                /// Base parameters θ of the model (the dynamics module's `BASE_PARAMS` order); see
+                /// [`set_params`].
+                pub theta: [#real; NBASE],
+            },
+            init: quote!(theta: THETA0,),
+            fns: quote! {
+                #[doc = #doc]
+                pub fn set_params(state: &mut State, theta: &[#real; NBASE]) -> bool {
+                    if !theta.iter().all(|v| v.is_finite()) {
+                        return false;
+                    }
+                    state.theta = *theta;
+                    true
+                }
+            },
+            arg: quote!(&state.theta,),
+        }
+    }
+}
+
 /// The state fields of a plan: declarations and initial values.
 fn state_fields<S>(plan: &StepPlan<S>, real: &TokenStream) -> (TokenStream, Vec<TokenStream>) {
     let decls = plan.fields.iter().map(|f| {
@@ -373,12 +434,15 @@ fn observer_module(
     kernel: &crate::ir::schedule::Function,
     plan: &ObserverPlan,
     runtime: &TokenStream,
-    dof: usize,
     precision: Precision,
+    theta: bool,
 ) -> Result<TokenStream> {
     let err = |message: &str| Error::Backend { backend: "Rust (control)", message: format!("{id}: {message}") };
     let real = real(precision);
-    let kernel = function(kernel, precision, runtime, dof);
+    let tp = ThetaParts::new(theta, &real, "observer");
+    let (theta_field, theta_init, theta_fns) = (&tp.field, &tp.init, &tp.fns);
+    let theta_use = if theta { quote!(, THETA0, NBASE) } else { quote!() };
+    let kernel = function(kernel, precision, runtime);
     let module = format_ident!("{id}");
     let (fields, inits) = state_fields(plan, &real);
     let estimate = plan.estimate.ok_or_else(|| err("an observer plan exposes no estimate"))?;
@@ -395,6 +459,7 @@ fn observer_module(
                 measured.push(quote!(all_finite(#name)));
                 quote!(#name)
             }
+            ObserverSource::Params => quote!(&state.theta),
             ObserverSource::Field(id) => {
                 let f = plan.field(id);
                 let name = format_ident!("{}", f.name);
@@ -436,18 +501,20 @@ fn observer_module(
         #[doc = " The generalized-momentum observer: r estimates the external joint torques, with the"]
         #[doc = " first-order lag 1/K_o (see the file header for K_o)."]
         pub mod #module {
-            use super::{all_finite, DOF};
+            use super::{all_finite, DOF #theta_use};
             #[doc = " The observer's state."]
             #[derive(Clone, Copy, Debug, PartialEq)]
             pub struct State {
                 #fields
+                #theta_field
             }
             impl State {
                 #[doc = " The initial state (the first step primes the observer; its r is zero)."]
                 pub const fn new() -> State {
-                    State { #(#inits),* }
+                    State { #(#inits,)* #theta_init }
                 }
             }
+            #theta_fns
             impl Default for State {
                 fn default() -> State {
                     State::new()
@@ -493,26 +560,33 @@ pub fn emit(unit: &ControlUnit, options: &RustOptions) -> Result<Vec<(String, St
         .unwrap_or("::armgen_runtime")
         .parse()
         .map_err(|e| Error::Backend { backend: "Rust (control)", message: format!("bad runtime path: {e}") })?;
+    super::check_dims(unit, "Rust (control)")?;
     let dof = unit.joints.len();
     let module = format_ident!("{}_control", unit.name);
     let dof_lit = Literal::usize_unsuffixed(dof);
     let dt = lit(unit.dt, Precision::F64);
     let precision = unit.precision;
     let real = real(precision);
-    let laws = unit.laws.iter().map(|l| law_module(l, &runtime, dof, precision));
+    let theta = unit.theta.is_some();
+    let laws = unit.laws.iter().map(|l| law_module(l, &runtime, precision, theta));
     let momentum = match &unit.momentum {
         Some(k) => {
-            let plan = crate::control::momentum::plan(dof);
-            Some(observer_module(crate::control::momentum::ID, k, &plan, &runtime, dof, precision)?)
+            let plan = crate::control::momentum::plan(dof, unit.theta.as_ref().map(|t| t.len()));
+            Some(observer_module(crate::control::momentum::ID, k, &plan, &runtime, precision, unit.theta.is_some())?)
         }
         None => None,
     };
-    let safe_fn = unit.safe.as_ref().map(|f| function(f, precision, &runtime, dof));
+    let safe_fn = unit.safe.as_ref().map(|f| function(f, precision, &runtime));
+    let (safe_theta_param, safe_theta_arg, safe_theta_unused) = if theta {
+        (quote!(theta: &[#real; NBASE],), quote!(theta,), quote!(let _ = theta;))
+    } else {
+        (quote!(), quote!(), quote!())
+    };
     let safe_body = if unit.safe.is_some() {
         quote! {
             let mut raw = [0.0; DOF];
             if has_q_hold {
-                safe_torque(q_hold, tau, &mut raw, u_applied);
+                safe_torque(q_hold, #safe_theta_arg tau, &mut raw, u_applied);
             } else {
                 *tau = [0.0; DOF];
                 *u_applied = [0.0; DOF];
@@ -520,11 +594,27 @@ pub fn emit(unit: &ControlUnit, options: &RustOptions) -> Result<Vec<(String, St
         }
     } else {
         quote! {
+            #safe_theta_unused
             let _ = (q_hold, has_q_hold);
             let raw = [0.0; DOF];
             *tau = [0.0; DOF];
             *u_applied = [0.0; DOF];
         }
+    };
+    let theta_consts = match &unit.theta {
+        Some(t) => {
+            let nb = Literal::usize_unsuffixed(t.len());
+            let values = t.iter().map(|&v| lit(v, precision));
+            quote! {
+                /// Number of base parameters θ (the dynamics module's `NBASE`).
+                pub const NBASE: usize = #nb;
+                /// The robot file's base parameters (the dynamics module's `BASE_PARAMS`): every
+                /// state's θ after `init`; `set_params` replaces it.
+                #[allow(clippy::excessive_precision)]
+                pub const THETA0: [#real; NBASE] = [#(#values),*];
+            }
+        }
+        None => quote!(),
     };
     let mut header = vec![unit.title.clone(), String::new()];
     header.push(format!("Joint order: {}.", unit.joints.join(", ")));
@@ -533,6 +623,20 @@ pub fn emit(unit: &ControlUnit, options: &RustOptions) -> Result<Vec<(String, St
          implementing `armgen_runtime::control::Controller`."
             .into(),
     );
+    if theta {
+        header.push(String::new());
+        header.push(
+            "Run-time parameters: every model-based kernel (the laws, the safe torque, the HOFA split, the \
+             momentum observer) evaluates M, C, G and the drive friction at the base parameters θ in its \
+             state (`theta`, the order and units of the dynamics module's `BASE_PARAMS`). `init` puts the \
+             robot file's base parameters there ([`THETA0`]); `set_params` replaces them between two steps \
+             (an estimate from identification, say) and keeps the rest of the state. No constant of the step \
+             depends on θ, so `set_params` only copies it. The gains and the observer gain below were \
+             designed and checked at the robot file's parameters; θ must describe a physically consistent \
+             robot (M(q) positive definite), which `set_params` cannot check."
+                .into(),
+        );
+    }
     header.push(String::new());
     header.push("Design (computed and checked at generation time):".into());
     header.extend(unit.summary.iter().map(|s| {
@@ -551,12 +655,14 @@ pub fn emit(unit: &ControlUnit, options: &RustOptions) -> Result<Vec<(String, St
             pub const DOF: usize = #dof_lit;
             /// The sample period the controllers were designed for (s).
             pub const DT: f64 = #dt;
+            #theta_consts
             fn all_finite(x: &[#real; DOF]) -> bool {
                 x.iter().all(|v| v.is_finite())
             }
             #safe_fn
             /// The safe command and the joint torque it applies; marks clipped joints.
             fn safe(
+                #safe_theta_param
                 q_hold: &[#real; DOF],
                 has_q_hold: bool,
                 tau: &mut [#real; DOF],

@@ -42,8 +42,8 @@ pub fn check(base: &Base, laws: &[Arc<dyn LawDesign>], model: &Model, cx: &Ctx<'
         if let Some((key, what, x)) = law.derived_numbers().into_iter().find(|(_, _, x)| !x.is_finite()) {
             return Err(cx.err(&key, format!("{what} is {x}"), FIX_GAINS));
         }
-        let t = trace(&**law, model, base);
-        let extras = law.extras(model, base);
+        let t = trace(&**law, model, base, None);
+        let extras = law.extras(model, base, None);
         for f in std::iter::once(&t.kernel).chain(&extras) {
             if let Some(x) = non_finite_constant(f) {
                 return Err(cx.err(
@@ -59,7 +59,7 @@ pub fn check(base: &Base, laws: &[Arc<dyn LawDesign>], model: &Model, cx: &Ctx<'
         }
         traced.push((t, extras));
     }
-    if let Some(x) = safe_torque(model, base).as_ref().and_then(non_finite_constant) {
+    if let Some(x) = safe_torque(model, base, None).as_ref().and_then(non_finite_constant) {
         return Err(cx.err("input_matrix", format!("the safe-torque kernel contains the constant {x}"), FIX_GAINS));
     }
     Ok(traced)

@@ -5,7 +5,6 @@
 
 use super::{ControlLaw, DesignCx, KernelCx, LawDesign, LawSpec};
 use crate::control::common::{ramp_design, Ramp, RampDesign, RawRamp, SpecText};
-use crate::derive::{coriolis_times, friction, mass_times, rnea};
 use crate::error::Result;
 use crate::ir::Sym;
 use armgen_runtime::reference::control as rc;
@@ -177,12 +176,12 @@ impl LawDesign for BacksteppingDesign {
         // M (q̈_ref + α̇) + G in one pass at zero velocity; C(q, q̇)(q̇_ref + α) by polarisation.
         let acc: Vec<Sym> = (0..n).map(|i| k.qdd_ref[i] + alpha_d[i]).collect();
         // M (with the armature) times the acceleration, G, and the drive train's friction.
-        let ma = mass_times(t.model, &k.jt, &acc);
-        let grav = rnea(t.model, &k.jt, &t.zeros(), &t.zeros(), true);
-        let fr = friction(t.model, &k.qd);
+        let ma = t.mass_times(&k.jt, &acc);
+        let grav = t.rnea(&k.jt, &t.zeros(), &t.zeros(), true);
+        let fr = t.friction(&k.qd);
         let mg: Vec<Sym> = (0..n).map(|i| ma[i] + grav[i] + fr[i]).collect();
         let v: Vec<Sym> = (0..n).map(|i| k.qd_ref[i] + alpha[i]).collect();
-        let cv = coriolis_times(t.model, &k.jt, &k.qd, &v);
+        let cv = t.coriolis_times(&k.jt, &k.qd, &v);
         (0..n).map(|i| -(c2[i] * z2[i]) - c0[i] * z1[i] + mg[i] + cv[i]).collect()
     }
 

@@ -8,7 +8,6 @@ use super::hofa::{design::feedback, HofaSpec};
 use super::{ControlLaw, DesignCx, KernelCx, LawDesign, LawSpec};
 use crate::control::common::{closed_loop, complex_eigs, fmt_c, lt, ramp_design, spectral_radius, zoh_matrix};
 use crate::control::common::{Ramp, RampDesign, RawRamp, SpecText};
-use crate::derive::inverse_dynamics;
 use crate::error::Result;
 use crate::ir::Sym;
 use armgen_runtime::compare::max_abs_of;
@@ -211,7 +210,7 @@ impl LawDesign for CtDesign {
             (0..n).map(|i| f[0] * fp[i] + f[1] * fd[i]).collect()
         };
         let acc: Vec<Sym> = (0..t.n).map(|i| k.qdd_ref[i] + fb[i]).collect();
-        inverse_dynamics(t.model, &k.jt, &k.qd, &acc, true)
+        t.inverse_dynamics(&k.jt, &k.qd, &acc, true)
     }
 
     fn reference(&self) -> Arc<dyn rc::Law> {

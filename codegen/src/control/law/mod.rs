@@ -27,7 +27,7 @@ use super::plan::{Field, FieldId, FieldType, RampSlot, Signal, Sink, Source, Ste
 use super::trace::Tracer;
 use crate::derive::{joint_trig, JointTrig};
 use crate::error::Result;
-use crate::ir::schedule::{Function, Param, Shape};
+use crate::ir::schedule::{Dim, Function, Param, Shape};
 use crate::ir::{Graph, Id, Sym};
 use crate::model::Model;
 use armgen_runtime::reference::control as rc;
@@ -131,7 +131,8 @@ pub trait LawDesign: std::fmt::Debug + Send + Sync {
     /// reads and commits.
     fn torque<'g>(&self, k: &mut KernelCx<'_, 'g>) -> Vec<Sym<'g>>;
     /// Extra functions printed next to the step (e.g. the HOFA split), not used by it.
-    fn extras(&self, _model: &Model, _base: &Base) -> Vec<Function> {
+    /// With `runtime` (the base parameter columns) they take θ as their last input.
+    fn extras(&self, _model: &Model, _base: &Base, _runtime: Option<&[usize]>) -> Vec<Function> {
         Vec::new()
     }
     /// The reference implementation of the designed law.
@@ -227,7 +228,7 @@ pub struct KernelCx<'a, 'g> {
 }
 
 impl<'a, 'g> KernelCx<'a, 'g> {
-    fn new(t: Tracer<'a, 'g>, slots: Vec<Option<RampDesign>>) -> KernelCx<'a, 'g> {
+    fn new(t: Tracer<'a, 'g>, slots: Vec<Option<RampDesign>>, runtime: Option<&[usize]>) -> KernelCx<'a, 'g> {
         let n = t.n;
         let mut k = KernelCx {
             t,
@@ -263,9 +264,14 @@ impl<'a, 'g> KernelCx<'a, 'g> {
             let p = Param {
                 name: "ramp".into(),
                 shape: Shape::Vector(count),
+                dims: vec![Dim::Fixed],
                 doc: "ρ^t of each gain ramp (t = step · dt)".into(),
             };
             k.ramp = k.input(p, Source::Ramps);
+        }
+        if let Some(columns) = runtime {
+            let theta = k.input(crate::derive::functions::theta_param(columns.len()), Source::Params);
+            k.t.set_theta(columns, &theta);
         }
         k
     }
@@ -306,17 +312,24 @@ impl<'a, 'g> KernelCx<'a, 'g> {
 
     /// A kernel input read from state field `field` (a flag reads as one real, 1.0 or 0.0).
     pub fn read(&mut self, field: FieldId, name: &str, doc: &str) -> Vec<Sym<'g>> {
-        let len = match self.fields[field.0].ty {
-            FieldType::Joints => self.t.n,
-            FieldType::Flag => 1,
+        let (len, dim) = match self.fields[field.0].ty {
+            FieldType::Joints => (self.t.n, Dim::Dof),
+            FieldType::Flag => (1, Dim::Fixed),
         };
-        self.input(Param { name: name.into(), shape: Shape::Vector(len), doc: doc.into() }, Source::Field(field))
+        self.input(
+            Param { name: name.into(), shape: Shape::Vector(len), dims: vec![dim], doc: doc.into() },
+            Source::Field(field),
+        )
     }
 
     /// A kernel output committed to `field` when the step is accepted (`local`: the step's
     /// local that holds it meanwhile).
     pub fn commit(&mut self, name: &str, doc: &str, values: &[Sym<'g>], field: FieldId, local: &'static str) {
-        let p = Param { name: name.into(), shape: Shape::Vector(values.len()), doc: doc.into() };
+        let dim = match self.fields[field.0].ty {
+            FieldType::Joints => Dim::Dof,
+            FieldType::Flag => Dim::Fixed,
+        };
+        let p = Param { name: name.into(), shape: Shape::Vector(values.len()), dims: vec![dim], doc: doc.into() };
         self.outputs.push((p, values.iter().map(|s| s.id()).collect(), Sink::Commit { field, local }));
     }
 
@@ -361,16 +374,22 @@ pub fn kernel_doc(law: &dyn LawDesign) -> String {
     )
 }
 
-/// Traces `law` for `model`.
-pub fn trace(law: &dyn LawDesign, model: &Model, base: &Base) -> Traced {
+/// Traces `law` for `model`; with `runtime` (the base parameter columns) the model's parameters
+/// are the kernel input `theta` ([`Source::Params`]) instead of constants.
+pub fn trace(law: &dyn LawDesign, model: &Model, base: &Base, runtime: Option<&[usize]>) -> Traced {
     let g = Graph::new();
-    let t = Tracer { model, base, g: &g, n: model.dof() };
+    let t = Tracer::new(model, base, &g);
     let slots: Vec<Option<RampDesign>> = law.ramp_slots().into_iter().map(|(_, r)| r).collect();
-    let mut k = KernelCx::new(t, slots);
+    let mut k = KernelCx::new(t, slots, runtime);
     let tau = law.torque(&mut k);
     let n = k.t.n;
     let (cmd, raw, applied) = k.t.actuate(&tau);
-    let vec = |name: &str, doc: &str| Param { name: name.into(), shape: Shape::Vector(n), doc: doc.into() };
+    let vec = |name: &str, doc: &str| Param {
+        name: name.into(),
+        shape: Shape::Vector(n),
+        dims: vec![Dim::Dof],
+        doc: doc.into(),
+    };
     let ids = |v: &[Sym<'_>]| v.iter().map(|s| s.id()).collect::<Vec<Id>>();
     let mut outputs = vec![
         (vec("tau", "command u, clipped to the torque limits"), ids(&cmd), Sink::Command),

@@ -11,7 +11,6 @@
 
 use super::{ControlLaw, DesignCx, KernelCx, LawDesign, LawSpec};
 use crate::control::common::{ramp_design, Ramp, RampDesign, RawRamp, SpecText};
-use crate::derive::rnea;
 use crate::error::Result;
 use crate::ir::Sym;
 use armgen_runtime::reference::control as rc;
@@ -153,8 +152,7 @@ impl LawDesign for PdDesign {
     fn torque<'g>(&self, k: &mut KernelCx<'_, 'g>) -> Vec<Sym<'g>> {
         let f = k.gain_factors();
         let (t, n, x) = (&k.t, k.t.n, &k.x);
-        let grav =
-            if self.gravity_compensation { Some(rnea(t.model, &k.jt, &t.zeros(), &t.zeros(), true)) } else { None };
+        let grav = if self.gravity_compensation { Some(t.rnea(&k.jt, &t.zeros(), &t.zeros(), true)) } else { None };
         (0..n)
             .map(|i| {
                 let u = -(t.lit(self.kp[i]) * x[i] * f[0]) - t.lit(self.kd[i]) * x[n + i] * f[1];

@@ -17,7 +17,6 @@
 
 use super::{ControlLaw, DesignCx, KernelCx, LawDesign, LawSpec};
 use crate::control::common::{ramp_design, Ramp, RampDesign, RawRamp, SpecText};
-use crate::derive::{mass_times, rnea};
 use crate::error::Result;
 use crate::ir::Sym;
 use armgen_runtime::reference::control as rc;
@@ -163,8 +162,8 @@ impl LawDesign for PdFfDesign {
     fn torque<'g>(&self, k: &mut KernelCx<'_, 'g>) -> Vec<Sym<'g>> {
         let f = k.gain_factors();
         let (t, n, x) = (&k.t, k.t.n, &k.x);
-        let ma = mass_times(t.model, &k.jt, &k.qdd_ref);
-        let grav = rnea(t.model, &k.jt, &t.zeros(), &t.zeros(), true);
+        let ma = t.mass_times(&k.jt, &k.qdd_ref);
+        let grav = t.rnea(&k.jt, &t.zeros(), &t.zeros(), true);
         (0..n)
             .map(|i| ma[i] + grav[i] - t.lit(self.kp[i]) * x[i] * f[0] - t.lit(self.kd[i]) * x[n + i] * f[1])
             .collect()

@@ -98,6 +98,19 @@ impl<'e> Builder<'e> {
         childclass: Option<&'e str>,
     ) -> Result<()> {
         self.bodies += 1;
+        if self.links.len() >= crate::desc::bounds::LINKS {
+            return Err(self.err(
+                b.at,
+                "<body>",
+                format!(
+                    "the model has more than {} bodies and joint frames, the most armgen loads (each is a link and \
+                     a possible task-space frame)",
+                    crate::desc::bounds::LINKS
+                ),
+                "merge bodies that only carry geoms or sites into their parent (their inertia adds up), or split \
+                 the model",
+            ));
+        }
         let name = match b.value("name") {
             Some(n) if !n.is_empty() => n.to_string(),
             _ => format!("body{}", self.bodies),

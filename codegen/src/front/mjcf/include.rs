@@ -132,17 +132,17 @@ impl Loader<'_> {
                 "remove the <include> that closes the cycle",
             ));
         }
-        let remaining = self.opts.max_input_bytes.saturating_sub(self.used);
-        let body = crate::front::read_input_limited(&target, "included MJCF file", remaining).map_err(|e| match e {
-            Error::Read { source, .. } => robot_err(
-                &path,
-                at,
-                el.clone(),
-                format!("cannot read {}: {source}", target.display()),
-                "give the path of the file relative to the file that includes it",
-            ),
-            e => e,
-        })?;
+        let body = crate::front::read_input_budget(&target, "included MJCF file", self.opts.max_input_bytes, self.used)
+            .map_err(|e| match e {
+                Error::Read { source, .. } => robot_err(
+                    &path,
+                    at,
+                    el.clone(),
+                    format!("cannot read {}: {source}", target.display()),
+                    "give the path of the file relative to the file that includes it",
+                ),
+                e => e,
+            })?;
         self.used += body.len() as u64;
         self.files.push(Source { path: target, text: body });
         let index = self.files.len() - 1;

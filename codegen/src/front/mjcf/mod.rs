@@ -65,6 +65,7 @@ mod defaults;
 mod include;
 mod inertia;
 mod orientation;
+mod schema;
 
 use include::{robot_err, Loader};
 
@@ -90,7 +91,23 @@ pub fn looks_like_mjcf(text: &str) -> bool {
         } else if rest.starts_with("<!--") {
             skip_to(rest, "-->")
         } else if rest.starts_with("<!") {
-            skip_to(rest, ">")
+            let doctype = rest.get(..9).is_some_and(|d| d.eq_ignore_ascii_case("<!doctype"));
+            if doctype && rest[9..].trim_start().starts_with("mujoco") {
+                // (refused when parsed, with the MJCF message)
+                return true;
+            }
+            // Past the declaration's internal subset `[...]`, whose entities may hold '>'.
+            let mut depth = 0usize;
+            rest.char_indices()
+                .find(|&(_, c)| {
+                    match c {
+                        '[' => depth += 1,
+                        ']' => depth = depth.saturating_sub(1),
+                        _ => {}
+                    }
+                    c == '>' && depth == 0
+                })
+                .map(|(i, _)| i + 1)
         } else {
             let tail = rest.strip_prefix("<mujoco");
             return tail
@@ -128,6 +145,7 @@ pub fn parse_with(path: &Path, text: &str, opts: &LoadOptions) -> Result<Descrip
         desc.warnings.push(w);
     }
     desc.warnings.extend(desc.fixed_inertia_warnings());
+    desc.drop_unbounded_limits();
     desc.apply_inertia_policy(opts.inertia);
     desc.validate().map_err(locate)?;
     crate::model::Model::from_description(&desc).map_err(locate)?;
@@ -333,6 +351,7 @@ impl<'e> Builder<'e> {
     }
 
     fn build(&mut self, root: &'e El) -> Result<Description> {
+        self.check_names(root)?;
         for c in root.elements("compiler") {
             self.compiler(c)?;
         }
@@ -385,6 +404,19 @@ impl<'e> Builder<'e> {
             }
             let at = all[0].2;
             self.warn(at, format!("{names}: {kind}"));
+        }
+        for a in root.elements("actuator").flat_map(|a| a.children.iter()) {
+            let Some(j) = a.attr("joint") else { continue };
+            if !self.joint_names.contains(&j.value) {
+                let mut known: Vec<&str> = self.joint_names.iter().map(String::as_str).collect();
+                known.sort_unstable();
+                return Err(self.err(
+                    j.at,
+                    format!("<{}>", a.tag),
+                    format!("joint=\"{}\" names no joint of the model (MuJoCo refuses it too)", j.value),
+                    format!("name one of the joints: {}", known.join(", ")),
+                ));
+            }
         }
         if self.joints.is_empty() {
             return Err(self.err(

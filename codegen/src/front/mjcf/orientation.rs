@@ -2,6 +2,7 @@
 //! `zaxis`) → a rotation matrix, snapped to right angles unless loading exactly.
 
 use super::*;
+use crate::desc::{bounds, num, without_overflow};
 
 impl<'e> Builder<'e> {
     /// The rotation an element's orientation attributes give (identity when none).
@@ -26,7 +27,9 @@ impl<'e> Builder<'e> {
         let r = match a.name.as_str() {
             "quat" => {
                 let q = self.numbers(a, el, 4)?;
-                let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+                // (scaled first, so that a finite quaternion's squared length cannot overflow)
+                let q = without_overflow(nalgebra::Vector4::new(q[0], q[1], q[2], q[3]));
+                let n = q.norm();
                 if n < 1e-12 {
                     return Err(self.err(
                         a.at,
@@ -41,7 +44,7 @@ impl<'e> Builder<'e> {
             }
             "axisangle" => {
                 let v = self.numbers(a, el, 4)?;
-                let axis = Vector3::new(v[0], v[1], v[2]);
+                let axis = without_overflow(Vector3::new(v[0], v[1], v[2]));
                 if axis.norm() < 1e-12 {
                     return Err(self.err(
                         a.at,
@@ -51,6 +54,7 @@ impl<'e> Builder<'e> {
                     ));
                 }
                 let angle = self.angle(v[3]);
+                self.check_angle(a, el, angle)?;
                 let (s, c) = self.snap.sin_cos(el, angle);
                 rotation_about(&axis.normalize(), s, c)
             }
@@ -64,6 +68,7 @@ impl<'e> Builder<'e> {
                         b'y' => Vector3::y(),
                         _ => Vector3::z(),
                     };
+                    self.check_angle(a, el, self.angle(v[k]))?;
                     let (s, c) = self.snap.sin_cos(el, self.angle(v[k]));
                     let step = rotation_about(&unit, s, c);
                     r = if axis.is_ascii_lowercase() { r * step } else { step * r };
@@ -72,8 +77,8 @@ impl<'e> Builder<'e> {
             }
             "xyaxes" => {
                 let v = self.numbers(a, el, 6)?;
-                let x = Vector3::new(v[0], v[1], v[2]);
-                let y = Vector3::new(v[3], v[4], v[5]);
+                let x = without_overflow(Vector3::new(v[0], v[1], v[2]));
+                let y = without_overflow(Vector3::new(v[3], v[4], v[5]));
                 let xn = x.norm();
                 let y = if xn > 1e-12 { y - x * (x.dot(&y) / (xn * xn)) } else { y };
                 if xn < 1e-12 || y.norm() < 1e-12 {
@@ -89,7 +94,7 @@ impl<'e> Builder<'e> {
             }
             _ => {
                 let v = self.numbers(a, el, 3)?;
-                let z = Vector3::new(v[0], v[1], v[2]);
+                let z = without_overflow(Vector3::new(v[0], v[1], v[2]));
                 if z.norm() < 1e-12 {
                     return Err(self.err(
                         a.at,
@@ -102,6 +107,26 @@ impl<'e> Builder<'e> {
             }
         };
         Ok(self.snap_rotation(el, r))
+    }
+
+    /// Refuses an angle (rad) of orientation attribute `a` beyond [`bounds::ANGLE`]: its sine and
+    /// cosine would be rounding noise.
+    fn check_angle(&self, a: &Attr, el: &str, angle: f64) -> Result<()> {
+        if angle.abs() > bounds::ANGLE {
+            let unit = if self.degrees { "degrees (<compiler angle=\"degree\">, MJCF's default)" } else { "radians" };
+            return Err(self.err(
+                a.at,
+                el,
+                format!(
+                    "{}=\"{}\" has an angle beyond {} rad, whose sine and cosine are rounding noise",
+                    a.name,
+                    a.value,
+                    num(bounds::ANGLE)
+                ),
+                format!("give the angle in {unit}, within one turn"),
+            ));
+        }
+        Ok(())
     }
 
     /// A rotation within [`ANGLE_SNAP`] of a signed permutation (a multiple of π/2 about the

@@ -110,7 +110,7 @@ pub(super) fn parse(cx: &Ctx<'_>, raw: Option<RawHofa>, n: usize) -> Result<Feed
                     "give damping >= 1 (1: critically damped), or write the complex pair as a 2×2 block of hofa.F",
                 ));
             }
-            let (ev, chosen) = settling_design(&list, zeta);
+            let (ev, chosen) = settling_design(&list, cx.bounded("hofa.damping", zeta)?);
             hofa.f = Some(DMatrix::from_diagonal(&nalgebra::DVector::from_vec(ev)));
             hofa.from_eigenvalues = true;
             hofa.chosen = Some(chosen);

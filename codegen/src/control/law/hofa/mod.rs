@@ -13,9 +13,9 @@ use super::{ControlLaw, DesignCx, KernelCx, LawDesign, LawSpec};
 use crate::control::common::{Base, SpecText};
 use crate::control::plan::{Field, FieldType, Signal};
 use crate::control::trace::Tracer;
-use crate::derive::{coriolis_times, inverse_dynamics, joint_trig, ldlt_solve, ltdl_solve, mass_matrix, mass_times};
+use crate::derive::{joint_trig, ldlt_solve, ltdl_solve};
 use crate::error::Result;
-use crate::ir::schedule::{Function, Param, Shape};
+use crate::ir::schedule::{Dim, Function, Param, Shape};
 use crate::ir::{Graph, Scalar, Sym};
 use crate::model::Model;
 use armgen_runtime::reference::control as rc;
@@ -148,8 +148,8 @@ impl LawDesign for HofaDesign {
         let obs = &self.observer;
         let dt = t.base.dt;
         // With the drive train: M with the armature, and C q̇ + G + τ_f(q̇).
-        let mass = mass_matrix(model, jt);
-        let nle = inverse_dynamics(model, jt, qd, &t.zeros(), true);
+        let mass = t.mass_matrix(jt);
+        let nle = t.inverse_dynamics(jt, qd, &t.zeros(), true);
         let p = t.cmul(&obs.y, qd);
         let one = t.lit(1.0);
         // z_base = z when running, d_hold − p when (re)starting (so that d̂ = d_hold).
@@ -194,8 +194,8 @@ impl LawDesign for HofaDesign {
         tau
     }
 
-    fn extras(&self, model: &Model, base: &Base) -> Vec<Function> {
-        vec![split(model, base, &self.feedback.abar)]
+    fn extras(&self, model: &Model, base: &Base, runtime: Option<&[usize]>) -> Vec<Function> {
+        vec![split(model, base, &self.feedback.abar, runtime)]
     }
 
     fn reference(&self) -> Arc<dyn rc::Law> {
@@ -291,11 +291,12 @@ pub fn reference_split(
 }
 
 /// The HOFA law split as the paper's u = u_c + u_f (joint torques, before B⁻¹ and clipping), for
-/// logging and plots; not used by the step.
-pub fn split(model: &Model, base: &Base, abar: &DMatrix<f64>) -> Function {
+/// logging and plots; not used by the step. With `runtime` (the base parameter columns) the
+/// model's parameters are the last input, `theta`.
+pub fn split(model: &Model, base: &Base, abar: &DMatrix<f64>, runtime: Option<&[usize]>) -> Function {
     let g = Graph::new();
     let n = model.dof();
-    let t = Tracer { model, base, g: &g, n };
+    let mut t = Tracer::new(model, base, &g);
     let mut inputs: Vec<(u16, Param)> = Vec::new();
     let mut sig: Vec<Vec<Sym>> = Vec::new();
     for (arg, s) in Signal::ALL.iter().enumerate() {
@@ -306,18 +307,33 @@ pub fn split(model: &Model, base: &Base, abar: &DMatrix<f64>) -> Function {
     let d_hat = t.input(d_arg, n);
     inputs.push((
         d_arg,
-        Param { name: "d_hat".into(), shape: Shape::Vector(n), doc: "disturbance estimate d̂ (N m)".into() },
+        Param {
+            name: "d_hat".into(),
+            shape: Shape::Vector(n),
+            dims: vec![Dim::Dof],
+            doc: "disturbance estimate d̂ (N m)".into(),
+        },
     ));
+    if let Some(columns) = runtime {
+        let theta = t.input(d_arg + 1, columns.len());
+        t.set_theta(columns, &theta);
+        inputs.push((d_arg + 1, crate::derive::functions::theta_param(columns.len())));
+    }
     let (q, qd, qr, qdr, qddr) = (&sig[0], &sig[1], &sig[2], &sig[3], &sig[4]);
     let jt = joint_trig(model, q);
     let x = t.error_state(q, qd, qr, qdr);
-    let ced = coriolis_times(model, &jt, qd, &x[n..]);
+    let ced = t.coriolis_times(&jt, qd, &x[n..]);
     let fb = t.cmul(abar, &x);
-    let m_fb = mass_times(model, &jt, &fb);
+    let m_fb = t.mass_times(&jt, &fb);
     let u_f: Vec<Sym> = (0..n).map(|i| m_fb[i] + ced[i]).collect();
-    let id = inverse_dynamics(model, &jt, qd, qddr, true);
+    let id = t.inverse_dynamics(&jt, qd, qddr, true);
     let u_c: Vec<Sym> = (0..n).map(|i| id[i] - ced[i] - d_hat[i]).collect();
-    let vec = |name: &str, doc: &str| Param { name: name.into(), shape: Shape::Vector(n), doc: doc.into() };
+    let vec = |name: &str, doc: &str| Param {
+        name: name.into(),
+        shape: Shape::Vector(n),
+        dims: vec![Dim::Dof],
+        doc: doc.into(),
+    };
     let ids = |v: &[Sym<'_>]| v.iter().map(|s| s.id()).collect();
     Function::build(
         &g,

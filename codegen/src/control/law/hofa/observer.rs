@@ -73,7 +73,7 @@ pub(super) fn parse(cx: &Ctx<'_>, raw: Option<RawObserver>, n: usize) -> Result<
                     "give c > 0 (e.g. 1.0) and put the per-joint gains in observer.mp",
                 ));
             }
-            observer.c = Some(c);
+            observer.c = Some(cx.bounded("observer.c", c)?);
         }
         if let Some(mp) = &o.mp {
             observer.mp = Some(cx.matrix("observer.mp", mp, n, n, true)?.0);
@@ -100,7 +100,7 @@ pub(super) fn parse(cx: &Ctx<'_>, raw: Option<RawObserver>, n: usize) -> Result<
             if !(b.is_finite() && b > 0.0) {
                 return Err(cx.err("observer.bandwidth", format!("{b} is not a rate > 0"), "give it in 1/s, e.g. 50"));
             }
-            observer.bandwidth = Some(b);
+            observer.bandwidth = Some(cx.bounded("observer.bandwidth", b)?);
         }
     }
     Ok(observer)
