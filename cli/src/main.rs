@@ -190,10 +190,11 @@ enum Command {
     /// for the condition number of the stacked base regressor within the robot file's position
     /// and velocity limits (and --max-acceleration). Writes `t, q_<joint>, qd_<joint>, qdd_<joint>`.
     Excite(armgen_cli::excite::Options),
-    /// Identify the base and drive-train parameters from a logged CSV (`t, q_<joint>, tau_<joint>`,
-    /// optionally `qd_<joint>, qdd_<joint>`) by two-step weighted least squares, then a physically
-    /// consistent standard set; writes identified.toml, the robot file with the identified
-    /// inertials, its drive file, report.md and torque.png into --out.
+    /// Identify the base and drive-train parameters from one or more logged CSVs (`t, q_<joint>,
+    /// tau_<joint>`, optionally `qd_<joint>, qdd_<joint>`) by two-step weighted least squares, then
+    /// a physically consistent standard set; writes identified.toml, the robot file with the
+    /// identified inertials, its drive file, report.md and torque.png (validate.png with
+    /// --validate held-out logs) into --out.
     Identify(armgen_cli::identify::Options),
     #[cfg(feature = "simulate")]
     /// Simulate the controllers armgen generates for a robot (default: the bundled sagittarius arm

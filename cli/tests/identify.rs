@@ -699,3 +699,238 @@ fn consistent_fit_of_inconsistent_base_parameters_is_feasible_and_optimal() {
     }
     assert!(tried > 100, "only {tried} feasible neighbours");
 }
+
+/// `armgen identify` in this process (for its [`armgen_cli::identify::Summary`]).
+fn identify_lib(robot: &Path, data: &[&Path], validate: &[&Path], out: &Path, cutoff: f64) -> armgen_cli::identify::Summary {
+    armgen_cli::identify::run(&armgen_cli::identify::Options {
+        robot: robot.to_path_buf(),
+        data: data.iter().map(|p| p.to_path_buf()).collect(),
+        validate: validate.iter().map(|p| p.to_path_buf()).collect(),
+        out: out.to_path_buf(),
+        cutoff,
+        iterations: 500,
+        drive: None,
+        inertia: None,
+    })
+    .unwrap_or_else(|e| panic!("identify {data:?} failed: {e:#}"))
+}
+
+/// An `armgen excite` trajectory of planar2 (10 s at 10 ms: 1000 rows), seed `seed`.
+fn planar_traj(dir: &Path, seed: u64) -> Vec<(f64, [DVector<f64>; 3])> {
+    let robot = root().join("urdf/planar2.urdf");
+    let path = dir.join(format!("traj{seed}.csv"));
+    let s = seed.to_string();
+    ok(&["excite", robot.to_str().unwrap(), "--out", path.to_str().unwrap(), "--seed", &s, "--evaluations", "200", "--dt", "0.01"]);
+    read_traj(&path, 2)
+}
+
+/// The CSV `a` followed by the rows of `b`, b's times shifted to follow a's by one step.
+fn joined_csv(a: &str, b: &str) -> String {
+    let last_t = |s: &str| -> (f64, f64) {
+        let t: Vec<f64> = s.lines().skip(1).map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
+        (t[t.len() - 1], t[1] - t[0])
+    };
+    let (end, step) = last_t(a);
+    let first: f64 = b.lines().nth(1).unwrap().split(',').next().unwrap().parse().unwrap();
+    let shift = end + step - first;
+    let mut out = a.to_string();
+    for l in b.lines().skip(1) {
+        let (t, rest) = l.split_once(',').unwrap();
+        let _ = writeln!(out, "{},{rest}", t.parse::<f64>().unwrap() + shift);
+    }
+    out
+}
+
+/// Several logs are stacked for the fit: two logs (two excitation runs, q̇ and q̈ given) give the
+/// θ̂ of one log holding both (the stacked normal equations are the same, to rounding); one
+/// filtered run cut in two halves, each half filtered and differentiated on its own, gives the
+/// θ̂ of the whole run to within its standard errors (only the filter's ends at the cut differ).
+#[test]
+fn two_logs_fit_as_one_log_holding_both_motions() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let robot = root().join("urdf/planar2.urdf");
+    let nominal = reference(&robot);
+    let (truth, _) = true_arm(&nominal, 2026);
+    let (t1, t2) = (planar_traj(d, 1), planar_traj(d, 2));
+    let (a, b) = (measurements(&truth, &t1, 5, true), measurements(&truth, &t2, 6, true));
+    let (pa, pb, pab) = (d.join("a.csv"), d.join("b.csv"), d.join("ab.csv"));
+    std::fs::write(&pa, &a).unwrap();
+    std::fs::write(&pb, &b).unwrap();
+    std::fs::write(&pab, joined_csv(&a, &b)).unwrap();
+    let t0 = std::time::Instant::now();
+    let two = identify_lib(&robot, &[&pa, &pb], &[], &d.join("two"), 5.0);
+    let one = identify_lib(&robot, &[&pab], &[], &d.join("one"), 5.0);
+    assert_eq!(two.samples, one.samples);
+    assert_eq!(two.logs.iter().map(|l| l.samples).collect::<Vec<_>>(), vec![t1.len(), t2.len()]);
+    let scale = armgen_runtime::compare::max_abs(&one.theta);
+    let worst = armgen_runtime::compare::max_abs_of(two.theta.iter().zip(&one.theta).map(|(x, y)| (x - y) / scale));
+    let worst_se = armgen_runtime::compare::max_abs_of(
+        two.std_error.iter().zip(&one.std_error).map(|(x, y)| (x - y) / y),
+    );
+    println!("two logs vs one (q̇, q̈ given): θ̂ differs by {worst:.2e} of the largest, std errors by {worst_se:.2e} relative ({:.1} s)", t0.elapsed().as_secs_f64());
+    assert!(worst < 1e-8, "two logs and one log holding both differ by {worst:e} of the largest θ");
+    assert!(worst_se < 1e-6, "standard errors differ by {worst_se:e}");
+    // identified.toml lists both logs with their sample counts.
+    let t: toml::Table = toml::from_str(&std::fs::read_to_string(d.join("two/identified.toml")).unwrap()).unwrap();
+    let data: Vec<&str> = t["data"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    assert_eq!(data, vec![pa.to_str().unwrap(), pb.to_str().unwrap()]);
+    let counts: Vec<i64> = t["data_samples"].as_array().unwrap().iter().map(|v| v.as_integer().unwrap()).collect();
+    assert_eq!(counts, vec![t1.len() as i64, t2.len() as i64]);
+    let rep = std::fs::read_to_string(d.join("two/report.md")).unwrap();
+    assert!(rep.contains("a.csv") && rep.contains("b.csv") && rep.contains("2 logs fitted together"), "{rep}");
+    // One log keeps `data` a string.
+    let t: toml::Table = toml::from_str(&std::fs::read_to_string(d.join("one/identified.toml")).unwrap()).unwrap();
+    assert_eq!(t["data"].as_str(), Some(pab.to_str().unwrap()));
+    // q only: the whole run against its two halves, each filtered on its own.
+    let q = measurements(&truth, &t1, 7, false);
+    let lines: Vec<&str> = q.lines().collect();
+    let half = lines.len() / 2;
+    let (ph1, ph2, pw) = (d.join("h1.csv"), d.join("h2.csv"), d.join("whole.csv"));
+    std::fs::write(&ph1, format!("{}\n", lines[..half].join("\n"))).unwrap();
+    std::fs::write(&ph2, format!("{}\n{}\n", lines[0], lines[half..].join("\n"))).unwrap();
+    std::fs::write(&pw, &q).unwrap();
+    let t0 = std::time::Instant::now();
+    let halves = identify_lib(&robot, &[&ph1, &ph2], &[], &d.join("halves"), 3.0);
+    let whole = identify_lib(&robot, &[&pw], &[], &d.join("whole"), 3.0);
+    assert_eq!(halves.samples, whole.samples);
+    let z: Vec<f64> =
+        halves.theta.iter().zip(&whole.theta).zip(&whole.std_error).map(|((x, y), s)| (x - y).abs() / s).collect();
+    let worst_z = armgen_runtime::compare::max_abs(&z);
+    println!("two filtered halves vs the whole run: θ̂ differs by at most {worst_z:.3} standard errors ({:.1} s)", t0.elapsed().as_secs_f64());
+    assert!(worst_z < 3.0, "halves and whole run differ by {worst_z} standard errors: {z:?}");
+}
+
+/// A held-out log (a third excitation run of the same true arm, the same noise): the consistent
+/// set's residual on it is the noise level, as on the fit logs, and far below the nominal
+/// model's; the report and validate.png show it.
+#[test]
+fn held_out_log_residual_is_the_noise_level() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let robot = root().join("urdf/planar2.urdf");
+    let nominal = reference(&robot);
+    let (truth, _) = true_arm(&nominal, 2026);
+    let paths: Vec<PathBuf> = [(1u64, 5u64), (2, 6), (3, 8)]
+        .iter()
+        .map(|&(seed, noise)| {
+            let p = d.join(format!("log{seed}.csv"));
+            std::fs::write(&p, measurements(&truth, &planar_traj(d, seed), noise, true)).unwrap();
+            p
+        })
+        .collect();
+    let t0 = std::time::Instant::now();
+    let out = d.join("id");
+    let s = identify_lib(&robot, &[&paths[0], &paths[1]], &[&paths[2]], &out, 5.0);
+    let (fit, held, held_nominal) = (
+        s.residual_consistent,
+        s.held_out_residual_consistent.expect("held-out residual"),
+        s.held_out_residual_nominal.expect("held-out nominal residual"),
+    );
+    println!(
+        "held-out residual (consistent set) {:.3}% vs fit {:.3}%; nominal on the held-out log {:.2}% ({:.1} s)",
+        100.0 * held,
+        100.0 * fit,
+        100.0 * held_nominal,
+        t0.elapsed().as_secs_f64()
+    );
+    assert!((held / fit - 1.0).abs() < 0.2, "held-out residual {held} not within 20% of the fit's {fit}");
+    assert!(held_nominal > 3.0 * held, "nominal model {held_nominal} not far above the identified {held}");
+    assert_eq!(s.held_out.len(), 1);
+    let rows = std::fs::read_to_string(&paths[2]).unwrap().lines().count() - 1;
+    assert_eq!(s.held_out[0].samples, rows);
+    let rel = s.held_out[0].relative();
+    assert!((rel[2] - held).abs() <= 1e-12 * held, "one held-out log: its residual is the pooled one");
+    let rep = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(rep.contains("## Held-out logs") && rep.contains("log3.csv") && rep.contains("| all joints |"), "{rep}");
+    assert_eq!(out.join("validate.png").is_file(), out.join("torque.png").is_file(), "validate.png and torque.png");
+    // The command line prints the held-out residual; the two --validate spellings agree.
+    let r = robot.to_str().unwrap();
+    let (l1, l2, l3) = (paths[0].to_str().unwrap(), paths[1].to_str().unwrap(), paths[2].to_str().unwrap());
+    let o2 = d.join("cli");
+    let printed = ok(&["identify", r, l1, "--validate", l3, "--out", o2.to_str().unwrap(), l2]);
+    let pct: f64 = printed
+        .split("held-out residual ")
+        .nth(1)
+        .and_then(|x| x.split('%').next())
+        .and_then(|x| x.parse().ok())
+        .unwrap_or_else(|| panic!("no held-out residual printed: {printed}"));
+    assert!((pct - 100.0 * held).abs() < 0.006, "printed {pct}% vs Summary {}%", 100.0 * held);
+    let o3 = d.join("cli2");
+    let both = ok(&["identify", r, l1, "--validate", l3, l2, "--out", o3.to_str().unwrap()]);
+    assert!(both.contains("held-out residual"), "{both}");
+    let t: toml::Table = toml::from_str(&std::fs::read_to_string(o3.join("identified.toml")).unwrap()).unwrap();
+    assert_eq!(t["held_out"].as_array().unwrap().len(), 2, "--validate a b takes both");
+    assert_eq!(t["samples"].as_integer(), Some(s.logs[0].samples as i64));
+}
+
+/// The same planar2 rows as [`planar_rows`] without the qd_/qdd_ columns.
+fn planar_rows_q_only(rows: usize) -> String {
+    let joints = reference(&root().join("urdf/planar2.urdf")).joint_names();
+    let mut s = format!("t,q_{0},q_{1},tau_{0},tau_{1}\n", joints[0], joints[1]);
+    for i in 0..rows {
+        let t = i as f64 * 0.01;
+        let _ = writeln!(s, "{t},{},{},1,2", t.sin(), t.cos());
+    }
+    s
+}
+
+/// Bad sets of logs: refused with the file(s), the element and a fix, nothing written.
+#[test]
+fn identify_refuses_bad_sets_of_logs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let robot = root().join("urdf/planar2.urdf");
+    let r = robot.to_str().unwrap();
+    let write = |name: &str, text: String| {
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let good = write("good.csv", planar_rows(300, row));
+    let other = write("other.csv", planar_rows(300, |i| row(i + 300)));
+    let q_only = write("qonly.csv", planar_rows_q_only(300));
+    let short = write("short.csv", planar_rows(2, row));
+    let out_of_range = write(
+        "range.csv",
+        planar_rows(300, |i| {
+            let r = row(i);
+            if i == 40 {
+                // q of the first joint 1000 rad: far outside [-π, π].
+                let (t, rest) = r.split_once(',').unwrap();
+                format!("{t},1000,{}", rest.split_once(',').unwrap().1)
+            } else {
+                r
+            }
+        }),
+    );
+    let out = d.join("o");
+    let o = out.to_str().unwrap().to_string();
+    let same_spelled_otherwise = format!("{}/./good.csv", d.display());
+    let cases: Vec<(Vec<&str>, Vec<&str>)> = vec![
+        (vec![&good, &q_only], vec!["good.csv", "qonly.csv", "qd_", "columns"]),
+        (vec![&q_only, &good], vec!["good.csv", "qonly.csv", "qd_", "columns"]),
+        (vec![&good, &other, "--validate", &q_only], vec!["good.csv", "qonly.csv", "qd_"]),
+        (vec![&good, &good], vec!["good.csv", "given twice"]),
+        (vec![&good, &same_spelled_otherwise], vec!["good.csv", "given twice"]),
+        (vec![&good, "--validate", &good], vec!["good.csv", "held-out", "--validate"]),
+        (vec![&good, &other, "--validate", &same_spelled_otherwise], vec!["good.csv", "--validate"]),
+        (vec![&good, &short, &other], vec!["short.csv", "2 sample(s)", "at least 3"]),
+        (vec![&good, "--validate", &short], vec!["short.csv", "at least 3"]),
+        (vec![&good, &out_of_range], vec!["range.csv", "row 42", "outside the joint's range"]),
+        (vec![&good, "--validate", &out_of_range], vec!["range.csv", "row 42"]),
+    ];
+    for (logs, want) in cases {
+        let mut args = vec!["identify", r];
+        args.extend(&logs);
+        args.extend(["--out", &o]);
+        let res = armgen(&args);
+        let err = String::from_utf8_lossy(&res.stderr).into_owned();
+        assert_eq!(res.status.code(), Some(1), "{logs:?} accepted or crashed:\n{err}");
+        for w in &want {
+            assert!(err.contains(w), "{logs:?}: the error does not say {w:?}:\n{err}");
+        }
+        assert!(err.contains("fix:") && !err.contains("panicked"), "{logs:?}:\n{err}");
+        assert!(!out.exists(), "{logs:?}: the output folder was created");
+    }
+}

@@ -34,6 +34,8 @@ pub const MAX_BYTES: u64 = 64 << 20;
 /// Most samples (rows) of a log: the base regressor of every sample is kept for the fit
 /// (DOF × base parameters numbers each).
 pub const MAX_SAMPLES: usize = 200_000;
+/// Fewest rows of one log (central differences need three).
+pub const MIN_ROWS: usize = 3;
 /// Largest magnitude accepted in a used column (q, q̇, q̈, τ, t).
 pub const MAX_MAGNITUDE: f64 = 1e10;
 
@@ -73,6 +75,11 @@ pub struct Data {
     pub notes: Vec<String>,
     /// The line of the file each sample is on.
     pub lines: Vec<usize>,
+    /// The used columns (`t`, then per joint `q_`, `tau_` and whichever of `qd_`, `qdd_` are
+    /// given), sorted: logs fitted together must agree on them.
+    pub used: Vec<String>,
+    /// Whether q and τ were filtered (some q̇ or q̈ not given).
+    pub filtered: bool,
 }
 
 fn err(
@@ -148,6 +155,8 @@ pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cut
             known.extend(idx(p, j));
         }
     }
+    let mut used: Vec<String> = known.iter().map(|&i| names[i].clone()).collect();
+    used.sort();
     let ignored: Vec<&str> =
         names.iter().enumerate().filter(|(i, _)| !known.contains(i)).map(|(_, n)| n.as_str()).collect();
     let mut notes = Vec::new();
@@ -228,6 +237,18 @@ pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cut
                 rows.len()
             ),
             "drop or interpolate those rows before identifying",
+        ));
+    }
+    if rows.len() < MIN_ROWS {
+        return Err(err(
+            path,
+            None,
+            "samples",
+            format!(
+                "{} sample(s); every log needs at least {MIN_ROWS} rows (the differences and the filter work within one log)",
+                rows.len()
+            ),
+            "log a longer excitation (armgen excite), or leave this log out",
         ));
     }
     if rows.len() < min_samples {
@@ -323,7 +344,7 @@ pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cut
     };
     let tr = |v: &Vec<Vec<f64>>| (0..t.len()).map(|i| (0..n).map(|j| v[j][i]).collect()).collect::<Vec<Vec<f64>>>();
     let lines = rows.iter().map(|r| r.0).collect();
-    Ok(Data { q: tr(&q), qd: tr(&qd), qdd: tr(&qdd), tau: tr(&tau), t, notes, lines })
+    Ok(Data { q: tr(&q), qd: tr(&qd), qdd: tr(&qdd), tau: tr(&tau), t, notes, lines, used, filtered: !given })
 }
 
 /// Central differences (one-sided at the ends) of uniformly sampled `x`.
