@@ -701,7 +701,13 @@ fn consistent_fit_of_inconsistent_base_parameters_is_feasible_and_optimal() {
 }
 
 /// `armgen identify` in this process (for its [`armgen_cli::identify::Summary`]).
-fn identify_lib(robot: &Path, data: &[&Path], validate: &[&Path], out: &Path, cutoff: f64) -> armgen_cli::identify::Summary {
+fn identify_lib(
+    robot: &Path,
+    data: &[&Path],
+    validate: &[&Path],
+    out: &Path,
+    cutoff: f64,
+) -> armgen_cli::identify::Summary {
     armgen_cli::identify::run(&armgen_cli::identify::Options {
         robot: robot.to_path_buf(),
         data: data.iter().map(|p| p.to_path_buf()).collect(),
@@ -720,7 +726,18 @@ fn planar_traj(dir: &Path, seed: u64) -> Vec<(f64, [DVector<f64>; 3])> {
     let robot = root().join("urdf/planar2.urdf");
     let path = dir.join(format!("traj{seed}.csv"));
     let s = seed.to_string();
-    ok(&["excite", robot.to_str().unwrap(), "--out", path.to_str().unwrap(), "--seed", &s, "--evaluations", "200", "--dt", "0.01"]);
+    ok(&[
+        "excite",
+        robot.to_str().unwrap(),
+        "--out",
+        path.to_str().unwrap(),
+        "--seed",
+        &s,
+        "--evaluations",
+        "200",
+        "--dt",
+        "0.01",
+    ]);
     read_traj(&path, 2)
 }
 
@@ -765,9 +782,8 @@ fn two_logs_fit_as_one_log_holding_both_motions() {
     assert_eq!(two.logs.iter().map(|l| l.samples).collect::<Vec<_>>(), vec![t1.len(), t2.len()]);
     let scale = armgen_runtime::compare::max_abs(&one.theta);
     let worst = armgen_runtime::compare::max_abs_of(two.theta.iter().zip(&one.theta).map(|(x, y)| (x - y) / scale));
-    let worst_se = armgen_runtime::compare::max_abs_of(
-        two.std_error.iter().zip(&one.std_error).map(|(x, y)| (x - y) / y),
-    );
+    let worst_se =
+        armgen_runtime::compare::max_abs_of(two.std_error.iter().zip(&one.std_error).map(|(x, y)| (x - y) / y));
     println!("two logs vs one (q̇, q̈ given): θ̂ differs by {worst:.2e} of the largest, std errors by {worst_se:.2e} relative ({:.1} s)", t0.elapsed().as_secs_f64());
     assert!(worst < 1e-8, "two logs and one log holding both differ by {worst:e} of the largest θ");
     assert!(worst_se < 1e-6, "standard errors differ by {worst_se:e}");
@@ -797,8 +813,21 @@ fn two_logs_fit_as_one_log_holding_both_motions() {
     let z: Vec<f64> =
         halves.theta.iter().zip(&whole.theta).zip(&whole.std_error).map(|((x, y), s)| (x - y).abs() / s).collect();
     let worst_z = armgen_runtime::compare::max_abs(&z);
-    println!("two filtered halves vs the whole run: θ̂ differs by at most {worst_z:.3} standard errors ({:.1} s)", t0.elapsed().as_secs_f64());
+    // And the halves are held to the whole run's accuracy: the inverse dynamics of both against
+    // the true arm on the other run (t2).
+    let model = |dir: &str| reference(&d.join(dir).join("planar2.identified.urdf"));
+    let (e_halves, e_whole) = (id_error(&model("halves"), &truth, &t2), id_error(&model("whole"), &truth, &t2));
+    let e_nominal = id_error(&nominal, &truth, &t2);
+    println!(
+        "two filtered halves vs the whole run: θ̂ differs by at most {worst_z:.2} standard errors; inverse-dynamics error on another run {:.3}% (halves) vs {:.3}% (whole), nominal {:.2}% ({:.1} s)",
+        100.0 * e_halves,
+        100.0 * e_whole,
+        100.0 * e_nominal,
+        t0.elapsed().as_secs_f64()
+    );
     assert!(worst_z < 3.0, "halves and whole run differ by {worst_z} standard errors: {z:?}");
+    assert!(e_halves < 1.25 * e_whole, "the cut costs accuracy: {e_halves} (halves) vs {e_whole} (whole)");
+    assert!(e_whole < 0.2 * e_nominal, "the filtered fit is not clearly better than the nominal model");
 }
 
 /// A held-out log (a third excitation run of the same true arm, the same noise): the consistent

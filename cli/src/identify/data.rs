@@ -323,15 +323,21 @@ pub fn parse(path: &Path, text: &str, joints: &[String], min_samples: usize, cut
         let lp = Butterworth::new(cutoff * dt);
         let mut qd = Vec::new();
         let mut qdd = Vec::new();
+        let len = t.len();
         for j in 0..n {
-            q[j] = lp.filtfilt(&q[j]);
+            // Differences on the extended filtered q: central ones at the log's own ends too.
+            let (qf, pad) = lp.filtfilt_extended(&q[j]);
+            let crop = |v: &[f64]| v[pad..pad + len].to_vec();
+            q[j] = crop(&qf);
+            let vf = diff(&qf, dt);
             let v = match qd_cols[j] {
                 Some(c) => get(c),
-                None => diff(&q[j], dt),
+                None => crop(&vf),
             };
-            let a = match qdd_cols[j] {
-                Some(c) => get(c),
-                None => diff(&v, dt),
+            let a = match (qdd_cols[j], qd_cols[j]) {
+                (Some(c), _) => get(c),
+                (None, Some(_)) => diff(&v, dt),
+                (None, None) => crop(&diff(&vf, dt)),
             };
             qd.push(v);
             qdd.push(a);
@@ -359,11 +365,49 @@ pub fn diff(x: &[f64], dt: f64) -> Vec<f64> {
         .collect()
 }
 
+/// The `pad` samples before `x[0]` (nearest first): `x` reflected about the quadratic p fitted by
+/// least squares to its first `pad + 1` samples (at most), `p(−k) − (x[k] − p(k))`; a line
+/// through x[0] where there are too few samples for a quadratic.
+fn reflection(x: &[f64], pad: usize, window: usize) -> Vec<f64> {
+    let w = window.min(x.len());
+    if w < 4 {
+        return (1..=pad).map(|k| 2.0 * x[0] - x[k.min(x.len() - 1)]).collect();
+    }
+    // Least squares on u = k / w (conditioning) of p(u) = c0 + c1 u + c2 u².
+    let mut a = nalgebra::Matrix3::<f64>::zeros();
+    let mut b = nalgebra::Vector3::<f64>::zeros();
+    for (k, &v) in x.iter().take(w).enumerate() {
+        let u = k as f64 / w as f64;
+        let phi = nalgebra::Vector3::new(1.0, u, u * u);
+        a += phi * phi.transpose();
+        b += phi * v;
+    }
+    let Some(c) = a.cholesky().map(|ch| ch.solve(&b)) else {
+        return (1..=pad).map(|k| 2.0 * x[0] - x[k.min(x.len() - 1)]).collect();
+    };
+    let p = |k: f64| {
+        let u = k / w as f64;
+        c[0] + c[1] * u + c[2] * u * u
+    };
+    (1..=pad)
+        .map(|k| {
+            let kk = k.min(x.len() - 1);
+            p(-(k as f64)) - (x[kk] - p(kk as f64))
+        })
+        .collect()
+}
+
 /// A 2nd-order Butterworth low-pass biquad (bilinear transform, pre-warped).
 #[derive(Clone, Copy, Debug)]
 pub struct Butterworth {
     b: [f64; 3],
     a: [f64; 2],
+    /// Samples of odd extension at each end for [`Butterworth::filtfilt`]: two periods of the
+    /// cut-off (the filter's start-up has died out by then).
+    pad: usize,
+    /// Samples the reflection's quadratic is fitted to: a quarter period of the cut-off (the
+    /// curvature at the end, not an average over the pad).
+    window: usize,
 }
 
 impl Butterworth {
@@ -373,7 +417,16 @@ impl Butterworth {
         let s2 = std::f64::consts::SQRT_2;
         let norm = 1.0 / (1.0 + s2 * k + k * k);
         let b0 = k * k * norm;
-        Butterworth { b: [b0, 2.0 * b0, b0], a: [2.0 * (k * k - 1.0) * norm, (1.0 - s2 * k + k * k) * norm] }
+        let pad = (2.0 / fc_over_fs).ceil();
+        let pad = if pad.is_finite() && pad > 0.0 { pad.min(1e6) as usize } else { 0 };
+        let window = (0.25 / fc_over_fs).ceil();
+        let window = if window.is_finite() && window > 0.0 { (window.min(1e6) as usize).max(5) } else { 5 };
+        Butterworth {
+            b: [b0, 2.0 * b0, b0],
+            a: [2.0 * (k * k - 1.0) * norm, (1.0 - s2 * k + k * k) * norm],
+            pad,
+            window,
+        }
     }
 
     /// One pass (direct form II transposed), started in the steady state of `x[0]`.
@@ -393,13 +446,35 @@ impl Butterworth {
             .collect()
     }
 
-    /// Forward then backward: zero phase.
+    /// Forward then backward: zero phase. The signal is extended at both ends by its reflection
+    /// about a quadratic fitted (least squares) to its first and last [`Butterworth`] pad
+    /// samples, `p(−k) − (x[k] − p(k))`: a log starting or ending in motion keeps its level,
+    /// slope and curvature through the filter's start-up (an odd reflection, as scipy's
+    /// `filtfilt`, keeps level and slope only, and flips the acceleration at the ends).
     pub fn filtfilt(&self, x: &[f64]) -> Vec<f64> {
-        let mut y = self.pass(x);
+        let (y, pad) = self.filtfilt_extended(x);
+        y[pad..pad + x.len()].to_vec()
+    }
+
+    /// [`Butterworth::filtfilt`] with the extensions kept: the filtered extended signal and the
+    /// number of samples before `x[0]` (as many after its end).
+    pub fn filtfilt_extended(&self, x: &[f64]) -> (Vec<f64>, usize) {
+        let n = x.len();
+        if n == 0 {
+            return (Vec::new(), 0);
+        }
+        let pad = self.pad.min(n - 1);
+        let mut ext = Vec::with_capacity(n + 2 * pad);
+        let head = reflection(x, pad, self.window);
+        ext.extend(head.iter().rev());
+        ext.extend_from_slice(x);
+        let rev: Vec<f64> = x.iter().rev().copied().collect();
+        ext.extend(reflection(&rev, pad, self.window));
+        let mut y = self.pass(&ext);
         y.reverse();
         let mut y = self.pass(&y);
         y.reverse();
-        y
+        (y, pad)
     }
 }
 

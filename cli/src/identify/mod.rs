@@ -165,7 +165,13 @@ impl LogResiduals {
     }
 
     fn values(&self) -> impl Iterator<Item = f64> + '_ {
-        self.torque_rms.iter().chain(&self.nominal).chain(&self.least_squares).chain(&self.consistent).chain(&self.all).copied()
+        self.torque_rms
+            .iter()
+            .chain(&self.nominal)
+            .chain(&self.least_squares)
+            .chain(&self.consistent)
+            .chain(&self.all)
+            .copied()
     }
 }
 
@@ -195,11 +201,7 @@ fn joined_times(logs: &[Log]) -> Vec<f64> {
 /// Reads and parses every log of `paths` (fit logs first, then held-out ones): each one on its
 /// own (the filter and the differences never cross from one log to the next), the same file
 /// twice refused, every log's used columns those of the first.
-fn read_logs(
-    o: &Options,
-    joints: &[String],
-    min_samples: usize,
-) -> anyhow::Result<(Vec<Log>, Vec<Log>)> {
+fn read_logs(o: &Options, joints: &[String], min_samples: usize) -> anyhow::Result<(Vec<Log>, Vec<Log>)> {
     let mut seen: Vec<(PathBuf, &Path, bool)> = Vec::new();
     let mut fit = Vec::new();
     let mut held = Vec::new();
@@ -207,7 +209,12 @@ fn read_logs(
     for (path, held_out) in o.data.iter().map(|p| (p, false)).chain(o.validate.iter().map(|p| (p, true))) {
         let text = data::read(path)?;
         let canonical = std::fs::canonicalize(path).map_err(|e| {
-            armgen::error::Error::robot(path, "path", format!("cannot resolve the path: {e}"), "give an existing log file")
+            armgen::error::Error::robot(
+                path,
+                "path",
+                format!("cannot resolve the path: {e}"),
+                "give an existing log file",
+            )
         })?;
         if let Some((_, first, first_held)) = seen.iter().find(|(c, _, _)| *c == canonical) {
             let (problem, fix) = match (*first_held, held_out) {
@@ -430,16 +437,16 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     };
     let [pred_0, pred_u, pred_c] = predictions(&yb);
     let pooled = LogResiduals::of(o.data[0].clone(), &tau, [&pred_0, &pred_u, &pred_c]);
-    let (joint_rms, res_0, res_u, res_c) = (&pooled.torque_rms, &pooled.nominal, &pooled.least_squares, &pooled.consistent);
+    let (joint_rms, res_0, res_u, res_c) =
+        (&pooled.torque_rms, &pooled.nominal, &pooled.least_squares, &pooled.consistent);
     let [tau_rms, all_0, all_u, all_c] = pooled.all;
     let log_res = residuals_of(&logs);
     let held_res = residuals_of(&held);
     let held_yb: Vec<DMatrix<f64>> = held.iter().flat_map(|l| l.yb.iter().cloned()).collect();
     let held_tau: Vec<Vec<f64>> = held.iter().flat_map(|l| l.d.tau.iter().cloned()).collect();
     let [held_0, held_u, held_c] = predictions(&held_yb);
-    let held_pooled = (!held.is_empty()).then(|| {
-        LogResiduals::of(o.validate[0].clone(), &held_tau, [&held_0, &held_u, &held_c])
-    });
+    let held_pooled =
+        (!held.is_empty()).then(|| LogResiduals::of(o.validate[0].clone(), &held_tau, [&held_0, &held_u, &held_c]));
     // Every number written must be finite (a NaN is no TOML value, an infinity no estimate).
     let finite = |what: &str, v: &mut dyn Iterator<Item = f64>| -> anyhow::Result<()> {
         for x in v {
@@ -659,7 +666,8 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     let mut rep = String::new();
     let _ = writeln!(rep, "# Identification of {}\n", o.robot.display());
     if logs.len() == 1 {
-        let _ = writeln!(rep, "Data: {} ({ns} samples). Base parameters: {nb} of {np} standard ones.", o.data[0].display());
+        let _ =
+            writeln!(rep, "Data: {} ({ns} samples). Base parameters: {nb} of {np} standard ones.", o.data[0].display());
     } else {
         let _ = writeln!(
             rep,
@@ -673,7 +681,8 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
         w.cond, w.cond_scaled
     );
     if logs.len() > 1 {
-        let _ = writeln!(rep, "| log | samples | torque RMS | residual RMS, least squares | consistent | nominal model |");
+        let _ =
+            writeln!(rep, "| log | samples | torque RMS | residual RMS, least squares | consistent | nominal model |");
         let _ = writeln!(rep, "|---|---:|---:|---:|---:|---:|");
         for r in &log_res {
             let [rel0, relu, relc] = r.relative();
