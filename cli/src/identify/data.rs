@@ -17,9 +17,12 @@
 //!
 //! **Missing velocities or accelerations** are computed from q: q is low-pass filtered with a
 //! 2nd-order Butterworth filter at `--cutoff` Hz run forward and then backward (zero phase: no
-//! lag; the two passes square the magnitude response, −6 dB at the cut-off; the ends are started in the steady state of the first and
-//! last sample), then differentiated by central differences (one-sided at the ends): q̇ from the
-//! filtered q, q̈ from that q̇. Then τ is filtered with the same filter too, so that torques and
+//! lag; the two passes square the magnitude response, −6 dB at the cut-off), then differentiated by
+//! central differences: q̇ from the filtered q, q̈ from that q̇. Each log is filtered on its own,
+//! extended at both ends by two periods of the cut-off: its reflection about a quadratic fitted
+//! to its first (last) quarter period, so that a log starting or ending in motion (one cut from a
+//! longer run) keeps its level, slope and curvature through the filter's start-up, and the
+//! differences are central at its ends too (taken on the extension). Then τ is filtered with the same filter too, so that torques and
 //! the regressor built from the filtered signals see the same filter. Filtering needs a uniform
 //! time step (within 5%). Given columns are used as they are and nothing is filtered when every
 //! joint has both `qd_` and `qdd_`.
@@ -498,5 +501,30 @@ mod tests {
         assert!(worst_fast < 1e-3, "fast sine kept {worst_fast}");
         let dc = lp.filtfilt(&[2.5; 100]);
         assert!(dc.iter().all(|v| (v - 2.5).abs() < 1e-12));
+    }
+
+    #[test]
+    fn filtfilt_keeps_level_slope_and_curvature_of_a_log_cut_mid_motion() {
+        // A slow sine cut where it moves fast (phase 1 rad at both ends of 2 s): the ends of the
+        // filtered signal and its central differences on the extension follow the sine.
+        let dt = 1e-3;
+        let w = 2.0 * std::f64::consts::PI * 0.5;
+        let x: Vec<f64> = (0..2000).map(|i| (w * i as f64 * dt + 1.0).sin()).collect();
+        let lp = Butterworth::new(5.0 * dt);
+        let (y, pad) = lp.filtfilt_extended(&x);
+        let v = diff(&y, dt);
+        let a = diff(&v, dt);
+        let ends = (0..50).chain(1950..2000);
+        let worst_q = armgen_runtime::compare::max_abs_of(ends.clone().map(|i| y[pad + i] - x[i]));
+        let worst_v = armgen_runtime::compare::max_abs_of(
+            ends.clone().map(|i| (v[pad + i] - w * (w * i as f64 * dt + 1.0).cos()) / w),
+        );
+        let worst_a = armgen_runtime::compare::max_abs_of(
+            ends.map(|i| (a[pad + i] + w * w * (w * i as f64 * dt + 1.0).sin()) / (w * w)),
+        );
+        assert!(worst_q < 2e-3, "q at the ends off by {worst_q}");
+        assert!(worst_v < 1e-2, "q̇ at the ends off by {worst_v} of its amplitude");
+        assert!(worst_a < 6e-2, "q̈ at the ends off by {worst_a} of its amplitude");
+        assert_eq!(lp.filtfilt(&x), y[pad..pad + x.len()].to_vec());
     }
 }

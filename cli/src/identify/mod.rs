@@ -661,7 +661,6 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     };
     plot("torque.png", "", &logs, &tau, &pred_c);
     plot("validate.png", " on the held-out logs", &held, &held_tau, &held_c);
-    drop(plot);
     // report.md
     let mut rep = String::new();
     let _ = writeln!(rep, "# Identification of {}\n", o.robot.display());
@@ -743,11 +742,11 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
             let _ = writeln!(rep, "| joint | torque RMS | nominal model | least squares | consistent |");
             let _ = writeln!(rep, "|---|---:|---:|---:|---:|");
             let cell = |x: f64, of: f64| format!("{x:.4e} ({:.2}%)", 100.0 * x / of);
-            for j in 0..n {
+            for (j, joint) in joints.iter().enumerate() {
                 let _ = writeln!(
                     rep,
                     "| {} | {:.4e} | {} | {} | {} |",
-                    joints[j],
+                    joint,
                     r.torque_rms[j],
                     cell(r.nominal[j], r.torque_rms[j]),
                     cell(r.least_squares[j], r.torque_rms[j]),
