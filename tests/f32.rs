@@ -12,7 +12,7 @@
 //! prints, per robot and function: the max relative error of Rust and C, the bound, and the
 //! largest ratio error / bound (how tight the bound is).
 
-mod f32_bound;
+use crate::f32_bound;
 
 use armgen::back::Precision;
 use armgen::ir::schedule::Function;
@@ -389,8 +389,7 @@ const FREE_RUN_MAX: f64 = 1e-3;
 #[test]
 fn f32_controllers_stay_within_the_running_error_bound_of_f64() {
     let e = bundled().into_iter().find(|e| e.name == "sagittarius").unwrap();
-    let dir = std::env::temp_dir().join(format!("armgen-f32-control-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("f32-control");
     let mut gen = armgen::Config::from_description(description(&e));
     gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
     gen.name("sagittarius_f32").precision(Precision::F32).controller(root().join("urdf/sagittarius.control.toml"));

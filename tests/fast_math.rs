@@ -14,7 +14,7 @@
 //! harness that reads states from a file and writes every output; the test fails, naming the
 //! compiler, if one is missing.
 
-mod f32_bound;
+use crate::f32_bound;
 
 use armgen::back::Precision;
 use armgen::ir::schedule::Function;

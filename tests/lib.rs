@@ -6,6 +6,28 @@ use armgen_runtime::Dynamics;
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 
+/// A fresh temporary folder, removed (with what the test wrote into it) when this is dropped.
+/// Derefs to its path, so `dir.join("x")` and `&dir` work where a path is wanted.
+pub struct Scratch(tempfile::TempDir);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        self.0.path()
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        self.0.path()
+    }
+}
+
+/// A [`Scratch`] folder named after `what` (a prefix, for a reader of a left-over folder).
+pub fn scratch(what: &str) -> Scratch {
+    Scratch(tempfile::Builder::new().prefix(&format!("armgen-{what}-")).tempdir().expect("a temporary folder"))
+}
+
 /// The workspace root.
 pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()

@@ -4,7 +4,7 @@
 //! `tests/mcu/` and run under `qemu-system-arm -machine mps2-an386` (a Cortex-M4 with FPU), with
 //! semihosting for output. Needs arm-none-eabi-gcc, libnewlib-arm-none-eabi and qemu-system-arm
 //! (`.ci/apt-packages`), so it is `#[ignore]`d in the default test run and run by
-//! `.ci/steps/40-embedded.sh` (`cargo test --release -p armgen-tests --test mcu -- --ignored`).
+//! `.ci/steps/40-embedded.sh` (`cargo test --release -p armgen-tests --test all -- --ignored mcu::`).
 //!
 //! Checked, per robot:
 //! * every output of the five functions on 16 fixed states equals the f64 reference within the
@@ -31,7 +31,7 @@
 //! call, and instructions per step of every law in f64 and f32, counted by the emulator (QEMU `-icount shift=7`: each instruction advances virtual time
 //! 128 ns, so SysTick at the board's 25 MHz advances 3.2 ticks per instruction).
 
-mod f32_bound;
+use crate::f32_bound;
 
 use armgen::back::Precision;
 use armgen::ir::schedule::Function;

@@ -304,7 +304,7 @@ fn pinocchio_agrees_on_ur5_and_panda() {
     }
 }
 
-mod f32_bound;
+use crate::f32_bound;
 
 /// The f32 C of the task-space functions, compiled with the strict flags and run, within the
 /// running error bound of the same program (tests/f32_bound.rs, as for the dynamics in

@@ -42,6 +42,6 @@ firmware "f64 controller"
 firmware "f32 controller" --features f32-controller
 
 echo "-- 3. generated C on the emulated Cortex-M4F"
-if ! log=$(cargo test --release -p armgen-tests --test mcu -- --ignored --nocapture 2>&1); then echo "$log"; exit 1; fi
+if ! log=$(cargo test --release -p armgen-tests --test all -- --ignored mcu:: --nocapture 2>&1); then echo "$log"; exit 1; fi
 sed -n '/^Cortex-M4F/,/^test generated_c_runs/p' <<<"$log" | sed 's/^/   | /'
 lap "generated C ran on the emulated Cortex-M4F within the f32 bound"

@@ -12,16 +12,15 @@ fn armgen(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_armgen")).args(args).current_dir(root()).output().unwrap()
 }
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("armgen-control-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh temporary folder (removed when dropped) named after the test.
+fn temp(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("armgen-control-cli-{name}-")).tempdir().unwrap()
 }
 
 #[test]
 fn bad_spec_fails_and_writes_nothing() {
-    let dir = temp("bad");
+    let tmp = temp("bad");
+    let dir = tmp.path();
     let spec = dir.join("bad.control.toml");
     let text = std::fs::read_to_string(root().join("urdf/sagittarius.control.toml")).unwrap();
     std::fs::write(&spec, text.replace("c = 1.0", "c = -1.0")).unwrap();
@@ -45,7 +44,8 @@ fn bad_spec_fails_and_writes_nothing() {
 
 #[test]
 fn spec_next_to_the_robot_is_used_and_default_otherwise() {
-    let dir = temp("ok");
+    let tmp = temp("ok");
+    let dir = tmp.path();
     let out = dir.join("out");
     let o = armgen(&["generate", "urdf/sagittarius.toml", "--out", out.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&o.stdout);
@@ -92,7 +92,8 @@ fn check_with_controller_validates_the_laws() {
 /// θ in their state and `set_params`, and `--check` validates them at the file's and a perturbed θ.
 #[test]
 fn runtime_params_generates_and_checks_the_controllers() {
-    let dir = temp("rtparams");
+    let tmp = temp("rtparams");
+    let dir = tmp.path();
     let o = armgen(&[
         "generate",
         "urdf/planar2.toml",
@@ -134,7 +135,8 @@ fn runtime_rlib() -> (PathBuf, PathBuf) {
 /// itself checked against the reference dynamics in tests/simulate.rs) to 1e-12 relative.
 #[test]
 fn momentum_observer_is_generated_in_rust() {
-    let dir = temp("momentum");
+    let tmp = temp("momentum");
+    let dir = tmp.path();
     let spec = dir.join("mo.control.toml");
     std::fs::write(
         &spec,

@@ -317,7 +317,7 @@ fn identification_loop_recovers_a_perturbed_arm() {
     assert!(l.within3 as f64 >= 0.9 * l.nbase as f64, "only {} of {} within 3 standard errors", l.within3, l.nbase);
 }
 
-/// The loop on every bundled robot (`cargo test --release -p armgen-cli --test identify -- --ignored`):
+/// The loop on every bundled robot (`cargo test --release -p armgen-cli --test cli -- --ignored identify::identification_loop`):
 /// prints the README's table.
 #[test]
 #[ignore = "minutes: every bundled robot"]
@@ -568,7 +568,7 @@ fn noise_free_data_give_the_true_base_parameters() {
 
 /// The seed experiment (`armgen simulate`'s default scenario) on the true arm, with the
 /// controllers generated from the nominal and from the identified model
-/// (`cargo test --release -p armgen-cli --test identify -- --ignored simulate`): prints the
+/// (`cargo test --release -p armgen-cli --test cli -- --ignored identify::simulate`): prints the
 /// tracking table.
 #[cfg(feature = "simulate")]
 #[test]

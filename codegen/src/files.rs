@@ -58,18 +58,34 @@ pub fn bytes(n: u64) -> String {
 /// opened non-blocking, so a FIFO never blocks) and files larger than `limit` (read through a
 /// bounded reader, so a file growing meanwhile cannot exceed it).
 pub fn read_regular(path: &Path, what: &str, limit: u64, fix_large: &str) -> Result<Vec<u8>> {
+    read_bounded(path, what, limit, &|size| {
+        (format!("is {size}, larger than the limit of {}", bytes(limit)), fix_large.to_string())
+    })
+}
+
+/// [`read_regular`] with the message of a file past `limit` chosen by the caller: `too_large`
+/// takes the file's size as text (`"2.0 MiB"`, or `"more than …"` for a file that grew while
+/// read) and gives the problem and the fix.
+pub fn read_bounded(
+    path: &Path,
+    what: &str,
+    limit: u64,
+    too_large: &dyn Fn(String) -> (String, String),
+) -> Result<Vec<u8>> {
     let read_err = |source| Error::Read { path: path.into(), source };
-    let input_err = |problem: String, fix: &str| Error::Input {
+    let input_err = |problem: String, fix: String| Error::Input {
         path: path.into(),
         location: None,
         what: what.into(),
         problem,
-        fix: fix.into(),
+        fix,
     };
     let mut options = std::fs::OpenOptions::new();
     options.read(true);
     #[cfg(unix)]
     {
+        // Opening a FIFO for reading blocks until a writer appears; non-blocking, it returns at
+        // once and the type check below refuses it. (No effect on regular files.)
         use std::os::unix::fs::OpenOptionsExt;
         options.custom_flags(libc::O_NONBLOCK);
     }
@@ -78,11 +94,13 @@ pub fn read_regular(path: &Path, what: &str, limit: u64, fix_large: &str) -> Res
     if !meta.is_file() {
         return Err(input_err(
             format!("is {}, not a regular file", file_type_name(&meta.file_type())),
-            "give the path of a regular file (armgen reads regular files only, so that reading is bounded)",
+            "give the path of a file (armgen reads regular files only, so that reading is bounded)".into(),
         ));
     }
-    let too_large =
-        |size: String| input_err(format!("is {size}, larger than the limit of {}", bytes(limit)), fix_large);
+    let too_large = |size: String| {
+        let (problem, fix) = too_large(size);
+        input_err(problem, fix)
+    };
     if meta.len() > limit {
         return Err(too_large(bytes(meta.len())));
     }

@@ -101,7 +101,8 @@ int main(void)
 #[test]
 fn fast_math_builds_keep_the_finiteness_guards() {
     let gen = root().join("generated/c");
-    let dir = tempdir().join("fast_math");
+    let tmp = tempdir();
+    let dir = tmp.join("fast_math");
     std::fs::create_dir_all(&dir).unwrap();
     let harness = dir.join("harness.c");
     std::fs::write(&harness, FAST_MATH_HARNESS).unwrap();
@@ -169,7 +170,8 @@ fn all_prismatic_default_controller_compiles_strict() {
   </joint>
 </robot>
 "#;
-    let dir = tempdir().join("prismatic");
+    let tmp = tempdir();
+    let dir = tmp.join("prismatic");
     std::fs::create_dir_all(&dir).unwrap();
     let urdf = dir.join("gantry.urdf");
     std::fs::write(&urdf, URDF).unwrap();
@@ -266,7 +268,8 @@ fn computed_torque_gain_ramps() {
         "{}\n[computed_torque]\nkp = [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]\nkd = [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]\n",
         seed_spec()
     );
-    let dir = tempdir().join("ct_ramp");
+    let tmp = tempdir();
+    let dir = tmp.join("ct_ramp");
     std::fs::create_dir_all(&dir).unwrap();
     let gen_for = |name: &str, text: &str| {
         let p = dir.join(name);
@@ -429,7 +432,8 @@ fn momentum_observer_in_c_estimates_a_contact() {
     const TAU_C: f64 = 5.0;
     const THRESHOLD: f64 = 1.0;
     const JOINT: usize = 1;
-    let dir = tempdir().join("momentum_c");
+    let tmp = tempdir();
+    let dir = tmp.join("momentum_c");
     std::fs::create_dir_all(&dir).unwrap();
     let robot_file = root().join("urdf/sagittarius.toml");
     let joints = armgen::Config::new(&robot_file).load().unwrap().model.joint_names();

@@ -181,7 +181,8 @@ fn worst(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
 #[test]
 fn runtime_params_controllers_follow_set_params() {
     let t0 = std::time::Instant::now();
-    let dir = tempdir().join("runtime_params");
+    let tmp = tempdir();
+    let dir = tmp.join("runtime_params");
     std::fs::create_dir_all(&dir).unwrap();
     let out = config(&dir, "double").generate().unwrap();
     let design = out.design.as_ref().unwrap();

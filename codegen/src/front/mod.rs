@@ -12,7 +12,6 @@ pub mod urdf;
 
 use crate::desc::{Description, InertiaPolicy};
 use crate::error::{Error, Location, Result};
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// Largest input file read (64 MiB). The largest real URDFs (humanoids with inline meshes
@@ -272,31 +271,6 @@ pub fn read_input_limited(path: &Path, what: &str, limit: u64) -> Result<String>
 pub fn read_input_budget(path: &Path, what: &str, limit: u64, used: u64) -> Result<String> {
     let total = limit;
     let limit = total.saturating_sub(used);
-    let read_err = |source| Error::Read { path: path.into(), source };
-    let input_err = |problem: String, fix: &str| Error::Input {
-        path: path.into(),
-        location: None,
-        what: what.into(),
-        problem,
-        fix: fix.into(),
-    };
-    let mut options = std::fs::OpenOptions::new();
-    options.read(true);
-    #[cfg(unix)]
-    {
-        // Opening a FIFO for reading blocks until a writer appears; non-blocking, it returns at
-        // once and the type check below refuses it. (No effect on regular files.)
-        use std::os::unix::fs::OpenOptionsExt;
-        options.custom_flags(libc::O_NONBLOCK);
-    }
-    let file = options.open(path).map_err(read_err)?;
-    let meta = file.metadata().map_err(read_err)?;
-    if !meta.is_file() {
-        return Err(input_err(
-            format!("is {}, not a regular file", crate::files::file_type_name(&meta.file_type())),
-            "give the path of a file (armgen reads regular files only, so that reading is bounded)",
-        ));
-    }
     let too_large = |size: String| {
         let problem = if used == 0 {
             format!("is {size}, larger than the input limit of {}", bytes(total))
@@ -308,20 +282,11 @@ pub fn read_input_budget(path: &Path, what: &str, limit: u64, used: u64) -> Resu
                 bytes(total)
             )
         };
-        input_err(
-            problem,
-            "give the robot description itself (strip inline meshes or generated content), or raise the limit \
-             (library: LoadOptions::max_input_bytes)",
-        )
+        let fix = "give the robot description itself (strip inline meshes or generated content), or raise the limit \
+                   (library: LoadOptions::max_input_bytes)";
+        (problem, fix.to_string())
     };
-    if meta.len() > limit {
-        return Err(too_large(bytes(meta.len())));
-    }
-    let mut buf = Vec::with_capacity(usize::try_from(meta.len()).unwrap_or(0));
-    file.take(limit.saturating_add(1)).read_to_end(&mut buf).map_err(read_err)?;
-    if buf.len() as u64 > limit {
-        return Err(too_large(format!("more than {}", bytes(limit))));
-    }
+    let buf = crate::files::read_bounded(path, what, limit, &too_large)?;
     String::from_utf8(buf).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
         let bytes = e.as_bytes();

@@ -1,7 +1,7 @@
 //! The generated controllers: generated Rust, generated C (over FFI) and the reference
 //! implementation of the same laws agree; the closed loop has the designed eigenvalues; the
 //! observer converges at the rate the theory predicts; every design check rejects a bad spec with
-//! a clear message. Numbers are printed (`cargo test -p armgen-tests --test control -- --nocapture`).
+//! a clear message. Numbers are printed (`cargo test -p armgen-tests --test all control:: -- --nocapture`).
 
 use armgen::control::common::complex_eigs;
 use armgen::control::design::Design;
@@ -27,10 +27,11 @@ fn spec_path(name: &str) -> std::path::PathBuf {
 fn design_for(e: &Entry, spec_text: Option<&str>) -> armgen::Result<Design> {
     let mut gen = armgen::Config::from_description(description(e));
     gen.langs(&[armgen::Lang::C, armgen::Lang::Rust]);
+    // The scratch folder must outlive `controller_design`, which reads the spec.
+    let dir = tempdir();
     match spec_text {
         None => gen.controller(spec_path(&e.name)),
         Some(t) => {
-            let dir = tempdir();
             let p = dir.join("spec.control.toml");
             std::fs::write(&p, t).unwrap();
             gen.controller(&p)
@@ -39,14 +40,8 @@ fn design_for(e: &Entry, spec_text: Option<&str>) -> armgen::Result<Design> {
     Ok(gen.controller_design()?.expect("a controller was configured"))
 }
 
-fn tempdir() -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "armgen-control-test-{}-{:?}",
-        std::process::id(),
-        std::thread::current().id()
-    ));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn tempdir() -> Scratch {
+    scratch("control-test")
 }
 
 fn kind(id: &str) -> Kind {
