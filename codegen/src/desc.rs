@@ -568,6 +568,11 @@ impl Description {
     /// large constrains nothing. Called by every front end before [`Description::validate`];
     /// infinite or NaN limits stay errors there.
     pub fn drop_unbounded_limits(&mut self) {
+        // A fixed joint's limits (URDF lets any joint carry a <limit>) describe no motion: they
+        // are not used, so they are not checked either (Pinocchio ignores them too).
+        for j in self.joints.iter_mut().filter(|j| !j.kind.is_actuated()) {
+            j.limits = Limits::default();
+        }
         for j in self.joints.iter_mut().filter(|j| j.kind.is_actuated()) {
             let (position, unit, speed, force) = match j.kind {
                 JointKind::Prismatic => (bounds::LENGTH, "m", "m/s", "N"),
@@ -708,7 +713,8 @@ impl Description {
             return;
         }
         let fixed = self.fixed_to_world();
-        let usable = |l: &LinkDesc| l.mass > 0.0 && l.inertia.iter().all(|x| x.is_finite());
+        let finite = |l: &LinkDesc| l.inertia.iter().all(|x| x.is_finite());
+        let usable = |l: &LinkDesc| l.mass > 0.0 && finite(l);
         // (usable links have finite tensors, so no NaN is dropped; 0 for a robot without one)
         let largest = armgen_runtime::compare::max_of(
             self.links
@@ -718,26 +724,86 @@ impl Description {
                 .chain([0.0]),
         );
         let path = self.source.display().to_string();
+        let negligible = INERTIA_BALANCE_AUTO * largest;
         for (k, l) in self.links.iter_mut().enumerate() {
-            if fixed[k] || !usable(l) {
+            if fixed[k] || !finite(l) {
                 continue;
             }
             let el = format!("link \"{}\"", l.name);
             if check_inertia(&self.source, &el, l.mass, &l.inertia).is_ok() {
                 continue;
             }
-            let eig = l.inertia.symmetric_eigen();
-            let m = [eig.eigenvalues[0], eig.eigenvalues[1], eig.eigenvalues[2]];
-            let tol = INERTIA_TOLERANCE * armgen_runtime::compare::max_of(m.iter().chain(&[0.0]));
             let asym = (l.inertia - l.inertia.transpose()).abs().max();
-            if m.iter().any(|&x| x < -tol) || asym > 1e-12 * l.inertia.abs().max() {
-                continue; // not positive semidefinite or not symmetric: an error whatever the policy
+            if asym > 1e-12 * l.inertia.abs().max() {
+                continue; // not symmetric: an error whatever the policy
+            }
+            if l.mass == 0.0 {
+                // A massless link with an inertia tensor (a CAD export's foot or sensor frame).
+                // Taken as written under accept (the mass matrix stays positive semidefinite
+                // when the tensor is); dropped when negligible against the robot by default or
+                // under balance; otherwise an error naming the options.
+                let m = l.inertia.symmetric_eigenvalues();
+                let (lo, hi) = (m.min(), l.inertia.abs().max());
+                if lo < -INERTIA_TOLERANCE * hi {
+                    continue; // not positive semidefinite: an error whatever the policy
+                }
+                if policy == InertiaPolicy::Accept {
+                    self.warnings.push(format!(
+                        "{path}: {el}: zero mass with a nonzero inertia tensor (largest entry {hi:.3e} kg m²): \
+                         taken as written (--inertia accept)"
+                    ));
+                } else if policy == InertiaPolicy::Balance || hi <= negligible {
+                    l.inertia = Matrix3::zeros();
+                    self.warnings.push(format!(
+                        "{path}: {el}: zero mass with a nonzero inertia tensor (largest entry {hi:.3e} kg m²): the \
+                         tensor is dropped ({}; --inertia accept takes it as written)",
+                        if policy == InertiaPolicy::Balance {
+                            "--inertia balance".to_string()
+                        } else {
+                            format!("below {INERTIA_BALANCE_AUTO:e} of the robot's largest principal moment, {largest:.3e} kg m²")
+                        }
+                    ));
+                }
+                continue;
+            }
+            if !usable(l) {
+                continue;
+            }
+            let eig = l.inertia.symmetric_eigen();
+            let mut m = [eig.eigenvalues[0], eig.eigenvalues[1], eig.eigenvalues[2]];
+            let tol = INERTIA_TOLERANCE * armgen_runtime::compare::max_of(m.iter().chain(&[0.0]));
+            let low = armgen_runtime::compare::min_of(m.iter().copied());
+            let mut clipped = String::new();
+            if low < -tol {
+                // Not positive semidefinite. A negative moment negligible against the whole
+                // robot is round-off of a zero (iCub's head: ±2.4e-35 kg m²): raised to zero
+                // unless strict; a larger one is an error whatever the policy.
+                if -low > negligible {
+                    continue;
+                }
+                let before = format!("{:.6e}, {:.6e}, {:.6e}", m[0], m[1], m[2]);
+                m = m.map(|x| x.max(0.0));
+                let v = &eig.eigenvectors;
+                let i = v * Matrix3::from_diagonal(&Vector3::from(m)) * v.transpose();
+                l.inertia = (i + i.transpose()) / 2.0;
+                clipped = format!(
+                    "{path}: {el}: inertia tensor is not positive semidefinite (principal moments {before}): its \
+                     negative moments, below {INERTIA_BALANCE_AUTO:e} of the robot's largest principal moment \
+                     ({largest:.3e} kg m²), are raised to zero (--inertia strict refuses it)"
+                );
+                if check_inertia(&self.source, &el, l.mass, &l.inertia).is_ok() {
+                    self.warnings.push(clipped);
+                    continue;
+                }
+            }
+            if !clipped.is_empty() {
+                self.warnings.push(clipped);
             }
             let d = triangle_violation(m);
             let moments = |m: [f64; 3]| format!("{:.6e}, {:.6e}, {:.6e}", m[0], m[1], m[2]);
             let balance = match policy {
                 InertiaPolicy::Balance => true,
-                InertiaPolicy::Auto => d <= INERTIA_BALANCE_AUTO * largest,
+                InertiaPolicy::Auto => d <= negligible,
                 _ => false,
             };
             if balance {
@@ -842,7 +908,8 @@ impl Description {
             if !fixed[k] {
                 match check_inertia(path, &el, l.mass, &l.inertia) {
                     Err(Error::Robot { problem, .. })
-                        if self.inertia_policy == InertiaPolicy::Accept && problem.contains(TRIANGLE) => {}
+                        if self.inertia_policy == InertiaPolicy::Accept
+                            && (problem.contains(TRIANGLE) || problem.contains(ZERO_MASS)) => {}
                     r => r?,
                 }
             }
@@ -1067,6 +1134,9 @@ pub const INERTIA_TOLERANCE: f64 = 1e-9;
 /// The start of the triangle-inequality error's problem text.
 const TRIANGLE: &str = "inertia violates the triangle inequality";
 
+/// The problem text of a massless link with an inertia tensor.
+const ZERO_MASS: &str = "zero mass with a nonzero inertia tensor";
+
 fn check_inertia(path: &std::path::Path, el: &str, mass: f64, i: &Matrix3<f64>) -> Result<()> {
     let asym = (i - i.transpose()).abs().max();
     let scale = i.abs().max();
@@ -1078,8 +1148,10 @@ fn check_inertia(path: &std::path::Path, el: &str, mass: f64, i: &Matrix3<f64>) 
             return Err(Error::robot(
                 path,
                 el,
-                "zero mass with a nonzero inertia tensor",
-                "give the link its mass, or drop the <inertial> (all zeros) of a massless frame link",
+                ZERO_MASS,
+                "give the link its mass, or drop the <inertial> (all zeros) of a massless frame link, or load the \
+                 file anyway: --inertia accept takes the tensor as written, --inertia balance drops it (build.rs: \
+                 Config::inertia)",
             ));
         }
         return Ok(());

@@ -277,6 +277,83 @@ fn tiny_triangle_violation_is_balanced_by_default_with_a_warning() {
 }
 
 #[test]
+fn round_off_below_zero_is_raised_by_default_and_a_real_negative_moment_is_refused() {
+    // iCub's head writes a zero tensor as principal moments (2.4e-35, -2.4e-35, 0): negligible
+    // against the robot's largest moment (0.01 kg m² here), raised to zero and balanced.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = arm_with_l2_inertia(
+        dir.path(),
+        "ixx=\"2e-20\" ixy=\"0\" ixz=\"0\" iyy=\"-2e-20\" iyz=\"0\" izz=\"0\"",
+        "0 0 0",
+    );
+    let desc = front::load(&p).expect("round-off below zero loads by default");
+    assert!(
+        desc.warnings.iter().any(|w| w.contains("link \"l2\"") && w.contains("raised to zero")),
+        "{:?}",
+        desc.warnings
+    );
+    let m = sorted_moments(&l2(&desc).inertia);
+    assert!(m[0] >= 0.0 && m[0] + m[1] >= m[2] * (1.0 - 1e-12), "{m:?}");
+    let e = load_policy(&p, InertiaPolicy::Strict).expect_err("strict refuses").to_string();
+    assert!(e.contains("not positive semidefinite"), "{e}");
+    // A negative moment of 1e-3 kg m² is a mistake whatever the policy.
+    let p = arm_with_l2_inertia(
+        dir.path(),
+        "ixx=\"0.002\" ixy=\"0\" ixz=\"0\" iyy=\"-0.001\" iyz=\"0\" izz=\"0.002\"",
+        "0 0 0",
+    );
+    for policy in [InertiaPolicy::Auto, InertiaPolicy::Balance, InertiaPolicy::Accept] {
+        let e = load_policy(&p, policy).expect_err("a negative moment").to_string();
+        assert!(e.contains("link \"l2\"") && e.contains("not positive semidefinite"), "{policy:?}: {e}");
+    }
+}
+
+#[test]
+fn massless_link_with_inertia_follows_the_policy_and_fixed_joint_limits_are_ignored() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let massless = |inertia: &str| {
+        let p = arm_with_l2_inertia(dir.path(), inertia, "0 0 0");
+        // (a massive tip welded to l2, so that j2 still moves mass)
+        let text =
+            std::fs::read_to_string(&p).unwrap().replacen("<mass value=\"0.5\"/>", "<mass value=\"0\"/>", 1).replacen(
+                "</robot>",
+                "  <link name=\"tip\"><inertial><origin xyz=\"0.1 0 0\"/><mass value=\"0.2\"/>\
+             <inertia ixx=\"1e-4\" ixy=\"0\" ixz=\"0\" iyy=\"1e-4\" iyz=\"0\" izz=\"1e-4\"/></inertial></link>\n  \
+             <joint name=\"tip_weld\" type=\"fixed\"><parent link=\"l2\"/><child link=\"tip\"/></joint>\n</robot>",
+                1,
+            );
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    // Negligible (1e-9 against 0.01 kg m²): dropped by default, with a warning.
+    let p = massless("ixx=\"1e-9\" ixy=\"0\" ixz=\"0\" iyy=\"1e-9\" iyz=\"0\" izz=\"1e-9\"");
+    let desc = front::load(&p).expect("a negligible tensor on a massless link loads by default");
+    assert!(l2(&desc).inertia.iter().all(|&x| x == 0.0), "{}", l2(&desc).inertia);
+    assert!(desc.warnings.iter().any(|w| w.contains("link \"l2\"") && w.contains("dropped")), "{:?}", desc.warnings);
+    // Larger (1e-3): an error naming the options; accept takes it as written, balance drops it.
+    let p = massless("ixx=\"0.001\" ixy=\"0\" ixz=\"0\" iyy=\"0.001\" iyz=\"0\" izz=\"0.001\"");
+    let e = front::load(&p).expect_err("a real tensor on a massless link").to_string();
+    assert!(e.contains("zero mass") && e.contains("--inertia accept"), "{e}");
+    let accepted = load_policy(&p, InertiaPolicy::Accept).expect("accept");
+    assert_eq!(l2(&accepted).inertia[(0, 0)], 0.001);
+    let balanced = load_policy(&p, InertiaPolicy::Balance).expect("balance");
+    assert!(l2(&balanced).inertia.iter().all(|&x| x == 0.0));
+    assert!(load_policy(&p, InertiaPolicy::Strict).is_err());
+    // A fixed joint's <limit> describes no motion (iris_simple.urdf: lower="-1e16").
+    let text = std::fs::read_to_string(ok("fixed_root_inertia.urdf")).unwrap();
+    assert!(text.contains("</robot>"));
+    let text = text.replacen(
+        "</robot>",
+        "  <link name=\"extra\"/>\n  <joint name=\"extra_weld\" type=\"fixed\"><parent link=\"l2\"/><child link=\"extra\"/>\
+         <limit lower=\"-1e16\" upper=\"1e16\" effort=\"0\" velocity=\"0\"/></joint>\n</robot>",
+        1,
+    );
+    let p = dir.path().join("weld.urdf");
+    std::fs::write(&p, text).unwrap();
+    front::load(&p).expect("a fixed joint's limits are not checked");
+}
+
+#[test]
 fn large_triangle_violation_is_an_error_naming_both_options() {
     let e = front::load(&bad("inertia_triangle.urdf")).expect_err("0.02 > 0.004 + 0.004").to_string();
     assert!(e.contains("link \"l2\"") && e.contains("violates the triangle inequality"), "{e}");
@@ -368,10 +445,11 @@ fn principal_moments_tolerance_is_relative_to_the_largest() {
     );
     let p = dir.path().join("tiny.urdf");
     std::fs::write(&p, &text).expect("write");
-    let e = front::load(&p).expect_err("-1e-6 relative is outside the tolerance").to_string();
+    // (Strict: by default a negative moment negligible against the whole robot is raised to zero.)
+    let e = load_policy(&p, InertiaPolicy::Strict).expect_err("-1e-6 relative is outside the tolerance").to_string();
     assert!(e.contains("not positive semidefinite"), "{e}");
     std::fs::write(&p, text.replace("izz=\"-1e-18\"", "izz=\"-1e-22\"")).expect("write");
-    front::load(&p).expect("-1e-10 relative is inside the tolerance");
+    load_policy(&p, InertiaPolicy::Strict).expect("-1e-10 relative is inside the tolerance");
 }
 
 // ---- limits ----
