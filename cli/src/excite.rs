@@ -17,10 +17,14 @@
 //! Cost: log of the condition number of the base regressor Y_b stacked on a subsample of the
 //! trajectory (the columns of the reference regressor that the base parameters are based on,
 //! see [`crate::identify::robot::Robot::base_regressor`]), from the eigenvalues of Y_bᵀ Y_b.
+//! With `--payload LINK`, the same of the ten columns of a payload fixed to LINK instead
+//! ([`crate::identify::payload::Attachment::columns`]; unscaled, as for Y_b), for
+//! `armgen identify --payload`.
 //! Optimiser: random starts (seeded), then a compass (pattern) search with step halving, for a
 //! fixed number of cost evaluations: deterministic for a seed, independent of the machine's
 //! speed.
 
+use crate::identify::payload::{self, Attachment};
 use crate::identify::robot::Robot;
 use armgen::error::Error;
 use nalgebra::{DMatrix, DVector};
@@ -76,6 +80,11 @@ pub struct Options {
     /// refused).
     #[arg(long, value_name = "strict|balance|accept")]
     pub inertia: Option<String>,
+    /// Plan for identifying a payload fixed to this link (`armgen identify --payload LINK`):
+    /// minimise the condition number of the payload's ten regressor columns instead of the base
+    /// regressor's.
+    #[arg(long, value_name = "LINK")]
+    pub payload: Option<String>,
 }
 
 /// A Fourier trajectory: per joint q0 and H pairs (a, b).
@@ -247,6 +256,8 @@ fn check_options(o: &Options) -> anyhow::Result<()> {
 /// The problem: robot, limits, sample times.
 struct Problem<'a> {
     robot: &'a Robot,
+    /// The payload whose ten columns are conditioned instead of the base regressor.
+    payload: Option<&'a Attachment>,
     omega: f64,
     harmonics: usize,
     /// Times where the limits are checked.
@@ -331,11 +342,14 @@ impl Problem<'_> {
 
     /// log cond(Y_b) stacked on the sample points.
     fn cost(&self, f: &Fourier) -> f64 {
-        let nb = self.robot.params.base_count();
+        let nb = if self.payload.is_some() { payload::NAMES.len() } else { self.robot.params.base_count() };
         let mut gram = DMatrix::<f64>::zeros(nb, nb);
         for &t in &self.points {
             let [q, qd, qdd] = f.state(t);
-            let yb = self.robot.base_regressor(&q, &qd, &qdd);
+            let yb = match self.payload {
+                Some(a) => a.columns(&self.robot.reference.regressor(&q, &qd, &qdd)),
+                None => self.robot.base_regressor(&q, &qd, &qdd),
+            };
             gram += yb.transpose() * &yb;
         }
         let ev = gram.symmetric_eigenvalues();
@@ -356,6 +370,7 @@ impl Problem<'_> {
 pub fn condition_number(robot: &Robot, f: &Fourier, duration: f64, points: usize) -> f64 {
     let p = Problem {
         robot,
+        payload: None,
         omega: f.omega,
         harmonics: f.a.first().map_or(0, Vec::len),
         grid: vec![],
@@ -392,8 +407,10 @@ pub fn optimise(robot: &Robot, o: &Options) -> anyhow::Result<Summary> {
     let grid = (0..=steps).map(|i| (i as f64 * step).min(span)).collect();
     let points = (0..o.points).map(|i| span * (i as f64 + 0.5) / o.points as f64).collect();
     let vel = robot.velocity_limits().iter().map(|v| v.unwrap_or(o.max_velocity)).collect();
+    let attachment = o.payload.as_deref().map(|l| payload::attachment(robot, &o.robot, l, "--payload")).transpose()?;
     let p = Problem {
         robot,
+        payload: attachment.as_ref(),
         omega: 2.0 * std::f64::consts::PI * o.base_frequency,
         harmonics: o.harmonics,
         grid,
@@ -519,6 +536,10 @@ pub fn write_csv(
 pub fn run(o: &Options) -> anyhow::Result<Summary> {
     check_options(o)?;
     let robot = Robot::load_with(&o.robot, o.drive.as_deref(), o.inertia.as_deref())?;
+    if let Some(link) = &o.payload {
+        // The link checked before the optimisation (an unknown one is an error, not minutes later).
+        payload::attachment(&robot, &o.robot, link, "--payload")?;
+    }
     for name in robot.joints() {
         if name.contains(',') || name.contains('"') || name.contains('\n') {
             anyhow::bail!(
@@ -528,11 +549,14 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
             );
         }
     }
+    let target = match &o.payload {
+        Some(link) => format!("the 10 parameters of a payload on link \"{link}\""),
+        None => format!("{} base parameters", robot.params.base_count()),
+    };
     eprintln!(
-        "excite: {} ({} DOF, {} base parameters), {} harmonics at {} Hz, {} s",
+        "excite: {} ({} DOF, {target}), {} harmonics at {} Hz, {} s",
         o.robot.display(),
         robot.dof(),
-        robot.params.base_count(),
         o.harmonics,
         o.base_frequency,
         o.duration
@@ -543,10 +567,11 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
         return Err(option_error(
             "--max-condition",
             format!(
-                "the optimised trajectory's condition number is {}, above {} (unoptimised start {}): data along it would leave some base parameter unidentified; {} not written",
+                "the optimised trajectory's condition number is {}, above {} (unoptimised start {}): data along it would leave some {} unidentified; {} not written",
                 num(s.cond),
                 num(o.max_condition),
                 num(s.cond_start),
+                if o.payload.is_some() { "payload parameter" } else { "base parameter" },
                 o.out.display()
             ),
             "give the optimiser more room: the defaults of --duration, --base-frequency, --max-acceleration and --max-velocity, more --evaluations, or wider joint limits; raise --max-condition only if you mean it",
@@ -555,7 +580,8 @@ pub fn run(o: &Options) -> anyhow::Result<Summary> {
     let joints = robot.joints();
     armgen::files::write_stream(&o.out, |w| write_csv(w, &joints, &s.trajectory, o.duration, o.dt))?;
     println!(
-        "excite: condition number {:.4e} (unoptimised start {:.4e}) after {} evaluations in {:.1} s; wrote {} rows to {}",
+        "excite: {}condition number {:.4e} (unoptimised start {:.4e}) after {} evaluations in {:.1} s; wrote {} rows to {}",
+        if o.payload.is_some() { "payload " } else { "" },
         s.cond,
         s.cond_start,
         s.evaluations,

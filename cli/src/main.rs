@@ -194,8 +194,15 @@ enum Command {
     /// tau_<joint>`, optionally `qd_<joint>, qdd_<joint>`) by two-step weighted least squares, then
     /// a physically consistent standard set; writes identified.toml, the robot file with the
     /// identified inertials, its drive file, report.md and torque.png (validate.png with
-    /// --validate held-out logs) into --out.
-    Identify(armgen_cli::identify::Options),
+    /// --validate held-out logs) into --out. With --payload LINK: the mass, centre of mass and
+    /// inertia of a payload fixed to LINK, the arm's parameters fixed (payload.toml,
+    /// payload_report.md; --unloaded logs of the same motion without it; --write-urdf).
+    Identify {
+        #[command(flatten)]
+        options: armgen_cli::identify::Options,
+        #[command(flatten)]
+        payload: armgen_cli::identify::payload::PayloadOptions,
+    },
     #[cfg(feature = "simulate")]
     /// Simulate the controllers armgen generates for a robot (default: the bundled sagittarius arm
     /// with its seed spec, on the seed experiment, 5 s at 1 ms) in closed loop with the numeric
@@ -519,10 +526,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             armgen_cli::excite::run(&options)?;
             Ok(())
         }
-        Command::Identify(options) => {
-            armgen_cli::identify::run(&options)?;
-            Ok(())
-        }
+        Command::Identify { options, payload } => armgen_cli::identify::payload::run_command(&options, &payload),
         #[cfg(feature = "simulate")]
         Command::Simulate {
             robot_flag,

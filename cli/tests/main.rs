@@ -20,5 +20,6 @@ mod mjcf_errors;
 mod names;
 mod nan_paths;
 mod op_targets;
+mod payload;
 mod simulate;
 mod stats_cli;

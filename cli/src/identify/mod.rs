@@ -14,6 +14,7 @@
 
 pub mod data;
 pub mod fit;
+pub mod payload;
 #[cfg(feature = "simulate")]
 mod plot;
 pub mod robot;
@@ -294,33 +295,45 @@ fn read_logs(o: &Options, joints: &[String], min_samples: usize) -> anyhow::Resu
     Ok((fit, held))
 }
 
+/// Refuses sample `i` of `d` (read from `path`) when a joint's q is far outside its range: a unit
+/// or offset error (the model is not valid there).
+fn check_range(
+    robot: &Robot,
+    o: &Options,
+    joints: &[String],
+    path: &Path,
+    d: &data::Data,
+    i: usize,
+) -> anyhow::Result<()> {
+    for (j, lim) in robot.position_limits().iter().enumerate() {
+        if let Some((lo, hi)) = *lim {
+            let slack = 0.05 * (hi - lo) + 1e-3;
+            if !(d.q[i][j] >= lo - slack && d.q[i][j] <= hi + slack) {
+                return Err(armgen::error::Error::robot(
+                    path,
+                    format!("row {}, column \"q_{}\"", d.lines[i], joints[j]),
+                    format!(
+                        "q = {} is outside the joint's range [{lo}, {hi}] of {} by more than 5% of the range",
+                        crate::excite::num(d.q[i][j]),
+                        o.robot.display()
+                    ),
+                    "check the units (rad, m), the zero offset and the joint order of the log",
+                )
+                .at(Some(armgen::error::Location { line: d.lines[i] as u32, column: 1 }))
+                .into());
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The base regressor of every sample of `log`, with the joint-range and overflow checks.
 fn regressors(robot: &Robot, o: &Options, joints: &[String], log: &mut Log) -> anyhow::Result<()> {
     let d = &log.d;
     let ns = d.t.len();
-    let limits = robot.position_limits();
     let mut yb = Vec::with_capacity(ns);
     for i in 0..ns {
-        // q far outside the joint's range: a unit or offset error (the model is not valid there).
-        for (j, lim) in limits.iter().enumerate() {
-            if let Some((lo, hi)) = *lim {
-                let slack = 0.05 * (hi - lo) + 1e-3;
-                if !(d.q[i][j] >= lo - slack && d.q[i][j] <= hi + slack) {
-                    return Err(armgen::error::Error::robot(
-                        &log.path,
-                        format!("row {}, column \"q_{}\"", d.lines[i], joints[j]),
-                        format!(
-                            "q = {} is outside the joint's range [{lo}, {hi}] of {} by more than 5% of the range",
-                            crate::excite::num(d.q[i][j]),
-                            o.robot.display()
-                        ),
-                        "check the units (rad, m), the zero offset and the joint order of the log",
-                    )
-                    .at(Some(armgen::error::Location { line: d.lines[i] as u32, column: 1 }))
-                    .into());
-                }
-            }
-        }
+        check_range(robot, o, joints, &log.path, d, i)?;
         let q = DVector::from_column_slice(&d.q[i]);
         let qd = DVector::from_column_slice(&d.qd[i]);
         let qdd = DVector::from_column_slice(&d.qdd[i]);

@@ -49,8 +49,9 @@ fn num(x: f64) -> String {
     }
 }
 
-/// The `<inertial>` element of 10 body parameters.
-fn inertial_xml(p: &[f64], indent: &str) -> String {
+/// The `<inertial>` element of 10 body parameters (about the link-frame origin): the centre of mass as
+/// its origin, the inertia about it.
+pub fn inertial_xml(p: &[f64], indent: &str) -> String {
     let (m, c, i) = mass_com_inertia(p);
     format!(
         "<inertial>\n{indent}  <origin xyz=\"{} {} {}\" rpy=\"0 0 0\"/>\n{indent}  <mass value=\"{}\"/>\n{indent}  <inertia ixx=\"{}\" ixy=\"{}\" ixz=\"{}\" iyy=\"{}\" iyz=\"{}\" izz=\"{}\"/>\n{indent}</inertial>",
