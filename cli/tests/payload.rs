@@ -1,5 +1,5 @@
 //! `armgen identify --payload`: the payload loop on simulated data. The truth is a URDF written
-//! here as text (the bundled sagittarius arm with the payload as a fixed child link of the flange,
+//! here as text (the bundled sagittarius arm, or the Panda, with the payload as a fixed child link of the flange,
 //! its inertial rotated off the link's axes), its torques from the numeric reference's inverse
 //! dynamics along an `armgen excite --payload` trajectory (1 kHz, 20 s), with Gaussian noise of
 //! 1% of each joint's peak torque (seeded). The fitted mass, centre of mass and principal moments
@@ -315,9 +315,14 @@ fn payload_on_the_flange_is_recovered() {
     // A tool frame welded to the flange, moved and turned: the payload is given in its frame.
     let tool = payload_loop("sagittarius, payload on a welded tool0", &with_tool_frame(&urdf), "tool0");
     rows.push(row("sagittarius, on tool0 (welded to link6, moved and turned)", &tool));
+    // The Panda: its flange panda_link8 is welded to panda_link7.
+    let panda = std::fs::read_to_string(root().join("urdf/panda.urdf")).unwrap();
+    let on_panda = payload_loop("panda, payload on panda_link8", &panda, "panda_link8");
+    rows.push(row("panda, on panda_link8 (welded to panda_link7)", &on_panda));
     table(&rows);
     within_targets("link6", &flange);
     within_targets("tool0", &tool);
+    within_targets("panda_link8", &on_panda);
 }
 
 #[test]

@@ -909,6 +909,41 @@ mod tests {
         assert!((se[1] - 2.5e-4).abs() < 1e-9, "{se:?}");
     }
 
+    /// The payload options beside identify's own on one command line (clap's checks of
+    /// conflicting names, run in release builds too).
+    #[derive(clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        options: Options,
+        #[command(flatten)]
+        payload: PayloadOptions,
+    }
+
+    #[test]
+    fn payload_options_sit_beside_identify_options() {
+        use clap::{CommandFactory, Parser};
+        Cli::command().debug_assert();
+        let c = Cli::try_parse_from([
+            "identify",
+            "r.urdf",
+            "a.csv",
+            "b.csv",
+            "--payload",
+            "link6",
+            "--unloaded",
+            "u.csv",
+            "v.csv",
+            "--out",
+            "o",
+            "--write-urdf",
+        ])
+        .unwrap();
+        assert_eq!(c.options.data.len(), 2);
+        assert_eq!(c.payload.payload.as_deref(), Some("link6"));
+        assert_eq!(c.payload.unloaded.len(), 2);
+        assert!(c.payload.write_urdf);
+    }
+
     #[test]
     fn closest_link_names() {
         assert_eq!(closest("lnk6", &["link5", "link6", "base_link"]), Some("link6"));
