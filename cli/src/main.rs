@@ -203,6 +203,9 @@ enum Command {
         #[command(flatten)]
         payload: armgen_cli::identify::payload::PayloadOptions,
     },
+    /// Payloads identified by `identify --payload`: `armgen payload apply ROBOT payload.toml`
+    /// prints the robot's base parameters θ with the payload (for --runtime-params units).
+    Payload(armgen_cli::identify::payload::PayloadCommand),
     #[cfg(feature = "simulate")]
     /// Simulate the controllers armgen generates for a robot (default: the bundled sagittarius arm
     /// with its seed spec, on the seed experiment, 5 s at 1 ms) in closed loop with the numeric
@@ -527,6 +530,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Identify { options, payload } => armgen_cli::identify::payload::run_command(&options, &payload),
+        Command::Payload(c) => armgen_cli::identify::payload::run_payload_command(&c),
         #[cfg(feature = "simulate")]
         Command::Simulate {
             robot_flag,

@@ -303,6 +303,20 @@ fn payload_loop(case: &str, robot_text: &str, link: &str) -> Errors {
     for (b, (g, w)) in got.iter().zip(&want).enumerate() {
         assert!((g - w).abs() <= 1e-9 * scale, "{case}: base parameter {b}: generated {g}, payload.toml {w}");
     }
+    // `armgen payload apply`: the same θ from payload.toml's mass, com and inertia, and close to
+    // the truth's base parameters (the code generator's own path from the truth URDF).
+    let printed = ok(&["payload", "apply", r, out.join("payload.toml").to_str().unwrap()]);
+    let line = printed.lines().find(|l| l.starts_with("theta = [")).expect("a theta line");
+    let applied: Vec<f64> = line["theta = [".len()..line.len() - 1].split(", ").map(|x| x.parse().unwrap()).collect();
+    assert_eq!(applied.len(), want.len());
+    for (b, (a, w)) in applied.iter().zip(&want).enumerate() {
+        assert!((a - w).abs() <= 1e-9 * scale, "{case}: base parameter {b}: payload apply {a}, payload.toml {w}");
+    }
+    let truth_theta = armgen_cli::identify::base_values(&truth_path, None).unwrap();
+    assert_eq!(truth_theta.len(), applied.len());
+    let worst = applied.iter().zip(&truth_theta).map(|(a, t)| (a - t).abs()).fold(0.0f64, f64::max) / scale;
+    println!("{case}: payload apply against the truth's base parameters: largest error {worst:.2e} of the largest |θ|");
+    assert!(worst < 1e-3, "{case}: payload apply off the truth's θ by {worst:.2e} of the largest |θ|");
     e
 }
 
@@ -477,5 +491,16 @@ fn payload_refuses_bad_input_and_writes_nothing() {
     let dh = root().join("urdf/sagittarius.toml");
     let e = fails(&["identify", dh.to_str().unwrap(), g, "--payload", "link6", "--write-urdf", "--out", o]);
     assert!(e.contains("--write-urdf"), "{e}");
+    // payload apply: a payload.toml that is no physical body, one without a key, an unknown link.
+    let bad = d.join("bad.toml");
+    std::fs::write(&bad, "link = \"link6\"\nmass = -1.0\ncom = [0, 0, 0]\ninertia = { ixx = 1e-3, ixy = 0, ixz = 0, iyy = 1e-3, iyz = 0, izz = 1e-3 }\n").unwrap();
+    let e = fails(&["payload", "apply", r, bad.to_str().unwrap()]);
+    assert!(e.contains("bad.toml") && e.contains("not a physical body"), "{e}");
+    std::fs::write(&bad, "link = \"link6\"\nmass = 1.0\ncom = [0, 0, 0]\n").unwrap();
+    let e = fails(&["payload", "apply", r, bad.to_str().unwrap()]);
+    assert!(e.contains("bad.toml") && e.contains("\"inertia\""), "{e}");
+    std::fs::write(&bad, "link = \"flange\"\nmass = 1.0\ncom = [0, 0, 0]\ninertia = { ixx = 1e-3, ixy = 0, ixz = 0, iyy = 1e-3, iyz = 0, izz = 1e-3 }\n").unwrap();
+    let e = fails(&["payload", "apply", r, bad.to_str().unwrap()]);
+    assert!(e.contains("no link \"flange\""), "{e}");
     assert!(nothing_in(&out), "something was written into {}", out.display());
 }

@@ -862,6 +862,119 @@ pub fn run(o: &Options, p: &PayloadOptions) -> anyhow::Result<Summary> {
     })
 }
 
+/// `armgen payload …`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct PayloadCommand {
+    /// What to do.
+    #[command(subcommand)]
+    pub action: PayloadAction,
+}
+
+/// The actions of `armgen payload`.
+#[derive(Clone, Debug, clap::Subcommand)]
+pub enum PayloadAction {
+    /// Print the base parameters θ (order of `<name>_base_params`, for a unit generated with
+    /// --runtime-params) of ROBOT with the payload of a payload.toml (from `armgen identify
+    /// --payload`) added: θ + K[:, the body's 10 columns] T π_p.
+    Apply(ApplyOptions),
+}
+
+/// The options of `armgen payload apply`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct ApplyOptions {
+    /// The robot description whose θ the controller uses (.urdf or DH .toml).
+    pub robot: PathBuf,
+    /// The payload.toml written by `armgen identify --payload`.
+    #[arg(value_name = "PAYLOAD.toml")]
+    pub payload: PathBuf,
+    /// Drive file of the robot. Default: `<robot stem>.drive.toml` next to it if it exists.
+    #[arg(long, value_name = "FILE")]
+    pub drive: Option<PathBuf>,
+    /// What to do with a link inertia that violates the triangle inequality, as `generate
+    /// --inertia`.
+    #[arg(long, value_name = "strict|balance|accept")]
+    pub inertia: Option<String>,
+}
+
+/// Reads the payload of a payload.toml: its link and 10 parameters (about the link's origin).
+pub fn read_payload(path: &Path) -> anyhow::Result<(String, [f64; 10])> {
+    let bytes = armgen::files::read_regular(path, "payload file", 1 << 20, "give the payload.toml of armgen identify")?;
+    let text = String::from_utf8(bytes).map_err(|_| {
+        Error::robot(path, "text", "not UTF-8 text", "give the payload.toml written by armgen identify --payload")
+    })?;
+    let t: toml::Table =
+        toml::from_str(&text).map_err(|e| Error::Syntax { path: path.into(), message: e.to_string() })?;
+    let fix = "give the payload.toml written by armgen identify --payload (keys link, mass, com = [x, y, z], inertia = { ixx, ixy, ixz, iyy, iyz, izz })";
+    let bad = |key: &str, problem: &str| -> anyhow::Error {
+        Error::robot(path, format!("key \"{key}\""), problem, fix).into()
+    };
+    let num = |v: Option<&toml::Value>, key: &str| -> anyhow::Result<f64> {
+        let x = v
+            .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
+            .ok_or_else(|| bad(key, "missing or not a number"))?;
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(bad(key, "not a finite number"))
+        }
+    };
+    let link =
+        t.get("link").and_then(|v| v.as_str()).ok_or_else(|| bad("link", "missing or not a string"))?.to_string();
+    let m = num(t.get("mass"), "mass")?;
+    let com = t
+        .get("com")
+        .and_then(|v| v.as_array())
+        .filter(|a| a.len() == 3)
+        .ok_or_else(|| bad("com", "missing or not an array of 3 numbers"))?;
+    let c = Vector3::new(num(com.first(), "com")?, num(com.get(1), "com")?, num(com.get(2), "com")?);
+    let it = t.get("inertia").and_then(|v| v.as_table()).ok_or_else(|| bad("inertia", "missing or not a table"))?;
+    let g = |k: &str| num(it.get(k), &format!("inertia.{k}"));
+    let (ixx, ixy, ixz, iyy, iyz, izz) = (g("ixx")?, g("ixy")?, g("ixz")?, g("iyy")?, g("iyz")?, g("izz")?);
+    let ic = Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
+    let io = ic + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
+    let h = c * m;
+    let p = [m, h.x, h.y, h.z, io[(0, 0)], io[(0, 1)], io[(1, 1)], io[(0, 2)], io[(1, 2)], io[(2, 2)]];
+    if !fit::consistent_body(&p) {
+        return Err(bad("mass\", \"com\", \"inertia", "together not a physical body (mass > 0, inertia about the centre of mass positive definite with its triangle inequalities)"));
+    }
+    Ok((link, p))
+}
+
+/// `armgen payload apply`: the base parameters of the robot with the payload (printed; also returned).
+pub fn apply(o: &ApplyOptions) -> anyhow::Result<Vec<f64>> {
+    let (link, p) = read_payload(&o.payload)?;
+    let robot = Robot::load_with(&o.robot, o.drive.as_deref(), o.inertia.as_deref())?;
+    let att = attachment(&robot, &o.robot, &link, &format!("{}: link", o.payload.display()))?;
+    let nb = robot.params.base_count();
+    let k = DMatrix::from_row_slice(nb, robot.params.count(), &robot.params.map);
+    let pi = robot.reference.standard_parameters();
+    let theta = &k * att.add_to(&pi, &p);
+    if theta.iter().any(|v| !v.is_finite()) {
+        anyhow::bail!(
+            "{}: the base parameters with the payload are not finite (overflow)\n  fix: check the payload's numbers",
+            o.payload.display()
+        );
+    }
+    let names = robot.params.describe();
+    println!(
+        "# base parameters of {} with the payload of {} on link \"{link}\" (order of <name>_base_params)",
+        o.robot.display(),
+        o.payload.display()
+    );
+    println!("theta = [{}]", theta.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(", "));
+    for (b, name) in names.iter().enumerate() {
+        println!("# {b}: {name} = {:?} (arm alone {:?})", theta[b], robot.params.base_values[b]);
+    }
+    Ok(theta.iter().copied().collect())
+}
+
+/// Runs `armgen payload …`.
+pub fn run_payload_command(c: &PayloadCommand) -> anyhow::Result<()> {
+    match &c.action {
+        PayloadAction::Apply(o) => apply(o).map(|_| ()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
