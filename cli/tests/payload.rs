@@ -69,7 +69,7 @@ fn log(truth: &Model, traj: &Traj, seed: u64, noise: f64) -> String {
     let joints = truth.joint_names();
     let n = joints.len();
     let tau: Vec<DVector<f64>> = traj.iter().map(|(_, [q, qd, qdd])| truth.inverse_dynamics(q, qd, qdd)).collect();
-    let peak: Vec<f64> = (0..n).map(|j| tau.iter().map(|t| t[j].abs()).fold(0.0, f64::max)).collect();
+    let peak: Vec<f64> = (0..n).map(|j| armgen_runtime::compare::max_abs_of(tau.iter().map(|t| t[j]))).collect();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut out = String::from("t");
     for k in ["q", "qd", "qdd", "tau"] {
@@ -299,7 +299,7 @@ fn payload_loop(case: &str, robot_text: &str, link: &str) -> Errors {
     let want: Vec<f64> =
         t["base_parameters"]["with_payload"].as_array().unwrap().iter().map(|v| v.as_float().unwrap()).collect();
     assert_eq!(got.len(), want.len());
-    let scale = want.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    let scale = armgen_runtime::compare::max_abs(&want);
     for (b, (g, w)) in got.iter().zip(&want).enumerate() {
         assert!((g - w).abs() <= 1e-9 * scale, "{case}: base parameter {b}: generated {g}, payload.toml {w}");
     }
@@ -314,7 +314,7 @@ fn payload_loop(case: &str, robot_text: &str, link: &str) -> Errors {
     }
     let truth_theta = armgen_cli::identify::base_values(&truth_path, None).unwrap();
     assert_eq!(truth_theta.len(), applied.len());
-    let worst = applied.iter().zip(&truth_theta).map(|(a, t)| (a - t).abs()).fold(0.0f64, f64::max) / scale;
+    let worst = armgen_runtime::compare::max_abs_of(applied.iter().zip(&truth_theta).map(|(a, t)| a - t)) / scale;
     println!("{case}: payload apply against the truth's base parameters: largest error {worst:.2e} of the largest |θ|");
     assert!(worst < 1e-3, "{case}: payload apply off the truth's θ by {worst:.2e} of the largest |θ|");
     e

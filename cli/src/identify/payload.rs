@@ -196,7 +196,7 @@ pub fn excitation(yl: &[DMatrix<f64>]) -> Result<f64, (Vec<&'static str>, f64)> 
     for y in yl {
         g += y.transpose() * y;
     }
-    let dmax = (0..10).map(|i| g[(i, i)]).fold(0.0f64, f64::max);
+    let dmax = armgen_runtime::compare::max_of((0..10).map(|i| g[(i, i)]));
     if !(dmax.is_finite() && dmax > 0.0) {
         return Err((NAMES.to_vec(), f64::INFINITY));
     }
