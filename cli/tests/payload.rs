@@ -263,6 +263,22 @@ fn payload_loop(case: &str, robot_text: &str, link: &str) -> Errors {
     let (fit, t) = read_payload(&out.join("payload.toml"));
     let e = errors(&fit, &PAYLOAD);
     assert_eq!(t["link"].as_str(), Some(link));
+    // The standard errors describe the noise: the mass and every CoM coordinate within 5 of them
+    // of the truth, and they are not vacuous (below 1% of the mass, 1 mm).
+    let se = t["std_error"].as_table().unwrap();
+    let se_mass = se["mass"].as_float().unwrap();
+    let se_com: Vec<f64> = se["com"].as_array().unwrap().iter().map(|v| v.as_float().unwrap()).collect();
+    println!(
+        "{case}: mass error {:.2e} kg, std. error {se_mass:.2e} kg; CoM errors {:?} m, std. errors {se_com:?} m",
+        fit.mass - PAYLOAD.mass,
+        [fit.com[0] - PAYLOAD.com[0], fit.com[1] - PAYLOAD.com[1], fit.com[2] - PAYLOAD.com[2]]
+    );
+    assert!(se_mass > 0.0 && se_mass < 0.01 * PAYLOAD.mass, "{case}: mass std. error {se_mass}");
+    assert!((fit.mass - PAYLOAD.mass).abs() < 5.0 * se_mass, "{case}: mass error beyond 5 standard errors {se_mass}");
+    for (k, se) in se_com.iter().enumerate() {
+        assert!(*se > 0.0 && *se < 1e-3, "{case}: com std. error {k}: {se}");
+        assert!((fit.com[k] - PAYLOAD.com[k]).abs() < 5.0 * se, "{case}: com {k} beyond 5 standard errors");
+    }
     let report = std::fs::read_to_string(out.join("payload_report.md")).unwrap();
     assert!(report.contains("arm model fixed"), "{report}");
     // The written URDF loads, and its dynamics are the truth's (to the fit's accuracy).
