@@ -408,10 +408,74 @@ fn unloaded_log_cancels_a_wrong_arm_model() {
         100.0 * e_without.mass
     );
     let report = std::fs::read_to_string(without.join("payload_report.md")).unwrap();
+    println!("{report}");
     assert!(report.contains("arm model's own errors"), "{report}");
     assert!(report.contains("--unloaded"), "{report}");
     let report = std::fs::read_to_string(with.join("payload_report.md")).unwrap();
     assert!(report.contains("difference of a loaded and an unloaded log"), "{report}");
+    // Several logs: the two halves of each log, paired in order, give the fit of the whole (each
+    // half read on its own; with q̇ and q̈ given nothing is filtered, so the stacked equations are
+    // the same).
+    let halves = |path: &Path, stem: &str| -> [PathBuf; 2] {
+        let text = std::fs::read_to_string(path).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        let half = 1 + (lines.len() - 1) / 2;
+        let a = d.join(format!("{stem}_a.csv"));
+        let b = d.join(format!("{stem}_b.csv"));
+        std::fs::write(&a, format!("{}\n", lines[..half].join("\n"))).unwrap();
+        std::fs::write(&b, format!("{}\n{}\n", lines[0], lines[half..].join("\n"))).unwrap();
+        [a, b]
+    };
+    let [la, lb] = halves(&loaded, "loaded");
+    let [ua, ub] = halves(&unloaded, "unloaded");
+    let split = d.join("split");
+    ok(&[
+        "identify",
+        w,
+        la.to_str().unwrap(),
+        lb.to_str().unwrap(),
+        "--payload",
+        "link6",
+        "--unloaded",
+        ua.to_str().unwrap(),
+        ub.to_str().unwrap(),
+        "--out",
+        split.to_str().unwrap(),
+    ]);
+    let (fit_split, _) = read_payload(&split.join("payload.toml"));
+    assert!((fit_split.mass - fit_with.mass).abs() < 1e-9 * fit_with.mass, "{} vs {}", fit_split.mass, fit_with.mass);
+    for (k, (a, b)) in fit_split.com.iter().zip(fit_with.com).enumerate() {
+        assert!((a - b).abs() < 1e-9, "com {k}: {a} vs {b}");
+    }
+    assert!((fit_split.inertia - fit_with.inertia).norm() < 1e-6 * fit_with.inertia.norm());
+    // Pairs in the wrong order are refused (another motion), as is a missing one.
+    let e = fails(&[
+        "identify",
+        w,
+        la.to_str().unwrap(),
+        lb.to_str().unwrap(),
+        "--payload",
+        "link6",
+        "--unloaded",
+        ub.to_str().unwrap(),
+        ua.to_str().unwrap(),
+        "--out",
+        d.join("swapped").to_str().unwrap(),
+    ]);
+    assert!(e.contains("unloaded_b.csv"), "{e}");
+    let e = fails(&[
+        "identify",
+        w,
+        la.to_str().unwrap(),
+        lb.to_str().unwrap(),
+        "--payload",
+        "link6",
+        "--unloaded",
+        ua.to_str().unwrap(),
+        "--out",
+        d.join("one").to_str().unwrap(),
+    ]);
+    assert!(e.contains("1 unloaded log(s) for 2 loaded log(s)"), "{e}");
 }
 
 /// True when `dir` does not exist or is empty.

@@ -678,10 +678,10 @@ pub fn run(o: &Options, p: &PayloadOptions) -> anyhow::Result<Summary> {
         files.push(drive_path.clone());
     }
     let mode_note = if unloaded_mode {
-        "fitted τ_loaded − τ_unloaded (--unloaded): the arm's own model errors and friction cancel from the difference as far as the two logs are the same motion".to_string()
+        "Fitted τ_loaded − τ_unloaded (--unloaded): the arm's own model errors and friction cancel from the difference as far as the two logs are the same motion".to_string()
     } else {
         format!(
-            "fitted τ − τ_arm with the arm model of {} fixed: the arm model's own errors (its inertial parameters, friction) go into the payload fit and bias it; for a fit free of them, log the same motion without the payload and give it with --unloaded",
+            "Fitted τ − τ_arm with the arm model of {} fixed: the arm model's own errors (its inertial parameters, friction) go into the payload fit and bias it; for a fit free of them, log the same motion without the payload and give it with --unloaded",
             o.robot.display()
         )
     };
