@@ -7,9 +7,9 @@
 #     next to this checkout, builds; touching the URDF re-runs the script without rewriting the
 #     generated file, editing it rewrites the file, a broken URDF fails the build with a clean
 #     message (file, element, fix; no panic), and the controller variant builds;
-#  3. `armgen check --functions all` (every function group) on every bundled robot file that
-#     31-sanitizers.sh does not check with every group, with the emitted C compiled under the
-#     strict flags and run with gcc -O2 (31-sanitizers.sh runs the others under ASan + UBSan).
+#  3. `armgen check --functions all` (every function group) on every bundled robot file, with
+#     the emitted C compiled under the strict flags and run with gcc -O2 (31-sanitizers.sh runs
+#     the same under ASan + UBSan).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 root=$PWD
@@ -80,12 +80,8 @@ lap "the controller variant of the snippet builds (panda_control.rs included, sp
 
 echo "-- 3. armgen check with the emitted C compiled and run"
 cargo build --release -p armgen-cli --quiet
-# The robots that .ci/steps/31-sanitizers.sh checks with every function group (clang, ASan +
-# UBSan, the same `armgen check` rows) are not checked twice: every bundled robot file is
-# checked with every group once, here or there.
-sanitized=$(sed -n 's/^for robot in \(.*\); do$/\1/p' .ci/steps/31-sanitizers.sh)
-[ -n "$sanitized" ] || { echo "could not read the robot list of 31-sanitizers.sh"; exit 1; }
-robots=$( (ls urdf/*.urdf; grep -l '^\[\[link\]\]' urdf/*.toml) | sort -u | grep -vxF -f <(tr ' ' '\n' <<<"$sanitized"))
+robots=$( (ls urdf/*.urdf; grep -l '^\[\[link\]\]' urdf/*.toml) | sort -u)
+# (the ASan + UBSan sweep under clang and gcc is .ci/steps/31-sanitizers.sh)
 # Two robots at a time (one process each, two cores); the reports are checked in robot order.
 cc="gcc -O2"
 logs=$(mktemp -d)
@@ -110,5 +106,5 @@ for r in $robots; do
   i=$((i + 1))
 done
 rm -rf "$logs"
-lap "$cc: $(wc -w <<<"$robots") robots ($(tr '\n' ' ' <<<"$robots")), every function group, every row ok (C rows included; the other $(wc -w <<<"$sanitized") under 31-sanitizers.sh)"
+lap "$cc: $(wc -w <<<"$robots") robots, every function group, every row ok (C rows included)"
 echo "20-buildrs: all passed in $(( $(date +%s) - t0 )) s"
